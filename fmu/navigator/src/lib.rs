@@ -1,0 +1,312 @@
+//! The navigator of *Control of a mobile robot based on Potential field and Polar control*
+//! (Kobuki, RPLidar A2), as pure Rust: no FFI, no I/O.
+//!
+//! One control step runs the data flow
+//!
+//! ```text
+//! lidar scan + odometry → APF force → middle goal → polar law → velocity limiter → wheel speeds
+//! ```
+//!
+//! * [`scan`]: no-return beams are dropped, returns go through the lidar mount into the
+//!   world frame, and adjacent returns are clustered into obstacles.
+//! * [`apf`]: attractive force ζ(q_goal − q) (eqs. 6–7) plus the repulsive force
+//!   η(1/D − 1/Q*)/D² away from each cluster's nearest return within Q* (eqs. 8–9), or the
+//!   Ge–Cui goal-scaled variant.
+//! * [`middle_goal`]: a target along F with a bounded step; the goal pose itself on the final
+//!   approach.
+//! * [`polar`]: ρ, α, β and v = kρ·ρ, ω = kα·α + kβ·β (eqs. 1–5).
+//! * [`kinematics`]: (v, ω) ↔ wheel speeds, and the speed and acceleration limiter.
+//!
+//! Around the law, [`Navigator`] adds arrival (a position tolerance, then a final rotation to
+//! θ_goal), stuck detection, and a safe stop on invalid odometry or goal.
+
+pub mod apf;
+pub mod geometry;
+pub mod kinematics;
+pub mod middle_goal;
+pub mod params;
+pub mod polar;
+pub mod scan;
+
+use geometry::{Pose2, Vec2, wrap_angle};
+use kinematics::WheelSpeeds;
+use middle_goal::TargetKind;
+pub use params::{ParamError, Params};
+use polar::{Polar, Twist};
+use scan::{BeamTable, Obstacle};
+
+/// What the navigator reports about its progress (`status.code` in the FMU).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[repr(i32)]
+pub enum Status {
+    /// Driving toward the goal.
+    #[default]
+    Driving = 0,
+    /// Within `goal.tolerance` and `goal.heading_tolerance` of the goal pose.
+    Arrived = 1,
+    /// No progress toward the goal over `stuck.window` (a local minimum or an unreachable goal).
+    Stuck = 2,
+    /// Odometry or goal not finite: safe stop with zero wheel speeds.
+    InvalidInput = 3,
+    /// Escaping a local minimum (reserved for the escape strategy; not produced yet).
+    Escaping = 4,
+}
+
+impl Status {
+    /// The integer code of the FMU's `status.code`.
+    pub fn code(self) -> i32 {
+        self as i32
+    }
+}
+
+/// Everything one step produces, outputs and diagnostics.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct StepOutput {
+    /// The wheel speeds to apply [rad/s].
+    pub wheels: WheelSpeeds,
+    /// The limited command, consistent with `wheels`.
+    pub command: Twist,
+    /// The polar law's command before the limiter.
+    pub polar_command: Twist,
+    /// ρ, α, β to the current target.
+    pub polar: Polar,
+    /// The current target (middle goal or goal) [m, m, rad].
+    pub target: Pose2,
+    /// The potential field at the robot.
+    pub field: apf::Field,
+    /// Distance from the base origin to the nearest valid return, or `range_max` [m].
+    pub obstacle_distance_m: f64,
+    /// Progress report.
+    pub status: Status,
+    /// True when the limiter changed the command.
+    pub filter_active: bool,
+}
+
+/// The navigator's memory between steps. Saved and restored with the FMU state.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct NavigatorState {
+    /// The command sent in the previous step, for the acceleration limits.
+    pub previous: Twist,
+    /// Time since start, the sum of step sizes [s].
+    pub time_s: f64,
+    /// Best goal distance seen in the current stuck window [m].
+    pub best_distance_m: f64,
+    /// Time at which `best_distance_m` was last improved by `stuck.progress` [s].
+    pub best_time_s: f64,
+    /// The goal the stuck tracker refers to.
+    pub tracked_goal: Pose2,
+    /// True while in the final rotation to θ_goal.
+    pub final_rotation: bool,
+    /// Status of the previous step.
+    pub status: Status,
+}
+
+impl NavigatorState {
+    /// Number of `f64` values in [`NavigatorState::to_array`].
+    pub const LEN: usize = 11;
+
+    /// The state as plain numbers, for serialisation.
+    pub fn to_array(&self) -> [f64; Self::LEN] {
+        [
+            self.previous.v_m_s,
+            self.previous.omega_rad_s,
+            self.time_s,
+            self.best_distance_m,
+            self.best_time_s,
+            self.tracked_goal.x,
+            self.tracked_goal.y,
+            self.tracked_goal.theta,
+            f64::from(u8::from(self.final_rotation)),
+            f64::from(self.status.code()),
+            0.0,
+        ]
+    }
+
+    /// The inverse of [`NavigatorState::to_array`]; `None` for an invalid array.
+    pub fn from_array(a: &[f64; Self::LEN]) -> Option<Self> {
+        let status = match a[9] as i32 {
+            0 => Status::Driving,
+            1 => Status::Arrived,
+            2 => Status::Stuck,
+            3 => Status::InvalidInput,
+            4 => Status::Escaping,
+            _ => return None,
+        };
+        Some(Self {
+            previous: Twist::new(a[0], a[1]),
+            time_s: a[2],
+            best_distance_m: a[3],
+            best_time_s: a[4],
+            tracked_goal: Pose2::new(a[5], a[6], a[7]),
+            final_rotation: a[8] != 0.0,
+            status,
+        })
+    }
+}
+
+/// The navigator: parameters, memory, and scratch buffers. One per robot.
+#[derive(Clone, Debug)]
+pub struct Navigator {
+    params: Params,
+    state: NavigatorState,
+    beams: BeamTable,
+    obstacles: Vec<Obstacle>,
+}
+
+impl Navigator {
+    /// A navigator with validated parameters.
+    pub fn new(params: Params) -> Result<Self, ParamError> {
+        params.validate()?;
+        Ok(Self {
+            params,
+            state: NavigatorState {
+                best_distance_m: f64::INFINITY,
+                ..NavigatorState::default()
+            },
+            beams: BeamTable::default(),
+            obstacles: Vec::with_capacity(64),
+        })
+    }
+
+    /// The parameters in use.
+    pub fn params(&self) -> &Params {
+        &self.params
+    }
+
+    /// Replaces the parameters after validating them; memory is kept.
+    pub fn set_params(&mut self, params: Params) -> Result<(), ParamError> {
+        params.validate()?;
+        self.params = params;
+        Ok(())
+    }
+
+    /// The memory between steps.
+    pub fn state(&self) -> &NavigatorState {
+        &self.state
+    }
+
+    /// Restores memory saved with [`Navigator::state`].
+    pub fn set_state(&mut self, state: NavigatorState) {
+        self.state = state;
+    }
+
+    /// Forgets everything since construction.
+    pub fn reset(&mut self) {
+        self.state = NavigatorState {
+            best_distance_m: f64::INFINITY,
+            ..NavigatorState::default()
+        };
+    }
+
+    /// The obstacles found in the last step's scan.
+    pub fn obstacles(&self) -> &[Obstacle] {
+        &self.obstacles
+    }
+
+    /// One control step of length `h_s` [s] (> 0), from odometry, goal and lidar ranges [m].
+    ///
+    /// Non-finite odometry or goal gives a safe stop: zero wheel speeds and
+    /// [`Status::InvalidInput`]. Non-finite, negative or out-of-range ranges are no returns.
+    pub fn step(&mut self, odom: Pose2, goal: Pose2, ranges: &[f64], h_s: f64) -> StepOutput {
+        let p = self.params;
+        if !odom.is_finite() || !goal.is_finite() {
+            self.state.previous = Twist::ZERO;
+            self.state.status = Status::InvalidInput;
+            self.state.time_s += h_s;
+            return StepOutput {
+                obstacle_distance_m: p.lidar.range_max_m,
+                status: Status::InvalidInput,
+                ..StepOutput::default()
+            };
+        }
+        let pose = Pose2::new(odom.x, odom.y, wrap_angle(odom.theta));
+        let goal = Pose2::new(goal.x, goal.y, wrap_angle(goal.theta));
+        self.beams.update(ranges.len(), &p.lidar);
+        let nearest = scan::extract_obstacles(ranges, &p.lidar, &self.beams, pose, &mut self.obstacles);
+        let q = pose.position();
+        let field = apf::field(
+            &p.gains,
+            p.planner.repulsion,
+            p.planner.ge_cui_exponent,
+            q,
+            goal,
+            &self.obstacles,
+        );
+        let goal_distance = (goal.position() - q).norm();
+        let heading_error = wrap_angle(goal.theta - pose.theta);
+        let tol = p.planner.goal_tolerance_m;
+        if goal_distance <= tol {
+            self.state.final_rotation = true;
+        } else if goal_distance > 2.0 * tol {
+            self.state.final_rotation = false;
+        }
+
+        let (target, polar, polar_command) = if self.state.final_rotation {
+            // ρ → 0: hold position and rotate to θ_goal.
+            let polar = polar::polar_coordinates(pose, goal);
+            (goal, polar, Twist::new(0.0, p.gains.k_alpha * heading_error))
+        } else {
+            let in_range = nearest <= p.gains.q_star_m;
+            let t = middle_goal::middle_goal(pose, goal, field.total(), p.planner.step_max_m, in_range);
+            let polar = polar::polar_coordinates(pose, t.pose);
+            let mut cmd = polar::polar_law(&p.gains, polar);
+            if t.kind == TargetKind::Middle && polar.rho_m == 0.0 {
+                cmd = Twist::ZERO;
+            }
+            (t.pose, polar, cmd)
+        };
+
+        let arrived = goal_distance <= tol && heading_error.abs() <= p.planner.goal_heading_tolerance_rad;
+        let desired = if arrived { Twist::ZERO } else { polar_command };
+        let command = if p.filter_enabled {
+            kinematics::limit(&p.robot, &p.limits, desired, self.state.previous, h_s)
+        } else {
+            desired
+        };
+        let filter_active = command != desired;
+        self.state.previous = command;
+        self.state.time_s += h_s;
+
+        let status = if arrived {
+            Status::Arrived
+        } else if self.stuck(goal, goal_distance) {
+            Status::Stuck
+        } else {
+            Status::Driving
+        };
+        self.state.status = status;
+        StepOutput {
+            wheels: kinematics::wheel_speeds(&p.robot, command),
+            command,
+            polar_command,
+            polar,
+            target,
+            field,
+            obstacle_distance_m: nearest,
+            status,
+            filter_active,
+        }
+    }
+
+    /// Stuck detection: the best goal distance must shrink by `stuck.progress` within
+    /// `stuck.window`. A new goal, arrival or the final rotation restart the window.
+    fn stuck(&mut self, goal: Pose2, goal_distance: f64) -> bool {
+        let p = &self.params.planner;
+        let s = &mut self.state;
+        let moved = (goal.position() - s.tracked_goal.position()).norm() > p.goal_tolerance_m
+            || wrap_angle(goal.theta - s.tracked_goal.theta).abs() > p.goal_heading_tolerance_rad;
+        if moved || s.final_rotation || goal_distance < s.best_distance_m - p.stuck_progress_m {
+            s.tracked_goal = goal;
+            s.best_distance_m = goal_distance;
+            s.best_time_s = s.time_s;
+            return false;
+        }
+        s.time_s - s.best_time_s >= p.stuck_window_s
+    }
+}
+
+/// Helper for callers that hold a goal and a robot pose: the straight-line distance [m].
+pub fn distance(a: Pose2, b: Pose2) -> f64 {
+    (a.position() - b.position()).norm()
+}
+

@@ -1,0 +1,308 @@
+//! Navigator parameters, their defaults, and their validation.
+//!
+//! Every field carries its unit. [`Params::validate`] checks each value against its valid
+//! range and the polar law's stability conditions, and names the offending parameter by its
+//! FMU variable name, so that the same message reaches an FMU user.
+
+use std::f64::consts::PI;
+
+use crate::geometry::Pose2;
+
+/// A rejected parameter: its FMU name, the value given, and the valid range.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("parameter `{name}` = {value} is invalid: valid range is {range}")]
+pub struct ParamError {
+    /// The FMU variable name, e.g. `k_rho`.
+    pub name: &'static str,
+    /// The rejected value.
+    pub value: f64,
+    /// The valid range, in words, e.g. `> 0`.
+    pub range: &'static str,
+}
+
+/// The six gains of the method: polar law (eqs. 4–5) and potential field (eqs. 6–9).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Gains {
+    /// kρ [1/s]: linear speed per metre of distance to the target, eq. 4.
+    pub k_rho: f64,
+    /// kα [1/s]: angular speed per radian of bearing error, eq. 5.
+    pub k_alpha: f64,
+    /// kβ [1/s]: angular speed per radian of final-heading error, eq. 5 (negative).
+    pub k_beta: f64,
+    /// ζ [1]: attractive gain, eq. 6; the attractive force is ζ·(q_goal − q) [m].
+    pub zeta: f64,
+    /// η [m³]: repulsive gain, eq. 8; the repulsive force magnitude is η(1/D − 1/Q*)/D² [m].
+    pub eta: f64,
+    /// Q* [m]: the repulsive field's range of influence, eq. 8.
+    pub q_star_m: f64,
+}
+
+impl Default for Gains {
+    fn default() -> Self {
+        Self {
+            k_rho: 0.5,
+            k_alpha: 1.5,
+            k_beta: -0.3,
+            zeta: 0.5,
+            eta: 0.5,
+            q_star_m: 1.0,
+        }
+    }
+}
+
+/// Kobuki geometry.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Robot {
+    /// Wheel radius [m].
+    pub wheel_radius_m: f64,
+    /// Distance between the wheel contact points [m].
+    pub wheel_separation_m: f64,
+    /// Body radius [m], for safety margins.
+    pub radius_m: f64,
+}
+
+impl Default for Robot {
+    fn default() -> Self {
+        Self {
+            wheel_radius_m: 0.035,
+            wheel_separation_m: 0.230,
+            radius_m: 0.178,
+        }
+    }
+}
+
+/// Speed and acceleration limits of the Kobuki base.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Limits {
+    /// Maximum |v| [m/s].
+    pub v_max_m_s: f64,
+    /// Maximum |ω| [rad/s].
+    pub omega_max_rad_s: f64,
+    /// Maximum |wheel angular speed| [rad/s].
+    pub wheel_max_rad_s: f64,
+    /// Maximum |dv/dt| [m/s²].
+    pub accel_m_s2: f64,
+    /// Maximum |dω/dt| [rad/s²].
+    pub alpha_rad_s2: f64,
+}
+
+impl Default for Limits {
+    fn default() -> Self {
+        Self {
+            v_max_m_s: 0.7,
+            omega_max_rad_s: PI,
+            wheel_max_rad_s: 20.0,
+            accel_m_s2: 0.5,
+            alpha_rad_s2: 3.5,
+        }
+    }
+}
+
+/// The lidar's beam layout and mount, in `sensor_msgs/LaserScan` terms.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Lidar {
+    /// Angle of beam 1 in the lidar frame [rad].
+    pub angle_min_rad: f64,
+    /// Angle between adjacent beams [rad].
+    pub angle_increment_rad: f64,
+    /// Ranges below this are no return [m].
+    pub range_min_m: f64,
+    /// Ranges above this are no return [m].
+    pub range_max_m: f64,
+    /// Pose of the lidar frame in the robot base frame (`lidar.mount.{x,y,yaw}`) [m, m, rad].
+    pub mount: Pose2,
+    /// Two adjacent returns closer than this belong to one obstacle cluster [m].
+    pub cluster_gap_m: f64,
+}
+
+impl Lidar {
+    /// The RPLidar A2 layout with `beams` beams over 360°, starting at −π.
+    pub fn with_beams(beams: usize) -> Self {
+        Self {
+            angle_min_rad: -PI,
+            angle_increment_rad: 2.0 * PI / beams.max(1) as f64,
+            range_min_m: 0.15,
+            range_max_m: 12.0,
+            mount: Pose2::default(),
+            cluster_gap_m: 0.2,
+        }
+    }
+}
+
+impl Default for Lidar {
+    fn default() -> Self {
+        Self::with_beams(360)
+    }
+}
+
+/// How the repulsive field is computed.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Repulsion {
+    /// The paper's eqs. 8–9.
+    #[default]
+    Classic,
+    /// Ge & Cui (2000): the repulsive potential is scaled by ρ_g^n, the goal distance to the
+    /// power n, so that it vanishes at the goal and a goal beside an obstacle stays reachable.
+    GeCui,
+}
+
+/// Middle-goal, arrival and stuck-detection settings.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Planner {
+    /// Largest distance from the robot to a middle goal [m].
+    pub step_max_m: f64,
+    /// The Ge–Cui exponent n [1], used when `repulsion` is [`Repulsion::GeCui`].
+    pub ge_cui_exponent: f64,
+    /// The repulsive field variant.
+    pub repulsion: Repulsion,
+    /// Arrival: position error at or below this [m].
+    pub goal_tolerance_m: f64,
+    /// Arrival: heading error at or below this [rad].
+    pub goal_heading_tolerance_rad: f64,
+    /// Stuck: the best goal distance must shrink by `stuck_progress_m` within this time [s].
+    pub stuck_window_s: f64,
+    /// Stuck: the progress required within `stuck_window_s` [m].
+    pub stuck_progress_m: f64,
+}
+
+impl Default for Planner {
+    fn default() -> Self {
+        Self {
+            step_max_m: 0.5,
+            ge_cui_exponent: 2.0,
+            repulsion: Repulsion::Classic,
+            goal_tolerance_m: 0.03,
+            goal_heading_tolerance_rad: 0.05,
+            stuck_window_s: 10.0,
+            stuck_progress_m: 0.1,
+        }
+    }
+}
+
+/// Everything the navigator is configured with.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Params {
+    /// The six gains.
+    pub gains: Gains,
+    /// Robot geometry.
+    pub robot: Robot,
+    /// Speed and acceleration limits.
+    pub limits: Limits,
+    /// Lidar layout.
+    pub lidar: Lidar,
+    /// Middle goal, arrival and stuck detection.
+    pub planner: Planner,
+    /// When false, the polar command goes to the wheels unlimited.
+    pub filter_enabled: bool,
+}
+
+impl Params {
+    /// The defaults for a lidar with `beams` beams.
+    pub fn with_beams(beams: usize) -> Self {
+        Self {
+            lidar: Lidar::with_beams(beams),
+            filter_enabled: true,
+            ..Self::default()
+        }
+    }
+
+    /// Checks every value against its valid range and the polar law's stability conditions
+    /// (Siegwart: kρ > 0, kβ < 0, kα − kρ > 0). The first violation is returned.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        let g = &self.gains;
+        check("k_rho", g.k_rho, "> 0", |v| v > 0.0)?;
+        check("k_beta", g.k_beta, "< 0", |v| v < 0.0)?;
+        check("k_alpha", g.k_alpha, "> k_rho (stability: k_alpha - k_rho > 0)", |v| {
+            v > g.k_rho
+        })?;
+        check("zeta", g.zeta, ">= 0", |v| v >= 0.0)?;
+        check("eta", g.eta, ">= 0", |v| v >= 0.0)?;
+        check("q_star", g.q_star_m, "> 0", |v| v > 0.0)?;
+        let r = &self.robot;
+        check("robot.wheel_radius", r.wheel_radius_m, "> 0", |v| v > 0.0)?;
+        check("robot.wheel_separation", r.wheel_separation_m, "> 0", |v| v > 0.0)?;
+        check("robot.radius", r.radius_m, ">= 0", |v| v >= 0.0)?;
+        let l = &self.limits;
+        check("limit.v_max", l.v_max_m_s, "> 0", |v| v > 0.0)?;
+        check("limit.omega_max", l.omega_max_rad_s, "> 0", |v| v > 0.0)?;
+        check("limit.wheel_max", l.wheel_max_rad_s, "> 0", |v| v > 0.0)?;
+        check("limit.accel", l.accel_m_s2, "> 0", |v| v > 0.0)?;
+        check("limit.alpha", l.alpha_rad_s2, "> 0", |v| v > 0.0)?;
+        let s = &self.lidar;
+        check("lidar.angle_min", s.angle_min_rad, "[-2*pi, 2*pi]", |v| {
+            v.abs() <= 2.0 * PI
+        })?;
+        check("lidar.angle_increment", s.angle_increment_rad, "(0, 2*pi]", |v| {
+            v > 0.0 && v <= 2.0 * PI
+        })?;
+        check("lidar.range_min", s.range_min_m, ">= 0", |v| v >= 0.0)?;
+        check("lidar.range_max", s.range_max_m, "> lidar.range_min", |v| {
+            v > s.range_min_m
+        })?;
+        check("lidar.mount.x", s.mount.x, "finite", f64::is_finite)?;
+        check("lidar.mount.y", s.mount.y, "finite", f64::is_finite)?;
+        check("lidar.mount.yaw", s.mount.theta, "finite", f64::is_finite)?;
+        check("lidar.cluster_gap", s.cluster_gap_m, "> 0", |v| v > 0.0)?;
+        let p = &self.planner;
+        check("apf.step_max", p.step_max_m, "> 0", |v| v > 0.0)?;
+        check("apf.ge_cui_exponent", p.ge_cui_exponent, "[0, 10]", |v| {
+            (0.0..=10.0).contains(&v)
+        })?;
+        check("goal.tolerance", p.goal_tolerance_m, "> 0", |v| v > 0.0)?;
+        check("goal.heading_tolerance", p.goal_heading_tolerance_rad, "(0, pi]", |v| {
+            v > 0.0 && v <= PI
+        })?;
+        check("stuck.window", p.stuck_window_s, "> 0", |v| v > 0.0)?;
+        check("stuck.progress", p.stuck_progress_m, ">= 0", |v| v >= 0.0)?;
+        Ok(())
+    }
+}
+
+/// Fails with a [`ParamError`] unless `value` is finite and `ok(value)` holds.
+fn check(
+    name: &'static str,
+    value: f64,
+    range: &'static str,
+    ok: impl Fn(f64) -> bool,
+) -> Result<(), ParamError> {
+    if value.is_finite() && ok(value) {
+        Ok(())
+    } else {
+        Err(ParamError { name, value, range })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_are_valid_and_strongly_stable() {
+        let p = Params::with_beams(360);
+        p.validate().unwrap();
+        let g = p.gains;
+        // Siegwart's strong condition: no change of driving direction.
+        assert!(g.k_alpha + 5.0 / 3.0 * g.k_beta - 2.0 / PI * g.k_rho > 0.0);
+    }
+
+    #[test]
+    fn errors_name_variable_value_and_range() {
+        let mut p = Params::with_beams(360);
+        p.gains.k_rho = -1.0;
+        let e = p.validate().unwrap_err();
+        assert_eq!(e.name, "k_rho");
+        assert_eq!(e.to_string(), "parameter `k_rho` = -1 is invalid: valid range is > 0");
+
+        let mut p = Params::with_beams(360);
+        p.gains.k_alpha = 0.4;
+        assert_eq!(p.validate().unwrap_err().name, "k_alpha");
+
+        let mut p = Params::with_beams(360);
+        p.limits.accel_m_s2 = f64::NAN;
+        assert_eq!(p.validate().unwrap_err().name, "limit.accel");
+
+        let mut p = Params::with_beams(360);
+        p.gains.q_star_m = 0.0;
+        assert_eq!(p.validate().unwrap_err().name, "q_star");
+    }
+}

@@ -1,0 +1,238 @@
+//! Lidar scan → obstacles.
+//!
+//! Beam `i` (0-based here, `lidar.range[i+1]` in the FMU) lies at
+//! `angle_min + i·angle_increment` in the lidar frame. A range is *no return* when it is
+//! non-finite, below `range_min` or above `range_max`; such beams create no obstacle and
+//! break clusters.
+//!
+//! # Clustering rule
+//! Returns are mapped into the robot base frame through the lidar mount. Two returns of
+//! *adjacent* beams belong to the same obstacle when the distance between their points is at
+//! most `lidar.cluster_gap` [m]. When the beams cover the full circle, the last beam is
+//! adjacent to the first. Each cluster is represented by its nearest return to the base
+//! origin, so that a wall counts once in the repulsive sum, not once per beam.
+
+use crate::geometry::{Pose2, Vec2};
+use crate::params::Lidar;
+
+/// One obstacle: the nearest return of a cluster.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Obstacle {
+    /// The nearest return of the cluster, in the world frame [m].
+    pub point: Vec2,
+    /// Distance from the robot's base origin to `point` [m].
+    pub distance_m: f64,
+}
+
+/// Unit vectors of every beam in the base frame, cached for one lidar layout.
+#[derive(Clone, Debug, Default)]
+pub struct BeamTable {
+    key: Option<(usize, u64, u64, u64)>,
+    /// Beam directions (cos, sin) of `mount.yaw + angle_min + i·increment`, base frame.
+    dirs: Vec<Vec2>,
+    /// True when the beams cover the full circle, so beam N−1 neighbours beam 0.
+    wraps: bool,
+}
+
+impl BeamTable {
+    /// Rebuilds the table when the layout changed; cheap when it did not.
+    pub fn update(&mut self, beams: usize, lidar: &Lidar) {
+        let key = (
+            beams,
+            lidar.angle_min_rad.to_bits(),
+            lidar.angle_increment_rad.to_bits(),
+            lidar.mount.theta.to_bits(),
+        );
+        if self.key == Some(key) {
+            return;
+        }
+        self.dirs.clear();
+        self.dirs.extend((0..beams).map(|i| {
+            let a = lidar.mount.theta + lidar.angle_min_rad + i as f64 * lidar.angle_increment_rad;
+            let (s, c) = a.sin_cos();
+            Vec2::new(c, s)
+        }));
+        let span = beams as f64 * lidar.angle_increment_rad;
+        self.wraps = beams > 2 && span >= 2.0 * std::f64::consts::PI - 0.5 * lidar.angle_increment_rad;
+        self.key = Some(key);
+    }
+}
+
+/// True when `r` [m] is a real return for this lidar.
+#[inline]
+pub fn is_return(r: f64, lidar: &Lidar) -> bool {
+    r.is_finite() && r >= lidar.range_min_m && r <= lidar.range_max_m
+}
+
+/// Clusters the scan into obstacles (see the module docs for the rule).
+///
+/// `table` must have been updated for `ranges.len()` beams and this `lidar`. Obstacles are
+/// written to `out` (cleared first), in the world frame of `pose`. Returns the distance from
+/// the base origin to the nearest return [m], or `lidar.range_max` when there is none.
+pub fn extract_obstacles(
+    ranges: &[f64],
+    lidar: &Lidar,
+    table: &BeamTable,
+    pose: Pose2,
+    out: &mut Vec<Obstacle>,
+) -> f64 {
+    debug_assert_eq!(ranges.len(), table.dirs.len());
+    out.clear();
+    let gap2 = lidar.cluster_gap_m * lidar.cluster_gap_m;
+    let mount = lidar.mount.position();
+    // Per cluster: squared distance and base-frame point of its nearest return.
+    let mut best_d2 = f64::INFINITY;
+    let mut best_p = Vec2::ZERO;
+    let mut prev: Option<Vec2> = None;
+    let mut first_cluster_open_at_zero = false;
+    let mut clusters: usize = 0;
+    let mut nearest_d2 = f64::INFINITY;
+
+    let mut close = |d2: f64, p: Vec2, out: &mut Vec<Obstacle>| {
+        out.push(Obstacle {
+            point: pose.transform_point(p),
+            distance_m: d2.sqrt(),
+        });
+    };
+
+    for (i, (&r, &dir)) in ranges.iter().zip(&table.dirs).enumerate() {
+        if !is_return(r, lidar) {
+            if prev.take().is_some() {
+                close(best_d2, best_p, out);
+                clusters += 1;
+            }
+            continue;
+        }
+        let p = mount + dir * r;
+        let d2 = p.norm_squared();
+        nearest_d2 = nearest_d2.min(d2);
+        match prev {
+            Some(q) if (p - q).norm_squared() <= gap2 => {
+                if d2 < best_d2 {
+                    best_d2 = d2;
+                    best_p = p;
+                }
+            }
+            Some(_) => {
+                close(best_d2, best_p, out);
+                clusters += 1;
+                best_d2 = d2;
+                best_p = p;
+            }
+            None => {
+                if i == 0 {
+                    first_cluster_open_at_zero = true;
+                }
+                best_d2 = d2;
+                best_p = p;
+            }
+        }
+        prev = Some(p);
+    }
+    if let Some(last) = prev {
+        // The scan ended inside a cluster. On a full circle it may continue at beam 0.
+        let first = table.dirs[0];
+        let joins = table.wraps
+            && clusters > 0
+            && first_cluster_open_at_zero
+            && (last - (mount + first * ranges[0])).norm_squared() <= gap2;
+        if joins {
+            let head = &mut out[0];
+            let d = best_d2.sqrt();
+            if d < head.distance_m {
+                *head = Obstacle {
+                    point: pose.transform_point(best_p),
+                    distance_m: d,
+                };
+            }
+        } else {
+            close(best_d2, best_p, out);
+        }
+    }
+    if nearest_d2.is_finite() {
+        nearest_d2.sqrt()
+    } else {
+        lidar.range_max_m
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::f64::consts::PI;
+
+    fn run(ranges: &[f64], lidar: &Lidar, pose: Pose2) -> (Vec<Obstacle>, f64) {
+        let mut t = BeamTable::default();
+        t.update(ranges.len(), lidar);
+        let mut out = Vec::new();
+        let d = extract_obstacles(ranges, lidar, &t, pose, &mut out);
+        (out, d)
+    }
+
+    #[test]
+    fn no_return_beams_make_no_obstacle() {
+        let lidar = Lidar::with_beams(8);
+        let ranges = [f64::INFINITY, f64::NAN, -1.0, 0.1, 13.0, f64::NEG_INFINITY, 0.0, 12.5];
+        let (obs, d) = run(&ranges, &lidar, Pose2::default());
+        assert!(obs.is_empty());
+        assert_eq!(d, lidar.range_max_m);
+    }
+
+    #[test]
+    fn one_wall_is_one_obstacle_at_its_nearest_point() {
+        // A wall x = 1 m in front of the robot, seen by beams within ±40°.
+        let lidar = Lidar::with_beams(360);
+        let ranges: Vec<f64> = (0..360)
+            .map(|i| {
+                let a = -PI + i as f64 * lidar.angle_increment_rad;
+                if a.abs() <= 40f64.to_radians() { 1.0 / a.cos() } else { f64::INFINITY }
+            })
+            .collect();
+        let (obs, d) = run(&ranges, &lidar, Pose2::default());
+        assert_eq!(obs.len(), 1);
+        assert!((obs[0].distance_m - 1.0).abs() < 1e-12);
+        assert!((obs[0].point.x - 1.0).abs() < 1e-12 && obs[0].point.y.abs() < 1e-9);
+        assert!((d - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn cluster_across_the_seam_of_a_full_scan_is_merged() {
+        // Beam 0 points backwards (−π); an obstacle behind the robot spans the seam.
+        let lidar = Lidar::with_beams(360);
+        let mut ranges = vec![f64::INFINITY; 360];
+        for i in (0..5).chain(355..360) {
+            ranges[i] = 2.0;
+        }
+        ranges[1] = 1.95;
+        ranges[2] = 1.9;
+        ranges[3] = 1.95;
+        ranges[100] = 3.0; // a separate post
+        let (obs, _) = run(&ranges, &lidar, Pose2::default());
+        assert_eq!(obs.len(), 2, "{obs:?}");
+        let back = obs.iter().find(|o| o.point.x < 0.0).unwrap();
+        assert!((back.distance_m - 1.9).abs() < 1e-12);
+    }
+
+    #[test]
+    fn far_apart_returns_are_separate_obstacles() {
+        let lidar = Lidar::with_beams(4); // beams at −π, −π/2, 0, π/2
+        let (obs, d) = run(&[1.0, 2.0, 3.0, 4.0], &lidar, Pose2::default());
+        assert_eq!(obs.len(), 4);
+        assert_eq!(d, 1.0);
+    }
+
+    #[test]
+    fn mount_and_pose_carry_returns_into_the_world_frame() {
+        let mut lidar = Lidar::with_beams(4);
+        lidar.mount = Pose2::new(0.1, 0.0, PI / 2.0); // lidar rotated left, 10 cm ahead
+        // Beam at angle 0 in the lidar frame points along base +y.
+        let ranges = [f64::INFINITY, f64::INFINITY, 1.0, f64::INFINITY];
+        let pose = Pose2::new(2.0, 3.0, PI); // robot faces −x
+        let (obs, d) = run(&ranges, &lidar, pose);
+        assert_eq!(obs.len(), 1);
+        // Base frame point (0.1, 1.0) → world (2 − 0.1, 3 − 1).
+        assert!((obs[0].point.x - 1.9).abs() < 1e-12, "{obs:?}");
+        assert!((obs[0].point.y - 2.0).abs() < 1e-12);
+        assert!((d - (0.01f64 + 1.0).sqrt()).abs() < 1e-12);
+    }
+}

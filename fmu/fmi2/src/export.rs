@@ -1,0 +1,708 @@
+//! The `extern "C"` layer, generic over the model. [`export_fmi2!`](crate::export_fmi2)
+//! instantiates it with `#[no_mangle]` symbols for one model type.
+//!
+//! Every function here
+//! 1. checks its pointers for NULL,
+//! 2. builds slices with checked lengths,
+//! 3. calls a safe [`Instance`] method that returns `Result`,
+//! 4. maps the result to an `fmi2Status`, logging the error's message.
+//!
+//! A panic anywhere below is caught: the instance becomes Fatal, the panic message is
+//! logged, and the function returns `fmi2Fatal`. Nothing unwinds into the importer.
+
+use std::ffi::{CStr, c_char, c_int, c_void};
+use std::panic::{AssertUnwindSafe, catch_unwind};
+use std::sync::Arc;
+
+use crate::instance::{Instance, Snapshot, State};
+use crate::types::*;
+use crate::{Error, Model};
+
+/// The largest number of values accepted in one get/set call. A larger count cannot come
+/// from a real variable table and is taken for a corrupted length.
+pub const MAX_VALUES_PER_CALL: usize = 1 << 24;
+
+fn panic_message(p: &(dyn std::any::Any + Send)) -> String {
+    if let Some(s) = p.downcast_ref::<&str>() {
+        (*s).to_string()
+    } else if let Some(s) = p.downcast_ref::<String>() {
+        s.clone()
+    } else {
+        "unknown panic payload".into()
+    }
+}
+
+/// Runs `f` on the instance behind `c`, with the four steps of the module docs.
+///
+/// # Safety
+/// `c` must be NULL or a pointer returned by [`instantiate`] and not yet freed.
+pub unsafe fn guard<M: Model>(
+    c: fmi2Component,
+    function: &'static str,
+    f: impl FnOnce(&mut Instance<M>) -> Result<fmi2Status, Error>,
+) -> fmi2Status {
+    if c.is_null() {
+        return fmi2Status::fmi2Error;
+    }
+    let inst = c.cast::<Instance<M>>();
+    // SAFETY: the caller promises `c` came from `instantiate`.
+    if !unsafe { &*inst }.is_valid() {
+        return fmi2Status::fmi2Error;
+    }
+    let result = catch_unwind(AssertUnwindSafe(|| {
+        // SAFETY: as above; the borrow ends before the panic handler below re-borrows.
+        let inst = unsafe { &mut *inst };
+        if inst.state() == State::Fatal && function != "fmi2FreeInstance" {
+            return Err(Error::IllegalCall { function, state: "Fatal" });
+        }
+        f(inst)
+    }));
+    // SAFETY: the closure's borrow has ended.
+    let inst = unsafe { &mut *inst };
+    match result {
+        Ok(Ok(status)) => status,
+        Ok(Err(e)) => {
+            let _ = catch_unwind(AssertUnwindSafe(|| inst.log(fmi2Status::fmi2Error, &e.to_string())));
+            fmi2Status::fmi2Error
+        }
+        Err(payload) => {
+            inst.state = State::Fatal;
+            let msg = format!("{function}: internal error (panic): {}", panic_message(&*payload));
+            let _ = catch_unwind(AssertUnwindSafe(|| inst.log(fmi2Status::fmi2Fatal, &msg)));
+            fmi2Status::fmi2Fatal
+        }
+    }
+}
+
+/// A slice from a C pointer and length; NULL is allowed only for length 0.
+///
+/// # Safety
+/// When non-NULL, `ptr` must point to `n` valid values.
+pub unsafe fn slice<'a, T>(ptr: *const T, n: usize, function: &'static str, argument: &'static str) -> Result<&'a [T], Error> {
+    if n == 0 {
+        return Ok(&[]);
+    }
+    if ptr.is_null() {
+        return Err(Error::Null { function, argument });
+    }
+    if n > MAX_VALUES_PER_CALL {
+        return Err(Error::Argument { function, message: format!("`{argument}` length {n} is invalid: valid range is [0, {MAX_VALUES_PER_CALL}]") });
+    }
+    // SAFETY: non-NULL, and the caller promises `n` values.
+    Ok(unsafe { std::slice::from_raw_parts(ptr, n) })
+}
+
+/// A mutable slice from a C pointer and length; NULL is allowed only for length 0.
+///
+/// # Safety
+/// When non-NULL, `ptr` must point to `n` writable values.
+pub unsafe fn slice_mut<'a, T>(ptr: *mut T, n: usize, function: &'static str, argument: &'static str) -> Result<&'a mut [T], Error> {
+    if n == 0 {
+        return Ok(&mut []);
+    }
+    if ptr.is_null() {
+        return Err(Error::Null { function, argument });
+    }
+    if n > MAX_VALUES_PER_CALL {
+        return Err(Error::Argument { function, message: format!("`{argument}` length {n} is invalid: valid range is [0, {MAX_VALUES_PER_CALL}]") });
+    }
+    // SAFETY: non-NULL, and the caller promises `n` writable values.
+    Ok(unsafe { std::slice::from_raw_parts_mut(ptr, n) })
+}
+
+/// A C string argument, or an error naming it.
+///
+/// # Safety
+/// When non-NULL, `s` must be a NUL-terminated string.
+pub unsafe fn string<'a>(s: fmi2String, function: &'static str, argument: &'static str) -> Result<&'a str, Error> {
+    if s.is_null() {
+        return Err(Error::Null { function, argument });
+    }
+    // SAFETY: non-NULL and NUL-terminated by the caller's promise.
+    unsafe { CStr::from_ptr(s) }
+        .to_str()
+        .map_err(|_| Error::Argument { function, message: format!("`{argument}` is not UTF-8") })
+}
+
+/// `fmi2GetTypesPlatform`.
+pub fn types_platform() -> *const c_char {
+    c"default".as_ptr()
+}
+
+/// `fmi2GetVersion`.
+pub fn version() -> *const c_char {
+    c"2.0".as_ptr()
+}
+
+/// `fmi2Instantiate`. Checks the GUID and the interface type, parses the resource
+/// location; returns NULL, after logging why when a logger was given, on failure.
+///
+/// # Safety
+/// Pointer arguments must be NULL or valid per the FMI standard.
+pub unsafe fn instantiate<M: Model>(
+    instance_name: fmi2String,
+    fmu_type: c_int,
+    guid: fmi2String,
+    resource_location: fmi2String,
+    functions: *const fmi2CallbackFunctions,
+    _visible: fmi2Boolean,
+    logging_on: fmi2Boolean,
+) -> fmi2Component {
+    let result = catch_unwind(AssertUnwindSafe(|| {
+        // SAFETY: per the caller's promise.
+        let callbacks = unsafe { functions.as_ref() }.copied();
+        let name = unsafe { string(instance_name, "fmi2Instantiate", "instanceName") }
+            .map(str::to_owned)
+            .unwrap_or_else(|_| "unnamed".into());
+        let fail = |message: String| {
+            if let Some(cb) = callbacks
+                && let Some(logger) = cb.logger
+            {
+                let n = std::ffi::CString::new(name.replace('\0', " ")).unwrap_or_default();
+                let m = std::ffi::CString::new(message.replace('\0', " ")).unwrap_or_default();
+                // SAFETY: importer's logger, "%s" format.
+                unsafe { logger(cb.componentEnvironment, n.as_ptr(), fmi2Status::fmi2Error, c"logStatusError".as_ptr(), c"%s".as_ptr(), m.as_ptr()) };
+            }
+            std::ptr::null_mut()
+        };
+        if callbacks.is_none() {
+            return std::ptr::null_mut();
+        }
+        if fmu_type != fmi2Type::fmi2CoSimulation as c_int {
+            return fail(format!("fmi2Instantiate: fmuType = {fmu_type} is not supported: {} is a Co-Simulation FMU only (fmuType 1)", M::MODEL_IDENTIFIER));
+        }
+        let guid = match unsafe { string(guid, "fmi2Instantiate", "fmuGUID") } {
+            Ok(g) => g,
+            Err(e) => return fail(e.to_string()),
+        };
+        let resources = if resource_location.is_null() {
+            None
+        } else {
+            match unsafe { string(resource_location, "fmi2Instantiate", "fmuResourceLocation") } {
+                Ok(loc) if loc.is_empty() => None,
+                Ok(loc) => match crate::resource_path(loc) {
+                    Some(p) => Some(p),
+                    None => return fail(format!("fmi2Instantiate: fmuResourceLocation `{loc}` is not a file URI")),
+                },
+                Err(e) => return fail(e.to_string()),
+            }
+        };
+        let (model, desc) = match M::instantiate(resources.as_deref()) {
+            Ok(x) => x,
+            Err(e) => return fail(format!("fmi2Instantiate: {e}")),
+        };
+        if guid != desc.guid {
+            return fail(format!(
+                "fmi2Instantiate: fmuGUID {guid} does not match this binary's GUID {} (modelDescription.xml and binary come from different builds)",
+                desc.guid
+            ));
+        }
+        let inst = Box::new(Instance::new(&name, callbacks, logging_on != 0, model, Arc::new(desc)));
+        inst.log(fmi2Status::fmi2OK, &format!("instantiated {}", M::MODEL_IDENTIFIER));
+        Box::into_raw(inst).cast::<c_void>()
+    }));
+    result.unwrap_or(std::ptr::null_mut())
+}
+
+/// `fmi2FreeInstance`.
+///
+/// # Safety
+/// `c` must be NULL or a live instance; it is invalid afterwards.
+pub unsafe fn free_instance<M: Model>(c: fmi2Component) {
+    if c.is_null() {
+        return;
+    }
+    let inst = c.cast::<Instance<M>>();
+    // SAFETY: caller's promise.
+    if !unsafe { &*inst }.is_valid() {
+        return;
+    }
+    let _ = catch_unwind(AssertUnwindSafe(|| {
+        // SAFETY: caller's promise; mark first so a double free is caught.
+        unsafe { (*inst).invalidate() };
+        drop(unsafe { Box::from_raw(inst) });
+    }));
+}
+
+/// `fmi2SetDebugLogging`.
+///
+/// # Safety
+/// FMI pointer rules.
+pub unsafe fn set_debug_logging<M: Model>(c: fmi2Component, on: fmi2Boolean, n: usize, categories: *const fmi2String) -> fmi2Status {
+    unsafe {
+        guard::<M>(c, "fmi2SetDebugLogging", |inst| {
+            let cats = slice(categories, n, "fmi2SetDebugLogging", "categories")?;
+            let cats = cats
+                .iter()
+                .map(|s| string(*s, "fmi2SetDebugLogging", "categories[i]").map(str::to_owned))
+                .collect::<Result<Vec<_>, _>>()?;
+            inst.set_debug_logging(on != 0, &cats)
+        })
+    }
+}
+
+/// `fmi2SetupExperiment`.
+///
+/// # Safety
+/// FMI pointer rules.
+pub unsafe fn setup_experiment<M: Model>(
+    c: fmi2Component,
+    _tolerance_defined: fmi2Boolean,
+    _tolerance: f64,
+    start: f64,
+    stop_defined: fmi2Boolean,
+    stop: f64,
+) -> fmi2Status {
+    unsafe { guard::<M>(c, "fmi2SetupExperiment", |inst| inst.setup_experiment(start, (stop_defined != 0).then_some(stop))) }
+}
+
+macro_rules! simple {
+    ($(#[$doc:meta])* $fn_name:ident, $fmi:literal, $method:ident) => {
+        $(#[$doc])*
+        ///
+        /// # Safety
+        /// FMI pointer rules.
+        pub unsafe fn $fn_name<M: Model>(c: fmi2Component) -> fmi2Status {
+            unsafe { guard::<M>(c, $fmi, |inst| inst.$method()) }
+        }
+    };
+}
+
+simple!(
+    /// `fmi2EnterInitializationMode`.
+    enter_initialization_mode, "fmi2EnterInitializationMode", enter_initialization_mode
+);
+simple!(
+    /// `fmi2ExitInitializationMode`.
+    exit_initialization_mode, "fmi2ExitInitializationMode", exit_initialization_mode
+);
+simple!(
+    /// `fmi2Terminate`.
+    terminate, "fmi2Terminate", terminate
+);
+simple!(
+    /// `fmi2Reset`.
+    reset, "fmi2Reset", reset
+);
+
+/// `fmi2GetReal`.
+///
+/// # Safety
+/// FMI pointer rules.
+pub unsafe fn get_real<M: Model>(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *mut fmi2Real) -> fmi2Status {
+    unsafe {
+        guard::<M>(c, "fmi2GetReal", |inst| {
+            let vrs = slice(vr, nvr, "fmi2GetReal", "vr")?;
+            let out = slice_mut(value, nvr, "fmi2GetReal", "value")?;
+            inst.get_real(vrs, out)
+        })
+    }
+}
+
+/// `fmi2GetInteger`.
+///
+/// # Safety
+/// FMI pointer rules.
+pub unsafe fn get_integer<M: Model>(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *mut fmi2Integer) -> fmi2Status {
+    unsafe {
+        guard::<M>(c, "fmi2GetInteger", |inst| {
+            let vrs = slice(vr, nvr, "fmi2GetInteger", "vr")?;
+            let out = slice_mut(value, nvr, "fmi2GetInteger", "value")?;
+            inst.get_integer(vrs, out)
+        })
+    }
+}
+
+/// `fmi2GetBoolean`.
+///
+/// # Safety
+/// FMI pointer rules.
+pub unsafe fn get_boolean<M: Model>(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *mut fmi2Boolean) -> fmi2Status {
+    unsafe {
+        guard::<M>(c, "fmi2GetBoolean", |inst| {
+            let vrs = slice(vr, nvr, "fmi2GetBoolean", "vr")?;
+            let out = slice_mut(value, nvr, "fmi2GetBoolean", "value")?;
+            let mut tmp = vec![false; nvr];
+            let s = inst.get_boolean(vrs, &mut tmp)?;
+            for (o, b) in out.iter_mut().zip(tmp) {
+                *o = if b { FMI2_TRUE } else { FMI2_FALSE };
+            }
+            Ok(s)
+        })
+    }
+}
+
+/// `fmi2GetString`. The strings stay valid until the next call on this instance.
+///
+/// # Safety
+/// FMI pointer rules.
+pub unsafe fn get_string<M: Model>(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *mut fmi2String) -> fmi2Status {
+    unsafe {
+        guard::<M>(c, "fmi2GetString", |inst| {
+            let vrs = slice(vr, nvr, "fmi2GetString", "vr")?;
+            let out = slice_mut(value, nvr, "fmi2GetString", "value")?;
+            let cstrings: Vec<std::ffi::CString> = inst
+                .get_string(vrs)?
+                .into_iter()
+                .map(|s| std::ffi::CString::new(s.replace('\0', " ")).unwrap_or_default())
+                .collect();
+            inst.string_buffer = cstrings;
+            for (o, s) in out.iter_mut().zip(&inst.string_buffer) {
+                *o = s.as_ptr();
+            }
+            Ok(fmi2Status::fmi2OK)
+        })
+    }
+}
+
+/// `fmi2SetReal`.
+///
+/// # Safety
+/// FMI pointer rules.
+pub unsafe fn set_real<M: Model>(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *const fmi2Real) -> fmi2Status {
+    unsafe {
+        guard::<M>(c, "fmi2SetReal", |inst| {
+            let vrs = slice(vr, nvr, "fmi2SetReal", "vr")?;
+            let vals = slice(value, nvr, "fmi2SetReal", "value")?;
+            inst.set_real(vrs, vals)
+        })
+    }
+}
+
+/// `fmi2SetInteger`.
+///
+/// # Safety
+/// FMI pointer rules.
+pub unsafe fn set_integer<M: Model>(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *const fmi2Integer) -> fmi2Status {
+    unsafe {
+        guard::<M>(c, "fmi2SetInteger", |inst| {
+            let vrs = slice(vr, nvr, "fmi2SetInteger", "vr")?;
+            let vals = slice(value, nvr, "fmi2SetInteger", "value")?;
+            inst.set_integer(vrs, vals)
+        })
+    }
+}
+
+/// `fmi2SetBoolean`.
+///
+/// # Safety
+/// FMI pointer rules.
+pub unsafe fn set_boolean<M: Model>(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *const fmi2Boolean) -> fmi2Status {
+    unsafe {
+        guard::<M>(c, "fmi2SetBoolean", |inst| {
+            let vrs = slice(vr, nvr, "fmi2SetBoolean", "vr")?;
+            let vals = slice(value, nvr, "fmi2SetBoolean", "value")?;
+            let vals: Vec<bool> = vals.iter().map(|b| *b != 0).collect();
+            inst.set_boolean(vrs, &vals)
+        })
+    }
+}
+
+/// `fmi2SetString`.
+///
+/// # Safety
+/// FMI pointer rules.
+pub unsafe fn set_string<M: Model>(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *const fmi2String) -> fmi2Status {
+    unsafe {
+        guard::<M>(c, "fmi2SetString", |inst| {
+            let vrs = slice(vr, nvr, "fmi2SetString", "vr")?;
+            let vals = slice(value, nvr, "fmi2SetString", "value")?;
+            let vals = vals
+                .iter()
+                .map(|s| string(*s, "fmi2SetString", "value[i]").map(str::to_owned))
+                .collect::<Result<Vec<_>, _>>()?;
+            inst.set_string(vrs, &vals)
+        })
+    }
+}
+
+/// `fmi2GetFMUstate`: allocates a new state, or overwrites `*state` when it is one.
+///
+/// # Safety
+/// FMI pointer rules.
+pub unsafe fn get_fmu_state<M: Model>(c: fmi2Component, state: *mut fmi2FMUstate) -> fmi2Status {
+    unsafe {
+        guard::<M>(c, "fmi2GetFMUstate", |inst| {
+            if state.is_null() {
+                return Err(Error::Null { function: "fmi2GetFMUstate", argument: "FMUstate" });
+            }
+            let snap = inst.snapshot()?;
+            let existing = (*state).cast::<Snapshot<M>>();
+            if existing.is_null() {
+                *state = Box::into_raw(Box::new(snap)).cast();
+            } else {
+                Instance::<M>::check_snapshot(&*existing, "fmi2GetFMUstate")?;
+                *existing = snap;
+            }
+            Ok(fmi2Status::fmi2OK)
+        })
+    }
+}
+
+/// `fmi2SetFMUstate`.
+///
+/// # Safety
+/// FMI pointer rules.
+pub unsafe fn set_fmu_state<M: Model>(c: fmi2Component, state: fmi2FMUstate) -> fmi2Status {
+    unsafe {
+        guard::<M>(c, "fmi2SetFMUstate", |inst| {
+            let snap = state.cast::<Snapshot<M>>();
+            if snap.is_null() {
+                return Err(Error::Null { function: "fmi2SetFMUstate", argument: "FMUstate" });
+            }
+            inst.restore(&*snap)
+        })
+    }
+}
+
+/// `fmi2FreeFMUstate`: frees `*state` and sets it to NULL.
+///
+/// # Safety
+/// FMI pointer rules.
+pub unsafe fn free_fmu_state<M: Model>(c: fmi2Component, state: *mut fmi2FMUstate) -> fmi2Status {
+    unsafe {
+        guard::<M>(c, "fmi2FreeFMUstate", |_inst| {
+            if state.is_null() {
+                return Err(Error::Null { function: "fmi2FreeFMUstate", argument: "FMUstate" });
+            }
+            let snap = (*state).cast::<Snapshot<M>>();
+            if snap.is_null() {
+                return Ok(fmi2Status::fmi2OK);
+            }
+            Instance::<M>::check_snapshot(&*snap, "fmi2FreeFMUstate")?;
+            Instance::<M>::invalidate_snapshot(&mut *snap);
+            drop(Box::from_raw(snap));
+            *state = std::ptr::null_mut();
+            Ok(fmi2Status::fmi2OK)
+        })
+    }
+}
+
+/// `fmi2SerializedFMUstateSize`.
+///
+/// # Safety
+/// FMI pointer rules.
+pub unsafe fn serialized_fmu_state_size<M: Model>(c: fmi2Component, state: fmi2FMUstate, size: *mut usize) -> fmi2Status {
+    unsafe {
+        guard::<M>(c, "fmi2SerializedFMUstateSize", |inst| {
+            let snap = state.cast::<Snapshot<M>>();
+            if snap.is_null() {
+                return Err(Error::Null { function: "fmi2SerializedFMUstateSize", argument: "FMUstate" });
+            }
+            if size.is_null() {
+                return Err(Error::Null { function: "fmi2SerializedFMUstateSize", argument: "size" });
+            }
+            *size = inst.serialize(&*snap)?.len();
+            Ok(fmi2Status::fmi2OK)
+        })
+    }
+}
+
+/// `fmi2SerializeFMUstate`: `size` must be the size reported by
+/// `fmi2SerializedFMUstateSize`.
+///
+/// # Safety
+/// FMI pointer rules.
+pub unsafe fn serialize_fmu_state<M: Model>(c: fmi2Component, state: fmi2FMUstate, bytes: *mut fmi2Byte, size: usize) -> fmi2Status {
+    unsafe {
+        guard::<M>(c, "fmi2SerializeFMUstate", |inst| {
+            let snap = state.cast::<Snapshot<M>>();
+            if snap.is_null() {
+                return Err(Error::Null { function: "fmi2SerializeFMUstate", argument: "FMUstate" });
+            }
+            let data = inst.serialize(&*snap)?;
+            if size != data.len() {
+                return Err(Error::Argument {
+                    function: "fmi2SerializeFMUstate",
+                    message: format!("size = {size} is invalid: the state needs exactly {} bytes", data.len()),
+                });
+            }
+            let out = slice_mut(bytes.cast::<u8>(), size, "fmi2SerializeFMUstate", "serializedState")?;
+            out.copy_from_slice(&data);
+            Ok(fmi2Status::fmi2OK)
+        })
+    }
+}
+
+/// `fmi2DeSerializeFMUstate`: a new state from bytes, or overwrites `*state`.
+///
+/// # Safety
+/// FMI pointer rules.
+pub unsafe fn deserialize_fmu_state<M: Model>(c: fmi2Component, bytes: *const fmi2Byte, size: usize, state: *mut fmi2FMUstate) -> fmi2Status {
+    unsafe {
+        guard::<M>(c, "fmi2DeSerializeFMUstate", |inst| {
+            if state.is_null() {
+                return Err(Error::Null { function: "fmi2DeSerializeFMUstate", argument: "FMUstate" });
+            }
+            let data = slice(bytes.cast::<u8>(), size, "fmi2DeSerializeFMUstate", "serializedState")?;
+            let snap = inst.deserialize(data)?;
+            let existing = (*state).cast::<Snapshot<M>>();
+            if existing.is_null() {
+                *state = Box::into_raw(Box::new(snap)).cast();
+            } else {
+                Instance::<M>::check_snapshot(&*existing, "fmi2DeSerializeFMUstate")?;
+                *existing = snap;
+            }
+            Ok(fmi2Status::fmi2OK)
+        })
+    }
+}
+
+/// `fmi2DoStep`.
+///
+/// # Safety
+/// FMI pointer rules.
+pub unsafe fn do_step<M: Model>(c: fmi2Component, t: f64, h: f64, _no_set_prior: fmi2Boolean) -> fmi2Status {
+    unsafe { guard::<M>(c, "fmi2DoStep", |inst| inst.do_step(t, h)) }
+}
+
+/// Functions this FMU declares it does not provide: they log and return `fmi2Error`.
+///
+/// # Safety
+/// FMI pointer rules.
+pub unsafe fn unsupported<M: Model>(c: fmi2Component, function: &'static str) -> fmi2Status {
+    unsafe { guard::<M>(c, function, |_| Err(Error::Unsupported(function))) }
+}
+
+/// `fmi2GetStatus` and `fmi2GetStringStatus`: there is no asynchronous step, so no status
+/// of that kind exists; returns `fmi2Discard`.
+///
+/// # Safety
+/// FMI pointer rules.
+pub unsafe fn no_async_status<M: Model>(c: fmi2Component, function: &'static str, kind: c_int) -> fmi2Status {
+    unsafe {
+        guard::<M>(c, function, |inst| {
+            inst.check(function, crate::instance::mask::STATUS)?;
+            inst.log(fmi2Status::fmi2Warning, &format!("{function}: status kind {kind} is not available (steps are synchronous)"));
+            Ok(fmi2Status::fmi2Discard)
+        })
+    }
+}
+
+/// `fmi2GetRealStatus`: `fmi2LastSuccessfulTime` is supported.
+///
+/// # Safety
+/// FMI pointer rules.
+pub unsafe fn get_real_status<M: Model>(c: fmi2Component, kind: c_int, value: *mut f64) -> fmi2Status {
+    unsafe {
+        guard::<M>(c, "fmi2GetRealStatus", |inst| {
+            if value.is_null() {
+                return Err(Error::Null { function: "fmi2GetRealStatus", argument: "value" });
+            }
+            if kind != fmi2StatusKind::fmi2LastSuccessfulTime as c_int {
+                return Err(Error::Argument { function: "fmi2GetRealStatus", message: format!("status kind {kind} is invalid: only fmi2LastSuccessfulTime (2) is a Real status") });
+            }
+            *value = inst.last_successful_time()?;
+            Ok(fmi2Status::fmi2OK)
+        })
+    }
+}
+
+/// `fmi2GetIntegerStatus`: no Integer status exists.
+///
+/// # Safety
+/// FMI pointer rules.
+pub unsafe fn get_integer_status<M: Model>(c: fmi2Component, kind: c_int, _value: *mut c_int) -> fmi2Status {
+    unsafe { no_async_status::<M>(c, "fmi2GetIntegerStatus", kind) }
+}
+
+/// `fmi2GetBooleanStatus`: `fmi2Terminated` is supported (always false).
+///
+/// # Safety
+/// FMI pointer rules.
+pub unsafe fn get_boolean_status<M: Model>(c: fmi2Component, kind: c_int, value: *mut fmi2Boolean) -> fmi2Status {
+    unsafe {
+        guard::<M>(c, "fmi2GetBooleanStatus", |inst| {
+            if value.is_null() {
+                return Err(Error::Null { function: "fmi2GetBooleanStatus", argument: "value" });
+            }
+            if kind != fmi2StatusKind::fmi2Terminated as c_int {
+                return Err(Error::Argument { function: "fmi2GetBooleanStatus", message: format!("status kind {kind} is invalid: only fmi2Terminated (3) is a Boolean status") });
+            }
+            *value = if inst.terminated_status()? { FMI2_TRUE } else { FMI2_FALSE };
+            Ok(fmi2Status::fmi2OK)
+        })
+    }
+}
+
+/// Emits every FMI 2.0 common and Co-Simulation function, `#[no_mangle]`, for one
+/// [`Model`] type. Invoke once, in the crate that builds the FMU's shared library.
+#[macro_export]
+macro_rules! export_fmi2 {
+    ($model:ty) => {
+        const _: () = {
+            use ::std::ffi::{c_char, c_int};
+            use $crate::export as e;
+            use $crate::types::*;
+
+            #[unsafe(no_mangle)]
+            pub extern "C" fn fmi2GetTypesPlatform() -> *const c_char { e::types_platform() }
+            #[unsafe(no_mangle)]
+            pub extern "C" fn fmi2GetVersion() -> *const c_char { e::version() }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2SetDebugLogging(c: fmi2Component, on: fmi2Boolean, n: usize, cats: *const fmi2String) -> fmi2Status { unsafe { e::set_debug_logging::<$model>(c, on, n, cats) } }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2Instantiate(name: fmi2String, ty: c_int, guid: fmi2String, res: fmi2String, f: *const fmi2CallbackFunctions, visible: fmi2Boolean, logging: fmi2Boolean) -> fmi2Component { unsafe { e::instantiate::<$model>(name, ty, guid, res, f, visible, logging) } }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2FreeInstance(c: fmi2Component) { unsafe { e::free_instance::<$model>(c) } }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2SetupExperiment(c: fmi2Component, tol_def: fmi2Boolean, tol: f64, start: f64, stop_def: fmi2Boolean, stop: f64) -> fmi2Status { unsafe { e::setup_experiment::<$model>(c, tol_def, tol, start, stop_def, stop) } }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2EnterInitializationMode(c: fmi2Component) -> fmi2Status { unsafe { e::enter_initialization_mode::<$model>(c) } }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2ExitInitializationMode(c: fmi2Component) -> fmi2Status { unsafe { e::exit_initialization_mode::<$model>(c) } }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2Terminate(c: fmi2Component) -> fmi2Status { unsafe { e::terminate::<$model>(c) } }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2Reset(c: fmi2Component) -> fmi2Status { unsafe { e::reset::<$model>(c) } }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetReal(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *mut fmi2Real) -> fmi2Status { unsafe { e::get_real::<$model>(c, vr, n, v) } }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetInteger(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *mut fmi2Integer) -> fmi2Status { unsafe { e::get_integer::<$model>(c, vr, n, v) } }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetBoolean(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *mut fmi2Boolean) -> fmi2Status { unsafe { e::get_boolean::<$model>(c, vr, n, v) } }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetString(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *mut fmi2String) -> fmi2Status { unsafe { e::get_string::<$model>(c, vr, n, v) } }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2SetReal(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *const fmi2Real) -> fmi2Status { unsafe { e::set_real::<$model>(c, vr, n, v) } }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2SetInteger(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *const fmi2Integer) -> fmi2Status { unsafe { e::set_integer::<$model>(c, vr, n, v) } }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2SetBoolean(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *const fmi2Boolean) -> fmi2Status { unsafe { e::set_boolean::<$model>(c, vr, n, v) } }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2SetString(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *const fmi2String) -> fmi2Status { unsafe { e::set_string::<$model>(c, vr, n, v) } }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetFMUstate(c: fmi2Component, s: *mut fmi2FMUstate) -> fmi2Status { unsafe { e::get_fmu_state::<$model>(c, s) } }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2SetFMUstate(c: fmi2Component, s: fmi2FMUstate) -> fmi2Status { unsafe { e::set_fmu_state::<$model>(c, s) } }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2FreeFMUstate(c: fmi2Component, s: *mut fmi2FMUstate) -> fmi2Status { unsafe { e::free_fmu_state::<$model>(c, s) } }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2SerializedFMUstateSize(c: fmi2Component, s: fmi2FMUstate, size: *mut usize) -> fmi2Status { unsafe { e::serialized_fmu_state_size::<$model>(c, s, size) } }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2SerializeFMUstate(c: fmi2Component, s: fmi2FMUstate, b: *mut fmi2Byte, size: usize) -> fmi2Status { unsafe { e::serialize_fmu_state::<$model>(c, s, b, size) } }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2DeSerializeFMUstate(c: fmi2Component, b: *const fmi2Byte, size: usize, s: *mut fmi2FMUstate) -> fmi2Status { unsafe { e::deserialize_fmu_state::<$model>(c, b, size, s) } }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetDirectionalDerivative(c: fmi2Component, _u: *const fmi2ValueReference, _nu: usize, _z: *const fmi2ValueReference, _nz: usize, _dv: *const fmi2Real, _dz: *mut fmi2Real) -> fmi2Status { unsafe { e::unsupported::<$model>(c, "fmi2GetDirectionalDerivative") } }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2SetRealInputDerivatives(c: fmi2Component, _vr: *const fmi2ValueReference, _n: usize, _o: *const fmi2Integer, _v: *const fmi2Real) -> fmi2Status { unsafe { e::unsupported::<$model>(c, "fmi2SetRealInputDerivatives") } }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(c: fmi2Component, _vr: *const fmi2ValueReference, _n: usize, _o: *const fmi2Integer, _v: *mut fmi2Real) -> fmi2Status { unsafe { e::unsupported::<$model>(c, "fmi2GetRealOutputDerivatives") } }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2DoStep(c: fmi2Component, t: f64, h: f64, no_prior: fmi2Boolean) -> fmi2Status { unsafe { e::do_step::<$model>(c, t, h, no_prior) } }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2CancelStep(c: fmi2Component) -> fmi2Status { unsafe { e::unsupported::<$model>(c, "fmi2CancelStep (steps are synchronous)") } }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetStatus(c: fmi2Component, k: c_int, _v: *mut fmi2Status) -> fmi2Status { unsafe { e::no_async_status::<$model>(c, "fmi2GetStatus", k) } }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetRealStatus(c: fmi2Component, k: c_int, v: *mut fmi2Real) -> fmi2Status { unsafe { e::get_real_status::<$model>(c, k, v) } }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetIntegerStatus(c: fmi2Component, k: c_int, v: *mut fmi2Integer) -> fmi2Status { unsafe { e::get_integer_status::<$model>(c, k, v) } }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetBooleanStatus(c: fmi2Component, k: c_int, v: *mut fmi2Boolean) -> fmi2Status { unsafe { e::get_boolean_status::<$model>(c, k, v) } }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetStringStatus(c: fmi2Component, k: c_int, _v: *mut fmi2String) -> fmi2Status { unsafe { e::no_async_status::<$model>(c, "fmi2GetStringStatus", k) } }
+        };
+    };
+}

@@ -1,0 +1,627 @@
+//! One FMU instance: the call-order state machine, value access through the variable
+//! table, time bookkeeping, logging, and FMU states.
+
+use std::ffi::CString;
+use std::sync::Arc;
+
+use crate::state::{self, Reader, Writer};
+use crate::types::*;
+use crate::variables::{self, Causality, Kind, Store, Variability};
+use crate::{Description, Error, LOG_CATEGORIES, Model, Report};
+
+/// The states of FMI 2.0 Co-Simulation (the shell steps synchronously, so no
+/// "step in progress" or "canceled" state is ever entered).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum State {
+    /// After `fmi2Instantiate` or `fmi2Reset`.
+    Instantiated,
+    /// Between `fmi2EnterInitializationMode` and `fmi2ExitInitializationMode`.
+    InitializationMode,
+    /// Ready for `fmi2DoStep`.
+    StepComplete,
+    /// The last step failed; outputs may be inspected.
+    StepFailed,
+    /// After `fmi2Terminate`.
+    Terminated,
+    /// After an internal failure that left the instance inconsistent.
+    Error,
+    /// After a panic: only `fmi2FreeInstance` is allowed.
+    Fatal,
+}
+
+impl State {
+    /// The state's bit in a [`mask`].
+    pub const fn bit(self) -> u32 {
+        1 << self as u32
+    }
+
+    /// The state's name, for messages.
+    pub fn name(self) -> &'static str {
+        match self {
+            State::Instantiated => "Instantiated",
+            State::InitializationMode => "InitializationMode",
+            State::StepComplete => "StepComplete",
+            State::StepFailed => "StepFailed",
+            State::Terminated => "Terminated",
+            State::Error => "Error",
+            State::Fatal => "Fatal",
+        }
+    }
+
+    fn from_u8(v: u8) -> Option<State> {
+        Some(match v {
+            0 => State::Instantiated,
+            1 => State::InitializationMode,
+            2 => State::StepComplete,
+            3 => State::StepFailed,
+            4 => State::Terminated,
+            5 => State::Error,
+            6 => State::Fatal,
+            _ => return None,
+        })
+    }
+}
+
+/// The states in which each function may be called.
+pub mod mask {
+    use super::State::*;
+
+    const fn m(states: &[super::State]) -> u32 {
+        let mut bits = 0;
+        let mut i = 0;
+        while i < states.len() {
+            bits |= states[i].bit();
+            i += 1;
+        }
+        bits
+    }
+
+    /// Every state but Fatal.
+    pub const ALIVE: u32 = m(&[Instantiated, InitializationMode, StepComplete, StepFailed, Terminated, Error]);
+    /// `fmi2SetupExperiment`, `fmi2EnterInitializationMode`.
+    pub const SETUP: u32 = m(&[Instantiated]);
+    /// `fmi2ExitInitializationMode`.
+    pub const EXIT_INIT: u32 = m(&[InitializationMode]);
+    /// `fmi2Terminate`.
+    pub const TERMINATE: u32 = m(&[StepComplete, StepFailed]);
+    /// `fmi2GetReal` and friends.
+    pub const GET: u32 = m(&[InitializationMode, StepComplete, StepFailed, Terminated, Error]);
+    /// `fmi2SetReal` and friends (which variables depends on the state too).
+    pub const SET: u32 = m(&[Instantiated, InitializationMode, StepComplete]);
+    /// `fmi2DoStep`.
+    pub const DO_STEP: u32 = m(&[StepComplete]);
+    /// `fmi2Get*Status`.
+    pub const STATUS: u32 = m(&[StepComplete, StepFailed, Terminated]);
+    /// `fmi2GetFMUstate`, `fmi2SetFMUstate`, serialisation.
+    pub const FMU_STATE: u32 = m(&[Instantiated, InitializationMode, StepComplete, StepFailed, Terminated, Error]);
+}
+
+/// A saved FMU state (`fmi2FMUstate` points to one of these).
+#[derive(Clone, Debug)]
+pub struct Snapshot<M> {
+    magic: u64,
+    state: State,
+    time_s: f64,
+    start_time_s: f64,
+    stop_time_s: Option<f64>,
+    store: Store,
+    model: M,
+}
+
+const INSTANCE_MAGIC: u64 = 0x464d_4932_494e_5354; // "FMI2INST"
+const SNAPSHOT_MAGIC: u64 = 0x464d_4932_534e_4150; // "FMI2SNAP"
+
+/// One instance of a model.
+pub struct Instance<M: Model> {
+    magic: u64,
+    name: CString,
+    callbacks: Option<fmi2CallbackFunctions>,
+    logging_on: bool,
+    pub(crate) state: State,
+    time_s: f64,
+    start_time_s: f64,
+    stop_time_s: Option<f64>,
+    desc: Arc<Description>,
+    store: Store,
+    model: M,
+    pristine: M,
+    /// Keeps the strings of the last `fmi2GetString` alive for the importer.
+    pub(crate) string_buffer: Vec<CString>,
+}
+
+impl<M: Model> Instance<M> {
+    /// A new instance in state Instantiated.
+    pub fn new(
+        name: &str,
+        callbacks: Option<fmi2CallbackFunctions>,
+        logging_on: bool,
+        model: M,
+        desc: Arc<Description>,
+    ) -> Self {
+        let store = variables::initial_store(&desc.variables);
+        Self {
+            magic: INSTANCE_MAGIC,
+            name: CString::new(name.replace('\0', " ")).unwrap_or_default(),
+            callbacks,
+            logging_on,
+            state: State::Instantiated,
+            time_s: 0.0,
+            start_time_s: 0.0,
+            stop_time_s: None,
+            desc,
+            store,
+            pristine: model.clone(),
+            model,
+            string_buffer: Vec::new(),
+        }
+    }
+
+    /// True when this looks like a live instance (a guard against stale pointers).
+    pub fn is_valid(&self) -> bool {
+        self.magic == INSTANCE_MAGIC
+    }
+
+    /// Marks the instance as freed.
+    pub(crate) fn invalidate(&mut self) {
+        self.magic = 0;
+    }
+
+    /// The current state.
+    pub fn state(&self) -> State {
+        self.state
+    }
+
+    /// The FMU's time [s]: the end of the last completed step.
+    pub fn time_s(&self) -> f64 {
+        self.time_s
+    }
+
+    /// The description this instance was built from.
+    pub fn description(&self) -> &Description {
+        &self.desc
+    }
+
+    /// The variable values.
+    pub fn store(&self) -> &Store {
+        &self.store
+    }
+
+    /// Sends a message to the importer's logger. Info messages are sent only with debug
+    /// logging on; warnings and errors always.
+    pub fn log(&self, status: fmi2Status, message: &str) {
+        if status == fmi2Status::fmi2OK && !self.logging_on {
+            return;
+        }
+        let Some(logger) = self.callbacks.and_then(|c| c.logger) else {
+            return;
+        };
+        let env = self.callbacks.map_or(std::ptr::null_mut(), |c| c.componentEnvironment);
+        let category: &std::ffi::CStr = match status {
+            fmi2Status::fmi2OK | fmi2Status::fmi2Pending => c"logAll",
+            fmi2Status::fmi2Warning | fmi2Status::fmi2Discard => c"logStatusWarning",
+            fmi2Status::fmi2Error => c"logStatusError",
+            fmi2Status::fmi2Fatal => c"logStatusFatal",
+        };
+        let msg = CString::new(message.replace('\0', " ")).unwrap_or_default();
+        // SAFETY: the logger is the importer's; "%s" makes a '%' in the message harmless.
+        unsafe { logger(env, self.name.as_ptr(), status, category.as_ptr(), c"%s".as_ptr(), msg.as_ptr()) };
+    }
+
+    /// Fails with "Illegal call sequence" unless the state is in `allowed`.
+    pub fn check(&self, function: &'static str, allowed: u32) -> Result<(), Error> {
+        if allowed & self.state.bit() == 0 {
+            Err(Error::IllegalCall { function, state: self.state.name() })
+        } else {
+            Ok(())
+        }
+    }
+
+    /// `fmi2SetDebugLogging`.
+    pub fn set_debug_logging(&mut self, on: bool, categories: &[String]) -> Result<fmi2Status, Error> {
+        self.check("fmi2SetDebugLogging", mask::ALIVE)?;
+        for c in categories {
+            if !LOG_CATEGORIES.iter().any(|(n, _)| n == c) {
+                let known: Vec<&str> = LOG_CATEGORIES.iter().map(|(n, _)| *n).collect();
+                return Err(Error::Argument {
+                    function: "fmi2SetDebugLogging",
+                    message: format!("unknown log category `{c}`; known: {}", known.join(", ")),
+                });
+            }
+        }
+        self.logging_on = on;
+        Ok(fmi2Status::fmi2OK)
+    }
+
+    /// `fmi2SetupExperiment`.
+    pub fn setup_experiment(&mut self, start_s: f64, stop_s: Option<f64>) -> Result<fmi2Status, Error> {
+        self.check("fmi2SetupExperiment", mask::SETUP)?;
+        let bad = |message: String| Error::Argument { function: "fmi2SetupExperiment", message };
+        if !start_s.is_finite() {
+            return Err(bad(format!("startTime = {start_s} is invalid: must be finite")));
+        }
+        if let Some(stop) = stop_s
+            && !(stop.is_finite() && stop >= start_s)
+        {
+            return Err(bad(format!("stopTime = {stop} is invalid: must be finite and >= startTime = {start_s}")));
+        }
+        self.start_time_s = start_s;
+        self.time_s = start_s;
+        self.stop_time_s = stop_s;
+        Ok(fmi2Status::fmi2OK)
+    }
+
+    /// `fmi2EnterInitializationMode`.
+    pub fn enter_initialization_mode(&mut self) -> Result<fmi2Status, Error> {
+        self.check("fmi2EnterInitializationMode", mask::SETUP)?;
+        self.state = State::InitializationMode;
+        Ok(fmi2Status::fmi2OK)
+    }
+
+    /// `fmi2ExitInitializationMode`: the model checks its parameters; on error the instance
+    /// stays in initialisation mode so that the importer can correct them.
+    pub fn exit_initialization_mode(&mut self) -> Result<fmi2Status, Error> {
+        self.check("fmi2ExitInitializationMode", mask::EXIT_INIT)?;
+        let report = self.model.initialize(&mut self.store)?;
+        self.state = State::StepComplete;
+        Ok(self.report(report))
+    }
+
+    /// `fmi2Terminate`.
+    pub fn terminate(&mut self) -> Result<fmi2Status, Error> {
+        self.check("fmi2Terminate", mask::TERMINATE)?;
+        self.state = State::Terminated;
+        Ok(fmi2Status::fmi2OK)
+    }
+
+    /// `fmi2Reset`: as if freshly instantiated.
+    pub fn reset(&mut self) -> Result<fmi2Status, Error> {
+        self.check("fmi2Reset", mask::ALIVE)?;
+        self.model = self.pristine.clone();
+        self.model.reset();
+        self.store = variables::initial_store(&self.desc.variables);
+        self.state = State::Instantiated;
+        self.time_s = 0.0;
+        self.start_time_s = 0.0;
+        self.stop_time_s = None;
+        Ok(fmi2Status::fmi2OK)
+    }
+
+    fn report(&self, r: Report) -> fmi2Status {
+        for w in &r.warnings {
+            self.log(fmi2Status::fmi2Warning, w);
+        }
+        if r.warnings.is_empty() { fmi2Status::fmi2OK } else { fmi2Status::fmi2Warning }
+    }
+
+    fn lookup(&self, vr: u32, requested: &'static str) -> Result<&variables::Variable, Error> {
+        let v = variables::lookup(&self.desc.variables, vr)?;
+        if v.kind.type_name() != requested {
+            return Err(Error::WrongType { name: v.name.clone(), vr, actual: v.kind.type_name(), requested });
+        }
+        Ok(v)
+    }
+
+    /// Whether `v` may be set in the current state (FMI 2.0, section 4.2.4).
+    fn settable(&self, v: &variables::Variable) -> Result<(), Error> {
+        let ok = match (v.causality, self.state) {
+            (Causality::Output, _) => false,
+            (Causality::Parameter, State::Instantiated | State::InitializationMode) => true,
+            (Causality::Parameter, State::StepComplete) => v.variability == Variability::Tunable,
+            (Causality::Input, State::Instantiated | State::InitializationMode | State::StepComplete) => true,
+            _ => false,
+        };
+        if ok {
+            Ok(())
+        } else {
+            Err(Error::NotSettable {
+                name: v.name.clone(),
+                causality: v.causality.as_str(),
+                variability: v.variability.as_str(),
+                state: self.state.name(),
+            })
+        }
+    }
+
+    /// `fmi2GetReal`.
+    pub fn get_real(&self, vrs: &[u32], out: &mut [f64]) -> Result<fmi2Status, Error> {
+        self.check("fmi2GetReal", mask::GET)?;
+        for (vr, o) in vrs.iter().zip(out.iter_mut()) {
+            if let Kind::Real { slot, .. } = self.lookup(*vr, "Real")?.kind {
+                *o = self.store.reals[slot];
+            }
+        }
+        Ok(fmi2Status::fmi2OK)
+    }
+
+    /// `fmi2GetInteger`.
+    pub fn get_integer(&self, vrs: &[u32], out: &mut [i32]) -> Result<fmi2Status, Error> {
+        self.check("fmi2GetInteger", mask::GET)?;
+        for (vr, o) in vrs.iter().zip(out.iter_mut()) {
+            if let Kind::Integer { slot, .. } = self.lookup(*vr, "Integer")?.kind {
+                *o = self.store.integers[slot];
+            }
+        }
+        Ok(fmi2Status::fmi2OK)
+    }
+
+    /// `fmi2GetBoolean`.
+    pub fn get_boolean(&self, vrs: &[u32], out: &mut [bool]) -> Result<fmi2Status, Error> {
+        self.check("fmi2GetBoolean", mask::GET)?;
+        for (vr, o) in vrs.iter().zip(out.iter_mut()) {
+            if let Kind::Boolean { slot, .. } = self.lookup(*vr, "Boolean")?.kind {
+                *o = self.store.booleans[slot];
+            }
+        }
+        Ok(fmi2Status::fmi2OK)
+    }
+
+    /// `fmi2GetString`: the values stay valid until the next call on this instance.
+    pub fn get_string(&self, vrs: &[u32]) -> Result<Vec<&str>, Error> {
+        self.check("fmi2GetString", mask::GET)?;
+        vrs.iter()
+            .map(|vr| match self.lookup(*vr, "String")?.kind {
+                Kind::String { slot, .. } => Ok(self.store.strings[slot].as_str()),
+                _ => unreachable!("lookup checked the type"),
+            })
+            .collect()
+    }
+
+    /// `fmi2SetReal`. All values are checked before any is applied: a rejected call changes
+    /// nothing.
+    pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<fmi2Status, Error> {
+        self.check("fmi2SetReal", mask::SET)?;
+        let mut slots = Vec::with_capacity(vrs.len());
+        for (&vr, &value) in vrs.iter().zip(values) {
+            let v = self.lookup(vr, "Real")?;
+            self.settable(v)?;
+            if let Kind::Real { valid, slot, .. } = v.kind {
+                if !valid.accepts(value) {
+                    return Err(Error::OutOfRange { name: v.name.clone(), value: value.to_string(), range: valid.describe() });
+                }
+                slots.push(slot);
+            }
+        }
+        for (slot, value) in slots.into_iter().zip(values) {
+            self.store.reals[slot] = *value;
+        }
+        Ok(fmi2Status::fmi2OK)
+    }
+
+    /// `fmi2SetInteger`, all or nothing.
+    pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Result<fmi2Status, Error> {
+        self.check("fmi2SetInteger", mask::SET)?;
+        let mut slots = Vec::with_capacity(vrs.len());
+        for (&vr, &value) in vrs.iter().zip(values) {
+            let v = self.lookup(vr, "Integer")?;
+            self.settable(v)?;
+            if let Kind::Integer { range, slot, .. } = v.kind {
+                if let Some((lo, hi)) = range
+                    && !(lo..=hi).contains(&value)
+                {
+                    return Err(Error::OutOfRange { name: v.name.clone(), value: value.to_string(), range: format!("[{lo}, {hi}]") });
+                }
+                slots.push(slot);
+            }
+        }
+        for (slot, value) in slots.into_iter().zip(values) {
+            self.store.integers[slot] = *value;
+        }
+        Ok(fmi2Status::fmi2OK)
+    }
+
+    /// `fmi2SetBoolean`, all or nothing.
+    pub fn set_boolean(&mut self, vrs: &[u32], values: &[bool]) -> Result<fmi2Status, Error> {
+        self.check("fmi2SetBoolean", mask::SET)?;
+        let mut slots = Vec::with_capacity(vrs.len());
+        for &vr in vrs {
+            let v = self.lookup(vr, "Boolean")?;
+            self.settable(v)?;
+            if let Kind::Boolean { slot, .. } = v.kind {
+                slots.push(slot);
+            }
+        }
+        for (slot, value) in slots.into_iter().zip(values) {
+            self.store.booleans[slot] = *value;
+        }
+        Ok(fmi2Status::fmi2OK)
+    }
+
+    /// `fmi2SetString`, all or nothing.
+    pub fn set_string(&mut self, vrs: &[u32], values: &[String]) -> Result<fmi2Status, Error> {
+        self.check("fmi2SetString", mask::SET)?;
+        let mut slots = Vec::with_capacity(vrs.len());
+        for &vr in vrs {
+            let v = self.lookup(vr, "String")?;
+            self.settable(v)?;
+            if let Kind::String { slot, .. } = v.kind {
+                slots.push(slot);
+            }
+        }
+        for (slot, value) in slots.into_iter().zip(values) {
+            self.store.strings[slot] = value.clone();
+        }
+        Ok(fmi2Status::fmi2OK)
+    }
+
+    /// `fmi2DoStep`. The communication point must equal the FMU's time (to a relative
+    /// 1e-9), the step must be positive and finite, and it must not pass the stop time.
+    pub fn do_step(&mut self, t_s: f64, h_s: f64) -> Result<fmi2Status, Error> {
+        self.check("fmi2DoStep", mask::DO_STEP)?;
+        let bad = |message: String| Error::Argument { function: "fmi2DoStep", message };
+        if !(h_s.is_finite() && h_s > 0.0) {
+            return Err(bad(format!("communicationStepSize = {h_s} is invalid: valid range is > 0 (finite)")));
+        }
+        let tol = 1e-9 * self.time_s.abs().max(1.0);
+        if !t_s.is_finite() || (t_s - self.time_s).abs() > tol {
+            return Err(bad(format!(
+                "currentCommunicationPoint = {t_s} does not match the FMU's time {} (valid: that time within {tol:e})",
+                self.time_s
+            )));
+        }
+        if let Some(stop) = self.stop_time_s
+            && t_s + h_s > stop + tol
+        {
+            return Err(bad(format!("the step to {} passes stopTime = {stop}", t_s + h_s)));
+        }
+        let report = self.model.do_step(&mut self.store, t_s, h_s)?;
+        self.time_s = t_s + h_s;
+        Ok(self.report(report))
+    }
+
+    /// `fmi2GetRealStatus(fmi2LastSuccessfulTime)`.
+    pub fn last_successful_time(&self) -> Result<f64, Error> {
+        self.check("fmi2GetRealStatus", mask::STATUS)?;
+        Ok(self.time_s)
+    }
+
+    /// `fmi2GetBooleanStatus(fmi2Terminated)`: this FMU never asks to terminate.
+    pub fn terminated_status(&self) -> Result<bool, Error> {
+        self.check("fmi2GetBooleanStatus", mask::STATUS)?;
+        Ok(false)
+    }
+
+    /// `fmi2GetFMUstate`.
+    pub fn snapshot(&self) -> Result<Snapshot<M>, Error> {
+        self.check("fmi2GetFMUstate", mask::FMU_STATE)?;
+        Ok(Snapshot {
+            magic: SNAPSHOT_MAGIC,
+            state: self.state,
+            time_s: self.time_s,
+            start_time_s: self.start_time_s,
+            stop_time_s: self.stop_time_s,
+            store: self.store.clone(),
+            model: self.model.clone(),
+        })
+    }
+
+    /// `fmi2SetFMUstate`.
+    pub fn restore(&mut self, s: &Snapshot<M>) -> Result<fmi2Status, Error> {
+        self.check("fmi2SetFMUstate", mask::FMU_STATE)?;
+        if s.magic != SNAPSHOT_MAGIC {
+            return Err(Error::Argument { function: "fmi2SetFMUstate", message: "FMUstate is not a state of this FMU (freed or foreign)".into() });
+        }
+        if s.store.reals.len() != self.store.reals.len() {
+            return Err(Error::Argument { function: "fmi2SetFMUstate", message: "FMUstate belongs to an FMU with another variable table".into() });
+        }
+        self.state = s.state;
+        self.time_s = s.time_s;
+        self.start_time_s = s.start_time_s;
+        self.stop_time_s = s.stop_time_s;
+        self.store.clone_from(&s.store);
+        self.model = s.model.clone();
+        Ok(fmi2Status::fmi2OK)
+    }
+
+    /// Checks that a pointer handed back by the importer holds a live snapshot.
+    pub fn check_snapshot(s: &Snapshot<M>, function: &'static str) -> Result<(), Error> {
+        if s.magic == SNAPSHOT_MAGIC {
+            Ok(())
+        } else {
+            Err(Error::Argument { function, message: "FMUstate is not a state of this FMU (freed or foreign)".into() })
+        }
+    }
+
+    /// Marks a snapshot as freed, so that a second use is caught.
+    pub fn invalidate_snapshot(s: &mut Snapshot<M>) {
+        s.magic = 0;
+    }
+
+    /// `fmi2SerializeFMUstate`: the byte format of [`crate::state`].
+    pub fn serialize(&self, s: &Snapshot<M>) -> Result<Vec<u8>, Error> {
+        self.check("fmi2SerializeFMUstate", mask::FMU_STATE)?;
+        Self::check_snapshot(s, "fmi2SerializeFMUstate")?;
+        let mut w = Writer::default();
+        w.buf.extend_from_slice(state::MAGIC);
+        w.u32(state::FORMAT_VERSION);
+        w.bytes(self.desc.guid.as_bytes());
+        w.u8(s.state as u8);
+        w.f64(s.time_s);
+        w.f64(s.start_time_s);
+        w.u8(u8::from(s.stop_time_s.is_some()));
+        w.f64(s.stop_time_s.unwrap_or(0.0));
+        w.u32(s.store.reals.len() as u32);
+        s.store.reals.iter().for_each(|v| w.f64(*v));
+        w.u32(s.store.integers.len() as u32);
+        s.store.integers.iter().for_each(|v| w.i32(*v));
+        w.u32(s.store.booleans.len() as u32);
+        s.store.booleans.iter().for_each(|v| w.u8(u8::from(*v)));
+        w.u32(s.store.strings.len() as u32);
+        s.store.strings.iter().for_each(|v| w.bytes(v.as_bytes()));
+        let mut blob = Vec::new();
+        s.model.save(&mut blob);
+        w.bytes(&blob);
+        let sum = state::checksum(&w.buf);
+        w.u64(sum);
+        Ok(w.buf)
+    }
+
+    /// `fmi2DeSerializeFMUstate`: checks magic, version, checksum, GUID and sizes.
+    pub fn deserialize(&self, bytes: &[u8]) -> Result<Snapshot<M>, Error> {
+        const F: &str = "fmi2DeSerializeFMUstate";
+        self.check(F, mask::FMU_STATE)?;
+        let bad = |message: String| Error::Argument { function: F, message };
+        if bytes.len() < state::MAGIC.len() + 4 + 8 || &bytes[..8] != state::MAGIC {
+            return Err(bad("bytes are not a serialised state of this shell (bad magic or too short)".into()));
+        }
+        let (body, tail) = bytes.split_at(bytes.len() - 8);
+        let version = u32::from_le_bytes(body[8..12].try_into().expect("4 bytes"));
+        if version != state::FORMAT_VERSION {
+            return Err(bad(format!("state format version {version} is not supported (this FMU reads version {})", state::FORMAT_VERSION)));
+        }
+        let sum = u64::from_le_bytes(tail.try_into().expect("8 bytes"));
+        if sum != state::checksum(body) {
+            return Err(bad("state bytes are corrupt or truncated (checksum mismatch)".into()));
+        }
+        let trunc = |e: state::Truncated| bad(e.to_string());
+        let mut r = Reader::new(&body[12..]);
+        let guid = r.bytes().map_err(trunc)?;
+        if guid != self.desc.guid.as_bytes() {
+            return Err(bad(format!("state was saved by another FMU (GUID {}, expected {})", String::from_utf8_lossy(guid), self.desc.guid)));
+        }
+        let fsm = State::from_u8(r.u8().map_err(trunc)?).ok_or_else(|| bad("invalid instance state byte".into()))?;
+        let time_s = r.f64().map_err(trunc)?;
+        let start_time_s = r.f64().map_err(trunc)?;
+        let has_stop = r.u8().map_err(trunc)? != 0;
+        let stop = r.f64().map_err(trunc)?;
+        let mut store = self.store.clone();
+        let count = |r: &mut Reader, expected: usize, what: &str| -> Result<(), Error> {
+            let n = r.u32().map_err(trunc)? as usize;
+            if n != expected {
+                return Err(bad(format!("state has {n} {what} values, this FMU has {expected}")));
+            }
+            Ok(())
+        };
+        count(&mut r, store.reals.len(), "Real")?;
+        for v in &mut store.reals {
+            *v = r.f64().map_err(trunc)?;
+        }
+        count(&mut r, store.integers.len(), "Integer")?;
+        for v in &mut store.integers {
+            *v = r.i32().map_err(trunc)?;
+        }
+        count(&mut r, store.booleans.len(), "Boolean")?;
+        for v in &mut store.booleans {
+            *v = r.u8().map_err(trunc)? != 0;
+        }
+        count(&mut r, store.strings.len(), "String")?;
+        for v in &mut store.strings {
+            let b = r.bytes().map_err(trunc)?;
+            *v = String::from_utf8(b.to_vec()).map_err(|_| bad("a String value is not UTF-8".into()))?;
+        }
+        let blob = r.bytes().map_err(trunc)?;
+        if r.remaining() != 0 {
+            return Err(bad(format!("{} unexpected trailing bytes", r.remaining())));
+        }
+        let mut model = self.model.clone();
+        model.load(blob)?;
+        Ok(Snapshot {
+            magic: SNAPSHOT_MAGIC,
+            state: fsm,
+            time_s,
+            start_time_s,
+            stop_time_s: has_stop.then_some(stop),
+            store,
+            model,
+        })
+    }
+}

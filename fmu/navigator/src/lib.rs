@@ -28,7 +28,7 @@ pub mod params;
 pub mod polar;
 pub mod scan;
 
-use geometry::{Pose2, Vec2, wrap_angle};
+use geometry::{Pose2, wrap_angle};
 use kinematics::WheelSpeeds;
 use middle_goal::TargetKind;
 pub use params::{ParamError, Params};

@@ -88,7 +88,7 @@ pub fn extract_obstacles(
     let mut clusters: usize = 0;
     let mut nearest_d2 = f64::INFINITY;
 
-    let mut close = |d2: f64, p: Vec2, out: &mut Vec<Obstacle>| {
+    let close = |d2: f64, p: Vec2, out: &mut Vec<Obstacle>| {
         out.push(Obstacle {
             point: pose.transform_point(p),
             distance_m: d2.sqrt(),

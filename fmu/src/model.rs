@@ -1,0 +1,419 @@
+//! The navigator as an FMI model: its variable table and its step.
+
+use std::f64::consts::PI;
+use std::path::Path;
+
+use fmi2_shell::variables::{BoolRef, IntRef, RealRef, TableBuilder, Valid, Variability, Variable};
+use fmi2_shell::{DefaultExperiment, Description, Error, Model, Report, Store};
+use navigator::geometry::Pose2;
+use navigator::params::{Gains, Lidar, Limits, Planner, Repulsion, Robot};
+use navigator::{Navigator, NavigatorState, Params, Status};
+
+/// The FMU's `modelIdentifier`.
+pub const MODEL_IDENTIFIER: &str = "KobukiNavigator";
+/// The default number of lidar beams.
+pub const DEFAULT_BEAMS: usize = 360;
+/// The largest supported number of lidar beams.
+pub const MAX_BEAMS: usize = 8192;
+/// The configuration file the packager writes into `resources/`.
+pub const CONFIG_FILE: &str = "navigator.cfg";
+
+/// Slots of every variable in the store.
+#[derive(Clone, Copy, Debug)]
+struct Refs {
+    odom: [RealRef; 3],
+    goal: [RealRef; 3],
+    lidar_first: RealRef,
+    wheel: [RealRef; 2],
+    cmd: [RealRef; 2],
+    polar_cmd: [RealRef; 2],
+    polar: [RealRef; 3],
+    mid: [RealRef; 3],
+    force: [RealRef; 2],
+    attractive: [RealRef; 2],
+    repulsive: [RealRef; 2],
+    obstacle_distance: RealRef,
+    obstacle_count: IntRef,
+    status: IntRef,
+    filter_active: BoolRef,
+    gains: [RealRef; 6],
+    robot: [RealRef; 3],
+    limits: [RealRef; 5],
+    lidar: [RealRef; 8],
+    step_max: RealRef,
+    repulsion: IntRef,
+    ge_cui_exponent: RealRef,
+    goal_tol: [RealRef; 2],
+    stuck: [RealRef; 2],
+    filter_enabled: BoolRef,
+}
+
+/// Builds the variable table for `beams` lidar beams. The order of declaration fixes the
+/// value references; names and units follow the project's interface contract.
+fn table(beams: usize) -> (Vec<Variable>, Refs) {
+    use Valid::*;
+    use Variability::{Fixed, Tunable};
+    let mut t = TableBuilder::new();
+    let m = Some("m");
+    let rad = Some("rad");
+    let inp = |t: &mut TableBuilder, n: &str, u, d: &str| t.real_input(n, u, 0.0, Any, d);
+    let odom = [
+        inp(&mut t, "odom.x", m, "Odometry x position in the world frame [m]; non-finite: safe stop"),
+        inp(&mut t, "odom.y", m, "Odometry y position in the world frame [m]; non-finite: safe stop"),
+        inp(&mut t, "odom.theta", rad, "Odometry heading, counter-clockwise from world x [rad]; non-finite: safe stop"),
+    ];
+    let goal = [
+        inp(&mut t, "goal.x", m, "Goal x position in the world frame [m]; non-finite: safe stop"),
+        inp(&mut t, "goal.y", m, "Goal y position in the world frame [m]; non-finite: safe stop"),
+        inp(&mut t, "goal.theta", rad, "Goal heading [rad]; non-finite: safe stop"),
+    ];
+    let lidar_first = RealRef(odom[0].0 + 6);
+    for i in 1..=beams {
+        let r = inp(
+            &mut t,
+            &format!("lidar.range[{i}]"),
+            m,
+            "Lidar range of this beam [m]; inf, NaN, 0, or outside [range_min, range_max]: no return",
+        );
+        debug_assert_eq!(r.0, lidar_first.0 + i - 1);
+    }
+    let out = |t: &mut TableBuilder, n: &str, u, d: &str| t.real_output(n, u, d);
+    let wheel = [
+        out(&mut t, "wheel.left", Some("rad/s"), "Left wheel angular speed command, positive forward [rad/s]"),
+        out(&mut t, "wheel.right", Some("rad/s"), "Right wheel angular speed command, positive forward [rad/s]"),
+    ];
+    let cmd = [
+        out(&mut t, "cmd.v", Some("m/s"), "Linear speed after the velocity limiter [m/s]"),
+        out(&mut t, "cmd.omega", Some("rad/s"), "Angular speed after the velocity limiter [rad/s]"),
+    ];
+    let polar_cmd = [
+        out(&mut t, "polar.v", Some("m/s"), "Polar law linear speed v = k_rho*rho, before the limiter [m/s]"),
+        out(&mut t, "polar.omega", Some("rad/s"), "Polar law angular speed k_alpha*alpha + k_beta*beta, before the limiter [rad/s]"),
+    ];
+    let polar = [
+        out(&mut t, "polar.rho", m, "Distance to the current target, eq. 1 [m]"),
+        out(&mut t, "polar.alpha", rad, "Bearing of the target relative to the heading, eq. 2 [rad]"),
+        out(&mut t, "polar.beta", rad, "Target heading minus the bearing, eq. 3 [rad]"),
+    ];
+    let mid = [
+        out(&mut t, "mid.x", m, "Current target x: a middle goal, or the goal itself [m]"),
+        out(&mut t, "mid.y", m, "Current target y [m]"),
+        out(&mut t, "mid.theta", rad, "Current target heading [rad]"),
+    ];
+    let force = [
+        out(&mut t, "apf.force.x", Some("m"), "Total force -grad(U_att + U_rep), world x [m]"),
+        out(&mut t, "apf.force.y", Some("m"), "Total force, world y [m]"),
+    ];
+    let attractive = [
+        out(&mut t, "apf.attractive.x", Some("m"), "Attractive force zeta*(q_goal - q), world x [m]"),
+        out(&mut t, "apf.attractive.y", Some("m"), "Attractive force, world y [m]"),
+    ];
+    let repulsive = [
+        out(&mut t, "apf.repulsive.x", Some("m"), "Repulsive force summed over obstacle clusters within q_star, world x [m]"),
+        out(&mut t, "apf.repulsive.y", Some("m"), "Repulsive force, world y [m]"),
+    ];
+    let obstacle_distance = out(
+        &mut t,
+        "obstacle.distance",
+        m,
+        "Distance from the base origin to the nearest valid return, or lidar.range_max without one [m]",
+    );
+    let obstacle_count = t.integer_output("obstacle.clusters", "Number of obstacle clusters in the last scan");
+    let status = t.integer_output(
+        "status.code",
+        "0 driving, 1 arrived, 2 stuck or unreachable, 3 invalid input (safe stop), 4 escaping a local minimum",
+    );
+    let filter_active = t.boolean_output("filter.active", "True when the velocity limiter changed the command in this step");
+
+    let g = Gains::default();
+    let par = |t: &mut TableBuilder, n: &str, u, s: f64, v: Valid, var, d: &str| t.real_parameter(n, u, s, v, var, d);
+    let gains = [
+        par(&mut t, "k_rho", Some("1/s"), g.k_rho, Positive, Tunable, "Polar gain k_rho > 0, v = k_rho*rho [1/s]"),
+        par(&mut t, "k_alpha", Some("1/s"), g.k_alpha, Positive, Tunable, "Polar gain k_alpha > k_rho [1/s]"),
+        par(&mut t, "k_beta", Some("1/s"), g.k_beta, Negative, Tunable, "Polar gain k_beta < 0 [1/s]"),
+        par(&mut t, "zeta", None, g.zeta, NonNegative, Tunable, "Attractive gain zeta, force zeta*(q_goal - q) [1]"),
+        par(&mut t, "eta", Some("m3"), g.eta, NonNegative, Tunable, "Repulsive gain eta, force eta*(1/D - 1/q_star)/D^2 [m^3]"),
+        par(&mut t, "q_star", m, g.q_star_m, Positive, Tunable, "Repulsive range of influence Q* [m]"),
+    ];
+    let r = Robot::default();
+    let robot = [
+        par(&mut t, "robot.wheel_radius", m, r.wheel_radius_m, Positive, Fixed, "Wheel radius [m]"),
+        par(&mut t, "robot.wheel_separation", m, r.wheel_separation_m, Positive, Fixed, "Distance between the wheels [m]"),
+        par(&mut t, "robot.radius", m, r.radius_m, NonNegative, Fixed, "Body radius [m]"),
+    ];
+    let l = Limits::default();
+    let limits = [
+        par(&mut t, "limit.v_max", Some("m/s"), l.v_max_m_s, Positive, Tunable, "Maximum |v| [m/s]"),
+        par(&mut t, "limit.omega_max", Some("rad/s"), l.omega_max_rad_s, Positive, Tunable, "Maximum |omega| [rad/s]"),
+        par(&mut t, "limit.wheel_max", Some("rad/s"), l.wheel_max_rad_s, Positive, Tunable, "Maximum |wheel speed| [rad/s]"),
+        par(&mut t, "limit.accel", Some("m/s2"), l.accel_m_s2, Positive, Tunable, "Maximum |dv/dt| [m/s^2]"),
+        par(&mut t, "limit.alpha", Some("rad/s2"), l.alpha_rad_s2, Positive, Tunable, "Maximum |d omega/dt| [rad/s^2]"),
+    ];
+    let ld = Lidar::with_beams(beams);
+    let lidar = [
+        par(&mut t, "lidar.angle_min", rad, ld.angle_min_rad, Closed(-2.0 * PI, 2.0 * PI), Fixed, "Angle of beam 1 in the lidar frame [rad]"),
+        par(&mut t, "lidar.angle_increment", rad, ld.angle_increment_rad, Closed(f64::MIN_POSITIVE, 2.0 * PI), Fixed, "Angle between adjacent beams [rad]"),
+        par(&mut t, "lidar.range_min", m, ld.range_min_m, NonNegative, Fixed, "Ranges below this are no return [m]"),
+        par(&mut t, "lidar.range_max", m, ld.range_max_m, Positive, Fixed, "Ranges above this are no return [m]"),
+        par(&mut t, "lidar.mount.x", m, 0.0, Finite, Fixed, "Lidar frame x in the base frame [m]"),
+        par(&mut t, "lidar.mount.y", m, 0.0, Finite, Fixed, "Lidar frame y in the base frame [m]"),
+        par(&mut t, "lidar.mount.yaw", rad, 0.0, Finite, Fixed, "Lidar frame yaw in the base frame [rad]"),
+        par(&mut t, "lidar.cluster_gap", m, ld.cluster_gap_m, Positive, Tunable, "Adjacent returns closer than this form one obstacle [m]"),
+    ];
+    let p = Planner::default();
+    let step_max = par(&mut t, "apf.step_max", m, p.step_max_m, Positive, Tunable, "Largest distance from the robot to a middle goal [m]");
+    let repulsion = t.integer_parameter("apf.repulsion", 0, (0, 1), Tunable, "Repulsive field: 0 classic (eqs. 8-9), 1 Ge-Cui goal-distance scaled");
+    let ge_cui_exponent = par(&mut t, "apf.ge_cui_exponent", None, p.ge_cui_exponent, Closed(0.0, 10.0), Tunable, "Ge-Cui exponent n of the goal distance [1]");
+    let goal_tol = [
+        par(&mut t, "goal.tolerance", m, p.goal_tolerance_m, Positive, Tunable, "Arrival: position error at most this; then the final rotation [m]"),
+        par(&mut t, "goal.heading_tolerance", rad, p.goal_heading_tolerance_rad, Closed(f64::MIN_POSITIVE, PI), Tunable, "Arrival: heading error at most this [rad]"),
+    ];
+    let stuck = [
+        par(&mut t, "stuck.window", Some("s"), p.stuck_window_s, Positive, Tunable, "Stuck when the goal distance has not shrunk by stuck.progress within this time [s]"),
+        par(&mut t, "stuck.progress", m, p.stuck_progress_m, NonNegative, Tunable, "Progress required within stuck.window [m]"),
+    ];
+    let filter_enabled = t.boolean_parameter("filter.enabled", true, Tunable, "Velocity limiter on (speed, wheel and acceleration limits); off: the polar command goes to the wheels unlimited");
+    let refs = Refs {
+        odom,
+        goal,
+        lidar_first,
+        wheel,
+        cmd,
+        polar_cmd,
+        polar,
+        mid,
+        force,
+        attractive,
+        repulsive,
+        obstacle_distance,
+        obstacle_count,
+        status,
+        filter_active,
+        gains,
+        robot,
+        limits,
+        lidar,
+        step_max,
+        repulsion,
+        ge_cui_exponent,
+        goal_tol,
+        stuck,
+        filter_enabled,
+    };
+    (t.finish(), refs)
+}
+
+/// The FMU's description for `beams` lidar beams (what the packager writes as XML).
+pub fn description(beams: usize) -> Description {
+    Description::new(
+        MODEL_IDENTIFIER,
+        MODEL_IDENTIFIER,
+        "Kobuki navigator: artificial potential field middle goals followed by a polar-coordinate feedback law, from lidar and odometry to wheel speeds",
+        env!("CARGO_PKG_VERSION"),
+        Some(DefaultExperiment { start_time_s: 0.0, stop_time_s: 30.0, step_size_s: 0.05 }),
+        table(beams).0,
+    )
+}
+
+/// Reads the beam count from `resources/navigator.cfg` (`beams = N`); 360 without one.
+pub fn read_config(resources: Option<&Path>) -> Result<usize, String> {
+    let Some(dir) = resources else { return Ok(DEFAULT_BEAMS) };
+    let path = dir.join(CONFIG_FILE);
+    let text = match std::fs::read_to_string(&path) {
+        Ok(t) => t,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(DEFAULT_BEAMS),
+        Err(e) => return Err(format!("{}: {e}", path.display())),
+    };
+    let mut beams = DEFAULT_BEAMS;
+    for (n, line) in text.lines().enumerate() {
+        let line = line.split('#').next().unwrap_or("").trim();
+        if line.is_empty() {
+            continue;
+        }
+        let (key, value) = line
+            .split_once('=')
+            .ok_or_else(|| format!("{}:{}: expected `key = value`, found `{line}`", path.display(), n + 1))?;
+        match key.trim() {
+            "beams" => {
+                beams = value
+                    .trim()
+                    .parse::<usize>()
+                    .ok()
+                    .filter(|b| (1..=MAX_BEAMS).contains(b))
+                    .ok_or_else(|| format!("{}:{}: beams = {} is invalid: valid range is [1, {MAX_BEAMS}]", path.display(), n + 1, value.trim()))?;
+            }
+            other => return Err(format!("{}:{}: unknown key `{other}` (known: beams)", path.display(), n + 1)),
+        }
+    }
+    Ok(beams)
+}
+
+/// The text of `resources/navigator.cfg` for `beams` beams.
+pub fn config_text(beams: usize) -> String {
+    format!("# KobukiNavigator build configuration, read at fmi2Instantiate\nbeams = {beams}\n")
+}
+
+/// The navigator bound to the FMI shell.
+#[derive(Clone, Debug)]
+pub struct NavigatorFmu {
+    refs: Refs,
+    beams: usize,
+    nav: Navigator,
+}
+
+impl NavigatorFmu {
+    /// The parameters as currently set in the store.
+    fn params(&self, s: &Store) -> Params {
+        let r = &self.refs;
+        let v = |x: RealRef| s.real(x);
+        Params {
+            gains: Gains {
+                k_rho: v(r.gains[0]),
+                k_alpha: v(r.gains[1]),
+                k_beta: v(r.gains[2]),
+                zeta: v(r.gains[3]),
+                eta: v(r.gains[4]),
+                q_star_m: v(r.gains[5]),
+            },
+            robot: Robot {
+                wheel_radius_m: v(r.robot[0]),
+                wheel_separation_m: v(r.robot[1]),
+                radius_m: v(r.robot[2]),
+            },
+            limits: Limits {
+                v_max_m_s: v(r.limits[0]),
+                omega_max_rad_s: v(r.limits[1]),
+                wheel_max_rad_s: v(r.limits[2]),
+                accel_m_s2: v(r.limits[3]),
+                alpha_rad_s2: v(r.limits[4]),
+            },
+            lidar: Lidar {
+                angle_min_rad: v(r.lidar[0]),
+                angle_increment_rad: v(r.lidar[1]),
+                range_min_m: v(r.lidar[2]),
+                range_max_m: v(r.lidar[3]),
+                mount: Pose2::new(v(r.lidar[4]), v(r.lidar[5]), v(r.lidar[6])),
+                cluster_gap_m: v(r.lidar[7]),
+            },
+            planner: Planner {
+                step_max_m: v(r.step_max),
+                ge_cui_exponent: v(r.ge_cui_exponent),
+                repulsion: if s.integer(r.repulsion) == 1 { Repulsion::GeCui } else { Repulsion::Classic },
+                goal_tolerance_m: v(r.goal_tol[0]),
+                goal_heading_tolerance_rad: v(r.goal_tol[1]),
+                stuck_window_s: v(r.stuck[0]),
+                stuck_progress_m: v(r.stuck[1]),
+            },
+            filter_enabled: s.boolean(r.filter_enabled),
+        }
+    }
+
+    /// Validates and applies the store's parameters.
+    fn apply_params(&mut self, s: &Store) -> Result<(), Error> {
+        let p = self.params(s);
+        self.nav.set_params(p).map_err(|e| Error::Model(e.to_string()))
+    }
+}
+
+impl Model for NavigatorFmu {
+    const MODEL_IDENTIFIER: &'static str = MODEL_IDENTIFIER;
+
+    fn instantiate(resources: Option<&Path>) -> Result<(Self, Description), String> {
+        let beams = read_config(resources)?;
+        let (vars, refs) = table(beams);
+        let desc = Description::new(
+            MODEL_IDENTIFIER,
+            MODEL_IDENTIFIER,
+            "",
+            env!("CARGO_PKG_VERSION"),
+            None,
+            vars,
+        );
+        let nav = Navigator::new(Params::with_beams(beams)).map_err(|e| e.to_string())?;
+        Ok((Self { refs, beams, nav }, desc))
+    }
+
+    fn initialize(&mut self, store: &mut Store) -> Result<Report, Error> {
+        self.apply_params(store)?;
+        self.nav.reset();
+        let range_max = self.nav.params().lidar.range_max_m;
+        store.set_real(self.refs.obstacle_distance, range_max);
+        Ok(Report::ok())
+    }
+
+    fn do_step(&mut self, store: &mut Store, _t_s: f64, h_s: f64) -> Result<Report, Error> {
+        self.apply_params(store)?;
+        let r = self.refs;
+        let pose = |p: [RealRef; 3]| Pose2::new(store.real(p[0]), store.real(p[1]), store.real(p[2]));
+        let odom = pose(r.odom);
+        let goal = pose(r.goal);
+        let out = self.nav.step(odom, goal, store.real_slice(r.lidar_first, self.beams), h_s);
+        let mut report = Report::ok();
+        if out.status == Status::InvalidInput {
+            let names = ["odom.x", "odom.y", "odom.theta", "goal.x", "goal.y", "goal.theta"];
+            let values = [odom.x, odom.y, odom.theta, goal.x, goal.y, goal.theta];
+            for (n, v) in names.iter().zip(values) {
+                if !v.is_finite() {
+                    report.warnings.push(format!(
+                        "input `{n}` = {v} is invalid: valid range is finite; safe stop (zero wheel speeds, status.code = 3)"
+                    ));
+                }
+            }
+        }
+        let set = |s: &mut Store, x: RealRef, v: f64| s.set_real(x, v);
+        set(store, r.wheel[0], out.wheels.left_rad_s);
+        set(store, r.wheel[1], out.wheels.right_rad_s);
+        set(store, r.cmd[0], out.command.v_m_s);
+        set(store, r.cmd[1], out.command.omega_rad_s);
+        set(store, r.polar_cmd[0], out.polar_command.v_m_s);
+        set(store, r.polar_cmd[1], out.polar_command.omega_rad_s);
+        set(store, r.polar[0], out.polar.rho_m);
+        set(store, r.polar[1], out.polar.alpha_rad);
+        set(store, r.polar[2], out.polar.beta_rad);
+        set(store, r.mid[0], out.target.x);
+        set(store, r.mid[1], out.target.y);
+        set(store, r.mid[2], out.target.theta);
+        let f = out.field.total();
+        set(store, r.force[0], f.x);
+        set(store, r.force[1], f.y);
+        set(store, r.attractive[0], out.field.attractive.x);
+        set(store, r.attractive[1], out.field.attractive.y);
+        set(store, r.repulsive[0], out.field.repulsive.x);
+        set(store, r.repulsive[1], out.field.repulsive.y);
+        set(store, r.obstacle_distance, out.obstacle_distance_m);
+        store.set_integer(r.obstacle_count, self.nav.obstacles().len() as i32);
+        store.set_integer(r.status, out.status.code());
+        store.set_boolean(r.filter_active, out.filter_active);
+        Ok(report)
+    }
+
+    fn reset(&mut self) {
+        self.nav.reset();
+    }
+
+    fn save(&self, out: &mut Vec<u8>) {
+        for v in self.nav.state().to_array() {
+            out.extend_from_slice(&v.to_bits().to_le_bytes());
+        }
+    }
+
+    fn load(&mut self, bytes: &[u8]) -> Result<(), Error> {
+        let bad = || Error::Argument {
+            function: "fmi2DeSerializeFMUstate",
+            message: format!("navigator memory must be {} bytes, found {}", NavigatorState::LEN * 8, bytes.len()),
+        };
+        if bytes.len() != NavigatorState::LEN * 8 {
+            return Err(bad());
+        }
+        let mut a = [0.0; NavigatorState::LEN];
+        for (v, chunk) in a.iter_mut().zip(bytes.chunks_exact(8)) {
+            *v = f64::from_bits(u64::from_le_bytes(chunk.try_into().expect("8 bytes")));
+        }
+        let state = NavigatorState::from_array(&a).ok_or_else(|| Error::Argument {
+            function: "fmi2DeSerializeFMUstate",
+            message: "navigator memory holds an invalid status code".into(),
+        })?;
+        self.nav.set_state(state);
+        Ok(())
+    }
+}

@@ -1,0 +1,162 @@
+//! Helpers shared by the tests of the packaged `KobukiNavigator.fmu`.
+//!
+//! The tests load the artifact a user gets, `target/fmu/KobukiNavigator.fmu` (or the path in
+//! `KOBUKI_NAVIGATOR_FMU`), through the `fmi` crate's importer. The README's test command
+//! builds it first.
+
+use std::collections::HashMap;
+use std::path::PathBuf;
+use std::sync::{Mutex, Once};
+
+use fmi::fmi2::import::Fmi2Import;
+use fmi::fmi2::instance::{CoSimulation, Common, InstanceCS};
+
+use fmi::traits::FmiImport;
+
+/// Where the packaged FMU is.
+pub fn fmu_path() -> PathBuf {
+    if let Ok(p) = std::env::var("KOBUKI_NAVIGATOR_FMU") {
+        return p.into();
+    }
+    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../target/fmu/KobukiNavigator.fmu");
+    assert!(
+        p.is_file(),
+        "{} is missing: build it with `cargo run --release -p fmu --bin package`",
+        p.display()
+    );
+    p
+}
+
+/// The FMU, unpacked and parsed, with a name → value reference map.
+pub struct Fmu {
+    /// The importer.
+    pub import: Fmi2Import,
+    /// Value references by variable name.
+    pub vr: HashMap<String, u32>,
+}
+
+impl Fmu {
+    /// Loads the packaged FMU.
+    pub fn load() -> Self {
+        install_logger();
+        let import: Fmi2Import = fmi::import::from_path(fmu_path()).expect("the FMU loads");
+        let vr = import
+            .model_description()
+            .get_model_variables()
+            .map(|v| (v.name.clone(), v.value_reference))
+            .collect();
+        Self { import, vr }
+    }
+
+    /// The value reference of `name`; panics naming it when missing.
+    pub fn r(&self, name: &str) -> u32 {
+        *self.vr.get(name).unwrap_or_else(|| panic!("variable {name} missing from the FMU"))
+    }
+
+    /// The number of lidar beams.
+    pub fn beams(&self) -> usize {
+        self.vr.keys().filter(|k| k.starts_with("lidar.range[")).count()
+    }
+
+    /// A new Co-Simulation instance.
+    pub fn instance(&self, name: &str) -> InstanceCS {
+        self.import.instantiate_cs(name, false, true).expect("instantiation succeeds")
+    }
+
+    /// A new instance, set up and initialised at t = 0 with `params` applied first.
+    pub fn ready(&self, name: &str, params: &[(&str, f64)]) -> InstanceCS {
+        let mut i = self.instance(name);
+        Common::setup_experiment(&mut i, None, 0.0, None).unwrap();
+        self.set(&mut i, params);
+        Common::enter_initialization_mode(&mut i).unwrap();
+        Common::exit_initialization_mode(&mut i).unwrap();
+        i
+    }
+
+    /// Sets Real variables by name; panics on failure.
+    pub fn set(&self, i: &mut InstanceCS, values: &[(&str, f64)]) {
+        let vrs: Vec<u32> = values.iter().map(|(n, _)| self.r(n)).collect();
+        let vals: Vec<f64> = values.iter().map(|(_, v)| *v).collect();
+        i.set_real(&vrs, &vals).unwrap_or_else(|e| panic!("set {values:?}: {e}"));
+    }
+
+    /// Gets one Real by name.
+    pub fn get(&self, i: &mut InstanceCS, name: &str) -> f64 {
+        let mut v = [0.0];
+        i.get_real(&[self.r(name)], &mut v).unwrap();
+        v[0]
+    }
+
+    /// Gets one Integer by name.
+    pub fn get_int(&self, i: &mut InstanceCS, name: &str) -> i32 {
+        let mut v = [0];
+        i.get_integer(&[self.r(name)], &mut v).unwrap();
+        v[0]
+    }
+
+    /// Gets one Boolean by name.
+    pub fn get_bool(&self, i: &mut InstanceCS, name: &str) -> bool {
+        let mut v = [0];
+        i.get_boolean(&[self.r(name)], &mut v).unwrap();
+        v[0] != 0
+    }
+
+    /// Sets all lidar ranges.
+    pub fn set_scan(&self, i: &mut InstanceCS, ranges: &[f64]) {
+        let vrs: Vec<u32> = (1..=ranges.len()).map(|k| self.r(&format!("lidar.range[{k}]"))).collect();
+        i.set_real(&vrs, ranges).unwrap();
+    }
+
+    /// Value references of all Real outputs, in table order.
+    pub fn real_outputs(&self) -> Vec<u32> {
+        self.import
+            .model_description()
+            .get_model_variables()
+            .filter(|v| {
+                matches!(v.causality, fmi::fmi2::schema::Causality::Output)
+                    && matches!(v.elem, fmi::fmi2::schema::ScalarVariableElement::Real(_))
+            })
+            .map(|v| v.value_reference)
+            .collect()
+    }
+
+    /// Path of the unpacked shared library, for raw C calls.
+    pub fn library_path(&self) -> PathBuf {
+        self.import.archive_path().join("binaries/linux64/KobukiNavigator.so")
+    }
+}
+
+/// Steps an instance once from `t` by `h`.
+pub fn step(i: &mut InstanceCS, t: f64, h: f64) -> Result<fmi::fmi2::Fmi2Res, fmi::fmi2::Fmi2Error> {
+    i.do_step(t, h, true)
+}
+
+/// Every log record the FMU sent, as (level, message).
+pub static LOG: Mutex<Vec<(log::Level, String)>> = Mutex::new(Vec::new());
+
+struct Capture;
+
+impl log::Log for Capture {
+    fn enabled(&self, _: &log::Metadata) -> bool {
+        true
+    }
+    fn log(&self, record: &log::Record) {
+        LOG.lock().unwrap().push((record.level(), record.args().to_string()));
+    }
+    fn flush(&self) {}
+}
+
+/// Routes the `fmi` crate's log records (the FMU's logger callback) into [`LOG`].
+pub fn install_logger() {
+    static ONCE: Once = Once::new();
+    ONCE.call_once(|| {
+        let _ = log::set_logger(&Capture);
+        log::set_max_level(log::LevelFilter::Trace);
+    });
+}
+
+/// True when some log record at `level` contains every one of `parts`.
+pub fn logged(level: log::Level, parts: &[&str]) -> bool {
+    LOG.lock().unwrap().iter().any(|(l, m)| *l == level && parts.iter().all(|p| m.contains(p)))
+}
+

@@ -58,14 +58,44 @@ fn table(beams: usize) -> (Vec<Variable>, Refs) {
     let rad = Some("rad");
     let inp = |t: &mut TableBuilder, n: &str, u, d: &str| t.real_input(n, u, 0.0, Any, d);
     let odom = [
-        inp(&mut t, "odom.x", m, "Odometry x position in the world frame [m]; non-finite: safe stop"),
-        inp(&mut t, "odom.y", m, "Odometry y position in the world frame [m]; non-finite: safe stop"),
-        inp(&mut t, "odom.theta", rad, "Odometry heading, counter-clockwise from world x [rad]; non-finite: safe stop"),
+        inp(
+            &mut t,
+            "odom.x",
+            m,
+            "Odometry x position in the world frame [m]; non-finite: safe stop",
+        ),
+        inp(
+            &mut t,
+            "odom.y",
+            m,
+            "Odometry y position in the world frame [m]; non-finite: safe stop",
+        ),
+        inp(
+            &mut t,
+            "odom.theta",
+            rad,
+            "Odometry heading, counter-clockwise from world x [rad]; non-finite: safe stop",
+        ),
     ];
     let goal = [
-        inp(&mut t, "goal.x", m, "Goal x position in the world frame [m]; non-finite: safe stop"),
-        inp(&mut t, "goal.y", m, "Goal y position in the world frame [m]; non-finite: safe stop"),
-        inp(&mut t, "goal.theta", rad, "Goal heading [rad]; non-finite: safe stop"),
+        inp(
+            &mut t,
+            "goal.x",
+            m,
+            "Goal x position in the world frame [m]; non-finite: safe stop",
+        ),
+        inp(
+            &mut t,
+            "goal.y",
+            m,
+            "Goal y position in the world frame [m]; non-finite: safe stop",
+        ),
+        inp(
+            &mut t,
+            "goal.theta",
+            rad,
+            "Goal heading [rad]; non-finite: safe stop",
+        ),
     ];
     let lidar_first = RealRef(odom[0].0 + 6);
     for i in 1..=beams {
@@ -79,38 +109,113 @@ fn table(beams: usize) -> (Vec<Variable>, Refs) {
     }
     let out = |t: &mut TableBuilder, n: &str, u, d: &str| t.real_output(n, u, d);
     let wheel = [
-        out(&mut t, "wheel.left", Some("rad/s"), "Left wheel angular speed command, positive forward [rad/s]"),
-        out(&mut t, "wheel.right", Some("rad/s"), "Right wheel angular speed command, positive forward [rad/s]"),
+        out(
+            &mut t,
+            "wheel.left",
+            Some("rad/s"),
+            "Left wheel angular speed command, positive forward [rad/s]",
+        ),
+        out(
+            &mut t,
+            "wheel.right",
+            Some("rad/s"),
+            "Right wheel angular speed command, positive forward [rad/s]",
+        ),
     ];
     let cmd = [
-        out(&mut t, "cmd.v", Some("m/s"), "Linear speed after the velocity limiter [m/s]"),
-        out(&mut t, "cmd.omega", Some("rad/s"), "Angular speed after the velocity limiter [rad/s]"),
+        out(
+            &mut t,
+            "cmd.v",
+            Some("m/s"),
+            "Linear speed after the velocity limiter [m/s]",
+        ),
+        out(
+            &mut t,
+            "cmd.omega",
+            Some("rad/s"),
+            "Angular speed after the velocity limiter [rad/s]",
+        ),
     ];
     let polar_cmd = [
-        out(&mut t, "polar.v", Some("m/s"), "Polar law linear speed v = k_rho*rho, before the limiter [m/s]"),
-        out(&mut t, "polar.omega", Some("rad/s"), "Polar law angular speed k_alpha*alpha + k_beta*beta, before the limiter [rad/s]"),
+        out(
+            &mut t,
+            "polar.v",
+            Some("m/s"),
+            "Polar law linear speed v = k_rho*rho, before the limiter [m/s]",
+        ),
+        out(
+            &mut t,
+            "polar.omega",
+            Some("rad/s"),
+            "Polar law angular speed k_alpha*alpha + k_beta*beta, before the limiter [rad/s]",
+        ),
     ];
     let polar = [
-        out(&mut t, "polar.rho", m, "Distance to the current target, eq. 1 [m]"),
-        out(&mut t, "polar.alpha", rad, "Bearing of the target relative to the heading, eq. 2 [rad]"),
-        out(&mut t, "polar.beta", rad, "Target heading minus the bearing, eq. 3 [rad]"),
+        out(
+            &mut t,
+            "polar.rho",
+            m,
+            "Distance to the current target, eq. 1 [m]",
+        ),
+        out(
+            &mut t,
+            "polar.alpha",
+            rad,
+            "Bearing of the target relative to the heading, eq. 2 [rad]",
+        ),
+        out(
+            &mut t,
+            "polar.beta",
+            rad,
+            "Target heading minus the bearing, eq. 3 [rad]",
+        ),
     ];
     let mid = [
-        out(&mut t, "mid.x", m, "Current target x: a middle goal, or the goal itself [m]"),
+        out(
+            &mut t,
+            "mid.x",
+            m,
+            "Current target x: a middle goal, or the goal itself [m]",
+        ),
         out(&mut t, "mid.y", m, "Current target y [m]"),
         out(&mut t, "mid.theta", rad, "Current target heading [rad]"),
     ];
     let force = [
-        out(&mut t, "apf.force.x", Some("m"), "Total force -grad(U_att + U_rep), world x [m]"),
+        out(
+            &mut t,
+            "apf.force.x",
+            Some("m"),
+            "Total force -grad(U_att + U_rep), world x [m]",
+        ),
         out(&mut t, "apf.force.y", Some("m"), "Total force, world y [m]"),
     ];
     let attractive = [
-        out(&mut t, "apf.attractive.x", Some("m"), "Attractive force zeta*(q_goal - q), world x [m]"),
-        out(&mut t, "apf.attractive.y", Some("m"), "Attractive force, world y [m]"),
+        out(
+            &mut t,
+            "apf.attractive.x",
+            Some("m"),
+            "Attractive force zeta*(q_goal - q), world x [m]",
+        ),
+        out(
+            &mut t,
+            "apf.attractive.y",
+            Some("m"),
+            "Attractive force, world y [m]",
+        ),
     ];
     let repulsive = [
-        out(&mut t, "apf.repulsive.x", Some("m"), "Repulsive force summed over obstacle clusters within q_star, world x [m]"),
-        out(&mut t, "apf.repulsive.y", Some("m"), "Repulsive force, world y [m]"),
+        out(
+            &mut t,
+            "apf.repulsive.x",
+            Some("m"),
+            "Repulsive force summed over obstacle clusters within q_star, world x [m]",
+        ),
+        out(
+            &mut t,
+            "apf.repulsive.y",
+            Some("m"),
+            "Repulsive force, world y [m]",
+        ),
     ];
     let obstacle_distance = out(
         &mut t,
@@ -118,59 +223,297 @@ fn table(beams: usize) -> (Vec<Variable>, Refs) {
         m,
         "Distance from the base origin to the nearest valid return, or lidar.range_max without one [m]",
     );
-    let obstacle_count = t.integer_output("obstacle.clusters", "Number of obstacle clusters in the last scan");
+    let obstacle_count = t.integer_output(
+        "obstacle.clusters",
+        "Number of obstacle clusters in the last scan",
+    );
     let status = t.integer_output(
         "status.code",
         "0 driving, 1 arrived, 2 stuck or unreachable, 3 invalid input (safe stop), 4 escaping a local minimum",
     );
-    let filter_active = t.boolean_output("filter.active", "True when the velocity limiter changed the command in this step");
+    let filter_active = t.boolean_output(
+        "filter.active",
+        "True when the velocity limiter changed the command in this step",
+    );
 
     let g = Gains::default();
-    let par = |t: &mut TableBuilder, n: &str, u, s: f64, v: Valid, var, d: &str| t.real_parameter(n, u, s, v, var, d);
+    let par = |t: &mut TableBuilder, n: &str, u, s: f64, v: Valid, var, d: &str| {
+        t.real_parameter(n, u, s, v, var, d)
+    };
     let gains = [
-        par(&mut t, "k_rho", Some("1/s"), g.k_rho, Positive, Tunable, "Polar gain k_rho > 0, v = k_rho*rho [1/s]"),
-        par(&mut t, "k_alpha", Some("1/s"), g.k_alpha, Positive, Tunable, "Polar gain k_alpha > k_rho [1/s]"),
-        par(&mut t, "k_beta", Some("1/s"), g.k_beta, Negative, Tunable, "Polar gain k_beta < 0 [1/s]"),
-        par(&mut t, "zeta", None, g.zeta, NonNegative, Tunable, "Attractive gain zeta, force zeta*(q_goal - q) [1]"),
-        par(&mut t, "eta", Some("m3"), g.eta, NonNegative, Tunable, "Repulsive gain eta, force eta*(1/D - 1/q_star)/D^2 [m^3]"),
-        par(&mut t, "q_star", m, g.q_star_m, Positive, Tunable, "Repulsive range of influence Q* [m]"),
+        par(
+            &mut t,
+            "k_rho",
+            Some("1/s"),
+            g.k_rho,
+            Positive,
+            Tunable,
+            "Polar gain k_rho > 0, v = k_rho*rho [1/s]",
+        ),
+        par(
+            &mut t,
+            "k_alpha",
+            Some("1/s"),
+            g.k_alpha,
+            Positive,
+            Tunable,
+            "Polar gain k_alpha > k_rho [1/s]",
+        ),
+        par(
+            &mut t,
+            "k_beta",
+            Some("1/s"),
+            g.k_beta,
+            Negative,
+            Tunable,
+            "Polar gain k_beta < 0 [1/s]",
+        ),
+        par(
+            &mut t,
+            "zeta",
+            None,
+            g.zeta,
+            NonNegative,
+            Tunable,
+            "Attractive gain zeta, force zeta*(q_goal - q) [1]",
+        ),
+        par(
+            &mut t,
+            "eta",
+            Some("m3"),
+            g.eta,
+            NonNegative,
+            Tunable,
+            "Repulsive gain eta, force eta*(1/D - 1/q_star)/D^2 [m^3]",
+        ),
+        par(
+            &mut t,
+            "q_star",
+            m,
+            g.q_star_m,
+            Positive,
+            Tunable,
+            "Repulsive range of influence Q* [m]",
+        ),
     ];
     let r = Robot::default();
     let robot = [
-        par(&mut t, "robot.wheel_radius", m, r.wheel_radius_m, Positive, Fixed, "Wheel radius [m]"),
-        par(&mut t, "robot.wheel_separation", m, r.wheel_separation_m, Positive, Fixed, "Distance between the wheels [m]"),
-        par(&mut t, "robot.radius", m, r.radius_m, NonNegative, Fixed, "Body radius [m]"),
+        par(
+            &mut t,
+            "robot.wheel_radius",
+            m,
+            r.wheel_radius_m,
+            Positive,
+            Fixed,
+            "Wheel radius [m]",
+        ),
+        par(
+            &mut t,
+            "robot.wheel_separation",
+            m,
+            r.wheel_separation_m,
+            Positive,
+            Fixed,
+            "Distance between the wheels [m]",
+        ),
+        par(
+            &mut t,
+            "robot.radius",
+            m,
+            r.radius_m,
+            NonNegative,
+            Fixed,
+            "Body radius [m]",
+        ),
     ];
     let l = Limits::default();
     let limits = [
-        par(&mut t, "limit.v_max", Some("m/s"), l.v_max_m_s, Positive, Tunable, "Maximum |v| [m/s]"),
-        par(&mut t, "limit.omega_max", Some("rad/s"), l.omega_max_rad_s, Positive, Tunable, "Maximum |omega| [rad/s]"),
-        par(&mut t, "limit.wheel_max", Some("rad/s"), l.wheel_max_rad_s, Positive, Tunable, "Maximum |wheel speed| [rad/s]"),
-        par(&mut t, "limit.accel", Some("m/s2"), l.accel_m_s2, Positive, Tunable, "Maximum |dv/dt| [m/s^2]"),
-        par(&mut t, "limit.alpha", Some("rad/s2"), l.alpha_rad_s2, Positive, Tunable, "Maximum |d omega/dt| [rad/s^2]"),
+        par(
+            &mut t,
+            "limit.v_max",
+            Some("m/s"),
+            l.v_max_m_s,
+            Positive,
+            Tunable,
+            "Maximum |v| [m/s]",
+        ),
+        par(
+            &mut t,
+            "limit.omega_max",
+            Some("rad/s"),
+            l.omega_max_rad_s,
+            Positive,
+            Tunable,
+            "Maximum |omega| [rad/s]",
+        ),
+        par(
+            &mut t,
+            "limit.wheel_max",
+            Some("rad/s"),
+            l.wheel_max_rad_s,
+            Positive,
+            Tunable,
+            "Maximum |wheel speed| [rad/s]",
+        ),
+        par(
+            &mut t,
+            "limit.accel",
+            Some("m/s2"),
+            l.accel_m_s2,
+            Positive,
+            Tunable,
+            "Maximum |dv/dt| [m/s^2]",
+        ),
+        par(
+            &mut t,
+            "limit.alpha",
+            Some("rad/s2"),
+            l.alpha_rad_s2,
+            Positive,
+            Tunable,
+            "Maximum |d omega/dt| [rad/s^2]",
+        ),
     ];
     let ld = Lidar::with_beams(beams);
     let lidar = [
-        par(&mut t, "lidar.angle_min", rad, ld.angle_min_rad, Closed(-2.0 * PI, 2.0 * PI), Fixed, "Angle of beam 1 in the lidar frame [rad]"),
-        par(&mut t, "lidar.angle_increment", rad, ld.angle_increment_rad, Closed(f64::MIN_POSITIVE, 2.0 * PI), Fixed, "Angle between adjacent beams [rad]"),
-        par(&mut t, "lidar.range_min", m, ld.range_min_m, NonNegative, Fixed, "Ranges below this are no return [m]"),
-        par(&mut t, "lidar.range_max", m, ld.range_max_m, Positive, Fixed, "Ranges above this are no return [m]"),
-        par(&mut t, "lidar.mount.x", m, 0.0, Finite, Fixed, "Lidar frame x in the base frame [m]"),
-        par(&mut t, "lidar.mount.y", m, 0.0, Finite, Fixed, "Lidar frame y in the base frame [m]"),
-        par(&mut t, "lidar.mount.yaw", rad, 0.0, Finite, Fixed, "Lidar frame yaw in the base frame [rad]"),
-        par(&mut t, "lidar.cluster_gap", m, ld.cluster_gap_m, Positive, Tunable, "Adjacent returns closer than this form one obstacle [m]"),
+        par(
+            &mut t,
+            "lidar.angle_min",
+            rad,
+            ld.angle_min_rad,
+            Closed(-2.0 * PI, 2.0 * PI),
+            Fixed,
+            "Angle of beam 1 in the lidar frame [rad]",
+        ),
+        par(
+            &mut t,
+            "lidar.angle_increment",
+            rad,
+            ld.angle_increment_rad,
+            Closed(f64::MIN_POSITIVE, 2.0 * PI),
+            Fixed,
+            "Angle between adjacent beams [rad]",
+        ),
+        par(
+            &mut t,
+            "lidar.range_min",
+            m,
+            ld.range_min_m,
+            NonNegative,
+            Fixed,
+            "Ranges below this are no return [m]",
+        ),
+        par(
+            &mut t,
+            "lidar.range_max",
+            m,
+            ld.range_max_m,
+            Positive,
+            Fixed,
+            "Ranges above this are no return [m]",
+        ),
+        par(
+            &mut t,
+            "lidar.mount.x",
+            m,
+            0.0,
+            Finite,
+            Fixed,
+            "Lidar frame x in the base frame [m]",
+        ),
+        par(
+            &mut t,
+            "lidar.mount.y",
+            m,
+            0.0,
+            Finite,
+            Fixed,
+            "Lidar frame y in the base frame [m]",
+        ),
+        par(
+            &mut t,
+            "lidar.mount.yaw",
+            rad,
+            0.0,
+            Finite,
+            Fixed,
+            "Lidar frame yaw in the base frame [rad]",
+        ),
+        par(
+            &mut t,
+            "lidar.cluster_gap",
+            m,
+            ld.cluster_gap_m,
+            Positive,
+            Tunable,
+            "Adjacent returns closer than this form one obstacle [m]",
+        ),
     ];
     let p = Planner::default();
-    let step_max = par(&mut t, "apf.step_max", m, p.step_max_m, Positive, Tunable, "Largest distance from the robot to a middle goal [m]");
-    let repulsion = t.integer_parameter("apf.repulsion", 0, (0, 1), Tunable, "Repulsive field: 0 classic (eqs. 8-9), 1 Ge-Cui goal-distance scaled");
-    let ge_cui_exponent = par(&mut t, "apf.ge_cui_exponent", None, p.ge_cui_exponent, Closed(0.0, 10.0), Tunable, "Ge-Cui exponent n of the goal distance [1]");
+    let step_max = par(
+        &mut t,
+        "apf.step_max",
+        m,
+        p.step_max_m,
+        Positive,
+        Tunable,
+        "Largest distance from the robot to a middle goal [m]",
+    );
+    let repulsion = t.integer_parameter(
+        "apf.repulsion",
+        0,
+        (0, 1),
+        Tunable,
+        "Repulsive field: 0 classic (eqs. 8-9), 1 Ge-Cui goal-distance scaled",
+    );
+    let ge_cui_exponent = par(
+        &mut t,
+        "apf.ge_cui_exponent",
+        None,
+        p.ge_cui_exponent,
+        Closed(0.0, 10.0),
+        Tunable,
+        "Ge-Cui exponent n of the goal distance [1]",
+    );
     let goal_tol = [
-        par(&mut t, "goal.tolerance", m, p.goal_tolerance_m, Positive, Tunable, "Arrival: position error at most this; then the final rotation [m]"),
-        par(&mut t, "goal.heading_tolerance", rad, p.goal_heading_tolerance_rad, Closed(f64::MIN_POSITIVE, PI), Tunable, "Arrival: heading error at most this [rad]"),
+        par(
+            &mut t,
+            "goal.tolerance",
+            m,
+            p.goal_tolerance_m,
+            Positive,
+            Tunable,
+            "Arrival: position error at most this; then the final rotation [m]",
+        ),
+        par(
+            &mut t,
+            "goal.heading_tolerance",
+            rad,
+            p.goal_heading_tolerance_rad,
+            Closed(f64::MIN_POSITIVE, PI),
+            Tunable,
+            "Arrival: heading error at most this [rad]",
+        ),
     ];
     let stuck = [
-        par(&mut t, "stuck.window", Some("s"), p.stuck_window_s, Positive, Tunable, "Stuck when the goal distance has not shrunk by stuck.progress within this time [s]"),
-        par(&mut t, "stuck.progress", m, p.stuck_progress_m, NonNegative, Tunable, "Progress required within stuck.window [m]"),
+        par(
+            &mut t,
+            "stuck.window",
+            Some("s"),
+            p.stuck_window_s,
+            Positive,
+            Tunable,
+            "Stuck when the goal distance has not shrunk by stuck.progress within this time [s]",
+        ),
+        par(
+            &mut t,
+            "stuck.progress",
+            m,
+            p.stuck_progress_m,
+            NonNegative,
+            Tunable,
+            "Progress required within stuck.window [m]",
+        ),
     ];
     let filter_enabled = t.boolean_parameter("filter.enabled", true, Tunable, "Velocity limiter on (speed, wheel and acceleration limits); off: the polar command goes to the wheels unlimited");
     let refs = Refs {
@@ -210,14 +553,20 @@ pub fn description(beams: usize) -> Description {
         MODEL_IDENTIFIER,
         "Kobuki navigator: artificial potential field middle goals followed by a polar-coordinate feedback law, from lidar and odometry to wheel speeds",
         env!("CARGO_PKG_VERSION"),
-        Some(DefaultExperiment { start_time_s: 0.0, stop_time_s: 30.0, step_size_s: 0.05 }),
+        Some(DefaultExperiment {
+            start_time_s: 0.0,
+            stop_time_s: 30.0,
+            step_size_s: 0.05,
+        }),
         table(beams).0,
     )
 }
 
 /// Reads the beam count from `resources/navigator.cfg` (`beams = N`); 360 without one.
 pub fn read_config(resources: Option<&Path>) -> Result<usize, String> {
-    let Some(dir) = resources else { return Ok(DEFAULT_BEAMS) };
+    let Some(dir) = resources else {
+        return Ok(DEFAULT_BEAMS);
+    };
     let path = dir.join(CONFIG_FILE);
     let text = match std::fs::read_to_string(&path) {
         Ok(t) => t,
@@ -230,9 +579,13 @@ pub fn read_config(resources: Option<&Path>) -> Result<usize, String> {
         if line.is_empty() {
             continue;
         }
-        let (key, value) = line
-            .split_once('=')
-            .ok_or_else(|| format!("{}:{}: expected `key = value`, found `{line}`", path.display(), n + 1))?;
+        let (key, value) = line.split_once('=').ok_or_else(|| {
+            format!(
+                "{}:{}: expected `key = value`, found `{line}`",
+                path.display(),
+                n + 1
+            )
+        })?;
         match key.trim() {
             "beams" => {
                 beams = value
@@ -240,9 +593,22 @@ pub fn read_config(resources: Option<&Path>) -> Result<usize, String> {
                     .parse::<usize>()
                     .ok()
                     .filter(|b| (1..=MAX_BEAMS).contains(b))
-                    .ok_or_else(|| format!("{}:{}: beams = {} is invalid: valid range is [1, {MAX_BEAMS}]", path.display(), n + 1, value.trim()))?;
+                    .ok_or_else(|| {
+                        format!(
+                            "{}:{}: beams = {} is invalid: valid range is [1, {MAX_BEAMS}]",
+                            path.display(),
+                            n + 1,
+                            value.trim()
+                        )
+                    })?;
             }
-            other => return Err(format!("{}:{}: unknown key `{other}` (known: beams)", path.display(), n + 1)),
+            other => {
+                return Err(format!(
+                    "{}:{}: unknown key `{other}` (known: beams)",
+                    path.display(),
+                    n + 1
+                ));
+            }
         }
     }
     Ok(beams)
@@ -298,7 +664,11 @@ impl NavigatorFmu {
             planner: Planner {
                 step_max_m: v(r.step_max),
                 ge_cui_exponent: v(r.ge_cui_exponent),
-                repulsion: if s.integer(r.repulsion) == 1 { Repulsion::GeCui } else { Repulsion::Classic },
+                repulsion: if s.integer(r.repulsion) == 1 {
+                    Repulsion::GeCui
+                } else {
+                    Repulsion::Classic
+                },
                 goal_tolerance_m: v(r.goal_tol[0]),
                 goal_heading_tolerance_rad: v(r.goal_tol[1]),
                 stuck_window_s: v(r.stuck[0]),
@@ -311,7 +681,9 @@ impl NavigatorFmu {
     /// Validates and applies the store's parameters.
     fn apply_params(&mut self, s: &Store) -> Result<(), Error> {
         let p = self.params(s);
-        self.nav.set_params(p).map_err(|e| Error::Model(e.to_string()))
+        self.nav
+            .set_params(p)
+            .map_err(|e| Error::Model(e.to_string()))
     }
 }
 
@@ -344,13 +716,23 @@ impl Model for NavigatorFmu {
     fn do_step(&mut self, store: &mut Store, _t_s: f64, h_s: f64) -> Result<Report, Error> {
         self.apply_params(store)?;
         let r = self.refs;
-        let pose = |p: [RealRef; 3]| Pose2::new(store.real(p[0]), store.real(p[1]), store.real(p[2]));
+        let pose =
+            |p: [RealRef; 3]| Pose2::new(store.real(p[0]), store.real(p[1]), store.real(p[2]));
         let odom = pose(r.odom);
         let goal = pose(r.goal);
-        let out = self.nav.step(odom, goal, store.real_slice(r.lidar_first, self.beams), h_s);
+        let out = self
+            .nav
+            .step(odom, goal, store.real_slice(r.lidar_first, self.beams), h_s);
         let mut report = Report::ok();
         if out.status == Status::InvalidInput {
-            let names = ["odom.x", "odom.y", "odom.theta", "goal.x", "goal.y", "goal.theta"];
+            let names = [
+                "odom.x",
+                "odom.y",
+                "odom.theta",
+                "goal.x",
+                "goal.y",
+                "goal.theta",
+            ];
             let values = [odom.x, odom.y, odom.theta, goal.x, goal.y, goal.theta];
             for (n, v) in names.iter().zip(values) {
                 if !v.is_finite() {
@@ -400,7 +782,11 @@ impl Model for NavigatorFmu {
     fn load(&mut self, bytes: &[u8]) -> Result<(), Error> {
         let bad = || Error::Argument {
             function: "fmi2DeSerializeFMUstate",
-            message: format!("navigator memory must be {} bytes, found {}", NavigatorState::LEN * 8, bytes.len()),
+            message: format!(
+                "navigator memory must be {} bytes, found {}",
+                NavigatorState::LEN * 8,
+                bytes.len()
+            ),
         };
         if bytes.len() != NavigatorState::LEN * 8 {
             return Err(bad());
@@ -415,5 +801,46 @@ impl Model for NavigatorFmu {
         })?;
         self.nav.set_state(state);
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn config_file_sets_the_beam_count_and_bad_files_are_named() {
+        let dir = std::env::temp_dir().join(format!("kobuki-cfg-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        assert_eq!(read_config(None).unwrap(), 360);
+        assert_eq!(
+            read_config(Some(&dir)).unwrap(),
+            360,
+            "no file: the default"
+        );
+        std::fs::write(dir.join(CONFIG_FILE), config_text(720)).unwrap();
+        assert_eq!(read_config(Some(&dir)).unwrap(), 720);
+        std::fs::write(dir.join(CONFIG_FILE), "beams = 0\n").unwrap();
+        let e = read_config(Some(&dir)).unwrap_err();
+        assert!(
+            e.contains("navigator.cfg:1") && e.contains("beams = 0") && e.contains("[1, 8192]"),
+            "{e}"
+        );
+        std::fs::write(dir.join(CONFIG_FILE), "colour = red\n").unwrap();
+        assert!(
+            read_config(Some(&dir))
+                .unwrap_err()
+                .contains("unknown key `colour`")
+        );
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn the_guid_follows_the_structure_not_the_start_values() {
+        let a = description(360);
+        assert_eq!(a.guid, description(360).guid);
+        assert_ne!(a.guid, description(720).guid);
+        let (_, b) = NavigatorFmu::instantiate(None).unwrap();
+        assert_eq!(a.guid, b.guid, "binary and packager agree");
     }
 }

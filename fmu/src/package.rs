@@ -76,11 +76,19 @@ pub fn write_fmu(out_dir: &Path, beams: usize, library: &Path) -> Result<PathBuf
         let opts = zip::write::SimpleFileOptions::default()
             .compression_method(zip::CompressionMethod::Deflated)
             .unix_permissions(0o644);
-        let (xml_text, cfg, doc) = (desc.to_xml(), model::config_text(beams), interface_table(&desc));
+        let (xml_text, cfg, doc) = (
+            desc.to_xml(),
+            model::config_text(beams),
+            interface_table(&desc),
+        );
         let files: [(String, &[u8]); 4] = [
             ("modelDescription.xml".into(), xml_text.as_bytes()),
             (
-                format!("binaries/{}/{}.so", platform_folder(), model::MODEL_IDENTIFIER),
+                format!(
+                    "binaries/{}/{}.so",
+                    platform_folder(),
+                    model::MODEL_IDENTIFIER
+                ),
                 &lib,
             ),
             (format!("resources/{}", model::CONFIG_FILE), cfg.as_bytes()),
@@ -99,7 +107,9 @@ pub fn write_fmu(out_dir: &Path, beams: usize, library: &Path) -> Result<PathBuf
 /// The interface as a Markdown table: name, causality, type, unit, start, description.
 /// The README's interface section is this table for 360 beams, with the beams collapsed.
 pub fn interface_table(desc: &Description) -> String {
-    let mut s = String::from("| Name | Causality | Variability | Type | Unit | Start | Description |\n|---|---|---|---|---|---|---|\n");
+    let mut s = String::from(
+        "| Name | Causality | Variability | Type | Unit | Start | Description |\n|---|---|---|---|---|---|---|\n",
+    );
     let mut beams = 0;
     for v in &desc.variables {
         if v.name.starts_with("lidar.range[") {
@@ -109,12 +119,28 @@ pub fn interface_table(desc: &Description) -> String {
             }
         }
         let (ty, unit, start) = match &v.kind {
-            Kind::Real { unit, start, .. } => ("Real", unit.unwrap_or(""), start.map(fmt_real).unwrap_or_default()),
-            Kind::Integer { start, .. } => ("Integer", "", start.map(|s| s.to_string()).unwrap_or_default()),
-            Kind::Boolean { start, .. } => ("Boolean", "", start.map(|s| s.to_string()).unwrap_or_default()),
+            Kind::Real { unit, start, .. } => (
+                "Real",
+                unit.unwrap_or(""),
+                start.map(fmt_real).unwrap_or_default(),
+            ),
+            Kind::Integer { start, .. } => (
+                "Integer",
+                "",
+                start.map(|s| s.to_string()).unwrap_or_default(),
+            ),
+            Kind::Boolean { start, .. } => (
+                "Boolean",
+                "",
+                start.map(|s| s.to_string()).unwrap_or_default(),
+            ),
             Kind::String { start, .. } => ("String", "", start.clone().unwrap_or_default()),
         };
-        let name = if v.name.starts_with("lidar.range[") { "lidar.range[1] … lidar.range[N]".to_string() } else { v.name.clone() };
+        let name = if v.name.starts_with("lidar.range[") {
+            "lidar.range[1] … lidar.range[N]".to_string()
+        } else {
+            v.name.clone()
+        };
         let causality = match v.causality {
             Causality::Parameter => "parameter",
             Causality::Input => "input",
@@ -138,5 +164,38 @@ fn fmt_real(v: f64) -> String {
         format!("{v:.6}")
     } else {
         format!("{v}")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn readme_interface_table_matches_the_variable_table() {
+        let readme =
+            std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../README.md")).unwrap();
+        let begin = "<!-- interface-table:begin -->\n";
+        let start = readme.find(begin).expect("README has the table markers") + begin.len();
+        let end = readme.find("<!-- interface-table:end -->").unwrap();
+        assert_eq!(
+            &readme[start..end],
+            interface_table(&model::description(360)),
+            "README's interface table is stale: regenerate it with `package --interface-table`"
+        );
+    }
+
+    #[test]
+    fn packaging_rejects_bad_beam_counts_and_missing_libraries() {
+        let dir = std::env::temp_dir().join("kobuki-package-test");
+        assert!(matches!(
+            write_fmu(&dir, 0, Path::new("/nonexistent")),
+            Err(PackageError::Beams(0))
+        ));
+        let e = write_fmu(&dir, 360, Path::new("/nonexistent/libfmu.so")).unwrap_err();
+        assert!(
+            e.to_string().contains("cargo build --release -p fmu"),
+            "{e}"
+        );
     }
 }

@@ -48,7 +48,8 @@ impl DiffDrive {
             self.y += r * (c0 - c1);
         }
         let t = self.theta + dth;
-        self.theta = (t + std::f64::consts::PI).rem_euclid(2.0 * std::f64::consts::PI) - std::f64::consts::PI;
+        self.theta = (t + std::f64::consts::PI).rem_euclid(2.0 * std::f64::consts::PI)
+            - std::f64::consts::PI;
         if self.theta == -std::f64::consts::PI {
             self.theta = std::f64::consts::PI;
         }

@@ -50,17 +50,25 @@ impl Fmu {
 
     /// The value reference of `name`; panics naming it when missing.
     pub fn r(&self, name: &str) -> u32 {
-        *self.vr.get(name).unwrap_or_else(|| panic!("variable {name} missing from the FMU"))
+        *self
+            .vr
+            .get(name)
+            .unwrap_or_else(|| panic!("variable {name} missing from the FMU"))
     }
 
     /// The number of lidar beams.
     pub fn beams(&self) -> usize {
-        self.vr.keys().filter(|k| k.starts_with("lidar.range[")).count()
+        self.vr
+            .keys()
+            .filter(|k| k.starts_with("lidar.range["))
+            .count()
     }
 
     /// A new Co-Simulation instance.
     pub fn instance(&self, name: &str) -> InstanceCS {
-        self.import.instantiate_cs(name, false, true).expect("instantiation succeeds")
+        self.import
+            .instantiate_cs(name, false, true)
+            .expect("instantiation succeeds")
     }
 
     /// A new instance, set up and initialised at t = 0 with `params` applied first.
@@ -77,7 +85,8 @@ impl Fmu {
     pub fn set(&self, i: &mut InstanceCS, values: &[(&str, f64)]) {
         let vrs: Vec<u32> = values.iter().map(|(n, _)| self.r(n)).collect();
         let vals: Vec<f64> = values.iter().map(|(_, v)| *v).collect();
-        i.set_real(&vrs, &vals).unwrap_or_else(|e| panic!("set {values:?}: {e}"));
+        i.set_real(&vrs, &vals)
+            .unwrap_or_else(|e| panic!("set {values:?}: {e}"));
     }
 
     /// Gets one Real by name.
@@ -103,7 +112,9 @@ impl Fmu {
 
     /// Sets all lidar ranges.
     pub fn set_scan(&self, i: &mut InstanceCS, ranges: &[f64]) {
-        let vrs: Vec<u32> = (1..=ranges.len()).map(|k| self.r(&format!("lidar.range[{k}]"))).collect();
+        let vrs: Vec<u32> = (1..=ranges.len())
+            .map(|k| self.r(&format!("lidar.range[{k}]")))
+            .collect();
         i.set_real(&vrs, ranges).unwrap();
     }
 
@@ -122,12 +133,18 @@ impl Fmu {
 
     /// Path of the unpacked shared library, for raw C calls.
     pub fn library_path(&self) -> PathBuf {
-        self.import.archive_path().join("binaries/linux64/KobukiNavigator.so")
+        self.import
+            .archive_path()
+            .join("binaries/linux64/KobukiNavigator.so")
     }
 }
 
 /// Steps an instance once from `t` by `h`.
-pub fn step(i: &mut InstanceCS, t: f64, h: f64) -> Result<fmi::fmi2::Fmi2Res, fmi::fmi2::Fmi2Error> {
+pub fn step(
+    i: &mut InstanceCS,
+    t: f64,
+    h: f64,
+) -> Result<fmi::fmi2::Fmi2Res, fmi::fmi2::Fmi2Error> {
     i.do_step(t, h, true)
 }
 
@@ -141,7 +158,9 @@ impl log::Log for Capture {
         true
     }
     fn log(&self, record: &log::Record) {
-        LOG.lock().unwrap().push((record.level(), record.args().to_string()));
+        LOG.lock()
+            .unwrap()
+            .push((record.level(), record.args().to_string()));
     }
     fn flush(&self) {}
 }
@@ -157,6 +176,8 @@ pub fn install_logger() {
 
 /// True when some log record at `level` contains every one of `parts`.
 pub fn logged(level: log::Level, parts: &[&str]) -> bool {
-    LOG.lock().unwrap().iter().any(|(l, m)| *l == level && parts.iter().all(|p| m.contains(p)))
+    LOG.lock()
+        .unwrap()
+        .iter()
+        .any(|(l, m)| *l == level && parts.iter().all(|p| m.contains(p)))
 }
-

@@ -17,18 +17,34 @@ fn non_finite_odometry_or_goal_is_a_safe_stop_with_a_warning() {
         step(&mut i, k as f64 * 0.05, 0.05).unwrap();
     }
     assert!(fmu.get(&mut i, "wheel.left") > 0.0);
-    for (k, (name, value)) in [("odom.x", f64::NAN), ("odom.theta", f64::INFINITY), ("goal.y", f64::NEG_INFINITY)].into_iter().enumerate() {
-        fmu.set(&mut i, &[("odom.x", 0.0), ("odom.theta", 0.0), ("goal.y", 0.0)]);
+    for (k, (name, value)) in [
+        ("odom.x", f64::NAN),
+        ("odom.theta", f64::INFINITY),
+        ("goal.y", f64::NEG_INFINITY),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        fmu.set(
+            &mut i,
+            &[("odom.x", 0.0), ("odom.theta", 0.0), ("goal.y", 0.0)],
+        );
         fmu.set(&mut i, &[(name, value)]);
         let r = step(&mut i, (10 + k) as f64 * 0.05, 0.05).unwrap();
         assert!(matches!(r, Fmi2Res::Warning), "{name}");
         assert_eq!(fmu.get(&mut i, "wheel.left"), 0.0);
         assert_eq!(fmu.get(&mut i, "wheel.right"), 0.0);
         assert_eq!(fmu.get_int(&mut i, "status.code"), 3);
-        assert!(logged(Level::Warn, &[name, &value.to_string(), "safe stop"]), "warning for {name}");
+        assert!(
+            logged(Level::Warn, &[name, &value.to_string(), "safe stop"]),
+            "warning for {name}"
+        );
     }
     // Valid input again: driving resumes.
-    fmu.set(&mut i, &[("odom.x", 0.0), ("odom.theta", 0.0), ("goal.y", 0.0)]);
+    fmu.set(
+        &mut i,
+        &[("odom.x", 0.0), ("odom.theta", 0.0), ("goal.y", 0.0)],
+    );
     assert!(matches!(step(&mut i, 0.65, 0.05).unwrap(), Fmi2Res::OK));
     assert_eq!(fmu.get_int(&mut i, "status.code"), 0);
 }
@@ -47,8 +63,14 @@ fn invalid_parameters_are_errors_that_name_variable_value_and_range() {
         ("limit.wheel_max", f64::NAN, "> 0"),
         ("robot.wheel_radius", -0.035, "> 0"),
     ] {
-        assert!(i.set_real(&[fmu.r(name)], &[value]).is_err(), "{name} = {value} accepted");
-        assert!(logged(Level::Error, &[name, &value.to_string(), range]), "log for {name}");
+        assert!(
+            i.set_real(&[fmu.r(name)], &[value]).is_err(),
+            "{name} = {value} accepted"
+        );
+        assert!(
+            logged(Level::Error, &[name, &value.to_string(), range]),
+            "log for {name}"
+        );
     }
     // Rejected sets changed nothing.
     Common::enter_initialization_mode(&mut i).unwrap();
@@ -68,7 +90,10 @@ fn invalid_parameters_are_errors_that_name_variable_value_and_range() {
     step(&mut i, 0.05, 0.05).unwrap();
     // Fixed parameters cannot change after initialisation; outputs never.
     assert!(i.set_real(&[fmu.r("robot.radius")], &[0.2]).is_err());
-    assert!(logged(Level::Error, &["robot.radius", "fixed", "StepComplete"]));
+    assert!(logged(
+        Level::Error,
+        &["robot.radius", "fixed", "StepComplete"]
+    ));
     assert!(i.set_real(&[fmu.r("wheel.left")], &[1.0]).is_err());
     // Unknown references and wrong types.
     assert!(i.set_real(&[999_999], &[1.0]).is_err());
@@ -82,7 +107,16 @@ fn bad_lidar_values_are_no_returns() {
     let mut i = fmu.ready("bad-lidar", &[]);
     fmu.set(&mut i, &[("goal.x", 3.0)]);
     let n = fmu.beams();
-    let bad = [f64::NAN, f64::INFINITY, f64::NEG_INFINITY, -0.5, 0.0, 0.1, 12.5, 1e300];
+    let bad = [
+        f64::NAN,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        -0.5,
+        0.0,
+        0.1,
+        12.5,
+        1e300,
+    ];
     let ranges: Vec<f64> = (0..n).map(|k| bad[k % bad.len()]).collect();
     fmu.set_scan(&mut i, &ranges);
     assert!(matches!(step(&mut i, 0.0, 0.05).unwrap(), Fmi2Res::OK));
@@ -96,8 +130,14 @@ fn bad_lidar_values_are_no_returns() {
 fn bad_steps_and_call_order_are_errors() {
     let fmu = Fmu::load();
     let mut i = fmu.instance("order");
-    assert!(step(&mut i, 0.0, 0.05).is_err(), "doStep before initialisation");
-    assert!(logged(Level::Error, &["Illegal call sequence", "fmi2DoStep", "Instantiated"]));
+    assert!(
+        step(&mut i, 0.0, 0.05).is_err(),
+        "doStep before initialisation"
+    );
+    assert!(logged(
+        Level::Error,
+        &["Illegal call sequence", "fmi2DoStep", "Instantiated"]
+    ));
     assert!(Common::exit_initialization_mode(&mut i).is_err());
     Common::setup_experiment(&mut i, None, 0.0, Some(1.0)).unwrap();
     Common::enter_initialization_mode(&mut i).unwrap();
@@ -105,9 +145,18 @@ fn bad_steps_and_call_order_are_errors() {
     for h in [0.0, -0.05, f64::NAN, f64::INFINITY] {
         assert!(step(&mut i, 0.0, h).is_err(), "h = {h}");
     }
-    assert!(logged(Level::Error, &["communicationStepSize = -0.05", "> 0"]));
-    assert!(step(&mut i, 0.1, 0.05).is_err(), "communication point ahead of the FMU's time");
-    assert!(logged(Level::Error, &["currentCommunicationPoint = 0.1", "time 0"]));
+    assert!(logged(
+        Level::Error,
+        &["communicationStepSize = -0.05", "> 0"]
+    ));
+    assert!(
+        step(&mut i, 0.1, 0.05).is_err(),
+        "communication point ahead of the FMU's time"
+    );
+    assert!(logged(
+        Level::Error,
+        &["currentCommunicationPoint = 0.1", "time 0"]
+    ));
     step(&mut i, 0.0, 0.05).unwrap();
     assert!(step(&mut i, 0.0, 0.05).is_err(), "the same point twice");
     step(&mut i, 0.05, 0.1).unwrap(); // variable step size
@@ -127,7 +176,15 @@ struct Callbacks {
     env: *mut c_void,
 }
 
-type Instantiate = unsafe extern "C" fn(*const c_char, c_int, *const c_char, *const c_char, *const Callbacks, c_int, c_int) -> *mut c_void;
+type Instantiate = unsafe extern "C" fn(
+    *const c_char,
+    c_int,
+    *const c_char,
+    *const c_char,
+    *const Callbacks,
+    c_int,
+    c_int,
+) -> *mut c_void;
 type SetReal = unsafe extern "C" fn(*mut c_void, *const u32, usize, *const f64) -> c_int;
 type DoStep = unsafe extern "C" fn(*mut c_void, f64, f64, c_int) -> c_int;
 type Simple = unsafe extern "C" fn(*mut c_void) -> c_int;
@@ -145,7 +202,8 @@ fn null_pointers_wrong_lengths_and_bad_instantiation_through_the_c_api() {
     let lib = unsafe { libloading::Library::new(fmu.library_path()) }.unwrap();
     let sym = |n: &[u8]| n.to_vec();
     unsafe {
-        let instantiate: libloading::Symbol<Instantiate> = lib.get(&sym(b"fmi2Instantiate")).unwrap();
+        let instantiate: libloading::Symbol<Instantiate> =
+            lib.get(&sym(b"fmi2Instantiate")).unwrap();
         let set_real: libloading::Symbol<SetReal> = lib.get(b"fmi2SetReal").unwrap();
         let do_step: libloading::Symbol<DoStep> = lib.get(b"fmi2DoStep").unwrap();
         let enter: libloading::Symbol<Simple> = lib.get(b"fmi2EnterInitializationMode").unwrap();
@@ -168,43 +226,155 @@ fn null_pointers_wrong_lengths_and_bad_instantiation_through_the_c_api() {
         let res = CString::new(fmu.import.canonical_resource_path_string()).unwrap();
         let wrong = CString::new("{00000000-0000-0000-0000-000000000000}").unwrap();
 
-        assert!(instantiate(name.as_ptr(), 1, wrong.as_ptr(), res.as_ptr(), &callbacks, 0, 0).is_null(), "wrong GUID");
+        assert!(
+            instantiate(
+                name.as_ptr(),
+                1,
+                wrong.as_ptr(),
+                res.as_ptr(),
+                &callbacks,
+                0,
+                0
+            )
+            .is_null(),
+            "wrong GUID"
+        );
         assert!(logged(Level::Error, &["fmuGUID", "does not match"]));
-        assert!(instantiate(name.as_ptr(), 0, guid.as_ptr(), res.as_ptr(), &callbacks, 0, 0).is_null(), "ModelExchange");
+        assert!(
+            instantiate(
+                name.as_ptr(),
+                0,
+                guid.as_ptr(),
+                res.as_ptr(),
+                &callbacks,
+                0,
+                0
+            )
+            .is_null(),
+            "ModelExchange"
+        );
         assert!(logged(Level::Error, &["Co-Simulation FMU only"]));
-        assert!(instantiate(name.as_ptr(), 7, guid.as_ptr(), res.as_ptr(), &callbacks, 0, 0).is_null(), "unknown fmuType");
-        assert!(instantiate(name.as_ptr(), 1, guid.as_ptr(), res.as_ptr(), std::ptr::null(), 0, 0).is_null(), "NULL callbacks");
-        assert!(instantiate(name.as_ptr(), 1, std::ptr::null(), res.as_ptr(), &callbacks, 0, 0).is_null(), "NULL GUID");
+        assert!(
+            instantiate(
+                name.as_ptr(),
+                7,
+                guid.as_ptr(),
+                res.as_ptr(),
+                &callbacks,
+                0,
+                0
+            )
+            .is_null(),
+            "unknown fmuType"
+        );
+        assert!(
+            instantiate(
+                name.as_ptr(),
+                1,
+                guid.as_ptr(),
+                res.as_ptr(),
+                std::ptr::null(),
+                0,
+                0
+            )
+            .is_null(),
+            "NULL callbacks"
+        );
+        assert!(
+            instantiate(
+                name.as_ptr(),
+                1,
+                std::ptr::null(),
+                res.as_ptr(),
+                &callbacks,
+                0,
+                0
+            )
+            .is_null(),
+            "NULL GUID"
+        );
         let bad_uri = CString::new("http://example.invalid/resources").unwrap();
-        assert!(instantiate(name.as_ptr(), 1, guid.as_ptr(), bad_uri.as_ptr(), &callbacks, 0, 0).is_null(), "non-file URI");
+        assert!(
+            instantiate(
+                name.as_ptr(),
+                1,
+                guid.as_ptr(),
+                bad_uri.as_ptr(),
+                &callbacks,
+                0,
+                0
+            )
+            .is_null(),
+            "non-file URI"
+        );
 
-        let c = instantiate(name.as_ptr(), 1, guid.as_ptr(), res.as_ptr(), &callbacks, 0, 0);
+        let c = instantiate(
+            name.as_ptr(),
+            1,
+            guid.as_ptr(),
+            res.as_ptr(),
+            &callbacks,
+            0,
+            0,
+        );
         assert!(!c.is_null());
         assert_eq!(setup(c, 0, 0.0, 0.0, 0, 0.0), 0);
         assert_eq!(enter(c), 0);
         assert_eq!(exit(c), 0);
         let vr = [fmu.r("goal.x")];
         let val = [1.0];
-        assert_eq!(set_real(c, std::ptr::null(), 1, val.as_ptr()), ERROR, "NULL vr");
-        assert_eq!(set_real(c, vr.as_ptr(), 1, std::ptr::null()), ERROR, "NULL value");
+        assert_eq!(
+            set_real(c, std::ptr::null(), 1, val.as_ptr()),
+            ERROR,
+            "NULL vr"
+        );
+        assert_eq!(
+            set_real(c, vr.as_ptr(), 1, std::ptr::null()),
+            ERROR,
+            "NULL value"
+        );
         assert!(logged(Level::Error, &["fmi2SetReal", "`value` is NULL"]));
-        assert_eq!(set_real(c, std::ptr::null(), 0, std::ptr::null()), 0, "zero values may be NULL");
-        assert_eq!(set_real(c, vr.as_ptr(), usize::MAX, val.as_ptr()), ERROR, "absurd length");
+        assert_eq!(
+            set_real(c, std::ptr::null(), 0, std::ptr::null()),
+            0,
+            "zero values may be NULL"
+        );
+        assert_eq!(
+            set_real(c, vr.as_ptr(), usize::MAX, val.as_ptr()),
+            ERROR,
+            "absurd length"
+        );
         assert!(logged(Level::Error, &["length", "valid range"]));
-        assert_eq!(set_real(std::ptr::null_mut(), vr.as_ptr(), 1, val.as_ptr()), ERROR, "NULL instance");
+        assert_eq!(
+            set_real(std::ptr::null_mut(), vr.as_ptr(), 1, val.as_ptr()),
+            ERROR,
+            "NULL instance"
+        );
         assert_eq!(do_step(std::ptr::null_mut(), 0.0, 0.05, 1), ERROR);
-        assert_eq!(get_state(c, std::ptr::null_mut()), ERROR, "NULL state pointer");
+        assert_eq!(
+            get_state(c, std::ptr::null_mut()),
+            ERROR,
+            "NULL state pointer"
+        );
         let mut s: *mut c_void = std::ptr::null_mut();
         assert_eq!(get_state(c, &mut s), 0);
         let mut n = 0usize;
         assert_eq!(size(c, s, &mut n), 0);
         assert!(n > 0);
         let mut buf = vec![0 as c_char; n];
-        assert_eq!(serialize(c, s, buf.as_mut_ptr(), n - 1), ERROR, "wrong buffer length");
+        assert_eq!(
+            serialize(c, s, buf.as_mut_ptr(), n - 1),
+            ERROR,
+            "wrong buffer length"
+        );
         assert!(logged(Level::Error, &["size =", "exactly"]));
         assert_eq!(serialize(c, s, buf.as_mut_ptr(), n), 0);
         assert_eq!(size(c, s, std::ptr::null_mut()), ERROR);
-        assert_eq!(do_step(c, 0.0, 0.05, 1), 0, "the instance survived all of it");
+        assert_eq!(
+            do_step(c, 0.0, 0.05, 1),
+            0,
+            "the instance survived all of it"
+        );
         free(c);
         free(std::ptr::null_mut());
     }

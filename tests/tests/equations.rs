@@ -24,13 +24,26 @@ fn outputs_obey_equations_1_to_9_on_random_inputs() {
     let mut checked_middle = 0;
     let mut checked_behind = 0;
     for case in 0..300 {
-        let (k_rho, zeta, eta, q_star) = (rng.gen_range(0.1..1.0), rng.gen_range(0.1..2.0), rng.gen_range(0.05..2.0), rng.gen_range(0.4..2.0));
+        let (k_rho, zeta, eta, q_star) = (
+            rng.gen_range(0.1..1.0),
+            rng.gen_range(0.1..2.0),
+            rng.gen_range(0.05..2.0),
+            rng.gen_range(0.4..2.0),
+        );
         let k_alpha = k_rho + rng.gen_range(0.1..2.0);
         let k_beta = -rng.gen_range(0.05..1.0);
         let step_max: f64 = rng.gen_range(0.2..1.5);
-        let (x, y, th) = (rng.gen_range(-5.0..5.0), rng.gen_range(-5.0..5.0), rng.gen_range(-PI..PI));
+        let (x, y, th) = (
+            rng.gen_range(-5.0..5.0),
+            rng.gen_range(-5.0..5.0),
+            rng.gen_range(-PI..PI),
+        );
         // Goal: sometimes within one step (final approach), mostly farther.
-        let gd = if case % 4 == 0 { rng.gen_range(0.1..step_max) } else { rng.gen_range(step_max + 0.1..8.0) };
+        let gd = if case % 4 == 0 {
+            rng.gen_range(0.1..step_max)
+        } else {
+            rng.gen_range(step_max + 0.1..8.0)
+        };
         let ga = rng.gen_range(-PI..PI);
         let (gx, gy, gth) = (x + gd * ga.cos(), y + gd * ga.sin(), rng.gen_range(-PI..PI));
         // A few isolated returns: no two on adjacent beams, so each is its own cluster.
@@ -42,9 +55,27 @@ fn outputs_obey_equations_1_to_9_on_random_inputs() {
         }
         let mut i = fmu.ready(
             "eq",
-            &[("k_rho", k_rho), ("k_alpha", k_alpha), ("k_beta", k_beta), ("zeta", zeta), ("eta", eta), ("q_star", q_star), ("apf.step_max", step_max)],
+            &[
+                ("k_rho", k_rho),
+                ("k_alpha", k_alpha),
+                ("k_beta", k_beta),
+                ("zeta", zeta),
+                ("eta", eta),
+                ("q_star", q_star),
+                ("apf.step_max", step_max),
+            ],
         );
-        fmu.set(&mut i, &[("odom.x", x), ("odom.y", y), ("odom.theta", th), ("goal.x", gx), ("goal.y", gy), ("goal.theta", gth)]);
+        fmu.set(
+            &mut i,
+            &[
+                ("odom.x", x),
+                ("odom.y", y),
+                ("odom.theta", th),
+                ("goal.x", gx),
+                ("goal.y", gy),
+                ("goal.theta", gth),
+            ],
+        );
         fmu.set_scan(&mut i, &ranges);
         step(&mut i, 0.0, 0.05).unwrap();
 
@@ -68,7 +99,10 @@ fn outputs_obey_equations_1_to_9_on_random_inputs() {
         }
         let f = (att.0 + rep.0, att.1 + rep.1);
         let close = |name: &str, got: f64, want: f64| {
-            assert!((got - want).abs() <= 1e-9 * want.abs().max(1.0), "case {case}: {name} = {got}, expected {want}");
+            assert!(
+                (got - want).abs() <= 1e-9 * want.abs().max(1.0),
+                "case {case}: {name} = {got}, expected {want}"
+            );
         };
         let mut get = |name: &str| fmu.get(&mut i, name);
         close("apf.attractive.x", get("apf.attractive.x"), att.0);
@@ -77,7 +111,11 @@ fn outputs_obey_equations_1_to_9_on_random_inputs() {
         close("apf.repulsive.y", get("apf.repulsive.y"), rep.1);
         close("apf.force.x", get("apf.force.x"), f.0);
         close("apf.force.y", get("apf.force.y"), f.1);
-        close("obstacle.distance", get("obstacle.distance"), if nearest.is_finite() { nearest } else { 12.0 });
+        close(
+            "obstacle.distance",
+            get("obstacle.distance"),
+            if nearest.is_finite() { nearest } else { 12.0 },
+        );
 
         // Middle goal: the goal itself within one step with no obstacle inside Q*.
         let (tx, ty, tth) = if gd <= step_max && nearest > q_star {
@@ -116,7 +154,10 @@ fn outputs_obey_equations_1_to_9_on_random_inputs() {
         assert!(cv.abs() <= 0.5 * 0.05 + 1e-12 && cw.abs() <= 3.5 * 0.05 + 1e-12);
         let _ = &mut att;
     }
-    assert!(checked_goal > 20 && checked_middle > 100 && checked_behind > 10, "{checked_goal} {checked_middle} {checked_behind}");
+    assert!(
+        checked_goal > 20 && checked_middle > 100 && checked_behind > 10,
+        "{checked_goal} {checked_middle} {checked_behind}"
+    );
 }
 
 #[test]

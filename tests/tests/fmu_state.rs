@@ -20,7 +20,14 @@ fn run(fmu: &Fmu, i: &mut InstanceCS, t0: f64, steps: usize) -> Vec<u64> {
     let h = 0.05;
     for k in 0..steps {
         let t = t0 + k as f64 * h;
-        fmu.set(i, &[("odom.x", 0.1 * t), ("odom.y", 0.02 * t * t), ("odom.theta", 0.05 * t)]);
+        fmu.set(
+            i,
+            &[
+                ("odom.x", 0.1 * t),
+                ("odom.y", 0.02 * t * t),
+                ("odom.theta", 0.05 * t),
+            ],
+        );
         fmu.set_scan(i, &scan(fmu.beams(), t));
         step(i, t, h).unwrap();
         let mut v = vec![0.0; outs.len()];
@@ -48,7 +55,11 @@ fn restore_and_deserialize_continue_bitwise_identically() {
     let mut j = fmu.ready("state2", &[]);
     let restored = j.deserialize_fmu_state(&bytes).unwrap();
     j.set_fmu_state(&restored).ok().unwrap();
-    assert_eq!(run(&fmu, &mut j, 2.0, 60), reference, "serialize/deserialize");
+    assert_eq!(
+        run(&fmu, &mut j, 2.0, 60),
+        reference,
+        "serialize/deserialize"
+    );
 }
 
 #[test]

@@ -63,7 +63,11 @@ pub struct Outcome {
 
 /// Runs the navigator with `params` on `task` in open space (every lidar beam: no return),
 /// with the plant integrated exactly between control steps. Stops at arrival or the limit.
-pub fn simulate_open_space(params: Params, beams: usize, task: &Task) -> Result<Outcome, ParamError> {
+pub fn simulate_open_space(
+    params: Params,
+    beams: usize,
+    task: &Task,
+) -> Result<Outcome, ParamError> {
     let mut nav = Navigator::new(params)?;
     let mut robot = DiffDrive::new(task.start.x, task.start.y, task.start.theta);
     let ranges = vec![f64::INFINITY; beams];
@@ -75,7 +79,13 @@ pub fn simulate_open_space(params: Params, beams: usize, task: &Task) -> Result<
         let t = n as f64 * h;
         let pose = Pose2::new(robot.x, robot.y, robot.theta);
         let out = nav.step(pose, task.goal, &ranges, h);
-        samples.push(Sample { t_s: t, pose, v_m_s: out.command.v_m_s, omega_rad_s: out.command.omega_rad_s, status: out.status });
+        samples.push(Sample {
+            t_s: t,
+            pose,
+            v_m_s: out.command.v_m_s,
+            omega_rad_s: out.command.omega_rad_s,
+            status: out.status,
+        });
         if out.status == Status::Arrived {
             arrived_at = Some(t);
             break;
@@ -104,7 +114,11 @@ mod tests {
         assert!(out.position_error_m < 0.05 && out.heading_error_rad < 0.1);
         assert!(out.time_s < 30.0);
         // The position converges before the heading (paper, Fig. 2).
-        let first_near = out.samples.iter().find(|s| navigator::distance(s.pose, Task::paper_fig2().goal) < 0.05).unwrap();
+        let first_near = out
+            .samples
+            .iter()
+            .find(|s| navigator::distance(s.pose, Task::paper_fig2().goal) < 0.05)
+            .unwrap();
         assert!(wrap_angle(Task::paper_fig2().goal.theta - first_near.pose.theta).abs() > 0.0);
     }
 }

@@ -53,7 +53,10 @@ pub unsafe fn guard<M: Model>(
         // SAFETY: as above; the borrow ends before the panic handler below re-borrows.
         let inst = unsafe { &mut *inst };
         if inst.state() == State::Fatal && function != "fmi2FreeInstance" {
-            return Err(Error::IllegalCall { function, state: "Fatal" });
+            return Err(Error::IllegalCall {
+                function,
+                state: "Fatal",
+            });
         }
         f(inst)
     }));
@@ -62,12 +65,17 @@ pub unsafe fn guard<M: Model>(
     match result {
         Ok(Ok(status)) => status,
         Ok(Err(e)) => {
-            let _ = catch_unwind(AssertUnwindSafe(|| inst.log(fmi2Status::fmi2Error, &e.to_string())));
+            let _ = catch_unwind(AssertUnwindSafe(|| {
+                inst.log(fmi2Status::fmi2Error, &e.to_string())
+            }));
             fmi2Status::fmi2Error
         }
         Err(payload) => {
             inst.state = State::Fatal;
-            let msg = format!("{function}: internal error (panic): {}", panic_message(&*payload));
+            let msg = format!(
+                "{function}: internal error (panic): {}",
+                panic_message(&*payload)
+            );
             let _ = catch_unwind(AssertUnwindSafe(|| inst.log(fmi2Status::fmi2Fatal, &msg)));
             fmi2Status::fmi2Fatal
         }
@@ -78,7 +86,12 @@ pub unsafe fn guard<M: Model>(
 ///
 /// # Safety
 /// When non-NULL, `ptr` must point to `n` valid values.
-pub unsafe fn slice<'a, T>(ptr: *const T, n: usize, function: &'static str, argument: &'static str) -> Result<&'a [T], Error> {
+pub unsafe fn slice<'a, T>(
+    ptr: *const T,
+    n: usize,
+    function: &'static str,
+    argument: &'static str,
+) -> Result<&'a [T], Error> {
     if n == 0 {
         return Ok(&[]);
     }
@@ -86,7 +99,12 @@ pub unsafe fn slice<'a, T>(ptr: *const T, n: usize, function: &'static str, argu
         return Err(Error::Null { function, argument });
     }
     if n > MAX_VALUES_PER_CALL {
-        return Err(Error::Argument { function, message: format!("`{argument}` length {n} is invalid: valid range is [0, {MAX_VALUES_PER_CALL}]") });
+        return Err(Error::Argument {
+            function,
+            message: format!(
+                "`{argument}` length {n} is invalid: valid range is [0, {MAX_VALUES_PER_CALL}]"
+            ),
+        });
     }
     // SAFETY: non-NULL, and the caller promises `n` values.
     Ok(unsafe { std::slice::from_raw_parts(ptr, n) })
@@ -96,7 +114,12 @@ pub unsafe fn slice<'a, T>(ptr: *const T, n: usize, function: &'static str, argu
 ///
 /// # Safety
 /// When non-NULL, `ptr` must point to `n` writable values.
-pub unsafe fn slice_mut<'a, T>(ptr: *mut T, n: usize, function: &'static str, argument: &'static str) -> Result<&'a mut [T], Error> {
+pub unsafe fn slice_mut<'a, T>(
+    ptr: *mut T,
+    n: usize,
+    function: &'static str,
+    argument: &'static str,
+) -> Result<&'a mut [T], Error> {
     if n == 0 {
         return Ok(&mut []);
     }
@@ -104,7 +127,12 @@ pub unsafe fn slice_mut<'a, T>(ptr: *mut T, n: usize, function: &'static str, ar
         return Err(Error::Null { function, argument });
     }
     if n > MAX_VALUES_PER_CALL {
-        return Err(Error::Argument { function, message: format!("`{argument}` length {n} is invalid: valid range is [0, {MAX_VALUES_PER_CALL}]") });
+        return Err(Error::Argument {
+            function,
+            message: format!(
+                "`{argument}` length {n} is invalid: valid range is [0, {MAX_VALUES_PER_CALL}]"
+            ),
+        });
     }
     // SAFETY: non-NULL, and the caller promises `n` writable values.
     Ok(unsafe { std::slice::from_raw_parts_mut(ptr, n) })
@@ -114,14 +142,21 @@ pub unsafe fn slice_mut<'a, T>(ptr: *mut T, n: usize, function: &'static str, ar
 ///
 /// # Safety
 /// When non-NULL, `s` must be a NUL-terminated string.
-pub unsafe fn string<'a>(s: fmi2String, function: &'static str, argument: &'static str) -> Result<&'a str, Error> {
+pub unsafe fn string<'a>(
+    s: fmi2String,
+    function: &'static str,
+    argument: &'static str,
+) -> Result<&'a str, Error> {
     if s.is_null() {
         return Err(Error::Null { function, argument });
     }
     // SAFETY: non-NULL and NUL-terminated by the caller's promise.
     unsafe { CStr::from_ptr(s) }
         .to_str()
-        .map_err(|_| Error::Argument { function, message: format!("`{argument}` is not UTF-8") })
+        .map_err(|_| Error::Argument {
+            function,
+            message: format!("`{argument}` is not UTF-8"),
+        })
 }
 
 /// `fmi2GetTypesPlatform`.
@@ -161,7 +196,16 @@ pub unsafe fn instantiate<M: Model>(
                 let n = std::ffi::CString::new(name.replace('\0', " ")).unwrap_or_default();
                 let m = std::ffi::CString::new(message.replace('\0', " ")).unwrap_or_default();
                 // SAFETY: importer's logger, "%s" format.
-                unsafe { logger(cb.componentEnvironment, n.as_ptr(), fmi2Status::fmi2Error, c"logStatusError".as_ptr(), c"%s".as_ptr(), m.as_ptr()) };
+                unsafe {
+                    logger(
+                        cb.componentEnvironment,
+                        n.as_ptr(),
+                        fmi2Status::fmi2Error,
+                        c"logStatusError".as_ptr(),
+                        c"%s".as_ptr(),
+                        m.as_ptr(),
+                    )
+                };
             }
             std::ptr::null_mut()
         };
@@ -169,7 +213,10 @@ pub unsafe fn instantiate<M: Model>(
             return std::ptr::null_mut();
         }
         if fmu_type != fmi2Type::fmi2CoSimulation as c_int {
-            return fail(format!("fmi2Instantiate: fmuType = {fmu_type} is not supported: {} is a Co-Simulation FMU only (fmuType 1)", M::MODEL_IDENTIFIER));
+            return fail(format!(
+                "fmi2Instantiate: fmuType = {fmu_type} is not supported: {} is a Co-Simulation FMU only (fmuType 1)",
+                M::MODEL_IDENTIFIER
+            ));
         }
         let guid = match unsafe { string(guid, "fmi2Instantiate", "fmuGUID") } {
             Ok(g) => g,
@@ -182,7 +229,11 @@ pub unsafe fn instantiate<M: Model>(
                 Ok(loc) if loc.is_empty() => None,
                 Ok(loc) => match crate::resource_path(loc) {
                     Some(p) => Some(p),
-                    None => return fail(format!("fmi2Instantiate: fmuResourceLocation `{loc}` is not a file URI")),
+                    None => {
+                        return fail(format!(
+                            "fmi2Instantiate: fmuResourceLocation `{loc}` is not a file URI"
+                        ));
+                    }
                 },
                 Err(e) => return fail(e.to_string()),
             }
@@ -197,8 +248,17 @@ pub unsafe fn instantiate<M: Model>(
                 desc.guid
             ));
         }
-        let inst = Box::new(Instance::new(&name, callbacks, logging_on != 0, model, Arc::new(desc)));
-        inst.log(fmi2Status::fmi2OK, &format!("instantiated {}", M::MODEL_IDENTIFIER));
+        let inst = Box::new(Instance::new(
+            &name,
+            callbacks,
+            logging_on != 0,
+            model,
+            Arc::new(desc),
+        ));
+        inst.log(
+            fmi2Status::fmi2OK,
+            &format!("instantiated {}", M::MODEL_IDENTIFIER),
+        );
         Box::into_raw(inst).cast::<c_void>()
     }));
     result.unwrap_or(std::ptr::null_mut())
@@ -228,7 +288,12 @@ pub unsafe fn free_instance<M: Model>(c: fmi2Component) {
 ///
 /// # Safety
 /// FMI pointer rules.
-pub unsafe fn set_debug_logging<M: Model>(c: fmi2Component, on: fmi2Boolean, n: usize, categories: *const fmi2String) -> fmi2Status {
+pub unsafe fn set_debug_logging<M: Model>(
+    c: fmi2Component,
+    on: fmi2Boolean,
+    n: usize,
+    categories: *const fmi2String,
+) -> fmi2Status {
     unsafe {
         guard::<M>(c, "fmi2SetDebugLogging", |inst| {
             let cats = slice(categories, n, "fmi2SetDebugLogging", "categories")?;
@@ -253,7 +318,11 @@ pub unsafe fn setup_experiment<M: Model>(
     stop_defined: fmi2Boolean,
     stop: f64,
 ) -> fmi2Status {
-    unsafe { guard::<M>(c, "fmi2SetupExperiment", |inst| inst.setup_experiment(start, (stop_defined != 0).then_some(stop))) }
+    unsafe {
+        guard::<M>(c, "fmi2SetupExperiment", |inst| {
+            inst.setup_experiment(start, (stop_defined != 0).then_some(stop))
+        })
+    }
 }
 
 macro_rules! simple {
@@ -289,7 +358,12 @@ simple!(
 ///
 /// # Safety
 /// FMI pointer rules.
-pub unsafe fn get_real<M: Model>(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *mut fmi2Real) -> fmi2Status {
+pub unsafe fn get_real<M: Model>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *mut fmi2Real,
+) -> fmi2Status {
     unsafe {
         guard::<M>(c, "fmi2GetReal", |inst| {
             let vrs = slice(vr, nvr, "fmi2GetReal", "vr")?;
@@ -303,7 +377,12 @@ pub unsafe fn get_real<M: Model>(c: fmi2Component, vr: *const fmi2ValueReference
 ///
 /// # Safety
 /// FMI pointer rules.
-pub unsafe fn get_integer<M: Model>(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *mut fmi2Integer) -> fmi2Status {
+pub unsafe fn get_integer<M: Model>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *mut fmi2Integer,
+) -> fmi2Status {
     unsafe {
         guard::<M>(c, "fmi2GetInteger", |inst| {
             let vrs = slice(vr, nvr, "fmi2GetInteger", "vr")?;
@@ -317,7 +396,12 @@ pub unsafe fn get_integer<M: Model>(c: fmi2Component, vr: *const fmi2ValueRefere
 ///
 /// # Safety
 /// FMI pointer rules.
-pub unsafe fn get_boolean<M: Model>(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *mut fmi2Boolean) -> fmi2Status {
+pub unsafe fn get_boolean<M: Model>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *mut fmi2Boolean,
+) -> fmi2Status {
     unsafe {
         guard::<M>(c, "fmi2GetBoolean", |inst| {
             let vrs = slice(vr, nvr, "fmi2GetBoolean", "vr")?;
@@ -336,7 +420,12 @@ pub unsafe fn get_boolean<M: Model>(c: fmi2Component, vr: *const fmi2ValueRefere
 ///
 /// # Safety
 /// FMI pointer rules.
-pub unsafe fn get_string<M: Model>(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *mut fmi2String) -> fmi2Status {
+pub unsafe fn get_string<M: Model>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *mut fmi2String,
+) -> fmi2Status {
     unsafe {
         guard::<M>(c, "fmi2GetString", |inst| {
             let vrs = slice(vr, nvr, "fmi2GetString", "vr")?;
@@ -359,7 +448,12 @@ pub unsafe fn get_string<M: Model>(c: fmi2Component, vr: *const fmi2ValueReferen
 ///
 /// # Safety
 /// FMI pointer rules.
-pub unsafe fn set_real<M: Model>(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *const fmi2Real) -> fmi2Status {
+pub unsafe fn set_real<M: Model>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *const fmi2Real,
+) -> fmi2Status {
     unsafe {
         guard::<M>(c, "fmi2SetReal", |inst| {
             let vrs = slice(vr, nvr, "fmi2SetReal", "vr")?;
@@ -373,7 +467,12 @@ pub unsafe fn set_real<M: Model>(c: fmi2Component, vr: *const fmi2ValueReference
 ///
 /// # Safety
 /// FMI pointer rules.
-pub unsafe fn set_integer<M: Model>(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *const fmi2Integer) -> fmi2Status {
+pub unsafe fn set_integer<M: Model>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *const fmi2Integer,
+) -> fmi2Status {
     unsafe {
         guard::<M>(c, "fmi2SetInteger", |inst| {
             let vrs = slice(vr, nvr, "fmi2SetInteger", "vr")?;
@@ -387,7 +486,12 @@ pub unsafe fn set_integer<M: Model>(c: fmi2Component, vr: *const fmi2ValueRefere
 ///
 /// # Safety
 /// FMI pointer rules.
-pub unsafe fn set_boolean<M: Model>(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *const fmi2Boolean) -> fmi2Status {
+pub unsafe fn set_boolean<M: Model>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *const fmi2Boolean,
+) -> fmi2Status {
     unsafe {
         guard::<M>(c, "fmi2SetBoolean", |inst| {
             let vrs = slice(vr, nvr, "fmi2SetBoolean", "vr")?;
@@ -402,7 +506,12 @@ pub unsafe fn set_boolean<M: Model>(c: fmi2Component, vr: *const fmi2ValueRefere
 ///
 /// # Safety
 /// FMI pointer rules.
-pub unsafe fn set_string<M: Model>(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *const fmi2String) -> fmi2Status {
+pub unsafe fn set_string<M: Model>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *const fmi2String,
+) -> fmi2Status {
     unsafe {
         guard::<M>(c, "fmi2SetString", |inst| {
             let vrs = slice(vr, nvr, "fmi2SetString", "vr")?;
@@ -424,7 +533,10 @@ pub unsafe fn get_fmu_state<M: Model>(c: fmi2Component, state: *mut fmi2FMUstate
     unsafe {
         guard::<M>(c, "fmi2GetFMUstate", |inst| {
             if state.is_null() {
-                return Err(Error::Null { function: "fmi2GetFMUstate", argument: "FMUstate" });
+                return Err(Error::Null {
+                    function: "fmi2GetFMUstate",
+                    argument: "FMUstate",
+                });
             }
             let snap = inst.snapshot()?;
             let existing = (*state).cast::<Snapshot<M>>();
@@ -448,7 +560,10 @@ pub unsafe fn set_fmu_state<M: Model>(c: fmi2Component, state: fmi2FMUstate) -> 
         guard::<M>(c, "fmi2SetFMUstate", |inst| {
             let snap = state.cast::<Snapshot<M>>();
             if snap.is_null() {
-                return Err(Error::Null { function: "fmi2SetFMUstate", argument: "FMUstate" });
+                return Err(Error::Null {
+                    function: "fmi2SetFMUstate",
+                    argument: "FMUstate",
+                });
             }
             inst.restore(&*snap)
         })
@@ -463,7 +578,10 @@ pub unsafe fn free_fmu_state<M: Model>(c: fmi2Component, state: *mut fmi2FMUstat
     unsafe {
         guard::<M>(c, "fmi2FreeFMUstate", |_inst| {
             if state.is_null() {
-                return Err(Error::Null { function: "fmi2FreeFMUstate", argument: "FMUstate" });
+                return Err(Error::Null {
+                    function: "fmi2FreeFMUstate",
+                    argument: "FMUstate",
+                });
             }
             let snap = (*state).cast::<Snapshot<M>>();
             if snap.is_null() {
@@ -482,15 +600,25 @@ pub unsafe fn free_fmu_state<M: Model>(c: fmi2Component, state: *mut fmi2FMUstat
 ///
 /// # Safety
 /// FMI pointer rules.
-pub unsafe fn serialized_fmu_state_size<M: Model>(c: fmi2Component, state: fmi2FMUstate, size: *mut usize) -> fmi2Status {
+pub unsafe fn serialized_fmu_state_size<M: Model>(
+    c: fmi2Component,
+    state: fmi2FMUstate,
+    size: *mut usize,
+) -> fmi2Status {
     unsafe {
         guard::<M>(c, "fmi2SerializedFMUstateSize", |inst| {
             let snap = state.cast::<Snapshot<M>>();
             if snap.is_null() {
-                return Err(Error::Null { function: "fmi2SerializedFMUstateSize", argument: "FMUstate" });
+                return Err(Error::Null {
+                    function: "fmi2SerializedFMUstateSize",
+                    argument: "FMUstate",
+                });
             }
             if size.is_null() {
-                return Err(Error::Null { function: "fmi2SerializedFMUstateSize", argument: "size" });
+                return Err(Error::Null {
+                    function: "fmi2SerializedFMUstateSize",
+                    argument: "size",
+                });
             }
             *size = inst.serialize(&*snap)?.len();
             Ok(fmi2Status::fmi2OK)
@@ -503,21 +631,37 @@ pub unsafe fn serialized_fmu_state_size<M: Model>(c: fmi2Component, state: fmi2F
 ///
 /// # Safety
 /// FMI pointer rules.
-pub unsafe fn serialize_fmu_state<M: Model>(c: fmi2Component, state: fmi2FMUstate, bytes: *mut fmi2Byte, size: usize) -> fmi2Status {
+pub unsafe fn serialize_fmu_state<M: Model>(
+    c: fmi2Component,
+    state: fmi2FMUstate,
+    bytes: *mut fmi2Byte,
+    size: usize,
+) -> fmi2Status {
     unsafe {
         guard::<M>(c, "fmi2SerializeFMUstate", |inst| {
             let snap = state.cast::<Snapshot<M>>();
             if snap.is_null() {
-                return Err(Error::Null { function: "fmi2SerializeFMUstate", argument: "FMUstate" });
+                return Err(Error::Null {
+                    function: "fmi2SerializeFMUstate",
+                    argument: "FMUstate",
+                });
             }
             let data = inst.serialize(&*snap)?;
             if size != data.len() {
                 return Err(Error::Argument {
                     function: "fmi2SerializeFMUstate",
-                    message: format!("size = {size} is invalid: the state needs exactly {} bytes", data.len()),
+                    message: format!(
+                        "size = {size} is invalid: the state needs exactly {} bytes",
+                        data.len()
+                    ),
                 });
             }
-            let out = slice_mut(bytes.cast::<u8>(), size, "fmi2SerializeFMUstate", "serializedState")?;
+            let out = slice_mut(
+                bytes.cast::<u8>(),
+                size,
+                "fmi2SerializeFMUstate",
+                "serializedState",
+            )?;
             out.copy_from_slice(&data);
             Ok(fmi2Status::fmi2OK)
         })
@@ -528,13 +672,26 @@ pub unsafe fn serialize_fmu_state<M: Model>(c: fmi2Component, state: fmi2FMUstat
 ///
 /// # Safety
 /// FMI pointer rules.
-pub unsafe fn deserialize_fmu_state<M: Model>(c: fmi2Component, bytes: *const fmi2Byte, size: usize, state: *mut fmi2FMUstate) -> fmi2Status {
+pub unsafe fn deserialize_fmu_state<M: Model>(
+    c: fmi2Component,
+    bytes: *const fmi2Byte,
+    size: usize,
+    state: *mut fmi2FMUstate,
+) -> fmi2Status {
     unsafe {
         guard::<M>(c, "fmi2DeSerializeFMUstate", |inst| {
             if state.is_null() {
-                return Err(Error::Null { function: "fmi2DeSerializeFMUstate", argument: "FMUstate" });
+                return Err(Error::Null {
+                    function: "fmi2DeSerializeFMUstate",
+                    argument: "FMUstate",
+                });
             }
-            let data = slice(bytes.cast::<u8>(), size, "fmi2DeSerializeFMUstate", "serializedState")?;
+            let data = slice(
+                bytes.cast::<u8>(),
+                size,
+                "fmi2DeSerializeFMUstate",
+                "serializedState",
+            )?;
             let snap = inst.deserialize(data)?;
             let existing = (*state).cast::<Snapshot<M>>();
             if existing.is_null() {
@@ -552,7 +709,12 @@ pub unsafe fn deserialize_fmu_state<M: Model>(c: fmi2Component, bytes: *const fm
 ///
 /// # Safety
 /// FMI pointer rules.
-pub unsafe fn do_step<M: Model>(c: fmi2Component, t: f64, h: f64, _no_set_prior: fmi2Boolean) -> fmi2Status {
+pub unsafe fn do_step<M: Model>(
+    c: fmi2Component,
+    t: f64,
+    h: f64,
+    _no_set_prior: fmi2Boolean,
+) -> fmi2Status {
     unsafe { guard::<M>(c, "fmi2DoStep", |inst| inst.do_step(t, h)) }
 }
 
@@ -569,11 +731,18 @@ pub unsafe fn unsupported<M: Model>(c: fmi2Component, function: &'static str) ->
 ///
 /// # Safety
 /// FMI pointer rules.
-pub unsafe fn no_async_status<M: Model>(c: fmi2Component, function: &'static str, kind: c_int) -> fmi2Status {
+pub unsafe fn no_async_status<M: Model>(
+    c: fmi2Component,
+    function: &'static str,
+    kind: c_int,
+) -> fmi2Status {
     unsafe {
         guard::<M>(c, function, |inst| {
             inst.check(function, crate::instance::mask::STATUS)?;
-            inst.log(fmi2Status::fmi2Warning, &format!("{function}: status kind {kind} is not available (steps are synchronous)"));
+            inst.log(
+                fmi2Status::fmi2Warning,
+                &format!("{function}: status kind {kind} is not available (steps are synchronous)"),
+            );
             Ok(fmi2Status::fmi2Discard)
         })
     }
@@ -583,14 +752,26 @@ pub unsafe fn no_async_status<M: Model>(c: fmi2Component, function: &'static str
 ///
 /// # Safety
 /// FMI pointer rules.
-pub unsafe fn get_real_status<M: Model>(c: fmi2Component, kind: c_int, value: *mut f64) -> fmi2Status {
+pub unsafe fn get_real_status<M: Model>(
+    c: fmi2Component,
+    kind: c_int,
+    value: *mut f64,
+) -> fmi2Status {
     unsafe {
         guard::<M>(c, "fmi2GetRealStatus", |inst| {
             if value.is_null() {
-                return Err(Error::Null { function: "fmi2GetRealStatus", argument: "value" });
+                return Err(Error::Null {
+                    function: "fmi2GetRealStatus",
+                    argument: "value",
+                });
             }
             if kind != fmi2StatusKind::fmi2LastSuccessfulTime as c_int {
-                return Err(Error::Argument { function: "fmi2GetRealStatus", message: format!("status kind {kind} is invalid: only fmi2LastSuccessfulTime (2) is a Real status") });
+                return Err(Error::Argument {
+                    function: "fmi2GetRealStatus",
+                    message: format!(
+                        "status kind {kind} is invalid: only fmi2LastSuccessfulTime (2) is a Real status"
+                    ),
+                });
             }
             *value = inst.last_successful_time()?;
             Ok(fmi2Status::fmi2OK)
@@ -602,7 +783,11 @@ pub unsafe fn get_real_status<M: Model>(c: fmi2Component, kind: c_int, value: *m
 ///
 /// # Safety
 /// FMI pointer rules.
-pub unsafe fn get_integer_status<M: Model>(c: fmi2Component, kind: c_int, _value: *mut c_int) -> fmi2Status {
+pub unsafe fn get_integer_status<M: Model>(
+    c: fmi2Component,
+    kind: c_int,
+    _value: *mut c_int,
+) -> fmi2Status {
     unsafe { no_async_status::<M>(c, "fmi2GetIntegerStatus", kind) }
 }
 
@@ -610,16 +795,32 @@ pub unsafe fn get_integer_status<M: Model>(c: fmi2Component, kind: c_int, _value
 ///
 /// # Safety
 /// FMI pointer rules.
-pub unsafe fn get_boolean_status<M: Model>(c: fmi2Component, kind: c_int, value: *mut fmi2Boolean) -> fmi2Status {
+pub unsafe fn get_boolean_status<M: Model>(
+    c: fmi2Component,
+    kind: c_int,
+    value: *mut fmi2Boolean,
+) -> fmi2Status {
     unsafe {
         guard::<M>(c, "fmi2GetBooleanStatus", |inst| {
             if value.is_null() {
-                return Err(Error::Null { function: "fmi2GetBooleanStatus", argument: "value" });
+                return Err(Error::Null {
+                    function: "fmi2GetBooleanStatus",
+                    argument: "value",
+                });
             }
             if kind != fmi2StatusKind::fmi2Terminated as c_int {
-                return Err(Error::Argument { function: "fmi2GetBooleanStatus", message: format!("status kind {kind} is invalid: only fmi2Terminated (3) is a Boolean status") });
+                return Err(Error::Argument {
+                    function: "fmi2GetBooleanStatus",
+                    message: format!(
+                        "status kind {kind} is invalid: only fmi2Terminated (3) is a Boolean status"
+                    ),
+                });
             }
-            *value = if inst.terminated_status()? { FMI2_TRUE } else { FMI2_FALSE };
+            *value = if inst.terminated_status()? {
+                FMI2_TRUE
+            } else {
+                FMI2_FALSE
+            };
             Ok(fmi2Status::fmi2OK)
         })
     }
@@ -636,73 +837,269 @@ macro_rules! export_fmi2 {
             use $crate::types::*;
 
             #[unsafe(no_mangle)]
-            pub extern "C" fn fmi2GetTypesPlatform() -> *const c_char { e::types_platform() }
+            pub extern "C" fn fmi2GetTypesPlatform() -> *const c_char {
+                e::types_platform()
+            }
             #[unsafe(no_mangle)]
-            pub extern "C" fn fmi2GetVersion() -> *const c_char { e::version() }
+            pub extern "C" fn fmi2GetVersion() -> *const c_char {
+                e::version()
+            }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SetDebugLogging(c: fmi2Component, on: fmi2Boolean, n: usize, cats: *const fmi2String) -> fmi2Status { unsafe { e::set_debug_logging::<$model>(c, on, n, cats) } }
+            pub unsafe extern "C" fn fmi2SetDebugLogging(
+                c: fmi2Component,
+                on: fmi2Boolean,
+                n: usize,
+                cats: *const fmi2String,
+            ) -> fmi2Status {
+                unsafe { e::set_debug_logging::<$model>(c, on, n, cats) }
+            }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2Instantiate(name: fmi2String, ty: c_int, guid: fmi2String, res: fmi2String, f: *const fmi2CallbackFunctions, visible: fmi2Boolean, logging: fmi2Boolean) -> fmi2Component { unsafe { e::instantiate::<$model>(name, ty, guid, res, f, visible, logging) } }
+            pub unsafe extern "C" fn fmi2Instantiate(
+                name: fmi2String,
+                ty: c_int,
+                guid: fmi2String,
+                res: fmi2String,
+                f: *const fmi2CallbackFunctions,
+                visible: fmi2Boolean,
+                logging: fmi2Boolean,
+            ) -> fmi2Component {
+                unsafe { e::instantiate::<$model>(name, ty, guid, res, f, visible, logging) }
+            }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2FreeInstance(c: fmi2Component) { unsafe { e::free_instance::<$model>(c) } }
+            pub unsafe extern "C" fn fmi2FreeInstance(c: fmi2Component) {
+                unsafe { e::free_instance::<$model>(c) }
+            }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SetupExperiment(c: fmi2Component, tol_def: fmi2Boolean, tol: f64, start: f64, stop_def: fmi2Boolean, stop: f64) -> fmi2Status { unsafe { e::setup_experiment::<$model>(c, tol_def, tol, start, stop_def, stop) } }
+            pub unsafe extern "C" fn fmi2SetupExperiment(
+                c: fmi2Component,
+                tol_def: fmi2Boolean,
+                tol: f64,
+                start: f64,
+                stop_def: fmi2Boolean,
+                stop: f64,
+            ) -> fmi2Status {
+                unsafe { e::setup_experiment::<$model>(c, tol_def, tol, start, stop_def, stop) }
+            }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2EnterInitializationMode(c: fmi2Component) -> fmi2Status { unsafe { e::enter_initialization_mode::<$model>(c) } }
+            pub unsafe extern "C" fn fmi2EnterInitializationMode(c: fmi2Component) -> fmi2Status {
+                unsafe { e::enter_initialization_mode::<$model>(c) }
+            }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2ExitInitializationMode(c: fmi2Component) -> fmi2Status { unsafe { e::exit_initialization_mode::<$model>(c) } }
+            pub unsafe extern "C" fn fmi2ExitInitializationMode(c: fmi2Component) -> fmi2Status {
+                unsafe { e::exit_initialization_mode::<$model>(c) }
+            }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2Terminate(c: fmi2Component) -> fmi2Status { unsafe { e::terminate::<$model>(c) } }
+            pub unsafe extern "C" fn fmi2Terminate(c: fmi2Component) -> fmi2Status {
+                unsafe { e::terminate::<$model>(c) }
+            }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2Reset(c: fmi2Component) -> fmi2Status { unsafe { e::reset::<$model>(c) } }
+            pub unsafe extern "C" fn fmi2Reset(c: fmi2Component) -> fmi2Status {
+                unsafe { e::reset::<$model>(c) }
+            }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetReal(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *mut fmi2Real) -> fmi2Status { unsafe { e::get_real::<$model>(c, vr, n, v) } }
+            pub unsafe extern "C" fn fmi2GetReal(
+                c: fmi2Component,
+                vr: *const fmi2ValueReference,
+                n: usize,
+                v: *mut fmi2Real,
+            ) -> fmi2Status {
+                unsafe { e::get_real::<$model>(c, vr, n, v) }
+            }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetInteger(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *mut fmi2Integer) -> fmi2Status { unsafe { e::get_integer::<$model>(c, vr, n, v) } }
+            pub unsafe extern "C" fn fmi2GetInteger(
+                c: fmi2Component,
+                vr: *const fmi2ValueReference,
+                n: usize,
+                v: *mut fmi2Integer,
+            ) -> fmi2Status {
+                unsafe { e::get_integer::<$model>(c, vr, n, v) }
+            }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetBoolean(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *mut fmi2Boolean) -> fmi2Status { unsafe { e::get_boolean::<$model>(c, vr, n, v) } }
+            pub unsafe extern "C" fn fmi2GetBoolean(
+                c: fmi2Component,
+                vr: *const fmi2ValueReference,
+                n: usize,
+                v: *mut fmi2Boolean,
+            ) -> fmi2Status {
+                unsafe { e::get_boolean::<$model>(c, vr, n, v) }
+            }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetString(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *mut fmi2String) -> fmi2Status { unsafe { e::get_string::<$model>(c, vr, n, v) } }
+            pub unsafe extern "C" fn fmi2GetString(
+                c: fmi2Component,
+                vr: *const fmi2ValueReference,
+                n: usize,
+                v: *mut fmi2String,
+            ) -> fmi2Status {
+                unsafe { e::get_string::<$model>(c, vr, n, v) }
+            }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SetReal(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *const fmi2Real) -> fmi2Status { unsafe { e::set_real::<$model>(c, vr, n, v) } }
+            pub unsafe extern "C" fn fmi2SetReal(
+                c: fmi2Component,
+                vr: *const fmi2ValueReference,
+                n: usize,
+                v: *const fmi2Real,
+            ) -> fmi2Status {
+                unsafe { e::set_real::<$model>(c, vr, n, v) }
+            }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SetInteger(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *const fmi2Integer) -> fmi2Status { unsafe { e::set_integer::<$model>(c, vr, n, v) } }
+            pub unsafe extern "C" fn fmi2SetInteger(
+                c: fmi2Component,
+                vr: *const fmi2ValueReference,
+                n: usize,
+                v: *const fmi2Integer,
+            ) -> fmi2Status {
+                unsafe { e::set_integer::<$model>(c, vr, n, v) }
+            }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SetBoolean(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *const fmi2Boolean) -> fmi2Status { unsafe { e::set_boolean::<$model>(c, vr, n, v) } }
+            pub unsafe extern "C" fn fmi2SetBoolean(
+                c: fmi2Component,
+                vr: *const fmi2ValueReference,
+                n: usize,
+                v: *const fmi2Boolean,
+            ) -> fmi2Status {
+                unsafe { e::set_boolean::<$model>(c, vr, n, v) }
+            }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SetString(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *const fmi2String) -> fmi2Status { unsafe { e::set_string::<$model>(c, vr, n, v) } }
+            pub unsafe extern "C" fn fmi2SetString(
+                c: fmi2Component,
+                vr: *const fmi2ValueReference,
+                n: usize,
+                v: *const fmi2String,
+            ) -> fmi2Status {
+                unsafe { e::set_string::<$model>(c, vr, n, v) }
+            }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetFMUstate(c: fmi2Component, s: *mut fmi2FMUstate) -> fmi2Status { unsafe { e::get_fmu_state::<$model>(c, s) } }
+            pub unsafe extern "C" fn fmi2GetFMUstate(
+                c: fmi2Component,
+                s: *mut fmi2FMUstate,
+            ) -> fmi2Status {
+                unsafe { e::get_fmu_state::<$model>(c, s) }
+            }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SetFMUstate(c: fmi2Component, s: fmi2FMUstate) -> fmi2Status { unsafe { e::set_fmu_state::<$model>(c, s) } }
+            pub unsafe extern "C" fn fmi2SetFMUstate(
+                c: fmi2Component,
+                s: fmi2FMUstate,
+            ) -> fmi2Status {
+                unsafe { e::set_fmu_state::<$model>(c, s) }
+            }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2FreeFMUstate(c: fmi2Component, s: *mut fmi2FMUstate) -> fmi2Status { unsafe { e::free_fmu_state::<$model>(c, s) } }
+            pub unsafe extern "C" fn fmi2FreeFMUstate(
+                c: fmi2Component,
+                s: *mut fmi2FMUstate,
+            ) -> fmi2Status {
+                unsafe { e::free_fmu_state::<$model>(c, s) }
+            }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SerializedFMUstateSize(c: fmi2Component, s: fmi2FMUstate, size: *mut usize) -> fmi2Status { unsafe { e::serialized_fmu_state_size::<$model>(c, s, size) } }
+            pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
+                c: fmi2Component,
+                s: fmi2FMUstate,
+                size: *mut usize,
+            ) -> fmi2Status {
+                unsafe { e::serialized_fmu_state_size::<$model>(c, s, size) }
+            }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SerializeFMUstate(c: fmi2Component, s: fmi2FMUstate, b: *mut fmi2Byte, size: usize) -> fmi2Status { unsafe { e::serialize_fmu_state::<$model>(c, s, b, size) } }
+            pub unsafe extern "C" fn fmi2SerializeFMUstate(
+                c: fmi2Component,
+                s: fmi2FMUstate,
+                b: *mut fmi2Byte,
+                size: usize,
+            ) -> fmi2Status {
+                unsafe { e::serialize_fmu_state::<$model>(c, s, b, size) }
+            }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2DeSerializeFMUstate(c: fmi2Component, b: *const fmi2Byte, size: usize, s: *mut fmi2FMUstate) -> fmi2Status { unsafe { e::deserialize_fmu_state::<$model>(c, b, size, s) } }
+            pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
+                c: fmi2Component,
+                b: *const fmi2Byte,
+                size: usize,
+                s: *mut fmi2FMUstate,
+            ) -> fmi2Status {
+                unsafe { e::deserialize_fmu_state::<$model>(c, b, size, s) }
+            }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetDirectionalDerivative(c: fmi2Component, _u: *const fmi2ValueReference, _nu: usize, _z: *const fmi2ValueReference, _nz: usize, _dv: *const fmi2Real, _dz: *mut fmi2Real) -> fmi2Status { unsafe { e::unsupported::<$model>(c, "fmi2GetDirectionalDerivative") } }
+            pub unsafe extern "C" fn fmi2GetDirectionalDerivative(
+                c: fmi2Component,
+                _u: *const fmi2ValueReference,
+                _nu: usize,
+                _z: *const fmi2ValueReference,
+                _nz: usize,
+                _dv: *const fmi2Real,
+                _dz: *mut fmi2Real,
+            ) -> fmi2Status {
+                unsafe { e::unsupported::<$model>(c, "fmi2GetDirectionalDerivative") }
+            }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SetRealInputDerivatives(c: fmi2Component, _vr: *const fmi2ValueReference, _n: usize, _o: *const fmi2Integer, _v: *const fmi2Real) -> fmi2Status { unsafe { e::unsupported::<$model>(c, "fmi2SetRealInputDerivatives") } }
+            pub unsafe extern "C" fn fmi2SetRealInputDerivatives(
+                c: fmi2Component,
+                _vr: *const fmi2ValueReference,
+                _n: usize,
+                _o: *const fmi2Integer,
+                _v: *const fmi2Real,
+            ) -> fmi2Status {
+                unsafe { e::unsupported::<$model>(c, "fmi2SetRealInputDerivatives") }
+            }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(c: fmi2Component, _vr: *const fmi2ValueReference, _n: usize, _o: *const fmi2Integer, _v: *mut fmi2Real) -> fmi2Status { unsafe { e::unsupported::<$model>(c, "fmi2GetRealOutputDerivatives") } }
+            pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(
+                c: fmi2Component,
+                _vr: *const fmi2ValueReference,
+                _n: usize,
+                _o: *const fmi2Integer,
+                _v: *mut fmi2Real,
+            ) -> fmi2Status {
+                unsafe { e::unsupported::<$model>(c, "fmi2GetRealOutputDerivatives") }
+            }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2DoStep(c: fmi2Component, t: f64, h: f64, no_prior: fmi2Boolean) -> fmi2Status { unsafe { e::do_step::<$model>(c, t, h, no_prior) } }
+            pub unsafe extern "C" fn fmi2DoStep(
+                c: fmi2Component,
+                t: f64,
+                h: f64,
+                no_prior: fmi2Boolean,
+            ) -> fmi2Status {
+                unsafe { e::do_step::<$model>(c, t, h, no_prior) }
+            }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2CancelStep(c: fmi2Component) -> fmi2Status { unsafe { e::unsupported::<$model>(c, "fmi2CancelStep (steps are synchronous)") } }
+            pub unsafe extern "C" fn fmi2CancelStep(c: fmi2Component) -> fmi2Status {
+                unsafe { e::unsupported::<$model>(c, "fmi2CancelStep (steps are synchronous)") }
+            }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetStatus(c: fmi2Component, k: c_int, _v: *mut fmi2Status) -> fmi2Status { unsafe { e::no_async_status::<$model>(c, "fmi2GetStatus", k) } }
+            pub unsafe extern "C" fn fmi2GetStatus(
+                c: fmi2Component,
+                k: c_int,
+                _v: *mut fmi2Status,
+            ) -> fmi2Status {
+                unsafe { e::no_async_status::<$model>(c, "fmi2GetStatus", k) }
+            }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetRealStatus(c: fmi2Component, k: c_int, v: *mut fmi2Real) -> fmi2Status { unsafe { e::get_real_status::<$model>(c, k, v) } }
+            pub unsafe extern "C" fn fmi2GetRealStatus(
+                c: fmi2Component,
+                k: c_int,
+                v: *mut fmi2Real,
+            ) -> fmi2Status {
+                unsafe { e::get_real_status::<$model>(c, k, v) }
+            }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetIntegerStatus(c: fmi2Component, k: c_int, v: *mut fmi2Integer) -> fmi2Status { unsafe { e::get_integer_status::<$model>(c, k, v) } }
+            pub unsafe extern "C" fn fmi2GetIntegerStatus(
+                c: fmi2Component,
+                k: c_int,
+                v: *mut fmi2Integer,
+            ) -> fmi2Status {
+                unsafe { e::get_integer_status::<$model>(c, k, v) }
+            }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetBooleanStatus(c: fmi2Component, k: c_int, v: *mut fmi2Boolean) -> fmi2Status { unsafe { e::get_boolean_status::<$model>(c, k, v) } }
+            pub unsafe extern "C" fn fmi2GetBooleanStatus(
+                c: fmi2Component,
+                k: c_int,
+                v: *mut fmi2Boolean,
+            ) -> fmi2Status {
+                unsafe { e::get_boolean_status::<$model>(c, k, v) }
+            }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetStringStatus(c: fmi2Component, k: c_int, _v: *mut fmi2String) -> fmi2Status { unsafe { e::no_async_status::<$model>(c, "fmi2GetStringStatus", k) } }
+            pub unsafe extern "C" fn fmi2GetStringStatus(
+                c: fmi2Component,
+                k: c_int,
+                _v: *mut fmi2String,
+            ) -> fmi2Status {
+                unsafe { e::no_async_status::<$model>(c, "fmi2GetStringStatus", k) }
+            }
         };
     };
 }

@@ -77,7 +77,14 @@ pub mod mask {
     }
 
     /// Every state but Fatal.
-    pub const ALIVE: u32 = m(&[Instantiated, InitializationMode, StepComplete, StepFailed, Terminated, Error]);
+    pub const ALIVE: u32 = m(&[
+        Instantiated,
+        InitializationMode,
+        StepComplete,
+        StepFailed,
+        Terminated,
+        Error,
+    ]);
     /// `fmi2SetupExperiment`, `fmi2EnterInitializationMode`.
     pub const SETUP: u32 = m(&[Instantiated]);
     /// `fmi2ExitInitializationMode`.
@@ -85,7 +92,13 @@ pub mod mask {
     /// `fmi2Terminate`.
     pub const TERMINATE: u32 = m(&[StepComplete, StepFailed]);
     /// `fmi2GetReal` and friends.
-    pub const GET: u32 = m(&[InitializationMode, StepComplete, StepFailed, Terminated, Error]);
+    pub const GET: u32 = m(&[
+        InitializationMode,
+        StepComplete,
+        StepFailed,
+        Terminated,
+        Error,
+    ]);
     /// `fmi2SetReal` and friends (which variables depends on the state too).
     pub const SET: u32 = m(&[Instantiated, InitializationMode, StepComplete]);
     /// `fmi2DoStep`.
@@ -93,7 +106,14 @@ pub mod mask {
     /// `fmi2Get*Status`.
     pub const STATUS: u32 = m(&[StepComplete, StepFailed, Terminated]);
     /// `fmi2GetFMUstate`, `fmi2SetFMUstate`, serialisation.
-    pub const FMU_STATE: u32 = m(&[Instantiated, InitializationMode, StepComplete, StepFailed, Terminated, Error]);
+    pub const FMU_STATE: u32 = m(&[
+        Instantiated,
+        InitializationMode,
+        StepComplete,
+        StepFailed,
+        Terminated,
+        Error,
+    ]);
 }
 
 /// A saved FMU state (`fmi2FMUstate` points to one of these).
@@ -195,7 +215,9 @@ impl<M: Model> Instance<M> {
         let Some(logger) = self.callbacks.and_then(|c| c.logger) else {
             return;
         };
-        let env = self.callbacks.map_or(std::ptr::null_mut(), |c| c.componentEnvironment);
+        let env = self
+            .callbacks
+            .map_or(std::ptr::null_mut(), |c| c.componentEnvironment);
         let category: &std::ffi::CStr = match status {
             fmi2Status::fmi2OK | fmi2Status::fmi2Pending => c"logAll",
             fmi2Status::fmi2Warning | fmi2Status::fmi2Discard => c"logStatusWarning",
@@ -204,20 +226,36 @@ impl<M: Model> Instance<M> {
         };
         let msg = CString::new(message.replace('\0', " ")).unwrap_or_default();
         // SAFETY: the logger is the importer's; "%s" makes a '%' in the message harmless.
-        unsafe { logger(env, self.name.as_ptr(), status, category.as_ptr(), c"%s".as_ptr(), msg.as_ptr()) };
+        unsafe {
+            logger(
+                env,
+                self.name.as_ptr(),
+                status,
+                category.as_ptr(),
+                c"%s".as_ptr(),
+                msg.as_ptr(),
+            )
+        };
     }
 
     /// Fails with "Illegal call sequence" unless the state is in `allowed`.
     pub fn check(&self, function: &'static str, allowed: u32) -> Result<(), Error> {
         if allowed & self.state.bit() == 0 {
-            Err(Error::IllegalCall { function, state: self.state.name() })
+            Err(Error::IllegalCall {
+                function,
+                state: self.state.name(),
+            })
         } else {
             Ok(())
         }
     }
 
     /// `fmi2SetDebugLogging`.
-    pub fn set_debug_logging(&mut self, on: bool, categories: &[String]) -> Result<fmi2Status, Error> {
+    pub fn set_debug_logging(
+        &mut self,
+        on: bool,
+        categories: &[String],
+    ) -> Result<fmi2Status, Error> {
         self.check("fmi2SetDebugLogging", mask::ALIVE)?;
         for c in categories {
             if !LOG_CATEGORIES.iter().any(|(n, _)| n == c) {
@@ -233,16 +271,27 @@ impl<M: Model> Instance<M> {
     }
 
     /// `fmi2SetupExperiment`.
-    pub fn setup_experiment(&mut self, start_s: f64, stop_s: Option<f64>) -> Result<fmi2Status, Error> {
+    pub fn setup_experiment(
+        &mut self,
+        start_s: f64,
+        stop_s: Option<f64>,
+    ) -> Result<fmi2Status, Error> {
         self.check("fmi2SetupExperiment", mask::SETUP)?;
-        let bad = |message: String| Error::Argument { function: "fmi2SetupExperiment", message };
+        let bad = |message: String| Error::Argument {
+            function: "fmi2SetupExperiment",
+            message,
+        };
         if !start_s.is_finite() {
-            return Err(bad(format!("startTime = {start_s} is invalid: must be finite")));
+            return Err(bad(format!(
+                "startTime = {start_s} is invalid: must be finite"
+            )));
         }
         if let Some(stop) = stop_s
             && !(stop.is_finite() && stop >= start_s)
         {
-            return Err(bad(format!("stopTime = {stop} is invalid: must be finite and >= startTime = {start_s}")));
+            return Err(bad(format!(
+                "stopTime = {stop} is invalid: must be finite and >= startTime = {start_s}"
+            )));
         }
         self.start_time_s = start_s;
         self.time_s = start_s;
@@ -290,13 +339,29 @@ impl<M: Model> Instance<M> {
         for w in &r.warnings {
             self.log(fmi2Status::fmi2Warning, w);
         }
-        if r.warnings.is_empty() { fmi2Status::fmi2OK } else { fmi2Status::fmi2Warning }
+        if r.warnings.is_empty() {
+            fmi2Status::fmi2OK
+        } else {
+            fmi2Status::fmi2Warning
+        }
     }
 
     fn lookup(&self, vr: u32, requested: &'static str) -> Result<&variables::Variable, Error> {
         let v = variables::lookup(&self.desc.variables, vr)?;
-        if v.kind.type_name() != requested {
-            return Err(Error::WrongType { name: v.name.clone(), vr, actual: v.kind.type_name(), requested });
+        let same = matches!(
+            (&v.kind, requested),
+            (Kind::Real { .. }, "Real")
+                | (Kind::Integer { .. }, "Integer")
+                | (Kind::Boolean { .. }, "Boolean")
+                | (Kind::String { .. }, "String")
+        );
+        if !same {
+            return Err(Error::WrongType {
+                name: v.name.clone(),
+                vr,
+                actual: v.kind.type_name(),
+                requested,
+            });
         }
         Ok(v)
     }
@@ -307,7 +372,10 @@ impl<M: Model> Instance<M> {
             (Causality::Output, _) => false,
             (Causality::Parameter, State::Instantiated | State::InitializationMode) => true,
             (Causality::Parameter, State::StepComplete) => v.variability == Variability::Tunable,
-            (Causality::Input, State::Instantiated | State::InitializationMode | State::StepComplete) => true,
+            (
+                Causality::Input,
+                State::Instantiated | State::InitializationMode | State::StepComplete,
+            ) => true,
             _ => false,
         };
         if ok {
@@ -370,19 +438,24 @@ impl<M: Model> Instance<M> {
     /// nothing.
     pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<fmi2Status, Error> {
         self.check("fmi2SetReal", mask::SET)?;
-        let mut slots = Vec::with_capacity(vrs.len());
         for (&vr, &value) in vrs.iter().zip(values) {
             let v = self.lookup(vr, "Real")?;
             self.settable(v)?;
-            if let Kind::Real { valid, slot, .. } = v.kind {
-                if !valid.accepts(value) {
-                    return Err(Error::OutOfRange { name: v.name.clone(), value: value.to_string(), range: valid.describe() });
-                }
-                slots.push(slot);
+            if let Kind::Real { valid, .. } = v.kind
+                && !valid.accepts(value)
+            {
+                return Err(Error::OutOfRange {
+                    name: v.name.clone(),
+                    value: value.to_string(),
+                    range: valid.describe(),
+                });
             }
         }
-        for (slot, value) in slots.into_iter().zip(values) {
-            self.store.reals[slot] = *value;
+        let vars = &self.desc.variables;
+        for (&vr, &value) in vrs.iter().zip(values) {
+            if let Kind::Real { slot, .. } = vars[vr as usize].kind {
+                self.store.reals[slot] = value;
+            }
         }
         Ok(fmi2Status::fmi2OK)
     }
@@ -398,7 +471,11 @@ impl<M: Model> Instance<M> {
                 if let Some((lo, hi)) = range
                     && !(lo..=hi).contains(&value)
                 {
-                    return Err(Error::OutOfRange { name: v.name.clone(), value: value.to_string(), range: format!("[{lo}, {hi}]") });
+                    return Err(Error::OutOfRange {
+                        name: v.name.clone(),
+                        value: value.to_string(),
+                        range: format!("[{lo}, {hi}]"),
+                    });
                 }
                 slots.push(slot);
             }
@@ -447,9 +524,14 @@ impl<M: Model> Instance<M> {
     /// 1e-9), the step must be positive and finite, and it must not pass the stop time.
     pub fn do_step(&mut self, t_s: f64, h_s: f64) -> Result<fmi2Status, Error> {
         self.check("fmi2DoStep", mask::DO_STEP)?;
-        let bad = |message: String| Error::Argument { function: "fmi2DoStep", message };
+        let bad = |message: String| Error::Argument {
+            function: "fmi2DoStep",
+            message,
+        };
         if !(h_s.is_finite() && h_s > 0.0) {
-            return Err(bad(format!("communicationStepSize = {h_s} is invalid: valid range is > 0 (finite)")));
+            return Err(bad(format!(
+                "communicationStepSize = {h_s} is invalid: valid range is > 0 (finite)"
+            )));
         }
         let tol = 1e-9 * self.time_s.abs().max(1.0);
         if !t_s.is_finite() || (t_s - self.time_s).abs() > tol {
@@ -461,7 +543,10 @@ impl<M: Model> Instance<M> {
         if let Some(stop) = self.stop_time_s
             && t_s + h_s > stop + tol
         {
-            return Err(bad(format!("the step to {} passes stopTime = {stop}", t_s + h_s)));
+            return Err(bad(format!(
+                "the step to {} passes stopTime = {stop}",
+                t_s + h_s
+            )));
         }
         let report = self.model.do_step(&mut self.store, t_s, h_s)?;
         self.time_s = t_s + h_s;
@@ -498,10 +583,16 @@ impl<M: Model> Instance<M> {
     pub fn restore(&mut self, s: &Snapshot<M>) -> Result<fmi2Status, Error> {
         self.check("fmi2SetFMUstate", mask::FMU_STATE)?;
         if s.magic != SNAPSHOT_MAGIC {
-            return Err(Error::Argument { function: "fmi2SetFMUstate", message: "FMUstate is not a state of this FMU (freed or foreign)".into() });
+            return Err(Error::Argument {
+                function: "fmi2SetFMUstate",
+                message: "FMUstate is not a state of this FMU (freed or foreign)".into(),
+            });
         }
         if s.store.reals.len() != self.store.reals.len() {
-            return Err(Error::Argument { function: "fmi2SetFMUstate", message: "FMUstate belongs to an FMU with another variable table".into() });
+            return Err(Error::Argument {
+                function: "fmi2SetFMUstate",
+                message: "FMUstate belongs to an FMU with another variable table".into(),
+            });
         }
         self.state = s.state;
         self.time_s = s.time_s;
@@ -517,7 +608,10 @@ impl<M: Model> Instance<M> {
         if s.magic == SNAPSHOT_MAGIC {
             Ok(())
         } else {
-            Err(Error::Argument { function, message: "FMUstate is not a state of this FMU (freed or foreign)".into() })
+            Err(Error::Argument {
+                function,
+                message: "FMUstate is not a state of this FMU (freed or foreign)".into(),
+            })
         }
     }
 
@@ -559,26 +653,41 @@ impl<M: Model> Instance<M> {
     pub fn deserialize(&self, bytes: &[u8]) -> Result<Snapshot<M>, Error> {
         const F: &str = "fmi2DeSerializeFMUstate";
         self.check(F, mask::FMU_STATE)?;
-        let bad = |message: String| Error::Argument { function: F, message };
+        let bad = |message: String| Error::Argument {
+            function: F,
+            message,
+        };
         if bytes.len() < state::MAGIC.len() + 4 + 8 || &bytes[..8] != state::MAGIC {
-            return Err(bad("bytes are not a serialised state of this shell (bad magic or too short)".into()));
+            return Err(bad(
+                "bytes are not a serialised state of this shell (bad magic or too short)".into(),
+            ));
         }
         let (body, tail) = bytes.split_at(bytes.len() - 8);
         let version = u32::from_le_bytes(body[8..12].try_into().expect("4 bytes"));
         if version != state::FORMAT_VERSION {
-            return Err(bad(format!("state format version {version} is not supported (this FMU reads version {})", state::FORMAT_VERSION)));
+            return Err(bad(format!(
+                "state format version {version} is not supported (this FMU reads version {})",
+                state::FORMAT_VERSION
+            )));
         }
         let sum = u64::from_le_bytes(tail.try_into().expect("8 bytes"));
         if sum != state::checksum(body) {
-            return Err(bad("state bytes are corrupt or truncated (checksum mismatch)".into()));
+            return Err(bad(
+                "state bytes are corrupt or truncated (checksum mismatch)".into(),
+            ));
         }
         let trunc = |e: state::Truncated| bad(e.to_string());
         let mut r = Reader::new(&body[12..]);
         let guid = r.bytes().map_err(trunc)?;
         if guid != self.desc.guid.as_bytes() {
-            return Err(bad(format!("state was saved by another FMU (GUID {}, expected {})", String::from_utf8_lossy(guid), self.desc.guid)));
+            return Err(bad(format!(
+                "state was saved by another FMU (GUID {}, expected {})",
+                String::from_utf8_lossy(guid),
+                self.desc.guid
+            )));
         }
-        let fsm = State::from_u8(r.u8().map_err(trunc)?).ok_or_else(|| bad("invalid instance state byte".into()))?;
+        let fsm = State::from_u8(r.u8().map_err(trunc)?)
+            .ok_or_else(|| bad("invalid instance state byte".into()))?;
         let time_s = r.f64().map_err(trunc)?;
         let start_time_s = r.f64().map_err(trunc)?;
         let has_stop = r.u8().map_err(trunc)? != 0;
@@ -587,7 +696,9 @@ impl<M: Model> Instance<M> {
         let count = |r: &mut Reader, expected: usize, what: &str| -> Result<(), Error> {
             let n = r.u32().map_err(trunc)? as usize;
             if n != expected {
-                return Err(bad(format!("state has {n} {what} values, this FMU has {expected}")));
+                return Err(bad(format!(
+                    "state has {n} {what} values, this FMU has {expected}"
+                )));
             }
             Ok(())
         };
@@ -606,7 +717,8 @@ impl<M: Model> Instance<M> {
         count(&mut r, store.strings.len(), "String")?;
         for v in &mut store.strings {
             let b = r.bytes().map_err(trunc)?;
-            *v = String::from_utf8(b.to_vec()).map_err(|_| bad("a String value is not UTF-8".into()))?;
+            *v = String::from_utf8(b.to_vec())
+                .map_err(|_| bad("a String value is not UTF-8".into()))?;
         }
         let blob = r.bytes().map_err(trunc)?;
         if r.remaining() != 0 {

@@ -31,7 +31,10 @@ pub use variables::{Store, Variable};
 
 /// Log categories declared in the XML and accepted by `fmi2SetDebugLogging`.
 pub const LOG_CATEGORIES: [(&str, &str); 4] = [
-    ("logStatusWarning", "Warnings: input that was replaced by a safe value"),
+    (
+        "logStatusWarning",
+        "Warnings: input that was replaced by a safe value",
+    ),
     ("logStatusError", "Errors: rejected calls and values"),
     ("logStatusFatal", "Fatal errors: internal failures"),
     ("logAll", "Everything, including informational messages"),
@@ -284,9 +287,15 @@ mod tests {
 
     #[test]
     fn resource_locations_parse() {
-        assert_eq!(resource_path("file:///tmp/a%20b/resources"), Some("/tmp/a b/resources".into()));
+        assert_eq!(
+            resource_path("file:///tmp/a%20b/resources"),
+            Some("/tmp/a b/resources".into())
+        );
         assert_eq!(resource_path("file:/tmp/x"), Some("/tmp/x".into()));
-        assert_eq!(resource_path("file://localhost/tmp/x/"), Some("/tmp/x/".into()));
+        assert_eq!(
+            resource_path("file://localhost/tmp/x/"),
+            Some("/tmp/x/".into())
+        );
         assert_eq!(resource_path("/tmp/y"), Some("/tmp/y".into()));
         assert_eq!(resource_path("http://example.com/x"), None);
         assert_eq!(resource_path("file://host/x"), None);

@@ -252,7 +252,14 @@ impl TableBuilder {
         Self::default()
     }
 
-    fn push(&mut self, name: &str, description: &str, causality: Causality, variability: Variability, kind: Kind) {
+    fn push(
+        &mut self,
+        name: &str,
+        description: &str,
+        causality: Causality,
+        variability: Variability,
+        kind: Kind,
+    ) {
         assert!(
             self.vars.iter().all(|v| v.name != name),
             "duplicate variable name {name}"
@@ -274,10 +281,28 @@ impl TableBuilder {
     }
 
     /// A Real input with a start value; every value is accepted (`Valid::Any`) or checked.
-    pub fn real_input(&mut self, name: &str, unit: Option<&'static str>, start: f64, valid: Valid, description: &str) -> RealRef {
+    pub fn real_input(
+        &mut self,
+        name: &str,
+        unit: Option<&'static str>,
+        start: f64,
+        valid: Valid,
+        description: &str,
+    ) -> RealRef {
         let slot = self.slot(0);
-        let kind = Kind::Real { unit, start: Some(start), valid, slot };
-        self.push(name, description, Causality::Input, Variability::Continuous, kind);
+        let kind = Kind::Real {
+            unit,
+            start: Some(start),
+            valid,
+            slot,
+        };
+        self.push(
+            name,
+            description,
+            Causality::Input,
+            Variability::Continuous,
+            kind,
+        );
         RealRef(slot)
     }
 
@@ -291,25 +316,60 @@ impl TableBuilder {
         variability: Variability,
         description: &str,
     ) -> RealRef {
-        assert!(valid.accepts(start), "start of {name} outside its valid range");
+        assert!(
+            valid.accepts(start),
+            "start of {name} outside its valid range"
+        );
         let slot = self.slot(0);
-        let kind = Kind::Real { unit, start: Some(start), valid, slot };
+        let kind = Kind::Real {
+            unit,
+            start: Some(start),
+            valid,
+            slot,
+        };
         self.push(name, description, Causality::Parameter, variability, kind);
         RealRef(slot)
     }
 
     /// A Real output (`initial="calculated"`, initially 0 until the model writes it).
-    pub fn real_output(&mut self, name: &str, unit: Option<&'static str>, description: &str) -> RealRef {
+    pub fn real_output(
+        &mut self,
+        name: &str,
+        unit: Option<&'static str>,
+        description: &str,
+    ) -> RealRef {
         let slot = self.slot(0);
-        let kind = Kind::Real { unit, start: None, valid: Valid::Any, slot };
-        self.push(name, description, Causality::Output, Variability::Continuous, kind);
+        let kind = Kind::Real {
+            unit,
+            start: None,
+            valid: Valid::Any,
+            slot,
+        };
+        self.push(
+            name,
+            description,
+            Causality::Output,
+            Variability::Continuous,
+            kind,
+        );
         RealRef(slot)
     }
 
     /// An Integer parameter in `[min, max]`.
-    pub fn integer_parameter(&mut self, name: &str, start: i32, range: (i32, i32), variability: Variability, description: &str) -> IntRef {
+    pub fn integer_parameter(
+        &mut self,
+        name: &str,
+        start: i32,
+        range: (i32, i32),
+        variability: Variability,
+        description: &str,
+    ) -> IntRef {
         let slot = self.slot(1);
-        let kind = Kind::Integer { start: Some(start), range: Some(range), slot };
+        let kind = Kind::Integer {
+            start: Some(start),
+            range: Some(range),
+            slot,
+        };
         self.push(name, description, Causality::Parameter, variability, kind);
         IntRef(slot)
     }
@@ -317,15 +377,34 @@ impl TableBuilder {
     /// An Integer output.
     pub fn integer_output(&mut self, name: &str, description: &str) -> IntRef {
         let slot = self.slot(1);
-        let kind = Kind::Integer { start: None, range: None, slot };
-        self.push(name, description, Causality::Output, Variability::Discrete, kind);
+        let kind = Kind::Integer {
+            start: None,
+            range: None,
+            slot,
+        };
+        self.push(
+            name,
+            description,
+            Causality::Output,
+            Variability::Discrete,
+            kind,
+        );
         IntRef(slot)
     }
 
     /// A Boolean parameter.
-    pub fn boolean_parameter(&mut self, name: &str, start: bool, variability: Variability, description: &str) -> BoolRef {
+    pub fn boolean_parameter(
+        &mut self,
+        name: &str,
+        start: bool,
+        variability: Variability,
+        description: &str,
+    ) -> BoolRef {
         let slot = self.slot(2);
-        let kind = Kind::Boolean { start: Some(start), slot };
+        let kind = Kind::Boolean {
+            start: Some(start),
+            slot,
+        };
         self.push(name, description, Causality::Parameter, variability, kind);
         BoolRef(slot)
     }
@@ -333,8 +412,17 @@ impl TableBuilder {
     /// A Boolean input.
     pub fn boolean_input(&mut self, name: &str, start: bool, description: &str) -> BoolRef {
         let slot = self.slot(2);
-        let kind = Kind::Boolean { start: Some(start), slot };
-        self.push(name, description, Causality::Input, Variability::Discrete, kind);
+        let kind = Kind::Boolean {
+            start: Some(start),
+            slot,
+        };
+        self.push(
+            name,
+            description,
+            Causality::Input,
+            Variability::Discrete,
+            kind,
+        );
         BoolRef(slot)
     }
 
@@ -342,14 +430,29 @@ impl TableBuilder {
     pub fn boolean_output(&mut self, name: &str, description: &str) -> BoolRef {
         let slot = self.slot(2);
         let kind = Kind::Boolean { start: None, slot };
-        self.push(name, description, Causality::Output, Variability::Discrete, kind);
+        self.push(
+            name,
+            description,
+            Causality::Output,
+            Variability::Discrete,
+            kind,
+        );
         BoolRef(slot)
     }
 
     /// A String parameter.
-    pub fn string_parameter(&mut self, name: &str, start: &str, variability: Variability, description: &str) -> StrRef {
+    pub fn string_parameter(
+        &mut self,
+        name: &str,
+        start: &str,
+        variability: Variability,
+        description: &str,
+    ) -> StrRef {
         let slot = self.slot(3);
-        let kind = Kind::String { start: Some(start.into()), slot };
+        let kind = Kind::String {
+            start: Some(start.into()),
+            slot,
+        };
         self.push(name, description, Causality::Parameter, variability, kind);
         StrRef(slot)
     }

@@ -2,8 +2,8 @@
 
 use std::fmt::Write;
 
-use crate::variables::{Causality, Kind};
 use crate::Description;
+use crate::variables::{Causality, Kind};
 
 /// Escapes text for an XML attribute.
 pub fn escape(s: &str) -> String {
@@ -84,7 +84,11 @@ pub fn model_description(d: &Description) -> String {
         for u in units {
             match base_unit(u) {
                 Some(b) => {
-                    let _ = writeln!(w, r#"    <Unit name="{}"><BaseUnit {b}/></Unit>"#, escape(u));
+                    let _ = writeln!(
+                        w,
+                        r#"    <Unit name="{}"><BaseUnit {b}/></Unit>"#,
+                        escape(u)
+                    );
                 }
                 None => {
                     let _ = writeln!(w, r#"    <Unit name="{}"/>"#, escape(u));
@@ -95,7 +99,11 @@ pub fn model_description(d: &Description) -> String {
     }
     let _ = writeln!(w, "  <LogCategories>");
     for (name, text) in crate::LOG_CATEGORIES {
-        let _ = writeln!(w, r#"    <Category name="{name}" description="{}"/>"#, escape(text));
+        let _ = writeln!(
+            w,
+            r#"    <Category name="{name}" description="{}"/>"#,
+            escape(text)
+        );
     }
     let _ = writeln!(w, "  </LogCategories>");
     if let Some(e) = &d.default_experiment {
@@ -124,7 +132,9 @@ pub fn model_description(d: &Description) -> String {
             v.variability.as_str(),
         );
         match &v.kind {
-            Kind::Real { unit, start, valid, .. } => {
+            Kind::Real {
+                unit, start, valid, ..
+            } => {
                 let _ = write!(w, "<Real");
                 if let Some(u) = unit {
                     let _ = write!(w, r#" unit="{}""#, escape(u));

@@ -63,7 +63,14 @@ pub fn repulsive_ge_cui(eta: f64, q_star_m: f64, n: f64, q: Vec2, o: Vec2, goal:
 }
 
 /// The whole field at `q` for a goal and a set of obstacles.
-pub fn field(gains: &Gains, repulsion: Repulsion, n: f64, q: Vec2, goal: Pose2, obstacles: &[Obstacle]) -> Field {
+pub fn field(
+    gains: &Gains,
+    repulsion: Repulsion,
+    n: f64,
+    q: Vec2,
+    goal: Pose2,
+    obstacles: &[Obstacle],
+) -> Field {
     let g = goal.position();
     let repulsive = obstacles
         .iter()
@@ -102,7 +109,11 @@ mod tests {
         let u_att = |q: Vec2| 0.5 * zeta * (q - goal).norm_squared();
         let u_rep = |q: Vec2| {
             let d = (q - o).norm();
-            if d <= qs { 0.5 * eta * (1.0 / d - 1.0 / qs).powi(2) } else { 0.0 }
+            if d <= qs {
+                0.5 * eta * (1.0 / d - 1.0 / qs).powi(2)
+            } else {
+                0.0
+            }
         };
         let u_gc = |q: Vec2| u_rep(q) * (q - goal).norm().powf(n);
         for (f, u) in [
@@ -111,13 +122,19 @@ mod tests {
             (repulsive_ge_cui(eta, qs, n, q, o, goal), &u_gc),
         ] {
             let g = grad(u, q);
-            assert!((f.x + g.x).abs() < 1e-5 && (f.y + g.y).abs() < 1e-5, "{f:?} vs {g:?}");
+            assert!(
+                (f.x + g.x).abs() < 1e-5 && (f.y + g.y).abs() < 1e-5,
+                "{f:?} vs {g:?}"
+            );
         }
     }
 
     #[test]
     fn repulsion_vanishes_beyond_q_star_and_points_away() {
-        assert_eq!(repulsive(1.0, 1.0, Vec2::ZERO, Vec2::new(1.01, 0.0)), Vec2::ZERO);
+        assert_eq!(
+            repulsive(1.0, 1.0, Vec2::ZERO, Vec2::new(1.01, 0.0)),
+            Vec2::ZERO
+        );
         let f = repulsive(1.0, 1.0, Vec2::ZERO, Vec2::new(0.5, 0.0));
         assert!(f.x < 0.0 && f.y == 0.0);
         // η(1/D − 1/Q*)/D² = (2 − 1)/0.25 = 4.
@@ -127,6 +144,9 @@ mod tests {
     #[test]
     fn ge_cui_repulsion_vanishes_at_the_goal() {
         let o = Vec2::new(0.3, 0.0);
-        assert_eq!(repulsive_ge_cui(1.0, 1.0, 2.0, Vec2::ZERO, o, Vec2::ZERO), Vec2::ZERO);
+        assert_eq!(
+            repulsive_ge_cui(1.0, 1.0, 2.0, Vec2::ZERO, o, Vec2::ZERO),
+            Vec2::ZERO
+        );
     }
 }

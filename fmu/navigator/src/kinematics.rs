@@ -46,7 +46,13 @@ pub fn body_twist(robot: &Robot, w: WheelSpeeds) -> Twist {
 /// The largest s ∈ [0, 1] with `s·t` inside the speed and wheel limits.
 pub fn speed_scale(robot: &Robot, limits: &Limits, t: Twist) -> f64 {
     let w = wheel_speeds(robot, t);
-    let ratio = |value: f64, max: f64| if value.abs() > max { max / value.abs() } else { 1.0 };
+    let ratio = |value: f64, max: f64| {
+        if value.abs() > max {
+            max / value.abs()
+        } else {
+            1.0
+        }
+    };
     ratio(t.v_m_s, limits.v_max_m_s)
         .min(ratio(t.omega_rad_s, limits.omega_max_rad_s))
         .min(ratio(w.left_rad_s, limits.wheel_max_rad_s))
@@ -60,7 +66,13 @@ pub fn limit(robot: &Robot, limits: &Limits, desired: Twist, previous: Twist, h_
     let target = Twist::new(desired.v_m_s * s, desired.omega_rad_s * s);
     let dv = target.v_m_s - previous.v_m_s;
     let dw = target.omega_rad_s - previous.omega_rad_s;
-    let ratio = |delta: f64, max: f64| if delta.abs() > max { max / delta.abs() } else { 1.0 };
+    let ratio = |delta: f64, max: f64| {
+        if delta.abs() > max {
+            max / delta.abs()
+        } else {
+            1.0
+        }
+    };
     let k = ratio(dv, limits.accel_m_s2 * h_s).min(ratio(dw, limits.alpha_rad_s2 * h_s));
     let mut out = if k >= 1.0 {
         target
@@ -83,7 +95,10 @@ mod tests {
         let robot = Robot::default();
         let t = Twist::new(0.3, -1.2);
         let back = body_twist(&robot, wheel_speeds(&robot, t));
-        assert!((back.v_m_s - t.v_m_s).abs() < 1e-12 && (back.omega_rad_s - t.omega_rad_s).abs() < 1e-12);
+        assert!(
+            (back.v_m_s - t.v_m_s).abs() < 1e-12
+                && (back.omega_rad_s - t.omega_rad_s).abs() < 1e-12
+        );
         let w = wheel_speeds(&robot, Twist::new(0.35, 0.0));
         assert!((w.left_rad_s - 10.0).abs() < 1e-12 && (w.right_rad_s - 10.0).abs() < 1e-12);
     }

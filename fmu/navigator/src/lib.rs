@@ -222,7 +222,8 @@ impl Navigator {
         let pose = Pose2::new(odom.x, odom.y, wrap_angle(odom.theta));
         let goal = Pose2::new(goal.x, goal.y, wrap_angle(goal.theta));
         self.beams.update(ranges.len(), &p.lidar);
-        let nearest = scan::extract_obstacles(ranges, &p.lidar, &self.beams, pose, &mut self.obstacles);
+        let nearest =
+            scan::extract_obstacles(ranges, &p.lidar, &self.beams, pose, &mut self.obstacles);
         let q = pose.position();
         let field = apf::field(
             &p.gains,
@@ -244,10 +245,15 @@ impl Navigator {
         let (target, polar, polar_command) = if self.state.final_rotation {
             // ρ → 0: hold position and rotate to θ_goal.
             let polar = polar::polar_coordinates(pose, goal);
-            (goal, polar, Twist::new(0.0, p.gains.k_alpha * heading_error))
+            (
+                goal,
+                polar,
+                Twist::new(0.0, p.gains.k_alpha * heading_error),
+            )
         } else {
             let in_range = nearest <= p.gains.q_star_m;
-            let t = middle_goal::middle_goal(pose, goal, field.total(), p.planner.step_max_m, in_range);
+            let t =
+                middle_goal::middle_goal(pose, goal, field.total(), p.planner.step_max_m, in_range);
             let polar = polar::polar_coordinates(pose, t.pose);
             let mut cmd = polar::polar_law(&p.gains, polar);
             if t.kind == TargetKind::Middle && polar.rho_m == 0.0 {
@@ -256,7 +262,8 @@ impl Navigator {
             (t.pose, polar, cmd)
         };
 
-        let arrived = goal_distance <= tol && heading_error.abs() <= p.planner.goal_heading_tolerance_rad;
+        let arrived =
+            goal_distance <= tol && heading_error.abs() <= p.planner.goal_heading_tolerance_rad;
         let desired = if arrived { Twist::ZERO } else { polar_command };
         let command = if p.filter_enabled {
             kinematics::limit(&p.robot, &p.limits, desired, self.state.previous, h_s)
@@ -309,4 +316,3 @@ impl Navigator {
 pub fn distance(a: Pose2, b: Pose2) -> f64 {
     (a.position() - b.position()).norm()
 }
-

@@ -29,14 +29,26 @@ pub struct Target {
 /// Chooses the target (module docs). `pose` is the robot's, `force` the total field F.
 /// With F = 0 the middle goal is the robot's own pose: the polar law then stands still, and
 /// stuck detection takes over.
-pub fn middle_goal(pose: Pose2, goal: Pose2, force: Vec2, step_max_m: f64, obstacle_in_range: bool) -> Target {
+pub fn middle_goal(
+    pose: Pose2,
+    goal: Pose2,
+    force: Vec2,
+    step_max_m: f64,
+    obstacle_in_range: bool,
+) -> Target {
     let q = pose.position();
     if !obstacle_in_range && (goal.position() - q).norm() <= step_max_m {
-        return Target { pose: goal, kind: TargetKind::Goal };
+        return Target {
+            pose: goal,
+            kind: TargetKind::Goal,
+        };
     }
     let magnitude = force.norm();
     if magnitude <= f64::MIN_POSITIVE || !magnitude.is_finite() {
-        return Target { pose, kind: TargetKind::Middle };
+        return Target {
+            pose,
+            kind: TargetKind::Middle,
+        };
     }
     let step = magnitude.min(step_max_m);
     let p = q + force * (step / magnitude);
@@ -52,11 +64,23 @@ mod tests {
 
     #[test]
     fn step_is_bounded_and_along_the_force() {
-        let t = middle_goal(Pose2::new(1.0, 1.0, 0.0), Pose2::new(10.0, 1.0, 0.0), Vec2::new(0.0, 5.0), 0.5, false);
+        let t = middle_goal(
+            Pose2::new(1.0, 1.0, 0.0),
+            Pose2::new(10.0, 1.0, 0.0),
+            Vec2::new(0.0, 5.0),
+            0.5,
+            false,
+        );
         assert_eq!(t.kind, TargetKind::Middle);
         assert!((t.pose.x - 1.0).abs() < 1e-12 && (t.pose.y - 1.5).abs() < 1e-12);
         assert!((t.pose.theta - std::f64::consts::FRAC_PI_2).abs() < 1e-12);
-        let t = middle_goal(Pose2::default(), Pose2::new(10.0, 0.0, 0.0), Vec2::new(0.2, 0.0), 0.5, false);
+        let t = middle_goal(
+            Pose2::default(),
+            Pose2::new(10.0, 0.0, 0.0),
+            Vec2::new(0.2, 0.0),
+            0.5,
+            false,
+        );
         assert!((t.pose.x - 0.2).abs() < 1e-12);
     }
 
@@ -64,8 +88,17 @@ mod tests {
     fn final_approach_only_when_close_and_clear() {
         let goal = Pose2::new(0.3, 0.0, 1.0);
         let f = Vec2::new(0.1, 0.0);
-        assert_eq!(middle_goal(Pose2::default(), goal, f, 0.5, false).pose, goal);
-        assert_eq!(middle_goal(Pose2::default(), goal, f, 0.5, true).kind, TargetKind::Middle);
-        assert_eq!(middle_goal(Pose2::default(), goal, f, 0.2, false).kind, TargetKind::Middle);
+        assert_eq!(
+            middle_goal(Pose2::default(), goal, f, 0.5, false).pose,
+            goal
+        );
+        assert_eq!(
+            middle_goal(Pose2::default(), goal, f, 0.5, true).kind,
+            TargetKind::Middle
+        );
+        assert_eq!(
+            middle_goal(Pose2::default(), goal, f, 0.2, false).kind,
+            TargetKind::Middle
+        );
     }
 }

@@ -212,15 +212,20 @@ impl Params {
         let g = &self.gains;
         check("k_rho", g.k_rho, "> 0", |v| v > 0.0)?;
         check("k_beta", g.k_beta, "< 0", |v| v < 0.0)?;
-        check("k_alpha", g.k_alpha, "> k_rho (stability: k_alpha - k_rho > 0)", |v| {
-            v > g.k_rho
-        })?;
+        check(
+            "k_alpha",
+            g.k_alpha,
+            "> k_rho (stability: k_alpha - k_rho > 0)",
+            |v| v > g.k_rho,
+        )?;
         check("zeta", g.zeta, ">= 0", |v| v >= 0.0)?;
         check("eta", g.eta, ">= 0", |v| v >= 0.0)?;
         check("q_star", g.q_star_m, "> 0", |v| v > 0.0)?;
         let r = &self.robot;
         check("robot.wheel_radius", r.wheel_radius_m, "> 0", |v| v > 0.0)?;
-        check("robot.wheel_separation", r.wheel_separation_m, "> 0", |v| v > 0.0)?;
+        check("robot.wheel_separation", r.wheel_separation_m, "> 0", |v| {
+            v > 0.0
+        })?;
         check("robot.radius", r.radius_m, ">= 0", |v| v >= 0.0)?;
         let l = &self.limits;
         check("limit.v_max", l.v_max_m_s, "> 0", |v| v > 0.0)?;
@@ -232,9 +237,12 @@ impl Params {
         check("lidar.angle_min", s.angle_min_rad, "[-2*pi, 2*pi]", |v| {
             v.abs() <= 2.0 * PI
         })?;
-        check("lidar.angle_increment", s.angle_increment_rad, "(0, 2*pi]", |v| {
-            v > 0.0 && v <= 2.0 * PI
-        })?;
+        check(
+            "lidar.angle_increment",
+            s.angle_increment_rad,
+            "(0, 2*pi]",
+            |v| v > 0.0 && v <= 2.0 * PI,
+        )?;
         check("lidar.range_min", s.range_min_m, ">= 0", |v| v >= 0.0)?;
         check("lidar.range_max", s.range_max_m, "> lidar.range_min", |v| {
             v > s.range_min_m
@@ -249,9 +257,12 @@ impl Params {
             (0.0..=10.0).contains(&v)
         })?;
         check("goal.tolerance", p.goal_tolerance_m, "> 0", |v| v > 0.0)?;
-        check("goal.heading_tolerance", p.goal_heading_tolerance_rad, "(0, pi]", |v| {
-            v > 0.0 && v <= PI
-        })?;
+        check(
+            "goal.heading_tolerance",
+            p.goal_heading_tolerance_rad,
+            "(0, pi]",
+            |v| v > 0.0 && v <= PI,
+        )?;
         check("stuck.window", p.stuck_window_s, "> 0", |v| v > 0.0)?;
         check("stuck.progress", p.stuck_progress_m, ">= 0", |v| v >= 0.0)?;
         Ok(())
@@ -291,7 +302,10 @@ mod tests {
         p.gains.k_rho = -1.0;
         let e = p.validate().unwrap_err();
         assert_eq!(e.name, "k_rho");
-        assert_eq!(e.to_string(), "parameter `k_rho` = -1 is invalid: valid range is > 0");
+        assert_eq!(
+            e.to_string(),
+            "parameter `k_rho` = -1 is invalid: valid range is > 0"
+        );
 
         let mut p = Params::with_beams(360);
         p.gains.k_alpha = 0.4;

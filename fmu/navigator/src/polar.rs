@@ -38,7 +38,10 @@ pub struct Twist {
 
 impl Twist {
     /// Standing still.
-    pub const ZERO: Twist = Twist { v_m_s: 0.0, omega_rad_s: 0.0 };
+    pub const ZERO: Twist = Twist {
+        v_m_s: 0.0,
+        omega_rad_s: 0.0,
+    };
 
     /// A twist from `v` [m/s] and `ω` [rad/s].
     pub const fn new(v_m_s: f64, omega_rad_s: f64) -> Self {
@@ -63,7 +66,10 @@ pub fn polar_law(gains: &Gains, p: Polar) -> Twist {
     if p.alpha_rad.abs() > FRAC_PI_2 {
         return Twist::new(0.0, gains.k_alpha * p.alpha_rad);
     }
-    Twist::new(gains.k_rho * p.rho_m, gains.k_alpha * p.alpha_rad + gains.k_beta * p.beta_rad)
+    Twist::new(
+        gains.k_rho * p.rho_m,
+        gains.k_alpha * p.alpha_rad + gains.k_beta * p.beta_rad,
+    )
 }
 
 #[cfg(test)]

@@ -53,7 +53,8 @@ impl BeamTable {
             Vec2::new(c, s)
         }));
         let span = beams as f64 * lidar.angle_increment_rad;
-        self.wraps = beams > 2 && span >= 2.0 * std::f64::consts::PI - 0.5 * lidar.angle_increment_rad;
+        self.wraps =
+            beams > 2 && span >= 2.0 * std::f64::consts::PI - 0.5 * lidar.angle_increment_rad;
         self.key = Some(key);
     }
 }
@@ -172,7 +173,16 @@ mod tests {
     #[test]
     fn no_return_beams_make_no_obstacle() {
         let lidar = Lidar::with_beams(8);
-        let ranges = [f64::INFINITY, f64::NAN, -1.0, 0.1, 13.0, f64::NEG_INFINITY, 0.0, 12.5];
+        let ranges = [
+            f64::INFINITY,
+            f64::NAN,
+            -1.0,
+            0.1,
+            13.0,
+            f64::NEG_INFINITY,
+            0.0,
+            12.5,
+        ];
         let (obs, d) = run(&ranges, &lidar, Pose2::default());
         assert!(obs.is_empty());
         assert_eq!(d, lidar.range_max_m);
@@ -185,7 +195,11 @@ mod tests {
         let ranges: Vec<f64> = (0..360)
             .map(|i| {
                 let a = -PI + i as f64 * lidar.angle_increment_rad;
-                if a.abs() <= 40f64.to_radians() { 1.0 / a.cos() } else { f64::INFINITY }
+                if a.abs() <= 40f64.to_radians() {
+                    1.0 / a.cos()
+                } else {
+                    f64::INFINITY
+                }
             })
             .collect();
         let (obs, d) = run(&ranges, &lidar, Pose2::default());

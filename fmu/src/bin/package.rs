@@ -21,7 +21,9 @@ fn run() -> Result<(), String> {
         match a.as_str() {
             "--beams" => {
                 let v = args.next().ok_or("--beams needs a value")?;
-                beams = v.parse().map_err(|_| format!("--beams {v} is invalid: expected a positive integer"))?;
+                beams = v
+                    .parse()
+                    .map_err(|_| format!("--beams {v} is invalid: expected a positive integer"))?;
             }
             "--out" => out = Some(args.next().ok_or("--out needs a value")?.into()),
             "--interface-table" => table = true,
@@ -38,7 +40,11 @@ fn run() -> Result<(), String> {
     }
     let exe = std::env::current_exe().map_err(|e| format!("cannot locate this executable: {e}"))?;
     let exe_dir = exe.parent().ok_or("executable has no folder")?;
-    let library = exe_dir.join(format!("{}fmu{}", std::env::consts::DLL_PREFIX, std::env::consts::DLL_SUFFIX));
+    let library = exe_dir.join(format!(
+        "{}fmu{}",
+        std::env::consts::DLL_PREFIX,
+        std::env::consts::DLL_SUFFIX
+    ));
     let out = out.unwrap_or_else(|| exe_dir.parent().unwrap_or(exe_dir).join("fmu"));
     let path = write_fmu(&out, beams, &library).map_err(|e| e.to_string())?;
     println!("wrote {} ({beams} beams)", path.display());

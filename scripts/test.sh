@@ -1,0 +1,51 @@
+#!/usr/bin/env bash
+# The project's whole test suite, as the README states it and CI runs it:
+#   1. installs what the tests need when it is missing (libclang-dev for fmi-sys's bindgen,
+#      a Python venv in target/venv with fmpy, libcosimpy and pytest),
+#   2. builds the workspace and packages target/fmu/KobukiNavigator.fmu,
+#   3. runs the Rust tests (unit tests, and the packaged FMU through the `fmi` crate),
+#   4. runs the Python tests (fmpy, libcosim) against the same packaged FMU.
+# Exits non-zero when anything fails, or when pytest collects no test.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+say() { printf '\n==> %s\n' "$*"; }
+
+if ! dpkg -s libclang-dev >/dev/null 2>&1 && ! ls /usr/lib/llvm-*/lib/libclang.so >/dev/null 2>&1; then
+  if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null; then
+    say "installing libclang-dev (bindgen for fmi-sys)"
+    DEBIAN_FRONTEND=noninteractive apt-get update -qq
+    DEBIAN_FRONTEND=noninteractive apt-get install -y -qq libclang-dev >/dev/null
+  else
+    echo "error: libclang is missing; install it (Debian: sudo apt-get install libclang-dev)" >&2
+    exit 1
+  fi
+fi
+
+VENV=${KOBUKI_VENV:-target/venv}
+if ! "$VENV/bin/python" -c "import fmpy, libcosimpy, pytest" >/dev/null 2>&1; then
+  say "creating the Python venv $VENV"
+  python3 -m venv "$VENV"
+  "$VENV/bin/pip" install -q --disable-pip-version-check -r tests/python/requirements.txt
+fi
+
+say "building the workspace"
+cargo build --release --workspace --all-targets
+
+say "packaging target/fmu/KobukiNavigator.fmu"
+cargo run --release -q -p fmu --bin package
+
+say "Rust tests"
+cargo test --release --workspace --all-targets
+cargo test --release --workspace --doc
+
+say "Python tests (fmpy, libcosim)"
+set +e
+"$VENV/bin/python" -m pytest tests/python -q -p no:cacheprovider
+rc=$?
+set -e
+if [ "$rc" -eq 5 ]; then
+  echo "error: pytest collected no tests" >&2
+  exit 1
+fi
+exit "$rc"

@@ -80,7 +80,7 @@ fn outputs_obey_equations_1_to_9_on_random_inputs() {
         step(&mut i, 0.0, 0.05).unwrap();
 
         // Eqs. 6–9, independently.
-        let mut att = (zeta * (gx - x), zeta * (gy - y));
+        let att = (zeta * (gx - x), zeta * (gy - y));
         let mut rep = (0.0, 0.0);
         let mut nearest = f64::INFINITY;
         for (b, &r) in ranges.iter().enumerate() {
@@ -152,7 +152,6 @@ fn outputs_obey_equations_1_to_9_on_random_inputs() {
         assert!(get("wheel.left").abs() <= 20.0 + 1e-9 && get("wheel.right").abs() <= 20.0 + 1e-9);
         // First step from rest: |Δv| ≤ a·h, |Δω| ≤ α·h.
         assert!(cv.abs() <= 0.5 * 0.05 + 1e-12 && cw.abs() <= 3.5 * 0.05 + 1e-12);
-        let _ = &mut att;
     }
     assert!(
         checked_goal > 20 && checked_middle > 100 && checked_behind > 10,
@@ -168,10 +167,10 @@ fn a_wall_counts_once_not_once_per_beam() {
     let n = fmu.beams();
     let mut i = fmu.ready("wall", &[]);
     let mut ranges = vec![f64::INFINITY; n];
-    for b in 0..n {
+    for (b, r) in ranges.iter_mut().enumerate() {
         let a = -PI + b as f64 * 2.0 * PI / n as f64;
         if a.abs() <= 20f64.to_radians() + 1e-9 {
-            ranges[b] = 0.5 / a.cos();
+            *r = 0.5 / a.cos();
         }
     }
     fmu.set(&mut i, &[("goal.x", 5.0)]);

@@ -226,7 +226,7 @@ pub unsafe fn instantiate<M: Model>(
             None
         } else {
             match unsafe { string(resource_location, "fmi2Instantiate", "fmuResourceLocation") } {
-                Ok(loc) if loc.is_empty() => None,
+                Ok("") => None,
                 Ok(loc) => match crate::resource_path(loc) {
                     Some(p) => Some(p),
                     None => {

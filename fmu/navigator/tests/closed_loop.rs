@@ -1,0 +1,137 @@
+//! The navigator in a closed loop with a unicycle and an analytic lidar: a symmetric trap
+//! is reported as stuck (never as arrival), and the limiter holds every limit.
+
+use std::f64::consts::PI;
+
+use navigator::geometry::{Pose2, wrap_angle};
+use navigator::kinematics::{self, wheel_speeds};
+use navigator::params::{Limits, Robot};
+use navigator::polar::Twist;
+use navigator::{Navigator, Params, Status};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+/// Ranges of `n` beams from `pose` to circles `(x, y, r)`; inf where nothing is hit.
+fn scan(pose: Pose2, circles: &[(f64, f64, f64)], n: usize) -> Vec<f64> {
+    (0..n)
+        .map(|i| {
+            let a = pose.theta - PI + i as f64 * 2.0 * PI / n as f64;
+            let (dx, dy) = (a.cos(), a.sin());
+            circles
+                .iter()
+                .filter_map(|&(cx, cy, r)| {
+                    let (ox, oy) = (pose.x - cx, pose.y - cy);
+                    let b = ox * dx + oy * dy;
+                    let c = ox * ox + oy * oy - r * r;
+                    let disc = b * b - c;
+                    (disc >= 0.0).then(|| -b - disc.sqrt()).filter(|t| *t > 0.0)
+                })
+                .fold(f64::INFINITY, f64::min)
+        })
+        .collect()
+}
+
+fn advance(p: &mut Pose2, t: Twist, h: f64) {
+    let th = p.theta + 0.5 * t.omega_rad_s * h;
+    p.x += t.v_m_s * h * th.cos();
+    p.y += t.v_m_s * h * th.sin();
+    p.theta = wrap_angle(p.theta + t.omega_rad_s * h);
+}
+
+#[test]
+fn a_symmetric_trap_is_reported_stuck_never_arrived() {
+    // A U-shaped cup of posts opening toward the robot, the goal behind its bottom: the
+    // field is symmetric about the x axis, and inside the cup repulsion balances attraction.
+    let mut post = Vec::new();
+    for k in 0..=20 {
+        let y = -1.0 + 0.1 * k as f64;
+        post.push((2.5, y, 0.06));
+    }
+    for k in 0..12 {
+        let x = 1.3 + 0.1 * k as f64;
+        post.push((x, -1.0, 0.06));
+        post.push((x, 1.0, 0.06));
+    }
+    let goal = Pose2::new(5.0, 0.0, 0.0);
+    let mut nav = Navigator::new(Params::with_beams(360)).unwrap();
+    let mut pose = Pose2::new(0.0, 0.0, 0.0);
+    let h = 0.05;
+    let mut first_stuck = None;
+    for n in 0..(40.0 / h) as usize {
+        let out = nav.step(pose, goal, &scan(pose, &post, 360), h);
+        assert_ne!(out.status, Status::Arrived, "claimed arrival at {pose:?}");
+        if out.status == Status::Stuck && first_stuck.is_none() {
+            first_stuck = Some(n as f64 * h);
+        }
+        advance(&mut pose, out.command, h);
+        let clearance = post
+            .iter()
+            .map(|&(x, y, r)| (pose.x - x).hypot(pose.y - y) - r)
+            .fold(f64::INFINITY, f64::min)
+            - 0.178;
+        assert!(clearance > 0.0, "collision at {pose:?}");
+    }
+    let t = first_stuck.expect("the trap is detected");
+    assert!(t < 25.0, "detected late, at {t} s");
+    assert!(navigator::distance(pose, goal) > 2.0);
+}
+
+#[test]
+fn progress_clears_stuck_and_an_open_goal_is_reached() {
+    let goal = Pose2::new(2.0, -1.0, -PI / 2.0);
+    let mut nav = Navigator::new(Params::with_beams(360)).unwrap();
+    let mut pose = Pose2::new(0.0, 0.0, PI); // facing away: turns in place first
+    let h = 0.05;
+    let inf = vec![f64::INFINITY; 360];
+    let mut arrived = false;
+    for _ in 0..(40.0 / h) as usize {
+        let out = nav.step(pose, goal, &inf, h);
+        assert_ne!(out.status, Status::Stuck);
+        if out.status == Status::Arrived {
+            arrived = true;
+            break;
+        }
+        advance(&mut pose, out.command, h);
+    }
+    assert!(arrived, "{pose:?}");
+    assert!(
+        navigator::distance(pose, goal) <= 0.03
+            && wrap_angle(goal.theta - pose.theta).abs() <= 0.05
+    );
+}
+
+#[test]
+fn the_limiter_holds_every_limit_on_random_commands() {
+    let robot = Robot::default();
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    for _ in 0..20_000 {
+        let limits = Limits {
+            v_max_m_s: rng.gen_range(0.1..1.0),
+            omega_max_rad_s: rng.gen_range(0.5..4.0),
+            wheel_max_rad_s: rng.gen_range(5.0..25.0),
+            accel_m_s2: rng.gen_range(0.1..2.0),
+            alpha_rad_s2: rng.gen_range(0.5..5.0),
+        };
+        let h = rng.gen_range(0.001..0.2);
+        // A feasible previous command: a limited one.
+        let prev = kinematics::limit(
+            &robot,
+            &limits,
+            Twist::new(rng.gen_range(-2.0..2.0), rng.gen_range(-6.0..6.0)),
+            Twist::ZERO,
+            1e9,
+        );
+        let desired = Twist::new(rng.gen_range(-3.0..3.0), rng.gen_range(-8.0..8.0));
+        let u = kinematics::limit(&robot, &limits, desired, prev, h);
+        let w = wheel_speeds(&robot, u);
+        let eps = 1e-9;
+        assert!(u.v_m_s.abs() <= limits.v_max_m_s + eps);
+        assert!(u.omega_rad_s.abs() <= limits.omega_max_rad_s + eps);
+        assert!(
+            w.left_rad_s.abs() <= limits.wheel_max_rad_s + eps
+                && w.right_rad_s.abs() <= limits.wheel_max_rad_s + eps
+        );
+        assert!((u.v_m_s - prev.v_m_s).abs() <= limits.accel_m_s2 * h + eps);
+        assert!((u.omega_rad_s - prev.omega_rad_s).abs() <= limits.alpha_rad_s2 * h + eps);
+    }
+}

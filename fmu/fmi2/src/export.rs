@@ -264,6 +264,35 @@ pub unsafe fn instantiate<M: Model>(
     result.unwrap_or(std::ptr::null_mut())
 }
 
+/// True when `c` is a live instance of model `M` (its tag at offset 0 matches).
+///
+/// # Safety
+/// `c` must be NULL or a pointer returned by [`instantiate`] of any model of this binary.
+pub unsafe fn is_instance_of<M: Model>(c: fmi2Component) -> bool {
+    // SAFETY: instances are `#[repr(C)]` with the u64 tag first.
+    !c.is_null() && unsafe { *c.cast::<u64>() } == crate::instance::instance_magic::<M>()
+}
+
+/// True when `guid` is the GUID of model `M` for this resource location.
+///
+/// # Safety
+/// Pointer arguments must be NULL or NUL-terminated strings.
+pub unsafe fn guid_matches<M: Model>(guid: fmi2String, resource_location: fmi2String) -> bool {
+    catch_unwind(AssertUnwindSafe(|| {
+        let Ok(g) = (unsafe { string(guid, "fmi2Instantiate", "fmuGUID") }) else { return false };
+        let res = if resource_location.is_null() {
+            None
+        } else {
+            match unsafe { string(resource_location, "fmi2Instantiate", "fmuResourceLocation") } {
+                Ok(loc) => crate::resource_path(loc),
+                Err(_) => None,
+            }
+        };
+        M::guid(res.as_deref()).is_ok_and(|expected| expected == g)
+    }))
+    .unwrap_or(false)
+}
+
 /// `fmi2FreeInstance`.
 ///
 /// # Safety
@@ -826,280 +855,114 @@ pub unsafe fn get_boolean_status<M: Model>(
     }
 }
 
-/// Emits every FMI 2.0 common and Co-Simulation function, `#[no_mangle]`, for one
-/// [`Model`] type. Invoke once, in the crate that builds the FMU's shared library.
+/// Calls `export::$f::<M>$args` for the model `M` whose instance `$c` is; `fmi2Error` for a
+/// pointer that is no live instance of any of the models.
+#[doc(hidden)]
+#[macro_export]
+macro_rules! __fmi2_dispatch {
+    ($c:expr, $f:ident $args:tt, $($m:ty),+) => {{
+        $(if unsafe { $crate::export::is_instance_of::<$m>($c) } {
+            return unsafe { $crate::export::$f::<$m> $args };
+        })+
+        $crate::types::fmi2Status::fmi2Error
+    }};
+}
+
+/// Emits every FMI 2.0 common and Co-Simulation function, `#[no_mangle]`, for one or more
+/// [`Model`] types. Invoke once, in the crate that builds the shared library.
+///
+/// With several models, one binary serves several FMUs (each `.fmu` carries a copy named
+/// after its `modelIdentifier`): `fmi2Instantiate` picks the model whose GUID the importer
+/// passes, and every other call dispatches on the instance's tag.
 #[macro_export]
 macro_rules! export_fmi2 {
-    ($model:ty) => {
+    ($first:ty $(, $rest:ty)* $(,)?) => {
         const _: () = {
             use ::std::ffi::{c_char, c_int};
             use $crate::export as e;
             use $crate::types::*;
 
             #[unsafe(no_mangle)]
-            pub extern "C" fn fmi2GetTypesPlatform() -> *const c_char {
-                e::types_platform()
-            }
+            pub extern "C" fn fmi2GetTypesPlatform() -> *const c_char { e::types_platform() }
             #[unsafe(no_mangle)]
-            pub extern "C" fn fmi2GetVersion() -> *const c_char {
-                e::version()
-            }
+            pub extern "C" fn fmi2GetVersion() -> *const c_char { e::version() }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SetDebugLogging(
-                c: fmi2Component,
-                on: fmi2Boolean,
-                n: usize,
-                cats: *const fmi2String,
-            ) -> fmi2Status {
-                unsafe { e::set_debug_logging::<$model>(c, on, n, cats) }
-            }
+            pub unsafe extern "C" fn fmi2SetDebugLogging(c: fmi2Component, on: fmi2Boolean, n: usize, cats: *const fmi2String) -> fmi2Status { $crate::__fmi2_dispatch!(c, set_debug_logging(c, on, n, cats), $first $(, $rest)*) }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2Instantiate(
-                name: fmi2String,
-                ty: c_int,
-                guid: fmi2String,
-                res: fmi2String,
-                f: *const fmi2CallbackFunctions,
-                visible: fmi2Boolean,
-                logging: fmi2Boolean,
-            ) -> fmi2Component {
-                unsafe { e::instantiate::<$model>(name, ty, guid, res, f, visible, logging) }
+            pub unsafe extern "C" fn fmi2Instantiate(name: fmi2String, ty: c_int, guid: fmi2String, res: fmi2String, f: *const fmi2CallbackFunctions, visible: fmi2Boolean, logging: fmi2Boolean) -> fmi2Component {
+                $(if unsafe { e::guid_matches::<$rest>(guid, res) } {
+                    return unsafe { e::instantiate::<$rest>(name, ty, guid, res, f, visible, logging) };
+                })*
+                // The first model also reports a GUID that matches no model.
+                unsafe { e::instantiate::<$first>(name, ty, guid, res, f, visible, logging) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2FreeInstance(c: fmi2Component) {
-                unsafe { e::free_instance::<$model>(c) }
+                if unsafe { e::is_instance_of::<$first>(c) } {
+                    return unsafe { e::free_instance::<$first>(c) };
+                }
+                $(if unsafe { e::is_instance_of::<$rest>(c) } {
+                    return unsafe { e::free_instance::<$rest>(c) };
+                })*
             }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SetupExperiment(
-                c: fmi2Component,
-                tol_def: fmi2Boolean,
-                tol: f64,
-                start: f64,
-                stop_def: fmi2Boolean,
-                stop: f64,
-            ) -> fmi2Status {
-                unsafe { e::setup_experiment::<$model>(c, tol_def, tol, start, stop_def, stop) }
-            }
+            pub unsafe extern "C" fn fmi2SetupExperiment(c: fmi2Component, tol_def: fmi2Boolean, tol: f64, start: f64, stop_def: fmi2Boolean, stop: f64) -> fmi2Status { $crate::__fmi2_dispatch!(c, setup_experiment(c, tol_def, tol, start, stop_def, stop), $first $(, $rest)*) }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2EnterInitializationMode(c: fmi2Component) -> fmi2Status {
-                unsafe { e::enter_initialization_mode::<$model>(c) }
-            }
+            pub unsafe extern "C" fn fmi2EnterInitializationMode(c: fmi2Component) -> fmi2Status { $crate::__fmi2_dispatch!(c, enter_initialization_mode(c), $first $(, $rest)*) }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2ExitInitializationMode(c: fmi2Component) -> fmi2Status {
-                unsafe { e::exit_initialization_mode::<$model>(c) }
-            }
+            pub unsafe extern "C" fn fmi2ExitInitializationMode(c: fmi2Component) -> fmi2Status { $crate::__fmi2_dispatch!(c, exit_initialization_mode(c), $first $(, $rest)*) }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2Terminate(c: fmi2Component) -> fmi2Status {
-                unsafe { e::terminate::<$model>(c) }
-            }
+            pub unsafe extern "C" fn fmi2Terminate(c: fmi2Component) -> fmi2Status { $crate::__fmi2_dispatch!(c, terminate(c), $first $(, $rest)*) }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2Reset(c: fmi2Component) -> fmi2Status {
-                unsafe { e::reset::<$model>(c) }
-            }
+            pub unsafe extern "C" fn fmi2Reset(c: fmi2Component) -> fmi2Status { $crate::__fmi2_dispatch!(c, reset(c), $first $(, $rest)*) }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetReal(
-                c: fmi2Component,
-                vr: *const fmi2ValueReference,
-                n: usize,
-                v: *mut fmi2Real,
-            ) -> fmi2Status {
-                unsafe { e::get_real::<$model>(c, vr, n, v) }
-            }
+            pub unsafe extern "C" fn fmi2GetReal(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *mut fmi2Real) -> fmi2Status { $crate::__fmi2_dispatch!(c, get_real(c, vr, n, v), $first $(, $rest)*) }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetInteger(
-                c: fmi2Component,
-                vr: *const fmi2ValueReference,
-                n: usize,
-                v: *mut fmi2Integer,
-            ) -> fmi2Status {
-                unsafe { e::get_integer::<$model>(c, vr, n, v) }
-            }
+            pub unsafe extern "C" fn fmi2GetInteger(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *mut fmi2Integer) -> fmi2Status { $crate::__fmi2_dispatch!(c, get_integer(c, vr, n, v), $first $(, $rest)*) }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetBoolean(
-                c: fmi2Component,
-                vr: *const fmi2ValueReference,
-                n: usize,
-                v: *mut fmi2Boolean,
-            ) -> fmi2Status {
-                unsafe { e::get_boolean::<$model>(c, vr, n, v) }
-            }
+            pub unsafe extern "C" fn fmi2GetBoolean(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *mut fmi2Boolean) -> fmi2Status { $crate::__fmi2_dispatch!(c, get_boolean(c, vr, n, v), $first $(, $rest)*) }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetString(
-                c: fmi2Component,
-                vr: *const fmi2ValueReference,
-                n: usize,
-                v: *mut fmi2String,
-            ) -> fmi2Status {
-                unsafe { e::get_string::<$model>(c, vr, n, v) }
-            }
+            pub unsafe extern "C" fn fmi2GetString(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *mut fmi2String) -> fmi2Status { $crate::__fmi2_dispatch!(c, get_string(c, vr, n, v), $first $(, $rest)*) }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SetReal(
-                c: fmi2Component,
-                vr: *const fmi2ValueReference,
-                n: usize,
-                v: *const fmi2Real,
-            ) -> fmi2Status {
-                unsafe { e::set_real::<$model>(c, vr, n, v) }
-            }
+            pub unsafe extern "C" fn fmi2SetReal(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *const fmi2Real) -> fmi2Status { $crate::__fmi2_dispatch!(c, set_real(c, vr, n, v), $first $(, $rest)*) }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SetInteger(
-                c: fmi2Component,
-                vr: *const fmi2ValueReference,
-                n: usize,
-                v: *const fmi2Integer,
-            ) -> fmi2Status {
-                unsafe { e::set_integer::<$model>(c, vr, n, v) }
-            }
+            pub unsafe extern "C" fn fmi2SetInteger(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *const fmi2Integer) -> fmi2Status { $crate::__fmi2_dispatch!(c, set_integer(c, vr, n, v), $first $(, $rest)*) }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SetBoolean(
-                c: fmi2Component,
-                vr: *const fmi2ValueReference,
-                n: usize,
-                v: *const fmi2Boolean,
-            ) -> fmi2Status {
-                unsafe { e::set_boolean::<$model>(c, vr, n, v) }
-            }
+            pub unsafe extern "C" fn fmi2SetBoolean(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *const fmi2Boolean) -> fmi2Status { $crate::__fmi2_dispatch!(c, set_boolean(c, vr, n, v), $first $(, $rest)*) }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SetString(
-                c: fmi2Component,
-                vr: *const fmi2ValueReference,
-                n: usize,
-                v: *const fmi2String,
-            ) -> fmi2Status {
-                unsafe { e::set_string::<$model>(c, vr, n, v) }
-            }
+            pub unsafe extern "C" fn fmi2SetString(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *const fmi2String) -> fmi2Status { $crate::__fmi2_dispatch!(c, set_string(c, vr, n, v), $first $(, $rest)*) }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetFMUstate(
-                c: fmi2Component,
-                s: *mut fmi2FMUstate,
-            ) -> fmi2Status {
-                unsafe { e::get_fmu_state::<$model>(c, s) }
-            }
+            pub unsafe extern "C" fn fmi2GetFMUstate(c: fmi2Component, s: *mut fmi2FMUstate) -> fmi2Status { $crate::__fmi2_dispatch!(c, get_fmu_state(c, s), $first $(, $rest)*) }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SetFMUstate(
-                c: fmi2Component,
-                s: fmi2FMUstate,
-            ) -> fmi2Status {
-                unsafe { e::set_fmu_state::<$model>(c, s) }
-            }
+            pub unsafe extern "C" fn fmi2SetFMUstate(c: fmi2Component, s: fmi2FMUstate) -> fmi2Status { $crate::__fmi2_dispatch!(c, set_fmu_state(c, s), $first $(, $rest)*) }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2FreeFMUstate(
-                c: fmi2Component,
-                s: *mut fmi2FMUstate,
-            ) -> fmi2Status {
-                unsafe { e::free_fmu_state::<$model>(c, s) }
-            }
+            pub unsafe extern "C" fn fmi2FreeFMUstate(c: fmi2Component, s: *mut fmi2FMUstate) -> fmi2Status { $crate::__fmi2_dispatch!(c, free_fmu_state(c, s), $first $(, $rest)*) }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
-                c: fmi2Component,
-                s: fmi2FMUstate,
-                size: *mut usize,
-            ) -> fmi2Status {
-                unsafe { e::serialized_fmu_state_size::<$model>(c, s, size) }
-            }
+            pub unsafe extern "C" fn fmi2SerializedFMUstateSize(c: fmi2Component, s: fmi2FMUstate, size: *mut usize) -> fmi2Status { $crate::__fmi2_dispatch!(c, serialized_fmu_state_size(c, s, size), $first $(, $rest)*) }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SerializeFMUstate(
-                c: fmi2Component,
-                s: fmi2FMUstate,
-                b: *mut fmi2Byte,
-                size: usize,
-            ) -> fmi2Status {
-                unsafe { e::serialize_fmu_state::<$model>(c, s, b, size) }
-            }
+            pub unsafe extern "C" fn fmi2SerializeFMUstate(c: fmi2Component, s: fmi2FMUstate, b: *mut fmi2Byte, size: usize) -> fmi2Status { $crate::__fmi2_dispatch!(c, serialize_fmu_state(c, s, b, size), $first $(, $rest)*) }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
-                c: fmi2Component,
-                b: *const fmi2Byte,
-                size: usize,
-                s: *mut fmi2FMUstate,
-            ) -> fmi2Status {
-                unsafe { e::deserialize_fmu_state::<$model>(c, b, size, s) }
-            }
+            pub unsafe extern "C" fn fmi2DeSerializeFMUstate(c: fmi2Component, b: *const fmi2Byte, size: usize, s: *mut fmi2FMUstate) -> fmi2Status { $crate::__fmi2_dispatch!(c, deserialize_fmu_state(c, b, size, s), $first $(, $rest)*) }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetDirectionalDerivative(
-                c: fmi2Component,
-                _u: *const fmi2ValueReference,
-                _nu: usize,
-                _z: *const fmi2ValueReference,
-                _nz: usize,
-                _dv: *const fmi2Real,
-                _dz: *mut fmi2Real,
-            ) -> fmi2Status {
-                unsafe { e::unsupported::<$model>(c, "fmi2GetDirectionalDerivative") }
-            }
+            pub unsafe extern "C" fn fmi2GetDirectionalDerivative(c: fmi2Component, _u: *const fmi2ValueReference, _nu: usize, _z: *const fmi2ValueReference, _nz: usize, _dv: *const fmi2Real, _dz: *mut fmi2Real) -> fmi2Status { $crate::__fmi2_dispatch!(c, unsupported(c, "fmi2GetDirectionalDerivative"), $first $(, $rest)*) }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SetRealInputDerivatives(
-                c: fmi2Component,
-                _vr: *const fmi2ValueReference,
-                _n: usize,
-                _o: *const fmi2Integer,
-                _v: *const fmi2Real,
-            ) -> fmi2Status {
-                unsafe { e::unsupported::<$model>(c, "fmi2SetRealInputDerivatives") }
-            }
+            pub unsafe extern "C" fn fmi2SetRealInputDerivatives(c: fmi2Component, _vr: *const fmi2ValueReference, _n: usize, _o: *const fmi2Integer, _v: *const fmi2Real) -> fmi2Status { $crate::__fmi2_dispatch!(c, unsupported(c, "fmi2SetRealInputDerivatives"), $first $(, $rest)*) }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(
-                c: fmi2Component,
-                _vr: *const fmi2ValueReference,
-                _n: usize,
-                _o: *const fmi2Integer,
-                _v: *mut fmi2Real,
-            ) -> fmi2Status {
-                unsafe { e::unsupported::<$model>(c, "fmi2GetRealOutputDerivatives") }
-            }
+            pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(c: fmi2Component, _vr: *const fmi2ValueReference, _n: usize, _o: *const fmi2Integer, _v: *mut fmi2Real) -> fmi2Status { $crate::__fmi2_dispatch!(c, unsupported(c, "fmi2GetRealOutputDerivatives"), $first $(, $rest)*) }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2DoStep(
-                c: fmi2Component,
-                t: f64,
-                h: f64,
-                no_prior: fmi2Boolean,
-            ) -> fmi2Status {
-                unsafe { e::do_step::<$model>(c, t, h, no_prior) }
-            }
+            pub unsafe extern "C" fn fmi2DoStep(c: fmi2Component, t: f64, h: f64, no_prior: fmi2Boolean) -> fmi2Status { $crate::__fmi2_dispatch!(c, do_step(c, t, h, no_prior), $first $(, $rest)*) }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2CancelStep(c: fmi2Component) -> fmi2Status {
-                unsafe { e::unsupported::<$model>(c, "fmi2CancelStep (steps are synchronous)") }
-            }
+            pub unsafe extern "C" fn fmi2CancelStep(c: fmi2Component) -> fmi2Status { $crate::__fmi2_dispatch!(c, unsupported(c, "fmi2CancelStep (steps are synchronous)"), $first $(, $rest)*) }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetStatus(
-                c: fmi2Component,
-                k: c_int,
-                _v: *mut fmi2Status,
-            ) -> fmi2Status {
-                unsafe { e::no_async_status::<$model>(c, "fmi2GetStatus", k) }
-            }
+            pub unsafe extern "C" fn fmi2GetStatus(c: fmi2Component, k: c_int, _v: *mut fmi2Status) -> fmi2Status { $crate::__fmi2_dispatch!(c, no_async_status(c, "fmi2GetStatus", k), $first $(, $rest)*) }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetRealStatus(
-                c: fmi2Component,
-                k: c_int,
-                v: *mut fmi2Real,
-            ) -> fmi2Status {
-                unsafe { e::get_real_status::<$model>(c, k, v) }
-            }
+            pub unsafe extern "C" fn fmi2GetRealStatus(c: fmi2Component, k: c_int, v: *mut fmi2Real) -> fmi2Status { $crate::__fmi2_dispatch!(c, get_real_status(c, k, v), $first $(, $rest)*) }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetIntegerStatus(
-                c: fmi2Component,
-                k: c_int,
-                v: *mut fmi2Integer,
-            ) -> fmi2Status {
-                unsafe { e::get_integer_status::<$model>(c, k, v) }
-            }
+            pub unsafe extern "C" fn fmi2GetIntegerStatus(c: fmi2Component, k: c_int, v: *mut fmi2Integer) -> fmi2Status { $crate::__fmi2_dispatch!(c, get_integer_status(c, k, v), $first $(, $rest)*) }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetBooleanStatus(
-                c: fmi2Component,
-                k: c_int,
-                v: *mut fmi2Boolean,
-            ) -> fmi2Status {
-                unsafe { e::get_boolean_status::<$model>(c, k, v) }
-            }
+            pub unsafe extern "C" fn fmi2GetBooleanStatus(c: fmi2Component, k: c_int, v: *mut fmi2Boolean) -> fmi2Status { $crate::__fmi2_dispatch!(c, get_boolean_status(c, k, v), $first $(, $rest)*) }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetStringStatus(
-                c: fmi2Component,
-                k: c_int,
-                _v: *mut fmi2String,
-            ) -> fmi2Status {
-                unsafe { e::no_async_status::<$model>(c, "fmi2GetStringStatus", k) }
-            }
+            pub unsafe extern "C" fn fmi2GetStringStatus(c: fmi2Component, k: c_int, _v: *mut fmi2String) -> fmi2Status { $crate::__fmi2_dispatch!(c, no_async_status(c, "fmi2GetStringStatus", k), $first $(, $rest)*) }
         };
     };
 }

@@ -131,7 +131,14 @@ pub struct Snapshot<M> {
 const INSTANCE_MAGIC: u64 = 0x464d_4932_494e_5354; // "FMI2INST"
 const SNAPSHOT_MAGIC: u64 = 0x464d_4932_534e_4150; // "FMI2SNAP"
 
-/// One instance of a model.
+/// The tag at the start of every live instance of model `M`; it differs between models, so
+/// that one binary exporting several models can tell their instances apart.
+pub fn instance_magic<M: Model>() -> u64 {
+    INSTANCE_MAGIC ^ state::fnv1a64(M::MODEL_IDENTIFIER.as_bytes(), 0xcbf2_9ce4_8422_2325)
+}
+
+/// One instance of a model. `#[repr(C)]` keeps the magic tag at offset 0.
+#[repr(C)]
 pub struct Instance<M: Model> {
     magic: u64,
     name: CString,
@@ -160,7 +167,7 @@ impl<M: Model> Instance<M> {
     ) -> Self {
         let store = variables::initial_store(&desc.variables);
         Self {
-            magic: INSTANCE_MAGIC,
+            magic: instance_magic::<M>(),
             name: CString::new(name.replace('\0', " ")).unwrap_or_default(),
             callbacks,
             logging_on,
@@ -178,7 +185,7 @@ impl<M: Model> Instance<M> {
 
     /// True when this looks like a live instance (a guard against stale pointers).
     pub fn is_valid(&self) -> bool {
-        self.magic == INSTANCE_MAGIC
+        self.magic == instance_magic::<M>()
     }
 
     /// Marks the instance as freed.

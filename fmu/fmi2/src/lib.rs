@@ -229,6 +229,12 @@ pub trait Model: Clone + Send + Sized + 'static {
     /// the importer gave a resource location.
     fn instantiate(resources: Option<&Path>) -> Result<(Self, Description), String>;
 
+    /// The GUID an instance built from `resources` would have. The default builds one;
+    /// override it when that is expensive.
+    fn guid(resources: Option<&Path>) -> Result<String, String> {
+        Self::instantiate(resources).map(|(_, d)| d.guid)
+    }
+
     /// `fmi2ExitInitializationMode`: checks the parameters as a whole and writes initial
     /// outputs. An error leaves the instance in initialisation mode.
     fn initialize(&mut self, store: &mut Store) -> Result<Report, Error>;

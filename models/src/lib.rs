@@ -1,11 +1,25 @@
-//! Plant models the navigator drives. For now: the Kobuki's differential-drive kinematics
-//! with exact arc integration. The motor lag, odometry noise, the simulated lidar, worlds
-//! and scenarios come with the plant issue.
+//! What the navigator drives and senses, beside it (this crate does not depend on it):
+//!
+//! * [`kobuki`]: the Kobuki base, with motor lag, speed and acceleration limits, exact arc
+//!   motion, and encoder odometry kept apart from ground truth;
+//! * [`lidar`] and [`raycast`]: the RPLidar A2 simulated by ray casting with a grid index;
+//! * [`world`]: worlds from TOML or Gazebo SDF;
+//! * [`scenario`]: start, goal, limits and success rule, from TOML, and the BARN protocol;
+//! * [`plant_fmu`]: the plant as an FMI model for the generic shell (`KobukiPlant.fmu`).
+
+pub mod kobuki;
+pub mod lidar;
+pub mod plant_fmu;
+pub mod raycast;
+pub mod scenario;
+pub mod world;
 
 /// Kobuki wheel radius [m].
 pub const WHEEL_RADIUS_M: f64 = 0.035;
 /// Kobuki wheel separation [m].
 pub const WHEEL_SEPARATION_M: f64 = 0.230;
+/// Kobuki body radius [m].
+pub const ROBOT_RADIUS_M: f64 = 0.178;
 
 /// A differential-drive robot's true pose: `x`, `y` [m] and `theta` [rad], world frame.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]

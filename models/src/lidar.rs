@@ -1,0 +1,125 @@
+//! The RPLidar A2: N beams over 360°, 0.15–12 m, inf for no return, seeded range noise,
+//! a mount pose, and scans at 10 Hz held between scans.
+
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, Normal};
+
+use crate::raycast::RayCaster;
+
+/// The sensor's layout and behaviour; every field carries its unit.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LidarSpec {
+    /// Number of beams.
+    pub beams: usize,
+    /// Angle of beam 1 in the lidar frame [rad].
+    pub angle_min_rad: f64,
+    /// Angle between beams [rad].
+    pub angle_increment_rad: f64,
+    /// Shortest range [m]; closer hits read inf.
+    pub range_min_m: f64,
+    /// Longest range [m]; farther hits read inf.
+    pub range_max_m: f64,
+    /// Standard deviation of the range noise [m].
+    pub noise_std_m: f64,
+    /// Lidar frame in the base frame: x, y [m], yaw [rad].
+    pub mount: (f64, f64, f64),
+    /// Time between scans [s] (RPLidar A2: 10 Hz).
+    pub scan_period_s: f64,
+    /// Seed of the noise.
+    pub seed: u64,
+}
+
+impl LidarSpec {
+    /// The RPLidar A2 with `beams` beams from −π.
+    pub fn rplidar_a2(beams: usize) -> Self {
+        Self {
+            beams,
+            angle_min_rad: -std::f64::consts::PI,
+            angle_increment_rad: 2.0 * std::f64::consts::PI / beams as f64,
+            range_min_m: 0.15,
+            range_max_m: 12.0,
+            noise_std_m: 0.0,
+            mount: (0.0, 0.0, 0.0),
+            scan_period_s: 0.1,
+            seed: 0,
+        }
+    }
+}
+
+/// A lidar with its held scan.
+#[derive(Clone, Debug)]
+pub struct Lidar {
+    /// Settings.
+    pub spec: LidarSpec,
+    ranges: Vec<f64>,
+    next_scan_s: f64,
+    rng: ChaCha8Rng,
+}
+
+impl Lidar {
+    /// A lidar that scans at its first [`Lidar::update`].
+    pub fn new(spec: LidarSpec) -> Self {
+        Self { spec, ranges: vec![f64::INFINITY; spec.beams], next_scan_s: f64::NEG_INFINITY, rng: ChaCha8Rng::seed_from_u64(spec.seed) }
+    }
+
+    /// The held scan [m].
+    pub fn ranges(&self) -> &[f64] {
+        &self.ranges
+    }
+
+    /// Scans when a scan is due at time `t_s` [s] from the robot pose (x, y [m], θ [rad]).
+    /// Returns true when a new scan was taken.
+    pub fn update(&mut self, caster: &RayCaster, pose: (f64, f64, f64), t_s: f64) -> bool {
+        if t_s + 1e-9 < self.next_scan_s {
+            return false;
+        }
+        self.next_scan_s = if self.next_scan_s.is_finite() { self.next_scan_s + self.spec.scan_period_s } else { t_s + self.spec.scan_period_s };
+        scan_into(&self.spec, caster, pose, &mut self.ranges, &mut self.rng);
+        true
+    }
+}
+
+/// One scan from pose (x, y, θ) into `out` (`spec.beams` values).
+pub fn scan_into(spec: &LidarSpec, caster: &RayCaster, pose: (f64, f64, f64), out: &mut [f64], rng: &mut ChaCha8Rng) {
+    let (s, c) = pose.2.sin_cos();
+    let (mx, my, myaw) = spec.mount;
+    let ox = pose.0 + c * mx - s * my;
+    let oy = pose.1 + s * mx + c * my;
+    let noise = (spec.noise_std_m > 0.0).then(|| Normal::new(0.0, spec.noise_std_m).expect("finite noise"));
+    let a0 = pose.2 + myaw + spec.angle_min_rad;
+    // Directions by rotation recurrence would drift; one sin_cos per beam is cheap enough.
+    for (i, r) in out.iter_mut().enumerate() {
+        let a = a0 + i as f64 * spec.angle_increment_rad;
+        let mut d = caster.cast(ox, oy, a, spec.range_max_m + 1.0);
+        if let Some(n) = &noise
+            && d.is_finite()
+        {
+            d += n.sample(rng);
+        }
+        *r = if d.is_finite() && d >= spec.range_min_m && d <= spec.range_max_m { d } else { f64::INFINITY };
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::world::{Shape, World};
+
+    #[test]
+    fn scans_are_held_between_periods_and_follow_the_mount() {
+        let w = World { name: "w".into(), shapes: vec![Shape::Circle { x: 2.0, y: 0.0, r: 0.5 }] };
+        let rc = RayCaster::new(&w, 0.3);
+        let mut spec = LidarSpec::rplidar_a2(360);
+        spec.mount = (0.5, 0.0, 0.0);
+        let mut l = Lidar::new(spec);
+        assert!(l.update(&rc, (0.0, 0.0, 0.0), 0.0));
+        assert!((l.ranges()[180] - 1.0).abs() < 1e-12, "beam 181 looks forward, from the mount");
+        assert!(l.ranges()[0].is_infinite());
+        assert!(!l.update(&rc, (0.5, 0.0, 0.0), 0.05), "held until 0.1 s");
+        assert!(l.update(&rc, (0.5, 0.0, 0.0), 0.1));
+        assert!((l.ranges()[180] - 0.5).abs() < 1e-12);
+        assert!(l.update(&rc, (0.9, 0.0, 0.0), 0.2));
+        assert!(l.ranges()[180].is_infinite(), "0.1 m is below range_min: no return");
+    }
+}

@@ -316,6 +316,29 @@ impl World {
     }
 }
 
+/// The point of segment a–b nearest to (x, y).
+pub fn segment_nearest(a: (f64, f64), b: (f64, f64), x: f64, y: f64) -> (f64, f64) {
+    let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+    let l2 = dx * dx + dy * dy;
+    let t = if l2 > 0.0 { (((x - a.0) * dx + (y - a.1) * dy) / l2).clamp(0.0, 1.0) } else { 0.0 };
+    (a.0 + t * dx, a.1 + t * dy)
+}
+
+/// The point of a shape's boundary nearest to (x, y).
+pub fn shape_nearest(s: &Shape, x: f64, y: f64) -> (f64, f64) {
+    match s {
+        Shape::Circle { x: cx, y: cy, r } => {
+            let d = (x - cx).hypot(y - cy);
+            if d > 0.0 { (cx + r * (x - cx) / d, cy + r * (y - cy) / d) } else { (cx + r, *cy) }
+        }
+        Shape::Segment(a, b) => segment_nearest(*a, *b, x, y),
+        Shape::Polygon(p) => (0..p.len())
+            .map(|i| segment_nearest(p[i], p[(i + 1) % p.len()], x, y))
+            .min_by(|u, v| (u.0 - x).hypot(u.1 - y).total_cmp(&(v.0 - x).hypot(v.1 - y)))
+            .unwrap_or((x, y)),
+    }
+}
+
 /// Distance from (x, y) to a segment.
 pub fn segment_distance(a: (f64, f64), b: (f64, f64), x: f64, y: f64) -> f64 {
     let (dx, dy) = (b.0 - a.0, b.1 - a.1);

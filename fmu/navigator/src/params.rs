@@ -269,6 +269,69 @@ impl Params {
     }
 }
 
+/// Names accepted by [`Params::set_by_name`]: the FMU's parameter names.
+pub const PARAMETER_NAMES: &[&str] = &[
+    "k_rho", "k_alpha", "k_beta", "zeta", "eta", "q_star", "robot.wheel_radius", "robot.wheel_separation",
+    "robot.radius", "limit.v_max", "limit.omega_max", "limit.wheel_max", "limit.accel", "limit.alpha",
+    "lidar.angle_min", "lidar.angle_increment", "lidar.range_min", "lidar.range_max", "lidar.mount.x",
+    "lidar.mount.y", "lidar.mount.yaw", "lidar.cluster_gap", "apf.step_max", "apf.repulsion",
+    "apf.ge_cui_exponent", "goal.tolerance", "goal.heading_tolerance", "stuck.window", "stuck.progress",
+    "filter.enabled",
+];
+
+/// An unknown parameter name.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("unknown navigator parameter `{0}`")]
+pub struct UnknownParameter(pub String);
+
+impl Params {
+    /// Sets one parameter by its FMU name (Booleans and `apf.repulsion` as numbers: 0 or 1).
+    /// Values are checked by [`Params::validate`], not here.
+    pub fn set_by_name(&mut self, name: &str, v: f64) -> Result<(), UnknownParameter> {
+        let slot: &mut f64 = match name {
+            "k_rho" => &mut self.gains.k_rho,
+            "k_alpha" => &mut self.gains.k_alpha,
+            "k_beta" => &mut self.gains.k_beta,
+            "zeta" => &mut self.gains.zeta,
+            "eta" => &mut self.gains.eta,
+            "q_star" => &mut self.gains.q_star_m,
+            "robot.wheel_radius" => &mut self.robot.wheel_radius_m,
+            "robot.wheel_separation" => &mut self.robot.wheel_separation_m,
+            "robot.radius" => &mut self.robot.radius_m,
+            "limit.v_max" => &mut self.limits.v_max_m_s,
+            "limit.omega_max" => &mut self.limits.omega_max_rad_s,
+            "limit.wheel_max" => &mut self.limits.wheel_max_rad_s,
+            "limit.accel" => &mut self.limits.accel_m_s2,
+            "limit.alpha" => &mut self.limits.alpha_rad_s2,
+            "lidar.angle_min" => &mut self.lidar.angle_min_rad,
+            "lidar.angle_increment" => &mut self.lidar.angle_increment_rad,
+            "lidar.range_min" => &mut self.lidar.range_min_m,
+            "lidar.range_max" => &mut self.lidar.range_max_m,
+            "lidar.mount.x" => &mut self.lidar.mount.x,
+            "lidar.mount.y" => &mut self.lidar.mount.y,
+            "lidar.mount.yaw" => &mut self.lidar.mount.theta,
+            "lidar.cluster_gap" => &mut self.lidar.cluster_gap_m,
+            "apf.step_max" => &mut self.planner.step_max_m,
+            "apf.ge_cui_exponent" => &mut self.planner.ge_cui_exponent,
+            "goal.tolerance" => &mut self.planner.goal_tolerance_m,
+            "goal.heading_tolerance" => &mut self.planner.goal_heading_tolerance_rad,
+            "stuck.window" => &mut self.planner.stuck_window_s,
+            "stuck.progress" => &mut self.planner.stuck_progress_m,
+            "apf.repulsion" => {
+                self.planner.repulsion = if v == 1.0 { Repulsion::GeCui } else { Repulsion::Classic };
+                return Ok(());
+            }
+            "filter.enabled" => {
+                self.filter_enabled = v != 0.0;
+                return Ok(());
+            }
+            other => return Err(UnknownParameter(other.to_string())),
+        };
+        *slot = v;
+        Ok(())
+    }
+}
+
 /// Fails with a [`ParamError`] unless `value` is finite and `ok(value)` holds.
 fn check(
     name: &'static str,
@@ -294,6 +357,16 @@ mod tests {
         let g = p.gains;
         // Siegwart's strong condition: no change of driving direction.
         assert!(g.k_alpha + 5.0 / 3.0 * g.k_beta - 2.0 / PI * g.k_rho > 0.0);
+    }
+
+    #[test]
+    fn every_listed_name_can_be_set() {
+        let mut p = Params::with_beams(360);
+        for n in PARAMETER_NAMES {
+            p.set_by_name(n, 1.0).unwrap();
+        }
+        assert_eq!(p.gains.q_star_m, 1.0);
+        assert!(p.set_by_name("k_gamma", 1.0).is_err());
     }
 
     #[test]

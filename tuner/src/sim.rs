@@ -1,0 +1,181 @@
+//! The closed loop: navigator ↔ Kobuki plant ↔ simulated lidar, in a scenario's world.
+//!
+//! Time advances in control periods h (20 Hz by default). At each t = n·h: the lidar scans
+//! if a scan is due (10 Hz, held between scans), the controller computes wheel speeds from
+//! odometry, the goal and the held scan, the sample is recorded, and the run ends when the
+//! true pose meets the success rule, on a collision, or at the time limit. Otherwise the
+//! plant advances by h in its own sub-steps with those wheel speeds held.
+
+use models::kobuki::{Kobuki, KobukiParams};
+use models::lidar::{Lidar, LidarSpec};
+use models::raycast::RayCaster;
+use models::scenario::Scenario;
+use navigator::geometry::Pose2;
+use navigator::{Navigator, Params};
+
+/// What the controller answers each period.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Control {
+    /// Left wheel speed command [rad/s].
+    pub wheel_left_rad_s: f64,
+    /// Right wheel speed command [rad/s].
+    pub wheel_right_rad_s: f64,
+    /// Commanded v [m/s].
+    pub v_m_s: f64,
+    /// Commanded ω [rad/s].
+    pub omega_rad_s: f64,
+    /// The current target (x, y [m], θ [rad]).
+    pub mid: (f64, f64, f64),
+    /// The total APF force (x, y).
+    pub force: (f64, f64),
+    /// The navigator's `status.code`.
+    pub status: i32,
+}
+
+/// A navigator the closed loop can drive: in-process, or an FMU.
+pub trait Controller {
+    /// One control period `h_s` [s] from odometry and goal (x, y [m], θ [rad]) and ranges [m].
+    fn step(&mut self, odom: (f64, f64, f64), goal: (f64, f64, f64), ranges: &[f64], h_s: f64) -> Result<Control, SimError>;
+}
+
+/// The navigator library, in-process.
+#[derive(Clone, Debug)]
+pub struct InProcess {
+    nav: Navigator,
+}
+
+impl InProcess {
+    /// A controller with validated parameters.
+    pub fn new(params: Params) -> Result<Self, SimError> {
+        Ok(Self { nav: Navigator::new(params).map_err(|e| SimError::Params(e.to_string()))? })
+    }
+}
+
+impl Controller for InProcess {
+    fn step(&mut self, odom: (f64, f64, f64), goal: (f64, f64, f64), ranges: &[f64], h_s: f64) -> Result<Control, SimError> {
+        let out = self.nav.step(Pose2::new(odom.0, odom.1, odom.2), Pose2::new(goal.0, goal.1, goal.2), ranges, h_s);
+        let f = out.field.total();
+        Ok(Control {
+            wheel_left_rad_s: out.wheels.left_rad_s,
+            wheel_right_rad_s: out.wheels.right_rad_s,
+            v_m_s: out.command.v_m_s,
+            omega_rad_s: out.command.omega_rad_s,
+            mid: (out.target.x, out.target.y, out.target.theta),
+            force: (f.x, f.y),
+            status: out.status.code(),
+        })
+    }
+}
+
+/// What can stop a simulation.
+#[derive(Debug, thiserror::Error)]
+pub enum SimError {
+    /// Bad navigator parameters (from the scenario or the caller).
+    #[error("{0}")]
+    Params(String),
+    /// The controller failed (e.g. an FMU call returned an error).
+    #[error("controller: {0}")]
+    Controller(String),
+}
+
+/// Plant and sensor settings of a run.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SimOptions {
+    /// The Kobuki.
+    pub plant: KobukiParams,
+    /// The lidar.
+    pub lidar: LidarSpec,
+}
+
+impl Default for SimOptions {
+    fn default() -> Self {
+        Self { plant: KobukiParams::default(), lidar: LidarSpec::rplidar_a2(360) }
+    }
+}
+
+/// The navigator parameters for a scenario: the defaults for `beams` beams, then the
+/// scenario's overrides, validated.
+pub fn scenario_params(scenario: &Scenario, beams: usize, base: Option<Params>) -> Result<Params, SimError> {
+    let mut p = base.unwrap_or_else(|| Params::with_beams(beams));
+    for (name, value) in &scenario.params {
+        p.set_by_name(name, *value).map_err(|e| SimError::Params(format!("scenario {}: {e}", scenario.name)))?;
+    }
+    p.validate().map_err(|e| SimError::Params(format!("scenario {}: {e}", scenario.name)))?;
+    Ok(p)
+}
+
+/// One recorded control period.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Sample {
+    /// Time [s].
+    pub t_s: f64,
+    /// True pose (x, y [m], θ [rad]).
+    pub pose: (f64, f64, f64),
+    /// Odometry pose.
+    pub odom: (f64, f64, f64),
+    /// The controller's answer at this time.
+    pub control: Control,
+    /// Distance from the robot's edge to the nearest obstacle [m]; negative: collision.
+    pub clearance_m: f64,
+}
+
+/// How a run ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum End {
+    /// The success rule was met.
+    Reached,
+    /// The robot touched an obstacle.
+    Collision,
+    /// The time limit passed.
+    Timeout,
+    /// The simulation diverged (a non-finite pose or command).
+    Diverged,
+}
+
+/// A whole run.
+#[derive(Clone, Debug)]
+pub struct Trajectory {
+    /// Every control period, the last one included.
+    pub samples: Vec<Sample>,
+    /// How it ended.
+    pub end: End,
+}
+
+/// Runs `controller` on `scenario` (module docs).
+pub fn simulate(scenario: &Scenario, controller: &mut dyn Controller, opts: &SimOptions) -> Result<Trajectory, SimError> {
+    let caster = RayCaster::new(&scenario.world, 0.3);
+    let mut lidar = Lidar::new(opts.lidar);
+    let mut robot = Kobuki::new(opts.plant, scenario.start);
+    let h = scenario.control_period_s;
+    let steps = (scenario.time_limit_s / h).round() as usize;
+    let mut samples = Vec::with_capacity(steps + 1);
+    let radius = opts.plant.radius_m;
+    let mut end = End::Timeout;
+    for n in 0..=steps {
+        let t = n as f64 * h;
+        let pose = (robot.pose.x, robot.pose.y, robot.pose.theta);
+        let odom = (robot.odom.x, robot.odom.y, robot.odom.theta);
+        lidar.update(&caster, pose, t);
+        let control = controller.step(odom, scenario.goal, lidar.ranges(), h)?;
+        let clearance_m = scenario.world.distance(pose.0, pose.1) - radius;
+        samples.push(Sample { t_s: t, pose, odom, control, clearance_m });
+        if !(pose.0.is_finite() && pose.1.is_finite() && control.wheel_left_rad_s.is_finite() && control.wheel_right_rad_s.is_finite()) {
+            end = End::Diverged;
+            break;
+        }
+        if clearance_m < 0.0 {
+            end = End::Collision;
+            break;
+        }
+        if scenario.reached(pose) {
+            end = End::Reached;
+            break;
+        }
+        if n == steps {
+            break;
+        }
+        robot.advance([control.wheel_left_rad_s, control.wheel_right_rad_s], h);
+    }
+    Ok(Trajectory { samples, end })
+}

@@ -47,61 +47,144 @@ pub fn platform_folder() -> &'static str {
     }
 }
 
-/// Writes `<out_dir>/KobukiNavigator.fmu` for `beams` beams from the shared library at
-/// `library`. The archive is written to a temporary name and renamed, so a failed run
-/// never leaves a half-written FMU.
-pub fn write_fmu(out_dir: &Path, beams: usize, library: &Path) -> Result<PathBuf, PackageError> {
-    if !(1..=MAX_BEAMS).contains(&beams) {
-        return Err(PackageError::Beams(beams));
-    }
-    if !library.is_file() {
-        return Err(PackageError::MissingLibrary(library.to_path_buf()));
-    }
+/// One file of an archive: its path inside the zip and its bytes.
+pub type Entry = (String, Vec<u8>);
+
+/// Writes a zip archive at `target` through a temporary name and a rename, so that a failed
+/// run never leaves a half-written file.
+pub fn write_archive(target: &Path, files: &[Entry]) -> Result<(), PackageError> {
     let io = |path: &Path| {
         let path = path.to_path_buf();
         move |source| PackageError::Io { path, source }
     };
-    std::fs::create_dir_all(out_dir).map_err(io(out_dir))?;
-    let lib = std::fs::read(library).map_err(io(library))?;
-    let desc = model::description(beams);
-    let target = out_dir.join(format!("{}.fmu", model::MODEL_IDENTIFIER));
-    let tmp = out_dir.join(format!(".{}.fmu.partial", model::MODEL_IDENTIFIER));
     let zerr = |path: &Path| {
         let path = path.to_path_buf();
         move |source| PackageError::Zip { path, source }
     };
+    let tmp = target.with_extension("partial");
     {
         let file = std::fs::File::create(&tmp).map_err(io(&tmp))?;
         let mut z = zip::ZipWriter::new(file);
         let opts = zip::write::SimpleFileOptions::default()
             .compression_method(zip::CompressionMethod::Deflated)
             .unix_permissions(0o644);
-        let (xml_text, cfg, doc) = (
-            desc.to_xml(),
-            model::config_text(beams),
-            interface_table(&desc),
-        );
-        let files: [(String, &[u8]); 4] = [
-            ("modelDescription.xml".into(), xml_text.as_bytes()),
-            (
-                format!(
-                    "binaries/{}/{}.so",
-                    platform_folder(),
-                    model::MODEL_IDENTIFIER
-                ),
-                &lib,
-            ),
-            (format!("resources/{}", model::CONFIG_FILE), cfg.as_bytes()),
-            ("documentation/index.md".into(), doc.as_bytes()),
-        ];
-        for (name, data) in files.iter() {
+        for (name, data) in files {
             z.start_file(name.as_str(), opts).map_err(zerr(&tmp))?;
             z.write_all(data).map_err(io(&tmp))?;
         }
         z.finish().map_err(zerr(&tmp))?;
     }
-    std::fs::rename(&tmp, &target).map_err(io(&target))?;
+    std::fs::rename(&tmp, target).map_err(io(target))
+}
+
+fn fmu_entries(desc: &Description, library: &[u8], resources: Vec<Entry>) -> Vec<Entry> {
+    let mut files = vec![
+        ("modelDescription.xml".to_string(), desc.to_xml().into_bytes()),
+        (format!("binaries/{}/{}.so", platform_folder(), desc.model_identifier), library.to_vec()),
+        ("documentation/index.md".to_string(), interface_table(desc).into_bytes()),
+    ];
+    files.extend(resources.into_iter().map(|(n, d)| (format!("resources/{n}"), d)));
+    files
+}
+
+fn check(beams: usize, library: &Path) -> Result<Vec<u8>, PackageError> {
+    if !(1..=MAX_BEAMS).contains(&beams) {
+        return Err(PackageError::Beams(beams));
+    }
+    if !library.is_file() {
+        return Err(PackageError::MissingLibrary(library.to_path_buf()));
+    }
+    std::fs::read(library).map_err(|source| PackageError::Io { path: library.to_path_buf(), source })
+}
+
+/// Writes `<out_dir>/KobukiNavigator.fmu` for `beams` beams from the shared library at
+/// `library`.
+pub fn write_fmu(out_dir: &Path, beams: usize, library: &Path) -> Result<PathBuf, PackageError> {
+    let lib = check(beams, library)?;
+    std::fs::create_dir_all(out_dir).map_err(|source| PackageError::Io { path: out_dir.to_path_buf(), source })?;
+    let target = out_dir.join(format!("{}.fmu", model::MODEL_IDENTIFIER));
+    let resources = vec![(model::CONFIG_FILE.to_string(), model::config_text(beams).into_bytes())];
+    write_archive(&target, &fmu_entries(&model::description(beams), &lib, resources))?;
     Ok(target)
+}
+
+/// The world shipped in the plant FMU's resources: the paper's Fig. 4 (two boxes).
+pub const PLANT_WORLD: &str = include_str!("../../models/worlds/paper-fig4.toml");
+
+/// Writes `<out_dir>/KobukiPlant.fmu` for `beams` beams, with the Fig. 4 world in its
+/// resources.
+pub fn write_plant_fmu(out_dir: &Path, beams: usize, library: &Path) -> Result<PathBuf, PackageError> {
+    use models::plant_fmu as plant;
+    let lib = check(beams, library)?;
+    std::fs::create_dir_all(out_dir).map_err(|source| PackageError::Io { path: out_dir.to_path_buf(), source })?;
+    let target = out_dir.join(format!("{}.fmu", plant::MODEL_IDENTIFIER));
+    let resources = vec![
+        (plant::CONFIG_FILE.to_string(), format!("# KobukiPlant build configuration\nbeams = {beams}\n").into_bytes()),
+        (plant::WORLD_FILE.to_string(), PLANT_WORLD.as_bytes().to_vec()),
+    ];
+    write_archive(&target, &fmu_entries(&plant::description(beams), &lib, resources))?;
+    Ok(target)
+}
+
+/// The OSP system structure connecting plant and navigator name to name, set up for the
+/// paper's Fig. 4 (start (0, 0, 0), goal (4, 0, 0)).
+pub fn osp_system_structure(beams: usize) -> String {
+    let mut x = String::from(
+        r#"<?xml version="1.0" encoding="utf-8"?>
+<!-- KobukiNavigation: the navigator drives the plant; the plant's odometry and lidar feed the
+     navigator. Variables connect name to name. Set up for the paper's Fig. 4. -->
+<OspSystemStructure xmlns="http://opensimulationplatform.com/MSMI/OSPSystemStructure" version="0.1">
+  <StartTime>0.0</StartTime>
+  <BaseStepSize>0.05</BaseStepSize>
+  <Algorithm>fixedStep</Algorithm>
+  <Simulators>
+    <Simulator name="navigator" source="KobukiNavigator.fmu" stepSize="0.05">
+      <InitialValues>
+        <InitialValue variable="goal.x"><Real value="4.0"/></InitialValue>
+        <InitialValue variable="goal.y"><Real value="0.0"/></InitialValue>
+        <InitialValue variable="goal.theta"><Real value="0.0"/></InitialValue>
+      </InitialValues>
+    </Simulator>
+    <Simulator name="plant" source="KobukiPlant.fmu" stepSize="0.05">
+      <InitialValues>
+        <InitialValue variable="start.x"><Real value="0.0"/></InitialValue>
+        <InitialValue variable="start.y"><Real value="0.0"/></InitialValue>
+        <InitialValue variable="start.theta"><Real value="0.0"/></InitialValue>
+      </InitialValues>
+    </Simulator>
+  </Simulators>
+  <Connections>
+"#,
+    );
+    let mut connect = |from: &str, to: &str, name: &str| {
+        x.push_str(&format!(
+            "    <VariableConnection><Variable simulator=\"{from}\" name=\"{name}\"/><Variable simulator=\"{to}\" name=\"{name}\"/></VariableConnection>\n"
+        ));
+    };
+    for n in ["odom.x", "odom.y", "odom.theta"] {
+        connect("plant", "navigator", n);
+    }
+    for i in 1..=beams {
+        connect("plant", "navigator", &format!("lidar.range[{i}]"));
+    }
+    for n in ["wheel.left", "wheel.right"] {
+        connect("navigator", "plant", n);
+    }
+    x.push_str("  </Connections>\n</OspSystemStructure>\n");
+    x
+}
+
+/// Writes the system folder `<out_dir>/KobukiNavigation/`: both FMUs and
+/// `OspSystemStructure.xml`, ready for libcosim (`cosim run`, libcosimpy).
+pub fn write_system(out_dir: &Path, beams: usize, library: &Path) -> Result<PathBuf, PackageError> {
+    let dir = out_dir.join("KobukiNavigation");
+    write_fmu(&dir, beams, library)?;
+    write_plant_fmu(&dir, beams, library)?;
+    let xml = dir.join("OspSystemStructure.xml");
+    let tmp = dir.join("OspSystemStructure.xml.partial");
+    std::fs::write(&tmp, osp_system_structure(beams)).map_err(|source| PackageError::Io { path: tmp.clone(), source })?;
+    std::fs::rename(&tmp, &xml).map_err(|source| PackageError::Io { path: xml.clone(), source })?;
+    Ok(dir)
 }
 
 /// The interface as a Markdown table: name, causality, type, unit, start, description.

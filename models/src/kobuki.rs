@@ -107,6 +107,33 @@ impl Kobuki {
         }
     }
 
+    /// The dynamic state as numbers (for FMU state serialisation); see [`Kobuki::load`].
+    pub fn save(&self) -> Vec<f64> {
+        let pos = self.rng.get_word_pos();
+        vec![
+            self.pose.x, self.pose.y, self.pose.theta, self.odom.x, self.odom.y, self.odom.theta,
+            self.wheel_rad_s[0], self.wheel_rad_s[1], self.encoder_rad[0], self.encoder_rad[1],
+            self.last_read_rad[0], self.last_read_rad[1], self.time_s, self.next_feedback_s,
+            f64::from_bits(pos as u64), f64::from_bits((pos >> 64) as u64),
+        ]
+    }
+
+    /// Restores [`Kobuki::save`]; false when `v` has the wrong length.
+    pub fn load(&mut self, v: &[f64]) -> bool {
+        if v.len() != 16 {
+            return false;
+        }
+        self.pose = DiffDrive::new(v[0], v[1], v[2]);
+        self.odom = DiffDrive::new(v[3], v[4], v[5]);
+        self.wheel_rad_s = [v[6], v[7]];
+        self.encoder_rad = [v[8], v[9]];
+        self.last_read_rad = [v[10], v[11]];
+        self.time_s = v[12];
+        self.next_feedback_s = v[13];
+        self.rng.set_word_pos(u128::from(v[14].to_bits()) | (u128::from(v[15].to_bits()) << 64));
+        true
+    }
+
     /// Body twist (v [m/s], ω [rad/s]) of wheel speeds.
     fn twist(&self, w: [f64; 2]) -> (f64, f64) {
         let r = self.params.wheel_radius_m;

@@ -63,6 +63,26 @@ impl Lidar {
         Self { spec, ranges: vec![f64::INFINITY; spec.beams], next_scan_s: f64::NEG_INFINITY, rng: ChaCha8Rng::seed_from_u64(spec.seed) }
     }
 
+    /// The dynamic state as numbers (held scan, next scan time, noise position).
+    pub fn save(&self) -> Vec<f64> {
+        let pos = self.rng.get_word_pos();
+        let mut v = self.ranges.clone();
+        v.extend([self.next_scan_s, f64::from_bits(pos as u64), f64::from_bits((pos >> 64) as u64)]);
+        v
+    }
+
+    /// Restores [`Lidar::save`]; false when `v` has the wrong length.
+    pub fn load(&mut self, v: &[f64]) -> bool {
+        let n = self.spec.beams;
+        if v.len() != n + 3 {
+            return false;
+        }
+        self.ranges.copy_from_slice(&v[..n]);
+        self.next_scan_s = v[n];
+        self.rng.set_word_pos(u128::from(v[n + 1].to_bits()) | (u128::from(v[n + 2].to_bits()) << 64));
+        true
+    }
+
     /// The held scan [m].
     pub fn ranges(&self) -> &[f64] {
         &self.ranges

@@ -1,1 +1,283 @@
-//! Placeholder; replaced below.
+//! The Kobuki plant as an FMI model for the generic shell: `KobukiPlant.fmu`.
+//!
+//! Its variables mirror the navigator's in the other direction, so the two connect name to
+//! name: inputs `wheel.left`, `wheel.right` [rad/s]; outputs `odom.*`, `lidar.range[i]`,
+//! plus the true pose `pose.*`, `collision` and `clearance`. The world is the file named by
+//! the `world.file` parameter (absolute, or relative to the FMU's `resources/`), or
+//! `resources/world.toml` when the parameter is empty; without either, the world is empty.
+
+use std::f64::consts::PI;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use fmi2_shell::variables::{BoolRef, IntRef, RealRef, StrRef, TableBuilder, Valid, Variability, Variable};
+use fmi2_shell::{DefaultExperiment, Description, Error, Model, Report, Store};
+
+use crate::kobuki::{Kobuki, KobukiParams};
+use crate::lidar::{Lidar, LidarSpec};
+use crate::raycast::RayCaster;
+use crate::world::World;
+
+/// The plant FMU's `modelIdentifier`.
+pub const MODEL_IDENTIFIER: &str = "KobukiPlant";
+/// The configuration file the packager writes into `resources/` (`beams = N`).
+pub const CONFIG_FILE: &str = "plant.cfg";
+/// The world the packager puts into `resources/`.
+pub const WORLD_FILE: &str = "world.toml";
+
+#[derive(Clone, Copy, Debug)]
+struct Refs {
+    wheel: [RealRef; 2],
+    odom: [RealRef; 3],
+    lidar_first: RealRef,
+    pose: [RealRef; 3],
+    collision: BoolRef,
+    clearance: RealRef,
+    start: [RealRef; 3],
+    world_file: StrRef,
+    plant: [RealRef; 4],
+    quantize: BoolRef,
+    slip_std: RealRef,
+    lidar: [RealRef; 9],
+    seed: IntRef,
+}
+
+fn table(beams: usize) -> (Vec<Variable>, Refs) {
+    use Valid::*;
+    use Variability::Fixed;
+    let mut t = TableBuilder::new();
+    let m = Some("m");
+    let rad = Some("rad");
+    let wheel = [
+        t.real_input("wheel.left", Some("rad/s"), 0.0, Any, "Left wheel speed command, positive forward [rad/s]; non-finite: 0"),
+        t.real_input("wheel.right", Some("rad/s"), 0.0, Any, "Right wheel speed command, positive forward [rad/s]; non-finite: 0"),
+    ];
+    let odom = [
+        t.real_output("odom.x", m, "Odometry x from the wheel encoders [m]"),
+        t.real_output("odom.y", m, "Odometry y [m]"),
+        t.real_output("odom.theta", rad, "Odometry heading [rad]"),
+    ];
+    let lidar_first = RealRef(odom[2].0 + 1);
+    for i in 1..=beams {
+        let r = t.real_output(&format!("lidar.range[{i}]"), m, "Lidar range of this beam [m]; inf: no return");
+        debug_assert_eq!(r.0, lidar_first.0 + i - 1);
+    }
+    let pose = [
+        t.real_output("pose.x", m, "True x position [m]"),
+        t.real_output("pose.y", m, "True y position [m]"),
+        t.real_output("pose.theta", rad, "True heading [rad]"),
+    ];
+    let collision = t.boolean_output("collision", "True while the robot's body overlaps an obstacle");
+    let clearance = t.real_output("clearance", m, "Distance from the robot's edge to the nearest obstacle; negative: overlap [m]");
+    let par = |t: &mut TableBuilder, n: &str, u, s: f64, v: Valid, d: &str| t.real_parameter(n, u, s, v, Fixed, d);
+    let start = [
+        par(&mut t, "start.x", m, 0.0, Finite, "Start x [m]"),
+        par(&mut t, "start.y", m, 0.0, Finite, "Start y [m]"),
+        par(&mut t, "start.theta", rad, 0.0, Finite, "Start heading [rad]"),
+    ];
+    let world_file = t.string_parameter("world.file", "", Fixed, "World file (TOML or SDF), absolute or relative to resources/; empty: resources/world.toml");
+    let k = KobukiParams::default();
+    let plant = [
+        par(&mut t, "plant.motor_time_constant", Some("s"), k.motor_time_constant_s, NonNegative, "First-order wheel motor lag [s]"),
+        par(&mut t, "plant.wheel_max", Some("rad/s"), k.wheel_max_rad_s, Positive, "Wheel speed saturation [rad/s]"),
+        par(&mut t, "plant.accel", Some("m/s2"), k.accel_m_s2, Positive, "Built-in limiter |dv/dt| [m/s^2]"),
+        par(&mut t, "plant.alpha", Some("rad/s2"), k.alpha_rad_s2, Positive, "Built-in limiter |d omega/dt| [rad/s^2]"),
+    ];
+    let quantize = t.boolean_parameter("odom.quantize", true, Fixed, "Odometry from whole encoder ticks (2578.33 per turn)");
+    let slip_std = par(&mut t, "odom.slip_std", None, 0.0, Closed(0.0, 0.5), "Standard deviation of the relative wheel slip in odometry [1]");
+    let l = LidarSpec::rplidar_a2(beams);
+    let lidar = [
+        par(&mut t, "lidar.angle_min", rad, l.angle_min_rad, Closed(-2.0 * PI, 2.0 * PI), "Angle of beam 1 in the lidar frame [rad]"),
+        par(&mut t, "lidar.angle_increment", rad, l.angle_increment_rad, Closed(f64::MIN_POSITIVE, 2.0 * PI), "Angle between beams [rad]"),
+        par(&mut t, "lidar.range_min", m, l.range_min_m, NonNegative, "Closer hits read inf [m]"),
+        par(&mut t, "lidar.range_max", m, l.range_max_m, Positive, "Farther hits read inf [m]"),
+        par(&mut t, "lidar.noise_std", m, 0.0, NonNegative, "Standard deviation of the range noise [m]"),
+        par(&mut t, "lidar.mount.x", m, 0.0, Finite, "Lidar frame x in the base frame [m]"),
+        par(&mut t, "lidar.mount.y", m, 0.0, Finite, "Lidar frame y in the base frame [m]"),
+        par(&mut t, "lidar.mount.yaw", rad, 0.0, Finite, "Lidar frame yaw in the base frame [rad]"),
+        par(&mut t, "lidar.scan_period", Some("s"), l.scan_period_s, Positive, "Time between scans, held in between [s]"),
+    ];
+    let seed = t.integer_parameter("seed", 0, (0, i32::MAX), Fixed, "Seed of the odometry and range noise");
+    (t.finish(), Refs { wheel, odom, lidar_first, pose, collision, clearance, start, world_file, plant, quantize, slip_std, lidar, seed })
+}
+
+/// The plant FMU's description for `beams` lidar beams.
+pub fn description(beams: usize) -> Description {
+    Description::new(
+        MODEL_IDENTIFIER,
+        MODEL_IDENTIFIER,
+        "Kobuki base (motor lag, speed and acceleration limits, encoder odometry) with a simulated RPLidar A2 in a static world",
+        env!("CARGO_PKG_VERSION"),
+        Some(DefaultExperiment { start_time_s: 0.0, stop_time_s: 60.0, step_size_s: 0.05 }),
+        table(beams).0,
+    )
+}
+
+/// The beam count from `resources/plant.cfg` (`beams = N`), 360 without one.
+pub fn read_config(resources: Option<&Path>) -> Result<usize, String> {
+    let Some(dir) = resources else { return Ok(360) };
+    let path = dir.join(CONFIG_FILE);
+    let text = match std::fs::read_to_string(&path) {
+        Ok(t) => t,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(360),
+        Err(e) => return Err(format!("{}: {e}", path.display())),
+    };
+    for (n, line) in text.lines().enumerate() {
+        let line = line.split('#').next().unwrap_or("").trim();
+        if line.is_empty() {
+            continue;
+        }
+        match line.split_once('=') {
+            Some((k, v)) if k.trim() == "beams" => {
+                return v.trim().parse::<usize>().ok().filter(|b| (1..=8192).contains(b)).ok_or_else(|| {
+                    format!("{}:{}: beams = {} is invalid: valid range is [1, 8192]", path.display(), n + 1, v.trim())
+                });
+            }
+            _ => return Err(format!("{}:{}: expected `beams = N`, found `{line}`", path.display(), n + 1)),
+        }
+    }
+    Ok(360)
+}
+
+/// The plant bound to the FMI shell.
+#[derive(Clone, Debug)]
+pub struct PlantFmu {
+    refs: Refs,
+    beams: usize,
+    resources: Option<PathBuf>,
+    world: Arc<World>,
+    caster: Arc<RayCaster>,
+    robot: Kobuki,
+    lidar: Lidar,
+}
+
+impl PlantFmu {
+    fn world_path(&self, store: &Store) -> Option<PathBuf> {
+        let name = store.string(self.refs.world_file);
+        if name.is_empty() {
+            let p = self.resources.as_ref()?.join(WORLD_FILE);
+            return p.is_file().then_some(p);
+        }
+        let p = Path::new(name);
+        Some(if p.is_absolute() { p.to_path_buf() } else { self.resources.clone().unwrap_or_default().join(p) })
+    }
+
+    fn write_outputs(&self, store: &mut Store) {
+        let r = self.refs;
+        let o = [self.robot.odom.x, self.robot.odom.y, self.robot.odom.theta];
+        let p = [self.robot.pose.x, self.robot.pose.y, self.robot.pose.theta];
+        for i in 0..3 {
+            store.set_real(r.odom[i], o[i]);
+            store.set_real(r.pose[i], p[i]);
+        }
+        for (i, v) in self.lidar.ranges().iter().enumerate() {
+            store.set_real(RealRef(r.lidar_first.0 + i), *v);
+        }
+        let clearance = self.world.distance(p[0], p[1]) - self.robot.params.radius_m;
+        store.set_real(r.clearance, if clearance.is_finite() { clearance } else { self.lidar.spec.range_max_m });
+        store.set_boolean(r.collision, clearance < 0.0);
+    }
+}
+
+impl Model for PlantFmu {
+    const MODEL_IDENTIFIER: &'static str = MODEL_IDENTIFIER;
+
+    fn instantiate(resources: Option<&Path>) -> Result<(Self, Description), String> {
+        let beams = read_config(resources)?;
+        let (vars, refs) = table(beams);
+        let desc = Description::new(MODEL_IDENTIFIER, MODEL_IDENTIFIER, "", env!("CARGO_PKG_VERSION"), None, vars);
+        let world = Arc::new(World::default());
+        let caster = Arc::new(RayCaster::new(&world, 0.3));
+        let spec = LidarSpec::rplidar_a2(beams);
+        Ok((
+            Self { refs, beams, resources: resources.map(Path::to_path_buf), world, caster, robot: Kobuki::new(KobukiParams::default(), (0.0, 0.0, 0.0)), lidar: Lidar::new(spec) },
+            desc,
+        ))
+    }
+
+    fn guid(resources: Option<&Path>) -> Result<String, String> {
+        Ok(description(read_config(resources)?).guid)
+    }
+
+    fn initialize(&mut self, store: &mut Store) -> Result<Report, Error> {
+        let r = self.refs;
+        let world = match self.world_path(store) {
+            None => World::default(),
+            Some(p) => World::load(&p).map_err(|e| Error::Model(format!("parameter `world.file`: {e}")))?,
+        };
+        self.caster = Arc::new(RayCaster::new(&world, 0.3));
+        self.world = Arc::new(world);
+        let v = |x: RealRef| store.real(x);
+        let params = KobukiParams {
+            motor_time_constant_s: v(r.plant[0]),
+            wheel_max_rad_s: v(r.plant[1]),
+            accel_m_s2: v(r.plant[2]),
+            alpha_rad_s2: v(r.plant[3]),
+            quantize_encoders: store.boolean(r.quantize),
+            slip_std: v(r.slip_std),
+            seed: store.integer(r.seed) as u64,
+            ..KobukiParams::default()
+        };
+        let spec = LidarSpec {
+            beams: self.beams,
+            angle_min_rad: v(r.lidar[0]),
+            angle_increment_rad: v(r.lidar[1]),
+            range_min_m: v(r.lidar[2]),
+            range_max_m: v(r.lidar[3]),
+            noise_std_m: v(r.lidar[4]),
+            mount: (v(r.lidar[5]), v(r.lidar[6]), v(r.lidar[7])),
+            scan_period_s: v(r.lidar[8]),
+            seed: store.integer(r.seed) as u64 ^ 0x5eed,
+        };
+        if spec.range_max_m <= spec.range_min_m {
+            return Err(Error::Model(format!("parameter `lidar.range_max` = {} is invalid: valid range is > lidar.range_min = {}", spec.range_max_m, spec.range_min_m)));
+        }
+        self.robot = Kobuki::new(params, (v(r.start[0]), v(r.start[1]), v(r.start[2])));
+        self.lidar = Lidar::new(spec);
+        let pose = (self.robot.pose.x, self.robot.pose.y, self.robot.pose.theta);
+        self.lidar.update(&self.caster, pose, 0.0);
+        self.write_outputs(store);
+        Ok(Report::ok())
+    }
+
+    fn do_step(&mut self, store: &mut Store, t_s: f64, h_s: f64) -> Result<Report, Error> {
+        let r = self.refs;
+        let mut report = Report::ok();
+        let mut cmd = [store.real(r.wheel[0]), store.real(r.wheel[1])];
+        for (c, name) in cmd.iter_mut().zip(["wheel.left", "wheel.right"]) {
+            if !c.is_finite() {
+                report.warnings.push(format!("input `{name}` = {c} is invalid: valid range is finite; using 0"));
+                *c = 0.0;
+            }
+        }
+        self.robot.advance(cmd, h_s);
+        let pose = (self.robot.pose.x, self.robot.pose.y, self.robot.pose.theta);
+        self.lidar.update(&self.caster, pose, t_s + h_s);
+        self.write_outputs(store);
+        Ok(report)
+    }
+
+    fn reset(&mut self) {}
+
+    fn save(&self, out: &mut Vec<u8>) {
+        let a = self.robot.save();
+        let b = self.lidar.save();
+        out.extend_from_slice(&(a.len() as u32).to_le_bytes());
+        for v in a.iter().chain(&b) {
+            out.extend_from_slice(&v.to_bits().to_le_bytes());
+        }
+    }
+
+    fn load(&mut self, bytes: &[u8]) -> Result<(), Error> {
+        let bad = |m: &str| Error::Argument { function: "fmi2DeSerializeFMUstate", message: format!("plant memory: {m}") };
+        if bytes.len() < 4 || (bytes.len() - 4) % 8 != 0 {
+            return Err(bad("wrong length"));
+        }
+        let na = u32::from_le_bytes(bytes[..4].try_into().expect("4 bytes")) as usize;
+        let vals: Vec<f64> = bytes[4..].chunks_exact(8).map(|c| f64::from_bits(u64::from_le_bytes(c.try_into().expect("8 bytes")))).collect();
+        if na > vals.len() || !self.robot.load(&vals[..na]) || !self.lidar.load(&vals[na..]) {
+            return Err(bad("wrong length"));
+        }
+        Ok(())
+    }
+}

@@ -1,7 +1,8 @@
 //! `cargo run --release -p fmu --bin package [--beams N] [--out DIR] [--interface-table]`
 //!
-//! Writes `DIR/KobukiNavigator.fmu` (default DIR: `target/fmu`) for N lidar beams (default
-//! 360). `--interface-table` prints the interface as Markdown instead.
+//! Writes `DIR/KobukiNavigator.fmu`, `DIR/KobukiPlant.fmu` and the co-simulation system
+//! folder `DIR/KobukiNavigation/` (default DIR: `target/fmu`) for N lidar beams (default
+//! 360). `--interface-table` prints the navigator's interface as Markdown instead.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -40,14 +41,21 @@ fn run() -> Result<(), String> {
     }
     let exe = std::env::current_exe().map_err(|e| format!("cannot locate this executable: {e}"))?;
     let exe_dir = exe.parent().ok_or("executable has no folder")?;
-    let library = exe_dir.join(format!(
-        "{}fmu{}",
-        std::env::consts::DLL_PREFIX,
-        std::env::consts::DLL_SUFFIX
-    ));
+    // cargo puts the shared library beside this executable, or only in deps/ when it was
+    // built as a dependency of the binary alone: take the newer.
+    let name = format!("{}fmu{}", std::env::consts::DLL_PREFIX, std::env::consts::DLL_SUFFIX);
+    let library = [exe_dir.join(&name), exe_dir.join("deps").join(&name)]
+        .into_iter()
+        .filter(|p| p.is_file())
+        .max_by_key(|p| std::fs::metadata(p).and_then(|m| m.modified()).ok())
+        .unwrap_or_else(|| exe_dir.join(&name));
     let out = out.unwrap_or_else(|| exe_dir.parent().unwrap_or(exe_dir).join("fmu"));
-    let path = write_fmu(&out, beams, &library).map_err(|e| e.to_string())?;
-    println!("wrote {} ({beams} beams)", path.display());
+    let nav = write_fmu(&out, beams, &library).map_err(|e| e.to_string())?;
+    let plant = package::write_plant_fmu(&out, beams, &library).map_err(|e| e.to_string())?;
+    let system = package::write_system(&out, beams, &library).map_err(|e| e.to_string())?;
+    println!("wrote {} ({beams} beams)", nav.display());
+    println!("wrote {}", plant.display());
+    println!("wrote {} (OspSystemStructure.xml and both FMUs)", system.display());
     Ok(())
 }
 

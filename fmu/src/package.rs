@@ -79,11 +79,28 @@ pub fn write_archive(target: &Path, files: &[Entry]) -> Result<(), PackageError>
 
 fn fmu_entries(desc: &Description, library: &[u8], resources: Vec<Entry>) -> Vec<Entry> {
     let mut files = vec![
-        ("modelDescription.xml".to_string(), desc.to_xml().into_bytes()),
-        (format!("binaries/{}/{}.so", platform_folder(), desc.model_identifier), library.to_vec()),
-        ("documentation/index.md".to_string(), interface_table(desc).into_bytes()),
+        (
+            "modelDescription.xml".to_string(),
+            desc.to_xml().into_bytes(),
+        ),
+        (
+            format!(
+                "binaries/{}/{}.so",
+                platform_folder(),
+                desc.model_identifier
+            ),
+            library.to_vec(),
+        ),
+        (
+            "documentation/index.md".to_string(),
+            interface_table(desc).into_bytes(),
+        ),
     ];
-    files.extend(resources.into_iter().map(|(n, d)| (format!("resources/{n}"), d)));
+    files.extend(
+        resources
+            .into_iter()
+            .map(|(n, d)| (format!("resources/{n}"), d)),
+    );
     files
 }
 
@@ -94,17 +111,29 @@ fn check(beams: usize, library: &Path) -> Result<Vec<u8>, PackageError> {
     if !library.is_file() {
         return Err(PackageError::MissingLibrary(library.to_path_buf()));
     }
-    std::fs::read(library).map_err(|source| PackageError::Io { path: library.to_path_buf(), source })
+    std::fs::read(library).map_err(|source| PackageError::Io {
+        path: library.to_path_buf(),
+        source,
+    })
 }
 
 /// Writes `<out_dir>/KobukiNavigator.fmu` for `beams` beams from the shared library at
 /// `library`.
 pub fn write_fmu(out_dir: &Path, beams: usize, library: &Path) -> Result<PathBuf, PackageError> {
     let lib = check(beams, library)?;
-    std::fs::create_dir_all(out_dir).map_err(|source| PackageError::Io { path: out_dir.to_path_buf(), source })?;
+    std::fs::create_dir_all(out_dir).map_err(|source| PackageError::Io {
+        path: out_dir.to_path_buf(),
+        source,
+    })?;
     let target = out_dir.join(format!("{}.fmu", model::MODEL_IDENTIFIER));
-    let resources = vec![(model::CONFIG_FILE.to_string(), model::config_text(beams).into_bytes())];
-    write_archive(&target, &fmu_entries(&model::description(beams), &lib, resources))?;
+    let resources = vec![(
+        model::CONFIG_FILE.to_string(),
+        model::config_text(beams).into_bytes(),
+    )];
+    write_archive(
+        &target,
+        &fmu_entries(&model::description(beams), &lib, resources),
+    )?;
     Ok(target)
 }
 
@@ -113,16 +142,32 @@ pub const PLANT_WORLD: &str = include_str!("../../models/worlds/paper-fig4.toml"
 
 /// Writes `<out_dir>/KobukiPlant.fmu` for `beams` beams, with the Fig. 4 world in its
 /// resources.
-pub fn write_plant_fmu(out_dir: &Path, beams: usize, library: &Path) -> Result<PathBuf, PackageError> {
+pub fn write_plant_fmu(
+    out_dir: &Path,
+    beams: usize,
+    library: &Path,
+) -> Result<PathBuf, PackageError> {
     use models::plant_fmu as plant;
     let lib = check(beams, library)?;
-    std::fs::create_dir_all(out_dir).map_err(|source| PackageError::Io { path: out_dir.to_path_buf(), source })?;
+    std::fs::create_dir_all(out_dir).map_err(|source| PackageError::Io {
+        path: out_dir.to_path_buf(),
+        source,
+    })?;
     let target = out_dir.join(format!("{}.fmu", plant::MODEL_IDENTIFIER));
     let resources = vec![
-        (plant::CONFIG_FILE.to_string(), format!("# KobukiPlant build configuration\nbeams = {beams}\n").into_bytes()),
-        (plant::WORLD_FILE.to_string(), PLANT_WORLD.as_bytes().to_vec()),
+        (
+            plant::CONFIG_FILE.to_string(),
+            format!("# KobukiPlant build configuration\nbeams = {beams}\n").into_bytes(),
+        ),
+        (
+            plant::WORLD_FILE.to_string(),
+            PLANT_WORLD.as_bytes().to_vec(),
+        ),
     ];
-    write_archive(&target, &fmu_entries(&plant::description(beams), &lib, resources))?;
+    write_archive(
+        &target,
+        &fmu_entries(&plant::description(beams), &lib, resources),
+    )?;
     Ok(target)
 }
 
@@ -182,8 +227,14 @@ pub fn write_system(out_dir: &Path, beams: usize, library: &Path) -> Result<Path
     write_plant_fmu(&dir, beams, library)?;
     let xml = dir.join("OspSystemStructure.xml");
     let tmp = dir.join("OspSystemStructure.xml.partial");
-    std::fs::write(&tmp, osp_system_structure(beams)).map_err(|source| PackageError::Io { path: tmp.clone(), source })?;
-    std::fs::rename(&tmp, &xml).map_err(|source| PackageError::Io { path: xml.clone(), source })?;
+    std::fs::write(&tmp, osp_system_structure(beams)).map_err(|source| PackageError::Io {
+        path: tmp.clone(),
+        source,
+    })?;
+    std::fs::rename(&tmp, &xml).map_err(|source| PackageError::Io {
+        path: xml.clone(),
+        source,
+    })?;
     Ok(dir)
 }
 

@@ -111,10 +111,22 @@ impl Kobuki {
     pub fn save(&self) -> Vec<f64> {
         let pos = self.rng.get_word_pos();
         vec![
-            self.pose.x, self.pose.y, self.pose.theta, self.odom.x, self.odom.y, self.odom.theta,
-            self.wheel_rad_s[0], self.wheel_rad_s[1], self.encoder_rad[0], self.encoder_rad[1],
-            self.last_read_rad[0], self.last_read_rad[1], self.time_s, self.next_feedback_s,
-            f64::from_bits(pos as u64), f64::from_bits((pos >> 64) as u64),
+            self.pose.x,
+            self.pose.y,
+            self.pose.theta,
+            self.odom.x,
+            self.odom.y,
+            self.odom.theta,
+            self.wheel_rad_s[0],
+            self.wheel_rad_s[1],
+            self.encoder_rad[0],
+            self.encoder_rad[1],
+            self.last_read_rad[0],
+            self.last_read_rad[1],
+            self.time_s,
+            self.next_feedback_s,
+            f64::from_bits(pos as u64),
+            f64::from_bits((pos >> 64) as u64),
         ]
     }
 
@@ -130,14 +142,18 @@ impl Kobuki {
         self.last_read_rad = [v[10], v[11]];
         self.time_s = v[12];
         self.next_feedback_s = v[13];
-        self.rng.set_word_pos(u128::from(v[14].to_bits()) | (u128::from(v[15].to_bits()) << 64));
+        self.rng
+            .set_word_pos(u128::from(v[14].to_bits()) | (u128::from(v[15].to_bits()) << 64));
         true
     }
 
     /// Body twist (v [m/s], ω [rad/s]) of wheel speeds.
     fn twist(&self, w: [f64; 2]) -> (f64, f64) {
         let r = self.params.wheel_radius_m;
-        (0.5 * r * (w[0] + w[1]), r * (w[1] - w[0]) / self.params.wheel_separation_m)
+        (
+            0.5 * r * (w[0] + w[1]),
+            r * (w[1] - w[0]) / self.params.wheel_separation_m,
+        )
     }
 
     /// Advances by `dt_s` [s] with commanded wheel speeds (left, right) [rad/s].
@@ -151,16 +167,29 @@ impl Kobuki {
 
     fn substep(&mut self, cmd: [f64; 2], h: f64) {
         let p = self.params;
-        let sat = |w: f64| if w.is_finite() { w.clamp(-p.wheel_max_rad_s, p.wheel_max_rad_s) } else { 0.0 };
+        let sat = |w: f64| {
+            if w.is_finite() {
+                w.clamp(-p.wheel_max_rad_s, p.wheel_max_rad_s)
+            } else {
+                0.0
+            }
+        };
         let cmd = [sat(cmd[0]), sat(cmd[1])];
-        let decay = if p.motor_time_constant_s > 0.0 { (-h / p.motor_time_constant_s).exp() } else { 0.0 };
+        let decay = if p.motor_time_constant_s > 0.0 {
+            (-h / p.motor_time_constant_s).exp()
+        } else {
+            0.0
+        };
         let lagged = [0, 1].map(|i| cmd[i] + (self.wheel_rad_s[i] - cmd[i]) * decay);
         let (v0, w0) = self.twist(self.wheel_rad_s);
         let (v1, w1) = self.twist(lagged);
         let v = v0 + (v1 - v0).clamp(-p.accel_m_s2 * h, p.accel_m_s2 * h);
         let w = w0 + (w1 - w0).clamp(-p.alpha_rad_s2 * h, p.alpha_rad_s2 * h);
         let half = 0.5 * p.wheel_separation_m * w;
-        let wheels = [sat((v - half) / p.wheel_radius_m), sat((v + half) / p.wheel_radius_m)];
+        let wheels = [
+            sat((v - half) / p.wheel_radius_m),
+            sat((v + half) / p.wheel_radius_m),
+        ];
         self.wheel_rad_s = wheels;
         let (v, w) = self.twist(wheels);
         self.pose.advance_twist(v, w, h);
@@ -178,9 +207,18 @@ impl Kobuki {
     fn read_encoders(&mut self) {
         let p = self.params;
         let per_tick = 2.0 * std::f64::consts::PI / p.ticks_per_turn;
-        let read = |a: f64| if p.quantize_encoders { (a / per_tick).floor() * per_tick } else { a };
+        let read = |a: f64| {
+            if p.quantize_encoders {
+                (a / per_tick).floor() * per_tick
+            } else {
+                a
+            }
+        };
         let now = [read(self.encoder_rad[0]), read(self.encoder_rad[1])];
-        let mut d = [now[0] - self.last_read_rad[0], now[1] - self.last_read_rad[1]];
+        let mut d = [
+            now[0] - self.last_read_rad[0],
+            now[1] - self.last_read_rad[1],
+        ];
         self.last_read_rad = now;
         if p.slip_std > 0.0 {
             let n = Normal::new(0.0, p.slip_std).expect("slip_std is finite and > 0");
@@ -225,7 +263,11 @@ mod tests {
         for _ in 0..200 {
             s.advance([8.0, 10.0], 0.05);
         }
-        assert_eq!((s.pose.x, s.pose.y), (k.pose.x, k.pose.y), "slip changes odometry, not truth");
+        assert_eq!(
+            (s.pose.x, s.pose.y),
+            (k.pose.x, k.pose.y),
+            "slip changes odometry, not truth"
+        );
         assert!((s.odom.x - k.odom.x).hypot(s.odom.y - k.odom.y) > 1e-3);
     }
 }

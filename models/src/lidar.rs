@@ -52,6 +52,7 @@ impl LidarSpec {
 pub struct Lidar {
     /// Settings.
     pub spec: LidarSpec,
+    dirs: Vec<(f64, f64)>,
     ranges: Vec<f64>,
     next_scan_s: f64,
     rng: ChaCha8Rng,
@@ -60,14 +61,24 @@ pub struct Lidar {
 impl Lidar {
     /// A lidar that scans at its first [`Lidar::update`].
     pub fn new(spec: LidarSpec) -> Self {
-        Self { spec, ranges: vec![f64::INFINITY; spec.beams], next_scan_s: f64::NEG_INFINITY, rng: ChaCha8Rng::seed_from_u64(spec.seed) }
+        Self {
+            dirs: beam_directions(&spec),
+            spec,
+            ranges: vec![f64::INFINITY; spec.beams],
+            next_scan_s: f64::NEG_INFINITY,
+            rng: ChaCha8Rng::seed_from_u64(spec.seed),
+        }
     }
 
     /// The dynamic state as numbers (held scan, next scan time, noise position).
     pub fn save(&self) -> Vec<f64> {
         let pos = self.rng.get_word_pos();
         let mut v = self.ranges.clone();
-        v.extend([self.next_scan_s, f64::from_bits(pos as u64), f64::from_bits((pos >> 64) as u64)]);
+        v.extend([
+            self.next_scan_s,
+            f64::from_bits(pos as u64),
+            f64::from_bits((pos >> 64) as u64),
+        ]);
         v
     }
 
@@ -79,7 +90,8 @@ impl Lidar {
         }
         self.ranges.copy_from_slice(&v[..n]);
         self.next_scan_s = v[n];
-        self.rng.set_word_pos(u128::from(v[n + 1].to_bits()) | (u128::from(v[n + 2].to_bits()) << 64));
+        self.rng
+            .set_word_pos(u128::from(v[n + 1].to_bits()) | (u128::from(v[n + 2].to_bits()) << 64));
         true
     }
 
@@ -94,30 +106,75 @@ impl Lidar {
         if t_s + 1e-9 < self.next_scan_s {
             return false;
         }
-        self.next_scan_s = if self.next_scan_s.is_finite() { self.next_scan_s + self.spec.scan_period_s } else { t_s + self.spec.scan_period_s };
-        scan_into(&self.spec, caster, pose, &mut self.ranges, &mut self.rng);
+        self.next_scan_s = if self.next_scan_s.is_finite() {
+            self.next_scan_s + self.spec.scan_period_s
+        } else {
+            t_s + self.spec.scan_period_s
+        };
+        scan_into(
+            &self.spec,
+            &self.dirs,
+            caster,
+            pose,
+            &mut self.ranges,
+            &mut self.rng,
+        );
         true
     }
 }
 
-/// One scan from pose (x, y, θ) into `out` (`spec.beams` values).
-pub fn scan_into(spec: &LidarSpec, caster: &RayCaster, pose: (f64, f64, f64), out: &mut [f64], rng: &mut ChaCha8Rng) {
+/// The beam directions (cos, sin) in the lidar frame, mount yaw included.
+pub fn beam_directions(spec: &LidarSpec) -> Vec<(f64, f64)> {
+    (0..spec.beams)
+        .map(|i| {
+            let (s, c) =
+                (spec.mount.2 + spec.angle_min_rad + i as f64 * spec.angle_increment_rad).sin_cos();
+            (c, s)
+        })
+        .collect()
+}
+
+/// One scan from pose (x, y, θ) into `out` (`spec.beams` values), with `dirs` from
+/// [`beam_directions`].
+pub fn scan_into(
+    spec: &LidarSpec,
+    dirs: &[(f64, f64)],
+    caster: &RayCaster,
+    pose: (f64, f64, f64),
+    out: &mut [f64],
+    rng: &mut ChaCha8Rng,
+) {
     let (s, c) = pose.2.sin_cos();
     let (mx, my, myaw) = spec.mount;
     let ox = pose.0 + c * mx - s * my;
     let oy = pose.1 + s * mx + c * my;
-    let noise = (spec.noise_std_m > 0.0).then(|| Normal::new(0.0, spec.noise_std_m).expect("finite noise"));
-    let a0 = pose.2 + myaw + spec.angle_min_rad;
-    // Directions by rotation recurrence would drift; one sin_cos per beam is cheap enough.
-    for (i, r) in out.iter_mut().enumerate() {
-        let a = a0 + i as f64 * spec.angle_increment_rad;
-        let mut d = caster.cast(ox, oy, a, spec.range_max_m + 1.0);
+    let world_dirs: Vec<(f64, f64)> = dirs
+        .iter()
+        .map(|&(bc, bs)| (c * bc - s * bs, s * bc + c * bs))
+        .collect();
+    caster.scan(
+        ox,
+        oy,
+        pose.2 + myaw + spec.angle_min_rad,
+        spec.angle_increment_rad,
+        &world_dirs,
+        spec.range_max_m,
+        out,
+    );
+    let noise =
+        (spec.noise_std_m > 0.0).then(|| Normal::new(0.0, spec.noise_std_m).expect("finite noise"));
+    for r in out.iter_mut() {
+        let mut d = *r;
         if let Some(n) = &noise
             && d.is_finite()
         {
             d += n.sample(rng);
         }
-        *r = if d.is_finite() && d >= spec.range_min_m && d <= spec.range_max_m { d } else { f64::INFINITY };
+        *r = if d.is_finite() && d >= spec.range_min_m && d <= spec.range_max_m {
+            d
+        } else {
+            f64::INFINITY
+        };
     }
 }
 
@@ -128,18 +185,31 @@ mod tests {
 
     #[test]
     fn scans_are_held_between_periods_and_follow_the_mount() {
-        let w = World { name: "w".into(), shapes: vec![Shape::Circle { x: 2.0, y: 0.0, r: 0.5 }] };
+        let w = World {
+            name: "w".into(),
+            shapes: vec![Shape::Circle {
+                x: 2.0,
+                y: 0.0,
+                r: 0.5,
+            }],
+        };
         let rc = RayCaster::new(&w, 0.3);
         let mut spec = LidarSpec::rplidar_a2(360);
         spec.mount = (0.5, 0.0, 0.0);
         let mut l = Lidar::new(spec);
         assert!(l.update(&rc, (0.0, 0.0, 0.0), 0.0));
-        assert!((l.ranges()[180] - 1.0).abs() < 1e-12, "beam 181 looks forward, from the mount");
+        assert!(
+            (l.ranges()[180] - 1.0).abs() < 1e-12,
+            "beam 181 looks forward, from the mount"
+        );
         assert!(l.ranges()[0].is_infinite());
         assert!(!l.update(&rc, (0.5, 0.0, 0.0), 0.05), "held until 0.1 s");
         assert!(l.update(&rc, (0.5, 0.0, 0.0), 0.1));
         assert!((l.ranges()[180] - 0.5).abs() < 1e-12);
         assert!(l.update(&rc, (0.9, 0.0, 0.0), 0.2));
-        assert!(l.ranges()[180].is_infinite(), "0.1 m is below range_min: no return");
+        assert!(
+            l.ranges()[180].is_infinite(),
+            "0.1 m is below range_min: no return"
+        );
     }
 }

@@ -10,7 +10,9 @@ use std::f64::consts::PI;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use fmi2_shell::variables::{BoolRef, IntRef, RealRef, StrRef, TableBuilder, Valid, Variability, Variable};
+use fmi2_shell::variables::{
+    BoolRef, IntRef, RealRef, StrRef, TableBuilder, Valid, Variability, Variable,
+};
 use fmi2_shell::{DefaultExperiment, Description, Error, Model, Report, Store};
 
 use crate::kobuki::{Kobuki, KobukiParams};
@@ -49,8 +51,20 @@ fn table(beams: usize) -> (Vec<Variable>, Refs) {
     let m = Some("m");
     let rad = Some("rad");
     let wheel = [
-        t.real_input("wheel.left", Some("rad/s"), 0.0, Any, "Left wheel speed command, positive forward [rad/s]; non-finite: 0"),
-        t.real_input("wheel.right", Some("rad/s"), 0.0, Any, "Right wheel speed command, positive forward [rad/s]; non-finite: 0"),
+        t.real_input(
+            "wheel.left",
+            Some("rad/s"),
+            0.0,
+            Any,
+            "Left wheel speed command, positive forward [rad/s]; non-finite: 0",
+        ),
+        t.real_input(
+            "wheel.right",
+            Some("rad/s"),
+            0.0,
+            Any,
+            "Right wheel speed command, positive forward [rad/s]; non-finite: 0",
+        ),
     ];
     let odom = [
         t.real_output("odom.x", m, "Odometry x from the wheel encoders [m]"),
@@ -59,7 +73,11 @@ fn table(beams: usize) -> (Vec<Variable>, Refs) {
     ];
     let lidar_first = RealRef(odom[2].0 + 1);
     for i in 1..=beams {
-        let r = t.real_output(&format!("lidar.range[{i}]"), m, "Lidar range of this beam [m]; inf: no return");
+        let r = t.real_output(
+            &format!("lidar.range[{i}]"),
+            m,
+            "Lidar range of this beam [m]; inf: no return",
+        );
         debug_assert_eq!(r.0, lidar_first.0 + i - 1);
     }
     let pose = [
@@ -67,38 +85,185 @@ fn table(beams: usize) -> (Vec<Variable>, Refs) {
         t.real_output("pose.y", m, "True y position [m]"),
         t.real_output("pose.theta", rad, "True heading [rad]"),
     ];
-    let collision = t.boolean_output("collision", "True while the robot's body overlaps an obstacle");
-    let clearance = t.real_output("clearance", m, "Distance from the robot's edge to the nearest obstacle; negative: overlap [m]");
-    let par = |t: &mut TableBuilder, n: &str, u, s: f64, v: Valid, d: &str| t.real_parameter(n, u, s, v, Fixed, d);
+    let collision = t.boolean_output(
+        "collision",
+        "True while the robot's body overlaps an obstacle",
+    );
+    let clearance = t.real_output(
+        "clearance",
+        m,
+        "Distance from the robot's edge to the nearest obstacle; negative: overlap [m]",
+    );
+    let par = |t: &mut TableBuilder, n: &str, u, s: f64, v: Valid, d: &str| {
+        t.real_parameter(n, u, s, v, Fixed, d)
+    };
     let start = [
         par(&mut t, "start.x", m, 0.0, Finite, "Start x [m]"),
         par(&mut t, "start.y", m, 0.0, Finite, "Start y [m]"),
-        par(&mut t, "start.theta", rad, 0.0, Finite, "Start heading [rad]"),
+        par(
+            &mut t,
+            "start.theta",
+            rad,
+            0.0,
+            Finite,
+            "Start heading [rad]",
+        ),
     ];
-    let world_file = t.string_parameter("world.file", "", Fixed, "World file (TOML or SDF), absolute or relative to resources/; empty: resources/world.toml");
+    let world_file = t.string_parameter(
+        "world.file",
+        "",
+        Fixed,
+        "World file (TOML or SDF), absolute or relative to resources/; empty: resources/world.toml",
+    );
     let k = KobukiParams::default();
     let plant = [
-        par(&mut t, "plant.motor_time_constant", Some("s"), k.motor_time_constant_s, NonNegative, "First-order wheel motor lag [s]"),
-        par(&mut t, "plant.wheel_max", Some("rad/s"), k.wheel_max_rad_s, Positive, "Wheel speed saturation [rad/s]"),
-        par(&mut t, "plant.accel", Some("m/s2"), k.accel_m_s2, Positive, "Built-in limiter |dv/dt| [m/s^2]"),
-        par(&mut t, "plant.alpha", Some("rad/s2"), k.alpha_rad_s2, Positive, "Built-in limiter |d omega/dt| [rad/s^2]"),
+        par(
+            &mut t,
+            "plant.motor_time_constant",
+            Some("s"),
+            k.motor_time_constant_s,
+            NonNegative,
+            "First-order wheel motor lag [s]",
+        ),
+        par(
+            &mut t,
+            "plant.wheel_max",
+            Some("rad/s"),
+            k.wheel_max_rad_s,
+            Positive,
+            "Wheel speed saturation [rad/s]",
+        ),
+        par(
+            &mut t,
+            "plant.accel",
+            Some("m/s2"),
+            k.accel_m_s2,
+            Positive,
+            "Built-in limiter |dv/dt| [m/s^2]",
+        ),
+        par(
+            &mut t,
+            "plant.alpha",
+            Some("rad/s2"),
+            k.alpha_rad_s2,
+            Positive,
+            "Built-in limiter |d omega/dt| [rad/s^2]",
+        ),
     ];
-    let quantize = t.boolean_parameter("odom.quantize", true, Fixed, "Odometry from whole encoder ticks (2578.33 per turn)");
-    let slip_std = par(&mut t, "odom.slip_std", None, 0.0, Closed(0.0, 0.5), "Standard deviation of the relative wheel slip in odometry [1]");
+    let quantize = t.boolean_parameter(
+        "odom.quantize",
+        true,
+        Fixed,
+        "Odometry from whole encoder ticks (2578.33 per turn)",
+    );
+    let slip_std = par(
+        &mut t,
+        "odom.slip_std",
+        None,
+        0.0,
+        Closed(0.0, 0.5),
+        "Standard deviation of the relative wheel slip in odometry [1]",
+    );
     let l = LidarSpec::rplidar_a2(beams);
     let lidar = [
-        par(&mut t, "lidar.angle_min", rad, l.angle_min_rad, Closed(-2.0 * PI, 2.0 * PI), "Angle of beam 1 in the lidar frame [rad]"),
-        par(&mut t, "lidar.angle_increment", rad, l.angle_increment_rad, Closed(f64::MIN_POSITIVE, 2.0 * PI), "Angle between beams [rad]"),
-        par(&mut t, "lidar.range_min", m, l.range_min_m, NonNegative, "Closer hits read inf [m]"),
-        par(&mut t, "lidar.range_max", m, l.range_max_m, Positive, "Farther hits read inf [m]"),
-        par(&mut t, "lidar.noise_std", m, 0.0, NonNegative, "Standard deviation of the range noise [m]"),
-        par(&mut t, "lidar.mount.x", m, 0.0, Finite, "Lidar frame x in the base frame [m]"),
-        par(&mut t, "lidar.mount.y", m, 0.0, Finite, "Lidar frame y in the base frame [m]"),
-        par(&mut t, "lidar.mount.yaw", rad, 0.0, Finite, "Lidar frame yaw in the base frame [rad]"),
-        par(&mut t, "lidar.scan_period", Some("s"), l.scan_period_s, Positive, "Time between scans, held in between [s]"),
+        par(
+            &mut t,
+            "lidar.angle_min",
+            rad,
+            l.angle_min_rad,
+            Closed(-2.0 * PI, 2.0 * PI),
+            "Angle of beam 1 in the lidar frame [rad]",
+        ),
+        par(
+            &mut t,
+            "lidar.angle_increment",
+            rad,
+            l.angle_increment_rad,
+            Closed(f64::MIN_POSITIVE, 2.0 * PI),
+            "Angle between beams [rad]",
+        ),
+        par(
+            &mut t,
+            "lidar.range_min",
+            m,
+            l.range_min_m,
+            NonNegative,
+            "Closer hits read inf [m]",
+        ),
+        par(
+            &mut t,
+            "lidar.range_max",
+            m,
+            l.range_max_m,
+            Positive,
+            "Farther hits read inf [m]",
+        ),
+        par(
+            &mut t,
+            "lidar.noise_std",
+            m,
+            0.0,
+            NonNegative,
+            "Standard deviation of the range noise [m]",
+        ),
+        par(
+            &mut t,
+            "lidar.mount.x",
+            m,
+            0.0,
+            Finite,
+            "Lidar frame x in the base frame [m]",
+        ),
+        par(
+            &mut t,
+            "lidar.mount.y",
+            m,
+            0.0,
+            Finite,
+            "Lidar frame y in the base frame [m]",
+        ),
+        par(
+            &mut t,
+            "lidar.mount.yaw",
+            rad,
+            0.0,
+            Finite,
+            "Lidar frame yaw in the base frame [rad]",
+        ),
+        par(
+            &mut t,
+            "lidar.scan_period",
+            Some("s"),
+            l.scan_period_s,
+            Positive,
+            "Time between scans, held in between [s]",
+        ),
     ];
-    let seed = t.integer_parameter("seed", 0, (0, i32::MAX), Fixed, "Seed of the odometry and range noise");
-    (t.finish(), Refs { wheel, odom, lidar_first, pose, collision, clearance, start, world_file, plant, quantize, slip_std, lidar, seed })
+    let seed = t.integer_parameter(
+        "seed",
+        0,
+        (0, i32::MAX),
+        Fixed,
+        "Seed of the odometry and range noise",
+    );
+    (
+        t.finish(),
+        Refs {
+            wheel,
+            odom,
+            lidar_first,
+            pose,
+            collision,
+            clearance,
+            start,
+            world_file,
+            plant,
+            quantize,
+            slip_std,
+            lidar,
+            seed,
+        },
+    )
 }
 
 /// The plant FMU's description for `beams` lidar beams.
@@ -108,7 +273,11 @@ pub fn description(beams: usize) -> Description {
         MODEL_IDENTIFIER,
         "Kobuki base (motor lag, speed and acceleration limits, encoder odometry) with a simulated RPLidar A2 in a static world",
         env!("CARGO_PKG_VERSION"),
-        Some(DefaultExperiment { start_time_s: 0.0, stop_time_s: 60.0, step_size_s: 0.05 }),
+        Some(DefaultExperiment {
+            start_time_s: 0.0,
+            stop_time_s: 60.0,
+            step_size_s: 0.05,
+        }),
         table(beams).0,
     )
 }
@@ -129,11 +298,27 @@ pub fn read_config(resources: Option<&Path>) -> Result<usize, String> {
         }
         match line.split_once('=') {
             Some((k, v)) if k.trim() == "beams" => {
-                return v.trim().parse::<usize>().ok().filter(|b| (1..=8192).contains(b)).ok_or_else(|| {
-                    format!("{}:{}: beams = {} is invalid: valid range is [1, 8192]", path.display(), n + 1, v.trim())
-                });
+                return v
+                    .trim()
+                    .parse::<usize>()
+                    .ok()
+                    .filter(|b| (1..=8192).contains(b))
+                    .ok_or_else(|| {
+                        format!(
+                            "{}:{}: beams = {} is invalid: valid range is [1, 8192]",
+                            path.display(),
+                            n + 1,
+                            v.trim()
+                        )
+                    });
             }
-            _ => return Err(format!("{}:{}: expected `beams = N`, found `{line}`", path.display(), n + 1)),
+            _ => {
+                return Err(format!(
+                    "{}:{}: expected `beams = N`, found `{line}`",
+                    path.display(),
+                    n + 1
+                ));
+            }
         }
     }
     Ok(360)
@@ -159,7 +344,11 @@ impl PlantFmu {
             return p.is_file().then_some(p);
         }
         let p = Path::new(name);
-        Some(if p.is_absolute() { p.to_path_buf() } else { self.resources.clone().unwrap_or_default().join(p) })
+        Some(if p.is_absolute() {
+            p.to_path_buf()
+        } else {
+            self.resources.clone().unwrap_or_default().join(p)
+        })
     }
 
     fn write_outputs(&self, store: &mut Store) {
@@ -174,7 +363,14 @@ impl PlantFmu {
             store.set_real(RealRef(r.lidar_first.0 + i), *v);
         }
         let clearance = self.world.distance(p[0], p[1]) - self.robot.params.radius_m;
-        store.set_real(r.clearance, if clearance.is_finite() { clearance } else { self.lidar.spec.range_max_m });
+        store.set_real(
+            r.clearance,
+            if clearance.is_finite() {
+                clearance
+            } else {
+                self.lidar.spec.range_max_m
+            },
+        );
         store.set_boolean(r.collision, clearance < 0.0);
     }
 }
@@ -185,12 +381,27 @@ impl Model for PlantFmu {
     fn instantiate(resources: Option<&Path>) -> Result<(Self, Description), String> {
         let beams = read_config(resources)?;
         let (vars, refs) = table(beams);
-        let desc = Description::new(MODEL_IDENTIFIER, MODEL_IDENTIFIER, "", env!("CARGO_PKG_VERSION"), None, vars);
+        let desc = Description::new(
+            MODEL_IDENTIFIER,
+            MODEL_IDENTIFIER,
+            "",
+            env!("CARGO_PKG_VERSION"),
+            None,
+            vars,
+        );
         let world = Arc::new(World::default());
         let caster = Arc::new(RayCaster::new(&world, 0.3));
         let spec = LidarSpec::rplidar_a2(beams);
         Ok((
-            Self { refs, beams, resources: resources.map(Path::to_path_buf), world, caster, robot: Kobuki::new(KobukiParams::default(), (0.0, 0.0, 0.0)), lidar: Lidar::new(spec) },
+            Self {
+                refs,
+                beams,
+                resources: resources.map(Path::to_path_buf),
+                world,
+                caster,
+                robot: Kobuki::new(KobukiParams::default(), (0.0, 0.0, 0.0)),
+                lidar: Lidar::new(spec),
+            },
             desc,
         ))
     }
@@ -203,7 +414,9 @@ impl Model for PlantFmu {
         let r = self.refs;
         let world = match self.world_path(store) {
             None => World::default(),
-            Some(p) => World::load(&p).map_err(|e| Error::Model(format!("parameter `world.file`: {e}")))?,
+            Some(p) => {
+                World::load(&p).map_err(|e| Error::Model(format!("parameter `world.file`: {e}")))?
+            }
         };
         self.caster = Arc::new(RayCaster::new(&world, 0.3));
         self.world = Arc::new(world);
@@ -230,7 +443,10 @@ impl Model for PlantFmu {
             seed: store.integer(r.seed) as u64 ^ 0x5eed,
         };
         if spec.range_max_m <= spec.range_min_m {
-            return Err(Error::Model(format!("parameter `lidar.range_max` = {} is invalid: valid range is > lidar.range_min = {}", spec.range_max_m, spec.range_min_m)));
+            return Err(Error::Model(format!(
+                "parameter `lidar.range_max` = {} is invalid: valid range is > lidar.range_min = {}",
+                spec.range_max_m, spec.range_min_m
+            )));
         }
         self.robot = Kobuki::new(params, (v(r.start[0]), v(r.start[1]), v(r.start[2])));
         self.lidar = Lidar::new(spec);
@@ -246,7 +462,9 @@ impl Model for PlantFmu {
         let mut cmd = [store.real(r.wheel[0]), store.real(r.wheel[1])];
         for (c, name) in cmd.iter_mut().zip(["wheel.left", "wheel.right"]) {
             if !c.is_finite() {
-                report.warnings.push(format!("input `{name}` = {c} is invalid: valid range is finite; using 0"));
+                report.warnings.push(format!(
+                    "input `{name}` = {c} is invalid: valid range is finite; using 0"
+                ));
                 *c = 0.0;
             }
         }
@@ -269,12 +487,18 @@ impl Model for PlantFmu {
     }
 
     fn load(&mut self, bytes: &[u8]) -> Result<(), Error> {
-        let bad = |m: &str| Error::Argument { function: "fmi2DeSerializeFMUstate", message: format!("plant memory: {m}") };
+        let bad = |m: &str| Error::Argument {
+            function: "fmi2DeSerializeFMUstate",
+            message: format!("plant memory: {m}"),
+        };
         if bytes.len() < 4 || (bytes.len() - 4) % 8 != 0 {
             return Err(bad("wrong length"));
         }
         let na = u32::from_le_bytes(bytes[..4].try_into().expect("4 bytes")) as usize;
-        let vals: Vec<f64> = bytes[4..].chunks_exact(8).map(|c| f64::from_bits(u64::from_le_bytes(c.try_into().expect("8 bytes")))).collect();
+        let vals: Vec<f64> = bytes[4..]
+            .chunks_exact(8)
+            .map(|c| f64::from_bits(u64::from_le_bytes(c.try_into().expect("8 bytes"))))
+            .collect();
         if na > vals.len() || !self.robot.load(&vals[..na]) || !self.lidar.load(&vals[na..]) {
             return Err(bad("wrong length"));
         }

@@ -127,10 +127,16 @@ pub const BARN_GOAL: (f64, f64, f64) = (-2.25, 13.0, std::f64::consts::FRAC_PI_2
 impl Scenario {
     /// Reads a scenario TOML file, or applies the BARN protocol to an SDF world file.
     pub fn load(path: &Path) -> Result<Scenario, ScenarioError> {
-        if matches!(path.extension().and_then(|e| e.to_str()), Some("world" | "sdf")) {
+        if matches!(
+            path.extension().and_then(|e| e.to_str()),
+            Some("world" | "sdf")
+        ) {
             return Ok(Self::barn(World::load(path)?, path));
         }
-        let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Io { path: path.into(), source })?;
+        let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Io {
+            path: path.into(),
+            source,
+        })?;
         Self::from_toml(&text, path)
     }
 
@@ -149,51 +155,91 @@ impl Scenario {
             goal: BARN_GOAL,
             time_limit_s: 100.0,
             control_period_s: 0.05,
-            success: Success { position_tolerance_m: 1.0, heading_tolerance_rad: None },
+            success: Success {
+                position_tolerance_m: 1.0,
+                heading_tolerance_rad: None,
+            },
             params: Vec::new(),
-            barn: Some(Barn { path_length_m, reference_speed_m_s: 2.0 }),
+            barn: Some(Barn {
+                path_length_m,
+                reference_speed_m_s: 2.0,
+            }),
         }
     }
 
     /// Parses the TOML format; `path` locates the world and names the file in errors.
     pub fn from_toml(text: &str, path: &Path) -> Result<Scenario, ScenarioError> {
-        let err = |line: usize, message: String| ScenarioError::Parse { path: path.into(), line, message };
+        let err = |line: usize, message: String| ScenarioError::Parse {
+            path: path.into(),
+            line,
+            message,
+        };
         let f: File = toml::from_str(text).map_err(|e| {
             let (line, message) = toml_error(text, &e);
             err(line, message)
         })?;
         let key_line = |key: &str| {
             text.lines()
-                .position(|l| l.trim_start().starts_with(key) && l.trim_start()[key.len()..].trim_start().starts_with('='))
+                .position(|l| {
+                    l.trim_start().starts_with(key)
+                        && l.trim_start()[key.len()..].trim_start().starts_with('=')
+                })
                 .map_or(1, |i| i + 1)
         };
-        let world_path = f.world.as_ref().map(|w| path.parent().unwrap_or(Path::new(".")).join(w));
+        let world_path = f
+            .world
+            .as_ref()
+            .map(|w| path.parent().unwrap_or(Path::new(".")).join(w));
         let world = match &world_path {
             Some(p) => World::load(p).map_err(|e| match e {
-                WorldError::Io { source, .. } => err(key_line("world"), format!("field `world`: cannot read {}: {source}", p.display())),
+                WorldError::Io { source, .. } => err(
+                    key_line("world"),
+                    format!("field `world`: cannot read {}: {source}", p.display()),
+                ),
                 other => ScenarioError::World(other),
             })?,
             None => World::default(),
         };
         let mut s = if f.protocol.as_deref() == Some("barn") {
             let Some(p) = &world_path else {
-                return Err(err(key_line("protocol"), "field `protocol` = \"barn\" needs a `world` (an SDF file)".into()));
+                return Err(err(
+                    key_line("protocol"),
+                    "field `protocol` = \"barn\" needs a `world` (an SDF file)".into(),
+                ));
             };
-            for (key, given) in [("start", f.start.is_some()), ("goal", f.goal.is_some()), ("time_limit_s", f.time_limit_s.is_some()), ("success", f.success.is_some())] {
+            for (key, given) in [
+                ("start", f.start.is_some()),
+                ("goal", f.goal.is_some()),
+                ("time_limit_s", f.time_limit_s.is_some()),
+                ("success", f.success.is_some()),
+            ] {
                 if given {
-                    return Err(err(key_line(key), format!("field `{key}` is set by protocol \"barn\" and may not be given")));
+                    return Err(err(
+                        key_line(key),
+                        format!("field `{key}` is set by protocol \"barn\" and may not be given"),
+                    ));
                 }
             }
             Self::barn(world, p)
         } else {
             if let Some(p) = &f.protocol {
-                return Err(err(key_line("protocol"), format!("field `protocol` = \"{p}\" is invalid: valid values are \"barn\"")));
+                return Err(err(
+                    key_line("protocol"),
+                    format!("field `protocol` = \"{p}\" is invalid: valid values are \"barn\""),
+                ));
             }
-            let need = |v: Option<[f64; 3]>, key: &str| v.ok_or_else(|| err(1, format!("missing field `{key}`")));
+            let need = |v: Option<[f64; 3]>, key: &str| {
+                v.ok_or_else(|| err(1, format!("missing field `{key}`")))
+            };
             let start = need(f.start, "start")?;
             let goal = need(f.goal, "goal")?;
-            let time_limit_s = f.time_limit_s.ok_or_else(|| err(1, "missing field `time_limit_s`".into()))?;
-            let succ = f.success.unwrap_or(SuccessFile { position_tolerance_m: None, heading_tolerance_rad: None });
+            let time_limit_s = f
+                .time_limit_s
+                .ok_or_else(|| err(1, "missing field `time_limit_s`".into()))?;
+            let succ = f.success.unwrap_or(SuccessFile {
+                position_tolerance_m: None,
+                heading_tolerance_rad: None,
+            });
             Scenario {
                 name: String::new(),
                 description: String::new(),
@@ -211,7 +257,12 @@ impl Scenario {
                 barn: None,
             }
         };
-        s.name = f.name.unwrap_or_else(|| path.file_stem().and_then(|x| x.to_str()).unwrap_or("scenario").to_string());
+        s.name = f.name.unwrap_or_else(|| {
+            path.file_stem()
+                .and_then(|x| x.to_str())
+                .unwrap_or("scenario")
+                .to_string()
+        });
         if let Some(d) = f.description {
             s.description = d;
         }
@@ -220,39 +271,78 @@ impl Scenario {
         }
         let finite3 = |v: (f64, f64, f64)| v.0.is_finite() && v.1.is_finite() && v.2.is_finite();
         if !finite3(s.start) {
-            return Err(err(key_line("start"), "field `start` must be three finite numbers [x, y, theta]".into()));
+            return Err(err(
+                key_line("start"),
+                "field `start` must be three finite numbers [x, y, theta]".into(),
+            ));
         }
         if !finite3(s.goal) {
-            return Err(err(key_line("goal"), "field `goal` must be three finite numbers [x, y, theta]".into()));
+            return Err(err(
+                key_line("goal"),
+                "field `goal` must be three finite numbers [x, y, theta]".into(),
+            ));
         }
         if !(s.time_limit_s.is_finite() && s.time_limit_s > 0.0) {
-            return Err(err(key_line("time_limit_s"), format!("field `time_limit_s` = {} is invalid: valid range is > 0", s.time_limit_s)));
+            return Err(err(
+                key_line("time_limit_s"),
+                format!(
+                    "field `time_limit_s` = {} is invalid: valid range is > 0",
+                    s.time_limit_s
+                ),
+            ));
         }
-        if !(s.control_period_s.is_finite() && s.control_period_s > 0.0 && s.control_period_s <= 1.0) {
-            return Err(err(key_line("control_period_s"), format!("field `control_period_s` = {} is invalid: valid range is (0, 1]", s.control_period_s)));
+        if !(s.control_period_s.is_finite()
+            && s.control_period_s > 0.0
+            && s.control_period_s <= 1.0)
+        {
+            return Err(err(
+                key_line("control_period_s"),
+                format!(
+                    "field `control_period_s` = {} is invalid: valid range is (0, 1]",
+                    s.control_period_s
+                ),
+            ));
         }
         if !(s.success.position_tolerance_m.is_finite() && s.success.position_tolerance_m > 0.0) {
-            return Err(err(key_line("position_tolerance_m"), format!("field `success.position_tolerance_m` = {} is invalid: valid range is > 0", s.success.position_tolerance_m)));
+            return Err(err(
+                key_line("position_tolerance_m"),
+                format!(
+                    "field `success.position_tolerance_m` = {} is invalid: valid range is > 0",
+                    s.success.position_tolerance_m
+                ),
+            ));
         }
         if let Some(h) = s.success.heading_tolerance_rad
             && !(h.is_finite() && h > 0.0)
         {
-            return Err(err(key_line("heading_tolerance_rad"), format!("field `success.heading_tolerance_rad` = {h} is invalid: valid range is > 0")));
+            return Err(err(
+                key_line("heading_tolerance_rad"),
+                format!(
+                    "field `success.heading_tolerance_rad` = {h} is invalid: valid range is > 0"
+                ),
+            ));
         }
         if let Some(t) = f.params {
             // Dotted names (`filter.enabled = false`) arrive as nested tables: flatten them.
-            let mut stack: Vec<(String, toml::Value)> = t.into_iter().map(|(k, v)| (k, v)).collect();
+            let mut stack: Vec<(String, toml::Value)> =
+                t.into_iter().map(|(k, v)| (k, v)).collect();
             while let Some((k, v)) = stack.pop() {
                 if let toml::Value::Table(inner) = v {
                     stack.extend(inner.into_iter().map(|(k2, v2)| (format!("{k}.{k2}"), v2)));
                     continue;
                 }
-                let value = v.as_float().or_else(|| v.as_integer().map(|i| i as f64)).or_else(|| v.as_bool().map(|b| f64::from(u8::from(b))));
+                let value = v
+                    .as_float()
+                    .or_else(|| v.as_integer().map(|i| i as f64))
+                    .or_else(|| v.as_bool().map(|b| f64::from(u8::from(b))));
                 match value {
                     Some(x) => s.params.push((k, x)),
                     None => {
                         let last = k.rsplit('.').next().unwrap_or(&k).to_string();
-                        return Err(err(key_line(&last), format!("field `params.{k}` must be a number or a boolean")));
+                        return Err(err(
+                            key_line(&last),
+                            format!("field `params.{k}` must be a number or a boolean"),
+                        ));
                     }
                 }
             }
@@ -265,7 +355,8 @@ impl Scenario {
     pub fn reached(&self, pose: (f64, f64, f64)) -> bool {
         let d = (pose.0 - self.goal.0).hypot(pose.1 - self.goal.1);
         let dh = wrap(pose.2 - self.goal.2).abs();
-        d <= self.success.position_tolerance_m && self.success.heading_tolerance_rad.is_none_or(|h| dh <= h)
+        d <= self.success.position_tolerance_m
+            && self.success.heading_tolerance_rad.is_none_or(|h| dh <= h)
     }
 }
 
@@ -282,12 +373,22 @@ pub fn wrap(a: f64) -> f64 {
 pub fn barn_path_length(sdf_path: &Path) -> Option<f64> {
     let stem = sdf_path.file_stem()?.to_str()?;
     let n = stem.strip_prefix("world_")?;
-    let npy = sdf_path.parent()?.join("path_files").join(format!("path_{n}.npy"));
+    let npy = sdf_path
+        .parent()?
+        .join("path_files")
+        .join(format!("path_{n}.npy"));
     let cells = read_npy_i64_pairs(&std::fs::read(npy).ok()?)?;
-    let pts: Vec<(f64, f64)> = cells.iter().map(|&(r, c)| (0.15 * r as f64 - 0.075 - 4.5, 0.15 * c as f64 + 0.075 + 5.0)).collect();
+    let pts: Vec<(f64, f64)> = cells
+        .iter()
+        .map(|&(r, c)| (0.15 * r as f64 - 0.075 - 4.5, 0.15 * c as f64 + 0.075 + 5.0))
+        .collect();
     let mut len = 0.0;
     let mut prev = (BARN_START.0, BARN_START.1);
-    for p in pts.iter().copied().chain(std::iter::once((BARN_GOAL.0, BARN_GOAL.1))) {
+    for p in pts
+        .iter()
+        .copied()
+        .chain(std::iter::once((BARN_GOAL.0, BARN_GOAL.1)))
+    {
         len += (p.0 - prev.0).hypot(p.1 - prev.1);
         prev = p;
     }
@@ -301,14 +402,23 @@ pub fn read_npy_i64_pairs(bytes: &[u8]) -> Option<Vec<(i64, i64)>> {
     }
     let (hlen, start) = match bytes[6] {
         1 => (u16::from_le_bytes([bytes[8], bytes[9]]) as usize, 10),
-        _ => (u32::from_le_bytes(bytes.get(8..12)?.try_into().ok()?) as usize, 12),
+        _ => (
+            u32::from_le_bytes(bytes.get(8..12)?.try_into().ok()?) as usize,
+            12,
+        ),
     };
     let header = std::str::from_utf8(bytes.get(start..start + hlen)?).ok()?;
-    if !header.contains("'<i8'") || header.contains("'fortran_order': True") || !header.contains(", 2)") {
+    if !header.contains("'<i8'")
+        || header.contains("'fortran_order': True")
+        || !header.contains(", 2)")
+    {
         return None;
     }
     let data = bytes.get(start + hlen..)?;
-    let vals: Vec<i64> = data.chunks_exact(8).map(|c| i64::from_le_bytes(c.try_into().expect("8 bytes"))).collect();
+    let vals: Vec<i64> = data
+        .chunks_exact(8)
+        .map(|c| i64::from_le_bytes(c.try_into().expect("8 bytes")))
+        .collect();
     Some(vals.chunks_exact(2).map(|p| (p[0], p[1])).collect())
 }
 
@@ -324,12 +434,30 @@ mod tests {
     #[test]
     fn errors_name_file_line_and_field() {
         let p = Path::new("s.toml");
-        let e = Scenario::from_toml("start = [0.0, 0.0, 0.0]\ngoal = [1.0, 0.0]\ntime_limit_s = 10.0\n", p).unwrap_err();
+        let e = Scenario::from_toml(
+            "start = [0.0, 0.0, 0.0]\ngoal = [1.0, 0.0]\ntime_limit_s = 10.0\n",
+            p,
+        )
+        .unwrap_err();
         assert!(e.to_string().starts_with("s.toml:2:"), "{e}");
-        let e = Scenario::from_toml("start = [0.0, 0.0, 0.0]\ngoal = [1.0, 0.0, 0.0]\ntime_limit_s = -1.0\n", p).unwrap_err();
-        assert_eq!(e.to_string(), "s.toml:3: field `time_limit_s` = -1 is invalid: valid range is > 0");
-        let e = Scenario::from_toml("start = [0.0, 0.0, 0.0]\ngoal = [1.0, 0.0, 0.0]\ntime_limit_s = 5.0\nspeed = 3\n", p).unwrap_err();
-        assert!(e.to_string().contains("s.toml:4") && e.to_string().contains("speed"), "{e}");
+        let e = Scenario::from_toml(
+            "start = [0.0, 0.0, 0.0]\ngoal = [1.0, 0.0, 0.0]\ntime_limit_s = -1.0\n",
+            p,
+        )
+        .unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "s.toml:3: field `time_limit_s` = -1 is invalid: valid range is > 0"
+        );
+        let e = Scenario::from_toml(
+            "start = [0.0, 0.0, 0.0]\ngoal = [1.0, 0.0, 0.0]\ntime_limit_s = 5.0\nspeed = 3\n",
+            p,
+        )
+        .unwrap_err();
+        assert!(
+            e.to_string().contains("s.toml:4") && e.to_string().contains("speed"),
+            "{e}"
+        );
         let e = Scenario::from_toml("start = [0.0, 0.0, 0.0]\ngoal = [1.0, 0.0, 0.0]\ntime_limit_s = 5.0\nworld = \"nope.toml\"\n", p).unwrap_err();
         assert!(e.to_string().starts_with("s.toml:4: field `world`"), "{e}");
     }

@@ -128,7 +128,11 @@ struct TomlPolygon {
 
 /// The 1-based line of byte offset `at` in `text`.
 pub fn line_of(text: &str, at: usize) -> usize {
-    text[..at.min(text.len())].bytes().filter(|b| *b == b'\n').count() + 1
+    text[..at.min(text.len())]
+        .bytes()
+        .filter(|b| *b == b'\n')
+        .count()
+        + 1
 }
 
 /// A TOML error as (line, message).
@@ -152,7 +156,10 @@ pub fn box_corners(x: f64, y: f64, yaw: f64, sx: f64, sy: f64) -> Vec<(f64, f64)
 impl World {
     /// Reads a world from a `.toml` file, or a Gazebo SDF `.world`/`.sdf` file.
     pub fn load(path: &Path) -> Result<World, WorldError> {
-        let text = std::fs::read_to_string(path).map_err(|source| WorldError::Io { path: path.into(), source })?;
+        let text = std::fs::read_to_string(path).map_err(|source| WorldError::Io {
+            path: path.into(),
+            source,
+        })?;
         match path.extension().and_then(|e| e.to_str()) {
             Some("world" | "sdf") => Self::from_sdf(&text, path),
             _ => Self::from_toml(&text, path),
@@ -161,7 +168,11 @@ impl World {
 
     /// Parses the TOML format (module docs). `path` is for messages and the default name.
     pub fn from_toml(text: &str, path: &Path) -> Result<World, WorldError> {
-        let err = |line: usize, message: String| WorldError::Parse { path: path.into(), line, message };
+        let err = |line: usize, message: String| WorldError::Parse {
+            path: path.into(),
+            line,
+            message,
+        };
         let w: TomlWorld = toml::from_str(text).map_err(|e| {
             let (line, message) = toml_error(text, &e);
             err(line, message)
@@ -169,46 +180,97 @@ impl World {
         // Lines of the n-th table of each kind, for value errors found after parsing.
         let table_line = |kind: &str, n: usize| {
             let header = format!("[[{kind}]]");
-            text.match_indices(&header).nth(n).map_or(1, |(at, _)| line_of(text, at))
+            text.match_indices(&header)
+                .nth(n)
+                .map_or(1, |(at, _)| line_of(text, at))
         };
         let mut shapes = Vec::new();
         for (n, c) in w.circle.iter().enumerate() {
             if !(c.x.is_finite() && c.y.is_finite()) {
-                return Err(err(table_line("circle", n), format!("circle #{}: field `x`/`y` must be finite", n + 1)));
+                return Err(err(
+                    table_line("circle", n),
+                    format!("circle #{}: field `x`/`y` must be finite", n + 1),
+                ));
             }
             if !(c.r.is_finite() && c.r > 0.0) {
-                return Err(err(table_line("circle", n), format!("circle #{}: field `r` = {} is invalid: valid range is > 0", n + 1, c.r)));
+                return Err(err(
+                    table_line("circle", n),
+                    format!(
+                        "circle #{}: field `r` = {} is invalid: valid range is > 0",
+                        n + 1,
+                        c.r
+                    ),
+                ));
             }
-            shapes.push(Shape::Circle { x: c.x, y: c.y, r: c.r });
+            shapes.push(Shape::Circle {
+                x: c.x,
+                y: c.y,
+                r: c.r,
+            });
         }
         for (n, b) in w.boxes.iter().enumerate() {
             if !(b.size[0] > 0.0 && b.size[1] > 0.0 && b.size.iter().all(|v| v.is_finite())) {
-                return Err(err(table_line("box", n), format!("box #{}: field `size` = {:?} is invalid: both sides must be > 0", n + 1, b.size)));
+                return Err(err(
+                    table_line("box", n),
+                    format!(
+                        "box #{}: field `size` = {:?} is invalid: both sides must be > 0",
+                        n + 1,
+                        b.size
+                    ),
+                ));
             }
             if !(b.x.is_finite() && b.y.is_finite() && b.yaw.is_finite()) {
-                return Err(err(table_line("box", n), format!("box #{}: fields `x`, `y`, `yaw` must be finite", n + 1)));
+                return Err(err(
+                    table_line("box", n),
+                    format!("box #{}: fields `x`, `y`, `yaw` must be finite", n + 1),
+                ));
             }
-            shapes.push(Shape::Polygon(box_corners(b.x, b.y, b.yaw, b.size[0], b.size[1])));
+            shapes.push(Shape::Polygon(box_corners(
+                b.x, b.y, b.yaw, b.size[0], b.size[1],
+            )));
         }
         for (n, s) in w.segment.iter().enumerate() {
             if !s.from.iter().chain(&s.to).all(|v| v.is_finite()) || s.from == s.to {
-                return Err(err(table_line("segment", n), format!("segment #{}: fields `from`, `to` must be finite and distinct", n + 1)));
+                return Err(err(
+                    table_line("segment", n),
+                    format!(
+                        "segment #{}: fields `from`, `to` must be finite and distinct",
+                        n + 1
+                    ),
+                ));
             }
             shapes.push(Shape::Segment((s.from[0], s.from[1]), (s.to[0], s.to[1])));
         }
         for (n, p) in w.polygon.iter().enumerate() {
             if p.points.len() < 3 || !p.points.iter().flatten().all(|v| v.is_finite()) {
-                return Err(err(table_line("polygon", n), format!("polygon #{}: field `points` needs at least 3 finite vertices, found {}", n + 1, p.points.len())));
+                return Err(err(
+                    table_line("polygon", n),
+                    format!(
+                        "polygon #{}: field `points` needs at least 3 finite vertices, found {}",
+                        n + 1,
+                        p.points.len()
+                    ),
+                ));
             }
-            shapes.push(Shape::Polygon(p.points.iter().map(|q| (q[0], q[1])).collect()));
+            shapes.push(Shape::Polygon(
+                p.points.iter().map(|q| (q[0], q[1])).collect(),
+            ));
         }
-        Ok(World { name: w.name.unwrap_or_else(|| stem(path)), shapes })
+        Ok(World {
+            name: w.name.unwrap_or_else(|| stem(path)),
+            shapes,
+        })
     }
 
     /// Parses a Gazebo SDF world (module docs).
     pub fn from_sdf(text: &str, path: &Path) -> Result<World, WorldError> {
-        let err = |line: usize, message: String| WorldError::Parse { path: path.into(), line, message };
-        let doc = roxmltree::Document::parse(text).map_err(|e| err(e.pos().row as usize, e.to_string()))?;
+        let err = |line: usize, message: String| WorldError::Parse {
+            path: path.into(),
+            line,
+            message,
+        };
+        let doc = roxmltree::Document::parse(text)
+            .map_err(|e| err(e.pos().row as usize, e.to_string()))?;
         let line = |n: roxmltree::Node| doc.text_pos_at(n.range().start).row as usize;
         let world = doc
             .descendants()
@@ -219,10 +281,19 @@ impl World {
                 None => Ok((0.0, 0.0, 0.0)),
                 Some(p) => {
                     let t = p.text().unwrap_or("");
-                    let v: Result<Vec<f64>, _> = t.split_whitespace().map(str::parse::<f64>).collect();
+                    let v: Result<Vec<f64>, _> =
+                        t.split_whitespace().map(str::parse::<f64>).collect();
                     match v {
-                        Ok(v) if v.len() == 6 && v.iter().all(|x| x.is_finite()) => Ok((v[0], v[1], v[5])),
-                        _ => Err(err(line(p), format!("<pose> = \"{}\" is invalid: expected 6 finite numbers (x y z roll pitch yaw)", t.trim()))),
+                        Ok(v) if v.len() == 6 && v.iter().all(|x| x.is_finite()) => {
+                            Ok((v[0], v[1], v[5]))
+                        }
+                        _ => Err(err(
+                            line(p),
+                            format!(
+                                "<pose> = \"{}\" is invalid: expected 6 finite numbers (x y z roll pitch yaw)",
+                                t.trim()
+                            ),
+                        )),
                     }
                 }
             }
@@ -236,7 +307,13 @@ impl World {
             let v: Result<Vec<f64>, _> = t.split_whitespace().map(str::parse::<f64>).collect();
             match v {
                 Ok(v) if !v.is_empty() && v.iter().all(|x| x.is_finite() && *x > 0.0) => Ok(v),
-                _ => Err(err(line(n), format!("<{tag}> = \"{}\" is invalid: expected positive numbers", t.trim()))),
+                _ => Err(err(
+                    line(n),
+                    format!(
+                        "<{tag}> = \"{}\" is invalid: expected positive numbers",
+                        t.trim()
+                    ),
+                )),
             }
         };
         // Poses from <state>, which Gazebo applies over the models' own.
@@ -259,24 +336,41 @@ impl World {
                 let lpose = compose(mpose, pose_of(link)?);
                 for col in link.children().filter(|c| c.has_tag_name("collision")) {
                     let cpose = compose(lpose, pose_of(col)?);
-                    let Some(geom) = col.children().find(|c| c.has_tag_name("geometry")) else { continue };
+                    let Some(geom) = col.children().find(|c| c.has_tag_name("geometry")) else {
+                        continue;
+                    };
                     for g in geom.children().filter(|c| c.is_element()) {
                         match g.tag_name().name() {
                             "cylinder" => {
-                                let r = g
-                                    .children()
-                                    .find(|c| c.has_tag_name("radius"))
-                                    .ok_or_else(|| err(line(g), "<cylinder> has no <radius>".into()))?;
+                                let r =
+                                    g.children().find(|c| c.has_tag_name("radius")).ok_or_else(
+                                        || err(line(g), "<cylinder> has no <radius>".into()),
+                                    )?;
                                 let r = number(r, "radius")?[0];
-                                shapes.push(Shape::Circle { x: cpose.0, y: cpose.1, r });
+                                shapes.push(Shape::Circle {
+                                    x: cpose.0,
+                                    y: cpose.1,
+                                    r,
+                                });
                             }
                             "box" => {
-                                let s = g.children().find(|c| c.has_tag_name("size")).ok_or_else(|| err(line(g), "<box> has no <size>".into()))?;
+                                let s = g
+                                    .children()
+                                    .find(|c| c.has_tag_name("size"))
+                                    .ok_or_else(|| err(line(g), "<box> has no <size>".into()))?;
                                 let v = number(s, "size")?;
                                 if v.len() != 3 {
-                                    return Err(err(line(s), format!("<size> has {} numbers: expected 3 (x y z)", v.len())));
+                                    return Err(err(
+                                        line(s),
+                                        format!(
+                                            "<size> has {} numbers: expected 3 (x y z)",
+                                            v.len()
+                                        ),
+                                    ));
                                 }
-                                shapes.push(Shape::Polygon(box_corners(cpose.0, cpose.1, cpose.2, v[0], v[1])));
+                                shapes.push(Shape::Polygon(box_corners(
+                                    cpose.0, cpose.1, cpose.2, v[0], v[1],
+                                )));
                             }
                             _ => {}
                         }
@@ -284,7 +378,10 @@ impl World {
                 }
             }
         }
-        Ok(World { name: stem(path), shapes })
+        Ok(World {
+            name: stem(path),
+            shapes,
+        })
     }
 
     /// Axis-aligned bounds of all obstacles, `(min_x, min_y, max_x, max_y)` [m].
@@ -312,7 +409,10 @@ impl World {
     /// Distance from point (x, y) [m] to the nearest obstacle surface; negative inside a
     /// circle or polygon. `+inf` in an empty world.
     pub fn distance(&self, x: f64, y: f64) -> f64 {
-        self.shapes.iter().map(|s| shape_distance(s, x, y)).fold(f64::INFINITY, f64::min)
+        self.shapes
+            .iter()
+            .map(|s| shape_distance(s, x, y))
+            .fold(f64::INFINITY, f64::min)
     }
 }
 
@@ -320,7 +420,11 @@ impl World {
 pub fn segment_nearest(a: (f64, f64), b: (f64, f64), x: f64, y: f64) -> (f64, f64) {
     let (dx, dy) = (b.0 - a.0, b.1 - a.1);
     let l2 = dx * dx + dy * dy;
-    let t = if l2 > 0.0 { (((x - a.0) * dx + (y - a.1) * dy) / l2).clamp(0.0, 1.0) } else { 0.0 };
+    let t = if l2 > 0.0 {
+        (((x - a.0) * dx + (y - a.1) * dy) / l2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
     (a.0 + t * dx, a.1 + t * dy)
 }
 
@@ -329,12 +433,20 @@ pub fn shape_nearest(s: &Shape, x: f64, y: f64) -> (f64, f64) {
     match s {
         Shape::Circle { x: cx, y: cy, r } => {
             let d = (x - cx).hypot(y - cy);
-            if d > 0.0 { (cx + r * (x - cx) / d, cy + r * (y - cy) / d) } else { (cx + r, *cy) }
+            if d > 0.0 {
+                (cx + r * (x - cx) / d, cy + r * (y - cy) / d)
+            } else {
+                (cx + r, *cy)
+            }
         }
         Shape::Segment(a, b) => segment_nearest(*a, *b, x, y),
         Shape::Polygon(p) => (0..p.len())
             .map(|i| segment_nearest(p[i], p[(i + 1) % p.len()], x, y))
-            .min_by(|u, v| (u.0 - x).hypot(u.1 - y).total_cmp(&(v.0 - x).hypot(v.1 - y)))
+            .min_by(|u, v| {
+                (u.0 - x)
+                    .hypot(u.1 - y)
+                    .total_cmp(&(v.0 - x).hypot(v.1 - y))
+            })
             .unwrap_or((x, y)),
     }
 }
@@ -343,7 +455,11 @@ pub fn shape_nearest(s: &Shape, x: f64, y: f64) -> (f64, f64) {
 pub fn segment_distance(a: (f64, f64), b: (f64, f64), x: f64, y: f64) -> f64 {
     let (dx, dy) = (b.0 - a.0, b.1 - a.1);
     let l2 = dx * dx + dy * dy;
-    let t = if l2 > 0.0 { (((x - a.0) * dx + (y - a.1) * dy) / l2).clamp(0.0, 1.0) } else { 0.0 };
+    let t = if l2 > 0.0 {
+        (((x - a.0) * dx + (y - a.1) * dy) / l2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
     (x - a.0 - t * dx).hypot(y - a.1 - t * dy)
 }
 
@@ -369,7 +485,10 @@ pub fn shape_distance(s: &Shape, x: f64, y: f64) -> f64 {
 }
 
 fn stem(path: &Path) -> String {
-    path.file_stem().and_then(|s| s.to_str()).unwrap_or("world").to_string()
+    path.file_stem()
+        .and_then(|s| s.to_str())
+        .unwrap_or("world")
+        .to_string()
 }
 
 #[cfg(test)]
@@ -388,13 +507,28 @@ mod tests {
 
     #[test]
     fn toml_errors_name_file_line_and_field() {
-        let e = World::from_toml("[[circle]]\nx = 1.0\ny = 2.0\nradius = 0.5\n", Path::new("w.toml")).unwrap_err();
+        let e = World::from_toml(
+            "[[circle]]\nx = 1.0\ny = 2.0\nradius = 0.5\n",
+            Path::new("w.toml"),
+        )
+        .unwrap_err();
         let m = e.to_string();
         assert!(m.starts_with("w.toml:"), "{m}");
         assert!(m.contains("radius"), "{m}");
-        let e = World::from_toml("[[circle]]\nx = 1.0\ny = 2.0\nr = 0.5\n\n[[circle]]\nx = 1.0\ny = 2.0\nr = -1.0\n", Path::new("w.toml")).unwrap_err();
-        assert_eq!(e.to_string(), "w.toml:6: circle #2: field `r` = -1 is invalid: valid range is > 0");
-        let e = World::from_toml("[[box]]\nx = 1.0\ny = \"a\"\nsize = [1.0, 1.0]\n", Path::new("w.toml")).unwrap_err();
+        let e = World::from_toml(
+            "[[circle]]\nx = 1.0\ny = 2.0\nr = 0.5\n\n[[circle]]\nx = 1.0\ny = 2.0\nr = -1.0\n",
+            Path::new("w.toml"),
+        )
+        .unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "w.toml:6: circle #2: field `r` = -1 is invalid: valid range is > 0"
+        );
+        let e = World::from_toml(
+            "[[box]]\nx = 1.0\ny = \"a\"\nsize = [1.0, 1.0]\n",
+            Path::new("w.toml"),
+        )
+        .unwrap_err();
         assert!(e.to_string().starts_with("w.toml:3:"), "{e}");
     }
 
@@ -408,7 +542,15 @@ mod tests {
 </world></sdf>"#;
         let w = World::from_sdf(sdf, Path::new("x.world")).unwrap();
         assert_eq!(w.shapes.len(), 2);
-        assert_eq!(w.shapes[0], Shape::Circle { x: 3.0, y: 4.0, r: 0.075 }, "state pose wins");
+        assert_eq!(
+            w.shapes[0],
+            Shape::Circle {
+                x: 3.0,
+                y: 4.0,
+                r: 0.075
+            },
+            "state pose wins"
+        );
         // The link is 1 m along the model's x, which points along world y.
         assert!((w.distance(0.0, 1.0) + 0.5).abs() < 1e-9);
     }
@@ -422,6 +564,9 @@ mod tests {
         assert!(e.to_string().starts_with("bad.world:"), "{e}");
         let sdf = "<sdf><world name='w'><model name='m'><link name='l'><collision name='c'><geometry>\n<cylinder><radius>-1</radius></cylinder></geometry></collision></link></model></world></sdf>";
         let e = World::from_sdf(sdf, Path::new("bad.world")).unwrap_err();
-        assert!(e.to_string().contains("<radius>") && e.to_string().contains("bad.world:2"), "{e}");
+        assert!(
+            e.to_string().contains("<radius>") && e.to_string().contains("bad.world:2"),
+            "{e}"
+        );
     }
 }

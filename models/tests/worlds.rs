@@ -13,11 +13,25 @@ fn every_shipped_barn_world_loads_with_its_cylinders() {
         let p = e.unwrap().path();
         if p.extension().is_some_and(|x| x == "world") {
             let w = World::load(&p).unwrap();
-            assert!(w.shapes.len() > 100, "{}: {} shapes", p.display(), w.shapes.len());
-            assert!(w.shapes.iter().all(|s| matches!(s, Shape::Circle { r, .. } if (*r - 0.075).abs() < 1e-9)));
+            assert!(
+                w.shapes.len() > 100,
+                "{}: {} shapes",
+                p.display(),
+                w.shapes.len()
+            );
+            assert!(
+                w.shapes
+                    .iter()
+                    .all(|s| matches!(s, Shape::Circle { r, .. } if (*r - 0.075).abs() < 1e-9))
+            );
             let s = Scenario::load(&p).unwrap();
             let barn = s.barn.expect("BARN protocol");
-            assert!(barn.path_length_m >= 10.0, "{}: path {}", p.display(), barn.path_length_m);
+            assert!(
+                barn.path_length_m >= 10.0,
+                "{}: path {}",
+                p.display(),
+                barn.path_length_m
+            );
             n += 1;
         }
     }
@@ -43,6 +57,10 @@ fn every_shipped_scenario_loads() {
     }
     assert!(n >= 8, "{n}");
     for f in ["paper-fig1", "paper-fig2", "paper-fig3", "paper-fig4"] {
-        assert!(Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("scenarios/{f}.toml")).is_file());
+        assert!(
+            Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join(format!("scenarios/{f}.toml"))
+                .is_file()
+        );
     }
 }

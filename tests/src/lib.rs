@@ -197,15 +197,51 @@ impl<'a> FmuController<'a> {
     /// A ready instance with the given parameters (FMU names).
     pub fn new(fmu: &'a Fmu, params: &[(&str, f64)]) -> Self {
         let inst = fmu.ready("closed-loop", params);
-        let mut inputs: Vec<u32> = ["odom.x", "odom.y", "odom.theta", "goal.x", "goal.y", "goal.theta"].iter().map(|n| fmu.r(n)).collect();
+        let mut inputs: Vec<u32> = [
+            "odom.x",
+            "odom.y",
+            "odom.theta",
+            "goal.x",
+            "goal.y",
+            "goal.theta",
+        ]
+        .iter()
+        .map(|n| fmu.r(n))
+        .collect();
         inputs.extend((1..=fmu.beams()).map(|k| fmu.r(&format!("lidar.range[{k}]"))));
-        let outputs = ["wheel.left", "wheel.right", "cmd.v", "cmd.omega", "mid.x", "mid.y", "mid.theta", "apf.force.x", "apf.force.y"].iter().map(|n| fmu.r(n)).collect();
-        Self { fmu, inst, inputs, outputs, status: fmu.r("status.code"), time_s: 0.0 }
+        let outputs = [
+            "wheel.left",
+            "wheel.right",
+            "cmd.v",
+            "cmd.omega",
+            "mid.x",
+            "mid.y",
+            "mid.theta",
+            "apf.force.x",
+            "apf.force.y",
+        ]
+        .iter()
+        .map(|n| fmu.r(n))
+        .collect();
+        Self {
+            fmu,
+            inst,
+            inputs,
+            outputs,
+            status: fmu.r("status.code"),
+            time_s: 0.0,
+        }
     }
 }
 
 impl tuner::Controller for FmuController<'_> {
-    fn step(&mut self, odom: (f64, f64, f64), goal: (f64, f64, f64), ranges: &[f64], h_s: f64) -> Result<tuner::Control, tuner::SimError> {
+    fn step(
+        &mut self,
+        odom: (f64, f64, f64),
+        goal: (f64, f64, f64),
+        ranges: &[f64],
+        h_s: f64,
+    ) -> Result<tuner::Control, tuner::SimError> {
         let err = |e: fmi::fmi2::Fmi2Error| tuner::SimError::Controller(e.to_string());
         let mut values = vec![odom.0, odom.1, odom.2, goal.0, goal.1, goal.2];
         values.extend_from_slice(ranges);

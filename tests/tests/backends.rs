@@ -12,12 +12,21 @@ use tuner::{InProcess, simulate};
 fn in_process_and_fmu_trajectories_are_identical() {
     let fmu = Fmu::load();
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../models/scenarios");
-    for name in ["paper-fig2.toml", "paper-fig3.toml", "paper-fig4.toml", "hard/gnron.toml"] {
+    for name in [
+        "paper-fig2.toml",
+        "paper-fig3.toml",
+        "paper-fig4.toml",
+        "hard/gnron.toml",
+    ] {
         let scenario = Scenario::load(&root.join(name)).unwrap();
         let opts = SimOptions::default();
         let params = scenario_params(&scenario, 360, None).unwrap();
         let a = simulate(&scenario, &mut InProcess::new(params).unwrap(), &opts).unwrap();
-        let overrides: Vec<(&str, f64)> = scenario.params.iter().map(|(n, v)| (n.as_str(), *v)).collect();
+        let overrides: Vec<(&str, f64)> = scenario
+            .params
+            .iter()
+            .map(|(n, v)| (n.as_str(), *v))
+            .collect();
         let b = simulate(&scenario, &mut FmuController::new(&fmu, &overrides), &opts).unwrap();
         assert_eq!(a.samples.len(), b.samples.len(), "{name}");
         assert_eq!(a.end, b.end, "{name}");

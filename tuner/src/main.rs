@@ -31,7 +31,12 @@ fn main_job() -> Result<()> {
     println!("scenario: {} — {}", scenario.name, scenario.description);
     println!("  t [s]     x [m]     y [m]   theta [deg]   v [m/s]   omega [rad/s]  status");
     let every = (1.0 / scenario.control_period_s).round() as usize;
-    for s in traj.samples.iter().step_by(every).chain(traj.samples.last()) {
+    for s in traj
+        .samples
+        .iter()
+        .step_by(every)
+        .chain(traj.samples.last())
+    {
         println!(
             "{:7.2} {:9.3} {:9.3} {:13.1} {:9.3} {:15.3}  {}",
             s.t_s,
@@ -83,11 +88,16 @@ fn expand(paths: &[PathBuf]) -> Result<Vec<PathBuf>> {
             let mut found = Vec::new();
             let mut stack = vec![p.clone()];
             while let Some(d) = stack.pop() {
-                for entry in std::fs::read_dir(&d).with_context(|| format!("reading {}", d.display()))? {
+                for entry in
+                    std::fs::read_dir(&d).with_context(|| format!("reading {}", d.display()))?
+                {
                     let e = entry?.path();
                     if e.is_dir() {
                         stack.push(e);
-                    } else if matches!(e.extension().and_then(|x| x.to_str()), Some("toml" | "world" | "sdf")) {
+                    } else if matches!(
+                        e.extension().and_then(|x| x.to_str()),
+                        Some("toml" | "world" | "sdf")
+                    ) {
                         found.push(e);
                     }
                 }
@@ -119,25 +129,43 @@ fn simulate_cmd(args: &[String]) -> Result<()> {
     }
     let files = expand(&inputs)?;
     // Load every scenario first, so that a bad file stops the batch before any run.
-    let scenarios: Vec<Scenario> = files.iter().map(|f| Scenario::load(f).map_err(anyhow::Error::from)).collect::<Result<_>>()?;
+    let scenarios: Vec<Scenario> = files
+        .iter()
+        .map(|f| Scenario::load(f).map_err(anyhow::Error::from))
+        .collect::<Result<_>>()?;
     let single = scenarios.len() == 1;
     let bar = ProgressBar::new(scenarios.len() as u64);
-    bar.set_style(ProgressStyle::with_template("{bar:40} {pos}/{len} scenarios {msg}").expect("valid template"));
+    bar.set_style(
+        ProgressStyle::with_template("{bar:40} {pos}/{len} scenarios {msg}")
+            .expect("valid template"),
+    );
     if single {
         bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
     }
     let results: Vec<Result<Metrics>> = scenarios
         .par_iter()
         .map(|s| {
-            let dir = if single { out.clone() } else { out.join(&s.name) };
+            let dir = if single {
+                out.clone()
+            } else {
+                out.join(&s.name)
+            };
             let r = (|| -> Result<Metrics> {
-                std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+                std::fs::create_dir_all(&dir)
+                    .with_context(|| format!("creating {}", dir.display()))?;
                 let (traj, m) = run(s)?;
-                write_atomic(&dir.join("trajectory.csv"), trajectory_csv(&traj).as_bytes())?;
-                write_atomic(&dir.join("metrics.json"), serde_json::to_string_pretty(&m)?.as_bytes())?;
+                write_atomic(
+                    &dir.join("trajectory.csv"),
+                    trajectory_csv(&traj).as_bytes(),
+                )?;
+                write_atomic(
+                    &dir.join("metrics.json"),
+                    serde_json::to_string_pretty(&m)?.as_bytes(),
+                )?;
                 let params = scenario_params(s, SimOptions::default().lidar.beams, None)?;
                 let svg = dir.join("plot.svg");
-                plot::write_svg(&dir.join("plot.partial.svg"), s, &params, &traj, &m).map_err(anyhow::Error::msg)?;
+                plot::write_svg(&dir.join("plot.partial.svg"), s, &params, &traj, &m)
+                    .map_err(anyhow::Error::msg)?;
                 std::fs::rename(dir.join("plot.partial.svg"), &svg)?;
                 Ok(m)
             })();
@@ -159,14 +187,25 @@ fn simulate_cmd(args: &[String]) -> Result<()> {
             m.path_length_m,
             m.min_clearance_m,
             m.final_position_error_m,
-            m.barn_score.map(|b| format!("  BARN score {b:.3}")).unwrap_or_default()
+            m.barn_score
+                .map(|b| format!("  BARN score {b:.3}"))
+                .unwrap_or_default()
         );
     }
     if !single {
         let rate = all.iter().filter(|m| m.success).count() as f64 / all.len() as f64;
-        let summary = serde_json::json!({ "scenarios": all.len(), "success_rate": rate, "runs": all });
-        write_atomic(&out.join("summary.json"), serde_json::to_string_pretty(&summary)?.as_bytes())?;
-        println!("success rate {:.3} over {} scenarios; outputs in {}", rate, all.len(), out.display());
+        let summary =
+            serde_json::json!({ "scenarios": all.len(), "success_rate": rate, "runs": all });
+        write_atomic(
+            &out.join("summary.json"),
+            serde_json::to_string_pretty(&summary)?.as_bytes(),
+        )?;
+        println!(
+            "success rate {:.3} over {} scenarios; outputs in {}",
+            rate,
+            all.len(),
+            out.display()
+        );
     } else {
         println!("outputs in {}", out.display());
     }

@@ -43,17 +43,35 @@ impl Metrics {
     pub fn of(scenario: &Scenario, traj: &Trajectory) -> Self {
         let s = &traj.samples;
         let last = s.last().expect("a run has at least one sample");
-        let path_length_m = s.windows(2).map(|w| (w[1].pose.0 - w[0].pose.0).hypot(w[1].pose.1 - w[0].pose.1)).sum();
-        let min_clearance_m = s.iter().map(|x| x.clearance_m).fold(f64::INFINITY, f64::min);
+        let path_length_m = s
+            .windows(2)
+            .map(|w| (w[1].pose.0 - w[0].pose.0).hypot(w[1].pose.1 - w[0].pose.1))
+            .sum();
+        let min_clearance_m = s
+            .iter()
+            .map(|x| x.clearance_m)
+            .fold(f64::INFINITY, f64::min);
         let dt = scenario.control_period_s;
         let n = (s.len().max(2) - 1) as f64;
-        let mean_abs_accel_m_s2 = s.windows(2).map(|w| (w[1].control.v_m_s - w[0].control.v_m_s).abs() / dt).sum::<f64>() / n;
-        let mean_abs_angular_accel_rad_s2 = s.windows(2).map(|w| (w[1].control.omega_rad_s - w[0].control.omega_rad_s).abs() / dt).sum::<f64>() / n;
+        let mean_abs_accel_m_s2 = s
+            .windows(2)
+            .map(|w| (w[1].control.v_m_s - w[0].control.v_m_s).abs() / dt)
+            .sum::<f64>()
+            / n;
+        let mean_abs_angular_accel_rad_s2 = s
+            .windows(2)
+            .map(|w| (w[1].control.omega_rad_s - w[0].control.omega_rad_s).abs() / dt)
+            .sum::<f64>()
+            / n;
         let success = traj.end == End::Reached;
         let collision = traj.end == End::Collision;
         let barn_score = scenario.barn.map(|b| {
             let t_opt = b.path_length_m / b.reference_speed_m_s;
-            if success { t_opt / last.t_s.clamp(2.0 * t_opt, 8.0 * t_opt) } else { 0.0 }
+            if success {
+                t_opt / last.t_s.clamp(2.0 * t_opt, 8.0 * t_opt)
+            } else {
+                0.0
+            }
         });
         Self {
             scenario: scenario.name.clone(),
@@ -63,7 +81,8 @@ impl Metrics {
             time_s: last.t_s,
             path_length_m,
             min_clearance_m,
-            final_position_error_m: (last.pose.0 - scenario.goal.0).hypot(last.pose.1 - scenario.goal.1),
+            final_position_error_m: (last.pose.0 - scenario.goal.0)
+                .hypot(last.pose.1 - scenario.goal.1),
             final_heading_error_rad: wrap(last.pose.2 - scenario.goal.2).abs(),
             mean_abs_accel_m_s2,
             mean_abs_angular_accel_rad_s2,
@@ -83,7 +102,24 @@ pub fn trajectory_csv(traj: &Trajectory) -> String {
         let c = &s.control;
         out.push_str(&format!(
             "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
-            s.t_s, s.pose.0, s.pose.1, s.pose.2, s.odom.0, s.odom.1, s.odom.2, c.v_m_s, c.omega_rad_s, c.wheel_left_rad_s, c.wheel_right_rad_s, c.mid.0, c.mid.1, c.mid.2, c.force.0, c.force.1, c.status, s.clearance_m
+            s.t_s,
+            s.pose.0,
+            s.pose.1,
+            s.pose.2,
+            s.odom.0,
+            s.odom.1,
+            s.odom.2,
+            c.v_m_s,
+            c.omega_rad_s,
+            c.wheel_left_rad_s,
+            c.wheel_right_rad_s,
+            c.mid.0,
+            c.mid.1,
+            c.mid.2,
+            c.force.0,
+            c.force.1,
+            c.status,
+            s.clearance_m
         ));
     }
     out

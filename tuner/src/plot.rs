@@ -15,7 +15,10 @@ use crate::sim::Trajectory;
 /// boundary point stands for one obstacle, as a lidar cluster's nearest return does.
 pub fn field_at(scenario: &Scenario, p: &Params, x: f64, y: f64) -> (f64, f64) {
     let g = &p.gains;
-    let mut f = (g.zeta * (scenario.goal.0 - x), g.zeta * (scenario.goal.1 - y));
+    let mut f = (
+        g.zeta * (scenario.goal.0 - x),
+        g.zeta * (scenario.goal.1 - y),
+    );
     for s in &scenario.world.shapes {
         let (ox, oy) = shape_nearest(s, x, y);
         let d = (x - ox).hypot(y - oy);
@@ -29,7 +32,13 @@ pub fn field_at(scenario: &Scenario, p: &Params, x: f64, y: f64) -> (f64, f64) {
 }
 
 /// Writes the picture of `traj` to `path` (SVG).
-pub fn write_svg(path: &Path, scenario: &Scenario, params: &Params, traj: &Trajectory, metrics: &Metrics) -> Result<(), String> {
+pub fn write_svg(
+    path: &Path,
+    scenario: &Scenario,
+    params: &Params,
+    traj: &Trajectory,
+    metrics: &Metrics,
+) -> Result<(), String> {
     let e = |x: &dyn std::fmt::Display| format!("{}: {x}", path.display());
     // Extent: obstacles, start, goal, path; square, so that the field is not distorted.
     let mut pts: Vec<(f64, f64)> = traj.samples.iter().map(|s| (s.pose.0, s.pose.1)).collect();
@@ -39,7 +48,12 @@ pub fn write_svg(path: &Path, scenario: &Scenario, params: &Params, traj: &Traje
         pts.push((b.0, b.1));
         pts.push((b.2, b.3));
     }
-    let (mut x0, mut y0, mut x1, mut y1) = (f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY);
+    let (mut x0, mut y0, mut x1, mut y1) = (
+        f64::INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::NEG_INFINITY,
+    );
     for &(x, y) in pts.iter().filter(|p| p.0.is_finite() && p.1.is_finite()) {
         x0 = x0.min(x);
         y0 = y0.min(y);
@@ -48,14 +62,23 @@ pub fn write_svg(path: &Path, scenario: &Scenario, params: &Params, traj: &Traje
     }
     let span = (x1 - x0).max(y1 - y0) + 1.0;
     let (cx, cy) = (0.5 * (x0 + x1), 0.5 * (y0 + y1));
-    let (x0, x1, y0, y1) = (cx - span / 2.0, cx + span / 2.0, cy - span / 2.0, cy + span / 2.0);
+    let (x0, x1, y0, y1) = (
+        cx - span / 2.0,
+        cx + span / 2.0,
+        cy - span / 2.0,
+        cy + span / 2.0,
+    );
 
     let root = SVGBackend::new(path, (820, 860)).into_drawing_area();
     root.fill(&WHITE).map_err(|x| e(&x))?;
     let caption = format!(
         "{} — {} at t = {:.1} s, path {:.2} m, min clearance {:.2} m",
         scenario.name,
-        if metrics.success { "reached" } else { "NOT reached" },
+        if metrics.success {
+            "reached"
+        } else {
+            "NOT reached"
+        },
         metrics.time_s,
         metrics.path_length_m,
         metrics.min_clearance_m
@@ -67,7 +90,13 @@ pub fn write_svg(path: &Path, scenario: &Scenario, params: &Params, traj: &Traje
         .y_label_area_size(44)
         .build_cartesian_2d(x0..x1, y0..y1)
         .map_err(|x| e(&x))?;
-    chart.configure_mesh().x_desc("x [m]").y_desc("y [m]").light_line_style(WHITE).draw().map_err(|x| e(&x))?;
+    chart
+        .configure_mesh()
+        .x_desc("x [m]")
+        .y_desc("y [m]")
+        .light_line_style(WHITE)
+        .draw()
+        .map_err(|x| e(&x))?;
 
     // The force field: arrows of equal length along F on a 24 × 24 grid.
     let n = 24;
@@ -88,10 +117,26 @@ pub fn write_svg(path: &Path, scenario: &Scenario, params: &Params, traj: &Traje
             let (ux, uy) = (f.0 / m, f.1 / m);
             let tip = (x + len * ux, y + len * uy);
             let head = 0.3 * len;
-            let left = (tip.0 - head * (ux * 0.87 - uy * 0.5), tip.1 - head * (uy * 0.87 + ux * 0.5));
-            let right = (tip.0 - head * (ux * 0.87 + uy * 0.5), tip.1 - head * (uy * 0.87 - ux * 0.5));
-            chart.draw_series(std::iter::once(PathElement::new(vec![(x, y), tip], arrow.stroke_width(1)))).map_err(|x| e(&x))?;
-            chart.draw_series(std::iter::once(PathElement::new(vec![left, tip, right], arrow.stroke_width(1)))).map_err(|x| e(&x))?;
+            let left = (
+                tip.0 - head * (ux * 0.87 - uy * 0.5),
+                tip.1 - head * (uy * 0.87 + ux * 0.5),
+            );
+            let right = (
+                tip.0 - head * (ux * 0.87 + uy * 0.5),
+                tip.1 - head * (uy * 0.87 - ux * 0.5),
+            );
+            chart
+                .draw_series(std::iter::once(PathElement::new(
+                    vec![(x, y), tip],
+                    arrow.stroke_width(1),
+                )))
+                .map_err(|x| e(&x))?;
+            chart
+                .draw_series(std::iter::once(PathElement::new(
+                    vec![left, tip, right],
+                    arrow.stroke_width(1),
+                )))
+                .map_err(|x| e(&x))?;
         }
     }
 
@@ -100,17 +145,28 @@ pub fn write_svg(path: &Path, scenario: &Scenario, params: &Params, traj: &Traje
     for s in &scenario.world.shapes {
         match s {
             Shape::Circle { x, y, r } => {
-                let poly: Vec<(f64, f64)> = (0..36).map(|k| {
-                    let a = k as f64 * std::f64::consts::TAU / 36.0;
-                    (x + r * a.cos(), y + r * a.sin())
-                }).collect();
-                chart.draw_series(std::iter::once(Polygon::new(poly, grey.filled()))).map_err(|x| e(&x))?;
+                let poly: Vec<(f64, f64)> = (0..36)
+                    .map(|k| {
+                        let a = k as f64 * std::f64::consts::TAU / 36.0;
+                        (x + r * a.cos(), y + r * a.sin())
+                    })
+                    .collect();
+                chart
+                    .draw_series(std::iter::once(Polygon::new(poly, grey.filled())))
+                    .map_err(|x| e(&x))?;
             }
             Shape::Polygon(p) => {
-                chart.draw_series(std::iter::once(Polygon::new(p.clone(), grey.filled()))).map_err(|x| e(&x))?;
+                chart
+                    .draw_series(std::iter::once(Polygon::new(p.clone(), grey.filled())))
+                    .map_err(|x| e(&x))?;
             }
             Shape::Segment(a, b) => {
-                chart.draw_series(std::iter::once(PathElement::new(vec![*a, *b], grey.stroke_width(4)))).map_err(|x| e(&x))?;
+                chart
+                    .draw_series(std::iter::once(PathElement::new(
+                        vec![*a, *b],
+                        grey.stroke_width(4),
+                    )))
+                    .map_err(|x| e(&x))?;
             }
         }
     }
@@ -124,18 +180,31 @@ pub fn write_svg(path: &Path, scenario: &Scenario, params: &Params, traj: &Traje
         .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], BLUE.stroke_width(2)));
     let every = (1.0 / scenario.control_period_s).round().max(1.0) as usize;
     chart
-        .draw_series(traj.samples.iter().step_by(every).map(|s| Circle::new((s.control.mid.0, s.control.mid.1), 3, RED.filled())))
+        .draw_series(
+            traj.samples
+                .iter()
+                .step_by(every)
+                .map(|s| Circle::new((s.control.mid.0, s.control.mid.1), 3, RED.filled())),
+        )
         .map_err(|x| e(&x))?
         .label("middle goals (1 s)")
         .legend(|(x, y)| Circle::new((x + 9, y), 3, RED.filled()));
     let green = RGBColor(0, 150, 60);
     chart
-        .draw_series(std::iter::once(TriangleMarker::new((scenario.start.0, scenario.start.1), 8, green.filled())))
+        .draw_series(std::iter::once(TriangleMarker::new(
+            (scenario.start.0, scenario.start.1),
+            8,
+            green.filled(),
+        )))
         .map_err(|x| e(&x))?
         .label("start")
         .legend(move |(x, y)| TriangleMarker::new((x + 9, y), 6, green.filled()));
     chart
-        .draw_series(std::iter::once(Cross::new((scenario.goal.0, scenario.goal.1), 8, BLACK.stroke_width(3))))
+        .draw_series(std::iter::once(Cross::new(
+            (scenario.goal.0, scenario.goal.1),
+            8,
+            BLACK.stroke_width(3),
+        )))
         .map_err(|x| e(&x))?
         .label("goal")
         .legend(|(x, y)| Cross::new((x + 9, y), 6, BLACK.stroke_width(2)));

@@ -35,7 +35,13 @@ pub struct Control {
 /// A navigator the closed loop can drive: in-process, or an FMU.
 pub trait Controller {
     /// One control period `h_s` [s] from odometry and goal (x, y [m], θ [rad]) and ranges [m].
-    fn step(&mut self, odom: (f64, f64, f64), goal: (f64, f64, f64), ranges: &[f64], h_s: f64) -> Result<Control, SimError>;
+    fn step(
+        &mut self,
+        odom: (f64, f64, f64),
+        goal: (f64, f64, f64),
+        ranges: &[f64],
+        h_s: f64,
+    ) -> Result<Control, SimError>;
 }
 
 /// The navigator library, in-process.
@@ -47,13 +53,26 @@ pub struct InProcess {
 impl InProcess {
     /// A controller with validated parameters.
     pub fn new(params: Params) -> Result<Self, SimError> {
-        Ok(Self { nav: Navigator::new(params).map_err(|e| SimError::Params(e.to_string()))? })
+        Ok(Self {
+            nav: Navigator::new(params).map_err(|e| SimError::Params(e.to_string()))?,
+        })
     }
 }
 
 impl Controller for InProcess {
-    fn step(&mut self, odom: (f64, f64, f64), goal: (f64, f64, f64), ranges: &[f64], h_s: f64) -> Result<Control, SimError> {
-        let out = self.nav.step(Pose2::new(odom.0, odom.1, odom.2), Pose2::new(goal.0, goal.1, goal.2), ranges, h_s);
+    fn step(
+        &mut self,
+        odom: (f64, f64, f64),
+        goal: (f64, f64, f64),
+        ranges: &[f64],
+        h_s: f64,
+    ) -> Result<Control, SimError> {
+        let out = self.nav.step(
+            Pose2::new(odom.0, odom.1, odom.2),
+            Pose2::new(goal.0, goal.1, goal.2),
+            ranges,
+            h_s,
+        );
         let f = out.field.total();
         Ok(Control {
             wheel_left_rad_s: out.wheels.left_rad_s,
@@ -89,18 +108,27 @@ pub struct SimOptions {
 
 impl Default for SimOptions {
     fn default() -> Self {
-        Self { plant: KobukiParams::default(), lidar: LidarSpec::rplidar_a2(360) }
+        Self {
+            plant: KobukiParams::default(),
+            lidar: LidarSpec::rplidar_a2(360),
+        }
     }
 }
 
 /// The navigator parameters for a scenario: the defaults for `beams` beams, then the
 /// scenario's overrides, validated.
-pub fn scenario_params(scenario: &Scenario, beams: usize, base: Option<Params>) -> Result<Params, SimError> {
+pub fn scenario_params(
+    scenario: &Scenario,
+    beams: usize,
+    base: Option<Params>,
+) -> Result<Params, SimError> {
     let mut p = base.unwrap_or_else(|| Params::with_beams(beams));
     for (name, value) in &scenario.params {
-        p.set_by_name(name, *value).map_err(|e| SimError::Params(format!("scenario {}: {e}", scenario.name)))?;
+        p.set_by_name(name, *value)
+            .map_err(|e| SimError::Params(format!("scenario {}: {e}", scenario.name)))?;
     }
-    p.validate().map_err(|e| SimError::Params(format!("scenario {}: {e}", scenario.name)))?;
+    p.validate()
+        .map_err(|e| SimError::Params(format!("scenario {}: {e}", scenario.name)))?;
     Ok(p)
 }
 
@@ -143,7 +171,11 @@ pub struct Trajectory {
 }
 
 /// Runs `controller` on `scenario` (module docs).
-pub fn simulate(scenario: &Scenario, controller: &mut dyn Controller, opts: &SimOptions) -> Result<Trajectory, SimError> {
+pub fn simulate(
+    scenario: &Scenario,
+    controller: &mut dyn Controller,
+    opts: &SimOptions,
+) -> Result<Trajectory, SimError> {
     let caster = RayCaster::new(&scenario.world, 0.3);
     let mut lidar = Lidar::new(opts.lidar);
     let mut robot = Kobuki::new(opts.plant, scenario.start);
@@ -159,8 +191,18 @@ pub fn simulate(scenario: &Scenario, controller: &mut dyn Controller, opts: &Sim
         lidar.update(&caster, pose, t);
         let control = controller.step(odom, scenario.goal, lidar.ranges(), h)?;
         let clearance_m = scenario.world.distance(pose.0, pose.1) - radius;
-        samples.push(Sample { t_s: t, pose, odom, control, clearance_m });
-        if !(pose.0.is_finite() && pose.1.is_finite() && control.wheel_left_rad_s.is_finite() && control.wheel_right_rad_s.is_finite()) {
+        samples.push(Sample {
+            t_s: t,
+            pose,
+            odom,
+            control,
+            clearance_m,
+        });
+        if !(pose.0.is_finite()
+            && pose.1.is_finite()
+            && control.wheel_left_rad_s.is_finite()
+            && control.wheel_right_rad_s.is_finite())
+        {
             end = End::Diverged;
             break;
         }

@@ -279,7 +279,9 @@ pub unsafe fn is_instance_of<M: Model>(c: fmi2Component) -> bool {
 /// Pointer arguments must be NULL or NUL-terminated strings.
 pub unsafe fn guid_matches<M: Model>(guid: fmi2String, resource_location: fmi2String) -> bool {
     catch_unwind(AssertUnwindSafe(|| {
-        let Ok(g) = (unsafe { string(guid, "fmi2Instantiate", "fmuGUID") }) else { return false };
+        let Ok(g) = (unsafe { string(guid, "fmi2Instantiate", "fmuGUID") }) else {
+            return false;
+        };
         let res = if resource_location.is_null() {
             None
         } else {

@@ -271,11 +271,35 @@ impl Params {
 
 /// Names accepted by [`Params::set_by_name`]: the FMU's parameter names.
 pub const PARAMETER_NAMES: &[&str] = &[
-    "k_rho", "k_alpha", "k_beta", "zeta", "eta", "q_star", "robot.wheel_radius", "robot.wheel_separation",
-    "robot.radius", "limit.v_max", "limit.omega_max", "limit.wheel_max", "limit.accel", "limit.alpha",
-    "lidar.angle_min", "lidar.angle_increment", "lidar.range_min", "lidar.range_max", "lidar.mount.x",
-    "lidar.mount.y", "lidar.mount.yaw", "lidar.cluster_gap", "apf.step_max", "apf.repulsion",
-    "apf.ge_cui_exponent", "goal.tolerance", "goal.heading_tolerance", "stuck.window", "stuck.progress",
+    "k_rho",
+    "k_alpha",
+    "k_beta",
+    "zeta",
+    "eta",
+    "q_star",
+    "robot.wheel_radius",
+    "robot.wheel_separation",
+    "robot.radius",
+    "limit.v_max",
+    "limit.omega_max",
+    "limit.wheel_max",
+    "limit.accel",
+    "limit.alpha",
+    "lidar.angle_min",
+    "lidar.angle_increment",
+    "lidar.range_min",
+    "lidar.range_max",
+    "lidar.mount.x",
+    "lidar.mount.y",
+    "lidar.mount.yaw",
+    "lidar.cluster_gap",
+    "apf.step_max",
+    "apf.repulsion",
+    "apf.ge_cui_exponent",
+    "goal.tolerance",
+    "goal.heading_tolerance",
+    "stuck.window",
+    "stuck.progress",
     "filter.enabled",
 ];
 
@@ -318,7 +342,11 @@ impl Params {
             "stuck.window" => &mut self.planner.stuck_window_s,
             "stuck.progress" => &mut self.planner.stuck_progress_m,
             "apf.repulsion" => {
-                self.planner.repulsion = if v == 1.0 { Repulsion::GeCui } else { Repulsion::Classic };
+                self.planner.repulsion = if v == 1.0 {
+                    Repulsion::GeCui
+                } else {
+                    Repulsion::Classic
+                };
                 return Ok(());
             }
             "filter.enabled" => {

@@ -43,7 +43,11 @@ fn run() -> Result<(), String> {
     let exe_dir = exe.parent().ok_or("executable has no folder")?;
     // cargo puts the shared library beside this executable, or only in deps/ when it was
     // built as a dependency of the binary alone: take the newer.
-    let name = format!("{}fmu{}", std::env::consts::DLL_PREFIX, std::env::consts::DLL_SUFFIX);
+    let name = format!(
+        "{}fmu{}",
+        std::env::consts::DLL_PREFIX,
+        std::env::consts::DLL_SUFFIX
+    );
     let library = [exe_dir.join(&name), exe_dir.join("deps").join(&name)]
         .into_iter()
         .filter(|p| p.is_file())
@@ -55,7 +59,10 @@ fn run() -> Result<(), String> {
     let system = package::write_system(&out, beams, &library).map_err(|e| e.to_string())?;
     println!("wrote {} ({beams} beams)", nav.display());
     println!("wrote {}", plant.display());
-    println!("wrote {} (OspSystemStructure.xml and both FMUs)", system.display());
+    println!(
+        "wrote {} (OspSystemStructure.xml and both FMUs)",
+        system.display()
+    );
     Ok(())
 }
 

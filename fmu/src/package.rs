@@ -320,6 +320,29 @@ mod tests {
     }
 
     #[test]
+    fn readme_plant_interface_table_matches_the_variable_table() {
+        let readme =
+            std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../README.md")).unwrap();
+        let begin = "<!-- plant-interface-table:begin -->\n";
+        let start = readme
+            .find(begin)
+            .expect("README has the plant table markers")
+            + begin.len();
+        let end = readme.find("<!-- plant-interface-table:end -->").unwrap();
+        assert_eq!(
+            &readme[start..end],
+            interface_table(&models::plant_fmu::description(360))
+        );
+    }
+
+    #[test]
+    fn system_structure_connects_every_beam_name_to_name() {
+        let x = osp_system_structure(720);
+        assert_eq!(x.matches("<VariableConnection>").count(), 3 + 720 + 2);
+        assert!(x.contains(r#"<Variable simulator="plant" name="lidar.range[720]"/><Variable simulator="navigator" name="lidar.range[720]"/>"#));
+    }
+
+    #[test]
     fn packaging_rejects_bad_beam_counts_and_missing_libraries() {
         let dir = std::env::temp_dir().join("kobuki-package-test");
         assert!(matches!(

@@ -256,9 +256,11 @@ mod tests {
         }
         let e = (k.pose.x - k.odom.x).hypot(k.pose.y - k.odom.y);
         assert!(e < 0.01, "quantisation error only: {e}");
-        let mut p = KobukiParams::default();
-        p.slip_std = 0.05;
-        p.seed = 9;
+        let p = KobukiParams {
+            slip_std: 0.05,
+            seed: 9,
+            ..KobukiParams::default()
+        };
         let mut s = Kobuki::new(p, (1.0, 2.0, 0.5));
         for _ in 0..200 {
             s.advance([8.0, 10.0], 0.05);

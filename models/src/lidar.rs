@@ -153,8 +153,7 @@ pub fn scan_into(
         .map(|&(bc, bs)| (c * bc - s * bs, s * bc + c * bs))
         .collect();
     caster.scan(
-        ox,
-        oy,
+        (ox, oy),
         pose.2 + myaw + spec.angle_min_rad,
         spec.angle_increment_rad,
         &world_dirs,

@@ -491,7 +491,7 @@ impl Model for PlantFmu {
             function: "fmi2DeSerializeFMUstate",
             message: format!("plant memory: {m}"),
         };
-        if bytes.len() < 4 || (bytes.len() - 4) % 8 != 0 {
+        if bytes.len() < 4 || !(bytes.len() - 4).is_multiple_of(8) {
             return Err(bad("wrong length"));
         }
         let na = u32::from_le_bytes(bytes[..4].try_into().expect("4 bytes")) as usize;

@@ -350,13 +350,12 @@ impl RayCaster {
         if best <= max_m { best } else { f64::INFINITY }
     }
 
-    /// A whole scan by the angular sweep (module docs). Beam `i` leaves (ox, oy) along
+    /// A whole scan by the angular sweep (module docs). Beam `i` leaves the origin along
     /// `dirs[i]` (unit vectors, world frame), whose angles are `a0 + i·inc` [rad]; `out[i]`
     /// gets the distance to the first hit, or `+inf` beyond `max_m`.
     pub fn scan(
         &self,
-        ox: f64,
-        oy: f64,
+        (ox, oy): (f64, f64),
         a0: f64,
         inc: f64,
         dirs: &[(f64, f64)],
@@ -497,6 +496,7 @@ mod tests {
     }
 
     #[test]
+    #[allow(clippy::needless_range_loop)]
     fn sweep_scan_equals_brute_force_on_random_worlds() {
         let mut rng = ChaCha8Rng::seed_from_u64(5);
         for case in 0..300 {
@@ -520,7 +520,7 @@ mod tests {
                 .collect();
             let max = rng.gen_range(1.0..15.0);
             let mut out = vec![0.0; n];
-            rc.scan(ox, oy, a0, inc, &dirs, max, &mut out);
+            rc.scan((ox, oy), a0, inc, &dirs, max, &mut out);
             for i in 0..n {
                 let b = rc.cast_brute(ox, oy, a0 + i as f64 * inc, max);
                 if !(out[i] == b || (out[i] - b).abs() < 1e-9) {

@@ -324,8 +324,7 @@ impl Scenario {
         }
         if let Some(t) = f.params {
             // Dotted names (`filter.enabled = false`) arrive as nested tables: flatten them.
-            let mut stack: Vec<(String, toml::Value)> =
-                t.into_iter().map(|(k, v)| (k, v)).collect();
+            let mut stack: Vec<(String, toml::Value)> = t.into_iter().collect();
             while let Some((k, v)) = stack.pop() {
                 if let toml::Value::Table(inner) = v {
                     stack.extend(inner.into_iter().map(|(k2, v2)| (format!("{k}.{k2}"), v2)));

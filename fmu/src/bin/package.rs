@@ -10,7 +10,7 @@ use std::process::ExitCode;
 use fmu::package::{self, write_fmu};
 
 fn usage() -> &'static str {
-    "usage: package [--beams N] [--out DIR] [--interface-table]\n  --beams N          lidar beams (default 360)\n  --out DIR          output folder (default: <target>/fmu)\n  --interface-table  print the FMU interface as a Markdown table and exit"
+    "usage: package [--beams N] [--out DIR] [--interface-table | --plant-interface-table]\n  --beams N                lidar beams (default 360)\n  --out DIR                output folder (default: <target>/fmu)\n  --interface-table        print the navigator FMU's interface as a Markdown table and exit\n  --plant-interface-table  print the plant FMU's interface and exit"
 }
 
 fn run() -> Result<(), String> {
@@ -28,6 +28,13 @@ fn run() -> Result<(), String> {
             }
             "--out" => out = Some(args.next().ok_or("--out needs a value")?.into()),
             "--interface-table" => table = true,
+            "--plant-interface-table" => {
+                print!(
+                    "{}",
+                    package::interface_table(&models::plant_fmu::description(beams))
+                );
+                return Ok(());
+            }
             "-h" | "--help" => {
                 println!("{}", usage());
                 return Ok(());

@@ -46,6 +46,10 @@ struct Refs {
     goal_tol: [RealRef; 2],
     stuck: [RealRef; 2],
     filter_enabled: BoolRef,
+    filter: [RealRef; 6],
+    filter_cbf: BoolRef,
+    filter_status: IntRef,
+    filter_slack: RealRef,
 }
 
 /// Builds the variable table for `beams` lidar beams. The order of declaration fixes the
@@ -127,13 +131,13 @@ fn table(beams: usize) -> (Vec<Variable>, Refs) {
             &mut t,
             "cmd.v",
             Some("m/s"),
-            "Linear speed after the velocity limiter [m/s]",
+            "Linear speed after the velocity filter [m/s]",
         ),
         out(
             &mut t,
             "cmd.omega",
             Some("rad/s"),
-            "Angular speed after the velocity limiter [rad/s]",
+            "Angular speed after the velocity filter [rad/s]",
         ),
     ];
     let polar_cmd = [
@@ -233,7 +237,7 @@ fn table(beams: usize) -> (Vec<Variable>, Refs) {
     );
     let filter_active = t.boolean_output(
         "filter.active",
-        "True when the velocity limiter changed the command in this step",
+        "True when the velocity filter changed the command in this step",
     );
 
     let g = Gains::default();
@@ -515,7 +519,76 @@ fn table(beams: usize) -> (Vec<Variable>, Refs) {
             "Progress required within stuck.window [m]",
         ),
     ];
-    let filter_enabled = t.boolean_parameter("filter.enabled", true, Tunable, "Velocity limiter on (speed, wheel and acceleration limits); off: the polar command goes to the wheels unlimited");
+    let filter_enabled = t.boolean_parameter("filter.enabled", true, Tunable, "QP velocity filter on (wheel, speed and acceleration limits, safety rows); off: the polar command goes to the wheels unlimited");
+    let fd = navigator::params::FilterParams::default();
+    let filter = [
+        par(
+            &mut t,
+            "filter.weight_v",
+            Some("s2/m2"),
+            fd.weight_v,
+            NonNegative,
+            Tunable,
+            "QP filter weight of (v - v_des)^2 [s^2/m^2]",
+        ),
+        par(
+            &mut t,
+            "filter.weight_omega",
+            Some("s2/rad2"),
+            fd.weight_omega,
+            NonNegative,
+            Tunable,
+            "QP filter weight of (omega - omega_des)^2 [s^2/rad^2]",
+        ),
+        par(
+            &mut t,
+            "filter.weight_curvature",
+            None,
+            fd.weight_curvature,
+            NonNegative,
+            Tunable,
+            "QP filter weight of the distance from the ray through the desired command: keeps the curvature omega/v [1]",
+        ),
+        par(
+            &mut t,
+            "filter.cbf_gamma",
+            Some("1/s"),
+            fd.cbf_gamma,
+            Positive,
+            Tunable,
+            "Safety rows: decay rate gamma of the barrier, dh/dt >= -gamma*h [1/s]",
+        ),
+        par(
+            &mut t,
+            "filter.lookahead",
+            m,
+            fd.lookahead_m,
+            Positive,
+            Tunable,
+            "Safety rows: look-ahead distance of the safety point ahead of the base [m]",
+        ),
+        par(
+            &mut t,
+            "filter.d_safe",
+            m,
+            fd.d_safe_m,
+            Positive,
+            Tunable,
+            "Safety rows: distance the safety point keeps from every obstacle return [m]",
+        ),
+    ];
+    let filter_cbf = t.boolean_parameter(
+        "filter.cbf",
+        fd.cbf,
+        Tunable,
+        "Safety rows (control barrier function) in the QP filter",
+    );
+    let filter_status = t.integer_output("filter.status", "0 passed through, 1 solved, 2 a row relaxed (safety kept over the acceleration limits), 3 solver failure: braking, 4 filter disabled");
+    let filter_slack = t.real_output(
+        "filter.slack",
+        None,
+        "Largest slack of the QP filter's solve; non-zero: a row was relaxed",
+    );
     let refs = Refs {
         odom,
         goal,
@@ -542,6 +615,10 @@ fn table(beams: usize) -> (Vec<Variable>, Refs) {
         goal_tol,
         stuck,
         filter_enabled,
+        filter,
+        filter_cbf,
+        filter_status,
+        filter_slack,
     };
     (t.finish(), refs)
 }
@@ -675,6 +752,15 @@ impl NavigatorFmu {
                 stuck_progress_m: v(r.stuck[1]),
             },
             filter_enabled: s.boolean(r.filter_enabled),
+            filter: navigator::params::FilterParams {
+                weight_v: v(r.filter[0]),
+                weight_omega: v(r.filter[1]),
+                weight_curvature: v(r.filter[2]),
+                cbf: s.boolean(r.filter_cbf),
+                cbf_gamma: v(r.filter[3]),
+                lookahead_m: v(r.filter[4]),
+                d_safe_m: v(r.filter[5]),
+            },
         }
     }
 
@@ -766,6 +852,11 @@ impl Model for NavigatorFmu {
         store.set_integer(r.obstacle_count, self.nav.obstacles().len() as i32);
         store.set_integer(r.status, out.status.code());
         store.set_boolean(r.filter_active, out.filter_active);
+        store.set_integer(r.filter_status, out.filter_status as i32);
+        store.set_real(r.filter_slack, out.filter_slack);
+        if out.filter_status == navigator::filter::FilterStatus::Fallback {
+            report.warnings.push("filter: the QP solver failed; braking within the acceleration limits (filter.status = 3)".into());
+        }
         Ok(report)
     }
 

@@ -36,10 +36,21 @@ pub struct Fmu {
 }
 
 impl Fmu {
-    /// Loads the packaged FMU.
+    /// Loads the packaged navigator FMU.
     pub fn load() -> Self {
+        Self::load_path(&fmu_path())
+    }
+
+    /// Loads the packaged plant FMU, beside the navigator's.
+    pub fn load_plant() -> Self {
+        Self::load_path(&fmu_path().with_file_name("KobukiPlant.fmu"))
+    }
+
+    /// Loads an FMU from a path.
+    pub fn load_path(path: &std::path::Path) -> Self {
         install_logger();
-        let import: Fmi2Import = fmi::import::from_path(fmu_path()).expect("the FMU loads");
+        let import: Fmi2Import =
+            fmi::import::from_path(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
         let vr = import
             .model_description()
             .get_model_variables()

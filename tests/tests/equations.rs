@@ -104,16 +104,16 @@ fn outputs_obey_equations_1_to_9_on_random_inputs() {
                 "case {case}: {name} = {got}, expected {want}"
             );
         };
-        let mut get = |name: &str| fmu.get(&mut i, name);
-        close("apf.attractive.x", get("apf.attractive.x"), att.0);
-        close("apf.attractive.y", get("apf.attractive.y"), att.1);
-        close("apf.repulsive.x", get("apf.repulsive.x"), rep.0);
-        close("apf.repulsive.y", get("apf.repulsive.y"), rep.1);
-        close("apf.force.x", get("apf.force.x"), f.0);
-        close("apf.force.y", get("apf.force.y"), f.1);
+        let get = |i: &mut fmi::fmi2::instance::InstanceCS, name: &str| fmu.get(i, name);
+        close("apf.attractive.x", get(&mut i, "apf.attractive.x"), att.0);
+        close("apf.attractive.y", get(&mut i, "apf.attractive.y"), att.1);
+        close("apf.repulsive.x", get(&mut i, "apf.repulsive.x"), rep.0);
+        close("apf.repulsive.y", get(&mut i, "apf.repulsive.y"), rep.1);
+        close("apf.force.x", get(&mut i, "apf.force.x"), f.0);
+        close("apf.force.y", get(&mut i, "apf.force.y"), f.1);
         close(
             "obstacle.distance",
-            get("obstacle.distance"),
+            get(&mut i, "obstacle.distance"),
             if nearest.is_finite() { nearest } else { 12.0 },
         );
 
@@ -127,31 +127,51 @@ fn outputs_obey_equations_1_to_9_on_random_inputs() {
             let s = fm.min(step_max);
             (x + s * f.0 / fm, y + s * f.1 / fm, f.1.atan2(f.0))
         };
-        close("mid.x", get("mid.x"), tx);
-        close("mid.y", get("mid.y"), ty);
-        close("mid.theta", get("mid.theta"), tth);
+        close("mid.x", get(&mut i, "mid.x"), tx);
+        close("mid.y", get(&mut i, "mid.y"), ty);
+        close("mid.theta", get(&mut i, "mid.theta"), tth);
         // Eqs. 1–5 to the target.
         let rho = (tx - x).hypot(ty - y);
         let alpha = wrap((ty - y).atan2(tx - x) - th);
         let beta = wrap(-(ty - y).atan2(tx - x) + tth);
-        close("polar.rho", get("polar.rho"), rho);
-        close("polar.alpha", get("polar.alpha"), alpha);
-        close("polar.beta", get("polar.beta"), beta);
+        close("polar.rho", get(&mut i, "polar.rho"), rho);
+        close("polar.alpha", get(&mut i, "polar.alpha"), alpha);
+        close("polar.beta", get(&mut i, "polar.beta"), beta);
         let (v, w) = if alpha.abs() <= PI / 2.0 {
             (k_rho * rho, k_alpha * alpha + k_beta * beta)
         } else {
             checked_behind += 1;
             (0.0, k_alpha * alpha) // documented rule: turn in place toward a target behind
         };
-        close("polar.v", get("polar.v"), v);
-        close("polar.omega", get("polar.omega"), w);
+        close("polar.v", get(&mut i, "polar.v"), v);
+        close("polar.omega", get(&mut i, "polar.omega"), w);
         // Wheel speeds are the inverse kinematics of the filtered command, within the limits.
-        let (cv, cw) = (get("cmd.v"), get("cmd.omega"));
-        close("wheel.left", get("wheel.left"), (cv - cw * 0.115) / 0.035);
-        close("wheel.right", get("wheel.right"), (cv + cw * 0.115) / 0.035);
-        assert!(get("wheel.left").abs() <= 20.0 + 1e-9 && get("wheel.right").abs() <= 20.0 + 1e-9);
-        // First step from rest: |Δv| ≤ a·h, |Δω| ≤ α·h.
-        assert!(cv.abs() <= 0.5 * 0.05 + 1e-12 && cw.abs() <= 3.5 * 0.05 + 1e-12);
+        let (cv, cw) = (get(&mut i, "cmd.v"), get(&mut i, "cmd.omega"));
+        close(
+            "wheel.left",
+            get(&mut i, "wheel.left"),
+            (cv - cw * 0.115) / 0.035,
+        );
+        close(
+            "wheel.right",
+            get(&mut i, "wheel.right"),
+            (cv + cw * 0.115) / 0.035,
+        );
+        assert!(
+            get(&mut i, "wheel.left").abs() <= 20.0 + 1e-9
+                && get(&mut i, "wheel.right").abs() <= 20.0 + 1e-9
+        );
+        // First step from rest: |Δv| ≤ a·h, |Δω| ≤ α·h, unless the filter reports that it
+        // relaxed the acceleration rows to keep a safety row (a return inside d_safe).
+        let relaxed = fmu.get_int(&mut i, "filter.status") == 2;
+        if !relaxed {
+            assert!(
+                cv.abs() <= 0.5 * 0.05 + 1e-9 && cw.abs() <= 3.5 * 0.05 + 1e-9,
+                "case {case}: ({cv}, {cw})"
+            );
+        } else {
+            assert!(fmu.get(&mut i, "filter.slack") > 0.0);
+        }
     }
     assert!(
         checked_goal > 20 && checked_middle > 100 && checked_behind > 10,

@@ -33,6 +33,8 @@ fn base_unit(unit: &str) -> Option<&'static str> {
         "rad/s2" => r#"s="-2" rad="1""#,
         "1/s" => r#"s="-1""#,
         "m3" => r#"m="3""#,
+        "s2/m2" => r#"m="-2" s="2""#,
+        "s2/rad2" => r#"s="2" rad="-2""#,
         _ => return None,
     })
 }

@@ -15,12 +15,15 @@
 //! * [`middle_goal`]: a target along F with a bounded step; the goal pose itself on the final
 //!   approach.
 //! * [`polar`]: ρ, α, β and v = kρ·ρ, ω = kα·α + kβ·β (eqs. 1–5).
-//! * [`kinematics`]: (v, ω) ↔ wheel speeds, and the speed and acceleration limiter.
+//! * [`filter`]: the QP velocity filter (Clarabel): wheel, speed and acceleration limits,
+//!   and control-barrier-function safety rows.
+//! * [`kinematics`]: (v, ω) ↔ wheel speeds.
 //!
 //! Around the law, [`Navigator`] adds arrival (a position tolerance, then a final rotation to
 //! θ_goal), stuck detection, and a safe stop on invalid odometry or goal.
 
 pub mod apf;
+pub mod filter;
 pub mod geometry;
 pub mod kinematics;
 pub mod middle_goal;
@@ -78,8 +81,12 @@ pub struct StepOutput {
     pub obstacle_distance_m: f64,
     /// Progress report.
     pub status: Status,
-    /// True when the limiter changed the command.
+    /// True when the filter changed the command.
     pub filter_active: bool,
+    /// What the filter did.
+    pub filter_status: filter::FilterStatus,
+    /// The filter's largest slack (non-zero: a row was relaxed).
+    pub filter_slack: f64,
 }
 
 /// The navigator's memory between steps. Saved and restored with the FMU state.
@@ -151,6 +158,7 @@ pub struct Navigator {
     state: NavigatorState,
     beams: BeamTable,
     obstacles: Vec<Obstacle>,
+    filter: filter::SafetyFilter,
 }
 
 impl Navigator {
@@ -165,6 +173,7 @@ impl Navigator {
             },
             beams: BeamTable::default(),
             obstacles: Vec::with_capacity(64),
+            filter: filter::SafetyFilter::default(),
         })
     }
 
@@ -265,11 +274,25 @@ impl Navigator {
         let arrived =
             goal_distance <= tol && heading_error.abs() <= p.planner.goal_heading_tolerance_rad;
         let desired = if arrived { Twist::ZERO } else { polar_command };
-        let command = if p.filter_enabled {
-            kinematics::limit(&p.robot, &p.limits, desired, self.state.previous, h_s)
+        let filtered = if p.filter_enabled {
+            self.filter.filter(
+                &p.robot,
+                &p.limits,
+                &p.filter,
+                desired,
+                self.state.previous,
+                h_s,
+                pose,
+                &self.obstacles,
+            )
         } else {
-            desired
+            filter::Filtered {
+                command: desired,
+                status: filter::FilterStatus::Disabled,
+                slack: 0.0,
+            }
         };
+        let command = filtered.command;
         let filter_active = command != desired;
         self.state.previous = command;
         self.state.time_s += h_s;
@@ -292,6 +315,8 @@ impl Navigator {
             obstacle_distance_m: nearest,
             status,
             filter_active,
+            filter_status: filtered.status,
+            filter_slack: filtered.slack,
         }
     }
 

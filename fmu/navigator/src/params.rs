@@ -179,6 +179,39 @@ impl Default for Planner {
     }
 }
 
+/// The QP velocity filter's settings (see [`crate::filter`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FilterParams {
+    /// Weight of (v − v_des)² [s²/m²].
+    pub weight_v: f64,
+    /// Weight of (ω − ω_des)² [s²/rad²].
+    pub weight_omega: f64,
+    /// Weight of the distance from the ray through u_des (keeps the curvature ω/v) [1].
+    pub weight_curvature: f64,
+    /// Safety rows (control barrier function) on.
+    pub cbf: bool,
+    /// CBF decay rate γ [1/s].
+    pub cbf_gamma: f64,
+    /// Look-ahead distance l of the safety point [m].
+    pub lookahead_m: f64,
+    /// Safety distance from the look-ahead point to an obstacle [m].
+    pub d_safe_m: f64,
+}
+
+impl Default for FilterParams {
+    fn default() -> Self {
+        Self {
+            weight_v: 1.0,
+            weight_omega: 0.1,
+            weight_curvature: 100.0,
+            cbf: true,
+            cbf_gamma: 2.0,
+            lookahead_m: 0.1,
+            d_safe_m: 0.3,
+        }
+    }
+}
+
 /// Everything the navigator is configured with.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Params {
@@ -194,6 +227,8 @@ pub struct Params {
     pub planner: Planner,
     /// When false, the polar command goes to the wheels unlimited.
     pub filter_enabled: bool,
+    /// The QP filter's settings.
+    pub filter: FilterParams,
 }
 
 impl Params {
@@ -265,6 +300,21 @@ impl Params {
         )?;
         check("stuck.window", p.stuck_window_s, "> 0", |v| v > 0.0)?;
         check("stuck.progress", p.stuck_progress_m, ">= 0", |v| v >= 0.0)?;
+        let f = &self.filter;
+        check("filter.weight_v", f.weight_v, ">= 0", |v| v >= 0.0)?;
+        check("filter.weight_omega", f.weight_omega, ">= 0", |v| v >= 0.0)?;
+        check("filter.weight_curvature", f.weight_curvature, ">= 0", |v| {
+            v >= 0.0
+        })?;
+        check(
+            "filter.weight_v",
+            f.weight_v,
+            "> 0 or filter.weight_omega > 0",
+            |v| v > 0.0 || f.weight_omega > 0.0,
+        )?;
+        check("filter.cbf_gamma", f.cbf_gamma, "> 0", |v| v > 0.0)?;
+        check("filter.lookahead", f.lookahead_m, "> 0", |v| v > 0.0)?;
+        check("filter.d_safe", f.d_safe_m, "> 0", |v| v > 0.0)?;
         Ok(())
     }
 }
@@ -301,6 +351,13 @@ pub const PARAMETER_NAMES: &[&str] = &[
     "stuck.window",
     "stuck.progress",
     "filter.enabled",
+    "filter.weight_v",
+    "filter.weight_omega",
+    "filter.weight_curvature",
+    "filter.cbf",
+    "filter.cbf_gamma",
+    "filter.lookahead",
+    "filter.d_safe",
 ];
 
 /// An unknown parameter name.
@@ -353,6 +410,16 @@ impl Params {
                 self.filter_enabled = v != 0.0;
                 return Ok(());
             }
+            "filter.cbf" => {
+                self.filter.cbf = v != 0.0;
+                return Ok(());
+            }
+            "filter.weight_v" => &mut self.filter.weight_v,
+            "filter.weight_omega" => &mut self.filter.weight_omega,
+            "filter.weight_curvature" => &mut self.filter.weight_curvature,
+            "filter.cbf_gamma" => &mut self.filter.cbf_gamma,
+            "filter.lookahead" => &mut self.filter.lookahead_m,
+            "filter.d_safe" => &mut self.filter.d_safe_m,
             other => return Err(UnknownParameter(other.to_string())),
         };
         *slot = v;

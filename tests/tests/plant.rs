@@ -1,0 +1,81 @@
+//! The packaged KobukiPlant.fmu through the `fmi` crate: it moves, senses its resources
+//! world, saves and restores its state bit for bit, and names a bad world file.
+
+use fmi::fmi2::instance::Common;
+use fmi::traits::FmiStatus;
+use fmu_tests::{Fmu, logged, step};
+
+#[test]
+fn the_plant_drives_senses_and_restores_its_state() {
+    let fmu = Fmu::load_plant();
+    let mut i = fmu.instance("plant");
+    Common::setup_experiment(&mut i, None, 0.0, None).unwrap();
+    fmu.set(
+        &mut i,
+        &[("start.x", 0.0), ("start.y", 0.0), ("start.theta", 0.0)],
+    );
+    Common::enter_initialization_mode(&mut i).unwrap();
+    Common::exit_initialization_mode(&mut i).unwrap();
+    // The Fig. 4 world: the first box's near edge is 1.3 m ahead and 0.5 m to the left;
+    // straight ahead there is nothing within range.
+    assert!(fmu.get(&mut i, "lidar.range[181]").is_infinite());
+    assert!(fmu.get(&mut i, "clearance") > 0.3);
+    fmu.set(&mut i, &[("wheel.left", 8.0), ("wheel.right", 8.0)]);
+    let h = 0.05;
+    for n in 0..20 {
+        step(&mut i, n as f64 * h, h).unwrap();
+    }
+    let x = fmu.get(&mut i, "pose.x");
+    assert!(
+        x > 0.15 && x < 0.28,
+        "0.28 m/s after the acceleration limits: x = {x}"
+    );
+    assert!(
+        (fmu.get(&mut i, "odom.x") - x).abs() < 0.005,
+        "encoder odometry tracks the truth"
+    );
+    assert!(!fmu.get_bool(&mut i, "collision"));
+
+    let saved = i.get_fmu_state().unwrap();
+    let bytes = i.serialize_fmu_state(&saved).unwrap();
+    let outs = fmu.real_outputs();
+    let run = |i: &mut fmi::fmi2::instance::InstanceCS| {
+        let mut all = Vec::new();
+        for n in 20..60 {
+            fmu.set(
+                i,
+                &[("wheel.left", 6.0 + 0.1 * n as f64), ("wheel.right", 9.0)],
+            );
+            step(i, n as f64 * h, h).unwrap();
+            let mut v = vec![0.0; outs.len()];
+            i.get_real(&outs, &mut v).unwrap();
+            all.extend(v.iter().map(|x| x.to_bits()));
+        }
+        all
+    };
+    let reference = run(&mut i);
+    i.set_fmu_state(&saved).ok().unwrap();
+    assert_eq!(run(&mut i), reference, "get/set state");
+    let restored = i.deserialize_fmu_state(&bytes).unwrap();
+    i.set_fmu_state(&restored).ok().unwrap();
+    assert_eq!(run(&mut i), reference, "serialize/deserialize");
+}
+
+#[test]
+fn a_missing_world_file_is_an_error_naming_the_parameter() {
+    let fmu = Fmu::load_plant();
+    let mut i = fmu.instance("plant-bad");
+    Common::setup_experiment(&mut i, None, 0.0, None).unwrap();
+    let vr = fmu.r("world.file");
+    i.set_string(
+        &[vr],
+        &[std::ffi::CString::new("/nonexistent/world.toml").unwrap()],
+    )
+    .unwrap();
+    Common::enter_initialization_mode(&mut i).unwrap();
+    assert!(Common::exit_initialization_mode(&mut i).is_err());
+    assert!(logged(
+        log::Level::Error,
+        &["world.file", "/nonexistent/world.toml"]
+    ));
+}

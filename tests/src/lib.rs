@@ -201,6 +201,7 @@ pub struct FmuController<'a> {
     inputs: Vec<u32>,
     outputs: Vec<u32>,
     status: u32,
+    filter_status: u32,
     time_s: f64,
 }
 
@@ -240,6 +241,7 @@ impl<'a> FmuController<'a> {
             inputs,
             outputs,
             status: fmu.r("status.code"),
+            filter_status: fmu.r("filter.status"),
             time_s: 0.0,
         }
     }
@@ -261,8 +263,10 @@ impl tuner::Controller for FmuController<'_> {
         self.time_s += h_s;
         let mut o = vec![0.0; self.outputs.len()];
         self.inst.get_real(&self.outputs, &mut o).map_err(err)?;
-        let mut s = [0];
-        self.inst.get_integer(&[self.status], &mut s).map_err(err)?;
+        let mut s = [0, 0];
+        self.inst
+            .get_integer(&[self.status, self.filter_status], &mut s)
+            .map_err(err)?;
         let _ = self.fmu;
         Ok(tuner::Control {
             wheel_left_rad_s: o[0],
@@ -272,6 +276,7 @@ impl tuner::Controller for FmuController<'_> {
             mid: (o[4], o[5], o[6]),
             force: (o[7], o[8]),
             status: s[0],
+            filter_status: s[1],
         })
     }
 }

@@ -134,6 +134,20 @@ fn simulate_cmd(args: &[String]) -> Result<()> {
         .map(|f| Scenario::load(f).map_err(anyhow::Error::from))
         .collect::<Result<_>>()?;
     let single = scenarios.len() == 1;
+    // One output folder per scenario: a repeated name gets a numbered suffix.
+    let mut seen = std::collections::HashMap::new();
+    let folders: Vec<String> = scenarios
+        .iter()
+        .map(|s| {
+            let n = seen.entry(s.name.clone()).or_insert(0usize);
+            *n += 1;
+            if *n == 1 {
+                s.name.clone()
+            } else {
+                format!("{}-{}", s.name, n)
+            }
+        })
+        .collect();
     let bar = ProgressBar::new(scenarios.len() as u64);
     bar.set_style(
         ProgressStyle::with_template("{bar:40} {pos}/{len} scenarios {msg}")
@@ -144,11 +158,12 @@ fn simulate_cmd(args: &[String]) -> Result<()> {
     }
     let results: Vec<Result<Metrics>> = scenarios
         .par_iter()
-        .map(|s| {
+        .zip(&folders)
+        .map(|(s, folder)| {
             let dir = if single {
                 out.clone()
             } else {
-                out.join(&s.name)
+                out.join(folder)
             };
             let r = (|| -> Result<Metrics> {
                 std::fs::create_dir_all(&dir)

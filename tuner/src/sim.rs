@@ -30,6 +30,8 @@ pub struct Control {
     pub force: (f64, f64),
     /// The navigator's `status.code`.
     pub status: i32,
+    /// The velocity filter's `filter.status`.
+    pub filter_status: i32,
 }
 
 /// A navigator the closed loop can drive: in-process, or an FMU.
@@ -82,6 +84,7 @@ impl Controller for InProcess {
             mid: (out.target.x, out.target.y, out.target.theta),
             force: (f.x, f.y),
             status: out.status.code(),
+            filter_status: out.filter_status as i32,
         })
     }
 }

@@ -1,12 +1,17 @@
 #![allow(missing_docs)]
-//! One navigator step with 360 beams and a few obstacles, against a bare loop doing the
-//! scan arithmetic alone (the baseline, measured in the same run).
+//! One navigator step with 360 beams and a few obstacles (with and without the QP filter),
+//! against a bare loop doing the scan arithmetic alone (the baseline, measured in the same
+//! run); and the QP filter alone: an active solve and the fast path.
 
 use std::f64::consts::PI;
 use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
+use navigator::filter::{FilterStatus, SafetyFilter};
 use navigator::geometry::Pose2;
+use navigator::geometry::Vec2;
+use navigator::polar::Twist;
+use navigator::scan::Obstacle;
 use navigator::{Navigator, Params};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -62,7 +67,72 @@ fn bench(c: &mut Criterion) {
             black_box((best.sqrt(), sx))
         })
     });
+    let mut off = Params::with_beams(n);
+    off.filter_enabled = false;
+    let mut bare = Navigator::new(off).unwrap();
+    g.bench_function("step_360_beams_filter_off", |b| {
+        let mut t = 0.0f64;
+        b.iter(|| {
+            t += 1e-3;
+            let pose = Pose2::new(0.1 * t.sin(), 0.0, 0.01);
+            black_box(bare.step(black_box(pose), goal, black_box(&ranges), 0.05))
+        })
+    });
     g.finish();
+
+    // The QP filter alone: an active solve (the desired command breaks the wheel and
+    // acceleration limits, three obstacles give safety rows) and the fast path.
+    let mut f = g_filter();
+    let robot = navigator::params::Robot::default();
+    let limits = navigator::params::Limits::default();
+    let fp = navigator::params::FilterParams::default();
+    let obstacles: Vec<Obstacle> = [(0.6, 0.3), (0.9, -0.4), (-0.5, 0.8)]
+        .iter()
+        .map(|&(x, y)| Obstacle {
+            point: Vec2::new(x, y),
+            distance_m: f64::hypot(x, y),
+        })
+        .collect();
+    let prev = Twist::new(0.3, 0.2);
+    let mut g = c.benchmark_group("filter");
+    let mut k = 0u64;
+    g.bench_function("active_solve", |b| {
+        b.iter(|| {
+            k += 1;
+            let desired = Twist::new(1.5 + 1e-6 * (k % 7) as f64, 3.0);
+            let r = f.filter(
+                &robot,
+                &limits,
+                &fp,
+                black_box(desired),
+                prev,
+                0.05,
+                Pose2::default(),
+                &obstacles,
+            );
+            debug_assert_ne!(r.status, FilterStatus::PassThrough);
+            black_box(r)
+        })
+    });
+    g.bench_function("fast_path", |b| {
+        b.iter(|| {
+            black_box(f.filter(
+                &robot,
+                &limits,
+                &fp,
+                black_box(Twist::new(0.31, 0.2)),
+                prev,
+                0.05,
+                Pose2::default(),
+                &[],
+            ))
+        })
+    });
+    g.finish();
+}
+
+fn g_filter() -> SafetyFilter {
+    SafetyFilter::default()
 }
 
 criterion_group!(benches, bench);

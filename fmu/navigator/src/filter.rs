@@ -4,27 +4,30 @@
 //! Over u = (v, ω) it minimises
 //!
 //! ```text
-//! (u − u_des)ᵀ W (u − u_des) + w_κ (n·u)²  +  M_acc (σ_v + σ_ω)  +  M_safe Σ σ_k
+//! (u − u_des)ᵀ W (u − u_des) + w_κ (n·u)²  +  M_safe σ
 //! ```
 //!
 //! with W = diag(`filter.weight_v`, `filter.weight_omega`) and n the unit normal of u_des in
 //! the (v, ω) plane: the `filter.weight_curvature` term w_κ pulls the answer onto the ray
 //! through u_des, which keeps the commanded path's curvature ω/v. Subject to
 //!
-//! * wheel speeds: |v ± ω·L/2| ≤ r·w_max, and speed: |v| ≤ v_max, |ω| ≤ ω_max (hard);
-//! * acceleration: |v − v_prev| ≤ a·h + σ_v, |ω − ω_prev| ≤ α·h + σ_ω;
+//! * wheel speeds: |v ± ω·L/2| ≤ r·w_max, and speed: |v| ≤ v_max, |ω| ≤ ω_max;
+//! * acceleration: |v − v_prev| ≤ a·h, |ω − ω_prev| ≤ α·h;
 //! * safety (option `filter.cbf`): for the nearest return o of each of the (at most
 //!   [`MAX_SAFETY_ROWS`]) nearest obstacle clusters, a control-barrier-function row on the
 //!   look-ahead point p = q + l·(cos θ, sin θ): with h = ‖p − o‖² − d_safe²,
-//!   ḣ = 2(p − o)·ṗ ≥ −γ·h − σ_k, linear in u;
-//! * σ ≥ 0.
+//!   ḣ = 2(p − o)·ṗ ≥ −γ·h − σ, linear in u;
+//! * σ ≥ 0, one slack shared by the safety rows: the QP minimises their largest violation.
 //!
-//! **Priority.** The wheel and speed limits are hard: they are physical saturations, and
-//! they are always feasible together with the previous command's acceleration box. The
-//! slacks carry exact (linear) penalties, M_safe = 10⁵ ≫ M_acc = 10³ ≫ the objective's scale:
-//! when the rows conflict, for example braking harder than the acceleration limit allows,
-//! the acceleration rows give way before the safety rows. Without conflict every slack is
-//! zero. [`FilterStatus::Relaxed`] reports a non-zero slack.
+//! **Priority.** The wheel, speed and acceleration rows are hard; the safety rows are soft,
+//! with an exact (linear) penalty M_safe = 10⁸ on their slacks, far above the objective's
+//! scale, so a slack is non-zero only when no command within the limits satisfies the
+//! safety rows. The Kobuki's own limiter enforces 0.5 m/s² and 3.5 rad/s² whatever it is
+//! sent, so a command that brakes harder than that would not brake harder: it would only
+//! make the command and the motion disagree. Within the limits, safety comes first: the
+//! QP gives up as little of the safety rows as the limits force, and reports it
+//! ([`FilterStatus::Relaxed`], with the largest slack). The hard rows are always feasible
+//! together, since the previous command satisfies the speed and wheel limits.
 //!
 //! **Fast path.** When u_des already satisfies every row, it is returned without a solve.
 //!
@@ -44,14 +47,15 @@ use crate::polar::Twist;
 use crate::scan::Obstacle;
 
 /// At most this many safety rows, one per nearest obstacle cluster.
-pub const MAX_SAFETY_ROWS: usize = 8;
-const M_ACC: f64 = 1e3;
-const M_SAFE: f64 = 1e5;
+pub const MAX_SAFETY_ROWS: usize = 4;
+const M_SAFE: f64 = 1e8;
+/// Quadratic weight on the safety slack, beside its linear weight M_safe.
+const SLACK_CURVATURE: f64 = 1.0;
 /// A slack above this counts as a relaxed row.
 const SLACK_TOL: f64 = 1e-7;
 const K: usize = MAX_SAFETY_ROWS;
-const NVAR: usize = 4 + K;
-const NROW: usize = 12 + K + 2 + K;
+const NVAR: usize = 3;
+const NROW: usize = 12 + K + 1;
 
 /// What the filter did (`filter.status` in the FMU).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -62,8 +66,8 @@ pub enum FilterStatus {
     PassThrough = 0,
     /// The QP changed the command; every row holds.
     Solved = 1,
-    /// The QP changed the command and relaxed a row (a slack is non-zero): safety was kept
-    /// at the cost of the acceleration limits, or safety itself could not be kept.
+    /// The QP changed the command and relaxed a safety row (a slack is non-zero): no
+    /// command within the limits keeps the safety distance.
     Relaxed = 2,
     /// The solver failed: the command brakes within the limits.
     Fallback = 3,
@@ -85,9 +89,10 @@ pub struct Filtered {
 /// The problem data of one step, in the solver's layout (see [`SafetyFilter::rows`]).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Problem {
-    /// P, upper triangle of the (v, ω) block: [P₀₀, P₀₁, P₁₁].
-    pub p: [f64; 3],
-    /// q for every variable (v, ω, σ_v, σ_ω, σ_1…σ_K).
+    /// P, upper triangle: [P₀₀, P₀₁, P₁₁] of the (v, ω) block and P_σσ, a small curvature on
+    /// the slack that keeps the problem strictly convex.
+    pub p: [f64; 4],
+    /// q for every variable (v, ω, σ).
     pub q: [f64; NVAR],
     /// CBF coefficients (a_v, a_ω) of each safety row (zero for unused rows).
     pub cbf: [(f64, f64); K],
@@ -168,11 +173,10 @@ fn matrix(half_l: f64, cbf: &[(f64, f64); K]) -> CscMatrix<f64> {
     ];
     e.extend((0..K).map(|k| (12 + k, cbf[k].1)));
     col(&e);
-    col(&[(8, -1.0), (9, -1.0), (12 + K, -1.0)]);
-    col(&[(10, -1.0), (11, -1.0), (13 + K, -1.0)]);
-    for k in 0..K {
-        col(&[(12 + k, -1.0), (14 + K + k, -1.0)]);
-    }
+    // One slack σ shared by the safety rows (their largest violation), σ ≥ 0.
+    let mut e: Vec<(usize, f64)> = (0..K).map(|k| (12 + k, -1.0)).collect();
+    e.push((12 + K, -1.0));
+    col(&e);
     CscMatrix::new(NROW, NVAR, colptr, rowval, nzval)
 }
 
@@ -207,12 +211,10 @@ impl SafetyFilter {
         let w00 = wv + wk * nx * nx;
         let w01 = wk * nx * ny;
         let w11 = ww + wk * ny * ny;
-        let p = [2.0 * w00, 2.0 * w01, 2.0 * w11];
+        let p = [2.0 * w00, 2.0 * w01, 2.0 * w11, 2.0 * SLACK_CURVATURE];
         let mut q = [M_SAFE; NVAR];
         q[0] = -2.0 * (w00 * desired.v_m_s + w01 * desired.omega_rad_s);
         q[1] = -2.0 * (w01 * desired.v_m_s + w11 * desired.omega_rad_s);
-        q[2] = M_ACC;
-        q[3] = M_ACC;
         let wheel = robot.wheel_radius_m * limits.wheel_max_rad_s;
         let mut b = [0.0; NROW];
         b[..4].fill(wheel);
@@ -311,7 +313,16 @@ impl SafetyFilter {
         }
         match self.solve(&pr) {
             Some((u, slack)) if u.v_m_s.is_finite() && u.omega_rad_s.is_finite() => {
-                let u = Self::polish(u, slack, robot, limits, previous, h_s);
+                let u = if slack <= SLACK_TOL {
+                    Self::refine(&pr, desired, u)
+                } else {
+                    u
+                };
+                let u = Self::polish(u, robot, limits, previous, h_s);
+                // The slack reported is the safety rows' actual violation by the command sent.
+                let slack = Self::rows(&pr, u)[12..]
+                    .iter()
+                    .fold(0.0f64, |m, r| m.max(*r));
                 let status = if slack > SLACK_TOL {
                     FilterStatus::Relaxed
                 } else {
@@ -333,20 +344,25 @@ impl SafetyFilter {
 
     /// Solves the QP; `None` when the solver fails.
     pub fn solve(&mut self, pr: &Problem) -> Option<(Twist, f64)> {
-        if self.solver.is_none() || self.built_half_l.to_bits() != pr.half_l.to_bits() {
-            self.solver = Some(build(pr)?);
-            self.built_half_l = pr.half_l;
-        } else {
-            let s = self.solver.as_mut().expect("built above");
-            s.update_P(&pr.p.to_vec()).ok()?;
-            s.update_q(&pr.q.to_vec()).ok()?;
-            s.update_A(&matrix_values(pr.half_l, &pr.cbf)).ok()?;
-            s.update_b(&pr.b.to_vec()).ok()?;
+        match self.solver.as_mut() {
+            Some(s) if self.built_half_l.to_bits() == pr.half_l.to_bits() => {
+                s.update_P(&pr.p.to_vec()).ok()?;
+                s.update_q(&pr.q.to_vec()).ok()?;
+                s.update_A(&matrix_values(pr.half_l, &pr.cbf)).ok()?;
+                s.update_b(&pr.b.to_vec()).ok()?;
+            }
+            _ => {
+                self.solver = Some(build(pr)?);
+                self.built_half_l = pr.half_l;
+            }
         }
-        let s = self.solver.as_mut().expect("built above");
+        let s = self.solver.as_mut()?;
         s.solve();
         match s.solution.status {
-            SolverStatus::Solved | SolverStatus::AlmostSolved => {
+            SolverStatus::Solved
+            | SolverStatus::AlmostSolved
+            | SolverStatus::MaxIterations
+            | SolverStatus::InsufficientProgress => {
                 let x = &s.solution.x;
                 let slack = x[2..].iter().fold(0.0f64, |m, v| m.max(*v));
                 Some((Twist::new(x[0], x[1]), slack))
@@ -355,24 +371,104 @@ impl SafetyFilter {
         }
     }
 
-    /// Removes the solver's last ~1e-9 of infeasibility: exactly inside the acceleration box
-    /// when no acceleration row was relaxed, then exactly inside the speed limits.
-    fn polish(
-        u: Twist,
-        slack: f64,
-        robot: &Robot,
-        limits: &Limits,
-        previous: Twist,
-        h_s: f64,
-    ) -> Twist {
-        let mut u = u;
-        if slack <= SLACK_TOL {
-            let (dv, dw) = (limits.accel_m_s2 * h_s, limits.alpha_rad_s2 * h_s);
-            u.v_m_s = u.v_m_s.clamp(previous.v_m_s - dv, previous.v_m_s + dv);
-            u.omega_rad_s = u
-                .omega_rad_s
-                .clamp(previous.omega_rad_s - dw, previous.omega_rad_s + dw);
+    /// Active-set refinement of an interior-point answer without relaxed rows: the rows
+    /// within 1e-6 of active are taken as equalities and the 2-variable problem is solved
+    /// on them exactly. The result replaces the solver's when it satisfies every row and is
+    /// no worse; this brings the answer from the solver's tolerance to machine precision.
+    fn refine(pr: &Problem, desired: Twist, u: Twist) -> Twist {
+        let m = [
+            [pr.p[0] / 2.0, pr.p[1] / 2.0],
+            [pr.p[1] / 2.0, pr.p[2] / 2.0],
+        ];
+        let ud = [desired.v_m_s, desired.omega_rad_s];
+        let hl = pr.half_l;
+        let mut g: Vec<([f64; 2], f64)> = vec![
+            ([1.0, hl], pr.b[0]),
+            ([-1.0, -hl], pr.b[1]),
+            ([1.0, -hl], pr.b[2]),
+            ([-1.0, hl], pr.b[3]),
+            ([1.0, 0.0], pr.b[4]),
+            ([-1.0, 0.0], pr.b[5]),
+            ([0.0, 1.0], pr.b[6]),
+            ([0.0, -1.0], pr.b[7]),
+            ([1.0, 0.0], pr.b[8]),
+            ([-1.0, 0.0], pr.b[9]),
+            ([0.0, 1.0], pr.b[10]),
+            ([0.0, -1.0], pr.b[11]),
+        ];
+        g.extend((0..K).map(|k| ([pr.cbf[k].0, pr.cbf[k].1], pr.b[12 + k])));
+        let resid = |r: &([f64; 2], f64), x: [f64; 2]| r.0[0] * x[0] + r.0[1] * x[1] - r.1;
+        let x0 = [u.v_m_s, u.omega_rad_s];
+        let det = m[0][0] * m[1][1] - m[0][1] * m[1][0];
+        if det <= 0.0 {
+            return u;
         }
+        let minv = [
+            [m[1][1] / det, -m[0][1] / det],
+            [-m[1][0] / det, m[0][0] / det],
+        ];
+        let cost = |x: [f64; 2]| {
+            let d = [x[0] - ud[0], x[1] - ud[1]];
+            d[0] * (m[0][0] * d[0] + m[0][1] * d[1]) + d[1] * (m[1][0] * d[0] + m[1][1] * d[1])
+        };
+        // Rows near active at the solver's answer (its error can reach ~1e-3 along weakly
+        // penalised directions): every subset of at most two of the nearest eight is a
+        // candidate active set; the cheapest feasible candidate wins, if it is no worse
+        // than the solver's answer.
+        let mut near: Vec<&([f64; 2], f64)> = g
+            .iter()
+            .filter(|r| resid(r, x0).abs() <= 1e-2 * (1.0 + r.1.abs()))
+            .collect();
+        near.sort_by(|a, b| resid(a, x0).abs().total_cmp(&resid(b, x0).abs()));
+        near.truncate(8);
+        let line = |r: &([f64; 2], f64)| {
+            let (gi, c) = *r;
+            let mg = [
+                minv[0][0] * gi[0] + minv[0][1] * gi[1],
+                minv[1][0] * gi[0] + minv[1][1] * gi[1],
+            ];
+            let den = gi[0] * mg[0] + gi[1] * mg[1];
+            (den.abs() > 1e-15).then(|| {
+                let lam = (gi[0] * ud[0] + gi[1] * ud[1] - c) / den;
+                [ud[0] - lam * mg[0], ud[1] - lam * mg[1]]
+            })
+        };
+        let corner = |a: &([f64; 2], f64), b: &([f64; 2], f64)| {
+            let d = a.0[0] * b.0[1] - a.0[1] * b.0[0];
+            (d.abs() > 1e-12).then(|| {
+                [
+                    (a.1 * b.0[1] - a.0[1] * b.1) / d,
+                    (a.0[0] * b.1 - a.1 * b.0[0]) / d,
+                ]
+            })
+        };
+        let mut cands = vec![ud];
+        cands.extend(near.iter().filter_map(|r| line(r)));
+        for i in 0..near.len() {
+            for j in i + 1..near.len() {
+                cands.extend(corner(near[i], near[j]));
+            }
+        }
+        let feasible = |x: [f64; 2]| g.iter().all(|r| resid(r, x) <= 1e-12 * (1.0 + r.1.abs()));
+        let best = cands
+            .into_iter()
+            .filter(|c| feasible(*c))
+            .min_by(|a, b| cost(*a).total_cmp(&cost(*b)));
+        match best {
+            Some(c) if cost(c) <= cost(x0) + 1e-9 => Twist::new(c[0], c[1]),
+            _ => u,
+        }
+    }
+
+    /// Removes the solver's last ~1e-9 of infeasibility: exactly inside the acceleration box,
+    /// then exactly inside the speed limits.
+    fn polish(u: Twist, robot: &Robot, limits: &Limits, previous: Twist, h_s: f64) -> Twist {
+        let (dv, dw) = (limits.accel_m_s2 * h_s, limits.alpha_rad_s2 * h_s);
+        let u = Twist::new(
+            u.v_m_s.clamp(previous.v_m_s - dv, previous.v_m_s + dv),
+            u.omega_rad_s
+                .clamp(previous.omega_rad_s - dw, previous.omega_rad_s + dw),
+        );
         let s = speed_scale(robot, limits, u);
         if s < 1.0 {
             Twist::new(u.v_m_s * s, u.omega_rad_s * s)
@@ -387,11 +483,11 @@ fn build(pr: &Problem) -> Option<DefaultSolver<f64>> {
         NVAR,
         NVAR,
         {
-            let mut c = vec![0, 1, 3];
-            c.extend(std::iter::repeat_n(3, NVAR - 2));
+            let mut c = vec![0, 1, 3, 4];
+            c.extend(std::iter::repeat_n(4, NVAR - 3));
             c
         },
-        vec![0, 0, 1],
+        vec![0, 0, 1, 2],
         pr.p.to_vec(),
     );
     let a = matrix(pr.half_l, &pr.cbf);
@@ -404,6 +500,7 @@ fn build(pr: &Problem) -> Option<DefaultSolver<f64>> {
         .tol_feas(1e-10)
         .tol_ktratio(1e-8)
         .max_iter(100)
+        .equilibrate_enable(true)
         .build()
         .ok()?;
     DefaultSolver::new(&p, &pr.q, &a, &pr.b, &[NonnegativeConeT(NROW)], settings).ok()

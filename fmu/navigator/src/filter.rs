@@ -478,6 +478,9 @@ impl SafetyFilter {
     }
 }
 
+/// The solver, built once per filter. Tolerances 1e-8 (Clarabel's defaults are looser than
+/// this 2-variable problem needs), no iterative refinement: [`SafetyFilter::refine`] takes
+/// the answer to machine precision afterwards, which the property test checks to 1e-6.
 fn build(pr: &Problem) -> Option<DefaultSolver<f64>> {
     let p = CscMatrix::new(
         NVAR,
@@ -495,11 +498,12 @@ fn build(pr: &Problem) -> Option<DefaultSolver<f64>> {
         .verbose(false)
         .presolve_enable(false)
         .input_sparse_dropzeros(false)
-        .tol_gap_abs(1e-10)
-        .tol_gap_rel(1e-10)
-        .tol_feas(1e-10)
+        .tol_gap_abs(1e-8)
+        .tol_gap_rel(1e-8)
+        .tol_feas(1e-8)
         .tol_ktratio(1e-8)
         .max_iter(100)
+        .iterative_refinement_enable(false)
         .equilibrate_enable(true)
         .build()
         .ok()?;

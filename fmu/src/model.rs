@@ -145,13 +145,13 @@ fn table(beams: usize) -> (Vec<Variable>, Refs) {
             &mut t,
             "polar.v",
             Some("m/s"),
-            "Polar law linear speed v = k_rho*rho, before the limiter [m/s]",
+            "Polar law linear speed v = k_rho*rho, before the filter [m/s]",
         ),
         out(
             &mut t,
             "polar.omega",
             Some("rad/s"),
-            "Polar law angular speed k_alpha*alpha + k_beta*beta, before the limiter [rad/s]",
+            "Polar law angular speed k_alpha*alpha + k_beta*beta, before the filter [rad/s]",
         ),
     ];
     let polar = [

@@ -67,6 +67,21 @@ fn bench(c: &mut Criterion) {
             black_box((best.sqrt(), sx))
         })
     });
+    // From rest every step: the acceleration limits bind, so the filter solves its QP.
+    let mut from_rest = Navigator::new(Params::with_beams(n)).unwrap();
+    g.bench_function("step_360_beams_active_filter", |b| {
+        b.iter(|| {
+            from_rest.reset();
+            let out = from_rest.step(
+                black_box(Pose2::new(0.0, 0.0, 0.01)),
+                goal,
+                black_box(&ranges),
+                0.05,
+            );
+            debug_assert_ne!(out.filter_status, FilterStatus::PassThrough);
+            black_box(out)
+        })
+    });
     let mut off = Params::with_beams(n);
     off.filter_enabled = false;
     let mut bare = Navigator::new(off).unwrap();

@@ -1,10 +1,11 @@
-//! Differential-drive kinematics and the velocity limiter.
+//! Differential-drive kinematics, and the simple curvature-preserving limiter that the QP
+//! filter ([`crate::filter`]) replaced; it is kept as a reference and for its speed scale.
 //!
 //! Wheel angular speeds [rad/s], positive forward, with wheel radius r and separation L:
 //! ω_left = (v − ω·L/2)/r, ω_right = (v + ω·L/2)/r, and back v = r(ω_r + ω_l)/2,
 //! ω = r(ω_r − ω_l)/L.
 //!
-//! # Limiter
+//! # Simple limiter
 //! 1. *Speed limits, curvature preserving:* the desired twist is scaled by one factor
 //!    s ∈ [0, 1], the largest for which |v| ≤ v_max, |ω| ≤ ω_max and both |wheel| ≤ wheel_max.
 //! 2. *Acceleration limits:* the command moves from the previous command toward the scaled

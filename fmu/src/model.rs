@@ -641,54 +641,7 @@ pub fn description(beams: usize) -> Description {
 
 /// Reads the beam count from `resources/navigator.cfg` (`beams = N`); 360 without one.
 pub fn read_config(resources: Option<&Path>) -> Result<usize, String> {
-    let Some(dir) = resources else {
-        return Ok(DEFAULT_BEAMS);
-    };
-    let path = dir.join(CONFIG_FILE);
-    let text = match std::fs::read_to_string(&path) {
-        Ok(t) => t,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(DEFAULT_BEAMS),
-        Err(e) => return Err(format!("{}: {e}", path.display())),
-    };
-    let mut beams = DEFAULT_BEAMS;
-    for (n, line) in text.lines().enumerate() {
-        let line = line.split('#').next().unwrap_or("").trim();
-        if line.is_empty() {
-            continue;
-        }
-        let (key, value) = line.split_once('=').ok_or_else(|| {
-            format!(
-                "{}:{}: expected `key = value`, found `{line}`",
-                path.display(),
-                n + 1
-            )
-        })?;
-        match key.trim() {
-            "beams" => {
-                beams = value
-                    .trim()
-                    .parse::<usize>()
-                    .ok()
-                    .filter(|b| (1..=MAX_BEAMS).contains(b))
-                    .ok_or_else(|| {
-                        format!(
-                            "{}:{}: beams = {} is invalid: valid range is [1, {MAX_BEAMS}]",
-                            path.display(),
-                            n + 1,
-                            value.trim()
-                        )
-                    })?;
-            }
-            other => {
-                return Err(format!(
-                    "{}:{}: unknown key `{other}` (known: beams)",
-                    path.display(),
-                    n + 1
-                ));
-            }
-        }
-    }
-    Ok(beams)
+    fmi2_shell::read_resource_count(resources, CONFIG_FILE, "beams", DEFAULT_BEAMS, MAX_BEAMS)
 }
 
 /// The text of `resources/navigator.cfg` for `beams` beams.

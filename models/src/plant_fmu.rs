@@ -284,44 +284,7 @@ pub fn description(beams: usize) -> Description {
 
 /// The beam count from `resources/plant.cfg` (`beams = N`), 360 without one.
 pub fn read_config(resources: Option<&Path>) -> Result<usize, String> {
-    let Some(dir) = resources else { return Ok(360) };
-    let path = dir.join(CONFIG_FILE);
-    let text = match std::fs::read_to_string(&path) {
-        Ok(t) => t,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(360),
-        Err(e) => return Err(format!("{}: {e}", path.display())),
-    };
-    for (n, line) in text.lines().enumerate() {
-        let line = line.split('#').next().unwrap_or("").trim();
-        if line.is_empty() {
-            continue;
-        }
-        match line.split_once('=') {
-            Some((k, v)) if k.trim() == "beams" => {
-                return v
-                    .trim()
-                    .parse::<usize>()
-                    .ok()
-                    .filter(|b| (1..=8192).contains(b))
-                    .ok_or_else(|| {
-                        format!(
-                            "{}:{}: beams = {} is invalid: valid range is [1, 8192]",
-                            path.display(),
-                            n + 1,
-                            v.trim()
-                        )
-                    });
-            }
-            _ => {
-                return Err(format!(
-                    "{}:{}: expected `beams = N`, found `{line}`",
-                    path.display(),
-                    n + 1
-                ));
-            }
-        }
-    }
-    Ok(360)
+    fmi2_shell::read_resource_count(resources, CONFIG_FILE, "beams", 360, 8192)
 }
 
 /// The plant bound to the FMI shell.

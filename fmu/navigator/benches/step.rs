@@ -129,6 +129,32 @@ fn bench(c: &mut Criterion) {
             black_box(r)
         })
     });
+    // A post 0.4 m straight ahead: the safety row binds, so the full QP is solved.
+    let close = [Obstacle {
+        point: Vec2::new(0.4, 0.0),
+        distance_m: 0.4,
+    }];
+    g.bench_function("active_solve_safety_binding", |b| {
+        b.iter(|| {
+            k += 1;
+            let desired = Twist::new(0.6 + 1e-6 * (k % 7) as f64, 0.0);
+            let r = f.filter(
+                &robot,
+                &limits,
+                &fp,
+                black_box(desired),
+                Twist::new(0.5, 0.0),
+                0.05,
+                Pose2::default(),
+                &close,
+            );
+            debug_assert!(matches!(
+                r.status,
+                FilterStatus::Solved | FilterStatus::Relaxed
+            ));
+            black_box(r)
+        })
+    });
     g.bench_function("fast_path", |b| {
         b.iter(|| {
             black_box(f.filter(

@@ -106,8 +106,11 @@ pub struct Problem {
 /// data-update API; cloning gives a filter that builds its own solver on first use.
 pub struct SafetyFilter {
     solver: Option<DefaultSolver<f64>>,
-    /// L/2 the solver was built with [m] (it is part of the constraint matrix).
+    /// The same QP without the safety rows and their slack, tried first.
+    limits_solver: Option<DefaultSolver<f64>>,
+    /// L/2 the solvers were built with [m] (it is part of the constraint matrix).
     built_half_l: f64,
+    limits_half_l: f64,
     obstacles: Vec<(f64, Obstacle)>,
 }
 
@@ -121,7 +124,9 @@ impl Default for SafetyFilter {
     fn default() -> Self {
         Self {
             solver: None,
+            limits_solver: None,
             built_half_l: f64::NAN,
+            limits_half_l: f64::NAN,
             obstacles: Vec::with_capacity(64),
         }
     }
@@ -311,10 +316,32 @@ impl SafetyFilter {
                 slack: 0.0,
             };
         }
+        // Screening: the minimiser under the limits alone is the full problem's minimiser
+        // whenever it also satisfies the safety rows (a relaxation's optimum that is feasible
+        // for the tighter problem is optimal for it). That smaller QP is cheaper.
+        if let Some(u) = self.solve_limits(&pr)
+            && u.v_m_s.is_finite()
+            && u.omega_rad_s.is_finite()
+        {
+            let u = Self::polish(
+                Self::refine(&pr, desired, u, false),
+                robot,
+                limits,
+                previous,
+                h_s,
+            );
+            if Self::rows(&pr, u)[12..].iter().all(|r| *r <= 0.0) {
+                return Filtered {
+                    command: u,
+                    status: FilterStatus::Solved,
+                    slack: 0.0,
+                };
+            }
+        }
         match self.solve(&pr) {
             Some((u, slack)) if u.v_m_s.is_finite() && u.omega_rad_s.is_finite() => {
                 let u = if slack <= SLACK_TOL {
-                    Self::refine(&pr, desired, u)
+                    Self::refine(&pr, desired, u, true)
                 } else {
                     u
                 };
@@ -339,6 +366,32 @@ impl SafetyFilter {
                 status: FilterStatus::Fallback,
                 slack: 0.0,
             },
+        }
+    }
+
+    /// Solves the QP without the safety rows; `None` when the solver fails.
+    pub fn solve_limits(&mut self, pr: &Problem) -> Option<Twist> {
+        match self.limits_solver.as_mut() {
+            Some(s) if self.limits_half_l.to_bits() == pr.half_l.to_bits() => {
+                s.update_P(&pr.p[..3].to_vec()).ok()?;
+                s.update_q(&pr.q[..2].to_vec()).ok()?;
+                s.update_b(&pr.b[..12].to_vec()).ok()?;
+            }
+            _ => {
+                self.limits_solver = Some(build_limits(pr)?);
+                self.limits_half_l = pr.half_l;
+            }
+        }
+        let s = self.limits_solver.as_mut()?;
+        s.solve();
+        match s.solution.status {
+            SolverStatus::Solved
+            | SolverStatus::AlmostSolved
+            | SolverStatus::MaxIterations
+            | SolverStatus::InsufficientProgress => {
+                Some(Twist::new(s.solution.x[0], s.solution.x[1]))
+            }
+            _ => None,
         }
     }
 
@@ -375,7 +428,7 @@ impl SafetyFilter {
     /// within 1e-6 of active are taken as equalities and the 2-variable problem is solved
     /// on them exactly. The result replaces the solver's when it satisfies every row and is
     /// no worse; this brings the answer from the solver's tolerance to machine precision.
-    fn refine(pr: &Problem, desired: Twist, u: Twist) -> Twist {
+    fn refine(pr: &Problem, desired: Twist, u: Twist, safety: bool) -> Twist {
         let m = [
             [pr.p[0] / 2.0, pr.p[1] / 2.0],
             [pr.p[1] / 2.0, pr.p[2] / 2.0],
@@ -396,7 +449,9 @@ impl SafetyFilter {
             ([0.0, 1.0], pr.b[10]),
             ([0.0, -1.0], pr.b[11]),
         ];
-        g.extend((0..K).map(|k| ([pr.cbf[k].0, pr.cbf[k].1], pr.b[12 + k])));
+        if safety {
+            g.extend((0..K).map(|k| ([pr.cbf[k].0, pr.cbf[k].1], pr.b[12 + k])));
+        }
         let resid = |r: &([f64; 2], f64), x: [f64; 2]| r.0[0] * x[0] + r.0[1] * x[1] - r.1;
         let x0 = [u.v_m_s, u.omega_rad_s];
         let det = m[0][0] * m[1][1] - m[0][1] * m[1][0];
@@ -494,7 +549,12 @@ fn build(pr: &Problem) -> Option<DefaultSolver<f64>> {
         pr.p.to_vec(),
     );
     let a = matrix(pr.half_l, &pr.cbf);
-    let settings = DefaultSettingsBuilder::default()
+    let settings = settings()?;
+    DefaultSolver::new(&p, &pr.q, &a, &pr.b, &[NonnegativeConeT(NROW)], settings).ok()
+}
+
+fn settings() -> Option<clarabel::solver::DefaultSettings<f64>> {
+    DefaultSettingsBuilder::default()
         .verbose(false)
         .presolve_enable(false)
         .input_sparse_dropzeros(false)
@@ -506,8 +566,35 @@ fn build(pr: &Problem) -> Option<DefaultSolver<f64>> {
         .iterative_refinement_enable(false)
         .equilibrate_enable(true)
         .build()
-        .ok()?;
-    DefaultSolver::new(&p, &pr.q, &a, &pr.b, &[NonnegativeConeT(NROW)], settings).ok()
+        .ok()
+}
+
+/// The limits-only solver: (v, ω) and the 12 wheel, speed and acceleration rows.
+fn build_limits(pr: &Problem) -> Option<DefaultSolver<f64>> {
+    let p = CscMatrix::new(2, 2, vec![0, 1, 3], vec![0, 0, 1], pr.p[..3].to_vec());
+    let full = matrix(pr.half_l, &[(0.0, 0.0); K]);
+    // The first two columns of the full matrix, restricted to rows 0..12.
+    let mut colptr = vec![0];
+    let (mut rowval, mut nzval) = (Vec::new(), Vec::new());
+    for c in 0..2 {
+        for k in full.colptr[c]..full.colptr[c + 1] {
+            if full.rowval[k] < 12 {
+                rowval.push(full.rowval[k]);
+                nzval.push(full.nzval[k]);
+            }
+        }
+        colptr.push(rowval.len());
+    }
+    let a = CscMatrix::new(12, 2, colptr, rowval, nzval);
+    DefaultSolver::new(
+        &p,
+        &pr.q[..2],
+        &a,
+        &pr.b[..12],
+        &[NonnegativeConeT(12)],
+        settings()?,
+    )
+    .ok()
 }
 
 /// The fallback: brake toward standstill as fast as the acceleration limits allow, inside

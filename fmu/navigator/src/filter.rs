@@ -669,29 +669,42 @@ mod tests {
     }
 
     #[test]
-    fn an_obstacle_ahead_slows_the_robot() {
+    fn an_obstacle_ahead_brakes_the_robot() {
         let mut f = SafetyFilter::default();
-        let o = Obstacle {
-            point: Vec2::new(0.45, 0.0),
-            distance_m: 0.45,
+        let robot = Robot::default();
+        let limits = Limits::default();
+        let fp = FilterParams::default();
+        let run = |f: &mut SafetyFilter, x: f64, v_prev: f64| {
+            let o = Obstacle {
+                point: Vec2::new(x, 0.0),
+                distance_m: x,
+            };
+            f.filter(
+                &robot,
+                &limits,
+                &fp,
+                Twist::new(0.5, 0.0),
+                Twist::new(v_prev, 0.0),
+                0.05,
+                Pose2::default(),
+                &[o],
+            )
         };
-        let r = f.filter(
-            &Robot::default(),
-            &Limits::default(),
-            &FilterParams::default(),
-            Twist::new(0.5, 0.0),
-            Twist::new(0.5, 0.0),
-            0.05,
-            Pose2::default(),
-            &[o],
-        );
-        assert!(r.command.v_m_s < 0.5, "{r:?}");
-        // ḣ ≥ −γh at the look-ahead point.
-        let (d, l) = (0.45 - 0.1, 0.1);
-        let _ = l;
-        let hval = d * d - 0.3 * 0.3;
+        // Post 1.0 m ahead: look-ahead point 0.9 m from it, h = 0.9² − 0.3² = 0.72, and
+        // ḣ = −2·0.9·v ≥ −γh allows v ≤ 2·0.72/1.8 = 0.8: the command passes.
+        assert_eq!(run(&mut f, 1.0, 0.5).status, FilterStatus::PassThrough);
+        // Post 0.5 m ahead: h = 0.4² − 0.09 = 0.07, v ≤ 2·0.07/0.8 = 0.175; from 0.2 m/s the
+        // acceleration limit allows 0.175, so the safety row binds exactly.
+        let r = run(&mut f, 0.5, 0.2);
+        assert_eq!(r.status, FilterStatus::Solved, "{r:?}");
+        assert!((r.command.v_m_s - 0.175).abs() < 1e-9, "{r:?}");
+        // Post 0.45 m ahead at 0.5 m/s: the safety row wants v ≤ 0.093, the acceleration
+        // limit allows no less than 0.475. The limits hold; the relaxed safety row is reported.
+        let r = run(&mut f, 0.45, 0.5);
+        assert_eq!(r.status, FilterStatus::Relaxed, "{r:?}");
         assert!(
-            -2.0 * d * r.command.v_m_s >= -2.0 * hval - 1e-9 || r.status == FilterStatus::Relaxed
+            (r.command.v_m_s - 0.475).abs() < 1e-9 && r.slack > 0.0,
+            "{r:?}"
         );
     }
 }

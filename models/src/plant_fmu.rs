@@ -293,6 +293,10 @@ pub struct PlantFmu {
     refs: Refs,
     beams: usize,
     resources: Option<PathBuf>,
+    /// The world file the world was loaded from (`None`: empty world).
+    world_source: Option<PathBuf>,
+    /// True once [`PlantFmu::configure`] ran.
+    configured: bool,
     world: Arc<World>,
     caster: Arc<RayCaster>,
     robot: Kobuki,
@@ -312,6 +316,55 @@ impl PlantFmu {
         } else {
             self.resources.clone().unwrap_or_default().join(p)
         })
+    }
+
+    /// Loads the world and the plant and lidar settings from the parameters in `store`;
+    /// the world is loaded only when its file changed.
+    fn configure(&mut self, store: &Store) -> Result<(), Error> {
+        let r = self.refs;
+        let source = self.world_path(store);
+        if source != self.world_source || !self.configured {
+            let world = match &source {
+                None => World::default(),
+                Some(p) => World::load(p)
+                    .map_err(|e| Error::Model(format!("parameter `world.file`: {e}")))?,
+            };
+            self.caster = Arc::new(RayCaster::new(&world, 0.3));
+            self.world = Arc::new(world);
+            self.world_source = source;
+        }
+        let v = |x: RealRef| store.real(x);
+        let params = KobukiParams {
+            motor_time_constant_s: v(r.plant[0]),
+            wheel_max_rad_s: v(r.plant[1]),
+            accel_m_s2: v(r.plant[2]),
+            alpha_rad_s2: v(r.plant[3]),
+            quantize_encoders: store.boolean(r.quantize),
+            slip_std: v(r.slip_std),
+            seed: store.integer(r.seed) as u64,
+            ..KobukiParams::default()
+        };
+        let spec = LidarSpec {
+            beams: self.beams,
+            angle_min_rad: v(r.lidar[0]),
+            angle_increment_rad: v(r.lidar[1]),
+            range_min_m: v(r.lidar[2]),
+            range_max_m: v(r.lidar[3]),
+            noise_std_m: v(r.lidar[4]),
+            mount: (v(r.lidar[5]), v(r.lidar[6]), v(r.lidar[7])),
+            scan_period_s: v(r.lidar[8]),
+            seed: store.integer(r.seed) as u64 ^ 0x5eed,
+        };
+        if spec.range_max_m <= spec.range_min_m {
+            return Err(Error::Model(format!(
+                "parameter `lidar.range_max` = {} is invalid: valid range is > lidar.range_min = {}",
+                spec.range_max_m, spec.range_min_m
+            )));
+        }
+        self.robot.params = params;
+        self.lidar.spec = spec;
+        self.configured = true;
+        Ok(())
     }
 
     fn write_outputs(&self, store: &mut Store) {
@@ -360,6 +413,8 @@ impl Model for PlantFmu {
                 refs,
                 beams,
                 resources: resources.map(Path::to_path_buf),
+                world_source: None,
+                configured: false,
                 world,
                 caster,
                 robot: Kobuki::new(KobukiParams::default(), (0.0, 0.0, 0.0)),
@@ -374,49 +429,34 @@ impl Model for PlantFmu {
     }
 
     fn initialize(&mut self, store: &mut Store) -> Result<Report, Error> {
+        self.configure(store)?;
         let r = self.refs;
-        let world = match self.world_path(store) {
-            None => World::default(),
-            Some(p) => {
-                World::load(&p).map_err(|e| Error::Model(format!("parameter `world.file`: {e}")))?
-            }
-        };
-        self.caster = Arc::new(RayCaster::new(&world, 0.3));
-        self.world = Arc::new(world);
         let v = |x: RealRef| store.real(x);
-        let params = KobukiParams {
-            motor_time_constant_s: v(r.plant[0]),
-            wheel_max_rad_s: v(r.plant[1]),
-            accel_m_s2: v(r.plant[2]),
-            alpha_rad_s2: v(r.plant[3]),
-            quantize_encoders: store.boolean(r.quantize),
-            slip_std: v(r.slip_std),
-            seed: store.integer(r.seed) as u64,
-            ..KobukiParams::default()
-        };
-        let spec = LidarSpec {
-            beams: self.beams,
-            angle_min_rad: v(r.lidar[0]),
-            angle_increment_rad: v(r.lidar[1]),
-            range_min_m: v(r.lidar[2]),
-            range_max_m: v(r.lidar[3]),
-            noise_std_m: v(r.lidar[4]),
-            mount: (v(r.lidar[5]), v(r.lidar[6]), v(r.lidar[7])),
-            scan_period_s: v(r.lidar[8]),
-            seed: store.integer(r.seed) as u64 ^ 0x5eed,
-        };
-        if spec.range_max_m <= spec.range_min_m {
-            return Err(Error::Model(format!(
-                "parameter `lidar.range_max` = {} is invalid: valid range is > lidar.range_min = {}",
-                spec.range_max_m, spec.range_min_m
-            )));
-        }
-        self.robot = Kobuki::new(params, (v(r.start[0]), v(r.start[1]), v(r.start[2])));
-        self.lidar = Lidar::new(spec);
+        self.robot = Kobuki::new(
+            self.robot.params,
+            (v(r.start[0]), v(r.start[1]), v(r.start[2])),
+        );
+        self.lidar = Lidar::new(self.lidar.spec);
         let pose = (self.robot.pose.x, self.robot.pose.y, self.robot.pose.theta);
         self.lidar.update(&self.caster, pose, 0.0);
         self.write_outputs(store);
         Ok(Report::ok())
+    }
+
+    fn after_restore(&mut self, store: &Store) -> Result<(), Error> {
+        // A state restored into another instance (deserialised bytes) carries the
+        // parameters in its store: rebuild the world and the settings from them, keeping
+        // the restored motion and scan.
+        let robot = self.robot.save();
+        let lidar = self.lidar.save();
+        self.configure(store)?;
+        self.lidar = Lidar::new(self.lidar.spec);
+        if !self.robot.load(&robot) || !self.lidar.load(&lidar) {
+            return Err(Error::Model(
+                "plant memory does not match its parameters".into(),
+            ));
+        }
+        Ok(())
     }
 
     fn do_step(&mut self, store: &mut Store, t_s: f64, h_s: f64) -> Result<Report, Error> {

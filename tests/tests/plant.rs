@@ -59,6 +59,14 @@ fn the_plant_drives_senses_and_restores_its_state() {
     let restored = i.deserialize_fmu_state(&bytes).unwrap();
     i.set_fmu_state(&restored).ok().unwrap();
     assert_eq!(run(&mut i), reference, "serialize/deserialize");
+
+    // Into another instance that was never initialised: the restored parameters bring the
+    // world (from resources) and the settings back.
+    let mut j = fmu.instance("plant-restored");
+    Common::setup_experiment(&mut j, None, 0.0, None).unwrap();
+    let restored = j.deserialize_fmu_state(&bytes).unwrap();
+    j.set_fmu_state(&restored).ok().unwrap();
+    assert_eq!(run(&mut j), reference, "deserialized into a fresh instance");
 }
 
 #[test]

@@ -601,12 +601,14 @@ impl<M: Model> Instance<M> {
                 message: "FMUstate belongs to an FMU with another variable table".into(),
             });
         }
+        let mut model = s.model.clone();
+        model.after_restore(&s.store)?;
         self.state = s.state;
         self.time_s = s.time_s;
         self.start_time_s = s.start_time_s;
         self.stop_time_s = s.stop_time_s;
         self.store.clone_from(&s.store);
-        self.model = s.model.clone();
+        self.model = model;
         Ok(fmi2Status::fmi2OK)
     }
 

@@ -243,6 +243,14 @@ pub trait Model: Clone + Send + Sized + 'static {
     /// before the call. An error leaves outputs and memory as they were.
     fn do_step(&mut self, store: &mut Store, t_s: f64, h_s: f64) -> Result<Report, Error>;
 
+    /// Called after `fmi2SetFMUstate` with the restored store, for models that derive data
+    /// from their parameters (a state deserialised into another instance carries only the
+    /// store and the model's saved memory). An error leaves the instance as it was.
+    fn after_restore(&mut self, store: &Store) -> Result<(), Error> {
+        let _ = store;
+        Ok(())
+    }
+
     /// `fmi2Reset`: back to the state right after instantiation (the shell resets the store).
     fn reset(&mut self);
 

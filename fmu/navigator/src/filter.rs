@@ -185,9 +185,39 @@ fn matrix(half_l: f64, cbf: &[(f64, f64); K]) -> CscMatrix<f64> {
     CscMatrix::new(NROW, NVAR, colptr, rowval, nzval)
 }
 
-/// The nonzeros of [`matrix`] in CSC order, for `update_A`.
-fn matrix_values(half_l: f64, cbf: &[(f64, f64); K]) -> Vec<f64> {
-    matrix(half_l, cbf).nzval
+/// Positions 0, 1, 2, … for Clarabel's selective, allocation-free data updates.
+const INDEX: [usize; NROW] = {
+    let mut a = [0; NROW];
+    let mut i = 0;
+    while i < NROW {
+        a[i] = i;
+        i += 1;
+    }
+    a
+};
+
+/// Positions of the safety-row coefficients in [`matrix`]'s nonzeros: the v column holds
+/// 8 limit entries then the K safety entries, the ω column likewise after it.
+const CBF_NZ: [usize; 2 * K] = {
+    let mut a = [0; 2 * K];
+    let mut k = 0;
+    while k < K {
+        a[k] = 8 + k;
+        a[K + k] = (8 + K) + 8 + k;
+        k += 1;
+    }
+    a
+};
+
+/// The outcome of a solve, when it produced a usable point.
+fn solution(s: &DefaultSolver<f64>) -> Option<&[f64]> {
+    match s.solution.status {
+        SolverStatus::Solved
+        | SolverStatus::AlmostSolved
+        | SolverStatus::MaxIterations
+        | SolverStatus::InsufficientProgress => Some(&s.solution.x),
+        _ => None,
+    }
 }
 
 impl SafetyFilter {
@@ -373,9 +403,9 @@ impl SafetyFilter {
     pub fn solve_limits(&mut self, pr: &Problem) -> Option<Twist> {
         match self.limits_solver.as_mut() {
             Some(s) if self.limits_half_l.to_bits() == pr.half_l.to_bits() => {
-                s.update_P(&pr.p[..3].to_vec()).ok()?;
-                s.update_q(&pr.q[..2].to_vec()).ok()?;
-                s.update_b(&pr.b[..12].to_vec()).ok()?;
+                s.update_P(&INDEX[..3].iter().zip(&pr.p[..3])).ok()?;
+                s.update_q(&INDEX[..2].iter().zip(&pr.q[..2])).ok()?;
+                s.update_b(&INDEX[..12].iter().zip(&pr.b[..12])).ok()?;
             }
             _ => {
                 self.limits_solver = Some(build_limits(pr)?);
@@ -384,25 +414,22 @@ impl SafetyFilter {
         }
         let s = self.limits_solver.as_mut()?;
         s.solve();
-        match s.solution.status {
-            SolverStatus::Solved
-            | SolverStatus::AlmostSolved
-            | SolverStatus::MaxIterations
-            | SolverStatus::InsufficientProgress => {
-                Some(Twist::new(s.solution.x[0], s.solution.x[1]))
-            }
-            _ => None,
-        }
+        solution(s).map(|x| Twist::new(x[0], x[1]))
     }
 
     /// Solves the QP; `None` when the solver fails.
     pub fn solve(&mut self, pr: &Problem) -> Option<(Twist, f64)> {
         match self.solver.as_mut() {
             Some(s) if self.built_half_l.to_bits() == pr.half_l.to_bits() => {
-                s.update_P(&pr.p.to_vec()).ok()?;
-                s.update_q(&pr.q.to_vec()).ok()?;
-                s.update_A(&matrix_values(pr.half_l, &pr.cbf)).ok()?;
-                s.update_b(&pr.b.to_vec()).ok()?;
+                let mut cbf = [0.0; 2 * K];
+                for (k, &(av, aw)) in pr.cbf.iter().enumerate() {
+                    cbf[k] = av;
+                    cbf[K + k] = aw;
+                }
+                s.update_P(&INDEX[..4].iter().zip(&pr.p)).ok()?;
+                s.update_q(&INDEX[..NVAR].iter().zip(&pr.q)).ok()?;
+                s.update_A(&CBF_NZ.iter().zip(&cbf)).ok()?;
+                s.update_b(&INDEX.iter().zip(&pr.b)).ok()?;
             }
             _ => {
                 self.solver = Some(build(pr)?);
@@ -411,17 +438,12 @@ impl SafetyFilter {
         }
         let s = self.solver.as_mut()?;
         s.solve();
-        match s.solution.status {
-            SolverStatus::Solved
-            | SolverStatus::AlmostSolved
-            | SolverStatus::MaxIterations
-            | SolverStatus::InsufficientProgress => {
-                let x = &s.solution.x;
-                let slack = x[2..].iter().fold(0.0f64, |m, v| m.max(*v));
-                Some((Twist::new(x[0], x[1]), slack))
-            }
-            _ => None,
-        }
+        solution(s).map(|x| {
+            (
+                Twist::new(x[0], x[1]),
+                x[2..].iter().fold(0.0f64, |m, v| m.max(*v)),
+            )
+        })
     }
 
     /// Active-set refinement of an interior-point answer without relaxed rows: the rows
@@ -623,6 +645,17 @@ pub fn brake(robot: &Robot, limits: &Limits, previous: Twist, h_s: f64) -> Twist
 mod tests {
     use super::*;
     use crate::geometry::Vec2;
+
+    #[test]
+    fn safety_coefficient_positions_match_the_matrix() {
+        let cbf: [(f64, f64); K] = std::array::from_fn(|k| (10.0 + k as f64, 20.0 + k as f64));
+        let a = matrix(0.115, &cbf);
+        for k in 0..K {
+            assert_eq!(a.nzval[CBF_NZ[k]], cbf[k].0);
+            assert_eq!(a.nzval[CBF_NZ[K + k]], cbf[k].1);
+            assert_eq!(a.rowval[CBF_NZ[k]], 12 + k);
+        }
+    }
 
     #[test]
     fn feasible_commands_pass_through_without_a_solve() {

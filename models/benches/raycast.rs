@@ -7,7 +7,7 @@ use std::hint::black_box;
 use std::path::Path;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use models::lidar::{LidarSpec, beam_directions, scan_into};
+use models::lidar::{Beams, LidarSpec, scan_into};
 use models::raycast::RayCaster;
 use models::scenario::BARN_START;
 use models::world::World;
@@ -21,7 +21,7 @@ fn bench(c: &mut Criterion) {
     let spec = LidarSpec::rplidar_a2(360);
     let mut rng = ChaCha8Rng::seed_from_u64(1);
     let mut out = vec![0.0; 360];
-    let dirs = beam_directions(&spec);
+    let mut beams = Beams::new(&spec);
     // A pose inside the obstacle field, on the BARN start line.
     let pose = (BARN_START.0, BARN_START.1 + 2.0, BARN_START.2);
     let mut g = c.benchmark_group(format!(
@@ -29,7 +29,16 @@ fn bench(c: &mut Criterion) {
         world.shapes.len()
     ));
     g.bench_function("sweep_scan_360_beams", |b| {
-        b.iter(|| scan_into(&spec, &dirs, &caster, black_box(pose), &mut out, &mut rng))
+        b.iter(|| {
+            scan_into(
+                &spec,
+                &mut beams,
+                &caster,
+                black_box(pose),
+                &mut out,
+                &mut rng,
+            )
+        })
     });
     g.bench_function("grid_cast_360_beams", |b| {
         b.iter(|| {

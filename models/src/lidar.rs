@@ -52,7 +52,7 @@ impl LidarSpec {
 pub struct Lidar {
     /// Settings.
     pub spec: LidarSpec,
-    dirs: Vec<(f64, f64)>,
+    beams: Beams,
     ranges: Vec<f64>,
     next_scan_s: f64,
     rng: ChaCha8Rng,
@@ -62,7 +62,7 @@ impl Lidar {
     /// A lidar that scans at its first [`Lidar::update`].
     pub fn new(spec: LidarSpec) -> Self {
         Self {
-            dirs: beam_directions(&spec),
+            beams: Beams::new(&spec),
             spec,
             ranges: vec![f64::INFINITY; spec.beams],
             next_scan_s: f64::NEG_INFINITY,
@@ -113,7 +113,7 @@ impl Lidar {
         };
         scan_into(
             &self.spec,
-            &self.dirs,
+            &mut self.beams,
             caster,
             pose,
             &mut self.ranges,
@@ -123,22 +123,37 @@ impl Lidar {
     }
 }
 
-/// The beam directions (cos, sin) in the lidar frame, mount yaw included.
-pub fn beam_directions(spec: &LidarSpec) -> Vec<(f64, f64)> {
-    (0..spec.beams)
-        .map(|i| {
-            let (s, c) =
-                (spec.mount.2 + spec.angle_min_rad + i as f64 * spec.angle_increment_rad).sin_cos();
-            (c, s)
-        })
-        .collect()
+/// The beam directions of a layout: (cos, sin) in the lidar frame, mount yaw included,
+/// computed once; and a buffer for their world-frame turn, reused by every scan.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Beams {
+    lidar_frame: Vec<(f64, f64)>,
+    world_frame: Vec<(f64, f64)>,
 }
 
-/// One scan from pose (x, y, θ) into `out` (`spec.beams` values), with `dirs` from
-/// [`beam_directions`].
+impl Beams {
+    /// The directions of `spec`'s beams.
+    pub fn new(spec: &LidarSpec) -> Self {
+        let lidar_frame: Vec<(f64, f64)> = (0..spec.beams)
+            .map(|i| {
+                let (s, c) =
+                    (spec.mount.2 + spec.angle_min_rad + i as f64 * spec.angle_increment_rad)
+                        .sin_cos();
+                (c, s)
+            })
+            .collect();
+        Self {
+            world_frame: lidar_frame.clone(),
+            lidar_frame,
+        }
+    }
+}
+
+/// One scan from pose (x, y, θ) into `out` (`spec.beams` values), with `beams` made by
+/// [`Beams::new`] for this `spec`.
 pub fn scan_into(
     spec: &LidarSpec,
-    dirs: &[(f64, f64)],
+    beams: &mut Beams,
     caster: &RayCaster,
     pose: (f64, f64, f64),
     out: &mut [f64],
@@ -148,15 +163,14 @@ pub fn scan_into(
     let (mx, my, myaw) = spec.mount;
     let ox = pose.0 + c * mx - s * my;
     let oy = pose.1 + s * mx + c * my;
-    let world_dirs: Vec<(f64, f64)> = dirs
-        .iter()
-        .map(|&(bc, bs)| (c * bc - s * bs, s * bc + c * bs))
-        .collect();
+    for (w, &(bc, bs)) in beams.world_frame.iter_mut().zip(&beams.lidar_frame) {
+        *w = (c * bc - s * bs, s * bc + c * bs);
+    }
     caster.scan(
         (ox, oy),
         pose.2 + myaw + spec.angle_min_rad,
         spec.angle_increment_rad,
-        &world_dirs,
+        &beams.world_frame,
         spec.range_max_m,
         out,
     );

@@ -177,15 +177,8 @@ impl Fan {
 
 /// Squared distance from (x, y) to a segment (ax, ay, bx, by).
 fn segment_distance_sq(s: (f64, f64, f64, f64), x: f64, y: f64) -> f64 {
-    let (dx, dy) = (s.2 - s.0, s.3 - s.1);
-    let l2 = dx * dx + dy * dy;
-    let t = if l2 > 0.0 {
-        (((x - s.0) * dx + (y - s.1) * dy) / l2).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    let (ex, ey) = (x - s.0 - t * dx, y - s.1 - t * dy);
-    ex * ex + ey * ey
+    let (px, py) = crate::world::segment_nearest((s.0, s.1), (s.2, s.3), x, y);
+    (x - px) * (x - px) + (y - py) * (y - py)
 }
 
 impl RayCaster {

@@ -453,14 +453,8 @@ pub fn shape_nearest(s: &Shape, x: f64, y: f64) -> (f64, f64) {
 
 /// Distance from (x, y) to a segment.
 pub fn segment_distance(a: (f64, f64), b: (f64, f64), x: f64, y: f64) -> f64 {
-    let (dx, dy) = (b.0 - a.0, b.1 - a.1);
-    let l2 = dx * dx + dy * dy;
-    let t = if l2 > 0.0 {
-        (((x - a.0) * dx + (y - a.1) * dy) / l2).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    (x - a.0 - t * dx).hypot(y - a.1 - t * dy)
+    let (px, py) = segment_nearest(a, b, x, y);
+    (x - px).hypot(y - py)
 }
 
 /// Signed distance from (x, y) to one shape: negative inside.

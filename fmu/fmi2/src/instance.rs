@@ -397,134 +397,125 @@ impl<M: Model> Instance<M> {
         }
     }
 
-    /// `fmi2GetReal`.
-    pub fn get_real(&self, vrs: &[u32], out: &mut [f64]) -> Result<fmi2Status, Error> {
-        self.check("fmi2GetReal", mask::GET)?;
+    /// Reads `vrs` of one type into `out`, checking the state and every reference.
+    fn get_values<T: Copy>(
+        &self,
+        function: &'static str,
+        type_name: &'static str,
+        vrs: &[u32],
+        out: &mut [T],
+        column: impl Fn(&Store) -> &Vec<T>,
+    ) -> Result<fmi2Status, Error> {
+        self.check(function, mask::GET)?;
+        let col = column(&self.store);
         for (vr, o) in vrs.iter().zip(out.iter_mut()) {
-            if let Kind::Real { slot, .. } = self.lookup(*vr, "Real")?.kind {
-                *o = self.store.reals[slot];
-            }
+            *o = col[self.lookup(*vr, type_name)?.kind.slot()];
         }
         Ok(fmi2Status::fmi2OK)
+    }
+
+    /// `fmi2GetReal`.
+    pub fn get_real(&self, vrs: &[u32], out: &mut [f64]) -> Result<fmi2Status, Error> {
+        self.get_values("fmi2GetReal", "Real", vrs, out, |s| &s.reals)
     }
 
     /// `fmi2GetInteger`.
     pub fn get_integer(&self, vrs: &[u32], out: &mut [i32]) -> Result<fmi2Status, Error> {
-        self.check("fmi2GetInteger", mask::GET)?;
-        for (vr, o) in vrs.iter().zip(out.iter_mut()) {
-            if let Kind::Integer { slot, .. } = self.lookup(*vr, "Integer")?.kind {
-                *o = self.store.integers[slot];
-            }
-        }
-        Ok(fmi2Status::fmi2OK)
+        self.get_values("fmi2GetInteger", "Integer", vrs, out, |s| &s.integers)
     }
 
     /// `fmi2GetBoolean`.
     pub fn get_boolean(&self, vrs: &[u32], out: &mut [bool]) -> Result<fmi2Status, Error> {
-        self.check("fmi2GetBoolean", mask::GET)?;
-        for (vr, o) in vrs.iter().zip(out.iter_mut()) {
-            if let Kind::Boolean { slot, .. } = self.lookup(*vr, "Boolean")?.kind {
-                *o = self.store.booleans[slot];
-            }
-        }
-        Ok(fmi2Status::fmi2OK)
+        self.get_values("fmi2GetBoolean", "Boolean", vrs, out, |s| &s.booleans)
     }
 
     /// `fmi2GetString`: the values stay valid until the next call on this instance.
     pub fn get_string(&self, vrs: &[u32]) -> Result<Vec<&str>, Error> {
         self.check("fmi2GetString", mask::GET)?;
         vrs.iter()
-            .map(|vr| match self.lookup(*vr, "String")?.kind {
-                Kind::String { slot, .. } => Ok(self.store.strings[slot].as_str()),
-                _ => unreachable!("lookup checked the type"),
-            })
+            .map(|vr| Ok(self.store.strings[self.lookup(*vr, "String")?.kind.slot()].as_str()))
             .collect()
     }
 
-    /// `fmi2SetReal`. All values are checked before any is applied: a rejected call changes
-    /// nothing.
-    pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<fmi2Status, Error> {
-        self.check("fmi2SetReal", mask::SET)?;
-        for (&vr, &value) in vrs.iter().zip(values) {
-            let v = self.lookup(vr, "Real")?;
+    /// Writes `values` to `vrs` of one type. Every reference, the state, and every value
+    /// (`invalid` returns the valid range of a rejected one) are checked before any value
+    /// is written: a rejected call changes nothing.
+    fn set_values<T: Clone + ToString>(
+        &mut self,
+        function: &'static str,
+        type_name: &'static str,
+        vrs: &[u32],
+        values: &[T],
+        invalid: impl Fn(&Kind, &T) -> Option<String>,
+        column: impl Fn(&mut Store) -> &mut Vec<T>,
+    ) -> Result<fmi2Status, Error> {
+        self.check(function, mask::SET)?;
+        for (&vr, value) in vrs.iter().zip(values) {
+            let v = self.lookup(vr, type_name)?;
             self.settable(v)?;
-            if let Kind::Real { valid, .. } = v.kind
-                && !valid.accepts(value)
-            {
+            if let Some(range) = invalid(&v.kind, value) {
                 return Err(Error::OutOfRange {
                     name: v.name.clone(),
                     value: value.to_string(),
-                    range: valid.describe(),
+                    range,
                 });
             }
         }
         let vars = &self.desc.variables;
-        for (&vr, &value) in vrs.iter().zip(values) {
-            if let Kind::Real { slot, .. } = vars[vr as usize].kind {
-                self.store.reals[slot] = value;
-            }
+        let col = column(&mut self.store);
+        for (&vr, value) in vrs.iter().zip(values) {
+            col[vars[vr as usize].kind.slot()] = value.clone();
         }
         Ok(fmi2Status::fmi2OK)
     }
 
-    /// `fmi2SetInteger`, all or nothing.
+    /// `fmi2SetReal`, all or nothing; each value is checked against its variable's range.
+    pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<fmi2Status, Error> {
+        let invalid = |k: &Kind, x: &f64| match k {
+            Kind::Real { valid, .. } if !valid.accepts(*x) => Some(valid.describe()),
+            _ => None,
+        };
+        self.set_values("fmi2SetReal", "Real", vrs, values, invalid, |s| {
+            &mut s.reals
+        })
+    }
+
+    /// `fmi2SetInteger`, all or nothing; each value is checked against `[min, max]`.
     pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Result<fmi2Status, Error> {
-        self.check("fmi2SetInteger", mask::SET)?;
-        let mut slots = Vec::with_capacity(vrs.len());
-        for (&vr, &value) in vrs.iter().zip(values) {
-            let v = self.lookup(vr, "Integer")?;
-            self.settable(v)?;
-            if let Kind::Integer { range, slot, .. } = v.kind {
-                if let Some((lo, hi)) = range
-                    && !(lo..=hi).contains(&value)
-                {
-                    return Err(Error::OutOfRange {
-                        name: v.name.clone(),
-                        value: value.to_string(),
-                        range: format!("[{lo}, {hi}]"),
-                    });
-                }
-                slots.push(slot);
-            }
-        }
-        for (slot, value) in slots.into_iter().zip(values) {
-            self.store.integers[slot] = *value;
-        }
-        Ok(fmi2Status::fmi2OK)
+        let invalid = |k: &Kind, x: &i32| match k {
+            Kind::Integer {
+                range: Some((lo, hi)),
+                ..
+            } if !(lo..=hi).contains(&x) => Some(format!("[{lo}, {hi}]")),
+            _ => None,
+        };
+        self.set_values("fmi2SetInteger", "Integer", vrs, values, invalid, |s| {
+            &mut s.integers
+        })
     }
 
     /// `fmi2SetBoolean`, all or nothing.
     pub fn set_boolean(&mut self, vrs: &[u32], values: &[bool]) -> Result<fmi2Status, Error> {
-        self.check("fmi2SetBoolean", mask::SET)?;
-        let mut slots = Vec::with_capacity(vrs.len());
-        for &vr in vrs {
-            let v = self.lookup(vr, "Boolean")?;
-            self.settable(v)?;
-            if let Kind::Boolean { slot, .. } = v.kind {
-                slots.push(slot);
-            }
-        }
-        for (slot, value) in slots.into_iter().zip(values) {
-            self.store.booleans[slot] = *value;
-        }
-        Ok(fmi2Status::fmi2OK)
+        self.set_values(
+            "fmi2SetBoolean",
+            "Boolean",
+            vrs,
+            values,
+            |_, _| None,
+            |s| &mut s.booleans,
+        )
     }
 
     /// `fmi2SetString`, all or nothing.
     pub fn set_string(&mut self, vrs: &[u32], values: &[String]) -> Result<fmi2Status, Error> {
-        self.check("fmi2SetString", mask::SET)?;
-        let mut slots = Vec::with_capacity(vrs.len());
-        for &vr in vrs {
-            let v = self.lookup(vr, "String")?;
-            self.settable(v)?;
-            if let Kind::String { slot, .. } = v.kind {
-                slots.push(slot);
-            }
-        }
-        for (slot, value) in slots.into_iter().zip(values) {
-            self.store.strings[slot] = value.clone();
-        }
-        Ok(fmi2Status::fmi2OK)
+        self.set_values(
+            "fmi2SetString",
+            "String",
+            vrs,
+            values,
+            |_, _| None,
+            |s| &mut s.strings,
+        )
     }
 
     /// `fmi2DoStep`. The communication point must equal the FMU's time (to a relative

@@ -143,6 +143,16 @@ pub enum Kind {
 }
 
 impl Kind {
+    /// The variable's index into its type's column of the [`Store`].
+    pub fn slot(&self) -> usize {
+        match self {
+            Kind::Real { slot, .. }
+            | Kind::Integer { slot, .. }
+            | Kind::Boolean { slot, .. }
+            | Kind::String { slot, .. } => *slot,
+        }
+    }
+
     /// The FMI type name.
     pub fn type_name(&self) -> &'static str {
         match self {

@@ -625,6 +625,11 @@ fn table(beams: usize) -> (Vec<Variable>, Refs) {
 
 /// The FMU's description for `beams` lidar beams (what the packager writes as XML).
 pub fn description(beams: usize) -> Description {
+    describe(table(beams).0)
+}
+
+/// The description around a variable table: what the XML and the binary both use.
+fn describe(vars: Vec<Variable>) -> Description {
     Description::new(
         MODEL_IDENTIFIER,
         MODEL_IDENTIFIER,
@@ -635,7 +640,7 @@ pub fn description(beams: usize) -> Description {
             stop_time_s: 30.0,
             step_size_s: 0.05,
         }),
-        table(beams).0,
+        vars,
     )
 }
 
@@ -732,14 +737,7 @@ impl Model for NavigatorFmu {
     fn instantiate(resources: Option<&Path>) -> Result<(Self, Description), String> {
         let beams = read_config(resources)?;
         let (vars, refs) = table(beams);
-        let desc = Description::new(
-            MODEL_IDENTIFIER,
-            MODEL_IDENTIFIER,
-            "",
-            env!("CARGO_PKG_VERSION"),
-            None,
-            vars,
-        );
+        let desc = describe(vars);
         let nav = Navigator::new(Params::with_beams(beams)).map_err(|e| e.to_string())?;
         Ok((Self { refs, beams, nav }, desc))
     }

@@ -268,6 +268,11 @@ fn table(beams: usize) -> (Vec<Variable>, Refs) {
 
 /// The plant FMU's description for `beams` lidar beams.
 pub fn description(beams: usize) -> Description {
+    describe(table(beams).0)
+}
+
+/// The description around a variable table: what the XML and the binary both use.
+fn describe(vars: Vec<Variable>) -> Description {
     Description::new(
         MODEL_IDENTIFIER,
         MODEL_IDENTIFIER,
@@ -278,7 +283,7 @@ pub fn description(beams: usize) -> Description {
             stop_time_s: 60.0,
             step_size_s: 0.05,
         }),
-        table(beams).0,
+        vars,
     )
 }
 
@@ -397,14 +402,7 @@ impl Model for PlantFmu {
     fn instantiate(resources: Option<&Path>) -> Result<(Self, Description), String> {
         let beams = read_config(resources)?;
         let (vars, refs) = table(beams);
-        let desc = Description::new(
-            MODEL_IDENTIFIER,
-            MODEL_IDENTIFIER,
-            "",
-            env!("CARGO_PKG_VERSION"),
-            None,
-            vars,
-        );
+        let desc = describe(vars);
         let world = Arc::new(World::default());
         let caster = Arc::new(RayCaster::new(&world, 0.3));
         let spec = LidarSpec::rplidar_a2(beams);

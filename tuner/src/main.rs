@@ -11,6 +11,7 @@ use std::process::ExitCode;
 use anyhow::{Context, Result, bail};
 use indicatif::{ProgressBar, ProgressStyle};
 use models::scenario::Scenario;
+use navigator::Params;
 use rayon::prelude::*;
 use tuner::metrics::{Metrics, trajectory_csv};
 use tuner::sim::{SimOptions, scenario_params};
@@ -27,7 +28,7 @@ const FIG2: &str = include_str!("../../models/scenarios/paper-fig2.toml");
 
 fn main_job() -> Result<()> {
     let scenario = Scenario::from_toml(FIG2, Path::new("paper-fig2.toml"))?;
-    let (traj, m) = run(&scenario)?;
+    let (traj, m, _) = run(&scenario)?;
     println!("scenario: {} — {}", scenario.name, scenario.description);
     println!("  t [s]     x [m]     y [m]   theta [deg]   v [m/s]   omega [rad/s]  status");
     let every = (1.0 / scenario.control_period_s).round() as usize;
@@ -62,13 +63,14 @@ fn main_job() -> Result<()> {
     Ok(())
 }
 
-fn run(scenario: &Scenario) -> Result<(tuner::Trajectory, Metrics)> {
+/// One in-process run: the trajectory, its metrics, and the navigator parameters used.
+fn run(scenario: &Scenario) -> Result<(tuner::Trajectory, Metrics, Params)> {
     let opts = SimOptions::default();
     let params = scenario_params(scenario, opts.lidar.beams, None)?;
     let mut ctl = InProcess::new(params)?;
     let traj = simulate(scenario, &mut ctl, &opts)?;
     let m = Metrics::of(scenario, &traj);
-    Ok((traj, m))
+    Ok((traj, m, params))
 }
 
 /// Writes `data` to `path` through a temporary file and a rename: never half-written.
@@ -168,7 +170,7 @@ fn simulate_cmd(args: &[String]) -> Result<()> {
             let r = (|| -> Result<Metrics> {
                 std::fs::create_dir_all(&dir)
                     .with_context(|| format!("creating {}", dir.display()))?;
-                let (traj, m) = run(s)?;
+                let (traj, m, params) = run(s)?;
                 write_atomic(
                     &dir.join("trajectory.csv"),
                     trajectory_csv(&traj).as_bytes(),
@@ -177,7 +179,6 @@ fn simulate_cmd(args: &[String]) -> Result<()> {
                     &dir.join("metrics.json"),
                     serde_json::to_string_pretty(&m)?.as_bytes(),
                 )?;
-                let params = scenario_params(s, SimOptions::default().lidar.beams, None)?;
                 let svg = dir.join("plot.svg");
                 plot::write_svg(&dir.join("plot.partial.svg"), s, &params, &traj, &m)
                     .map_err(anyhow::Error::msg)?;

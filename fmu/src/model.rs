@@ -7,7 +7,7 @@ use fmi2_shell::variables::{BoolRef, IntRef, RealRef, TableBuilder, Valid, Varia
 use fmi2_shell::{DefaultExperiment, Description, Error, Model, Report, Store};
 use navigator::geometry::Pose2;
 use navigator::params::{Gains, Lidar, Limits, Planner, Repulsion, Robot};
-use navigator::{Navigator, NavigatorState, Params, Status};
+use navigator::{Navigator, Params, Status};
 
 /// The FMU's `modelIdentifier`.
 pub const MODEL_IDENTIFIER: &str = "KobukiNavigator";
@@ -50,6 +50,8 @@ struct Refs {
     filter_cbf: BoolRef,
     filter_status: IntRef,
     filter_slack: RealRef,
+    escape_enabled: BoolRef,
+    escape: [RealRef; 9],
 }
 
 /// Builds the variable table for `beams` lidar beams. The order of declaration fixes the
@@ -589,7 +591,99 @@ fn table(beams: usize) -> (Vec<Variable>, Refs) {
         None,
         "Largest slack of the QP filter's solve; non-zero: a row was relaxed",
     );
+    let ed = navigator::params::EscapeParams::default();
+    let escape_enabled = t.boolean_parameter(
+        "escape.enabled",
+        ed.enabled,
+        Tunable,
+        "Local-minimum escape on (a navigation function on a map of the scans takes over when the field is trapped); off: the paper's plain method",
+    );
+    let escape = [
+        par(
+            &mut t,
+            "escape.window",
+            Some("s"),
+            ed.window_s,
+            Positive,
+            Tunable,
+            "A trap: the goal distance has not shrunk by stuck.progress for this long [s]",
+        ),
+        par(
+            &mut t,
+            "escape.cell",
+            m,
+            ed.cell_m,
+            Closed(0.02, 1.0),
+            Tunable,
+            "Map cell side; a new goal starts a new map [m]",
+        ),
+        par(
+            &mut t,
+            "escape.margin",
+            m,
+            ed.margin_m,
+            Closed(0.0, 100.0),
+            Tunable,
+            "The map covers the box around start and goal grown by this on each side [m]",
+        ),
+        par(
+            &mut t,
+            "escape.map_range",
+            m,
+            ed.map_range_m,
+            Positive,
+            Tunable,
+            "Returns farther than this are not mapped [m]",
+        ),
+        par(
+            &mut t,
+            "escape.inflation",
+            m,
+            ed.inflation_m,
+            Closed(0.0, 5.0),
+            Tunable,
+            "Clearance a planned escape path keeps from mapped returns [m]",
+        ),
+        par(
+            &mut t,
+            "escape.band",
+            m,
+            ed.band_m,
+            Closed(0.0, 5.0),
+            Tunable,
+            "Width of the costlier band beyond the inflation, which centres paths in gaps [m]",
+        ),
+        par(
+            &mut t,
+            "escape.leave",
+            m,
+            ed.leave_m,
+            NonNegative,
+            Tunable,
+            "Back to the plain field once the goal distance is this far below the trap's best and the segment to the goal is clear [m]",
+        ),
+        par(
+            &mut t,
+            "escape.budget",
+            Some("s"),
+            ed.budget_s,
+            Positive,
+            Tunable,
+            "Most time spent escaping for one goal; then status.code 2 and a stop [s]",
+        ),
+        par(
+            &mut t,
+            "escape.replan",
+            Some("s"),
+            ed.replan_s,
+            NonNegative,
+            Tunable,
+            "Shortest time between two plans while the map grows [s]",
+        ),
+    ];
     let refs = Refs {
+        escape_enabled,
+        escape,
         odom,
         goal,
         lidar_first,
@@ -719,6 +813,18 @@ impl NavigatorFmu {
                 lookahead_m: v(r.filter[4]),
                 d_safe_m: v(r.filter[5]),
             },
+            escape: navigator::params::EscapeParams {
+                enabled: s.boolean(r.escape_enabled),
+                window_s: v(r.escape[0]),
+                cell_m: v(r.escape[1]),
+                margin_m: v(r.escape[2]),
+                map_range_m: v(r.escape[3]),
+                inflation_m: v(r.escape[4]),
+                band_m: v(r.escape[5]),
+                leave_m: v(r.escape[6]),
+                budget_s: v(r.escape[7]),
+                replan_s: v(r.escape[8]),
+            },
         }
     }
 
@@ -816,33 +922,14 @@ impl Model for NavigatorFmu {
     }
 
     fn save(&self, out: &mut Vec<u8>) {
-        for v in self.nav.state().to_array() {
-            out.extend_from_slice(&v.to_bits().to_le_bytes());
-        }
+        self.nav.save(out);
     }
 
     fn load(&mut self, bytes: &[u8]) -> Result<(), Error> {
-        let bad = || Error::Argument {
+        self.nav.load(bytes).map_err(|message| Error::Argument {
             function: "fmi2DeSerializeFMUstate",
-            message: format!(
-                "navigator memory must be {} bytes, found {}",
-                NavigatorState::LEN * 8,
-                bytes.len()
-            ),
-        };
-        if bytes.len() != NavigatorState::LEN * 8 {
-            return Err(bad());
-        }
-        let mut a = [0.0; NavigatorState::LEN];
-        for (v, chunk) in a.iter_mut().zip(bytes.chunks_exact(8)) {
-            *v = f64::from_bits(u64::from_le_bytes(chunk.try_into().expect("8 bytes")));
-        }
-        let state = NavigatorState::from_array(&a).ok_or_else(|| Error::Argument {
-            function: "fmi2DeSerializeFMUstate",
-            message: "navigator memory holds an invalid status code".into(),
-        })?;
-        self.nav.set_state(state);
-        Ok(())
+            message,
+        })
     }
 }
 

@@ -19,16 +19,17 @@ use tuner::{InProcess, plot, simulate};
 
 const USAGE: &str = "usage:
   tuner                                     simulate the paper's Fig. 2 scenario and print the result
-  tuner simulate <scenario.toml|world.sdf|folder>... [--out DIR]
+  tuner simulate <scenario.toml|world.sdf|folder>... [--out DIR] [--set NAME=VALUE]...
                                             closed-loop runs; writes trajectory.csv, metrics.json, plot.svg
-                                            (default DIR: target/simulate)";
+                                            (default DIR: target/simulate); --set overrides a navigator
+                                            parameter by its FMU name, e.g. --set escape.enabled=false";
 
 /// The Fig. 2 scenario, built in, so that the main job needs no file.
 const FIG2: &str = include_str!("../../models/scenarios/paper-fig2.toml");
 
 fn main_job() -> Result<()> {
     let scenario = Scenario::from_toml(FIG2, Path::new("paper-fig2.toml"))?;
-    let (traj, m, _) = run(&scenario)?;
+    let (traj, m, _) = run(&scenario, &[])?;
     println!("scenario: {} — {}", scenario.name, scenario.description);
     println!("  t [s]     x [m]     y [m]   theta [deg]   v [m/s]   omega [rad/s]  status");
     let every = (1.0 / scenario.control_period_s).round() as usize;
@@ -64,9 +65,20 @@ fn main_job() -> Result<()> {
 }
 
 /// One in-process run: the trajectory, its metrics, and the navigator parameters used.
-fn run(scenario: &Scenario) -> Result<(tuner::Trajectory, Metrics, Params)> {
+///
+/// `overrides` (FMU parameter names and values) apply after the scenario's own parameters.
+fn run(
+    scenario: &Scenario,
+    overrides: &[(String, f64)],
+) -> Result<(tuner::Trajectory, Metrics, Params)> {
     let opts = SimOptions::default();
-    let params = scenario_params(scenario, opts.lidar.beams, None)?;
+    let mut params = scenario_params(scenario, opts.lidar.beams, None)?;
+    for (name, value) in overrides {
+        params.set_by_name(name, *value)?;
+    }
+    params
+        .validate()
+        .with_context(|| format!("scenario {} with --set", scenario.name))?;
     let mut ctl = InProcess::new(params)?;
     let traj = simulate(scenario, &mut ctl, &opts)?;
     let m = Metrics::of(scenario, &traj);
@@ -115,13 +127,32 @@ fn expand(paths: &[PathBuf]) -> Result<Vec<PathBuf>> {
     Ok(out)
 }
 
+/// `NAME=VALUE`, with a navigator parameter name and a number (`true`/`false` for Booleans).
+fn parse_set(text: &str) -> Result<(String, f64)> {
+    let (name, value) = text
+        .split_once('=')
+        .with_context(|| format!("--set `{text}`: expected NAME=VALUE"))?;
+    let v = match value.trim() {
+        "true" => 1.0,
+        "false" => 0.0,
+        v => v
+            .parse::<f64>()
+            .with_context(|| format!("--set `{text}`: `{v}` is not a number"))?,
+    };
+    let name = name.trim().to_string();
+    Params::default().set_by_name(&name, v)?;
+    Ok((name, v))
+}
+
 fn simulate_cmd(args: &[String]) -> Result<()> {
     let mut out = PathBuf::from("target/simulate");
     let mut inputs = Vec::new();
+    let mut overrides = Vec::new();
     let mut it = args.iter();
     while let Some(a) = it.next() {
         match a.as_str() {
             "--out" => out = it.next().context("--out needs a folder")?.into(),
+            "--set" => overrides.push(parse_set(it.next().context("--set needs NAME=VALUE")?)?),
             s if s.starts_with("--") => bail!("unknown option `{s}`\n{USAGE}"),
             s => inputs.push(PathBuf::from(s)),
         }
@@ -170,7 +201,7 @@ fn simulate_cmd(args: &[String]) -> Result<()> {
             let r = (|| -> Result<Metrics> {
                 std::fs::create_dir_all(&dir)
                     .with_context(|| format!("creating {}", dir.display()))?;
-                let (traj, m, params) = run(s)?;
+                let (traj, m, params) = run(s, &overrides)?;
                 write_atomic(
                     &dir.join("trajectory.csv"),
                     trajectory_csv(&traj).as_bytes(),

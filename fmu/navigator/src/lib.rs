@@ -18,11 +18,14 @@
 //! * [`filter`]: the QP velocity filter (Clarabel): wheel, speed and acceleration limits,
 //!   and control-barrier-function safety rows.
 //! * [`kinematics`]: (v, ω) ↔ wheel speeds.
+//! * [`escape`]: trap detection, and middle goals from a navigation function on a map of
+//!   the scans while the plain field is trapped.
 //!
 //! Around the law, [`Navigator`] adds arrival (a position tolerance, then a final rotation to
-//! θ_goal), stuck detection, and a safe stop on invalid odometry or goal.
+//! θ_goal), the escape from local minima, and a safe stop on invalid odometry or goal.
 
 pub mod apf;
+pub mod escape;
 pub mod filter;
 pub mod geometry;
 pub mod kinematics;
@@ -47,11 +50,13 @@ pub enum Status {
     Driving = 0,
     /// Within `goal.tolerance` and `goal.heading_tolerance` of the goal pose.
     Arrived = 1,
-    /// No progress toward the goal over `stuck.window` (a local minimum or an unreachable goal).
+    /// The goal is not reached and will not be: with the escape on, the map shows no path or
+    /// `escape.budget` is spent (the robot brakes to a stop); with the escape off, no
+    /// progress toward the goal over `stuck.window`.
     Stuck = 2,
     /// Odometry or goal not finite: safe stop with zero wheel speeds.
     InvalidInput = 3,
-    /// Escaping a local minimum (reserved for the escape strategy; not produced yet).
+    /// Escaping a local minimum: middle goals come from the navigation function.
     Escaping = 4,
 }
 
@@ -159,6 +164,7 @@ pub struct Navigator {
     beams: BeamTable,
     obstacles: Vec<Obstacle>,
     filter: filter::SafetyFilter,
+    escape: escape::Escape,
 }
 
 impl Navigator {
@@ -174,6 +180,7 @@ impl Navigator {
             beams: BeamTable::default(),
             obstacles: Vec::with_capacity(64),
             filter: filter::SafetyFilter::default(),
+            escape: escape::Escape::default(),
         })
     }
 
@@ -205,6 +212,41 @@ impl Navigator {
             best_distance_m: f64::INFINITY,
             ..NavigatorState::default()
         };
+        self.escape.reset();
+    }
+
+    /// The escape's map and mode.
+    pub fn escape(&self) -> &escape::Escape {
+        &self.escape
+    }
+
+    /// Appends the whole memory (state and escape map) to `out`, for FMU states.
+    pub fn save(&self, out: &mut Vec<u8>) {
+        for v in self.state.to_array() {
+            out.extend_from_slice(&v.to_bits().to_le_bytes());
+        }
+        self.escape.save(out);
+    }
+
+    /// Restores memory written by [`Navigator::save`]. On error nothing changes.
+    pub fn load(&mut self, bytes: &[u8]) -> Result<(), String> {
+        let head = NavigatorState::LEN * 8;
+        if bytes.len() < head {
+            return Err(format!(
+                "navigator memory must be at least {head} bytes, found {}",
+                bytes.len()
+            ));
+        }
+        let mut a = [0.0; NavigatorState::LEN];
+        for (v, chunk) in a.iter_mut().zip(bytes[..head].chunks_exact(8)) {
+            *v = f64::from_bits(u64::from_le_bytes(chunk.try_into().expect("8 bytes")));
+        }
+        let state = NavigatorState::from_array(&a)
+            .ok_or("navigator memory holds an invalid status code")?;
+        let escape = escape::Escape::load(&bytes[head..])?;
+        self.state = state;
+        self.escape = escape;
+        Ok(())
     }
 
     /// The obstacles found in the last step's scan.
@@ -251,6 +293,36 @@ impl Navigator {
             self.state.final_rotation = false;
         }
 
+        self.state.time_s += h_s;
+        let new_goal = self.goal_changed(goal);
+        let since_progress_s = self.progress(goal, goal_distance, new_goal);
+        let decision = if p.escape.enabled {
+            self.escape
+                .track_goal(q, goal.position(), new_goal, &p.escape);
+            self.escape
+                .map_scan(ranges, &p.lidar, &self.beams, pose, p.escape.map_range_m);
+            if self.state.final_rotation {
+                self.escape.settle();
+                escape::Decision::Plain
+            } else {
+                self.escape.decide(
+                    pose,
+                    goal,
+                    goal_distance,
+                    self.state.best_distance_m,
+                    since_progress_s,
+                    p.planner.stuck_progress_m,
+                    self.state.time_s,
+                    h_s,
+                    p.robot.radius_m,
+                    p.planner.step_max_m,
+                    &p.escape,
+                )
+            }
+        } else {
+            escape::Decision::Plain
+        };
+
         let (target, polar, polar_command) = if self.state.final_rotation {
             // ρ → 0: hold position and rotate to θ_goal.
             let polar = polar::polar_coordinates(pose, goal);
@@ -260,15 +332,29 @@ impl Navigator {
                 Twist::new(0.0, p.gains.k_alpha * heading_error),
             )
         } else {
-            let in_range = nearest <= p.gains.q_star_m;
-            let t =
-                middle_goal::middle_goal(pose, goal, field.total(), p.planner.step_max_m, in_range);
-            let polar = polar::polar_coordinates(pose, t.pose);
+            let (t, kind) = match decision {
+                escape::Decision::Plain => {
+                    let in_range = nearest <= p.gains.q_star_m;
+                    let t = middle_goal::middle_goal(
+                        pose,
+                        goal,
+                        field.total(),
+                        p.planner.step_max_m,
+                        in_range,
+                    );
+                    (t.pose, t.kind)
+                }
+                escape::Decision::Target(t, true) => (t, TargetKind::Goal),
+                escape::Decision::Target(t, false) => (t, TargetKind::Middle),
+                // Brake: the robot's own pose as the target.
+                escape::Decision::Stop => (pose, TargetKind::Middle),
+            };
+            let polar = polar::polar_coordinates(pose, t);
             let mut cmd = polar::polar_law(&p.gains, polar);
-            if t.kind == TargetKind::Middle && polar.rho_m == 0.0 {
+            if kind == TargetKind::Middle && polar.rho_m == 0.0 {
                 cmd = Twist::ZERO;
             }
-            (t.pose, polar, cmd)
+            (t, polar, cmd)
         };
 
         let arrived =
@@ -295,14 +381,16 @@ impl Navigator {
         let command = filtered.command;
         let filter_active = command != desired;
         self.state.previous = command;
-        self.state.time_s += h_s;
 
         let status = if arrived {
             Status::Arrived
-        } else if self.stuck(goal, goal_distance) {
-            Status::Stuck
         } else {
-            Status::Driving
+            match self.escape.mode() {
+                _ if !p.escape.enabled => self.plain_status(since_progress_s),
+                escape::Mode::Escaping => Status::Escaping,
+                escape::Mode::Unreachable | escape::Mode::BudgetSpent => Status::Stuck,
+                escape::Mode::Plain => self.plain_status(since_progress_s),
+            }
         };
         self.state.status = status;
         StepOutput {
@@ -320,20 +408,35 @@ impl Navigator {
         }
     }
 
-    /// Stuck detection: the best goal distance must shrink by `stuck.progress` within
-    /// `stuck.window`. A new goal, arrival or the final rotation restart the window.
-    fn stuck(&mut self, goal: Pose2, goal_distance: f64) -> bool {
+    /// True when the goal differs from the tracked one by more than the goal tolerances.
+    fn goal_changed(&self, goal: Pose2) -> bool {
+        let p = &self.params.planner;
+        let s = &self.state;
+        (goal.position() - s.tracked_goal.position()).norm() > p.goal_tolerance_m
+            || wrap_angle(goal.theta - s.tracked_goal.theta).abs() > p.goal_heading_tolerance_rad
+    }
+
+    /// The progress tracker: the best goal distance, improved by at least `stuck.progress`.
+    /// A new goal, arrival or the final rotation restart it. Returns the time since the last
+    /// improvement [s].
+    fn progress(&mut self, goal: Pose2, goal_distance: f64, new_goal: bool) -> f64 {
         let p = &self.params.planner;
         let s = &mut self.state;
-        let moved = (goal.position() - s.tracked_goal.position()).norm() > p.goal_tolerance_m
-            || wrap_angle(goal.theta - s.tracked_goal.theta).abs() > p.goal_heading_tolerance_rad;
-        if moved || s.final_rotation || goal_distance < s.best_distance_m - p.stuck_progress_m {
+        if new_goal || s.final_rotation || goal_distance < s.best_distance_m - p.stuck_progress_m {
             s.tracked_goal = goal;
             s.best_distance_m = goal_distance;
             s.best_time_s = s.time_s;
-            return false;
         }
-        s.time_s - s.best_time_s >= p.stuck_window_s
+        s.time_s - s.best_time_s
+    }
+
+    /// The plain method's status: stuck after `stuck.window` without progress.
+    fn plain_status(&self, since_progress_s: f64) -> Status {
+        if since_progress_s >= self.params.planner.stuck_window_s {
+            Status::Stuck
+        } else {
+            Status::Driving
+        }
     }
 }
 

@@ -179,6 +179,48 @@ impl Default for Planner {
     }
 }
 
+/// The local-minimum escape's settings (see [`crate::escape`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EscapeParams {
+    /// Escape on; off reproduces the paper's plain method (`escape.enabled`).
+    pub enabled: bool,
+    /// A trap: no progress of `stuck.progress` toward the goal for this long [s].
+    pub window_s: f64,
+    /// Map cell side [m].
+    pub cell_m: f64,
+    /// The map box around start and goal is grown by this on each side [m].
+    pub margin_m: f64,
+    /// Returns farther than this are not mapped [m].
+    pub map_range_m: f64,
+    /// Clearance a planned path keeps from mapped returns [m].
+    pub inflation_m: f64,
+    /// Width of the costlier band beyond the inflation [m].
+    pub band_m: f64,
+    /// Back to the plain field once the goal distance is this far below the trap's best [m].
+    pub leave_m: f64,
+    /// Most time spent escaping for one goal before status 2 [s].
+    pub budget_s: f64,
+    /// Shortest time between two plans while the map grows [s].
+    pub replan_s: f64,
+}
+
+impl Default for EscapeParams {
+    fn default() -> Self {
+        Self {
+            enabled: true,
+            window_s: 4.0,
+            cell_m: 0.1,
+            margin_m: 3.0,
+            map_range_m: 4.0,
+            inflation_m: 0.2,
+            band_m: 0.3,
+            leave_m: 0.5,
+            budget_s: 120.0,
+            replan_s: 0.25,
+        }
+    }
+}
+
 /// The QP velocity filter's settings (see [`crate::filter`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FilterParams {
@@ -194,7 +236,8 @@ pub struct FilterParams {
     pub cbf_gamma: f64,
     /// Look-ahead distance l of the safety point [m].
     pub lookahead_m: f64,
-    /// Safety distance from the look-ahead point to an obstacle [m].
+    /// Safety distance from the look-ahead point to an obstacle [m]. The default, 0.28 m, is
+    /// the body radius plus the look-ahead: the body then keeps clear of every return.
     pub d_safe_m: f64,
 }
 
@@ -207,7 +250,7 @@ impl Default for FilterParams {
             cbf: true,
             cbf_gamma: 2.0,
             lookahead_m: 0.1,
-            d_safe_m: 0.3,
+            d_safe_m: 0.28,
         }
     }
 }
@@ -229,6 +272,8 @@ pub struct Params {
     pub filter_enabled: bool,
     /// The QP filter's settings.
     pub filter: FilterParams,
+    /// The local-minimum escape.
+    pub escape: EscapeParams,
 }
 
 impl Params {
@@ -315,6 +360,20 @@ impl Params {
         check("filter.cbf_gamma", f.cbf_gamma, "> 0", |v| v > 0.0)?;
         check("filter.lookahead", f.lookahead_m, "> 0", |v| v > 0.0)?;
         check("filter.d_safe", f.d_safe_m, "> 0", |v| v > 0.0)?;
+        let e = &self.escape;
+        check("escape.window", e.window_s, "> 0", |v| v > 0.0)?;
+        check("escape.cell", e.cell_m, "[0.02, 1]", |v| (0.02..=1.0).contains(&v))?;
+        check("escape.margin", e.margin_m, "[0, 100]", |v| {
+            (0.0..=100.0).contains(&v)
+        })?;
+        check("escape.map_range", e.map_range_m, "> 0", |v| v > 0.0)?;
+        check("escape.inflation", e.inflation_m, "[0, 5]", |v| {
+            (0.0..=5.0).contains(&v)
+        })?;
+        check("escape.band", e.band_m, "[0, 5]", |v| (0.0..=5.0).contains(&v))?;
+        check("escape.leave", e.leave_m, ">= 0", |v| v >= 0.0)?;
+        check("escape.budget", e.budget_s, "> 0", |v| v > 0.0)?;
+        check("escape.replan", e.replan_s, ">= 0", |v| v >= 0.0)?;
         Ok(())
     }
 }
@@ -358,6 +417,16 @@ pub const PARAMETER_NAMES: &[&str] = &[
     "filter.cbf_gamma",
     "filter.lookahead",
     "filter.d_safe",
+    "escape.enabled",
+    "escape.window",
+    "escape.cell",
+    "escape.margin",
+    "escape.map_range",
+    "escape.inflation",
+    "escape.band",
+    "escape.leave",
+    "escape.budget",
+    "escape.replan",
 ];
 
 /// An unknown parameter name.
@@ -420,6 +489,19 @@ impl Params {
             "filter.cbf_gamma" => &mut self.filter.cbf_gamma,
             "filter.lookahead" => &mut self.filter.lookahead_m,
             "filter.d_safe" => &mut self.filter.d_safe_m,
+            "escape.enabled" => {
+                self.escape.enabled = v != 0.0;
+                return Ok(());
+            }
+            "escape.window" => &mut self.escape.window_s,
+            "escape.cell" => &mut self.escape.cell_m,
+            "escape.margin" => &mut self.escape.margin_m,
+            "escape.map_range" => &mut self.escape.map_range_m,
+            "escape.inflation" => &mut self.escape.inflation_m,
+            "escape.band" => &mut self.escape.band_m,
+            "escape.leave" => &mut self.escape.leave_m,
+            "escape.budget" => &mut self.escape.budget_s,
+            "escape.replan" => &mut self.escape.replan_s,
             other => return Err(UnknownParameter(other.to_string())),
         };
         *slot = v;

@@ -57,6 +57,11 @@ impl BeamTable {
             beams > 2 && span >= 2.0 * std::f64::consts::PI - 0.5 * lidar.angle_increment_rad;
         self.key = Some(key);
     }
+
+    /// Beam directions in the base frame, beam 0 first.
+    pub fn dirs(&self) -> &[Vec2] {
+        &self.dirs
+    }
 }
 
 /// True when `r` [m] is a real return for this lidar.

@@ -1,5 +1,6 @@
 //! The navigator in a closed loop with a unicycle and an analytic lidar: a symmetric trap
-//! is reported as stuck (never as arrival), and the limiter holds every limit.
+//! is reported as stuck (never as arrival) by the plain method and escaped with the escape
+//! on, and the limiter holds every limit.
 
 use std::f64::consts::PI;
 
@@ -38,10 +39,10 @@ fn advance(p: &mut Pose2, t: Twist, h: f64) {
     p.theta = wrap_angle(p.theta + t.omega_rad_s * h);
 }
 
-#[test]
-fn a_symmetric_trap_is_reported_stuck_never_arrived() {
-    // A U-shaped cup of posts opening toward the robot, the goal behind its bottom: the
-    // field is symmetric about the x axis, and inside the cup repulsion balances attraction.
+/// A U-shaped cup of posts opening toward a robot at the origin, the goal (5, 0) behind its
+/// bottom: the field is symmetric about the x axis, and inside the cup repulsion balances
+/// attraction.
+fn cup() -> Vec<(f64, f64, f64)> {
     let mut post = Vec::new();
     for k in 0..=20 {
         let y = -1.0 + 0.1 * k as f64;
@@ -52,16 +53,22 @@ fn a_symmetric_trap_is_reported_stuck_never_arrived() {
         post.push((x, -1.0, 0.06));
         post.push((x, 1.0, 0.06));
     }
+    post
+}
+
+/// Runs the cup for `t_max` seconds; returns the status of every step and the final pose.
+fn run_cup(params: Params, t_max: f64) -> (Vec<Status>, Pose2) {
+    let post = cup();
     let goal = Pose2::new(5.0, 0.0, 0.0);
-    let mut nav = Navigator::new(Params::with_beams(360)).unwrap();
+    let mut nav = Navigator::new(params).unwrap();
     let mut pose = Pose2::new(0.0, 0.0, 0.0);
     let h = 0.05;
-    let mut first_stuck = None;
-    for n in 0..(40.0 / h) as usize {
+    let mut statuses = Vec::new();
+    for _ in 0..(t_max / h) as usize {
         let out = nav.step(pose, goal, &scan(pose, &post, 360), h);
-        assert_ne!(out.status, Status::Arrived, "claimed arrival at {pose:?}");
-        if out.status == Status::Stuck && first_stuck.is_none() {
-            first_stuck = Some(n as f64 * h);
+        statuses.push(out.status);
+        if out.status == Status::Arrived {
+            break;
         }
         advance(&mut pose, out.command, h);
         let clearance = post
@@ -71,9 +78,30 @@ fn a_symmetric_trap_is_reported_stuck_never_arrived() {
             - 0.178;
         assert!(clearance > 0.0, "collision at {pose:?}");
     }
-    let t = first_stuck.expect("the trap is detected");
+    (statuses, pose)
+}
+
+#[test]
+fn with_the_escape_off_a_symmetric_trap_is_reported_stuck_never_arrived() {
+    let mut p = Params::with_beams(360);
+    p.escape.enabled = false;
+    let (statuses, pose) = run_cup(p, 40.0);
+    assert!(!statuses.contains(&Status::Arrived), "claimed arrival at {pose:?}");
+    assert!(!statuses.contains(&Status::Escaping));
+    let first = statuses.iter().position(|s| *s == Status::Stuck);
+    let t = first.expect("the trap is detected") as f64 * 0.05;
     assert!(t < 25.0, "detected late, at {t} s");
-    assert!(navigator::distance(pose, goal) > 2.0);
+    assert!(navigator::distance(pose, Pose2::new(5.0, 0.0, 0.0)) > 2.0);
+}
+
+#[test]
+fn with_the_escape_on_the_robot_leaves_the_cup_and_arrives() {
+    let (statuses, pose) = run_cup(Params::with_beams(360), 90.0);
+    let first = statuses.iter().position(|s| *s == Status::Escaping);
+    let t = first.expect("the escape engages") as f64 * 0.05;
+    assert!(t < 15.0, "engaged late, at {t} s");
+    assert!(!statuses.contains(&Status::Stuck));
+    assert_eq!(statuses.last(), Some(&Status::Arrived), "ended at {pose:?}");
 }
 
 #[test]

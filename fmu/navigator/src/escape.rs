@@ -1,0 +1,1025 @@
+//! Local-minimum escape: trap detection, and a navigation function on an occupancy grid
+//! built from the robot's own scans.
+//!
+//! The plain potential field has spurious minima: among obstacles the attractive and
+//! repulsive forces cancel, and the robot stops or oscillates short of the goal. This module
+//! detects such a trap and drives the robot out of it with middle goals taken from a
+//! navigation function, so that the polar law and the velocity filter stay as they are.
+//!
+//! # The map
+//! For each goal, a grid of `escape.cell` squares covers the box around the start position
+//! and the goal, grown by `escape.margin` on every side (at most [`MAX_CELLS`] cells: a larger
+//! box gets coarser cells). Every step, each return closer than `escape.map_range` marks its
+//! cell occupied, and so does the segment between two adjacent returns of one cluster (see
+//! [`crate::scan`]), so that a wall seen at a grazing angle has no holes. Cells are never
+//! cleared: the worlds are static. Each cell keeps its clearance, the distance between its
+//! centre and the nearest occupied cell's centre.
+//!
+//! # The navigation function
+//! A cell is *passable* when its clearance is at least `escape.inflation`. Unknown cells are
+//! free (the free-space assumption). The cost to the goal is computed by Dijkstra's algorithm
+//! with integer edge costs (10 straight, 14 diagonal, no corner cutting) and a bucket queue,
+//! from the passable cells within `escape.inflation` of the goal. Entering a cell whose
+//! clearance lies within `escape.band` beyond the inflation costs up to 5× more, so that the
+//! path keeps to the middle of a gap. The result has no local minima by construction: every
+//! reached cell except the seeds has a neighbour with a lower cost. The middle goal is found
+//! by steepest descent from the robot's cell, up to `apf.step_max` away, with the heading of
+//! the segment to it; a descent that reaches a seed cell targets the goal pose itself.
+//!
+//! The field is recomputed when new cells were marked, at most once per `escape.replan`,
+//! and right away when the robot's cell has no cost. The search stops once the robot's cell
+//! and a margin around it are settled.
+//!
+//! # Trap detection and the modes
+//! * **Plain:** the paper's method. A trap is declared when the best goal distance has not
+//!   shrunk by `stuck.progress` for `escape.window` (the progress tracker restarts with a new
+//!   goal and in the final rotation).
+//! * **Escaping** (`status.code` 4): middle goals from the navigation function. Control
+//!   returns to the plain field when the goal distance is `escape.leave` below the best one
+//!   at the trap *and* the straight segment to the goal is free on the map (every sample has
+//!   at least `robot.radius` of clearance).
+//! * **Unreachable** (`status.code` 2): with the current map no passable path joins the
+//!   robot to the goal, e.g. a goal inside an obstacle. The robot brakes to a stop.
+//! * **Budget spent** (`status.code` 2): more than `escape.budget` spent escaping for this
+//!   goal. The robot brakes to a stop.
+//!
+//! # Why it arrives
+//! *Escaping* is planning with the free-space assumption on a finite grid (Stentz 1994;
+//! Koenig, Tovey & Smirnov 2003). The robot follows a shortest path of the optimistic map;
+//! either it reaches the goal, or it sees an occupied cell on that path, and the map grows.
+//! The map can grow only finitely often, so in a static world the robot reaches the goal or
+//! the map proves it unreachable. Each return to the plain field happens at a goal distance
+//! `escape.leave` below the previous trap's best, so there can be only finitely many, and the
+//! last episode either arrives in the plain field or ends in an escape that is complete.
+//! The argument holds on the grid: passages narrower than twice the inflation are closed,
+//! and the robot stays inside the grid box.
+
+use crate::geometry::{Pose2, Vec2};
+use crate::params::{EscapeParams, Lidar};
+use crate::scan::{BeamTable, is_return};
+
+/// The largest grid, in cells (8 bytes each).
+pub const MAX_CELLS: usize = 1 << 20;
+/// Cost of a straight move, in tenths of a cell.
+const STRAIGHT: u32 = 10;
+/// Cost of a diagonal move, in tenths of a cell.
+const DIAGONAL: u32 = 14;
+/// The most a cell in the clearance band multiplies its entry cost by.
+const BAND_FACTOR: u32 = 5;
+/// No cost yet.
+const UNSET: u32 = u32::MAX;
+/// Neighbour offsets (dx, dy, cost): four straight, then four diagonal.
+const NEIGHBOURS: [(i32, i32, u32); 8] = [
+    (1, 0, STRAIGHT),
+    (-1, 0, STRAIGHT),
+    (0, 1, STRAIGHT),
+    (0, -1, STRAIGHT),
+    (1, 1, DIAGONAL),
+    (-1, 1, DIAGONAL),
+    (1, -1, DIAGONAL),
+    (-1, -1, DIAGONAL),
+];
+
+/// Which behaviour is in charge.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[repr(u8)]
+pub enum Mode {
+    /// The paper's potential field.
+    #[default]
+    Plain = 0,
+    /// Middle goals from the navigation function.
+    Escaping = 1,
+    /// No passable path to the goal on the map.
+    Unreachable = 2,
+    /// `escape.budget` spent for this goal.
+    BudgetSpent = 3,
+}
+
+impl Mode {
+    fn from_u8(v: u8) -> Option<Self> {
+        Some(match v {
+            0 => Self::Plain,
+            1 => Self::Escaping,
+            2 => Self::Unreachable,
+            3 => Self::BudgetSpent,
+            _ => return None,
+        })
+    }
+}
+
+/// What the escape asks of the navigator this step.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Decision {
+    /// Use the plain field's middle goal.
+    Plain,
+    /// Drive to this target; `true` when it is the goal pose itself.
+    Target(Pose2, bool),
+    /// Brake to a stop: the goal is unreachable or the budget is spent.
+    Stop,
+}
+
+/// The occupancy grid and its navigation function.
+#[derive(Clone, Debug, Default)]
+pub struct Grid {
+    /// World position of the lower-left corner of cell (0, 0) [m].
+    origin: Vec2,
+    /// Cell side [m].
+    cell_m: f64,
+    nx: usize,
+    ny: usize,
+    /// Passability threshold on the clearance [mm].
+    inflation_mm: u32,
+    /// Width of the costly band beyond the inflation [mm].
+    band_mm: u32,
+    occupied: Vec<bool>,
+    /// Occupied cells, in the order they were marked.
+    marks: Vec<u32>,
+    /// Distance from each cell's centre to the nearest occupied cell's centre [mm], capped.
+    clearance_mm: Vec<u32>,
+    /// Cells within `inflation + band` of a cell: (dx, dy, distance [mm]).
+    stamp: Vec<(i32, i32, u32)>,
+    /// Cost to the goal, in tenths of a cell; [`UNSET`] where not reached.
+    cost: Vec<u32>,
+    /// The inputs of the last plan: marks used, goal, robot cell. `None`: no plan.
+    plan: Option<PlanInputs>,
+    /// Bucket queue, scratch.
+    buckets: Vec<Vec<u32>>,
+}
+
+/// What a plan was computed from, so that it can be recomputed after a restore.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct PlanInputs {
+    marks: usize,
+    goal: Vec2,
+    robot_cell: usize,
+}
+
+impl Grid {
+    /// An empty grid over the box around `a` and `b`, grown by `margin_m`.
+    pub fn new(a: Vec2, b: Vec2, p: &EscapeParams) -> Self {
+        let lo = Vec2::new(a.x.min(b.x), a.y.min(b.y)) - Vec2::new(p.margin_m, p.margin_m);
+        let hi = Vec2::new(a.x.max(b.x), a.y.max(b.y)) + Vec2::new(p.margin_m, p.margin_m);
+        let size = hi - lo;
+        let mut cell = p.cell_m;
+        let count = |cell: f64| {
+            (
+                ((size.x / cell).ceil() as usize).max(1),
+                ((size.y / cell).ceil() as usize).max(1),
+            )
+        };
+        let (mut nx, mut ny) = count(cell);
+        while nx.saturating_mul(ny) > MAX_CELLS {
+            cell *= ((nx * ny) as f64 / MAX_CELLS as f64).sqrt() * 1.01;
+            (nx, ny) = count(cell);
+        }
+        let to_mm = |m: f64| (m * 1000.0).round().clamp(0.0, 1e9) as u32;
+        Self::with_geometry(lo, cell, nx, ny, to_mm(p.inflation_m), to_mm(p.band_m))
+    }
+
+    fn with_geometry(
+        origin: Vec2,
+        cell_m: f64,
+        nx: usize,
+        ny: usize,
+        inflation_mm: u32,
+        band_mm: u32,
+    ) -> Self {
+        let reach_mm = inflation_mm + band_mm;
+        let k = (f64::from(reach_mm) / (cell_m * 1000.0)).ceil() as i32;
+        let mut stamp = Vec::new();
+        for dy in -k..=k {
+            for dx in -k..=k {
+                let d_mm = (f64::from(dx * dx + dy * dy).sqrt() * cell_m * 1000.0).round() as u32;
+                if d_mm <= reach_mm {
+                    stamp.push((dx, dy, d_mm));
+                }
+            }
+        }
+        let n = nx * ny;
+        Self {
+            origin,
+            cell_m,
+            nx,
+            ny,
+            inflation_mm,
+            band_mm,
+            occupied: vec![false; n],
+            marks: Vec::new(),
+            clearance_mm: vec![u32::MAX; n],
+            stamp,
+            cost: vec![UNSET; n],
+            plan: None,
+            buckets: Vec::new(),
+        }
+    }
+
+    /// Cell side [m].
+    pub fn cell_m(&self) -> f64 {
+        self.cell_m
+    }
+
+    /// Number of occupied cells.
+    pub fn occupied_count(&self) -> usize {
+        self.marks.len()
+    }
+
+    /// The cell holding world point `p`, if inside the grid.
+    pub fn cell_of(&self, p: Vec2) -> Option<usize> {
+        let fx = (p.x - self.origin.x) / self.cell_m;
+        let fy = (p.y - self.origin.y) / self.cell_m;
+        if !(fx >= 0.0 && fy >= 0.0) {
+            return None;
+        }
+        let (ix, iy) = (fx as usize, fy as usize);
+        (ix < self.nx && iy < self.ny).then_some(iy * self.nx + ix)
+    }
+
+    fn centre(&self, c: usize) -> Vec2 {
+        let (ix, iy) = (c % self.nx, c / self.nx);
+        self.origin + Vec2::new(ix as f64 + 0.5, iy as f64 + 0.5) * self.cell_m
+    }
+
+    fn offset(&self, c: usize, dx: i32, dy: i32) -> Option<usize> {
+        let ix = (c % self.nx) as i64 + i64::from(dx);
+        let iy = (c / self.nx) as i64 + i64::from(dy);
+        (ix >= 0 && iy >= 0 && (ix as usize) < self.nx && (iy as usize) < self.ny)
+            .then(|| iy as usize * self.nx + ix as usize)
+    }
+
+    /// True when the cell may be entered.
+    pub fn passable(&self, c: usize) -> bool {
+        self.clearance_mm[c] >= self.inflation_mm
+    }
+
+    /// The world point's clearance [m]; `None` outside the grid.
+    pub fn clearance_m(&self, p: Vec2) -> Option<f64> {
+        self.cell_of(p).map(|c| match self.clearance_mm[c] {
+            u32::MAX => f64::INFINITY,
+            mm => f64::from(mm) / 1000.0,
+        })
+    }
+
+    /// Marks the cell holding `p` occupied. Returns true when it was new.
+    pub fn mark(&mut self, p: Vec2) -> bool {
+        let Some(c) = self.cell_of(p) else {
+            return false;
+        };
+        if self.occupied[c] {
+            return false;
+        }
+        self.occupied[c] = true;
+        self.marks.push(c as u32);
+        self.stamp_clearance(c);
+        true
+    }
+
+    fn stamp_clearance(&mut self, c: usize) {
+        for i in 0..self.stamp.len() {
+            let (dx, dy, d) = self.stamp[i];
+            if let Some(n) = self.offset(c, dx, dy) {
+                let slot = &mut self.clearance_mm[n];
+                *slot = (*slot).min(d);
+            }
+        }
+    }
+
+    /// The cost of entering cell `c` on a move of base cost `base`.
+    fn entry_cost(&self, c: usize, base: u32) -> u32 {
+        let clear = self.clearance_mm[c];
+        let beyond = clear.saturating_sub(self.inflation_mm);
+        if self.band_mm == 0 || beyond >= self.band_mm {
+            return base;
+        }
+        // Linear from BAND_FACTOR× at the inflation edge to 1× at the band's outer edge.
+        let extra = (BAND_FACTOR - 1) * base * (self.band_mm - beyond) / self.band_mm;
+        base + extra
+    }
+
+    /// A diagonal move from `c` by (dx, dy) must not cut a blocked corner.
+    fn corner_free(&self, c: usize, dx: i32, dy: i32) -> bool {
+        if dx == 0 || dy == 0 {
+            return true;
+        }
+        let a = self.offset(c, dx, 0);
+        let b = self.offset(c, 0, dy);
+        matches!((a, b), (Some(a), Some(b)) if self.passable(a) && self.passable(b))
+    }
+
+    /// Recomputes the cost to `goal` (module docs). Returns the robot cell's cost, or `None`
+    /// when the robot's cell (or its passable neighbourhood) cannot reach the goal.
+    pub fn plan(&mut self, goal: Vec2, robot: Vec2) -> Option<u32> {
+        let robot_cell = self.cell_of(robot)?;
+        self.plan = Some(PlanInputs {
+            marks: self.marks.len(),
+            goal,
+            robot_cell,
+        });
+        self.search(goal, robot_cell);
+        self.entry(robot_cell).map(|(_, cost)| cost)
+    }
+
+    fn search(&mut self, goal: Vec2, robot_cell: usize) {
+        self.cost.fill(UNSET);
+        let max_edge = DIAGONAL * BAND_FACTOR;
+        // Seeds: passable cells within the inflation of the goal, at their straight-line cost.
+        let seed_reach = f64::from(self.inflation_mm) / 1000.0 + self.cell_m;
+        let k = (seed_reach / self.cell_m).ceil() as i32;
+        let max_seed = (f64::from(k) * std::f64::consts::SQRT_2 * f64::from(STRAIGHT)).ceil() as u32;
+        let ring = (max_edge.max(max_seed) + 1) as usize;
+        if self.buckets.len() != ring {
+            self.buckets = vec![Vec::new(); ring];
+        }
+        for b in &mut self.buckets {
+            b.clear();
+        }
+        let mut queued = 0usize;
+        if let Some(g) = self.cell_of(goal) {
+            for dy in -k..=k {
+                for dx in -k..=k {
+                    let Some(c) = self.offset(g, dx, dy) else {
+                        continue;
+                    };
+                    let d = (self.centre(c) - goal).norm();
+                    if d > seed_reach || !self.passable(c) {
+                        continue;
+                    }
+                    let cost = (d / self.cell_m * f64::from(STRAIGHT)).round() as u32;
+                    if cost < self.cost[c] {
+                        self.cost[c] = cost;
+                        self.buckets[cost as usize % ring].push(c as u32);
+                        queued += 1;
+                    }
+                }
+            }
+        }
+        // Stop once the robot's neighbourhood is settled and a margin beyond it.
+        let settle_radius = self.entry_radius();
+        let mut stop_at = UNSET;
+        let mut current: u32 = 0;
+        while queued > 0 && current <= stop_at {
+            let slot = current as usize % ring;
+            while let Some(c) = self.buckets[slot].pop() {
+                queued -= 1;
+                let c = c as usize;
+                if self.cost[c] != current {
+                    continue; // stale entry
+                }
+                if stop_at == UNSET && self.near(c, robot_cell, settle_radius) {
+                    stop_at = current + max_edge * (settle_radius as u32 + 10);
+                }
+                for &(dx, dy, base) in &NEIGHBOURS {
+                    let Some(n) = self.offset(c, dx, dy) else {
+                        continue;
+                    };
+                    if !self.passable(n) || !self.corner_free(c, dx, dy) {
+                        continue;
+                    }
+                    let next = current + self.entry_cost(n, base);
+                    if next < self.cost[n] {
+                        self.cost[n] = next;
+                        self.buckets[next as usize % ring].push(n as u32);
+                        queued += 1;
+                    }
+                }
+            }
+            current += 1;
+        }
+    }
+
+    /// How far (in cells) from the robot's cell a reached cell may serve as its entry.
+    fn entry_radius(&self) -> usize {
+        (f64::from(self.inflation_mm) / 1000.0 / self.cell_m).ceil() as usize + 1
+    }
+
+    fn near(&self, a: usize, b: usize, r: usize) -> bool {
+        let (ax, ay) = (a % self.nx, a / self.nx);
+        let (bx, by) = (b % self.nx, b / self.nx);
+        ax.abs_diff(bx) <= r && ay.abs_diff(by) <= r
+    }
+
+    /// The cell the robot descends from: its own when reached, else the cheapest reached cell
+    /// near it (the robot may stand inside the inflation). `None`: nothing near is reached.
+    fn entry(&self, robot_cell: usize) -> Option<(usize, u32)> {
+        if self.cost[robot_cell] != UNSET {
+            return Some((robot_cell, self.cost[robot_cell]));
+        }
+        let r = self.entry_radius() as i32;
+        let mut best: Option<(usize, u32)> = None;
+        for dy in -r..=r {
+            for dx in -r..=r {
+                let Some(c) = self.offset(robot_cell, dx, dy) else {
+                    continue;
+                };
+                if self.cost[c] == UNSET {
+                    continue;
+                }
+                let cheb = dx.unsigned_abs().max(dy.unsigned_abs());
+                let key = self.cost[c] + STRAIGHT * BAND_FACTOR * cheb;
+                if best.is_none_or(|(_, k)| key < k) {
+                    best = Some((c, key));
+                }
+            }
+        }
+        best
+    }
+
+    /// True when the plan is missing or older than the map.
+    pub fn stale(&self) -> bool {
+        !self.fresh()
+    }
+
+    /// True when the plan was computed from the whole current map.
+    pub fn fresh(&self) -> bool {
+        self.plan.is_some_and(|p| p.marks == self.marks.len())
+    }
+
+    /// Steepest descent from the robot, up to `step_max_m` away: the target position and
+    /// whether it reached a seed (the goal's cells). `None` when the robot has no route.
+    pub fn descend(&self, robot: Vec2, step_max_m: f64) -> Option<(Vec2, bool)> {
+        let (mut c, _) = self.entry(self.cell_of(robot)?)?;
+        let limit = 4 * ((step_max_m / self.cell_m).ceil() as usize + 2);
+        for _ in 0..limit {
+            if self.cost[c] == 0 || (self.centre(c) - robot).norm() >= step_max_m {
+                break;
+            }
+            let mut next = None;
+            let mut best = self.cost[c];
+            for &(dx, dy, _) in &NEIGHBOURS {
+                let Some(n) = self.offset(c, dx, dy) else {
+                    continue;
+                };
+                if self.cost[n] < best && self.corner_free(c, dx, dy) {
+                    best = self.cost[n];
+                    next = Some(n);
+                }
+            }
+            match next {
+                Some(n) => c = n,
+                None => break,
+            }
+        }
+        Some((self.centre(c), self.is_seed(c)))
+    }
+
+    /// True for the cells the search starts from: passable, within the inflation (plus a
+    /// cell) of the planned goal.
+    fn is_seed(&self, c: usize) -> bool {
+        self.plan.is_some_and(|p| {
+            self.passable(c)
+                && (self.centre(c) - p.goal).norm()
+                    <= f64::from(self.inflation_mm) / 1000.0 + self.cell_m
+        })
+    }
+
+    /// The first cell centre on the descent from `robot` at least `distance_m` away.
+    fn route_point(&self, robot: Vec2, distance_m: f64) -> Option<Vec2> {
+        let (mut c, _) = self.entry(self.cell_of(robot)?)?;
+        let limit = 4 * ((distance_m / self.cell_m).ceil() as usize + 2);
+        for _ in 0..limit {
+            if (self.centre(c) - robot).norm() >= distance_m || self.cost[c] == 0 {
+                break;
+            }
+            let next = NEIGHBOURS
+                .iter()
+                .filter_map(|&(dx, dy, _)| {
+                    self.offset(c, dx, dy)
+                        .filter(|&n| self.cost[n] < self.cost[c] && self.corner_free(c, dx, dy))
+                })
+                .min_by_key(|&n| self.cost[n]);
+            match next {
+                Some(n) => c = n,
+                None => break,
+            }
+        }
+        Some(self.centre(c))
+    }
+
+    /// True when every point of segment a–b, sampled every half cell, has at least
+    /// `clearance_m` of clearance and lies in the grid.
+    pub fn segment_clear(&self, a: Vec2, b: Vec2, clearance_m: f64) -> bool {
+        let need = (clearance_m * 1000.0).round().max(0.0) as u32;
+        let n = ((b - a).norm() / (0.5 * self.cell_m)).ceil() as usize;
+        (0..=n).all(|i| {
+            let t = if n == 0 { 0.0 } else { i as f64 / n as f64 };
+            self.cell_of(a + (b - a) * t)
+                .is_some_and(|c| self.clearance_mm[c] >= need)
+        })
+    }
+
+    /// Appends the grid (geometry, marks, plan inputs) to `out`. The clearance and the plan
+    /// are not stored: [`Grid::load`] recomputes them from the marks.
+    fn save(&self, out: &mut Vec<u8>) {
+        put_f64(out, self.origin.x);
+        put_f64(out, self.origin.y);
+        put_f64(out, self.cell_m);
+        put_u64(out, self.nx as u64);
+        put_u64(out, self.ny as u64);
+        put_u64(out, u64::from(self.inflation_mm));
+        put_u64(out, u64::from(self.band_mm));
+        match self.plan {
+            Some(p) => {
+                put_u64(out, p.marks as u64);
+                put_f64(out, p.goal.x);
+                put_f64(out, p.goal.y);
+                put_u64(out, p.robot_cell as u64);
+            }
+            None => put_u64(out, u64::MAX),
+        }
+        put_u64(out, self.marks.len() as u64);
+        for &m in &self.marks {
+            out.extend_from_slice(&m.to_le_bytes());
+        }
+    }
+
+    fn load(r: &mut Reader<'_>) -> Result<Self, String> {
+        let origin = Vec2::new(r.f64()?, r.f64()?);
+        let cell_m = r.f64()?;
+        let nx = r.u64()? as usize;
+        let ny = r.u64()? as usize;
+        let inflation_mm = u32::try_from(r.u64()?).map_err(|_| "inflation out of range")?;
+        let band_mm = u32::try_from(r.u64()?).map_err(|_| "band out of range")?;
+        if !(origin.is_finite() && cell_m.is_finite() && cell_m > 0.0)
+            || nx == 0
+            || ny == 0
+            || nx.saturating_mul(ny) > MAX_CELLS
+        {
+            return Err("escape grid geometry is invalid".into());
+        }
+        let plan_marks = r.u64()?;
+        let plan = if plan_marks == u64::MAX {
+            None
+        } else {
+            let goal = Vec2::new(r.f64()?, r.f64()?);
+            let robot_cell = r.u64()? as usize;
+            Some((plan_marks as usize, goal, robot_cell))
+        };
+        let count = r.u64()? as usize;
+        let mut g = Self::with_geometry(origin, cell_m, nx, ny, inflation_mm, band_mm);
+        if count > g.occupied.len() {
+            return Err("escape grid holds more marks than cells".into());
+        }
+        let mut marks = Vec::with_capacity(count);
+        for _ in 0..count {
+            let m = r.u32()? as usize;
+            if m >= g.occupied.len() || g.occupied[m] {
+                return Err("escape grid mark is out of range or repeated".into());
+            }
+            g.occupied[m] = true;
+            marks.push(m);
+        }
+        // Replay: the plan saw exactly its first `plan_marks` marks.
+        let replan_at = match plan {
+            Some((pm, _, rc)) if pm <= count && rc < g.occupied.len() => Some(pm),
+            None => None,
+            _ => return Err("escape plan refers to marks or cells that do not exist".into()),
+        };
+        for (i, &m) in marks.iter().enumerate() {
+            if replan_at == Some(i) {
+                let (pm, goal, rc) = plan.expect("checked");
+                g.plan = Some(PlanInputs {
+                    marks: pm,
+                    goal,
+                    robot_cell: rc,
+                });
+                g.search(goal, rc);
+            }
+            g.marks.push(m as u32);
+            g.stamp_clearance(m);
+        }
+        if replan_at == Some(count) {
+            let (pm, goal, rc) = plan.expect("checked");
+            g.plan = Some(PlanInputs {
+                marks: pm,
+                goal,
+                robot_cell: rc,
+            });
+            g.search(goal, rc);
+        }
+        Ok(g)
+    }
+}
+
+/// The escape's memory: the map for the current goal and the mode.
+#[derive(Clone, Debug, Default)]
+pub struct Escape {
+    grid: Option<Grid>,
+    /// The goal position the grid was built for [m].
+    goal: Vec2,
+    mode: Mode,
+    /// Best goal distance when the current escape began [m].
+    entry_best_m: f64,
+    /// Time spent escaping for this goal [s].
+    escaping_s: f64,
+    /// Time of the last plan [s].
+    planned_at_s: f64,
+    /// Escape episodes for this goal.
+    episodes: u32,
+    /// Where the robot was when it last moved by `stuck.progress` while escaping [m].
+    anchor: Vec2,
+    /// When it was there [s].
+    anchor_s: f64,
+    /// Passages closed because the robot could not pass them.
+    closed: u32,
+}
+
+impl Escape {
+    /// The current mode.
+    pub fn mode(&self) -> Mode {
+        self.mode
+    }
+
+    /// The map, once a goal has been seen.
+    pub fn grid(&self) -> Option<&Grid> {
+        self.grid.as_ref()
+    }
+
+    /// Escape episodes for the current goal.
+    pub fn episodes(&self) -> u32 {
+        self.episodes
+    }
+
+    /// Passages closed for the current goal because the robot stalled in them.
+    pub fn closed(&self) -> u32 {
+        self.closed
+    }
+
+    /// Ends an escape (the final rotation has begun).
+    pub fn settle(&mut self) {
+        if self.mode == Mode::Escaping {
+            self.mode = Mode::Plain;
+        }
+    }
+
+    /// Forgets the map and the mode.
+    pub fn reset(&mut self) {
+        *self = Self::default();
+    }
+
+    /// Starts a new map when the goal position moved by more than a cell, and returns to the
+    /// plain field when the goal changed at all (`new_goal`).
+    pub fn track_goal(&mut self, robot: Vec2, goal: Vec2, new_goal: bool, p: &EscapeParams) {
+        let rebuild = self.grid.is_none() || (goal - self.goal).norm() > p.cell_m;
+        if !rebuild && !new_goal {
+            return;
+        }
+        let grid = if rebuild {
+            Some(Grid::new(robot, goal, p))
+        } else {
+            self.grid.take()
+        };
+        *self = Self {
+            grid,
+            goal,
+            ..Self::default()
+        };
+    }
+
+    /// Marks the scan's returns (module docs).
+    pub fn map_scan(
+        &mut self,
+        ranges: &[f64],
+        lidar: &Lidar,
+        table: &BeamTable,
+        pose: Pose2,
+        map_range_m: f64,
+    ) {
+        let Some(grid) = self.grid.as_mut() else {
+            return;
+        };
+        let (s, c) = pose.theta.sin_cos();
+        let to_world = |p: Vec2| Vec2::new(pose.x + c * p.x - s * p.y, pose.y + s * p.x + c * p.y);
+        let mount = lidar.mount.position();
+        let gap2 = lidar.cluster_gap_m * lidar.cluster_gap_m;
+        let mut prev: Option<Vec2> = None;
+        for (&r, &dir) in ranges.iter().zip(table.dirs()) {
+            if !is_return(r, lidar) || r > map_range_m {
+                prev = None;
+                continue;
+            }
+            let p = mount + dir * r;
+            let w = to_world(p);
+            grid.mark(w);
+            if let Some(q) = prev {
+                let d2 = (p - q).norm_squared();
+                if d2 <= gap2 && d2 > grid.cell_m * grid.cell_m {
+                    let wq = to_world(q);
+                    let n = (d2.sqrt() / (0.5 * grid.cell_m)).ceil() as usize;
+                    for i in 1..n {
+                        grid.mark(wq + (w - wq) * (i as f64 / n as f64));
+                    }
+                }
+            }
+            prev = Some(p);
+        }
+    }
+
+    /// Chooses this step's behaviour.
+    ///
+    /// `since_progress_s` is the time since the best goal distance last shrank by
+    /// `stuck.progress`, `best_m` that best distance, `goal_m` the current goal distance.
+    #[allow(clippy::too_many_arguments)]
+    pub fn decide(
+        &mut self,
+        pose: Pose2,
+        goal: Pose2,
+        goal_m: f64,
+        best_m: f64,
+        since_progress_s: f64,
+        progress_m: f64,
+        time_s: f64,
+        h_s: f64,
+        robot_radius_m: f64,
+        step_max_m: f64,
+        p: &EscapeParams,
+    ) -> Decision {
+        let q = pose.position();
+        let Some(grid) = self.grid.as_mut() else {
+            return Decision::Plain;
+        };
+        match self.mode {
+            Mode::Unreachable | Mode::BudgetSpent => return Decision::Stop,
+            Mode::Plain => {
+                if since_progress_s < p.window_s || grid.cell_of(q).is_none() {
+                    return Decision::Plain;
+                }
+                self.mode = Mode::Escaping;
+                self.entry_best_m = best_m;
+                self.episodes += 1;
+                self.anchor = q;
+                self.anchor_s = time_s;
+            }
+            Mode::Escaping => {
+                self.escaping_s += h_s;
+                if self.escaping_s > p.budget_s {
+                    self.mode = Mode::BudgetSpent;
+                    return Decision::Stop;
+                }
+                if goal_m < self.entry_best_m - p.leave_m
+                    && grid.segment_clear(q, goal.position(), robot_radius_m)
+                {
+                    self.mode = Mode::Plain;
+                    return Decision::Plain;
+                }
+                if grid.cell_of(q).is_none() {
+                    // Outside the map the field cannot help: back to the plain field.
+                    self.mode = Mode::Plain;
+                    return Decision::Plain;
+                }
+                if (q - self.anchor).norm() > progress_m {
+                    self.anchor = q;
+                    self.anchor_s = time_s;
+                } else if time_s - self.anchor_s >= p.window_s {
+                    // The robot cannot pass where the route leads (the velocity filter keeps
+                    // more clearance than the map): close that passage and plan again.
+                    if let Some(at) = grid.route_point(q, f64::from(grid.inflation_mm) / 1000.0) {
+                        grid.mark(at);
+                        self.closed += 1;
+                    }
+                    self.anchor_s = time_s;
+                    self.planned_at_s = f64::NEG_INFINITY;
+                }
+            }
+        }
+        let due = time_s - self.planned_at_s >= p.replan_s;
+        if grid.plan.is_none() || grid.entry_at(q).is_none() || (grid.stale() && due) {
+            grid.plan(goal.position(), q);
+            self.planned_at_s = time_s;
+        }
+        let mut route = grid.descend(q, step_max_m);
+        if route.is_none() && !grid.fresh() {
+            grid.plan(goal.position(), q);
+            self.planned_at_s = time_s;
+            route = grid.descend(q, step_max_m);
+        }
+        match route {
+            None => {
+                self.mode = Mode::Unreachable;
+                Decision::Stop
+            }
+            Some((_, true)) if goal_m <= step_max_m => Decision::Target(goal, true),
+            Some((t, _)) => {
+                let d = t - q;
+                let heading = if d.norm() > 0.0 {
+                    d.angle()
+                } else {
+                    pose.theta
+                };
+                Decision::Target(Pose2::new(t.x, t.y, heading), false)
+            }
+        }
+    }
+
+    /// Appends the escape's memory to `out`.
+    pub fn save(&self, out: &mut Vec<u8>) {
+        out.push(self.mode as u8);
+        put_f64(out, self.goal.x);
+        put_f64(out, self.goal.y);
+        put_f64(out, self.entry_best_m);
+        put_f64(out, self.escaping_s);
+        put_f64(out, self.planned_at_s);
+        put_u64(out, u64::from(self.episodes));
+        put_f64(out, self.anchor.x);
+        put_f64(out, self.anchor.y);
+        put_f64(out, self.anchor_s);
+        put_u64(out, u64::from(self.closed));
+        match &self.grid {
+            Some(g) => {
+                out.push(1);
+                g.save(out);
+            }
+            None => out.push(0),
+        }
+    }
+
+    /// Reads memory written by [`Escape::save`]; the whole slice must be consumed.
+    pub fn load(bytes: &[u8]) -> Result<Self, String> {
+        let mut r = Reader { bytes, at: 0 };
+        let mode = Mode::from_u8(r.u8()?).ok_or("escape memory holds an invalid mode")?;
+        let goal = Vec2::new(r.f64()?, r.f64()?);
+        let entry_best_m = r.f64()?;
+        let escaping_s = r.f64()?;
+        let planned_at_s = r.f64()?;
+        let episodes = u32::try_from(r.u64()?).map_err(|_| "episode count out of range")?;
+        let anchor = Vec2::new(r.f64()?, r.f64()?);
+        let anchor_s = r.f64()?;
+        let closed = u32::try_from(r.u64()?).map_err(|_| "closed count out of range")?;
+        let grid = match r.u8()? {
+            0 => None,
+            1 => Some(Grid::load(&mut r)?),
+            _ => return Err("escape memory is corrupt".into()),
+        };
+        if r.at != bytes.len() {
+            return Err(format!(
+                "escape memory has {} trailing bytes",
+                bytes.len() - r.at
+            ));
+        }
+        Ok(Self {
+            grid,
+            goal,
+            mode,
+            entry_best_m,
+            escaping_s,
+            planned_at_s,
+            episodes,
+            anchor,
+            anchor_s,
+            closed,
+        })
+    }
+}
+
+impl Grid {
+    fn entry_at(&self, p: Vec2) -> Option<(usize, u32)> {
+        self.entry(self.cell_of(p)?)
+    }
+}
+
+fn put_f64(out: &mut Vec<u8>, v: f64) {
+    out.extend_from_slice(&v.to_bits().to_le_bytes());
+}
+
+fn put_u64(out: &mut Vec<u8>, v: u64) {
+    out.extend_from_slice(&v.to_le_bytes());
+}
+
+struct Reader<'a> {
+    bytes: &'a [u8],
+    at: usize,
+}
+
+impl Reader<'_> {
+    fn take<const N: usize>(&mut self) -> Result<[u8; N], String> {
+        let end = self.at + N;
+        let s = self
+            .bytes
+            .get(self.at..end)
+            .ok_or("escape memory is truncated")?;
+        self.at = end;
+        Ok(s.try_into().expect("N bytes"))
+    }
+    fn u8(&mut self) -> Result<u8, String> {
+        Ok(self.take::<1>()?[0])
+    }
+    fn u32(&mut self) -> Result<u32, String> {
+        Ok(u32::from_le_bytes(self.take()?))
+    }
+    fn u64(&mut self) -> Result<u64, String> {
+        Ok(u64::from_le_bytes(self.take()?))
+    }
+    fn f64(&mut self) -> Result<f64, String> {
+        Ok(f64::from_bits(self.u64()?))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn params() -> EscapeParams {
+        EscapeParams {
+            margin_m: 2.5,
+            ..EscapeParams::default()
+        }
+    }
+
+    /// A wall from (2, −1.5) to (2, 1.5) between the robot at the origin and a goal at (4, 0).
+    fn walled() -> Grid {
+        let mut g = Grid::new(Vec2::new(0.0, 0.0), Vec2::new(4.0, 0.0), &params());
+        for i in 0..=60 {
+            g.mark(Vec2::new(2.0, -1.5 + 0.05 * f64::from(i)));
+        }
+        g
+    }
+
+    #[test]
+    fn the_field_leads_around_a_wall_without_local_minima() {
+        let mut g = walled();
+        let robot = Vec2::new(0.0, 0.0);
+        let goal = Vec2::new(4.0, 0.0);
+        assert!(g.plan(goal, robot).is_some());
+        // Every reached cell but the seeds has a strictly lower neighbour.
+        for c in 0..g.cost.len() {
+            if g.cost[c] == UNSET || g.is_seed(c) {
+                continue;
+            }
+            let lower = NEIGHBOURS.iter().any(|&(dx, dy, _)| {
+                g.offset(c, dx, dy)
+                    .is_some_and(|n| g.cost[n] < g.cost[c] && g.corner_free(c, dx, dy))
+            });
+            assert!(lower || g.cost[c] == 0, "cell {c} is a local minimum");
+        }
+        // Following the descent reaches the goal, passing around the wall's ends.
+        let mut p = robot;
+        let mut max_abs_y: f64 = 0.0;
+        for _ in 0..200 {
+            let (t, seed) = g.descend(p, 0.5).unwrap();
+            assert!(g.segment_clear(p, t, 0.1), "step {p:?} → {t:?} crosses the wall");
+            p = t;
+            max_abs_y = max_abs_y.max(p.y.abs());
+            if seed {
+                break;
+            }
+        }
+        assert!((p - goal).norm() < 0.4, "ended at {p:?}");
+        assert!(max_abs_y > 1.5, "the path goes round the wall: {max_abs_y}");
+    }
+
+    #[test]
+    fn an_enclosed_goal_is_unreachable() {
+        let mut g = Grid::new(Vec2::new(0.0, 0.0), Vec2::new(4.0, 0.0), &params());
+        // A closed box 1 m × 1 m around the goal.
+        for i in 0..=20 {
+            let t = -0.5 + 0.05 * f64::from(i);
+            for p in [
+                Vec2::new(3.5, t),
+                Vec2::new(4.5, t),
+                Vec2::new(4.0 + t, -0.5),
+                Vec2::new(4.0 + t, 0.5),
+            ] {
+                g.mark(p);
+            }
+        }
+        assert_eq!(g.plan(Vec2::new(4.0, 0.0), Vec2::new(0.0, 0.0)), None);
+        assert_eq!(g.descend(Vec2::new(0.0, 0.0), 0.5), None);
+    }
+
+    #[test]
+    fn save_and_load_reproduce_map_and_plan() {
+        let mut e = Escape::default();
+        e.track_goal(Vec2::new(0.0, 0.0), Vec2::new(4.0, 0.0), true, &params());
+        let g = e.grid.as_mut().unwrap();
+        for i in 0..30 {
+            g.mark(Vec2::new(2.0, -1.5 + 0.05 * f64::from(i)));
+        }
+        g.plan(Vec2::new(4.0, 0.0), Vec2::new(0.0, 0.0));
+        for i in 30..=60 {
+            g.mark(Vec2::new(2.0, -1.5 + 0.05 * f64::from(i)));
+        }
+        e.mode = Mode::Escaping;
+        let mut bytes = Vec::new();
+        e.save(&mut bytes);
+        let back = Escape::load(&bytes).unwrap();
+        let (a, b) = (e.grid.as_ref().unwrap(), back.grid.as_ref().unwrap());
+        assert_eq!(a.cost, b.cost, "the plan saw the first 30 marks only");
+        assert_eq!(a.clearance_mm, b.clearance_mm);
+        assert_eq!(a.marks, b.marks);
+        assert_eq!(back.mode, Mode::Escaping);
+        let mut again = Vec::new();
+        back.save(&mut again);
+        assert_eq!(bytes, again);
+        for cut in [0, 1, bytes.len() / 2, bytes.len() - 1] {
+            assert!(Escape::load(&bytes[..cut]).is_err(), "cut at {cut}");
+        }
+        let mut extra = bytes.clone();
+        extra.push(0);
+        assert!(Escape::load(&extra).is_err());
+    }
+
+    #[test]
+    fn huge_boxes_get_coarser_cells() {
+        let g = Grid::new(Vec2::new(0.0, 0.0), Vec2::new(1000.0, 1000.0), &params());
+        assert!(g.nx * g.ny <= MAX_CELLS);
+        assert!(g.cell_m > 0.9);
+    }
+}

@@ -247,6 +247,23 @@ impl<'a> FmuController<'a> {
     }
 }
 
+impl FmuController<'_> {
+    /// The instance, for state snapshots.
+    pub fn instance(&mut self) -> &mut InstanceCS {
+        &mut self.inst
+    }
+
+    /// The communication time of the next step [s] (after a state restore).
+    pub fn set_time(&mut self, t_s: f64) {
+        self.time_s = t_s;
+    }
+
+    /// The communication time of the next step [s].
+    pub fn time(&self) -> f64 {
+        self.time_s
+    }
+}
+
 impl tuner::Controller for FmuController<'_> {
     fn step(
         &mut self,

@@ -17,6 +17,7 @@ fn in_process_and_fmu_trajectories_are_identical() {
         "paper-fig3.toml",
         "paper-fig4.toml",
         "hard/gnron.toml",
+        "hard/u-trap.toml",
     ] {
         let scenario = Scenario::load(&root.join(name)).unwrap();
         let opts = SimOptions::default();

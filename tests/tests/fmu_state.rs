@@ -1,9 +1,14 @@
-//! FMU state: save/restore and serialise/deserialise continue bitwise identically; corrupt
-//! or truncated bytes are rejected.
+//! FMU state: save/restore and serialise/deserialise continue bitwise identically, in the
+//! middle of an escape too (map and plan included); corrupt or truncated bytes are rejected.
+
+use std::path::Path;
 
 use fmi::fmi2::instance::{Common, InstanceCS};
 use fmi::traits::FmiStatus;
-use fmu_tests::{Fmu, step};
+use fmu_tests::{Fmu, FmuController, step};
+use models::scenario::Scenario;
+use tuner::sim::SimOptions;
+use tuner::{Control, Controller, SimError, simulate};
 
 /// A scan with a post to the left of the path, so that the repulsive field is active.
 fn scan(n: usize, t: f64) -> Vec<f64> {
@@ -88,4 +93,69 @@ fn corrupt_truncated_or_foreign_bytes_are_rejected() {
     // The instance is unharmed and goes on.
     step(&mut i, 0.25, 0.05).unwrap();
     let _ = Common::get_version(&i);
+}
+
+/// Records every step's inputs and answers, and serialises the FMU state once, at the first
+/// step after `snapshot_after` steps of escaping.
+struct Recorder<'a> {
+    inner: FmuController<'a>,
+    steps: Vec<((f64, f64, f64), (f64, f64, f64), Vec<f64>, f64, Control)>,
+    escaping: usize,
+    snapshot_after: usize,
+    snapshot: Option<(usize, f64, Vec<u8>)>,
+}
+
+impl Controller for Recorder<'_> {
+    fn step(
+        &mut self,
+        odom: (f64, f64, f64),
+        goal: (f64, f64, f64),
+        ranges: &[f64],
+        h_s: f64,
+    ) -> Result<Control, SimError> {
+        if self.snapshot.is_none() && self.escaping >= self.snapshot_after {
+            let t = self.inner.time();
+            let i = self.inner.instance();
+            let s = i.get_fmu_state().unwrap();
+            let bytes = i.serialize_fmu_state(&s).unwrap();
+            self.snapshot = Some((self.steps.len(), t, bytes));
+        }
+        let c = self.inner.step(odom, goal, ranges, h_s)?;
+        if c.status == 4 {
+            self.escaping += 1;
+        }
+        self.steps.push((odom, goal, ranges.to_vec(), h_s, c));
+        Ok(c)
+    }
+}
+
+#[test]
+fn a_state_saved_mid_escape_continues_bitwise_identically_in_a_fresh_instance() {
+    let fmu = Fmu::load();
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../models/scenarios/hard/u-trap.toml");
+    let scenario = Scenario::load(&path).unwrap();
+    let mut rec = Recorder {
+        inner: FmuController::new(&fmu, &[]),
+        steps: Vec::new(),
+        escaping: 0,
+        snapshot_after: 40,
+        snapshot: None,
+    };
+    simulate(&scenario, &mut rec, &SimOptions::default()).unwrap();
+    let (at, t, bytes) = rec.snapshot.expect("the run escaped for 40 steps");
+    assert!(
+        rec.steps[at..].iter().any(|s| s.4.status == 4),
+        "still escaping after the snapshot"
+    );
+    let mut fresh = FmuController::new(&fmu, &[]);
+    {
+        let i = fresh.instance();
+        let s = i.deserialize_fmu_state(&bytes).unwrap();
+        i.set_fmu_state(&s).ok().unwrap();
+    }
+    fresh.set_time(t);
+    for (k, (odom, goal, ranges, h, expect)) in rec.steps[at..].iter().enumerate() {
+        let got = fresh.step(*odom, *goal, ranges, *h).unwrap();
+        assert_eq!(&got, expect, "step {} after the restore", k);
+    }
 }

@@ -706,7 +706,10 @@ mod tests {
         let mut f = SafetyFilter::default();
         let robot = Robot::default();
         let limits = Limits::default();
-        let fp = FilterParams::default();
+        let fp = FilterParams {
+            d_safe_m: 0.3,
+            ..FilterParams::default()
+        };
         let run = |f: &mut SafetyFilter, x: f64, v_prev: f64| {
             let o = Obstacle {
                 point: Vec2::new(x, 0.0),

@@ -738,14 +738,145 @@ fn describe(vars: Vec<Variable>) -> Description {
     )
 }
 
-/// Reads the beam count from `resources/navigator.cfg` (`beams = N`); 360 without one.
-pub fn read_config(resources: Option<&Path>) -> Result<usize, String> {
-    fmi2_shell::read_resource_count(resources, CONFIG_FILE, "beams", DEFAULT_BEAMS, MAX_BEAMS)
+/// The build configuration in `resources/navigator.cfg`: the beam count, and start values
+/// that replace the parameters' defaults (a tuned FMU carries its gains this way).
+///
+/// ```text
+/// beams = 360
+/// start.k_rho = 0.62
+/// ```
+#[derive(Clone, Debug, PartialEq)]
+pub struct Config {
+    /// Lidar beams, [1, MAX_BEAMS].
+    pub beams: usize,
+    /// Parameter start values by FMU name, in file order.
+    pub starts: Vec<(String, f64)>,
 }
 
-/// The text of `resources/navigator.cfg` for `beams` beams.
+impl Default for Config {
+    fn default() -> Self {
+        Self {
+            beams: DEFAULT_BEAMS,
+            starts: Vec::new(),
+        }
+    }
+}
+
+impl Config {
+    /// The default configuration for `beams` beams.
+    pub fn with_beams(beams: usize) -> Self {
+        Self {
+            beams,
+            starts: Vec::new(),
+        }
+    }
+
+    /// Parses the file's text; `origin` names it in errors (`origin:line: …`).
+    pub fn parse(text: &str, origin: &str) -> Result<Self, String> {
+        let mut cfg = Self::default();
+        for (n, line) in text.lines().enumerate() {
+            let line = line.split('#').next().unwrap_or("").trim();
+            if line.is_empty() {
+                continue;
+            }
+            let at = format!("{origin}:{}", n + 1);
+            let (k, v) = line
+                .split_once('=')
+                .ok_or_else(|| format!("{at}: expected `key = value`, found `{line}`"))?;
+            let (k, v) = (k.trim(), v.trim());
+            if k == "beams" {
+                cfg.beams = v
+                    .parse::<usize>()
+                    .ok()
+                    .filter(|b| (1..=MAX_BEAMS).contains(b))
+                    .ok_or_else(|| {
+                        format!("{at}: beams = {v} is invalid: valid range is [1, {MAX_BEAMS}]")
+                    })?;
+            } else if let Some(name) = k.strip_prefix("start.") {
+                let value = v
+                    .parse::<f64>()
+                    .map_err(|_| format!("{at}: {k} = {v} is not a number"))?;
+                cfg.starts.push((name.to_string(), value));
+            } else {
+                return Err(format!(
+                    "{at}: unknown key `{k}` (known: beams, start.<parameter>)"
+                ));
+            }
+        }
+        // The names and values are checked against the variable table.
+        let mut vars = table(cfg.beams).0;
+        apply_starts(&mut vars, &cfg.starts).map_err(|e| format!("{origin}: {e}"))?;
+        Ok(cfg)
+    }
+
+    /// The file's text.
+    pub fn text(&self) -> String {
+        let mut s = format!(
+            "# KobukiNavigator build configuration, read at fmi2Instantiate\nbeams = {}\n",
+            self.beams
+        );
+        for (name, v) in &self.starts {
+            s.push_str(&format!("start.{name} = {v:?}\n"));
+        }
+        s
+    }
+
+    /// The FMU's description with these start values.
+    pub fn description(&self) -> Result<Description, String> {
+        let mut vars = table(self.beams).0;
+        apply_starts(&mut vars, &self.starts)?;
+        Ok(describe(vars))
+    }
+}
+
+/// Replaces the start values of Real and Boolean parameters (Booleans as 0 or 1). Every name
+/// must be a parameter and every value in its valid range.
+fn apply_starts(vars: &mut [Variable], starts: &[(String, f64)]) -> Result<(), String> {
+    use fmi2_shell::variables::{Causality, Kind};
+    for (name, value) in starts {
+        let var = vars
+            .iter_mut()
+            .find(|v| v.name == *name && v.causality == Causality::Parameter)
+            .ok_or_else(|| format!("start value for `{name}`: no such parameter"))?;
+        match &mut var.kind {
+            Kind::Real { start, valid, .. } => {
+                if !valid.accepts(*value) {
+                    return Err(format!(
+                        "start value `{name}` = {value} is invalid: valid range is {}",
+                        valid.describe()
+                    ));
+                }
+                *start = Some(*value);
+            }
+            Kind::Boolean { start, .. } if *value == 0.0 || *value == 1.0 => {
+                *start = Some(*value == 1.0);
+            }
+            _ => {
+                return Err(format!(
+                    "start value `{name}` = {value} is invalid: a Real, or 0/1 for a Boolean"
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Reads `resources/navigator.cfg`; the default configuration without one.
+pub fn read_config(resources: Option<&Path>) -> Result<Config, String> {
+    let Some(dir) = resources else {
+        return Ok(Config::default());
+    };
+    let path = dir.join(CONFIG_FILE);
+    match std::fs::read_to_string(&path) {
+        Ok(text) => Config::parse(&text, &path.display().to_string()),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(Config::default()),
+        Err(e) => Err(format!("{}: {e}", path.display())),
+    }
+}
+
+/// The text of `resources/navigator.cfg` for `beams` beams and default start values.
 pub fn config_text(beams: usize) -> String {
-    format!("# KobukiNavigator build configuration, read at fmi2Instantiate\nbeams = {beams}\n")
+    Config::with_beams(beams).text()
 }
 
 /// The navigator bound to the FMI shell.
@@ -841,8 +972,10 @@ impl Model for NavigatorFmu {
     const MODEL_IDENTIFIER: &'static str = MODEL_IDENTIFIER;
 
     fn instantiate(resources: Option<&Path>) -> Result<(Self, Description), String> {
-        let beams = read_config(resources)?;
-        let (vars, refs) = table(beams);
+        let cfg = read_config(resources)?;
+        let beams = cfg.beams;
+        let (mut vars, refs) = table(beams);
+        apply_starts(&mut vars, &cfg.starts)?;
         let desc = describe(vars);
         let nav = Navigator::new(Params::with_beams(beams)).map_err(|e| e.to_string())?;
         Ok((Self { refs, beams, nav }, desc))
@@ -938,29 +1071,53 @@ mod tests {
     use super::*;
 
     #[test]
-    fn config_file_sets_the_beam_count_and_bad_files_are_named() {
+    fn config_file_sets_beams_and_start_values_and_bad_files_are_named() {
         let dir = std::env::temp_dir().join(format!("kobuki-cfg-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
-        assert_eq!(read_config(None).unwrap(), 360);
+        assert_eq!(read_config(None).unwrap(), Config::default());
         assert_eq!(
-            read_config(Some(&dir)).unwrap(),
+            read_config(Some(&dir)).unwrap().beams,
             360,
             "no file: the default"
         );
         std::fs::write(dir.join(CONFIG_FILE), config_text(720)).unwrap();
-        assert_eq!(read_config(Some(&dir)).unwrap(), 720);
-        std::fs::write(dir.join(CONFIG_FILE), "beams = 0\n").unwrap();
-        let e = read_config(Some(&dir)).unwrap_err();
-        assert!(
-            e.contains("navigator.cfg:1") && e.contains("beams = 0") && e.contains("[1, 8192]"),
-            "{e}"
+        assert_eq!(read_config(Some(&dir)).unwrap().beams, 720);
+        let tuned = Config {
+            beams: 360,
+            starts: vec![("k_rho".into(), 0.61), ("escape.enabled".into(), 0.0)],
+        };
+        std::fs::write(dir.join(CONFIG_FILE), tuned.text()).unwrap();
+        assert_eq!(read_config(Some(&dir)).unwrap(), tuned);
+        let desc = tuned.description().unwrap();
+        assert_eq!(
+            desc.guid,
+            description(360).guid,
+            "start values keep the GUID"
         );
-        std::fs::write(dir.join(CONFIG_FILE), "colour = red\n").unwrap();
-        assert!(
-            read_config(Some(&dir))
-                .unwrap_err()
-                .contains("unknown key `colour`")
-        );
+        for (text, needle) in [
+            (
+                "beams = 0\n",
+                "navigator.cfg:1: beams = 0 is invalid: valid range is [1, 8192]",
+            ),
+            ("colour = red\n", "navigator.cfg:1: unknown key `colour`"),
+            (
+                "beams = 360\nstart.k_rho = fast\n",
+                "navigator.cfg:2: start.k_rho = fast is not a number",
+            ),
+            (
+                "start.k_gamma = 1\n",
+                "start value for `k_gamma`: no such parameter",
+            ),
+            (
+                "start.k_beta = 0.5\n",
+                "start value `k_beta` = 0.5 is invalid: valid range is < 0",
+            ),
+            ("start.wheel.left = 1\n", "no such parameter"),
+        ] {
+            std::fs::write(dir.join(CONFIG_FILE), text).unwrap();
+            let e = read_config(Some(&dir)).unwrap_err();
+            assert!(e.contains(needle), "{text:?}: {e}");
+        }
         std::fs::remove_dir_all(&dir).unwrap();
     }
 

@@ -15,6 +15,9 @@ pub enum PackageError {
     /// A beam count outside the supported range.
     #[error("--beams {0} is invalid: valid range is [1, {MAX_BEAMS}]")]
     Beams(usize),
+    /// Bad start values.
+    #[error("{0}")]
+    Config(String),
     /// The shared library is missing.
     #[error("shared library {0} not found: build it with `cargo build --release -p fmu`")]
     MissingLibrary(PathBuf),
@@ -121,19 +124,54 @@ fn check(beams: usize, library: &Path) -> Result<Vec<u8>, PackageError> {
 /// `library`.
 pub fn write_fmu(out_dir: &Path, beams: usize, library: &Path) -> Result<PathBuf, PackageError> {
     let lib = check(beams, library)?;
+    write_navigator(out_dir, &model::Config::with_beams(beams), &lib)
+}
+
+/// Writes `<out_dir>/KobukiNavigator.fmu` with the configuration `cfg` (beams and parameter
+/// start values), taking the shared library from the already packaged FMU at `base`. The
+/// start values go into `modelDescription.xml` and into `resources/navigator.cfg`, which the
+/// binary reads at `fmi2Instantiate`, so that both agree.
+pub fn write_configured_fmu(
+    base: &Path,
+    out_dir: &Path,
+    cfg: &model::Config,
+) -> Result<PathBuf, PackageError> {
+    let io = |source| PackageError::Io {
+        path: base.to_path_buf(),
+        source,
+    };
+    let zerr = |source| PackageError::Zip {
+        path: base.to_path_buf(),
+        source,
+    };
+    let file = std::fs::File::open(base).map_err(io)?;
+    let mut zip = zip::ZipArchive::new(file).map_err(zerr)?;
+    let name = format!(
+        "binaries/{}/{}.so",
+        platform_folder(),
+        model::MODEL_IDENTIFIER
+    );
+    let mut lib = Vec::new();
+    std::io::Read::read_to_end(&mut zip.by_name(&name).map_err(zerr)?, &mut lib).map_err(io)?;
+    write_navigator(out_dir, cfg, &lib)
+}
+
+fn write_navigator(
+    out_dir: &Path,
+    cfg: &model::Config,
+    lib: &[u8],
+) -> Result<PathBuf, PackageError> {
+    if !(1..=MAX_BEAMS).contains(&cfg.beams) {
+        return Err(PackageError::Beams(cfg.beams));
+    }
+    let desc = cfg.description().map_err(PackageError::Config)?;
     std::fs::create_dir_all(out_dir).map_err(|source| PackageError::Io {
         path: out_dir.to_path_buf(),
         source,
     })?;
     let target = out_dir.join(format!("{}.fmu", model::MODEL_IDENTIFIER));
-    let resources = vec![(
-        model::CONFIG_FILE.to_string(),
-        model::config_text(beams).into_bytes(),
-    )];
-    write_archive(
-        &target,
-        &fmu_entries(&model::description(beams), &lib, resources),
-    )?;
+    let resources = vec![(model::CONFIG_FILE.to_string(), cfg.text().into_bytes())];
+    write_archive(&target, &fmu_entries(&desc, lib, resources))?;
     Ok(target)
 }
 

@@ -1,8 +1,17 @@
 //! On top of the navigator and the plant: the closed loop ([`sim`]), its metrics
-//! ([`metrics`]) and pictures ([`plot`]). The batch tuner builds on these.
+//! ([`metrics`]) and pictures ([`plot`]); and the batch tuner: the gains and their search
+//! space ([`gains`]), the cost ([`cost`]), parallel scoring on a scenario set with the
+//! in-process navigator or the packaged FMU ([`eval`], [`fmu`]), the argmin searches
+//! ([`search`]), and the outputs of a tuning run ([`report`]).
 
+pub mod cost;
+pub mod eval;
+pub mod fmu;
+pub mod gains;
 pub mod metrics;
 pub mod plot;
+pub mod report;
+pub mod search;
 pub mod sim;
 
 pub use metrics::Metrics;

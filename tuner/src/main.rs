@@ -1,9 +1,11 @@
 //! `cargo run --release -p tuner [-- COMMAND …]`
 //!
-//! * no command: the main job — the paper's Fig. 2 scenario, in-process, printed;
-//! * `simulate <scenario.toml | world.sdf | folder>… [--out DIR]`: closed-loop runs that write
-//!   `trajectory.csv`, `metrics.json` and `plot.svg` per scenario (a folder per scenario when
-//!   there are several, plus `summary.json`).
+//! * no command: the paper's Fig. 2 scenario, in-process, printed;
+//! * `tune`: choose the six gains on the training set (argmin, rayon), write them, a tuned
+//!   FMU, an SSP parameter set and a report;
+//! * `eval`: score given gains on any scenario set, whole or one shard of it;
+//! * `merge`: join shard results into one;
+//! * `simulate`: closed-loop runs that write `trajectory.csv`, `metrics.json` and `plot.svg`.
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -19,6 +21,14 @@ use tuner::{InProcess, plot, simulate};
 
 const USAGE: &str = "usage:
   tuner                                     simulate the paper's Fig. 2 scenario and print the result
+  tuner tune [--out DIR] [--solver nelder-mead|particle-swarm|multi-start] [--evals N] [--time S]
+             [--threads N] [--seed S] [--resume] [--backend in-process|fmu] [--fmu PATH] [SCENARIOS...]
+                                            choose k_rho, k_alpha, k_beta, zeta, eta, q_star on the training set
+                                            (default SCENARIOS: tuner/sets/train.list; DIR: target/tuned)
+  tuner eval --gains FILE [--json OUT] [--shard I/N] [--threads N] [--seed S] [--backend ...] [--fmu PATH]
+             [SCENARIOS...]                 score gains (default SCENARIOS: tuner/sets/eval.list); --seed sets the
+                                            plant's and the lidar's noise seeds; shard I of N runs scenarios I, I+N, ...
+  tuner merge --json OUT SHARD.json...      join eval shards into one result
   tuner simulate <scenario.toml|world.sdf|folder>... [--out DIR] [--set NAME=VALUE]...
                                             closed-loop runs; writes trajectory.csv, metrics.json, plot.svg
                                             (default DIR: target/simulate); --set overrides a navigator
@@ -85,46 +95,12 @@ fn run(
     Ok((traj, m, params))
 }
 
-/// Writes `data` to `path` through a temporary file and a rename: never half-written.
 fn write_atomic(path: &Path, data: &[u8]) -> Result<()> {
-    let tmp = path.with_extension("partial");
-    std::fs::write(&tmp, data).with_context(|| format!("writing {}", tmp.display()))?;
-    std::fs::rename(&tmp, path).with_context(|| format!("writing {}", path.display()))?;
-    Ok(())
+    tuner::report::write_atomic(path, data).map_err(anyhow::Error::msg)
 }
 
-/// Scenario files named on the command line; folders expand to their `.toml` and SDF
-/// files, recursively, in sorted order.
 fn expand(paths: &[PathBuf]) -> Result<Vec<PathBuf>> {
-    let mut out = Vec::new();
-    for p in paths {
-        if p.is_dir() {
-            let mut found = Vec::new();
-            let mut stack = vec![p.clone()];
-            while let Some(d) = stack.pop() {
-                for entry in
-                    std::fs::read_dir(&d).with_context(|| format!("reading {}", d.display()))?
-                {
-                    let e = entry?.path();
-                    if e.is_dir() {
-                        stack.push(e);
-                    } else if matches!(
-                        e.extension().and_then(|x| x.to_str()),
-                        Some("toml" | "world" | "sdf")
-                    ) {
-                        found.push(e);
-                    }
-                }
-            }
-            found.sort();
-            out.extend(found);
-        } else if p.exists() {
-            out.push(p.clone());
-        } else {
-            bail!("{}: no such file or folder", p.display());
-        }
-    }
-    Ok(out)
+    tuner::eval::expand(paths).map_err(anyhow::Error::msg)
 }
 
 /// `NAME=VALUE`, with a navigator parameter name and a number (`true`/`false` for Booleans).
@@ -259,11 +235,464 @@ fn simulate_cmd(args: &[String]) -> Result<()> {
     Ok(())
 }
 
+/// The shipped scenario sets, beside this crate's sources.
+fn set_file(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("sets")
+        .join(name)
+}
+
+/// Where the packager put `KobukiNavigator.fmu`: `<target>/fmu`, beside this executable's
+/// profile folder.
+fn default_fmu() -> PathBuf {
+    std::env::current_exe()
+        .ok()
+        .and_then(|e| e.parent()?.parent().map(Path::to_path_buf))
+        .unwrap_or_else(|| PathBuf::from("target"))
+        .join("fmu/KobukiNavigator.fmu")
+}
+
+/// Options shared by `tune` and `eval`.
+struct Common {
+    threads: Option<usize>,
+    seed: Option<u64>,
+    backend: String,
+    fmu: PathBuf,
+    inputs: Vec<PathBuf>,
+}
+
+impl Common {
+    fn new() -> Self {
+        Self {
+            threads: None,
+            seed: None,
+            backend: "in-process".into(),
+            fmu: default_fmu(),
+            inputs: Vec::new(),
+        }
+    }
+
+    /// Takes a shared option; false when `a` is not one.
+    fn take(&mut self, a: &str, it: &mut std::slice::Iter<'_, String>) -> Result<bool> {
+        match a {
+            "--threads" => {
+                let v = it.next().context("--threads needs a number")?;
+                let n: usize = v
+                    .parse()
+                    .ok()
+                    .filter(|n| (1..=1024).contains(n))
+                    .with_context(|| {
+                        format!("--threads {v} is invalid: valid range is [1, 1024]")
+                    })?;
+                self.threads = Some(n);
+            }
+            "--seed" => {
+                let v = it.next().context("--seed needs a number")?;
+                self.seed = Some(v.parse().with_context(|| {
+                    format!("--seed {v} is invalid: expected an integer in [0, 2^64)")
+                })?);
+            }
+            "--backend" => self.backend = it.next().context("--backend needs a name")?.clone(),
+            "--fmu" => self.fmu = it.next().context("--fmu needs a path")?.into(),
+            s if s.starts_with("--") => return Ok(false),
+            s => self.inputs.push(PathBuf::from(s)),
+        }
+        Ok(true)
+    }
+
+    fn pool(&self) -> Result<rayon::ThreadPool> {
+        let mut b = rayon::ThreadPoolBuilder::new();
+        if let Some(n) = self.threads {
+            b = b.num_threads(n);
+        }
+        b.build().context("starting the thread pool")
+    }
+
+    fn scenarios(&self, default_set: &str) -> Result<(Vec<PathBuf>, Vec<Scenario>)> {
+        let inputs = if self.inputs.is_empty() {
+            vec![set_file(default_set)]
+        } else {
+            self.inputs.clone()
+        };
+        let files = expand(&inputs)?;
+        if files.is_empty() {
+            bail!("no scenarios found in {inputs:?}");
+        }
+        let scenarios = tuner::eval::load_all(&files).map_err(anyhow::Error::msg)?;
+        Ok((files, scenarios))
+    }
+
+    fn backend(&self) -> Result<tuner::eval::Backend> {
+        Ok(tuner::eval::Backend::from_name(&self.backend, &self.fmu)?)
+    }
+}
+
+fn tune_cmd(args: &[String]) -> Result<()> {
+    use tuner::search::{self, Budget, Search, Solver};
+    let started = std::time::Instant::now();
+    let mut common = Common::new();
+    let mut out = PathBuf::from("target/tuned");
+    let mut solver = Solver::NelderMead;
+    let mut evaluations = 60usize;
+    let mut wall_s = None;
+    let mut resume = false;
+    let mut it = args.iter();
+    while let Some(a) = it.next() {
+        if common.take(a, &mut it)? {
+            continue;
+        }
+        match a.as_str() {
+            "--out" => out = it.next().context("--out needs a folder")?.into(),
+            "--solver" => {
+                solver = Solver::from_name(it.next().context("--solver needs a name")?)
+                    .map_err(anyhow::Error::msg)?
+            }
+            "--evals" => {
+                let v = it.next().context("--evals needs a number")?;
+                evaluations = v
+                    .parse()
+                    .ok()
+                    .filter(|n| *n >= 1)
+                    .with_context(|| format!("--evals {v} is invalid: valid range is >= 1"))?;
+            }
+            "--time" => {
+                let v = it.next().context("--time needs seconds")?;
+                wall_s = Some(
+                    v.parse::<f64>()
+                        .ok()
+                        .filter(|t| t.is_finite() && *t > 0.0)
+                        .with_context(|| format!("--time {v} is invalid: valid range is > 0 s"))?,
+                );
+            }
+            "--resume" => resume = true,
+            other => bail!("unknown option `{other}`\n{USAGE}"),
+        }
+    }
+    let seed = common.seed.unwrap_or(1);
+    let (files, scenarios) = common.scenarios("train.list")?;
+    let backend = common.backend()?;
+    if !common.fmu.is_file() {
+        bail!(
+            "{}: the packaged FMU is needed for the tuned FMU: run `cargo run --release -p fmu --bin package` first",
+            common.fmu.display()
+        );
+    }
+    let pool = common.pool()?;
+    let threads = pool.current_num_threads();
+    let opts = SimOptions::default();
+    std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
+    let names: Vec<String> = files.iter().map(|f| f.display().to_string()).collect();
+    let header = search::checkpoint_header(solver, seed, &names, backend.name());
+    let checkpoint = out.join("checkpoint.jsonl");
+    if resume && !checkpoint.is_file() {
+        bail!("--resume: {} does not exist", checkpoint.display());
+    }
+    println!(
+        "tuning on {} scenarios with {} ({} evaluations{}), {} backend, {threads} threads, seed {seed}",
+        scenarios.len(),
+        solver.name(),
+        evaluations,
+        wall_s.map(|w| format!(" or {w} s")).unwrap_or_default(),
+        backend.name()
+    );
+    pool.install(|| -> Result<()> {
+        let before = tuner::eval::evaluate(
+            &scenarios,
+            &tuner::gains::GainsFile::defaults(),
+            &backend,
+            &opts,
+        )?;
+        println!(
+            "defaults: cost J = {:.4}, success {:.3}",
+            before.cost,
+            before.success_rate()
+        );
+        let bar = ProgressBar::new(evaluations as u64);
+        bar.set_style(
+            ProgressStyle::with_template("{bar:40} {pos}/{len} evaluations {msg}")
+                .expect("valid template"),
+        );
+        let bar2 = bar.clone();
+        let eval = |g: &tuner::gains::GainsFile| -> std::result::Result<f64, String> {
+            tuner::eval::evaluate(&scenarios, g, &backend, &opts)
+                .map(|e| e.cost)
+                .map_err(|e| e.to_string())
+        };
+        let outcome = search::run(
+            Search {
+                solver,
+                budget: Budget {
+                    evaluations,
+                    wall_s,
+                },
+                seed,
+                checkpoint: Some((checkpoint.clone(), header)),
+                resume,
+                on_record: Box::new(move |_, best| {
+                    bar2.inc(1);
+                    bar2.set_message(format!("best J = {:.4}", best.cost));
+                }),
+            },
+            &eval,
+        )
+        .map_err(anyhow::Error::msg)?;
+        bar.finish_and_clear();
+        let after = tuner::eval::evaluate(&scenarios, &outcome.best.gains, &backend, &opts)?;
+        if after.cost.to_bits() != outcome.best.cost.to_bits() {
+            bail!(
+                "internal error: the best gains re-evaluate to J = {} instead of {}",
+                after.cost,
+                outcome.best.cost
+            );
+        }
+        println!(
+            "tuned:    cost J = {:.4}, success {:.3}, after {} evaluations ({} from the checkpoint; {})",
+            after.cost,
+            after.success_rate(),
+            outcome.history.len(),
+            outcome.replayed,
+            outcome.stop
+        );
+        tuner::report::write_outputs(
+            &out,
+            &common.fmu,
+            &tuner::report::Tuned {
+                scenarios: &scenarios,
+                solver,
+                seed,
+                budget_evaluations: evaluations,
+                outcome: &outcome,
+                before: &before,
+                after: &after,
+                backend: &backend,
+                wall_s: started.elapsed().as_secs_f64(),
+                threads,
+            },
+        )
+        .map_err(anyhow::Error::msg)?;
+        println!("{}", outcome.best.gains.to_json().trim_end());
+        println!(
+            "wrote gains.json, KobukiNavigator.fmu, gains.ssv, report.json, report.md in {} ({:.0} s)",
+            out.display(),
+            started.elapsed().as_secs_f64()
+        );
+        Ok(())
+    })
+}
+
+/// `I/N` with 0 ≤ I < N.
+fn parse_shard(v: &str) -> Result<(usize, usize)> {
+    let bad = || format!("--shard {v} is invalid: expected I/N with 0 <= I < N");
+    let (i, n) = v.split_once('/').with_context(bad)?;
+    let (i, n): (usize, usize) = (
+        i.trim().parse().ok().with_context(bad)?,
+        n.trim().parse().ok().with_context(bad)?,
+    );
+    if n == 0 || i >= n {
+        bail!(bad());
+    }
+    Ok((i, n))
+}
+
+/// The summary figures of a list of runs (JSON values as `eval` writes them).
+fn summary(runs: &[serde_json::Value]) -> serde_json::Value {
+    let n = runs.len();
+    let ok = runs
+        .iter()
+        .filter(|r| r["metrics"]["success"].as_bool() == Some(true))
+        .count();
+    let barn: Vec<f64> = runs
+        .iter()
+        .filter_map(|r| r["metrics"]["barn_score"].as_f64())
+        .collect();
+    let clearance = runs
+        .iter()
+        .filter_map(|r| r["metrics"]["min_clearance_m"].as_f64())
+        .fold(f64::INFINITY, f64::min);
+    let costs: Vec<f64> = runs.iter().filter_map(|r| r["cost"].as_f64()).collect();
+    serde_json::json!({
+        "scenarios": n,
+        "success_rate": if n == 0 { 0.0 } else { ok as f64 / n as f64 },
+        "barn_runs": barn.len(),
+        "barn_score_mean": if barn.is_empty() { None } else { Some(barn.iter().sum::<f64>() / barn.len() as f64) },
+        "min_clearance_m": if clearance.is_finite() { Some(clearance) } else { None },
+        "cost": tuner::cost::aggregate(&costs),
+    })
+}
+
+fn print_summary(s: &serde_json::Value) {
+    println!(
+        "success rate {:.3} over {} scenarios; mean BARN score {}; min clearance {}; cost J {:.4}",
+        s["success_rate"].as_f64().unwrap_or(0.0),
+        s["scenarios"],
+        s["barn_score_mean"]
+            .as_f64()
+            .map(|b| format!("{b:.4} ({} BARN runs)", s["barn_runs"]))
+            .unwrap_or_else(|| "n/a".into()),
+        s["min_clearance_m"]
+            .as_f64()
+            .map(|c| format!("{c:.3} m"))
+            .unwrap_or_else(|| "n/a".into()),
+        s["cost"].as_f64().unwrap_or(f64::NAN)
+    );
+}
+
+fn eval_cmd(args: &[String]) -> Result<()> {
+    let mut common = Common::new();
+    let mut gains_file = None;
+    let mut json = None;
+    let mut shard = (0usize, 1usize);
+    let mut it = args.iter();
+    while let Some(a) = it.next() {
+        if common.take(a, &mut it)? {
+            continue;
+        }
+        match a.as_str() {
+            "--gains" => {
+                gains_file = Some(PathBuf::from(it.next().context("--gains needs a file")?))
+            }
+            "--json" => json = Some(PathBuf::from(it.next().context("--json needs a file")?)),
+            "--shard" => shard = parse_shard(it.next().context("--shard needs I/N")?)?,
+            other => bail!("unknown option `{other}`\n{USAGE}"),
+        }
+    }
+    let gains_file =
+        gains_file.context("eval needs --gains FILE (e.g. target/tuned/gains.json)")?;
+    let gains = tuner::gains::GainsFile::load(&gains_file).map_err(anyhow::Error::msg)?;
+    let (files, scenarios) = common.scenarios("eval.list")?;
+    let total = scenarios.len();
+    let picked: Vec<usize> = (0..total).filter(|i| i % shard.1 == shard.0).collect();
+    let mine: Vec<Scenario> = picked.iter().map(|&i| scenarios[i].clone()).collect();
+    let mut opts = SimOptions::default();
+    if let Some(s) = common.seed {
+        opts.plant.seed = s;
+        opts.lidar.seed = s;
+    }
+    let backend = common.backend()?;
+    let ev = common
+        .pool()?
+        .install(|| tuner::eval::evaluate(&mine, &gains, &backend, &opts))?;
+    let runs: Vec<serde_json::Value> = ev
+        .runs
+        .iter()
+        .zip(&picked)
+        .map(|(r, &i)| {
+            let mut v = serde_json::to_value(r).expect("plain values");
+            v["index"] = i.into();
+            v["file"] = files[i].display().to_string().into();
+            v
+        })
+        .collect();
+    for r in &ev.runs {
+        let m = &r.metrics;
+        println!(
+            "{:<28} {:<9} t = {:6.1} s  min clearance {:6.3} m  cost {:.3}{}",
+            m.scenario,
+            if m.success { "reached" } else { "FAILED" },
+            m.time_s,
+            m.min_clearance_m,
+            r.cost,
+            m.barn_score
+                .map(|b| format!("  BARN score {b:.3}"))
+                .unwrap_or_default()
+        );
+    }
+    let sum = summary(&runs);
+    print_summary(&sum);
+    if let Some(path) = json {
+        let doc = serde_json::json!({
+            "gains": gains,
+            "backend": backend.name(),
+            "shard": format!("{}/{}", shard.0, shard.1),
+            "scenarios_total": total,
+            "summary": sum,
+            "runs": runs,
+        });
+        write_atomic(&path, serde_json::to_string_pretty(&doc)?.as_bytes())?;
+        println!("wrote {}", path.display());
+    }
+    Ok(())
+}
+
+fn merge_cmd(args: &[String]) -> Result<()> {
+    let mut json = None;
+    let mut inputs = Vec::new();
+    let mut it = args.iter();
+    while let Some(a) = it.next() {
+        match a.as_str() {
+            "--json" => json = Some(PathBuf::from(it.next().context("--json needs a file")?)),
+            s if s.starts_with("--") => bail!("unknown option `{s}`\n{USAGE}"),
+            s => inputs.push(PathBuf::from(s)),
+        }
+    }
+    let json = json.context("merge needs --json OUT")?;
+    if inputs.is_empty() {
+        bail!("merge needs at least one shard file");
+    }
+    let mut runs: Vec<serde_json::Value> = Vec::new();
+    let mut total = None;
+    let mut gains = None;
+    for p in &inputs {
+        let text =
+            std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?;
+        let doc: serde_json::Value = serde_json::from_str(&text)
+            .map_err(|e| anyhow::anyhow!("{}:{}:{}: {e}", p.display(), e.line(), e.column()))?;
+        let t = doc["scenarios_total"]
+            .as_u64()
+            .with_context(|| format!("{}: field `scenarios_total` missing", p.display()))?;
+        if *total.get_or_insert(t) != t {
+            bail!(
+                "{}: field `scenarios_total` = {t} differs from the other shards' {}",
+                p.display(),
+                total.unwrap_or(0)
+            );
+        }
+        if *gains.get_or_insert(doc["gains"].clone()) != doc["gains"] {
+            bail!(
+                "{}: field `gains` differs from the other shards'",
+                p.display()
+            );
+        }
+        let r = doc["runs"]
+            .as_array()
+            .with_context(|| format!("{}: field `runs` missing", p.display()))?;
+        runs.extend(r.iter().cloned());
+    }
+    runs.sort_by_key(|r| r["index"].as_u64().unwrap_or(u64::MAX));
+    let total = total.unwrap_or(0) as usize;
+    let indices: Vec<u64> = runs
+        .iter()
+        .map(|r| r["index"].as_u64().unwrap_or(u64::MAX))
+        .collect();
+    if indices != (0..total as u64).collect::<Vec<_>>() {
+        let missing: Vec<u64> = (0..total as u64).filter(|i| !indices.contains(i)).collect();
+        bail!(
+            "the shards do not cover scenarios 0..{total} exactly once (missing {missing:?}, found {} runs)",
+            runs.len()
+        );
+    }
+    let sum = summary(&runs);
+    print_summary(&sum);
+    let doc = serde_json::json!({
+        "gains": gains,
+        "shard": "merged",
+        "scenarios_total": total,
+        "summary": sum,
+        "runs": runs,
+    });
+    write_atomic(&json, serde_json::to_string_pretty(&doc)?.as_bytes())?;
+    println!("wrote {}", json.display());
+    Ok(())
+}
+
 fn run_cli() -> Result<()> {
     let args: Vec<String> = std::env::args().skip(1).collect();
     match args.first().map(String::as_str) {
         None => main_job(),
         Some("simulate") => simulate_cmd(&args[1..]),
+        Some("tune") => tune_cmd(&args[1..]),
+        Some("eval") => eval_cmd(&args[1..]),
+        Some("merge") => merge_cmd(&args[1..]),
         Some("-h" | "--help") => {
             println!("{USAGE}");
             Ok(())

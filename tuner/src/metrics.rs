@@ -39,6 +39,28 @@ pub struct Metrics {
 }
 
 impl Metrics {
+    /// The metrics of a run that produced no trajectory (its controller failed at once):
+    /// a failure at t = 0 with the whole distance to go.
+    pub fn failed(scenario: &Scenario) -> Self {
+        let (s, g) = (scenario.start, scenario.goal);
+        Self {
+            scenario: scenario.name.clone(),
+            success: false,
+            collision: false,
+            end: End::Diverged,
+            time_s: scenario.time_limit_s,
+            path_length_m: 0.0,
+            min_clearance_m: f64::NAN,
+            final_position_error_m: (s.0 - g.0).hypot(s.1 - g.1),
+            final_heading_error_rad: wrap(s.2 - g.2).abs(),
+            mean_abs_accel_m_s2: 0.0,
+            mean_abs_angular_accel_rad_s2: 0.0,
+            stuck_time_s: 0.0,
+            final_status: -1,
+            barn_score: scenario.barn.map(|_| 0.0),
+        }
+    }
+
     /// The metrics of `traj` on `scenario`.
     pub fn of(scenario: &Scenario, traj: &Trajectory) -> Self {
         let s = &traj.samples;

@@ -218,3 +218,64 @@ pub fn write_svg(
     root.present().map_err(|x| e(&x))?;
     Ok(())
 }
+
+/// Writes the convergence curve of a search to `path` (SVG): the cost J of every
+/// evaluation, and the best so far.
+pub fn write_convergence(path: &Path, costs: &[f64], title: &str) -> Result<(), String> {
+    let e = |x: &dyn std::fmt::Display| format!("{}: {x}", path.display());
+    let finite: Vec<f64> = costs.iter().copied().filter(|c| c.is_finite()).collect();
+    let hi = finite.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let lo = finite.iter().copied().fold(f64::INFINITY, f64::min);
+    let (lo, hi) = if lo.is_finite() && hi > lo {
+        (lo - 0.05 * (hi - lo), hi + 0.05 * (hi - lo))
+    } else {
+        (0.0, 1.0)
+    };
+    let root = SVGBackend::new(path, (820, 480)).into_drawing_area();
+    root.fill(&WHITE).map_err(|x| e(&x))?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 18))
+        .margin(12)
+        .x_label_area_size(36)
+        .y_label_area_size(56)
+        .build_cartesian_2d(0f64..(costs.len().max(2) as f64), lo..hi)
+        .map_err(|x| e(&x))?;
+    chart
+        .configure_mesh()
+        .x_desc("evaluation")
+        .y_desc("cost J")
+        .draw()
+        .map_err(|x| e(&x))?;
+    chart
+        .draw_series(
+            costs
+                .iter()
+                .enumerate()
+                .filter(|(_, c)| c.is_finite())
+                .map(|(i, c)| Circle::new((i as f64, *c), 2, RGBColor(150, 150, 150).filled())),
+        )
+        .map_err(|x| e(&x))?
+        .label("evaluation")
+        .legend(|(x, y)| Circle::new((x, y), 3, RGBColor(150, 150, 150).filled()));
+    let mut best = f64::INFINITY;
+    let curve: Vec<(f64, f64)> = costs
+        .iter()
+        .enumerate()
+        .map(|(i, c)| {
+            best = best.min(*c);
+            (i as f64, best)
+        })
+        .collect();
+    chart
+        .draw_series(LineSeries::new(curve, BLUE.stroke_width(2)))
+        .map_err(|x| e(&x))?
+        .label("best so far")
+        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], BLUE.stroke_width(2)));
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .draw()
+        .map_err(|x| e(&x))?;
+    root.present().map_err(|x| e(&x))
+}

@@ -51,7 +51,9 @@ fn check(metrics: &[Metrics]) -> (f64, f64) {
 fn the_escape_arrives_where_the_plain_field_is_trapped() {
     let (plain_rate, plain_score) = check(&barn(false));
     let (rate, score) = check(&barn(true));
-    println!("BARN, default gains: plain field success {plain_rate:.3} (mean score {plain_score:.4}), with the escape {rate:.3} (mean score {score:.4})");
+    println!(
+        "BARN, default gains: plain field success {plain_rate:.3} (mean score {plain_score:.4}), with the escape {rate:.3} (mean score {score:.4})"
+    );
     assert!(rate >= 0.95, "success with the escape {rate}");
     assert!(rate > plain_rate && score > plain_score);
 }

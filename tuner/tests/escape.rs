@@ -11,8 +11,12 @@ use tuner::sim::{End, SimOptions, Trajectory, scenario_params};
 use tuner::{InProcess, Metrics, simulate};
 
 fn load(rel: &str) -> Scenario {
-    Scenario::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../models/scenarios").join(rel))
-        .unwrap()
+    Scenario::load(
+        &Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../models/scenarios")
+            .join(rel),
+    )
+    .unwrap()
 }
 
 fn run_with(s: &Scenario, edit: impl Fn(&mut Params)) -> (Trajectory, Metrics) {

@@ -324,7 +324,8 @@ impl Grid {
         // Seeds: passable cells within the inflation of the goal, at their straight-line cost.
         let seed_reach = f64::from(self.inflation_mm) / 1000.0 + self.cell_m;
         let k = (seed_reach / self.cell_m).ceil() as i32;
-        let max_seed = (f64::from(k) * std::f64::consts::SQRT_2 * f64::from(STRAIGHT)).ceil() as u32;
+        let max_seed =
+            (f64::from(k) * std::f64::consts::SQRT_2 * f64::from(STRAIGHT)).ceil() as u32;
         let ring = (max_edge.max(max_seed) + 1) as usize;
         if self.buckets.len() != ring {
             self.buckets = vec![Vec::new(); ring];
@@ -954,7 +955,10 @@ mod tests {
         let mut max_abs_y: f64 = 0.0;
         for _ in 0..200 {
             let (t, seed) = g.descend(p, 0.5).unwrap();
-            assert!(g.segment_clear(p, t, 0.1), "step {p:?} → {t:?} crosses the wall");
+            assert!(
+                g.segment_clear(p, t, 0.1),
+                "step {p:?} → {t:?} crosses the wall"
+            );
             p = t;
             max_abs_y = max_abs_y.max(p.y.abs());
             if seed {

@@ -362,7 +362,9 @@ impl Params {
         check("filter.d_safe", f.d_safe_m, "> 0", |v| v > 0.0)?;
         let e = &self.escape;
         check("escape.window", e.window_s, "> 0", |v| v > 0.0)?;
-        check("escape.cell", e.cell_m, "[0.02, 1]", |v| (0.02..=1.0).contains(&v))?;
+        check("escape.cell", e.cell_m, "[0.02, 1]", |v| {
+            (0.02..=1.0).contains(&v)
+        })?;
         check("escape.margin", e.margin_m, "[0, 100]", |v| {
             (0.0..=100.0).contains(&v)
         })?;
@@ -370,7 +372,9 @@ impl Params {
         check("escape.inflation", e.inflation_m, "[0, 5]", |v| {
             (0.0..=5.0).contains(&v)
         })?;
-        check("escape.band", e.band_m, "[0, 5]", |v| (0.0..=5.0).contains(&v))?;
+        check("escape.band", e.band_m, "[0, 5]", |v| {
+            (0.0..=5.0).contains(&v)
+        })?;
         check("escape.leave", e.leave_m, ">= 0", |v| v >= 0.0)?;
         check("escape.budget", e.budget_s, "> 0", |v| v > 0.0)?;
         check("escape.replan", e.replan_s, ">= 0", |v| v >= 0.0)?;

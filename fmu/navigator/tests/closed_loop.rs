@@ -86,7 +86,10 @@ fn with_the_escape_off_a_symmetric_trap_is_reported_stuck_never_arrived() {
     let mut p = Params::with_beams(360);
     p.escape.enabled = false;
     let (statuses, pose) = run_cup(p, 40.0);
-    assert!(!statuses.contains(&Status::Arrived), "claimed arrival at {pose:?}");
+    assert!(
+        !statuses.contains(&Status::Arrived),
+        "claimed arrival at {pose:?}"
+    );
     assert!(!statuses.contains(&Status::Escaping));
     let first = statuses.iter().position(|s| *s == Status::Stuck);
     let t = first.expect("the trap is detected") as f64 * 0.05;

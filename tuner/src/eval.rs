@@ -1,0 +1,222 @@
+//! Scoring gains on a scenario set: every scenario in parallel (rayon), with the in-process
+//! navigator or the packaged FMU.
+
+use std::path::{Path, PathBuf};
+
+use models::scenario::Scenario;
+use navigator::Params;
+use rayon::prelude::*;
+
+use crate::cost::{self, Terms};
+use crate::fmu::FmuBackend;
+use crate::gains::GainsFile;
+use crate::metrics::Metrics;
+use crate::sim::{End, InProcess, SimError, SimOptions, Trajectory, scenario_params, simulate};
+
+/// Which navigator drives the plant.
+#[derive(Debug)]
+pub enum Backend {
+    /// The navigator library, in-process (fast).
+    InProcess,
+    /// The packaged FMU through the `fmi` crate, one instance per thread.
+    Fmu(FmuBackend),
+}
+
+impl Backend {
+    /// The backend named on the command line: `in-process`, or `fmu` with the FMU's path.
+    pub fn from_name(name: &str, fmu: &Path) -> Result<Self, SimError> {
+        match name {
+            "in-process" | "inprocess" => Ok(Self::InProcess),
+            "fmu" => Ok(Self::Fmu(FmuBackend::load(fmu)?)),
+            other => Err(SimError::Params(format!(
+                "--backend `{other}` is invalid: valid values are in-process, fmu"
+            ))),
+        }
+    }
+
+    /// The name for reports.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Self::InProcess => "in-process",
+            Self::Fmu(_) => "fmu",
+        }
+    }
+}
+
+/// One scenario's result.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct Run {
+    /// Position of the scenario in the set.
+    pub index: usize,
+    /// The scenario's metrics.
+    pub metrics: Metrics,
+    /// The cost terms (see [`crate::cost`]).
+    pub terms: Terms,
+    /// The weighted cost.
+    pub cost: f64,
+    /// A controller error that ended the run (counted as a failure), if any.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub error: Option<String>,
+}
+
+/// A scenario set's result.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct Evaluation {
+    /// The set's cost J.
+    pub cost: f64,
+    /// Per scenario, in set order.
+    pub runs: Vec<Run>,
+}
+
+impl Evaluation {
+    /// Successes / runs.
+    pub fn success_rate(&self) -> f64 {
+        rate(self.runs.iter().map(|r| r.metrics.success))
+    }
+}
+
+fn rate(it: impl Iterator<Item = bool>) -> f64 {
+    let (mut n, mut k) = (0usize, 0usize);
+    for s in it {
+        n += 1;
+        k += usize::from(s);
+    }
+    if n == 0 { 0.0 } else { k as f64 / n as f64 }
+}
+
+/// The navigator parameters of a run: defaults, the gains, then the scenario's own
+/// parameters (a scenario that fixes η, say, keeps it).
+pub fn run_params(s: &Scenario, gains: &GainsFile, beams: usize) -> Result<Params, SimError> {
+    scenario_params(s, beams, Some(gains.apply(Params::with_beams(beams))))
+}
+
+/// One closed-loop run: its trajectory and metrics, or the controller error that ended it.
+pub fn run_one(
+    s: &Scenario,
+    gains: &GainsFile,
+    backend: &Backend,
+    opts: &SimOptions,
+) -> Result<(Trajectory, Metrics, Option<String>), SimError> {
+    let traj = match backend {
+        Backend::InProcess => {
+            let p = run_params(s, gains, opts.lidar.beams)?;
+            simulate(s, &mut InProcess::new(p)?, opts)
+        }
+        Backend::Fmu(f) => {
+            // Checked here too, so that a bad parameter is an error, not a failed run.
+            run_params(s, gains, f.beams())?;
+            let mut params = gains.named();
+            params.extend(s.params.iter().cloned());
+            f.with_controller(&params, |c| simulate(s, c, opts))
+        }
+    };
+    match traj {
+        Ok(t) => {
+            let m = Metrics::of(s, &t);
+            Ok((t, m, None))
+        }
+        Err(SimError::Controller(e)) => {
+            // A controller failure is a failed run, never a crash of the batch.
+            let t = Trajectory {
+                samples: Vec::new(),
+                end: End::Diverged,
+            };
+            Ok((t, Metrics::failed(s), Some(e)))
+        }
+        Err(e) => Err(e),
+    }
+}
+
+/// Scores `gains` on `scenarios`, in parallel; the result does not depend on the thread
+/// count (rayon keeps the order, and J is summed in order).
+pub fn evaluate(
+    scenarios: &[Scenario],
+    gains: &GainsFile,
+    backend: &Backend,
+    opts: &SimOptions,
+) -> Result<Evaluation, SimError> {
+    let runs: Vec<Run> = scenarios
+        .par_iter()
+        .enumerate()
+        .map(|(index, s)| {
+            let (t, metrics, error) = run_one(s, gains, backend, opts)?;
+            let terms = cost::terms(s, &t, &metrics);
+            Ok(Run {
+                index,
+                cost: terms.cost(),
+                metrics,
+                terms,
+                error,
+            })
+        })
+        .collect::<Result<_, SimError>>()?;
+    let costs: Vec<f64> = runs.iter().map(|r| r.cost).collect();
+    Ok(Evaluation {
+        cost: cost::aggregate(&costs),
+        runs,
+    })
+}
+
+/// Scenario files named on the command line: folders expand to their `.toml` and SDF
+/// files, recursively, in sorted order; a `.list` file names one path per line (relative
+/// to the list; `#` starts a comment).
+pub fn expand(paths: &[PathBuf]) -> Result<Vec<PathBuf>, String> {
+    let mut out = Vec::new();
+    for p in paths {
+        if p.is_dir() {
+            let mut found = Vec::new();
+            let mut stack = vec![p.clone()];
+            while let Some(d) = stack.pop() {
+                let entries =
+                    std::fs::read_dir(&d).map_err(|e| format!("reading {}: {e}", d.display()))?;
+                for entry in entries {
+                    let e = entry
+                        .map_err(|e| format!("reading {}: {e}", d.display()))?
+                        .path();
+                    if e.is_dir() {
+                        stack.push(e);
+                    } else if matches!(
+                        e.extension().and_then(|x| x.to_str()),
+                        Some("toml" | "world" | "sdf")
+                    ) {
+                        found.push(e);
+                    }
+                }
+            }
+            found.sort();
+            out.extend(found);
+        } else if p.extension().is_some_and(|x| x == "list") {
+            let text = std::fs::read_to_string(p).map_err(|e| format!("{}: {e}", p.display()))?;
+            let base = p.parent().unwrap_or(Path::new("."));
+            for (n, line) in text.lines().enumerate() {
+                let line = line.split('#').next().unwrap_or("").trim();
+                if line.is_empty() {
+                    continue;
+                }
+                let q = base.join(line);
+                if !q.exists() {
+                    return Err(format!(
+                        "{}:{}: {}: no such file or folder",
+                        p.display(),
+                        n + 1,
+                        line
+                    ));
+                }
+                out.extend(expand(&[q])?);
+            }
+        } else if p.exists() {
+            out.push(p.clone());
+        } else {
+            return Err(format!("{}: no such file or folder", p.display()));
+        }
+    }
+    Ok(out)
+}
+
+/// Loads every scenario first, so that a bad file stops the batch before any run.
+pub fn load_all(files: &[PathBuf]) -> Result<Vec<Scenario>, String> {
+    files
+        .iter()
+        .map(|f| Scenario::load(f).map_err(|e| e.to_string()))
+        .collect()
+}

@@ -1,0 +1,251 @@
+//! The packaged `KobukiNavigator.fmu` as a closed-loop controller, through the `fmi` crate's
+//! importer, exactly as an importing tool drives it.
+//!
+//! [`FmuBackend`] unpacks the FMU once. Each thread that runs a simulation gets its own
+//! instance, created on first use and reset (`fmi2Reset`) before every further run, so that
+//! instances are never shared between threads.
+
+use std::cell::RefCell;
+use std::collections::{HashMap, HashSet};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
+
+use fmi::fmi2::import::Fmi2Import;
+use fmi::fmi2::instance::{CoSimulation, Common, InstanceCS};
+use fmi::traits::FmiImport;
+
+use crate::sim::{Control, Controller, SimError};
+
+/// Value references of the variables the closed loop uses.
+#[derive(Clone, Debug)]
+pub struct FmuRefs {
+    /// odom.x, odom.y, odom.theta, goal.x, goal.y, goal.theta, then every lidar.range[i].
+    pub inputs: Vec<u32>,
+    /// wheel.left, wheel.right, cmd.v, cmd.omega, mid.x, mid.y, mid.theta, apf.force.x/y.
+    pub outputs: Vec<u32>,
+    /// status.code, filter.status.
+    pub integers: [u32; 2],
+}
+
+impl FmuRefs {
+    /// The references from a name → value-reference map for `beams` beams.
+    pub fn new(vr: &HashMap<String, u32>, beams: usize) -> Result<Self, SimError> {
+        let get = |n: &str| {
+            vr.get(n)
+                .copied()
+                .ok_or_else(|| SimError::Controller(format!("variable `{n}` missing from the FMU")))
+        };
+        let mut inputs = [
+            "odom.x",
+            "odom.y",
+            "odom.theta",
+            "goal.x",
+            "goal.y",
+            "goal.theta",
+        ]
+        .iter()
+        .map(|n| get(n))
+        .collect::<Result<Vec<_>, _>>()?;
+        for k in 1..=beams {
+            inputs.push(get(&format!("lidar.range[{k}]"))?);
+        }
+        let outputs = [
+            "wheel.left",
+            "wheel.right",
+            "cmd.v",
+            "cmd.omega",
+            "mid.x",
+            "mid.y",
+            "mid.theta",
+            "apf.force.x",
+            "apf.force.y",
+        ]
+        .iter()
+        .map(|n| get(n))
+        .collect::<Result<Vec<_>, _>>()?;
+        Ok(Self {
+            inputs,
+            outputs,
+            integers: [get("status.code")?, get("filter.status")?],
+        })
+    }
+}
+
+/// One control period through an FMU instance: set the inputs, `fmi2DoStep` from `t_s` by
+/// `h_s`, read the outputs.
+pub fn fmu_step(
+    inst: &mut InstanceCS,
+    refs: &FmuRefs,
+    t_s: f64,
+    odom: (f64, f64, f64),
+    goal: (f64, f64, f64),
+    ranges: &[f64],
+    h_s: f64,
+) -> Result<Control, SimError> {
+    let err = |e: fmi::fmi2::Fmi2Error| SimError::Controller(e.to_string());
+    let mut values = vec![odom.0, odom.1, odom.2, goal.0, goal.1, goal.2];
+    values.extend_from_slice(ranges);
+    inst.set_real(&refs.inputs, &values).map_err(err)?;
+    inst.do_step(t_s, h_s, true).map_err(err)?;
+    let mut o = vec![0.0; refs.outputs.len()];
+    inst.get_real(&refs.outputs, &mut o).map_err(err)?;
+    let mut s = [0, 0];
+    inst.get_integer(&refs.integers, &mut s).map_err(err)?;
+    Ok(Control {
+        wheel_left_rad_s: o[0],
+        wheel_right_rad_s: o[1],
+        v_m_s: o[2],
+        omega_rad_s: o[3],
+        mid: (o[4], o[5], o[6]),
+        force: (o[7], o[8]),
+        status: s[0],
+        filter_status: s[1],
+    })
+}
+
+/// Sets parameters by name (Booleans as 0 or 1), enters and leaves initialisation at t = 0.
+pub fn initialise(
+    inst: &mut InstanceCS,
+    vr: &HashMap<String, u32>,
+    booleans: &HashSet<u32>,
+    params: &[(String, f64)],
+) -> Result<(), SimError> {
+    let err = |e: fmi::fmi2::Fmi2Error| SimError::Controller(e.to_string());
+    Common::setup_experiment(inst, None, 0.0, None).map_err(err)?;
+    for (n, v) in params {
+        let r = *vr
+            .get(n)
+            .ok_or_else(|| SimError::Params(format!("the FMU has no parameter `{n}`")))?;
+        let set = if booleans.contains(&r) {
+            inst.set_boolean(&[r], &[i32::from(*v != 0.0)])
+        } else {
+            inst.set_real(&[r], &[*v])
+        };
+        set.map_err(|e| SimError::Params(format!("setting `{n}` = {v}: {e}")))?;
+    }
+    Common::enter_initialization_mode(inst).map_err(err)?;
+    Common::exit_initialization_mode(inst).map_err(err)?;
+    Ok(())
+}
+
+static NEXT_ID: AtomicU64 = AtomicU64::new(1);
+
+thread_local! {
+    /// This thread's instances, by backend id.
+    static INSTANCES: RefCell<HashMap<u64, InstanceCS>> = RefCell::new(HashMap::new());
+}
+
+/// The unpacked FMU, shared by all threads; instances are per thread.
+pub struct FmuBackend {
+    import: Fmi2Import,
+    vr: HashMap<String, u32>,
+    booleans: HashSet<u32>,
+    refs: FmuRefs,
+    beams: usize,
+    path: PathBuf,
+    id: u64,
+}
+
+impl std::fmt::Debug for FmuBackend {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("FmuBackend")
+            .field("path", &self.path)
+            .field("beams", &self.beams)
+            .finish()
+    }
+}
+
+// SAFETY: the importer holds the parsed model description and the unpacked folder; it is
+// only read after construction. Instances, which hold the raw FMI component pointers, never
+// leave the thread that created them (they live in a thread-local map).
+unsafe impl Sync for FmuBackend {}
+// SAFETY: as above; moving the importer between threads moves no instance.
+unsafe impl Send for FmuBackend {}
+
+impl FmuBackend {
+    /// Unpacks and parses the FMU at `path`.
+    pub fn load(path: &Path) -> Result<Self, SimError> {
+        let import: Fmi2Import = fmi::import::from_path(path)
+            .map_err(|e| SimError::Controller(format!("{}: {e}", path.display())))?;
+        let vr: HashMap<String, u32> = import
+            .model_description()
+            .get_model_variables()
+            .map(|v| (v.name.clone(), v.value_reference))
+            .collect();
+        let booleans = import
+            .model_description()
+            .get_model_variables()
+            .filter(|v| matches!(v.elem, fmi::fmi2::schema::ScalarVariableElement::Boolean(_)))
+            .map(|v| v.value_reference)
+            .collect();
+        let beams = vr.keys().filter(|k| k.starts_with("lidar.range[")).count();
+        let refs = FmuRefs::new(&vr, beams)?;
+        Ok(Self {
+            import,
+            vr,
+            booleans,
+            refs,
+            beams,
+            path: path.to_path_buf(),
+            id: NEXT_ID.fetch_add(1, Ordering::Relaxed),
+        })
+    }
+
+    /// The FMU's lidar beam count.
+    pub fn beams(&self) -> usize {
+        self.beams
+    }
+
+    /// Runs `f` with this thread's instance, reset and initialised with `params` (FMU names).
+    pub fn with_controller<R>(
+        &self,
+        params: &[(String, f64)],
+        f: impl FnOnce(&mut dyn Controller) -> Result<R, SimError>,
+    ) -> Result<R, SimError> {
+        INSTANCES.with(|cell| {
+            let mut map = cell.borrow_mut();
+            let inst = match map.entry(self.id) {
+                std::collections::hash_map::Entry::Occupied(e) => {
+                    let inst = e.into_mut();
+                    Common::reset(inst).map_err(|e| SimError::Controller(e.to_string()))?;
+                    inst
+                }
+                std::collections::hash_map::Entry::Vacant(v) => {
+                    let name = format!("tuner-{}", rayon::current_thread_index().unwrap_or(0));
+                    let inst = self
+                        .import
+                        .instantiate_cs(&name, false, false)
+                        .map_err(|e| SimError::Controller(e.to_string()))?;
+                    v.insert(inst)
+                }
+            };
+            initialise(inst, &self.vr, &self.booleans, params)?;
+            let mut ctl = Stepper {
+                inst,
+                refs: &self.refs,
+                time_s: 0.0,
+            };
+            f(&mut ctl)
+        })
+    }
+}
+
+struct Stepper<'a> {
+    inst: &'a mut InstanceCS,
+    refs: &'a FmuRefs,
+    time_s: f64,
+}
+
+impl Controller for Stepper<'_> {
+    fn step(
+        &mut self,
+        odom: (f64, f64, f64),
+        goal: (f64, f64, f64),
+        ranges: &[f64],
+        h_s: f64,
+    ) -> Result<Control, SimError> {
+        let c = fmu_step(self.inst, self.refs, self.time_s, odom, goal, ranges, h_s)?;
+        self.time_s += h_s;
+        Ok(c)
+    }
+}

@@ -1,0 +1,235 @@
+//! The outputs of a tuning run, each written atomically (a temporary file, then a rename):
+//! an interrupted or failed run leaves the old file or a complete new one, never half of one.
+//!
+//! * `gains.json`: the six gains by their FMU parameter names;
+//! * `KobukiNavigator.fmu`: the packaged FMU with those gains as start values;
+//! * `gains.ssv`: the same gains as an SSP parameter set;
+//! * `report.json`: `cost_before`, `cost_after`, `evaluations`, the search, and every
+//!   scenario's metrics before and after;
+//! * `report.md` with `convergence.svg` and before/after trajectories of a few scenarios.
+
+use std::path::{Path, PathBuf};
+
+use models::scenario::Scenario;
+
+use crate::eval::{Backend, Evaluation, run_one, run_params};
+use crate::gains::{GainsFile, NAMES, UNITS};
+use crate::metrics::Metrics;
+use crate::search::{Outcome, Solver};
+use crate::sim::SimOptions;
+
+/// Writes `data` to `path` through `path.partial` and a rename.
+pub fn write_atomic(path: &Path, data: &[u8]) -> Result<(), String> {
+    let mut tmp = path.as_os_str().to_owned();
+    tmp.push(".partial");
+    let tmp = PathBuf::from(tmp);
+    std::fs::write(&tmp, data).map_err(|e| format!("writing {}: {e}", tmp.display()))?;
+    std::fs::rename(&tmp, path).map_err(|e| format!("writing {}: {e}", path.display()))
+}
+
+/// The SSP 1.0 parameter set (`.ssv`) of the gains.
+pub fn ssv(g: &GainsFile) -> String {
+    let mut s = String::from(
+        "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<ssv:ParameterSet xmlns:ssv=\"http://ssp-standard.org/SSP1/SystemStructureParameterValues\" xmlns:ssc=\"http://ssp-standard.org/SSP1/SystemStructureCommon\" version=\"1.0\" name=\"KobukiNavigator tuned gains\">\n  <ssv:Parameters>\n",
+    );
+    for ((name, unit), v) in NAMES.iter().zip(UNITS).zip(g.values()) {
+        let unit = if unit.is_empty() {
+            String::new()
+        } else {
+            format!(" unit=\"{unit}\"")
+        };
+        s.push_str(&format!(
+            "    <ssv:Parameter name=\"{name}\">\n      <ssv:Real value=\"{v:?}\"{unit}/>\n    </ssv:Parameter>\n"
+        ));
+    }
+    s.push_str("  </ssv:Parameters>\n  <ssv:Units>\n");
+    for (unit, base) in [("1/s", "s=\"-1\""), ("m", "m=\"1\""), ("m3", "m=\"3\"")] {
+        s.push_str(&format!(
+            "    <ssc:Unit name=\"{unit}\">\n      <ssc:BaseUnit {base}/>\n    </ssc:Unit>\n"
+        ));
+    }
+    s.push_str("  </ssv:Units>\n</ssv:ParameterSet>\n");
+    s
+}
+
+/// Everything a tuning run produced.
+pub struct Tuned<'a> {
+    /// The training scenarios.
+    pub scenarios: &'a [Scenario],
+    /// The search settings.
+    pub solver: Solver,
+    /// The seed.
+    pub seed: u64,
+    /// The budget in evaluations.
+    pub budget_evaluations: usize,
+    /// The search's result.
+    pub outcome: &'a Outcome,
+    /// The defaults on the training set.
+    pub before: &'a Evaluation,
+    /// The tuned gains on the training set.
+    pub after: &'a Evaluation,
+    /// The backend used.
+    pub backend: &'a Backend,
+    /// Wall time of the whole run [s].
+    pub wall_s: f64,
+    /// Threads of the rayon pool.
+    pub threads: usize,
+}
+
+/// Scenarios drawn before and after in `report.md`: up to three, the ones whose cost
+/// changed most.
+fn showcase(t: &Tuned<'_>) -> Vec<usize> {
+    let mut idx: Vec<usize> = (0..t.scenarios.len()).collect();
+    idx.sort_by(|&a, &b| {
+        let da = (t.before.runs[a].cost - t.after.runs[a].cost).abs();
+        let db = (t.before.runs[b].cost - t.after.runs[b].cost).abs();
+        db.total_cmp(&da).then(a.cmp(&b))
+    });
+    idx.truncate(3);
+    idx.sort();
+    idx
+}
+
+fn metrics_row(m: &Metrics, cost: f64) -> String {
+    format!(
+        "{} {:.1} s, cost {:.3}",
+        if m.success { "reached" } else { "failed" },
+        m.time_s,
+        cost
+    )
+}
+
+/// Writes every output into `dir`; `base_fmu` is the packaged navigator FMU whose binary the
+/// tuned FMU reuses.
+pub fn write_outputs(dir: &Path, base_fmu: &Path, t: &Tuned<'_>) -> Result<(), String> {
+    std::fs::create_dir_all(dir).map_err(|e| format!("creating {}: {e}", dir.display()))?;
+    let g = t.outcome.best.gains;
+    write_atomic(&dir.join("gains.json"), g.to_json().as_bytes())?;
+    write_atomic(&dir.join("gains.ssv"), ssv(&g).as_bytes())?;
+    let beams = SimOptions::default().lidar.beams;
+    let cfg = fmu::model::Config {
+        beams,
+        starts: g.named(),
+    };
+    fmu::package::write_configured_fmu(base_fmu, dir, &cfg).map_err(|e| e.to_string())?;
+
+    let costs: Vec<f64> = t.outcome.history.iter().map(|r| r.cost).collect();
+    let conv = dir.join("convergence.svg");
+    crate::plot::write_convergence(
+        &dir.join("convergence.partial.svg"),
+        &costs,
+        &format!(
+            "{} — {} evaluations, J {:.3} → {:.3}",
+            t.solver.name(),
+            costs.len(),
+            t.before.cost,
+            t.after.cost
+        ),
+    )?;
+    std::fs::rename(dir.join("convergence.partial.svg"), &conv)
+        .map_err(|e| format!("writing {}: {e}", conv.display()))?;
+
+    let opts = SimOptions::default();
+    let defaults = GainsFile::defaults();
+    let mut pictures = Vec::new();
+    for i in showcase(t) {
+        let s = &t.scenarios[i];
+        let mut pair = Vec::new();
+        for (tag, gains) in [("before", &defaults), ("after", &g)] {
+            let (traj, m, _) = run_one(s, gains, &Backend::InProcess, &opts)
+                .map_err(|e| format!("scenario {}: {e}", s.name))?;
+            if traj.samples.is_empty() {
+                continue;
+            }
+            let name = format!("{tag}-{}.svg", s.name.replace(['/', ' '], "_"));
+            let params = run_params(s, gains, beams).map_err(|e| e.to_string())?;
+            let tmp = dir.join(format!("{name}.partial.svg"));
+            crate::plot::write_svg(&tmp, s, &params, &traj, &m)?;
+            std::fs::rename(&tmp, dir.join(&name)).map_err(|e| format!("writing {name}: {e}"))?;
+            pair.push(name);
+        }
+        pictures.push((s.name.clone(), pair));
+    }
+
+    let per: Vec<serde_json::Value> = t
+        .scenarios
+        .iter()
+        .enumerate()
+        .map(|(i, s)| {
+            serde_json::json!({
+                "scenario": s.name,
+                "before": t.before.runs[i],
+                "after": t.after.runs[i],
+            })
+        })
+        .collect();
+    let report = serde_json::json!({
+        "cost_before": t.before.cost,
+        "cost_after": t.after.cost,
+        "evaluations": t.outcome.history.len(),
+        "replayed_from_checkpoint": t.outcome.replayed,
+        "solver": t.solver.name(),
+        "seed": t.seed,
+        "budget_evaluations": t.budget_evaluations,
+        "stop": t.outcome.stop,
+        "backend": t.backend.name(),
+        "threads": t.threads,
+        "wall_s": t.wall_s,
+        "gains_before": defaults,
+        "gains_after": g,
+        "success_rate_before": t.before.success_rate(),
+        "success_rate_after": t.after.success_rate(),
+        "convergence": costs,
+        "scenarios": per,
+    });
+    write_atomic(
+        &dir.join("report.json"),
+        serde_json::to_string_pretty(&report)
+            .expect("plain values")
+            .as_bytes(),
+    )?;
+
+    let mut md = String::new();
+    md.push_str("# Tuning report\n\n");
+    md.push_str(&format!(
+        "{} over {} training scenarios, {} evaluations ({} from the checkpoint), seed {}, {} backend, {} threads, {:.0} s. Stop: {}.\n\n",
+        t.solver.name(),
+        t.scenarios.len(),
+        t.outcome.history.len(),
+        t.outcome.replayed,
+        t.seed,
+        t.backend.name(),
+        t.threads,
+        t.wall_s,
+        t.outcome.stop
+    ));
+    md.push_str(&format!(
+        "| | cost J | success rate |\n|---|---|---|\n| defaults | {:.4} | {:.3} |\n| tuned | {:.4} | {:.3} |\n\n",
+        t.before.cost,
+        t.before.success_rate(),
+        t.after.cost,
+        t.after.success_rate()
+    ));
+    md.push_str("| gain | default | tuned |\n|---|---|---|\n");
+    for ((n, a), b) in NAMES.iter().zip(defaults.values()).zip(g.values()) {
+        md.push_str(&format!("| `{n}` | {a:.4} | {b:.4} |\n"));
+    }
+    md.push_str("\n![convergence](convergence.svg)\n\n## Per scenario\n\n| scenario | defaults | tuned |\n|---|---|---|\n");
+    for (i, s) in t.scenarios.iter().enumerate() {
+        md.push_str(&format!(
+            "| {} | {} | {} |\n",
+            s.name,
+            metrics_row(&t.before.runs[i].metrics, t.before.runs[i].cost),
+            metrics_row(&t.after.runs[i].metrics, t.after.runs[i].cost)
+        ));
+    }
+    md.push_str("\n## Before and after\n\nThe scenarios whose cost changed most.\n\n");
+    for (name, pair) in &pictures {
+        md.push_str(&format!("### {name}\n\n"));
+        for p in pair {
+            md.push_str(&format!("![{p}]({p})\n"));
+        }
+        md.push('\n');
+    }
+    write_atomic(&dir.join("report.md"), md.as_bytes())
+}

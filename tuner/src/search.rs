@@ -1,0 +1,450 @@
+//! The searches over the six gains, through argmin: Nelder–Mead (the default), particle
+//! swarm, and a seeded multi-start of Nelder–Mead.
+//!
+//! The searches run on the transformed space of [`crate::gains`], so every candidate is a
+//! stable gain set. The budget is a number of evaluations (deterministic) and, optionally,
+//! a wall time (not deterministic: where it stops depends on the machine). Every
+//! evaluation is appended to a checkpoint file as it completes; `--resume` replays the
+//! search, taking the costs of evaluations already in the checkpoint instead of running
+//! them again. Because the searches are deterministic, the replay follows the same path and
+//! nothing is lost.
+//!
+//! Determinism: candidate sets (a swarm's generation) are evaluated in parallel with rayon
+//! but recorded in candidate order; each evaluation runs its scenarios in parallel and sums
+//! them in scenario order; random numbers come from seeded generators only. The result is
+//! bitwise identical for any thread count.
+
+use std::collections::HashMap;
+use std::io::{BufRead, Write};
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+use std::time::Instant;
+
+use argmin::core::{CostFunction, Executor, State};
+use argmin::solver::neldermead::NelderMead;
+use argmin::solver::particleswarm::ParticleSwarm;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
+
+use crate::gains::GainsFile;
+
+/// Which search.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Solver {
+    /// Nelder–Mead from the defaults (initial simplex: steps of 1 in each coordinate).
+    NelderMead,
+    /// Particle swarm over z ∈ [−4, 4]⁶, 12 particles, seeded.
+    ParticleSwarm,
+    /// Nelder–Mead from 4 starts (the defaults, then 3 seeded random points in [−2.5, 2.5]⁶),
+    /// a quarter of the budget each.
+    MultiStart,
+}
+
+impl Solver {
+    /// From the command-line name.
+    pub fn from_name(s: &str) -> Result<Self, String> {
+        match s {
+            "nelder-mead" => Ok(Self::NelderMead),
+            "particle-swarm" | "pso" => Ok(Self::ParticleSwarm),
+            "multi-start" => Ok(Self::MultiStart),
+            other => Err(format!(
+                "--solver `{other}` is invalid: valid values are nelder-mead, particle-swarm, multi-start"
+            )),
+        }
+    }
+
+    /// The command-line name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::NelderMead => "nelder-mead",
+            Self::ParticleSwarm => "particle-swarm",
+            Self::MultiStart => "multi-start",
+        }
+    }
+}
+
+/// How much a search may spend.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Budget {
+    /// Cost evaluations (each one runs the whole scenario set).
+    pub evaluations: usize,
+    /// Wall time [s], if limited.
+    pub wall_s: Option<f64>,
+}
+
+/// One evaluated candidate.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct Record {
+    /// 0-based evaluation number.
+    pub index: usize,
+    /// The point in the search space.
+    pub z: [f64; 6],
+    /// The gains there.
+    pub gains: GainsFile,
+    /// The set's cost J.
+    pub cost: f64,
+}
+
+/// What a search found.
+#[derive(Clone, Debug)]
+pub struct Outcome {
+    /// Every evaluation, in order.
+    pub history: Vec<Record>,
+    /// The best evaluation (lowest cost; the earliest among equals).
+    pub best: Record,
+    /// How many evaluations came from the checkpoint instead of being run.
+    pub replayed: usize,
+    /// Why the search stopped.
+    pub stop: String,
+}
+
+/// Points in a Nelder–Mead simplex over six coordinates.
+const SIMPLEX: usize = 7;
+
+/// The budget is spent: the search stops (not an error).
+#[derive(Debug, thiserror::Error)]
+#[error("budget spent")]
+struct BudgetSpent;
+
+/// The record of a checkpoint file: a header line, then one line per evaluation.
+#[derive(serde::Serialize, serde::Deserialize)]
+struct Line {
+    /// z as IEEE-754 bit patterns (exact).
+    z: [u64; 6],
+    /// The cost's bit pattern.
+    cost: u64,
+}
+
+/// Everything the objective keeps between calls.
+struct Ledger<'a> {
+    history: Vec<Record>,
+    /// Costs from the checkpoint, by z's bits.
+    known: HashMap<[u64; 6], u64>,
+    replayed: usize,
+    /// The first evaluation error.
+    error: Option<String>,
+    /// Evaluations allowed in total for the current phase.
+    limit: usize,
+    checkpoint: Option<std::fs::File>,
+    started: Instant,
+    on_record: Box<dyn FnMut(&Record, &Record) + Send + 'a>,
+}
+
+/// The argmin problem: z ↦ J(gains(z)).
+struct Objective<'a, 'b> {
+    eval: &'a (dyn Fn(&GainsFile) -> Result<f64, String> + Sync),
+    ledger: &'a Mutex<Ledger<'b>>,
+    wall_s: Option<f64>,
+}
+
+fn bits(z: &[f64]) -> [u64; 6] {
+    let mut b = [0u64; 6];
+    for (o, v) in b.iter_mut().zip(z) {
+        *o = v.to_bits();
+    }
+    b
+}
+
+impl Objective<'_, '_> {
+    fn batch(&self, zs: &[&Vec<f64>]) -> Result<Vec<f64>, argmin::core::Error> {
+        let (take, known): (usize, Vec<Option<f64>>) = {
+            let l = self.ledger.lock().expect("ledger");
+            let left = l.limit.saturating_sub(l.history.len());
+            let late = self
+                .wall_s
+                .is_some_and(|w| l.started.elapsed().as_secs_f64() >= w);
+            let take = if late { 0 } else { left.min(zs.len()) };
+            let known = zs[..take]
+                .iter()
+                .map(|z| l.known.get(&bits(z)).map(|c| f64::from_bits(*c)))
+                .collect();
+            (take, known)
+        };
+        if take == 0 {
+            return Err(BudgetSpent.into());
+        }
+        let costs: Vec<f64> = zs[..take]
+            .par_iter()
+            .zip(&known)
+            .map(|(z, k)| match k {
+                Some(c) => Ok(*c),
+                None => (self.eval)(&GainsFile::from_z(z)),
+            })
+            .collect::<Result<_, String>>()
+            .map_err(|e| {
+                if let Ok(mut l) = self.ledger.lock() {
+                    l.error.get_or_insert(e.clone());
+                }
+                argmin::core::Error::msg(e)
+            })?;
+        let mut l = self.ledger.lock().expect("ledger");
+        for ((z, c), k) in zs[..take].iter().zip(&costs).zip(&known) {
+            let mut zz = [0.0; 6];
+            zz.copy_from_slice(z);
+            let r = Record {
+                index: l.history.len(),
+                z: zz,
+                gains: GainsFile::from_z(z),
+                cost: *c,
+            };
+            if k.is_some() {
+                l.replayed += 1;
+            } else if let Some(f) = l.checkpoint.as_mut() {
+                let line = serde_json::to_string(&Line {
+                    z: bits(z),
+                    cost: c.to_bits(),
+                })
+                .expect("numbers serialise");
+                writeln!(f, "{line}")
+                    .and_then(|()| f.flush())
+                    .map_err(|e| argmin::core::Error::msg(format!("checkpoint: {e}")))?;
+            }
+            l.history.push(r);
+            let best = *best_of(&l.history).expect("not empty");
+            (l.on_record)(&r, &best);
+        }
+        if take < zs.len() {
+            return Err(BudgetSpent.into());
+        }
+        Ok(costs)
+    }
+}
+
+impl CostFunction for Objective<'_, '_> {
+    type Param = Vec<f64>;
+    type Output = f64;
+
+    fn cost(&self, z: &Vec<f64>) -> Result<f64, argmin::core::Error> {
+        Ok(self.batch(&[z])?[0])
+    }
+
+    /// A swarm's generation at once, in parallel with rayon, recorded in order.
+    fn bulk_cost<P>(&self, zs: &[P]) -> Result<Vec<f64>, argmin::core::Error>
+    where
+        P: std::borrow::Borrow<Vec<f64>> + argmin::core::SyncAlias,
+    {
+        let refs: Vec<&Vec<f64>> = zs.iter().map(|p| p.borrow()).collect();
+        self.batch(&refs)
+    }
+}
+
+fn best_of(h: &[Record]) -> Option<&Record> {
+    h.iter().reduce(|a, b| if b.cost < a.cost { b } else { a })
+}
+
+/// The checkpoint's header: what must match for `--resume`.
+pub fn checkpoint_header(solver: Solver, seed: u64, set: &[String], backend: &str) -> String {
+    serde_json::json!({
+        "kobuki_tuner_checkpoint": 1,
+        "solver": solver.name(),
+        "seed": seed,
+        "backend": backend,
+        "scenarios": set,
+    })
+    .to_string()
+}
+
+/// Reads a checkpoint: its evaluations by z, after checking its header. A torn last line
+/// (an interrupted write) is ignored.
+fn read_checkpoint(path: &Path, header: &str) -> Result<HashMap<[u64; 6], u64>, String> {
+    let f = std::fs::File::open(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let mut lines = std::io::BufReader::new(f).lines();
+    let first = lines
+        .next()
+        .transpose()
+        .map_err(|e| format!("{}: {e}", path.display()))?
+        .unwrap_or_default();
+    if first.trim() != header {
+        return Err(format!(
+            "{}:1: this checkpoint belongs to another run (solver, seed, backend or scenario set differ): found {first}, expected {header}",
+            path.display()
+        ));
+    }
+    let mut known = HashMap::new();
+    let all: Vec<String> = lines
+        .collect::<Result<_, _>>()
+        .map_err(|e| format!("{}: {e}", path.display()))?;
+    let n = all.len();
+    for (i, line) in all.iter().enumerate() {
+        match serde_json::from_str::<Line>(line) {
+            Ok(l) => {
+                known.insert(l.z, l.cost);
+            }
+            Err(_) if i + 1 == n => {} // torn last line
+            Err(e) => return Err(format!("{}:{}: {e}", path.display(), i + 2)),
+        }
+    }
+    Ok(known)
+}
+
+/// Settings of one search.
+pub struct Search<'a> {
+    /// Which search.
+    pub solver: Solver,
+    /// Its budget.
+    pub budget: Budget,
+    /// Seed of every random choice.
+    pub seed: u64,
+    /// The checkpoint file and its header, if any.
+    pub checkpoint: Option<(PathBuf, String)>,
+    /// Continue from the checkpoint instead of starting it afresh.
+    pub resume: bool,
+    /// Called after every evaluation with it and the best so far.
+    pub on_record: Box<dyn FnMut(&Record, &Record) + Send + 'a>,
+}
+
+/// Runs the search with `eval` as the cost of a gain set.
+pub fn run(
+    search: Search<'_>,
+    eval: &(dyn Fn(&GainsFile) -> Result<f64, String> + Sync),
+) -> Result<Outcome, String> {
+    let Search {
+        solver,
+        budget,
+        seed,
+        checkpoint,
+        resume,
+        on_record,
+    } = search;
+    // Nelder–Mead evaluates its whole initial simplex (7 points) before its first step.
+    let least = match solver {
+        Solver::NelderMead => SIMPLEX,
+        Solver::ParticleSwarm => 1,
+        Solver::MultiStart => 4 * SIMPLEX,
+    };
+    if budget.evaluations < least {
+        return Err(format!(
+            "the budget of {} evaluations is too small for {}: valid range is >= {least}",
+            budget.evaluations,
+            solver.name()
+        ));
+    }
+    let mut known = HashMap::new();
+    let mut file = None;
+    if let Some((path, header)) = &checkpoint {
+        if resume && path.is_file() {
+            known = read_checkpoint(path, header)?;
+        }
+        // Rewrite the header and the known lines, then append: a fresh, consistent file.
+        let tmp = path.with_extension("partial");
+        let mut f = std::fs::File::create(&tmp).map_err(|e| format!("{}: {e}", tmp.display()))?;
+        writeln!(f, "{header}").map_err(|e| format!("{}: {e}", tmp.display()))?;
+        let mut lines: Vec<_> = known.iter().collect();
+        lines.sort();
+        for (z, c) in lines {
+            let l = serde_json::to_string(&Line { z: *z, cost: *c }).expect("numbers");
+            writeln!(f, "{l}").map_err(|e| format!("{}: {e}", tmp.display()))?;
+        }
+        f.flush().map_err(|e| format!("{}: {e}", tmp.display()))?;
+        std::fs::rename(&tmp, path).map_err(|e| format!("{}: {e}", path.display()))?;
+        file = Some(
+            std::fs::OpenOptions::new()
+                .append(true)
+                .open(path)
+                .map_err(|e| format!("{}: {e}", path.display()))?,
+        );
+    }
+    let ledger = Mutex::new(Ledger {
+        history: Vec::new(),
+        known,
+        replayed: 0,
+        error: None,
+        limit: budget.evaluations,
+        checkpoint: file,
+        started: Instant::now(),
+        on_record,
+    });
+    let objective = || Objective {
+        eval,
+        ledger: &ledger,
+        wall_s: budget.wall_s,
+    };
+    let z0 = GainsFile::defaults().to_z().to_vec();
+    let mut stops = Vec::new();
+    match solver {
+        Solver::NelderMead => stops.push(nelder_mead(objective(), &z0)?),
+        Solver::ParticleSwarm => {
+            let lo = vec![-4.0; 6];
+            let hi = vec![4.0; 6];
+            let pso = ParticleSwarm::new((lo, hi), 12)
+                .with_rng_generator(<rand_xoshiro::Xoshiro256PlusPlus as rand_xoshiro::rand_core::SeedableRng>::seed_from_u64(seed));
+            let r = Executor::new(objective(), pso)
+                .configure(|s| s.max_iters(1_000_000))
+                .run();
+            stops.push(stop_reason(
+                r.map(|r| r.state().get_termination_status().to_string()),
+            )?);
+        }
+        Solver::MultiStart => {
+            let mut rng = ChaCha8Rng::seed_from_u64(seed);
+            let starts: Vec<Vec<f64>> = (0..4)
+                .map(|k| {
+                    if k == 0 {
+                        z0.clone()
+                    } else {
+                        (0..6).map(|_| rng.gen_range(-2.5..2.5)).collect()
+                    }
+                })
+                .collect();
+            let each = budget.evaluations / starts.len();
+            for (k, z) in starts.iter().enumerate() {
+                {
+                    let mut l = ledger.lock().expect("ledger");
+                    l.limit = if k + 1 == starts.len() {
+                        budget.evaluations
+                    } else {
+                        (each * (k + 1)).max(l.history.len() + SIMPLEX)
+                    };
+                }
+                stops.push(nelder_mead(objective(), z)?);
+            }
+        }
+    }
+    let l = ledger.into_inner().expect("ledger");
+    let best = *best_of(&l.history).ok_or("the search evaluated nothing")?;
+    Ok(Outcome {
+        history: l.history,
+        best,
+        replayed: l.replayed,
+        stop: stops.join("; "),
+    })
+}
+
+fn nelder_mead(objective: Objective<'_, '_>, z0: &[f64]) -> Result<String, String> {
+    let mut simplex = vec![z0.to_vec()];
+    for i in 0..z0.len() {
+        let mut z = z0.to_vec();
+        z[i] += 1.0;
+        simplex.push(z);
+    }
+    let nm = NelderMead::new(simplex)
+        .with_sd_tolerance(1e-4)
+        .map_err(|e| e.to_string())?;
+    let ledger = objective.ledger;
+    // argmin's Nelder–Mead unwraps the costs of its initial simplex: an evaluation error
+    // there panics. Catch it and report the error itself.
+    let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        Executor::new(objective, nm)
+            .configure(|s| s.max_iters(1_000_000))
+            .run()
+    }));
+    match r {
+        Ok(r) => stop_reason(r.map(|r| r.state().get_termination_status().to_string())),
+        Err(_) => Err(ledger
+            .lock()
+            .map(|l| l.error.clone())
+            .ok()
+            .flatten()
+            .unwrap_or_else(|| "the search failed while evaluating its initial simplex".into())),
+    }
+}
+
+fn stop_reason(r: Result<String, argmin::core::Error>) -> Result<String, String> {
+    match r {
+        Ok(s) => Ok(s),
+        Err(e) if e.downcast_ref::<BudgetSpent>().is_some() => Ok("budget spent".into()),
+        Err(e) => Err(e.to_string()),
+    }
+}

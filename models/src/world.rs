@@ -135,10 +135,21 @@ pub fn line_of(text: &str, at: usize) -> usize {
         + 1
 }
 
-/// A TOML error as (line, message).
+/// A TOML error as (line, message). When the message does not name a field, the key on the
+/// error's line is named: `field `goal`: invalid length 2, …`.
 pub fn toml_error(text: &str, e: &toml::de::Error) -> (usize, String) {
     let line = e.span().map_or(1, |s| line_of(text, s.start));
-    (line, e.message().to_string())
+    let message = e.message().to_string();
+    let key = text
+        .lines()
+        .nth(line - 1)
+        .and_then(|l| l.split_once('='))
+        .map(|(k, _)| k.trim())
+        .filter(|k| !k.is_empty() && !k.starts_with('[') && !message.contains('`'));
+    match key {
+        Some(k) => (line, format!("field `{k}`: {message}")),
+        None => (line, message),
+    }
 }
 
 /// The corners of a box centred at (x, y) with yaw and full sides (sx, sy).

@@ -194,14 +194,11 @@ pub fn logged(level: log::Level, parts: &[&str]) -> bool {
 }
 
 /// The packaged navigator FMU as a closed-loop controller: one instance, stepped through
-/// the `fmi` crate exactly as an importer would.
+/// the `fmi` crate exactly as an importer would (the tuner's FMU backend does the same).
 pub struct FmuController<'a> {
     fmu: &'a Fmu,
     inst: InstanceCS,
-    inputs: Vec<u32>,
-    outputs: Vec<u32>,
-    status: u32,
-    filter_status: u32,
+    refs: tuner::fmu::FmuRefs,
     time_s: f64,
 }
 
@@ -209,39 +206,11 @@ impl<'a> FmuController<'a> {
     /// A ready instance with the given parameters (FMU names).
     pub fn new(fmu: &'a Fmu, params: &[(&str, f64)]) -> Self {
         let inst = fmu.ready("closed-loop", params);
-        let mut inputs: Vec<u32> = [
-            "odom.x",
-            "odom.y",
-            "odom.theta",
-            "goal.x",
-            "goal.y",
-            "goal.theta",
-        ]
-        .iter()
-        .map(|n| fmu.r(n))
-        .collect();
-        inputs.extend((1..=fmu.beams()).map(|k| fmu.r(&format!("lidar.range[{k}]"))));
-        let outputs = [
-            "wheel.left",
-            "wheel.right",
-            "cmd.v",
-            "cmd.omega",
-            "mid.x",
-            "mid.y",
-            "mid.theta",
-            "apf.force.x",
-            "apf.force.y",
-        ]
-        .iter()
-        .map(|n| fmu.r(n))
-        .collect();
+        let refs = tuner::fmu::FmuRefs::new(&fmu.vr, fmu.beams()).expect("every variable");
         Self {
             fmu,
             inst,
-            inputs,
-            outputs,
-            status: fmu.r("status.code"),
-            filter_status: fmu.r("filter.status"),
+            refs,
             time_s: 0.0,
         }
     }
@@ -272,28 +241,17 @@ impl tuner::Controller for FmuController<'_> {
         ranges: &[f64],
         h_s: f64,
     ) -> Result<tuner::Control, tuner::SimError> {
-        let err = |e: fmi::fmi2::Fmi2Error| tuner::SimError::Controller(e.to_string());
-        let mut values = vec![odom.0, odom.1, odom.2, goal.0, goal.1, goal.2];
-        values.extend_from_slice(ranges);
-        self.inst.set_real(&self.inputs, &values).map_err(err)?;
-        self.inst.do_step(self.time_s, h_s, true).map_err(err)?;
-        self.time_s += h_s;
-        let mut o = vec![0.0; self.outputs.len()];
-        self.inst.get_real(&self.outputs, &mut o).map_err(err)?;
-        let mut s = [0, 0];
-        self.inst
-            .get_integer(&[self.status, self.filter_status], &mut s)
-            .map_err(err)?;
         let _ = self.fmu;
-        Ok(tuner::Control {
-            wheel_left_rad_s: o[0],
-            wheel_right_rad_s: o[1],
-            v_m_s: o[2],
-            omega_rad_s: o[3],
-            mid: (o[4], o[5], o[6]),
-            force: (o[7], o[8]),
-            status: s[0],
-            filter_status: s[1],
-        })
+        let c = tuner::fmu::fmu_step(
+            &mut self.inst,
+            &self.refs,
+            self.time_s,
+            odom,
+            goal,
+            ranges,
+            h_s,
+        )?;
+        self.time_s += h_s;
+        Ok(c)
     }
 }

@@ -1,0 +1,58 @@
+"""The tuned FMU that `tuner tune` writes: fmpy validates it, its start values equal
+gains.json, and an instance starts with them."""
+
+import json
+import subprocess
+
+import fmpy
+import pytest
+from fmpy.fmi2 import FMU2Slave
+from fmpy.validation import validate_fmu
+
+from conftest import ROOT
+
+GAINS = ["k_rho", "k_alpha", "k_beta", "zeta", "eta", "q_star"]
+
+
+@pytest.fixture(scope="module")
+def tuned(tmp_path_factory, fmu_path):
+    exe = ROOT / "target" / "release" / "tuner"
+    if not exe.is_file():
+        pytest.fail(f"{exe} is missing: build it with `cargo build --release -p tuner`")
+    out = tmp_path_factory.mktemp("tuned")
+    scenarios = [ROOT / "models" / "scenarios" / s for s in ("paper-fig2.toml", "paper-fig4.toml")]
+    subprocess.run(
+        [str(exe), "tune", "--evals", "8", "--out", str(out), *map(str, scenarios)],
+        check=True,
+        capture_output=True,
+    )
+    return out
+
+
+def test_tuned_fmu_validates_and_starts_with_the_tuned_gains(tuned):
+    fmu = str(tuned / "KobukiNavigator.fmu")
+    gains = json.loads((tuned / "gains.json").read_text())
+    assert validate_fmu(fmu) == []
+    md = fmpy.read_model_description(fmu)
+    starts = {v.name: float(v.start) for v in md.modelVariables if v.name in GAINS}
+    assert starts == gains
+    defaults = {"k_rho": 0.5, "k_alpha": 1.5, "k_beta": -0.3, "zeta": 0.5, "eta": 0.5, "q_star": 1.0}
+    assert starts != defaults, "the search moved at least one gain"
+
+    # The binary starts with the same values the XML declares.
+    unzipped = fmpy.extract(fmu)
+    refs = {v.name: v.valueReference for v in md.modelVariables}
+    slave = FMU2Slave(
+        guid=md.guid,
+        unzipDirectory=unzipped,
+        modelIdentifier=md.coSimulation.modelIdentifier,
+        instanceName="tuned",
+    )
+    slave.instantiate()
+    slave.setupExperiment(startTime=0.0)
+    slave.enterInitializationMode()
+    slave.exitInitializationMode()
+    values = slave.getReal([refs[n] for n in GAINS])
+    slave.terminate()
+    slave.freeInstance()
+    assert dict(zip(GAINS, values)) == gains

@@ -1,0 +1,45 @@
+//! The tuner's two backends agree: the same gains score bit for bit the same with the
+//! in-process navigator and with the packaged FMU (one instance per thread, reset between
+//! runs), including a scenario whose own parameters override the gains.
+
+use std::path::Path;
+
+use models::scenario::Scenario;
+use tuner::eval::{Backend, evaluate};
+use tuner::gains::GainsFile;
+use tuner::sim::SimOptions;
+
+#[test]
+fn in_process_and_fmu_backends_score_identically() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../models");
+    let set: Vec<Scenario> = [
+        "scenarios/paper-fig4.toml",
+        "scenarios/hard/u-trap.toml",
+        "scenarios/hard/weak-repulsion.toml",
+        "worlds/barn/world_20.world",
+        "worlds/barn/world_30.world",
+    ]
+    .iter()
+    .map(|p| Scenario::load(&root.join(p)).unwrap())
+    .collect();
+    let gains = GainsFile {
+        k_rho: 0.7,
+        k_alpha: 1.9,
+        k_beta: -0.4,
+        zeta: 0.6,
+        eta: 0.4,
+        q_star: 1.2,
+    };
+    let fmu = Backend::Fmu(tuner::fmu::FmuBackend::load(&fmu_tests::fmu_path()).unwrap());
+    let opts = SimOptions::default();
+    let a = evaluate(&set, &gains, &Backend::InProcess, &opts).unwrap();
+    // Twice through the FMU: the second pass reuses each thread's instance after a reset.
+    for pass in 0..2 {
+        let b = evaluate(&set, &gains, &fmu, &opts).unwrap();
+        assert_eq!(a.cost.to_bits(), b.cost.to_bits(), "pass {pass}");
+        for (x, y) in a.runs.iter().zip(&b.runs) {
+            assert_eq!(x.metrics, y.metrics, "pass {pass}");
+            assert!(y.error.is_none());
+        }
+    }
+}

@@ -1,0 +1,289 @@
+//! `tuner tune`, `eval` and `merge` as a user runs them: every output is written and
+//! consistent, shards merge into the whole, and bad input gets an error that names the file,
+//! the line and the field, without touching earlier outputs.
+//!
+//! Needs the packaged FMU (`cargo run --release -p fmu --bin package`), as the README's test
+//! command builds it.
+
+use std::io::Read;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn tuner(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_tuner"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+fn scenario(rel: &str) -> String {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../models")
+        .join(rel)
+        .display()
+        .to_string()
+}
+
+fn temp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("tuner-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn json(path: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
+#[test]
+fn tune_writes_every_output_and_they_agree() {
+    let out = temp("tune");
+    let o = tuner(&[
+        "tune",
+        "--evals",
+        "8",
+        "--threads",
+        "2",
+        "--out",
+        out.to_str().unwrap(),
+        &scenario("scenarios/paper-fig2.toml"),
+        &scenario("scenarios/paper-fig4.toml"),
+        &scenario("scenarios/hard/gnron.toml"),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for f in [
+        "gains.json",
+        "KobukiNavigator.fmu",
+        "gains.ssv",
+        "report.json",
+        "report.md",
+        "convergence.svg",
+        "checkpoint.jsonl",
+    ] {
+        assert!(out.join(f).is_file(), "{f} missing");
+    }
+    let gains = json(&out.join("gains.json"));
+    let report = json(&out.join("report.json"));
+    assert_eq!(report["evaluations"], 8);
+    let (before, after) = (
+        report["cost_before"].as_f64().unwrap(),
+        report["cost_after"].as_f64().unwrap(),
+    );
+    assert!(after <= before, "{after} > {before}");
+    assert_eq!(report["gains_after"], gains);
+    assert_eq!(report["scenarios"].as_array().unwrap().len(), 3);
+    for s in report["scenarios"].as_array().unwrap() {
+        assert!(s["before"]["metrics"]["time_s"].is_number() && s["after"]["cost"].is_number());
+    }
+    let md = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(md.contains("![convergence](convergence.svg)") && md.contains("after-"));
+
+    // The SSP parameter set and the tuned FMU's start values equal gains.json.
+    let ssv = std::fs::read_to_string(out.join("gains.ssv")).unwrap();
+    let doc = roxmltree::Document::parse(&ssv).unwrap();
+    let mut file = std::fs::File::open(out.join("KobukiNavigator.fmu")).unwrap();
+    let mut zip = zip::ZipArchive::new(&mut file).unwrap();
+    let mut xml = String::new();
+    zip.by_name("modelDescription.xml")
+        .unwrap()
+        .read_to_string(&mut xml)
+        .unwrap();
+    let mut cfg = String::new();
+    zip.by_name("resources/navigator.cfg")
+        .unwrap()
+        .read_to_string(&mut cfg)
+        .unwrap();
+    let md_doc = roxmltree::Document::parse(&xml).unwrap();
+    for name in ["k_rho", "k_alpha", "k_beta", "zeta", "eta", "q_star"] {
+        let want = gains[name].as_f64().unwrap();
+        let p = doc
+            .descendants()
+            .find(|n| n.has_tag_name("Parameter") && n.attribute("name") == Some(name))
+            .unwrap();
+        let v: f64 = p
+            .children()
+            .find(|n| n.has_tag_name("Real"))
+            .unwrap()
+            .attribute("value")
+            .unwrap()
+            .parse()
+            .unwrap();
+        assert_eq!(v.to_bits(), want.to_bits(), "ssv {name}");
+        let sv = md_doc
+            .descendants()
+            .find(|n| n.has_tag_name("ScalarVariable") && n.attribute("name") == Some(name))
+            .unwrap();
+        let start: f64 = sv
+            .children()
+            .find(|n| n.has_tag_name("Real"))
+            .unwrap()
+            .attribute("start")
+            .unwrap()
+            .parse()
+            .unwrap();
+        assert_eq!(start.to_bits(), want.to_bits(), "modelDescription {name}");
+        assert!(cfg.contains(&format!("start.{name} = ")), "{cfg}");
+    }
+    assert!(
+        std::fs::read_dir(&out).unwrap().all(|e| !e
+            .unwrap()
+            .path()
+            .to_string_lossy()
+            .contains("partial")),
+        "no temporary file is left"
+    );
+
+    // A failing run (a bad scenario) leaves the previous outputs as they were.
+    let bad = out.join("bad.toml");
+    std::fs::write(
+        &bad,
+        "start = [0.0, 0.0, 0.0]\ngoal = [1.0, 0.0]\ntime_limit_s = 10.0\n",
+    )
+    .unwrap();
+    let before_bytes = std::fs::read(out.join("gains.json")).unwrap();
+    let o = tuner(&[
+        "tune",
+        "--evals",
+        "8",
+        "--out",
+        out.to_str().unwrap(),
+        bad.to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !o.status.success() && err.contains("bad.toml:2") && err.contains("goal"),
+        "{err}"
+    );
+    assert_eq!(std::fs::read(out.join("gains.json")).unwrap(), before_bytes);
+
+    // The tuned gains score on a held-out scenario through `eval`.
+    let o = tuner(&[
+        "eval",
+        "--gains",
+        out.join("gains.json").to_str().unwrap(),
+        &scenario("worlds/barn/world_150.world"),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("success rate"));
+    std::fs::remove_dir_all(&out).unwrap();
+}
+
+#[test]
+fn eval_shards_merge_into_the_whole_batch() {
+    let out = temp("shards");
+    let g = out.join("gains.json");
+    std::fs::write(
+        &g,
+        "{\"k_rho\": 0.6, \"k_alpha\": 1.6, \"k_beta\": -0.35, \"zeta\": 0.5, \"eta\": 0.6, \"q_star\": 1.1}\n",
+    )
+    .unwrap();
+    let set = [
+        scenario("scenarios/paper-fig2.toml"),
+        scenario("scenarios/paper-fig4.toml"),
+        scenario("scenarios/hard/gnron.toml"),
+        scenario("worlds/barn/world_160.world"),
+        scenario("worlds/barn/world_170.world"),
+    ];
+    let run = |extra: &[&str], name: &str| {
+        let path = out.join(name);
+        let mut args = vec![
+            "eval",
+            "--gains",
+            g.to_str().unwrap(),
+            "--json",
+            path.to_str().unwrap(),
+        ];
+        args.extend_from_slice(extra);
+        args.extend(set.iter().map(String::as_str));
+        let o = tuner(&args);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        path
+    };
+    let whole = run(&[], "whole.json");
+    let a = run(&["--shard", "0/2"], "a.json");
+    let b = run(&["--shard", "1/2", "--threads", "1"], "b.json");
+    assert_eq!(json(&a)["runs"].as_array().unwrap().len(), 3);
+    assert_eq!(json(&b)["runs"].as_array().unwrap().len(), 2);
+    let merged = out.join("merged.json");
+    let o = tuner(&[
+        "merge",
+        "--json",
+        merged.to_str().unwrap(),
+        b.to_str().unwrap(),
+        a.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let (m, w) = (json(&merged), json(&whole));
+    assert_eq!(m["runs"], w["runs"]);
+    assert_eq!(m["summary"], w["summary"]);
+    // A shard missing is an error naming what is missing.
+    let o = tuner(&[
+        "merge",
+        "--json",
+        merged.to_str().unwrap(),
+        a.to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !o.status.success() && err.contains("missing [1, 3]"),
+        "{err}"
+    );
+    std::fs::remove_dir_all(&out).unwrap();
+}
+
+#[test]
+fn bad_gains_files_and_options_get_clear_errors() {
+    let out = temp("badgains");
+    let g = out.join("gains.json");
+    let fig2 = scenario("scenarios/paper-fig2.toml");
+    for (text, want) in [
+        (
+            "{\n  \"k_rho\": 0.5,\n  \"k_alpha\": 1.5,\n  \"k_beta\": 0.3,\n  \"zeta\": 0.5,\n  \"eta\": 0.5,\n  \"q_star\": 1.0\n}\n",
+            "gains.json:4: field `k_beta`",
+        ),
+        (
+            "{\n  \"k_rho\": 0.5,\n  \"kalpha\": 1.5\n}\n",
+            "gains.json:3:",
+        ),
+        ("not json", "gains.json:1:"),
+    ] {
+        std::fs::write(&g, text).unwrap();
+        let o = tuner(&["eval", "--gains", g.to_str().unwrap(), &fig2]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success() && err.contains(want), "{text}: {err}");
+    }
+    for (args, want) in [
+        (
+            vec![
+                "eval",
+                "--gains",
+                g.to_str().unwrap(),
+                "--shard",
+                "2/2",
+                &fig2,
+            ],
+            "--shard 2/2 is invalid",
+        ),
+        (
+            vec!["tune", "--evals", "3", &fig2],
+            "too small for nelder-mead",
+        ),
+        (
+            vec!["tune", "--solver", "genetic", &fig2],
+            "--solver `genetic` is invalid",
+        ),
+        (
+            vec!["tune", "--threads", "0", &fig2],
+            "--threads 0 is invalid",
+        ),
+        (
+            vec!["tune", "--resume", "--out", out.to_str().unwrap(), &fig2],
+            "does not exist",
+        ),
+    ] {
+        let o = tuner(&args);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success() && err.contains(want), "{args:?}: {err}");
+    }
+    std::fs::remove_dir_all(&out).unwrap();
+}

@@ -135,10 +135,20 @@ pub fn evaluate(
     backend: &Backend,
     opts: &SimOptions,
 ) -> Result<Evaluation, SimError> {
-    let runs: Vec<Run> = scenarios
+    // Longest time limits first, one scenario per task, so that no thread idles at the end
+    // of the batch; the results go back into set order, which alone the cost depends on.
+    let mut order: Vec<usize> = (0..scenarios.len()).collect();
+    order.sort_by(|&a, &b| {
+        scenarios[b]
+            .time_limit_s
+            .total_cmp(&scenarios[a].time_limit_s)
+            .then(a.cmp(&b))
+    });
+    let mut runs: Vec<Run> = order
         .par_iter()
-        .enumerate()
-        .map(|(index, s)| {
+        .with_max_len(1)
+        .map(|&index| {
+            let s = &scenarios[index];
             let (t, metrics, error) = run_one(s, gains, backend, opts)?;
             let terms = cost::terms(s, &t, &metrics);
             Ok(Run {
@@ -150,6 +160,7 @@ pub fn evaluate(
             })
         })
         .collect::<Result<_, SimError>>()?;
+    runs.sort_by_key(|r| r.index);
     let costs: Vec<f64> = runs.iter().map(|r| r.cost).collect();
     Ok(Evaluation {
         cost: cost::aggregate(&costs),

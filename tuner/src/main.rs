@@ -333,7 +333,7 @@ fn tune_cmd(args: &[String]) -> Result<()> {
     let mut common = Common::new();
     let mut out = PathBuf::from("target/tuned");
     let mut solver = Solver::NelderMead;
-    let mut evaluations = 60usize;
+    let mut evaluations = 300usize;
     let mut wall_s = None;
     let mut resume = false;
     let mut it = args.iter();

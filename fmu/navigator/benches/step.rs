@@ -103,10 +103,7 @@ fn bench(c: &mut Criterion) {
     let fp = navigator::params::FilterParams::default();
     let obstacles: Vec<Obstacle> = [(0.6, 0.3), (0.9, -0.4), (-0.5, 0.8)]
         .iter()
-        .map(|&(x, y)| Obstacle {
-            point: Vec2::new(x, y),
-            distance_m: f64::hypot(x, y),
-        })
+        .map(|&(x, y)| Obstacle::at(Vec2::new(x, y), Pose2::default(), fp.lookahead_m))
         .collect();
     let prev = Twist::new(0.3, 0.2);
     let mut g = c.benchmark_group("filter");
@@ -130,10 +127,11 @@ fn bench(c: &mut Criterion) {
         })
     });
     // A post 0.4 m straight ahead: the safety row binds, so the full QP is solved.
-    let close = [Obstacle {
-        point: Vec2::new(0.4, 0.0),
-        distance_m: 0.4,
-    }];
+    let close = [Obstacle::at(
+        Vec2::new(0.4, 0.0),
+        Pose2::default(),
+        fp.lookahead_m,
+    )];
     g.bench_function("active_solve_safety_binding", |b| {
         b.iter(|| {
             k += 1;

@@ -268,7 +268,7 @@ impl SafetyFilter {
         if fp.cbf {
             self.obstacles.clear();
             self.obstacles
-                .extend(obstacles.iter().map(|o| (o.distance_m, *o)));
+                .extend(obstacles.iter().map(|o| (o.safety_distance_m, *o)));
             let n = self.obstacles.len().min(K);
             if self.obstacles.len() > K {
                 self.obstacles
@@ -278,7 +278,7 @@ impl SafetyFilter {
             let l = fp.lookahead_m;
             let (px, py) = (pose.x + l * c, pose.y + l * s);
             for (k, (_, o)) in self.obstacles[..n].iter().enumerate() {
-                let (dx, dy) = (px - o.point.x, py - o.point.y);
+                let (dx, dy) = (px - o.safety_point.x, py - o.safety_point.y);
                 let hval = dx * dx + dy * dy - fp.d_safe_m * fp.d_safe_m;
                 // −ḣ − σ ≤ γh, ḣ = 2(d·e₁)v + 2l(d·e₂)ω.
                 cbf[k] = (-2.0 * (dx * c + dy * s), -2.0 * l * (-dx * s + dy * c));
@@ -711,10 +711,7 @@ mod tests {
             ..FilterParams::default()
         };
         let run = |f: &mut SafetyFilter, x: f64, v_prev: f64| {
-            let o = Obstacle {
-                point: Vec2::new(x, 0.0),
-                distance_m: x,
-            };
+            let o = Obstacle::at(Vec2::new(x, 0.0), Pose2::default(), fp.lookahead_m);
             f.filter(
                 &robot,
                 &limits,

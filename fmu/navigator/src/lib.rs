@@ -273,8 +273,14 @@ impl Navigator {
         let pose = Pose2::new(odom.x, odom.y, wrap_angle(odom.theta));
         let goal = Pose2::new(goal.x, goal.y, wrap_angle(goal.theta));
         self.beams.update(ranges.len(), &p.lidar);
-        let nearest =
-            scan::extract_obstacles(ranges, &p.lidar, &self.beams, pose, &mut self.obstacles);
+        let nearest = scan::extract_obstacles(
+            ranges,
+            &p.lidar,
+            &self.beams,
+            pose,
+            p.filter.lookahead_m,
+            &mut self.obstacles,
+        );
         let q = pose.position();
         let field = apf::field(
             &p.gains,

@@ -15,13 +15,81 @@
 use crate::geometry::{Pose2, Vec2};
 use crate::params::Lidar;
 
-/// One obstacle: the nearest return of a cluster.
+/// One obstacle: a cluster of returns, by two of its returns.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Obstacle {
-    /// The nearest return of the cluster, in the world frame [m].
+    /// The cluster's return nearest to the base origin, in the world frame [m]: the APF's
+    /// obstacle point (eqs. 8–9).
     pub point: Vec2,
     /// Distance from the robot's base origin to `point` [m].
     pub distance_m: f64,
+    /// The cluster's return nearest to the velocity filter's look-ahead point (base frame
+    /// (`filter.lookahead`, 0)), in the world frame [m]: the point its safety row keeps
+    /// clear of. For a long cluster it differs from `point`.
+    pub safety_point: Vec2,
+    /// Distance from the look-ahead point to `safety_point` [m].
+    pub safety_distance_m: f64,
+}
+
+impl Obstacle {
+    /// An obstacle of one return at world point `p`, seen from `pose` with the look-ahead
+    /// `lookahead_m` (for tests and tools that place obstacles directly).
+    pub fn at(p: Vec2, pose: Pose2, lookahead_m: f64) -> Self {
+        let q = pose.position();
+        let (s, c) = pose.theta.sin_cos();
+        let ahead = q + Vec2::new(c, s) * lookahead_m;
+        Self {
+            point: p,
+            distance_m: (p - q).norm(),
+            safety_point: p,
+            safety_distance_m: (p - ahead).norm(),
+        }
+    }
+}
+
+/// The running representatives of the cluster being built (base frame, squared distances).
+#[derive(Clone, Copy)]
+struct Cluster {
+    near_d2: f64,
+    near: Vec2,
+    safe_d2: f64,
+    safe: Vec2,
+}
+
+impl Cluster {
+    fn new(p: Vec2, d2: f64, s2: f64) -> Self {
+        Self {
+            near_d2: d2,
+            near: p,
+            safe_d2: s2,
+            safe: p,
+        }
+    }
+
+    fn add(&mut self, p: Vec2, d2: f64, s2: f64) {
+        if d2 < self.near_d2 {
+            self.near_d2 = d2;
+            self.near = p;
+        }
+        if s2 < self.safe_d2 {
+            self.safe_d2 = s2;
+            self.safe = p;
+        }
+    }
+
+    fn merge(&mut self, o: &Cluster) {
+        self.add(o.near, o.near_d2, f64::INFINITY);
+        self.add(o.safe, f64::INFINITY, o.safe_d2);
+    }
+
+    fn obstacle(&self, pose: Pose2) -> Obstacle {
+        Obstacle {
+            point: pose.transform_point(self.near),
+            distance_m: self.near_d2.sqrt(),
+            safety_point: pose.transform_point(self.safe),
+            safety_distance_m: self.safe_d2.sqrt(),
+        }
+    }
 }
 
 /// Unit vectors of every beam in the base frame, cached for one lidar layout.
@@ -73,87 +141,84 @@ pub fn is_return(r: f64, lidar: &Lidar) -> bool {
 /// Clusters the scan into obstacles (see the module docs for the rule).
 ///
 /// `table` must have been updated for `ranges.len()` beams and this `lidar`. Obstacles are
-/// written to `out` (cleared first), in the world frame of `pose`. Returns the distance from
-/// the base origin to the nearest return [m], or `lidar.range_max` when there is none.
+/// written to `out` (cleared first), in the world frame of `pose`; `lookahead_m` places the
+/// point each cluster's `safety_point` is nearest to. Returns the distance from the base
+/// origin to the nearest return [m], or `lidar.range_max` when there is none.
 pub fn extract_obstacles(
     ranges: &[f64],
     lidar: &Lidar,
     table: &BeamTable,
     pose: Pose2,
+    lookahead_m: f64,
     out: &mut Vec<Obstacle>,
 ) -> f64 {
     debug_assert_eq!(ranges.len(), table.dirs.len());
     out.clear();
     let gap2 = lidar.cluster_gap_m * lidar.cluster_gap_m;
     let mount = lidar.mount.position();
-    // Per cluster: squared distance and base-frame point of its nearest return.
-    let mut best_d2 = f64::INFINITY;
-    let mut best_p = Vec2::ZERO;
+    let ahead = Vec2::new(lookahead_m, 0.0);
+    let mut current: Option<Cluster> = None;
+    // The cluster that began at beam 0, kept apart so that a full circle can join it.
+    let mut head: Option<Cluster> = None;
+    let mut head_open = false;
     let mut prev: Option<Vec2> = None;
-    let mut first_cluster_open_at_zero = false;
-    let mut clusters: usize = 0;
     let mut nearest_d2 = f64::INFINITY;
-
-    let close = |d2: f64, p: Vec2, out: &mut Vec<Obstacle>| {
-        out.push(Obstacle {
-            point: pose.transform_point(p),
-            distance_m: d2.sqrt(),
-        });
-    };
 
     for (i, (&r, &dir)) in ranges.iter().zip(&table.dirs).enumerate() {
         if !is_return(r, lidar) {
-            if prev.take().is_some() {
-                close(best_d2, best_p, out);
-                clusters += 1;
+            if let Some(c) = current.take() {
+                if head_open {
+                    head = Some(c);
+                    head_open = false;
+                } else {
+                    out.push(c.obstacle(pose));
+                }
             }
+            prev = None;
             continue;
         }
         let p = mount + dir * r;
         let d2 = p.norm_squared();
+        let s2 = (p - ahead).norm_squared();
         nearest_d2 = nearest_d2.min(d2);
-        match prev {
-            Some(q) if (p - q).norm_squared() <= gap2 => {
-                if d2 < best_d2 {
-                    best_d2 = d2;
-                    best_p = p;
+        match (prev, current.as_mut()) {
+            (Some(q), Some(c)) if (p - q).norm_squared() <= gap2 => c.add(p, d2, s2),
+            _ => {
+                if let Some(c) = current.take() {
+                    if head_open {
+                        head = Some(c);
+                        head_open = false;
+                    } else {
+                        out.push(c.obstacle(pose));
+                    }
                 }
-            }
-            Some(_) => {
-                close(best_d2, best_p, out);
-                clusters += 1;
-                best_d2 = d2;
-                best_p = p;
-            }
-            None => {
-                if i == 0 {
-                    first_cluster_open_at_zero = true;
-                }
-                best_d2 = d2;
-                best_p = p;
+                head_open = i == 0;
+                current = Some(Cluster::new(p, d2, s2));
             }
         }
         prev = Some(p);
     }
-    if let Some(last) = prev {
-        // The scan ended inside a cluster. On a full circle it may continue at beam 0.
-        let first = table.dirs[0];
-        let joins = table.wraps
-            && clusters > 0
-            && first_cluster_open_at_zero
-            && (last - (mount + first * ranges[0])).norm_squared() <= gap2;
-        if joins {
-            let head = &mut out[0];
-            let d = best_d2.sqrt();
-            if d < head.distance_m {
-                *head = Obstacle {
-                    point: pose.transform_point(best_p),
-                    distance_m: d,
-                };
-            }
+    // The scan ended inside a cluster. On a full circle it may continue at beam 0.
+    if let Some(mut last) = current {
+        if head_open {
+            // One cluster covers every beam from 0 to the end.
+            out.push(last.obstacle(pose));
         } else {
-            close(best_d2, best_p, out);
+            let joins = table.wraps
+                && head.is_some()
+                && is_return(ranges[0], lidar)
+                && prev.is_some_and(|q| {
+                    (q - (mount + table.dirs[0] * ranges[0])).norm_squared() <= gap2
+                });
+            if joins {
+                last.merge(head.as_ref().expect("checked"));
+                head = None;
+            }
+            out.push(last.obstacle(pose));
         }
+    }
+    if let Some(h) = head {
+        out.insert(0, h.obstacle(pose));
     }
     if nearest_d2.is_finite() {
         nearest_d2.sqrt()
@@ -171,7 +236,7 @@ mod tests {
         let mut t = BeamTable::default();
         t.update(ranges.len(), lidar);
         let mut out = Vec::new();
-        let d = extract_obstacles(ranges, lidar, &t, pose, &mut out);
+        let d = extract_obstacles(ranges, lidar, &t, pose, 0.1, &mut out);
         (out, d)
     }
 
@@ -212,6 +277,37 @@ mod tests {
         assert!((obs[0].distance_m - 1.0).abs() < 1e-12);
         assert!((obs[0].point.x - 1.0).abs() < 1e-12 && obs[0].point.y.abs() < 1e-9);
         assert!((d - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_long_cluster_keeps_its_point_nearest_to_the_look_ahead_for_the_filter() {
+        // A wall y = −0.35 m beside the robot, from x = −1 m to x = 1 m.
+        let lidar = Lidar::with_beams(720);
+        let ranges: Vec<f64> = (0..720)
+            .map(|i| {
+                let a = -PI + i as f64 * lidar.angle_increment_rad;
+                let t = -0.35 / a.sin();
+                let x = t * a.cos();
+                if a.sin() < 0.0 && (-1.0..=1.0).contains(&x) {
+                    t
+                } else {
+                    f64::INFINITY
+                }
+            })
+            .collect();
+        let mut t = BeamTable::default();
+        t.update(720, &lidar);
+        let mut out = Vec::new();
+        extract_obstacles(&ranges, &lidar, &t, Pose2::default(), 0.3, &mut out);
+        assert_eq!(out.len(), 1, "{out:?}");
+        let o = out[0];
+        assert!(
+            o.point.x.abs() < 0.01 && (o.distance_m - 0.35).abs() < 1e-3,
+            "{o:?}"
+        );
+        // Nearest to the look-ahead point (0.3, 0): the wall point below it.
+        assert!((o.safety_point.x - 0.3).abs() < 0.01, "{o:?}");
+        assert!((o.safety_distance_m - 0.35).abs() < 1e-3, "{o:?}");
     }
 
     #[test]

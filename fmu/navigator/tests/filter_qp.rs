@@ -38,11 +38,11 @@ fn rows(
     ];
     if fp.cbf {
         let mut near: Vec<&Obstacle> = obs.iter().collect();
-        near.sort_by(|a, b| a.distance_m.total_cmp(&b.distance_m));
+        near.sort_by(|a, b| a.safety_distance_m.total_cmp(&b.safety_distance_m));
         let (s, c) = pose.theta.sin_cos();
         let p = Vec2::new(pose.x + fp.lookahead_m * c, pose.y + fp.lookahead_m * s);
         for o in near.into_iter().take(navigator::filter::MAX_SAFETY_ROWS) {
-            let d = p - o.point;
+            let d = p - o.safety_point;
             let hval = d.norm_squared() - fp.d_safe_m * fp.d_safe_m;
             // ḣ = 2 d·ṗ, ṗ = v(c, s) + lω(−s, c); ḣ ≥ −γh.
             let gv = 2.0 * (d.x * c + d.y * s);
@@ -146,10 +146,11 @@ fn run(cbf: bool, seed: u64) -> (usize, usize) {
         let obs: Vec<Obstacle> = (0..rng.gen_range(0..11))
             .map(|_| {
                 let (r, a) = (rng.gen_range(0.45..1.5), rng.gen_range(-3.2..3.2));
-                Obstacle {
-                    point: Vec2::new(pose.x + r * f64::cos(a), pose.y + r * f64::sin(a)),
-                    distance_m: r,
-                }
+                Obstacle::at(
+                    Vec2::new(pose.x + r * f64::cos(a), pose.y + r * f64::sin(a)),
+                    pose,
+                    fp.lookahead_m,
+                )
             })
             .collect();
         let rs = rows(&robot, &limits, &fp, prev, h, pose, &obs);

@@ -1,0 +1,150 @@
+#![allow(missing_docs)]
+//! Batch throughput: the training set scored once with the default gains, on 1 and on 2
+//! threads (simulated seconds per wall second, and the speedup); one simulation of the
+//! paper's Fig. 4 with the in-process navigator and with the packaged FMU; and, measured in
+//! the same run, the same simulation done the way a user would without this project:
+//! Python driving the FMU through fmpy with a numpy plant and lidar, tuned by scipy's
+//! Nelder–Mead (`tuner/bench/fmpy_baseline.py`, run with `target/venv/bin/python` when it
+//! has fmpy and scipy).
+//!
+//! `cargo bench -p tuner --bench batch` (needs the packaged FMU).
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::Instant;
+
+use models::scenario::Scenario;
+use tuner::eval::{Backend, evaluate, expand, load_all, run_one};
+use tuner::gains::GainsFile;
+use tuner::sim::SimOptions;
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+fn main() {
+    if std::env::args().any(|a| a == "--list") {
+        return; // `cargo bench -- --list` probes bench binaries
+    }
+    let files = expand(&[root().join("tuner/sets/train.list")]).unwrap();
+    let set = load_all(&files).unwrap();
+    let opts = SimOptions::default();
+    let gains = GainsFile::defaults();
+    // Alternate 1 and 2 threads, 7 rounds of 3 batches each, so that drift of the machine
+    // affects both alike; the median round counts.
+    let pools: Vec<rayon::ThreadPool> = [1, 2]
+        .iter()
+        .map(|&n| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(n)
+                .build()
+                .unwrap()
+        })
+        .collect();
+    let mut walls = [Vec::new(), Vec::new()];
+    let mut simulated = 0.0;
+    for _ in 0..7 {
+        for (k, pool) in pools.iter().enumerate() {
+            let t0 = Instant::now();
+            for _ in 0..3 {
+                let e =
+                    pool.install(|| evaluate(&set, &gains, &Backend::InProcess, &opts).unwrap());
+                simulated = e.runs.iter().map(|r| r.metrics.time_s).sum::<f64>();
+            }
+            walls[k].push(t0.elapsed().as_secs_f64() / 3.0);
+        }
+    }
+    let mut per_thread = Vec::new();
+    for (k, w) in walls.into_iter().enumerate() {
+        let wall = median(w);
+        println!(
+            "batch of {} scenarios, {} thread(s): {:.3} s wall (median of 7 rounds of 3), {:.0} simulated s, {:.0} simulated s per wall s",
+            set.len(),
+            k + 1,
+            wall,
+            simulated,
+            simulated / wall
+        );
+        per_thread.push(simulated / wall);
+    }
+    println!(
+        "speedup 2 threads / 1 thread: {:.2}",
+        per_thread[1] / per_thread[0]
+    );
+
+    let fig4 = Scenario::load(&root().join("models/scenarios/paper-fig4.toml")).unwrap();
+    let per_sim = |backend: &Backend, n: usize| {
+        let t0 = Instant::now();
+        let mut sim_t = 0.0;
+        for _ in 0..n {
+            let (t, _, _) = run_one(&fig4, &gains, backend, &opts).unwrap();
+            sim_t = t.samples.last().unwrap().t_s;
+        }
+        (t0.elapsed().as_secs_f64() / n as f64, sim_t)
+    };
+    let (rust_s, sim_t) = per_sim(&Backend::InProcess, 40);
+    println!(
+        "Fig. 4, one simulation ({sim_t:.1} s simulated), in-process: {:.2} ms",
+        rust_s * 1e3
+    );
+    let fmu_path = root().join("target/fmu/KobukiNavigator.fmu");
+    let fmu_s = match tuner::fmu::FmuBackend::load(&fmu_path) {
+        Ok(f) => {
+            let (s, _) = per_sim(&Backend::Fmu(f), 40);
+            println!(
+                "Fig. 4, one simulation, packaged FMU through the fmi crate: {:.2} ms",
+                s * 1e3
+            );
+            Some(s)
+        }
+        Err(e) => {
+            println!("FMU backend skipped: {e}");
+            None
+        }
+    };
+    let python = root().join("target/venv/bin/python");
+    let out = Command::new(&python)
+        .arg(root().join("tuner/bench/fmpy_baseline.py"))
+        .arg(&fmu_path)
+        .args(["--evals", "6"])
+        .output();
+    match out {
+        Ok(o) if o.status.success() => {
+            let v: serde_json::Value =
+                serde_json::from_slice(o.stdout.trim_ascii()).expect("the baseline prints JSON");
+            let py = v["seconds_per_simulation"].as_f64().unwrap();
+            println!(
+                "baseline, Python + fmpy + scipy Nelder-Mead, Fig. 4: {:.2} ms per simulation ({} simulations)",
+                py * 1e3,
+                v["simulations"]
+            );
+            println!(
+                "ratio baseline / in-process: {:.1}x per evaluated simulation",
+                py / rust_s
+            );
+            if let Some(f) = fmu_s {
+                println!(
+                    "ratio baseline / FMU backend: {:.1}x per evaluated simulation",
+                    py / f
+                );
+            }
+        }
+        Ok(o) => println!(
+            "baseline skipped: {} failed: {}",
+            python.display(),
+            String::from_utf8_lossy(&o.stderr)
+                .lines()
+                .last()
+                .unwrap_or("")
+        ),
+        Err(e) => println!(
+            "baseline skipped: {}: {e} (create it with scripts/test.sh, then `pip install scipy`)",
+            python.display()
+        ),
+    }
+}

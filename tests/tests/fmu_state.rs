@@ -95,11 +95,14 @@ fn corrupt_truncated_or_foreign_bytes_are_rejected() {
     let _ = Common::get_version(&i);
 }
 
+/// One recorded step: odometry, goal, ranges, step size, and the FMU's answer.
+type Step = ((f64, f64, f64), (f64, f64, f64), Vec<f64>, f64, Control);
+
 /// Records every step's inputs and answers, and serialises the FMU state once, at the first
 /// step after `snapshot_after` steps of escaping.
 struct Recorder<'a> {
     inner: FmuController<'a>,
-    steps: Vec<((f64, f64, f64), (f64, f64, f64), Vec<f64>, f64, Control)>,
+    steps: Vec<Step>,
     escaping: usize,
     snapshot_after: usize,
     snapshot: Option<(usize, f64, Vec<u8>)>,

@@ -30,7 +30,9 @@ fn in_process_and_fmu_backends_score_identically() {
         eta: 0.4,
         q_star: 1.2,
     };
-    let fmu = Backend::Fmu(tuner::fmu::FmuBackend::load(&fmu_tests::fmu_path()).unwrap());
+    let fmu = Backend::Fmu(Box::new(
+        tuner::fmu::FmuBackend::load(&fmu_tests::fmu_path()).unwrap(),
+    ));
     let opts = SimOptions::default();
     let a = evaluate(&set, &gains, &Backend::InProcess, &opts).unwrap();
     // Twice through the FMU: the second pass reuses each thread's instance after a reset.

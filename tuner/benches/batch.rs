@@ -95,7 +95,7 @@ fn main() {
     let fmu_path = root().join("target/fmu/KobukiNavigator.fmu");
     let fmu_s = match tuner::fmu::FmuBackend::load(&fmu_path) {
         Ok(f) => {
-            let (s, _) = per_sim(&Backend::Fmu(f), 40);
+            let (s, _) = per_sim(&Backend::Fmu(Box::new(f)), 40);
             println!(
                 "Fig. 4, one simulation, packaged FMU through the fmi crate: {:.2} ms",
                 s * 1e3

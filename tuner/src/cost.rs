@@ -83,7 +83,7 @@ pub fn terms(s: &Scenario, traj: &Trajectory, m: &Metrics) -> Terms {
     let close_s = traj
         .samples
         .iter()
-        .filter(|x| !(x.clearance_m >= CLOSE_M))
+        .filter(|x| x.clearance_m.is_nan() || x.clearance_m < CLOSE_M)
         .count() as f64
         * s.control_period_s;
     let heading_tol = s.success.heading_tolerance_rad.unwrap_or(0.1);

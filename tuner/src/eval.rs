@@ -19,7 +19,7 @@ pub enum Backend {
     /// The navigator library, in-process (fast).
     InProcess,
     /// The packaged FMU through the `fmi` crate, one instance per thread.
-    Fmu(FmuBackend),
+    Fmu(Box<FmuBackend>),
 }
 
 impl Backend {
@@ -27,7 +27,7 @@ impl Backend {
     pub fn from_name(name: &str, fmu: &Path) -> Result<Self, SimError> {
         match name {
             "in-process" | "inprocess" => Ok(Self::InProcess),
-            "fmu" => Ok(Self::Fmu(FmuBackend::load(fmu)?)),
+            "fmu" => Ok(Self::Fmu(Box::new(FmuBackend::load(fmu)?))),
             other => Err(SimError::Params(format!(
                 "--backend `{other}` is invalid: valid values are in-process, fmu"
             ))),

@@ -129,7 +129,7 @@ struct Ledger<'a> {
     limit: usize,
     checkpoint: Option<std::fs::File>,
     started: Instant,
-    on_record: Box<dyn FnMut(&Record, &Record) + Send + 'a>,
+    on_record: OnRecord<'a>,
 }
 
 /// The argmin problem: z ↦ J(gains(z)).
@@ -279,6 +279,9 @@ fn read_checkpoint(path: &Path, header: &str) -> Result<HashMap<[u64; 6], u64>, 
     Ok(known)
 }
 
+/// Called after every evaluation with it and the best so far (e.g. a progress bar).
+pub type OnRecord<'a> = Box<dyn FnMut(&Record, &Record) + Send + 'a>;
+
 /// Settings of one search.
 pub struct Search<'a> {
     /// Which search.
@@ -292,7 +295,7 @@ pub struct Search<'a> {
     /// Continue from the checkpoint instead of starting it afresh.
     pub resume: bool,
     /// Called after every evaluation with it and the best so far.
-    pub on_record: Box<dyn FnMut(&Record, &Record) + Send + 'a>,
+    pub on_record: OnRecord<'a>,
 }
 
 /// Runs the search with `eval` as the cost of a gain set.

@@ -187,7 +187,6 @@ pub fn extract_obstacles(
                 if let Some(c) = current.take() {
                     if head_open {
                         head = Some(c);
-                        head_open = false;
                     } else {
                         out.push(c.obstacle(pose));
                     }

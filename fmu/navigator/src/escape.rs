@@ -9,7 +9,8 @@
 //! # The map
 //! For each goal, a grid of `escape.cell` squares covers the box around the start position
 //! and the goal, grown by `escape.margin` on every side (at most [`MAX_CELLS`] cells: a larger
-//! box gets coarser cells). Every step, each return closer than `escape.map_range` marks its
+//! box gets coarser cells). Every new scan (a scan held between lidar updates is mapped
+//! once), each return closer than `escape.map_range` marks its
 //! cell occupied, and so does the segment between two adjacent returns of one cluster (see
 //! [`crate::scan`]), so that a wall seen at a grazing angle has no holes. Cells are never
 //! cleared: the worlds are static. Each cell keeps its clearance, the distance between its
@@ -621,6 +622,9 @@ pub struct Escape {
     anchor_s: f64,
     /// Passages closed because the robot could not pass them.
     closed: u32,
+    /// The last scan mapped: a scan held between lidar updates is mapped once, at the pose
+    /// it was taken from, not again from later poses.
+    last_scan: Vec<f64>,
 }
 
 impl Escape {
@@ -687,6 +691,16 @@ impl Escape {
         let Some(grid) = self.grid.as_mut() else {
             return;
         };
+        let held = ranges.len() == self.last_scan.len()
+            && ranges
+                .iter()
+                .zip(&self.last_scan)
+                .all(|(a, b)| a.to_bits() == b.to_bits());
+        if held {
+            return;
+        }
+        self.last_scan.clear();
+        self.last_scan.extend_from_slice(ranges);
         let (s, c) = pose.theta.sin_cos();
         let to_world = |p: Vec2| Vec2::new(pose.x + c * p.x - s * p.y, pose.y + s * p.x + c * p.y);
         let mount = lidar.mount.position();
@@ -823,6 +837,10 @@ impl Escape {
         put_f64(out, self.anchor.y);
         put_f64(out, self.anchor_s);
         put_u64(out, u64::from(self.closed));
+        put_u64(out, self.last_scan.len() as u64);
+        for r in &self.last_scan {
+            put_f64(out, *r);
+        }
         match &self.grid {
             Some(g) => {
                 out.push(1);
@@ -844,6 +862,11 @@ impl Escape {
         let anchor = Vec2::new(r.f64()?, r.f64()?);
         let anchor_s = r.f64()?;
         let closed = u32::try_from(r.u64()?).map_err(|_| "closed count out of range")?;
+        let beams = r.u64()? as usize;
+        if beams > 1 << 20 {
+            return Err("escape memory holds an implausible scan length".into());
+        }
+        let last_scan = (0..beams).map(|_| r.f64()).collect::<Result<Vec<_>, _>>()?;
         let grid = match r.u8()? {
             0 => None,
             1 => Some(Grid::load(&mut r)?),
@@ -866,6 +889,7 @@ impl Escape {
             anchor,
             anchor_s,
             closed,
+            last_scan,
         })
     }
 }

@@ -31,6 +31,11 @@
 //!
 //! **Fast path.** When u_des already satisfies every row, it is returned without a solve.
 //!
+//! **Screening.** Otherwise the QP without the safety rows (two variables, twelve rows) is
+//! solved first, exactly, by enumerating its candidate active sets; when its minimiser also
+//! satisfies the safety rows it is the full problem's minimiser. Only otherwise does
+//! Clarabel solve the full QP, with the safety rows and their slack.
+//!
 //! **Failure.** A solver failure or a non-finite answer never reaches the wheels: the
 //! command brakes toward standstill as fast as the acceleration limits allow, inside the
 //! speed limits ([`FilterStatus::Fallback`]).
@@ -349,17 +354,11 @@ impl SafetyFilter {
         // Screening: the minimiser under the limits alone is the full problem's minimiser
         // whenever it also satisfies the safety rows (a relaxation's optimum that is feasible
         // for the tighter problem is optimal for it). That smaller QP is cheaper.
-        if let Some(u) = self.solve_limits(&pr)
+        if let Some(u) = self.solve_limits(&pr, desired)
             && u.v_m_s.is_finite()
             && u.omega_rad_s.is_finite()
         {
-            let u = Self::polish(
-                Self::refine(&pr, desired, u, false),
-                robot,
-                limits,
-                previous,
-                h_s,
-            );
+            let u = Self::polish(u, robot, limits, previous, h_s);
             if Self::rows(&pr, u)[12..].iter().all(|r| *r <= 0.0) {
                 return Filtered {
                     command: u,
@@ -399,8 +398,95 @@ impl SafetyFilter {
         }
     }
 
-    /// Solves the QP without the safety rows; `None` when the solver fails.
-    pub fn solve_limits(&mut self, pr: &Problem) -> Option<Twist> {
+    /// Solves the QP without the safety rows: exactly, by enumeration (see
+    /// [`SafetyFilter::exact_limits`]), or with Clarabel should that find no candidate;
+    /// `None` when both fail.
+    pub fn solve_limits(&mut self, pr: &Problem, desired: Twist) -> Option<Twist> {
+        Self::exact_limits(pr, desired).or_else(|| self.solve_limits_clarabel(pr))
+    }
+
+    /// The exact minimiser of the QP without the safety rows. Two variables, twelve rows,
+    /// a strictly convex objective: the minimiser is the unconstrained one, or the
+    /// objective's minimiser on one row's line, or the intersection of two rows' lines.
+    /// All 1 + 12 + 66 candidates are formed, and the cheapest that satisfies every row
+    /// (to 1e-10, relative) wins. `None` when none does or the objective is degenerate.
+    pub fn exact_limits(pr: &Problem, desired: Twist) -> Option<Twist> {
+        let m = [
+            [pr.p[0] / 2.0, pr.p[1] / 2.0],
+            [pr.p[1] / 2.0, pr.p[2] / 2.0],
+        ];
+        let det = m[0][0] * m[1][1] - m[0][1] * m[1][0];
+        if !(det > 0.0 && m[0][0] > 0.0) {
+            return None;
+        }
+        let minv = [
+            [m[1][1] / det, -m[0][1] / det],
+            [-m[1][0] / det, m[0][0] / det],
+        ];
+        let ud = [desired.v_m_s, desired.omega_rad_s];
+        let hl = pr.half_l;
+        let g: [([f64; 2], f64); 12] = [
+            ([1.0, hl], pr.b[0]),
+            ([-1.0, -hl], pr.b[1]),
+            ([1.0, -hl], pr.b[2]),
+            ([-1.0, hl], pr.b[3]),
+            ([1.0, 0.0], pr.b[4]),
+            ([-1.0, 0.0], pr.b[5]),
+            ([0.0, 1.0], pr.b[6]),
+            ([0.0, -1.0], pr.b[7]),
+            ([1.0, 0.0], pr.b[8]),
+            ([-1.0, 0.0], pr.b[9]),
+            ([0.0, 1.0], pr.b[10]),
+            ([0.0, -1.0], pr.b[11]),
+        ];
+        let feasible = |x: [f64; 2]| {
+            x[0].is_finite()
+                && x[1].is_finite()
+                && g.iter()
+                    .all(|(a, c)| a[0] * x[0] + a[1] * x[1] - c <= 1e-10 * (1.0 + c.abs()))
+        };
+        let cost = |x: [f64; 2]| {
+            let d = [x[0] - ud[0], x[1] - ud[1]];
+            d[0] * (m[0][0] * d[0] + m[0][1] * d[1]) + d[1] * (m[1][0] * d[0] + m[1][1] * d[1])
+        };
+        let mut best: Option<([f64; 2], f64)> = None;
+        let mut offer = |x: [f64; 2]| {
+            if feasible(x) {
+                let c = cost(x);
+                if best.is_none_or(|(_, b)| c < b) {
+                    best = Some((x, c));
+                }
+            }
+        };
+        offer(ud);
+        for (a, c) in &g {
+            let ma = [
+                minv[0][0] * a[0] + minv[0][1] * a[1],
+                minv[1][0] * a[0] + minv[1][1] * a[1],
+            ];
+            let den = a[0] * ma[0] + a[1] * ma[1];
+            if den > 1e-15 {
+                let lam = (a[0] * ud[0] + a[1] * ud[1] - c) / den;
+                offer([ud[0] - lam * ma[0], ud[1] - lam * ma[1]]);
+            }
+        }
+        for i in 0..g.len() {
+            for j in i + 1..g.len() {
+                let (a, b) = (&g[i], &g[j]);
+                let d = a.0[0] * b.0[1] - a.0[1] * b.0[0];
+                if d.abs() > 1e-12 {
+                    offer([
+                        (a.1 * b.0[1] - a.0[1] * b.1) / d,
+                        (a.0[0] * b.1 - a.1 * b.0[0]) / d,
+                    ]);
+                }
+            }
+        }
+        best.map(|(x, _)| Twist::new(x[0], x[1]))
+    }
+
+    /// Solves the QP without the safety rows with Clarabel; `None` when the solver fails.
+    pub fn solve_limits_clarabel(&mut self, pr: &Problem) -> Option<Twist> {
         match self.limits_solver.as_mut() {
             Some(s) if self.limits_half_l.to_bits() == pr.half_l.to_bits() => {
                 s.update_P(&INDEX[..3].iter().zip(&pr.p[..3])).ok()?;

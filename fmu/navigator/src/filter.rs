@@ -424,21 +424,7 @@ impl SafetyFilter {
             [-m[1][0] / det, m[0][0] / det],
         ];
         let ud = [desired.v_m_s, desired.omega_rad_s];
-        let hl = pr.half_l;
-        let g: [([f64; 2], f64); 12] = [
-            ([1.0, hl], pr.b[0]),
-            ([-1.0, -hl], pr.b[1]),
-            ([1.0, -hl], pr.b[2]),
-            ([-1.0, hl], pr.b[3]),
-            ([1.0, 0.0], pr.b[4]),
-            ([-1.0, 0.0], pr.b[5]),
-            ([0.0, 1.0], pr.b[6]),
-            ([0.0, -1.0], pr.b[7]),
-            ([1.0, 0.0], pr.b[8]),
-            ([-1.0, 0.0], pr.b[9]),
-            ([0.0, 1.0], pr.b[10]),
-            ([0.0, -1.0], pr.b[11]),
-        ];
+        let g = limit_rows(pr);
         let feasible = |x: [f64; 2]| {
             x[0].is_finite()
                 && x[1].is_finite()
@@ -542,21 +528,7 @@ impl SafetyFilter {
             [pr.p[1] / 2.0, pr.p[2] / 2.0],
         ];
         let ud = [desired.v_m_s, desired.omega_rad_s];
-        let hl = pr.half_l;
-        let mut g: Vec<([f64; 2], f64)> = vec![
-            ([1.0, hl], pr.b[0]),
-            ([-1.0, -hl], pr.b[1]),
-            ([1.0, -hl], pr.b[2]),
-            ([-1.0, hl], pr.b[3]),
-            ([1.0, 0.0], pr.b[4]),
-            ([-1.0, 0.0], pr.b[5]),
-            ([0.0, 1.0], pr.b[6]),
-            ([0.0, -1.0], pr.b[7]),
-            ([1.0, 0.0], pr.b[8]),
-            ([-1.0, 0.0], pr.b[9]),
-            ([0.0, 1.0], pr.b[10]),
-            ([0.0, -1.0], pr.b[11]),
-        ];
+        let mut g: Vec<([f64; 2], f64)> = limit_rows(pr).to_vec();
         if safety {
             g.extend((0..K).map(|k| ([pr.cbf[k].0, pr.cbf[k].1], pr.b[12 + k])));
         }
@@ -639,6 +611,26 @@ impl SafetyFilter {
             u
         }
     }
+}
+
+/// The twelve limit rows of a problem as (a, b) with a·u ≤ b: wheels, speed, acceleration.
+fn limit_rows(pr: &Problem) -> [([f64; 2], f64); 12] {
+    let hl = pr.half_l;
+    let a = [
+        [1.0, hl],
+        [-1.0, -hl],
+        [1.0, -hl],
+        [-1.0, hl],
+        [1.0, 0.0],
+        [-1.0, 0.0],
+        [0.0, 1.0],
+        [0.0, -1.0],
+        [1.0, 0.0],
+        [-1.0, 0.0],
+        [0.0, 1.0],
+        [0.0, -1.0],
+    ];
+    std::array::from_fn(|i| (a[i], pr.b[i]))
 }
 
 /// The solver, built once per filter. Tolerances 1e-8 (Clarabel's defaults are looser than

@@ -287,3 +287,31 @@ fn bad_gains_files_and_options_get_clear_errors() {
     }
     std::fs::remove_dir_all(&out).unwrap();
 }
+
+#[test]
+fn one_and_two_threads_write_identical_gains() {
+    let set = [
+        scenario("scenarios/paper-fig4.toml"),
+        scenario("scenarios/hard/gnron.toml"),
+        scenario("worlds/barn/world_50.world"),
+    ];
+    let mut gains = Vec::new();
+    for threads in ["1", "2"] {
+        let out = temp(&format!("threads{threads}"));
+        let mut args = vec![
+            "tune",
+            "--evals",
+            "9",
+            "--threads",
+            threads,
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        args.extend(set.iter().map(String::as_str));
+        let o = tuner(&args);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        gains.push(std::fs::read(out.join("gains.json")).unwrap());
+        std::fs::remove_dir_all(&out).unwrap();
+    }
+    assert_eq!(gains[0], gains[1]);
+}

@@ -125,6 +125,8 @@ struct Ledger<'a> {
     replayed: usize,
     /// The first evaluation error.
     error: Option<String>,
+    /// The budget ran out (evaluations or wall time).
+    spent: bool,
     /// Evaluations allowed in total for the current phase.
     limit: usize,
     checkpoint: Option<std::fs::File>,
@@ -163,6 +165,7 @@ impl Objective<'_, '_> {
             (take, known)
         };
         if take == 0 {
+            self.ledger.lock().expect("ledger").spent = true;
             return Err(BudgetSpent.into());
         }
         let costs: Vec<f64> = zs[..take]
@@ -206,6 +209,7 @@ impl Objective<'_, '_> {
             (l.on_record)(&r, &best);
         }
         if take < zs.len() {
+            l.spent = true;
             return Err(BudgetSpent.into());
         }
         Ok(costs)
@@ -354,6 +358,7 @@ pub fn run(
         known,
         replayed: 0,
         error: None,
+        spent: false,
         limit: budget.evaluations,
         checkpoint: file,
         started: Instant::now(),
@@ -435,12 +440,15 @@ fn nelder_mead(objective: Objective<'_, '_>, z0: &[f64]) -> Result<String, Strin
     }));
     match r {
         Ok(r) => stop_reason(r.map(|r| r.state().get_termination_status().to_string())),
-        Err(_) => Err(ledger
-            .lock()
-            .map(|l| l.error.clone())
-            .ok()
-            .flatten()
-            .unwrap_or_else(|| "the search failed while evaluating its initial simplex".into())),
+        Err(_) => {
+            let l = ledger.lock().map_err(|_| "the search failed".to_string())?;
+            match &l.error {
+                Some(e) => Err(e.clone()),
+                // The wall time ran out inside the initial simplex.
+                None if l.spent => Ok("budget spent".into()),
+                None => Err("the search failed while evaluating its initial simplex".into()),
+            }
+        }
     }
 }
 

@@ -702,6 +702,12 @@ fn run_cli() -> Result<()> {
 }
 
 fn main() -> ExitCode {
+    // Like other Unix tools: `tuner simulate … | head` ends quietly when the reader stops.
+    #[cfg(unix)]
+    // SAFETY: restoring the default action of SIGPIPE before any thread starts.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
     match run_cli() {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {

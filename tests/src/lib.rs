@@ -196,7 +196,8 @@ pub fn logged(level: log::Level, parts: &[&str]) -> bool {
 /// The packaged navigator FMU as a closed-loop controller: one instance, stepped through
 /// the `fmi` crate exactly as an importer would (the tuner's FMU backend does the same).
 pub struct FmuController<'a> {
-    fmu: &'a Fmu,
+    /// The importer the instance came from: it must outlive the instance.
+    _fmu: &'a Fmu,
     inst: InstanceCS,
     refs: tuner::fmu::FmuRefs,
     time_s: f64,
@@ -208,7 +209,7 @@ impl<'a> FmuController<'a> {
         let inst = fmu.ready("closed-loop", params);
         let refs = tuner::fmu::FmuRefs::new(&fmu.vr, fmu.beams()).expect("every variable");
         Self {
-            fmu,
+            _fmu: fmu,
             inst,
             refs,
             time_s: 0.0,
@@ -241,7 +242,6 @@ impl tuner::Controller for FmuController<'_> {
         ranges: &[f64],
         h_s: f64,
     ) -> Result<tuner::Control, tuner::SimError> {
-        let _ = self.fmu;
         let c = tuner::fmu::fmu_step(
             &mut self.inst,
             &self.refs,

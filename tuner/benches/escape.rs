@@ -45,14 +45,7 @@ impl Controller for Recorder {
         }
         self.inputs.push((o, g, ranges.to_vec(), h_s));
         self.statuses.push(out.status);
-        Ok(Control {
-            wheel_left_rad_s: out.wheels.left_rad_s,
-            wheel_right_rad_s: out.wheels.right_rad_s,
-            v_m_s: out.command.v_m_s,
-            omega_rad_s: out.command.omega_rad_s,
-            status: out.status.code(),
-            ..Control::default()
-        })
+        Ok(Control::from(&out))
     }
 }
 

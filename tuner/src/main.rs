@@ -137,11 +137,7 @@ fn simulate_cmd(args: &[String]) -> Result<()> {
         bail!("simulate needs at least one scenario\n{USAGE}");
     }
     let files = expand(&inputs)?;
-    // Load every scenario first, so that a bad file stops the batch before any run.
-    let scenarios: Vec<Scenario> = files
-        .iter()
-        .map(|f| Scenario::load(f).map_err(anyhow::Error::from))
-        .collect::<Result<_>>()?;
+    let scenarios = tuner::eval::load_all(&files).map_err(anyhow::Error::msg)?;
     let single = scenarios.len() == 1;
     // One output folder per scenario: a repeated name gets a numbered suffix.
     let mut seen = std::collections::HashMap::new();
@@ -437,7 +433,7 @@ fn tune_cmd(args: &[String]) -> Result<()> {
         )
         .map_err(anyhow::Error::msg)?;
         bar.finish_and_clear();
-        let after = tuner::eval::evaluate(&scenarios, &outcome.best.gains, &backend, &opts)?;
+        let after = tuner::eval::evaluate(&scenarios, &outcome.best.gains(), &backend, &opts)?;
         if after.cost.to_bits() != outcome.best.cost.to_bits() {
             bail!(
                 "internal error: the best gains re-evaluate to J = {} instead of {}",
@@ -470,7 +466,7 @@ fn tune_cmd(args: &[String]) -> Result<()> {
             },
         )
         .map_err(anyhow::Error::msg)?;
-        println!("{}", outcome.best.gains.to_json().trim_end());
+        println!("{}", outcome.best.gains().to_json().trim_end());
         println!(
             "wrote gains.json, KobukiNavigator.fmu, gains.ssv, report.json, report.md in {} ({:.0} s)",
             out.display(),

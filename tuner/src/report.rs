@@ -103,7 +103,7 @@ fn metrics_row(m: &Metrics, cost: f64) -> String {
 /// tuned FMU reuses.
 pub fn write_outputs(dir: &Path, base_fmu: &Path, t: &Tuned<'_>) -> Result<(), String> {
     std::fs::create_dir_all(dir).map_err(|e| format!("creating {}: {e}", dir.display()))?;
-    let g = t.outcome.best.gains;
+    let g = t.outcome.best.gains();
     write_atomic(&dir.join("gains.json"), g.to_json().as_bytes())?;
     write_atomic(&dir.join("gains.ssv"), ssv(&g).as_bytes())?;
     let beams = SimOptions::default().lidar.beams;

@@ -81,10 +81,15 @@ pub struct Record {
     pub index: usize,
     /// The point in the search space.
     pub z: [f64; 6],
-    /// The gains there.
-    pub gains: GainsFile,
     /// The set's cost J.
     pub cost: f64,
+}
+
+impl Record {
+    /// The gains at `z`.
+    pub fn gains(&self) -> GainsFile {
+        GainsFile::from_z(&self.z)
+    }
 }
 
 /// What a search found.
@@ -189,7 +194,6 @@ impl Objective<'_, '_> {
             let r = Record {
                 index: l.history.len(),
                 z: zz,
-                gains: GainsFile::from_z(z),
                 cost: *c,
             };
             if k.is_some() {

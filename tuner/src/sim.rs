@@ -75,8 +75,15 @@ impl Controller for InProcess {
             ranges,
             h_s,
         );
+        Ok(Control::from(&out))
+    }
+}
+
+impl From<&navigator::StepOutput> for Control {
+    /// The answer of one navigator step, as the FMU outputs it.
+    fn from(out: &navigator::StepOutput) -> Self {
         let f = out.field.total();
-        Ok(Control {
+        Self {
             wheel_left_rad_s: out.wheels.left_rad_s,
             wheel_right_rad_s: out.wheels.right_rad_s,
             v_m_s: out.command.v_m_s,
@@ -85,7 +92,7 @@ impl Controller for InProcess {
             force: (f.x, f.y),
             status: out.status.code(),
             filter_status: out.filter_status as i32,
-        })
+        }
     }
 }
 

@@ -79,7 +79,11 @@ fn one_and_two_threads_give_identical_searches() {
         let b = tune(&set, solver, evals, 2, None);
         assert_eq!(a.history.len(), evals, "{solver:?}");
         assert_eq!(bits(&a), bits(&b), "{solver:?}: histories differ");
-        assert_eq!(a.best.gains.to_json(), b.best.gains.to_json(), "{solver:?}");
+        assert_eq!(
+            a.best.gains().to_json(),
+            b.best.gains().to_json(),
+            "{solver:?}"
+        );
     }
 }
 
@@ -96,7 +100,7 @@ fn the_tuned_cost_is_below_the_defaults() {
     let o = tune(&set, Solver::NelderMead, 20, 2, None);
     // The search starts at the defaults (to rounding through the transform).
     for (a, b) in o.history[0]
-        .gains
+        .gains()
         .values()
         .iter()
         .zip(GainsFile::defaults().values())
@@ -111,7 +115,7 @@ fn the_tuned_cost_is_below_the_defaults() {
     );
     let after = evaluate(
         &set,
-        &o.best.gains,
+        &o.best.gains(),
         &Backend::InProcess,
         &SimOptions::default(),
     )

@@ -323,7 +323,7 @@ impl Grid {
         self.cost.fill(UNSET);
         let max_edge = DIAGONAL * BAND_FACTOR;
         // Seeds: passable cells within the inflation of the goal, at their straight-line cost.
-        let seed_reach = f64::from(self.inflation_mm) / 1000.0 + self.cell_m;
+        let seed_reach = self.seed_reach_m();
         let k = (seed_reach / self.cell_m).ceil() as i32;
         let max_seed =
             (f64::from(k) * std::f64::consts::SQRT_2 * f64::from(STRAIGHT)).ceil() as u32;
@@ -388,6 +388,12 @@ impl Grid {
         }
     }
 
+    /// The search starts from the passable cells this close to the goal: the inflation plus
+    /// a cell [m].
+    fn seed_reach_m(&self) -> f64 {
+        f64::from(self.inflation_mm) / 1000.0 + self.cell_m
+    }
+
     /// How far (in cells) from the robot's cell a reached cell may serve as its entry.
     fn entry_radius(&self) -> usize {
         (f64::from(self.inflation_mm) / 1000.0 / self.cell_m).ceil() as usize + 1
@@ -425,9 +431,9 @@ impl Grid {
         best
     }
 
-    /// True when the plan is missing or older than the map.
-    pub fn stale(&self) -> bool {
-        !self.fresh()
+    /// [`Grid::entry`] for the cell holding world point `p`.
+    fn entry_at(&self, p: Vec2) -> Option<(usize, u32)> {
+        self.entry(self.cell_of(p)?)
     }
 
     /// True when the plan was computed from the whole current map.
@@ -467,33 +473,8 @@ impl Grid {
     /// cell) of the planned goal.
     fn is_seed(&self, c: usize) -> bool {
         self.plan.is_some_and(|p| {
-            self.passable(c)
-                && (self.centre(c) - p.goal).norm()
-                    <= f64::from(self.inflation_mm) / 1000.0 + self.cell_m
+            self.passable(c) && (self.centre(c) - p.goal).norm() <= self.seed_reach_m()
         })
-    }
-
-    /// The first cell centre on the descent from `robot` at least `distance_m` away.
-    fn route_point(&self, robot: Vec2, distance_m: f64) -> Option<Vec2> {
-        let (mut c, _) = self.entry(self.cell_of(robot)?)?;
-        let limit = 4 * ((distance_m / self.cell_m).ceil() as usize + 2);
-        for _ in 0..limit {
-            if (self.centre(c) - robot).norm() >= distance_m || self.cost[c] == 0 {
-                break;
-            }
-            let next = NEIGHBOURS
-                .iter()
-                .filter_map(|&(dx, dy, _)| {
-                    self.offset(c, dx, dy)
-                        .filter(|&n| self.cost[n] < self.cost[c] && self.corner_free(c, dx, dy))
-                })
-                .min_by_key(|&n| self.cost[n]);
-            match next {
-                Some(n) => c = n,
-                None => break,
-            }
-        }
-        Some(self.centre(c))
     }
 
     /// True when every point of segment a–b, sampled every half cell, has at least
@@ -551,14 +532,19 @@ impl Grid {
         let plan = if plan_marks == u64::MAX {
             None
         } else {
-            let goal = Vec2::new(r.f64()?, r.f64()?);
-            let robot_cell = r.u64()? as usize;
-            Some((plan_marks as usize, goal, robot_cell))
+            Some(PlanInputs {
+                marks: plan_marks as usize,
+                goal: Vec2::new(r.f64()?, r.f64()?),
+                robot_cell: r.u64()? as usize,
+            })
         };
         let count = r.u64()? as usize;
         let mut g = Self::with_geometry(origin, cell_m, nx, ny, inflation_mm, band_mm);
         if count > g.occupied.len() {
             return Err("escape grid holds more marks than cells".into());
+        }
+        if plan.is_some_and(|p| p.marks > count || p.robot_cell >= g.occupied.len()) {
+            return Err("escape plan refers to marks or cells that do not exist".into());
         }
         let mut marks = Vec::with_capacity(count);
         for _ in 0..count {
@@ -569,33 +555,16 @@ impl Grid {
             g.occupied[m] = true;
             marks.push(m);
         }
-        // Replay: the plan saw exactly its first `plan_marks` marks.
-        let replan_at = match plan {
-            Some((pm, _, rc)) if pm <= count && rc < g.occupied.len() => Some(pm),
-            None => None,
-            _ => return Err("escape plan refers to marks or cells that do not exist".into()),
-        };
-        for (i, &m) in marks.iter().enumerate() {
-            if replan_at == Some(i) {
-                let (pm, goal, rc) = plan.expect("checked");
-                g.plan = Some(PlanInputs {
-                    marks: pm,
-                    goal,
-                    robot_cell: rc,
-                });
-                g.search(goal, rc);
+        // Replay: the plan saw exactly its first `marks` marks.
+        for i in 0..=count {
+            if let Some(p) = plan.filter(|p| p.marks == i) {
+                g.plan = Some(p);
+                g.search(p.goal, p.robot_cell);
             }
-            g.marks.push(m as u32);
-            g.stamp_clearance(m);
-        }
-        if replan_at == Some(count) {
-            let (pm, goal, rc) = plan.expect("checked");
-            g.plan = Some(PlanInputs {
-                marks: pm,
-                goal,
-                robot_cell: rc,
-            });
-            g.search(goal, rc);
+            if let Some(&m) = marks.get(i) {
+                g.marks.push(m as u32);
+                g.stamp_clearance(m);
+            }
         }
         Ok(g)
     }
@@ -786,7 +755,7 @@ impl Escape {
                 } else if time_s - self.anchor_s >= p.window_s {
                     // The robot cannot pass where the route leads (the velocity filter keeps
                     // more clearance than the map): close that passage and plan again.
-                    if let Some(at) = grid.route_point(q, f64::from(grid.inflation_mm) / 1000.0) {
+                    if let Some((at, _)) = grid.descend(q, f64::from(grid.inflation_mm) / 1000.0) {
                         grid.mark(at);
                         self.closed += 1;
                     }
@@ -796,7 +765,7 @@ impl Escape {
             }
         }
         let due = time_s - self.planned_at_s >= p.replan_s;
-        if grid.plan.is_none() || grid.entry_at(q).is_none() || (grid.stale() && due) {
+        if grid.plan.is_none() || grid.entry_at(q).is_none() || (!grid.fresh() && due) {
             grid.plan(goal.position(), q);
             self.planned_at_s = time_s;
         }
@@ -891,12 +860,6 @@ impl Escape {
             closed,
             last_scan,
         })
-    }
-}
-
-impl Grid {
-    fn entry_at(&self, p: Vec2) -> Option<(usize, u32)> {
-        self.entry(self.cell_of(p)?)
     }
 }
 

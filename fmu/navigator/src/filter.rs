@@ -411,64 +411,9 @@ impl SafetyFilter {
     /// All 1 + 12 + 66 candidates are formed, and the cheapest that satisfies every row
     /// (to 1e-10, relative) wins. `None` when none does or the objective is degenerate.
     pub fn exact_limits(pr: &Problem, desired: Twist) -> Option<Twist> {
-        let m = [
-            [pr.p[0] / 2.0, pr.p[1] / 2.0],
-            [pr.p[1] / 2.0, pr.p[2] / 2.0],
-        ];
-        let det = m[0][0] * m[1][1] - m[0][1] * m[1][0];
-        if !(det > 0.0 && m[0][0] > 0.0) {
-            return None;
-        }
-        let minv = [
-            [m[1][1] / det, -m[0][1] / det],
-            [-m[1][0] / det, m[0][0] / det],
-        ];
-        let ud = [desired.v_m_s, desired.omega_rad_s];
         let g = limit_rows(pr);
-        let feasible = |x: [f64; 2]| {
-            x[0].is_finite()
-                && x[1].is_finite()
-                && g.iter()
-                    .all(|(a, c)| a[0] * x[0] + a[1] * x[1] - c <= 1e-10 * (1.0 + c.abs()))
-        };
-        let cost = |x: [f64; 2]| {
-            let d = [x[0] - ud[0], x[1] - ud[1]];
-            d[0] * (m[0][0] * d[0] + m[0][1] * d[1]) + d[1] * (m[1][0] * d[0] + m[1][1] * d[1])
-        };
-        let mut best: Option<([f64; 2], f64)> = None;
-        let mut offer = |x: [f64; 2]| {
-            if feasible(x) {
-                let c = cost(x);
-                if best.is_none_or(|(_, b)| c < b) {
-                    best = Some((x, c));
-                }
-            }
-        };
-        offer(ud);
-        for (a, c) in &g {
-            let ma = [
-                minv[0][0] * a[0] + minv[0][1] * a[1],
-                minv[1][0] * a[0] + minv[1][1] * a[1],
-            ];
-            let den = a[0] * ma[0] + a[1] * ma[1];
-            if den > 1e-15 {
-                let lam = (a[0] * ud[0] + a[1] * ud[1] - c) / den;
-                offer([ud[0] - lam * ma[0], ud[1] - lam * ma[1]]);
-            }
-        }
-        for i in 0..g.len() {
-            for j in i + 1..g.len() {
-                let (a, b) = (&g[i], &g[j]);
-                let d = a.0[0] * b.0[1] - a.0[1] * b.0[0];
-                if d.abs() > 1e-12 {
-                    offer([
-                        (a.1 * b.0[1] - a.0[1] * b.1) / d,
-                        (a.0[0] * b.1 - a.1 * b.0[0]) / d,
-                    ]);
-                }
-            }
-        }
-        best.map(|(x, _)| Twist::new(x[0], x[1]))
+        let ud = [desired.v_m_s, desired.omega_rad_s];
+        cheapest_candidate(objective(pr), ud, &g, &g, 1e-10).map(|(x, _)| Twist::new(x[0], x[1]))
     }
 
     /// Solves the QP without the safety rows with Clarabel; `None` when the solver fails.
@@ -523,74 +468,26 @@ impl SafetyFilter {
     /// on them exactly. The result replaces the solver's when it satisfies every row and is
     /// no worse; this brings the answer from the solver's tolerance to machine precision.
     fn refine(pr: &Problem, desired: Twist, u: Twist, safety: bool) -> Twist {
-        let m = [
-            [pr.p[0] / 2.0, pr.p[1] / 2.0],
-            [pr.p[1] / 2.0, pr.p[2] / 2.0],
-        ];
+        let m = objective(pr);
         let ud = [desired.v_m_s, desired.omega_rad_s];
-        let mut g: Vec<([f64; 2], f64)> = limit_rows(pr).to_vec();
+        let mut g: Vec<Row> = limit_rows(pr).to_vec();
         if safety {
             g.extend((0..K).map(|k| ([pr.cbf[k].0, pr.cbf[k].1], pr.b[12 + k])));
         }
-        let resid = |r: &([f64; 2], f64), x: [f64; 2]| r.0[0] * x[0] + r.0[1] * x[1] - r.1;
         let x0 = [u.v_m_s, u.omega_rad_s];
-        let det = m[0][0] * m[1][1] - m[0][1] * m[1][0];
-        if det <= 0.0 {
-            return u;
-        }
-        let minv = [
-            [m[1][1] / det, -m[0][1] / det],
-            [-m[1][0] / det, m[0][0] / det],
-        ];
-        let cost = |x: [f64; 2]| {
-            let d = [x[0] - ud[0], x[1] - ud[1]];
-            d[0] * (m[0][0] * d[0] + m[0][1] * d[1]) + d[1] * (m[1][0] * d[0] + m[1][1] * d[1])
-        };
         // Rows near active at the solver's answer (its error can reach ~1e-3 along weakly
         // penalised directions): every subset of at most two of the nearest eight is a
         // candidate active set; the cheapest feasible candidate wins, if it is no worse
         // than the solver's answer.
-        let mut near: Vec<&([f64; 2], f64)> = g
+        let mut near: Vec<Row> = g
             .iter()
+            .copied()
             .filter(|r| resid(r, x0).abs() <= 1e-2 * (1.0 + r.1.abs()))
             .collect();
         near.sort_by(|a, b| resid(a, x0).abs().total_cmp(&resid(b, x0).abs()));
         near.truncate(8);
-        let line = |r: &([f64; 2], f64)| {
-            let (gi, c) = *r;
-            let mg = [
-                minv[0][0] * gi[0] + minv[0][1] * gi[1],
-                minv[1][0] * gi[0] + minv[1][1] * gi[1],
-            ];
-            let den = gi[0] * mg[0] + gi[1] * mg[1];
-            (den.abs() > 1e-15).then(|| {
-                let lam = (gi[0] * ud[0] + gi[1] * ud[1] - c) / den;
-                [ud[0] - lam * mg[0], ud[1] - lam * mg[1]]
-            })
-        };
-        let corner = |a: &([f64; 2], f64), b: &([f64; 2], f64)| {
-            let d = a.0[0] * b.0[1] - a.0[1] * b.0[0];
-            (d.abs() > 1e-12).then(|| {
-                [
-                    (a.1 * b.0[1] - a.0[1] * b.1) / d,
-                    (a.0[0] * b.1 - a.1 * b.0[0]) / d,
-                ]
-            })
-        };
-        let mut cands = vec![ud];
-        cands.extend(near.iter().filter_map(|r| line(r)));
-        for i in 0..near.len() {
-            for j in i + 1..near.len() {
-                cands.extend(corner(near[i], near[j]));
-            }
-        }
-        let feasible = |x: [f64; 2]| g.iter().all(|r| resid(r, x) <= 1e-12 * (1.0 + r.1.abs()));
-        let best = cands
-            .into_iter()
-            .filter(|c| feasible(*c))
-            .min_by(|a, b| cost(*a).total_cmp(&cost(*b)));
-        match best {
-            Some(c) if cost(c) <= cost(x0) + 1e-9 => Twist::new(c[0], c[1]),
+        match cheapest_candidate(m, ud, &near, &g, 1e-12) {
+            Some((c, cost)) if cost <= quadratic(m, ud, x0) + 1e-9 => Twist::new(c[0], c[1]),
             _ => u,
         }
     }
@@ -613,8 +510,91 @@ impl SafetyFilter {
     }
 }
 
+/// A row (a, b) of a·u ≤ b over u = (v, ω).
+type Row = ([f64; 2], f64);
+
+/// a·x − b: ≤ 0 when x satisfies the row.
+fn resid(r: &Row, x: [f64; 2]) -> f64 {
+    r.0[0] * x[0] + r.0[1] * x[1] - r.1
+}
+
+/// The objective's matrix M: the QP minimises (u − u_des)ᵀ M (u − u_des) over u.
+fn objective(pr: &Problem) -> [[f64; 2]; 2] {
+    [
+        [pr.p[0] / 2.0, pr.p[1] / 2.0],
+        [pr.p[1] / 2.0, pr.p[2] / 2.0],
+    ]
+}
+
+/// (x − ud)ᵀ M (x − ud).
+fn quadratic(m: [[f64; 2]; 2], ud: [f64; 2], x: [f64; 2]) -> f64 {
+    let d = [x[0] - ud[0], x[1] - ud[1]];
+    d[0] * (m[0][0] * d[0] + m[0][1] * d[1]) + d[1] * (m[1][0] * d[0] + m[1][1] * d[1])
+}
+
+/// The cheapest of the candidate minimisers of (u − ud)ᵀ M (u − ud) that satisfies every row
+/// of `all` (to `tol`, relative), with its cost. The candidates: the unconstrained
+/// minimiser ud, the minimiser on each row line of `lines`, and the intersection of each pair
+/// of them. Among equal costs the earliest candidate wins. `None` when M is not positive
+/// definite or no candidate is feasible.
+fn cheapest_candidate(
+    m: [[f64; 2]; 2],
+    ud: [f64; 2],
+    lines: &[Row],
+    all: &[Row],
+    tol: f64,
+) -> Option<([f64; 2], f64)> {
+    let det = m[0][0] * m[1][1] - m[0][1] * m[1][0];
+    if !(det > 0.0 && m[0][0] > 0.0) {
+        return None;
+    }
+    let minv = [
+        [m[1][1] / det, -m[0][1] / det],
+        [-m[1][0] / det, m[0][0] / det],
+    ];
+    let feasible = |x: [f64; 2]| {
+        x[0].is_finite()
+            && x[1].is_finite()
+            && all.iter().all(|r| resid(r, x) <= tol * (1.0 + r.1.abs()))
+    };
+    let mut best: Option<([f64; 2], f64)> = None;
+    let mut offer = |x: [f64; 2]| {
+        if feasible(x) {
+            let c = quadratic(m, ud, x);
+            if best.is_none_or(|(_, b)| c.total_cmp(&b).is_lt()) {
+                best = Some((x, c));
+            }
+        }
+    };
+    offer(ud);
+    for (a, c) in lines {
+        let ma = [
+            minv[0][0] * a[0] + minv[0][1] * a[1],
+            minv[1][0] * a[0] + minv[1][1] * a[1],
+        ];
+        let den = a[0] * ma[0] + a[1] * ma[1];
+        if den > 1e-15 {
+            let lam = (a[0] * ud[0] + a[1] * ud[1] - c) / den;
+            offer([ud[0] - lam * ma[0], ud[1] - lam * ma[1]]);
+        }
+    }
+    for i in 0..lines.len() {
+        for j in i + 1..lines.len() {
+            let (a, b) = (&lines[i], &lines[j]);
+            let d = a.0[0] * b.0[1] - a.0[1] * b.0[0];
+            if d.abs() > 1e-12 {
+                offer([
+                    (a.1 * b.0[1] - a.0[1] * b.1) / d,
+                    (a.0[0] * b.1 - a.1 * b.0[0]) / d,
+                ]);
+            }
+        }
+    }
+    best
+}
+
 /// The twelve limit rows of a problem as (a, b) with a·u ≤ b: wheels, speed, acceleration.
-fn limit_rows(pr: &Problem) -> [([f64; 2], f64); 12] {
+fn limit_rows(pr: &Problem) -> [Row; 12] {
     let hl = pr.half_l;
     let a = [
         [1.0, hl],

@@ -93,6 +93,12 @@ fn main() {
         rust_s * 1e3
     );
     let fmu_path = root().join("target/fmu/KobukiNavigator.fmu");
+    #[cfg(not(feature = "fmu-backend"))]
+    let fmu_s: Option<f64> = {
+        println!("FMU backend skipped: built without the tuner's `fmu-backend` feature");
+        None
+    };
+    #[cfg(feature = "fmu-backend")]
     let fmu_s = match tuner::fmu::FmuBackend::load(&fmu_path) {
         Ok(f) => {
             let (s, _) = per_sim(&Backend::Fmu(Box::new(f)), 40);

@@ -8,6 +8,7 @@ use navigator::Params;
 use rayon::prelude::*;
 
 use crate::cost::{self, Terms};
+#[cfg(feature = "fmu-backend")]
 use crate::fmu::FmuBackend;
 use crate::gains::GainsFile;
 use crate::metrics::Metrics;
@@ -18,16 +19,33 @@ use crate::sim::{End, InProcess, SimError, SimOptions, Trajectory, scenario_para
 pub enum Backend {
     /// The navigator library, in-process (fast).
     InProcess,
-    /// The packaged FMU through the `fmi` crate, one instance per thread.
+    /// The packaged FMU through the `fmi` crate, one instance per thread (the
+    /// `fmu-backend` feature).
+    #[cfg(feature = "fmu-backend")]
     Fmu(Box<FmuBackend>),
 }
 
 impl Backend {
     /// The backend named on the command line: `in-process`, or `fmu` with the FMU's path.
+    ///
+    /// `fmu` in a build without the `fmu-backend` feature is an error that says how to
+    /// build with it.
     pub fn from_name(name: &str, fmu: &Path) -> Result<Self, SimError> {
         match name {
             "in-process" | "inprocess" => Ok(Self::InProcess),
+            #[cfg(feature = "fmu-backend")]
             "fmu" => Ok(Self::Fmu(Box::new(FmuBackend::load(fmu)?))),
+            #[cfg(not(feature = "fmu-backend"))]
+            "fmu" => {
+                let _ = fmu;
+                Err(SimError::Params(
+                    "--backend fmu needs the tuner's `fmu-backend` cargo feature, which this \
+                     build lacks; it builds the `fmi` importer, whose bindgen needs libclang \
+                     (Debian: apt-get install libclang-dev). Run: cargo run --release -p tuner \
+                     --features fmu-backend -- ..."
+                        .into(),
+                ))
+            }
             other => Err(SimError::Params(format!(
                 "--backend `{other}` is invalid: valid values are in-process, fmu"
             ))),
@@ -38,6 +56,7 @@ impl Backend {
     pub fn name(&self) -> &'static str {
         match self {
             Self::InProcess => "in-process",
+            #[cfg(feature = "fmu-backend")]
             Self::Fmu(_) => "fmu",
         }
     }
@@ -102,6 +121,7 @@ pub fn run_one(
             let p = run_params(s, gains, opts.lidar.beams)?;
             simulate(s, &mut InProcess::new(p)?, opts)
         }
+        #[cfg(feature = "fmu-backend")]
         Backend::Fmu(f) => {
             // Checked here too, so that a bad parameter is an error, not a failed run.
             run_params(s, gains, f.beams())?;

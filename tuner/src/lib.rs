@@ -6,6 +6,7 @@
 
 pub mod cost;
 pub mod eval;
+#[cfg(feature = "fmu-backend")]
 pub mod fmu;
 pub mod gains;
 pub mod metrics;

@@ -11,6 +11,7 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use anyhow::{Context, Result, bail};
+use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
 use models::scenario::Scenario;
 use navigator::Params;
@@ -19,20 +20,154 @@ use tuner::metrics::{Metrics, trajectory_csv};
 use tuner::sim::{SimOptions, scenario_params};
 use tuner::{InProcess, plot, simulate};
 
-const USAGE: &str = "usage:
-  tuner                                     simulate the paper's Fig. 2 scenario and print the result
-  tuner tune [--out DIR] [--solver nelder-mead|particle-swarm|multi-start] [--evals N] [--time S]
-             [--threads N] [--seed S] [--resume] [--backend in-process|fmu] [--fmu PATH] [SCENARIOS...]
-                                            choose k_rho, k_alpha, k_beta, zeta, eta, q_star on the training set
-                                            (default SCENARIOS: tuner/sets/train.list; DIR: target/tuned)
-  tuner eval --gains FILE [--json OUT] [--shard I/N] [--threads N] [--seed S] [--backend ...] [--fmu PATH]
-             [SCENARIOS...]                 score gains (default SCENARIOS: tuner/sets/eval.list); --seed sets the
-                                            plant's and the lidar's noise seeds; shard I of N runs scenarios I, I+N, ...
-  tuner merge --json OUT SHARD.json...      join eval shards into one result
-  tuner simulate <scenario.toml|world.sdf|folder>... [--out DIR] [--set NAME=VALUE]...
-                                            closed-loop runs; writes trajectory.csv, metrics.json, plot.svg
-                                            (default DIR: target/simulate); --set overrides a navigator
-                                            parameter by its FMU name, e.g. --set escape.enabled=false";
+/// Closed-loop simulation and gain tuning of the Kobuki APF + polar navigator.
+///
+/// Without a command: simulate the paper's Fig. 2 scenario in-process and print the result.
+#[derive(Parser, Debug)]
+#[command(name = "tuner", version, about, long_about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Option<Cmd>,
+}
+
+#[derive(Subcommand, Debug)]
+enum Cmd {
+    /// Choose k_rho, k_alpha, k_beta, zeta, eta and q_star on the training set; write the
+    /// tuned gains, a tuned FMU, an SSP parameter set, a report and a checkpoint.
+    Tune(TuneArgs),
+    /// Score given gains on a scenario set, whole or one shard of it.
+    Eval(EvalArgs),
+    /// Join the JSON files of `eval --shard` into one result.
+    Merge(MergeArgs),
+    /// Closed-loop runs that write trajectory.csv, metrics.json and plot.svg per scenario.
+    Simulate(SimulateArgs),
+}
+
+/// Which navigator drives the plant.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+enum BackendName {
+    /// The navigator library, in-process.
+    #[value(alias = "inprocess")]
+    InProcess,
+    /// The packaged FMU through the `fmi` importer (needs the `fmu-backend` feature).
+    Fmu,
+}
+
+/// Options shared by `tune` and `eval`.
+#[derive(clap::Args, Debug)]
+struct Common {
+    /// Worker threads (default: one per core); results do not depend on it.
+    #[arg(long, value_name = "N", value_parser = parse_threads)]
+    threads: Option<usize>,
+    /// Seed of the random numbers (tune: the search, default 1; eval: the plant's and
+    /// the lidar's noise).
+    #[arg(long, value_name = "S", value_parser = parse_seed)]
+    seed: Option<u64>,
+    /// The navigator that drives the plant.
+    #[arg(long, value_enum, default_value = "in-process")]
+    backend: BackendName,
+    /// The navigator FMU for `--backend fmu` (default: <target>/fmu/KobukiNavigator.fmu).
+    #[arg(long, value_name = "PATH")]
+    fmu: Option<PathBuf>,
+    /// Scenario TOML files, SDF worlds (BARN protocol), folders of them, or .list files.
+    #[arg(value_name = "SCENARIOS")]
+    inputs: Vec<PathBuf>,
+}
+
+#[derive(clap::Args, Debug)]
+struct TuneArgs {
+    /// Output folder.
+    #[arg(long, value_name = "DIR", default_value = "target/tuned")]
+    out: PathBuf,
+    /// The argmin search.
+    #[arg(long, value_name = "NAME", default_value = "nelder-mead", value_parser = parse_solver)]
+    solver: tuner::search::Solver,
+    /// Budget: at most this many evaluations of the training set (deterministic).
+    #[arg(long, value_name = "N", default_value_t = 300, value_parser = parse_evals)]
+    evals: usize,
+    /// Budget: at most this much wall time, in seconds (where it stops then depends on the
+    /// machine).
+    #[arg(long, value_name = "S", value_parser = parse_time)]
+    time: Option<f64>,
+    /// Continue from DIR/checkpoint.jsonl (same solver, seed, backend and scenarios).
+    #[arg(long)]
+    resume: bool,
+    #[command(flatten)]
+    common: Common,
+}
+
+#[derive(clap::Args, Debug)]
+struct EvalArgs {
+    /// The gains file to score (e.g. target/tuned/gains.json).
+    #[arg(long, value_name = "FILE", required = true)]
+    gains: PathBuf,
+    /// Write every run's metrics, cost terms and the summary to this file.
+    #[arg(long, value_name = "OUT")]
+    json: Option<PathBuf>,
+    /// Run only scenarios I, I+N, I+2N, ... of the expanded, sorted list.
+    #[arg(long, value_name = "I/N", default_value = "0/1", value_parser = parse_shard)]
+    shard: (usize, usize),
+    #[command(flatten)]
+    common: Common,
+}
+
+#[derive(clap::Args, Debug)]
+struct MergeArgs {
+    /// The merged result.
+    #[arg(long, value_name = "OUT", required = true)]
+    json: PathBuf,
+    /// The shard files written by `eval --shard I/N --json`.
+    #[arg(value_name = "SHARD.json", required = true)]
+    inputs: Vec<PathBuf>,
+}
+
+#[derive(clap::Args, Debug)]
+struct SimulateArgs {
+    /// Scenario TOML files, SDF worlds, folders of them, or .list files.
+    #[arg(value_name = "SCENARIO", required = true)]
+    inputs: Vec<PathBuf>,
+    /// Output folder (one subfolder per scenario when there are several).
+    #[arg(long, value_name = "DIR", default_value = "target/simulate")]
+    out: PathBuf,
+    /// Override a navigator parameter by its FMU name, e.g. --set escape.enabled=false.
+    #[arg(long = "set", value_name = "NAME=VALUE", value_parser = parse_set)]
+    overrides: Vec<(String, f64)>,
+}
+
+/// `--threads`: 1 to 1024.
+fn parse_threads(v: &str) -> Result<usize, String> {
+    v.parse()
+        .ok()
+        .filter(|n| (1..=1024).contains(n))
+        .ok_or_else(|| format!("--threads {v} is invalid: valid range is [1, 1024]"))
+}
+
+/// `--seed`: any u64.
+fn parse_seed(v: &str) -> Result<u64, String> {
+    v.parse()
+        .map_err(|_| format!("--seed {v} is invalid: expected an integer in [0, 2^64)"))
+}
+
+/// `--evals`: at least 1.
+fn parse_evals(v: &str) -> Result<usize, String> {
+    v.parse()
+        .ok()
+        .filter(|n| *n >= 1)
+        .ok_or_else(|| format!("--evals {v} is invalid: valid range is >= 1"))
+}
+
+/// `--time`: a positive, finite number of seconds.
+fn parse_time(v: &str) -> Result<f64, String> {
+    v.parse::<f64>()
+        .ok()
+        .filter(|t| t.is_finite() && *t > 0.0)
+        .ok_or_else(|| format!("--time {v} is invalid: valid range is > 0 s"))
+}
+
+/// `--solver`: a search by its name.
+fn parse_solver(v: &str) -> Result<tuner::search::Solver, String> {
+    tuner::search::Solver::from_name(v)
+}
 
 /// The Fig. 2 scenario, built in, so that the main job needs no file.
 const FIG2: &str = include_str!("../../models/scenarios/paper-fig2.toml");
@@ -104,38 +239,30 @@ fn expand(paths: &[PathBuf]) -> Result<Vec<PathBuf>> {
 }
 
 /// `NAME=VALUE`, with a navigator parameter name and a number (`true`/`false` for Booleans).
-fn parse_set(text: &str) -> Result<(String, f64)> {
+fn parse_set(text: &str) -> Result<(String, f64), String> {
     let (name, value) = text
         .split_once('=')
-        .with_context(|| format!("--set `{text}`: expected NAME=VALUE"))?;
+        .ok_or_else(|| format!("--set `{text}`: expected NAME=VALUE"))?;
     let v = match value.trim() {
         "true" => 1.0,
         "false" => 0.0,
         v => v
             .parse::<f64>()
-            .with_context(|| format!("--set `{text}`: `{v}` is not a number"))?,
+            .map_err(|_| format!("--set `{text}`: `{v}` is not a number"))?,
     };
     let name = name.trim().to_string();
-    Params::default().set_by_name(&name, v)?;
+    Params::default()
+        .set_by_name(&name, v)
+        .map_err(|e| e.to_string())?;
     Ok((name, v))
 }
 
-fn simulate_cmd(args: &[String]) -> Result<()> {
-    let mut out = PathBuf::from("target/simulate");
-    let mut inputs = Vec::new();
-    let mut overrides = Vec::new();
-    let mut it = args.iter();
-    while let Some(a) = it.next() {
-        match a.as_str() {
-            "--out" => out = it.next().context("--out needs a folder")?.into(),
-            "--set" => overrides.push(parse_set(it.next().context("--set needs NAME=VALUE")?)?),
-            s if s.starts_with("--") => bail!("unknown option `{s}`\n{USAGE}"),
-            s => inputs.push(PathBuf::from(s)),
-        }
-    }
-    if inputs.is_empty() {
-        bail!("simulate needs at least one scenario\n{USAGE}");
-    }
+fn simulate_cmd(args: SimulateArgs) -> Result<()> {
+    let SimulateArgs {
+        inputs,
+        out,
+        overrides,
+    } = args;
     let files = expand(&inputs)?;
     let scenarios = tuner::eval::load_all(&files).map_err(anyhow::Error::msg)?;
     let single = scenarios.len() == 1;
@@ -248,54 +375,7 @@ fn default_fmu() -> PathBuf {
         .join("fmu/KobukiNavigator.fmu")
 }
 
-/// Options shared by `tune` and `eval`.
-struct Common {
-    threads: Option<usize>,
-    seed: Option<u64>,
-    backend: String,
-    fmu: PathBuf,
-    inputs: Vec<PathBuf>,
-}
-
 impl Common {
-    fn new() -> Self {
-        Self {
-            threads: None,
-            seed: None,
-            backend: "in-process".into(),
-            fmu: default_fmu(),
-            inputs: Vec::new(),
-        }
-    }
-
-    /// Takes a shared option; false when `a` is not one.
-    fn take(&mut self, a: &str, it: &mut std::slice::Iter<'_, String>) -> Result<bool> {
-        match a {
-            "--threads" => {
-                let v = it.next().context("--threads needs a number")?;
-                let n: usize = v
-                    .parse()
-                    .ok()
-                    .filter(|n| (1..=1024).contains(n))
-                    .with_context(|| {
-                        format!("--threads {v} is invalid: valid range is [1, 1024]")
-                    })?;
-                self.threads = Some(n);
-            }
-            "--seed" => {
-                let v = it.next().context("--seed needs a number")?;
-                self.seed = Some(v.parse().with_context(|| {
-                    format!("--seed {v} is invalid: expected an integer in [0, 2^64)")
-                })?);
-            }
-            "--backend" => self.backend = it.next().context("--backend needs a name")?.clone(),
-            "--fmu" => self.fmu = it.next().context("--fmu needs a path")?.into(),
-            s if s.starts_with("--") => return Ok(false),
-            s => self.inputs.push(PathBuf::from(s)),
-        }
-        Ok(true)
-    }
-
     fn pool(&self) -> Result<rayon::ThreadPool> {
         let mut b = rayon::ThreadPoolBuilder::new();
         if let Some(n) = self.threads {
@@ -319,58 +399,38 @@ impl Common {
     }
 
     fn backend(&self) -> Result<tuner::eval::Backend> {
-        Ok(tuner::eval::Backend::from_name(&self.backend, &self.fmu)?)
+        let name = match self.backend {
+            BackendName::InProcess => "in-process",
+            BackendName::Fmu => "fmu",
+        };
+        Ok(tuner::eval::Backend::from_name(name, &self.fmu_path())?)
+    }
+
+    /// `--fmu`, or where the packager put the navigator FMU.
+    fn fmu_path(&self) -> PathBuf {
+        self.fmu.clone().unwrap_or_else(default_fmu)
     }
 }
 
-fn tune_cmd(args: &[String]) -> Result<()> {
-    use tuner::search::{self, Budget, Search, Solver};
+fn tune_cmd(args: TuneArgs) -> Result<()> {
+    use tuner::search::{self, Budget, Search};
     let started = std::time::Instant::now();
-    let mut common = Common::new();
-    let mut out = PathBuf::from("target/tuned");
-    let mut solver = Solver::NelderMead;
-    let mut evaluations = 300usize;
-    let mut wall_s = None;
-    let mut resume = false;
-    let mut it = args.iter();
-    while let Some(a) = it.next() {
-        if common.take(a, &mut it)? {
-            continue;
-        }
-        match a.as_str() {
-            "--out" => out = it.next().context("--out needs a folder")?.into(),
-            "--solver" => {
-                solver = Solver::from_name(it.next().context("--solver needs a name")?)
-                    .map_err(anyhow::Error::msg)?
-            }
-            "--evals" => {
-                let v = it.next().context("--evals needs a number")?;
-                evaluations = v
-                    .parse()
-                    .ok()
-                    .filter(|n| *n >= 1)
-                    .with_context(|| format!("--evals {v} is invalid: valid range is >= 1"))?;
-            }
-            "--time" => {
-                let v = it.next().context("--time needs seconds")?;
-                wall_s = Some(
-                    v.parse::<f64>()
-                        .ok()
-                        .filter(|t| t.is_finite() && *t > 0.0)
-                        .with_context(|| format!("--time {v} is invalid: valid range is > 0 s"))?,
-                );
-            }
-            "--resume" => resume = true,
-            other => bail!("unknown option `{other}`\n{USAGE}"),
-        }
-    }
+    let TuneArgs {
+        out,
+        solver,
+        evals: evaluations,
+        time: wall_s,
+        resume,
+        common,
+    } = args;
     let seed = common.seed.unwrap_or(1);
     let (files, scenarios) = common.scenarios("train.list")?;
     let backend = common.backend()?;
-    if !common.fmu.is_file() {
+    let base_fmu = common.fmu_path();
+    if !base_fmu.is_file() {
         bail!(
             "{}: the packaged FMU is needed for the tuned FMU: run `cargo run --release -p fmu --bin package` first",
-            common.fmu.display()
+            base_fmu.display()
         );
     }
     let pool = common.pool()?;
@@ -451,7 +511,7 @@ fn tune_cmd(args: &[String]) -> Result<()> {
         );
         tuner::report::write_outputs(
             &out,
-            &common.fmu,
+            &base_fmu,
             &tuner::report::Tuned {
                 scenarios: &scenarios,
                 solver,
@@ -477,15 +537,15 @@ fn tune_cmd(args: &[String]) -> Result<()> {
 }
 
 /// `I/N` with 0 ≤ I < N.
-fn parse_shard(v: &str) -> Result<(usize, usize)> {
+fn parse_shard(v: &str) -> Result<(usize, usize), String> {
     let bad = || format!("--shard {v} is invalid: expected I/N with 0 <= I < N");
-    let (i, n) = v.split_once('/').with_context(bad)?;
+    let (i, n) = v.split_once('/').ok_or_else(bad)?;
     let (i, n): (usize, usize) = (
-        i.trim().parse().ok().with_context(bad)?,
-        n.trim().parse().ok().with_context(bad)?,
+        i.trim().parse().map_err(|_| bad())?,
+        n.trim().parse().map_err(|_| bad())?,
     );
     if n == 0 || i >= n {
-        bail!(bad());
+        return Err(bad());
     }
     Ok((i, n))
 }
@@ -533,27 +593,13 @@ fn print_summary(s: &serde_json::Value) {
     );
 }
 
-fn eval_cmd(args: &[String]) -> Result<()> {
-    let mut common = Common::new();
-    let mut gains_file = None;
-    let mut json = None;
-    let mut shard = (0usize, 1usize);
-    let mut it = args.iter();
-    while let Some(a) = it.next() {
-        if common.take(a, &mut it)? {
-            continue;
-        }
-        match a.as_str() {
-            "--gains" => {
-                gains_file = Some(PathBuf::from(it.next().context("--gains needs a file")?))
-            }
-            "--json" => json = Some(PathBuf::from(it.next().context("--json needs a file")?)),
-            "--shard" => shard = parse_shard(it.next().context("--shard needs I/N")?)?,
-            other => bail!("unknown option `{other}`\n{USAGE}"),
-        }
-    }
-    let gains_file =
-        gains_file.context("eval needs --gains FILE (e.g. target/tuned/gains.json)")?;
+fn eval_cmd(args: EvalArgs) -> Result<()> {
+    let EvalArgs {
+        gains: gains_file,
+        json,
+        shard,
+        common,
+    } = args;
     let gains = tuner::gains::GainsFile::load(&gains_file).map_err(anyhow::Error::msg)?;
     let (files, scenarios) = common.scenarios("eval.list")?;
     let total = scenarios.len();
@@ -610,21 +656,8 @@ fn eval_cmd(args: &[String]) -> Result<()> {
     Ok(())
 }
 
-fn merge_cmd(args: &[String]) -> Result<()> {
-    let mut json = None;
-    let mut inputs = Vec::new();
-    let mut it = args.iter();
-    while let Some(a) = it.next() {
-        match a.as_str() {
-            "--json" => json = Some(PathBuf::from(it.next().context("--json needs a file")?)),
-            s if s.starts_with("--") => bail!("unknown option `{s}`\n{USAGE}"),
-            s => inputs.push(PathBuf::from(s)),
-        }
-    }
-    let json = json.context("merge needs --json OUT")?;
-    if inputs.is_empty() {
-        bail!("merge needs at least one shard file");
-    }
+fn merge_cmd(args: MergeArgs) -> Result<()> {
+    let MergeArgs { json, inputs } = args;
     let mut runs: Vec<serde_json::Value> = Vec::new();
     let mut total = None;
     let mut gains = None;
@@ -681,19 +714,13 @@ fn merge_cmd(args: &[String]) -> Result<()> {
     Ok(())
 }
 
-fn run_cli() -> Result<()> {
-    let args: Vec<String> = std::env::args().skip(1).collect();
-    match args.first().map(String::as_str) {
+fn run_cli(cli: Cli) -> Result<()> {
+    match cli.command {
         None => main_job(),
-        Some("simulate") => simulate_cmd(&args[1..]),
-        Some("tune") => tune_cmd(&args[1..]),
-        Some("eval") => eval_cmd(&args[1..]),
-        Some("merge") => merge_cmd(&args[1..]),
-        Some("-h" | "--help") => {
-            println!("{USAGE}");
-            Ok(())
-        }
-        Some(other) => bail!("unknown command `{other}`\n{USAGE}"),
+        Some(Cmd::Simulate(a)) => simulate_cmd(a),
+        Some(Cmd::Tune(a)) => tune_cmd(a),
+        Some(Cmd::Eval(a)) => eval_cmd(a),
+        Some(Cmd::Merge(a)) => merge_cmd(a),
     }
 }
 
@@ -704,7 +731,9 @@ fn main() -> ExitCode {
     unsafe {
         libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
-    match run_cli() {
+    // clap prints --help, --version and usage errors itself (exit 0, or 2 for an error).
+    let cli = Cli::parse();
+    match run_cli(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {e:#}");

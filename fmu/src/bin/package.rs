@@ -7,42 +7,46 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
+use clap::Parser;
 use fmu::package::{self, write_fmu};
 
-fn usage() -> &'static str {
-    "usage: package [--beams N] [--out DIR] [--interface-table | --plant-interface-table]\n  --beams N                lidar beams (default 360)\n  --out DIR                output folder (default: <target>/fmu)\n  --interface-table        print the navigator FMU's interface as a Markdown table and exit\n  --plant-interface-table  print the plant FMU's interface and exit"
+/// Package KobukiNavigator.fmu, KobukiPlant.fmu and the co-simulation system (an OSP
+/// folder and an SSP archive).
+#[derive(Parser, Debug)]
+#[command(name = "package", version, about, long_about)]
+struct Cli {
+    /// Lidar beams of both FMUs (the RPLidar A2 driver gives 360 or 720).
+    #[arg(long, value_name = "N", default_value_t = fmu::DEFAULT_BEAMS, value_parser = parse_beams)]
+    beams: usize,
+    /// Output folder (default: <target>/fmu).
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
+    /// Print the navigator FMU's interface as a Markdown table and exit.
+    #[arg(long, conflicts_with = "plant_interface_table")]
+    interface_table: bool,
+    /// Print the plant FMU's interface as a Markdown table and exit.
+    #[arg(long)]
+    plant_interface_table: bool,
 }
 
-fn run() -> Result<(), String> {
-    let mut beams = fmu::DEFAULT_BEAMS;
-    let mut out: Option<PathBuf> = None;
-    let mut table = false;
-    let mut args = std::env::args().skip(1);
-    while let Some(a) = args.next() {
-        match a.as_str() {
-            "--beams" => {
-                let v = args.next().ok_or("--beams needs a value")?;
-                beams = v
-                    .parse()
-                    .map_err(|_| format!("--beams {v} is invalid: expected a positive integer"))?;
-            }
-            "--out" => out = Some(args.next().ok_or("--out needs a value")?.into()),
-            "--interface-table" => table = true,
-            "--plant-interface-table" => {
-                print!(
-                    "{}",
-                    package::interface_table(&models::plant_fmu::description(beams))
-                );
-                return Ok(());
-            }
-            "-h" | "--help" => {
-                println!("{}", usage());
-                return Ok(());
-            }
-            other => return Err(format!("unknown argument `{other}`\n{}", usage())),
-        }
+/// `--beams`: a positive integer.
+fn parse_beams(v: &str) -> Result<usize, String> {
+    v.parse()
+        .ok()
+        .filter(|n| *n >= 1)
+        .ok_or_else(|| format!("--beams {v} is invalid: expected a positive integer"))
+}
+
+fn run(cli: Cli) -> Result<(), String> {
+    let beams = cli.beams;
+    if cli.plant_interface_table {
+        print!(
+            "{}",
+            package::interface_table(&models::plant_fmu::description(beams))
+        );
+        return Ok(());
     }
-    if table {
+    if cli.interface_table {
         print!("{}", package::interface_table(&fmu::description(beams)));
         return Ok(());
     }
@@ -60,7 +64,7 @@ fn run() -> Result<(), String> {
         .filter(|p| p.is_file())
         .max_by_key(|p| std::fs::metadata(p).and_then(|m| m.modified()).ok())
         .unwrap_or_else(|| exe_dir.join(&name));
-    let out = out.unwrap_or_else(|| exe_dir.parent().unwrap_or(exe_dir).join("fmu"));
+    let out = cli.out.unwrap_or_else(|| exe_dir.parent().unwrap_or(exe_dir).join("fmu"));
     let nav = write_fmu(&out, beams, &library).map_err(|e| e.to_string())?;
     let plant = package::write_plant_fmu(&out, beams, &library).map_err(|e| e.to_string())?;
     let system = package::write_system(&out, beams, &library).map_err(|e| e.to_string())?;
@@ -74,7 +78,8 @@ fn run() -> Result<(), String> {
 }
 
 fn main() -> ExitCode {
-    match run() {
+    let cli = Cli::parse();
+    match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {e}");

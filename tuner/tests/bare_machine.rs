@@ -1,0 +1,68 @@
+//! The main job needs nothing but a Rust toolchain: the default dependency trees of its
+//! binaries (`fmu`'s packager, `tuner`) hold no crate that needs a system package. `fmi-sys`
+//! runs bindgen, which needs libclang; it belongs to the `fmu-backend` feature only.
+
+use std::process::Command;
+
+/// Crates that need a system package to build (libclang for bindgen).
+const NEEDS_A_SYSTEM_PACKAGE: [&str; 3] = ["fmi-sys", "bindgen", "clang-sys"];
+
+/// The crate names in `cargo tree -p PACKAGE -e normal,build`, with default features.
+fn default_tree(package: &str) -> Vec<String> {
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    let out = Command::new(cargo)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .args(["tree", "--locked", "-p", package, "-e", "normal,build"])
+        .args(["--prefix", "none", "--format", "{p}"])
+        .output()
+        .expect("cargo runs");
+    assert!(
+        out.status.success(),
+        "cargo tree -p {package}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8_lossy(&out.stdout)
+        .lines()
+        .filter_map(|l| l.split_whitespace().next().map(str::to_string))
+        .collect()
+}
+
+#[test]
+fn the_main_jobs_default_trees_need_no_system_package() {
+    for package in ["tuner", "fmu"] {
+        let tree = default_tree(package);
+        assert!(
+            tree.iter().any(|c| c == package),
+            "cargo tree -p {package} lists {package} itself: {tree:?}"
+        );
+        let bad: Vec<&String> = tree
+            .iter()
+            .filter(|c| NEEDS_A_SYSTEM_PACKAGE.contains(&c.as_str()))
+            .collect();
+        assert!(
+            bad.is_empty(),
+            "the default tree of `{package}` holds {bad:?}, which need libclang: put them \
+             behind a feature that the main job does not use"
+        );
+    }
+}
+
+#[test]
+fn the_fmu_backend_feature_does_pull_the_importer() {
+    // The guard above would pass vacuously if the names were wrong: with the feature on,
+    // the same query finds the importer's bindgen.
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    let out = Command::new(cargo)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .args(["tree", "--locked", "-p", "tuner", "-e", "normal,build"])
+        .args(["--features", "fmu-backend", "--prefix", "none", "--format", "{p}"])
+        .output()
+        .expect("cargo runs");
+    let tree = String::from_utf8_lossy(&out.stdout);
+    for name in NEEDS_A_SYSTEM_PACKAGE {
+        assert!(
+            tree.lines().any(|l| l.split_whitespace().next() == Some(name)),
+            "{name} not in the fmu-backend tree"
+        );
+    }
+}

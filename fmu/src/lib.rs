@@ -10,6 +10,7 @@
 
 pub mod model;
 pub mod package;
+pub mod ssp;
 
 pub use model::{DEFAULT_BEAMS, MODEL_IDENTIFIER, NavigatorFmu, description};
 

@@ -1018,32 +1018,50 @@ impl Model for NavigatorFmu {
                 }
             }
         }
-        let set = |s: &mut Store, x: RealRef, v: f64| s.set_real(x, v);
-        set(store, r.wheel[0], out.wheels.left_rad_s);
-        set(store, r.wheel[1], out.wheels.right_rad_s);
-        set(store, r.cmd[0], out.command.v_m_s);
-        set(store, r.cmd[1], out.command.omega_rad_s);
-        set(store, r.polar_cmd[0], out.polar_command.v_m_s);
-        set(store, r.polar_cmd[1], out.polar_command.omega_rad_s);
-        set(store, r.polar[0], out.polar.rho_m);
-        set(store, r.polar[1], out.polar.alpha_rad);
-        set(store, r.polar[2], out.polar.beta_rad);
-        set(store, r.mid[0], out.target.x);
-        set(store, r.mid[1], out.target.y);
-        set(store, r.mid[2], out.target.theta);
         let f = out.field.total();
-        set(store, r.force[0], f.x);
-        set(store, r.force[1], f.y);
-        set(store, r.attractive[0], out.field.attractive.x);
-        set(store, r.attractive[1], out.field.attractive.y);
-        set(store, r.repulsive[0], out.field.repulsive.x);
-        set(store, r.repulsive[1], out.field.repulsive.y);
-        set(store, r.obstacle_distance, out.obstacle_distance_m);
+        let mut reals = [
+            (r.wheel[0], out.wheels.left_rad_s),
+            (r.wheel[1], out.wheels.right_rad_s),
+            (r.cmd[0], out.command.v_m_s),
+            (r.cmd[1], out.command.omega_rad_s),
+            (r.polar_cmd[0], out.polar_command.v_m_s),
+            (r.polar_cmd[1], out.polar_command.omega_rad_s),
+            (r.polar[0], out.polar.rho_m),
+            (r.polar[1], out.polar.alpha_rad),
+            (r.polar[2], out.polar.beta_rad),
+            (r.mid[0], out.target.x),
+            (r.mid[1], out.target.y),
+            (r.mid[2], out.target.theta),
+            (r.force[0], f.x),
+            (r.force[1], f.y),
+            (r.attractive[0], out.field.attractive.x),
+            (r.attractive[1], out.field.attractive.y),
+            (r.repulsive[0], out.field.repulsive.x),
+            (r.repulsive[1], out.field.repulsive.y),
+            (r.obstacle_distance, out.obstacle_distance_m),
+            (r.filter_slack, out.filter_slack),
+        ];
+        let mut status = out.status.code();
+        if reals.iter().any(|(_, v)| !v.is_finite()) {
+            // Finite inputs so large that the arithmetic overflows (e.g. |goal - odom| near
+            // 1e308): no output may be non-finite (some importers stop on one), so this is
+            // the invalid-input safe stop.
+            report.warnings.push(
+                "inputs so large that the navigator's arithmetic overflows: safe stop (zero wheel speeds, status.code = 3)".into(),
+            );
+            let range_max = self.nav.params().lidar.range_max_m;
+            for (x, v) in &mut reals {
+                *v = if *x == r.obstacle_distance { range_max } else { 0.0 };
+            }
+            status = Status::InvalidInput.code();
+        }
+        for (x, v) in reals {
+            store.set_real(x, v);
+        }
         store.set_integer(r.obstacle_count, self.nav.obstacles().len() as i32);
-        store.set_integer(r.status, out.status.code());
+        store.set_integer(r.status, status);
         store.set_boolean(r.filter_active, out.filter_active);
         store.set_integer(r.filter_status, out.filter_status as i32);
-        store.set_real(r.filter_slack, out.filter_slack);
         if out.filter_status == navigator::filter::FilterStatus::Fallback {
             report.warnings.push("filter: the QP solver failed; braking within the acceleration limits (filter.status = 3)".into());
         }

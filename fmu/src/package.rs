@@ -95,6 +95,10 @@ fn fmu_entries(desc: &Description, library: &[u8], resources: Vec<Entry>) -> Vec
             library.to_vec(),
         ),
         (
+            "documentation/index.html".to_string(),
+            interface_html(desc).into_bytes(),
+        ),
+        (
             "documentation/index.md".to_string(),
             interface_table(desc).into_bytes(),
         ),
@@ -276,6 +280,43 @@ pub fn write_system(out_dir: &Path, beams: usize, library: &Path) -> Result<Path
     Ok(dir)
 }
 
+/// Writes `<out_dir>/KobukiNavigation.ssp` from the FMUs already packaged in `out_dir`, set
+/// up for the paper's Fig. 4 with the navigator FMU's own gains.
+pub fn write_default_ssp(out_dir: &Path, beams: usize) -> Result<PathBuf, PackageError> {
+    let navigator = model::description(beams);
+    let plant = models::plant_fmu::description(beams);
+    let setup = crate::ssp::Setup::fig4(crate::ssp::default_gains(&navigator));
+    let fmu = |d: &Description| out_dir.join(format!("{}.fmu", d.model_identifier));
+    write_ssp_from(
+        (&navigator, &fmu(&navigator)),
+        (&plant, &fmu(&plant)),
+        out_dir,
+        &setup,
+    )
+}
+
+/// Writes `<out_dir>/KobukiNavigation.ssp` from two packaged FMUs, each given by its
+/// description and its path.
+pub fn write_ssp_from(
+    navigator: (&Description, &Path),
+    plant: (&Description, &Path),
+    out_dir: &Path,
+    setup: &crate::ssp::Setup,
+) -> Result<PathBuf, PackageError> {
+    let read = |path: &Path| {
+        std::fs::read(path).map_err(|source| PackageError::Io {
+            path: path.to_path_buf(),
+            source,
+        })
+    };
+    crate::ssp::write_ssp(
+        out_dir,
+        (navigator.0, read(navigator.1)?),
+        (plant.0, read(plant.1)?),
+        setup,
+    )
+}
+
 /// The interface as a Markdown table: name, causality, type, unit, start, description.
 /// The README's interface section is this table for 360 beams, with the beams collapsed.
 pub fn interface_table(desc: &Description) -> String {
@@ -324,6 +365,42 @@ pub fn interface_table(desc: &Description) -> String {
             xml::escape(&v.description).replace('|', "\\|")
         ));
     }
+    s
+}
+
+/// The interface as an HTML page, `documentation/index.html`: the entry point FMI 2.0 names
+/// for an FMU's documentation. The same rows as [`interface_table`].
+pub fn interface_html(desc: &Description) -> String {
+    let title = xml::escape(&desc.model_name);
+    let mut s = format!(
+        "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>{title}</title>\n<style>body{{font-family:sans-serif;margin:2em}}table{{border-collapse:collapse}}td,th{{border:1px solid #bbb;padding:0.2em 0.5em;text-align:left;vertical-align:top}}code{{white-space:nowrap}}</style>\n</head>\n<body>\n<h1>{title}</h1>\n<p>{}</p>\n<p>FMI 2.0 Co-Simulation, <code>modelIdentifier</code> {}, version {}. SI units; angles in radians, counter-clockwise positive (ROS REP 103).</p>\n<table>\n",
+        xml::escape(&desc.description),
+        xml::escape(&desc.model_identifier),
+        xml::escape(&desc.version),
+    );
+    for (k, line) in interface_table(desc).lines().enumerate() {
+        if k == 1 {
+            continue; // the Markdown separator row
+        }
+        let cells: Vec<&str> = line
+            .trim_matches('|')
+            .split(" | ")
+            .map(str::trim)
+            .collect();
+        let tag = if k == 0 { "th" } else { "td" };
+        s.push_str("<tr>");
+        for c in cells {
+            // The Markdown cells are already XML-escaped; `code` spans and `\|` map back.
+            let c = c.replace("\\|", "|");
+            let c = match c.strip_prefix('`').and_then(|c| c.strip_suffix('`')) {
+                Some(inner) => format!("<code>{inner}</code>"),
+                None => c,
+            };
+            s.push_str(&format!("<{tag}>{c}</{tag}>"));
+        }
+        s.push_str("</tr>\n");
+    }
+    s.push_str("</table>\n</body>\n</html>\n");
     s
 }
 

@@ -42,6 +42,7 @@ struct Refs {
     slip_std: RealRef,
     lidar: [RealRef; 9],
     seed: IntRef,
+    no_return: RealRef,
 }
 
 fn table(beams: usize) -> (Vec<Variable>, Refs) {
@@ -76,7 +77,7 @@ fn table(beams: usize) -> (Vec<Variable>, Refs) {
         let r = t.real_output(
             &format!("lidar.range[{i}]"),
             m,
-            "Lidar range of this beam [m]; inf: no return",
+            "Lidar range of this beam [m]; lidar.no_return (default 0): no return",
         );
         debug_assert_eq!(r.0, lidar_first.0 + i - 1);
     }
@@ -188,7 +189,7 @@ fn table(beams: usize) -> (Vec<Variable>, Refs) {
             m,
             l.range_min_m,
             NonNegative,
-            "Closer hits read inf [m]",
+            "Closer hits are no return [m]",
         ),
         par(
             &mut t,
@@ -196,7 +197,7 @@ fn table(beams: usize) -> (Vec<Variable>, Refs) {
             m,
             l.range_max_m,
             Positive,
-            "Farther hits read inf [m]",
+            "Farther hits are no return [m]",
         ),
         par(
             &mut t,
@@ -246,6 +247,17 @@ fn table(beams: usize) -> (Vec<Variable>, Refs) {
         Fixed,
         "Seed of the odometry and range noise",
     );
+    // Last in the table, so that the value references before it stay as they were.
+    let no_return = par(
+        &mut t,
+        "lidar.no_return",
+        m,
+        0.0,
+        Any,
+        "Range written for a beam with no return [m]: 0 (the RPLidar SDK's invalid \
+         measurement; finite, as every output by default) or inf (the ROS LaserScan \
+         convention); any value below lidar.range_min or above lidar.range_max, not NaN",
+    );
     (
         t.finish(),
         Refs {
@@ -262,6 +274,7 @@ fn table(beams: usize) -> (Vec<Variable>, Refs) {
             slip_std,
             lidar,
             seed,
+            no_return,
         },
     )
 }
@@ -302,6 +315,8 @@ pub struct PlantFmu {
     world_source: Option<PathBuf>,
     /// True once [`PlantFmu::configure`] ran.
     configured: bool,
+    /// What a beam with no return reads [m] (`lidar.no_return`).
+    no_return_m: f64,
     world: Arc<World>,
     caster: Arc<RayCaster>,
     robot: Kobuki,
@@ -366,6 +381,15 @@ impl PlantFmu {
                 spec.range_max_m, spec.range_min_m
             )));
         }
+        let no_return = v(r.no_return);
+        if no_return.is_nan() || (spec.range_min_m..=spec.range_max_m).contains(&no_return) {
+            return Err(Error::Model(format!(
+                "parameter `lidar.no_return` = {no_return} is invalid: valid range is below \
+                 lidar.range_min = {} or above lidar.range_max = {} (e.g. 0 or inf), not NaN",
+                spec.range_min_m, spec.range_max_m
+            )));
+        }
+        self.no_return_m = no_return;
         self.robot.params = params;
         self.lidar.spec = spec;
         self.configured = true;
@@ -380,8 +404,10 @@ impl PlantFmu {
             store.set_real(r.odom[i], o[i]);
             store.set_real(r.pose[i], p[i]);
         }
+        // The lidar model reads inf for no return; the FMU writes `lidar.no_return`.
         for (i, v) in self.lidar.ranges().iter().enumerate() {
-            store.set_real(RealRef(r.lidar_first.0 + i), *v);
+            let range = if v.is_finite() { *v } else { self.no_return_m };
+            store.set_real(RealRef(r.lidar_first.0 + i), range);
         }
         let clearance = self.world.distance(p[0], p[1]) - self.robot.params.radius_m;
         store.set_real(
@@ -413,6 +439,7 @@ impl Model for PlantFmu {
                 resources: resources.map(Path::to_path_buf),
                 world_source: None,
                 configured: false,
+                no_return_m: 0.0,
                 world,
                 caster,
                 robot: Kobuki::new(KobukiParams::default(), (0.0, 0.0, 0.0)),

@@ -2,31 +2,12 @@
 gains.json, and an instance starts with them."""
 
 import json
-import subprocess
 
 import fmpy
-import pytest
 from fmpy.fmi2 import FMU2Slave
 from fmpy.validation import validate_fmu
 
-from conftest import ROOT
-
-GAINS = ["k_rho", "k_alpha", "k_beta", "zeta", "eta", "q_star"]
-
-
-@pytest.fixture(scope="module")
-def tuned(tmp_path_factory, fmu_path):
-    exe = ROOT / "target" / "release" / "tuner"
-    if not exe.is_file():
-        pytest.fail(f"{exe} is missing: build it with `cargo build --release -p tuner`")
-    out = tmp_path_factory.mktemp("tuned")
-    scenarios = [ROOT / "models" / "scenarios" / s for s in ("paper-fig2.toml", "paper-fig4.toml")]
-    subprocess.run(
-        [str(exe), "tune", "--evals", "8", "--out", str(out), *map(str, scenarios)],
-        check=True,
-        capture_output=True,
-    )
-    return out
+from conftest import GAINS
 
 
 def test_tuned_fmu_validates_and_starts_with_the_tuned_gains(tuned):

@@ -50,6 +50,22 @@ fn non_finite_odometry_or_goal_is_a_safe_stop_with_a_warning() {
 }
 
 #[test]
+fn inputs_so_large_that_the_arithmetic_overflows_still_give_finite_outputs() {
+    let fmu = Fmu::load();
+    let mut i = fmu.ready("huge", &[]);
+    fmu.set(&mut i, &[("odom.x", -1e308), ("goal.x", 1e308)]);
+    let r = step(&mut i, 0.0, 0.05).unwrap();
+    assert!(matches!(r, Fmi2Res::Warning));
+    let outs = fmu.real_outputs();
+    let mut v = vec![f64::NAN; outs.len()];
+    i.get_real(&outs, &mut v).unwrap();
+    assert!(v.iter().all(|x| x.is_finite()), "{v:?}");
+    assert_eq!(fmu.get(&mut i, "wheel.left"), 0.0);
+    assert_eq!(fmu.get_int(&mut i, "status.code"), 3);
+    assert!(logged(Level::Warn, &["overflows", "safe stop"]));
+}
+
+#[test]
 fn invalid_parameters_are_errors_that_name_variable_value_and_range() {
     let fmu = Fmu::load();
     let mut i = fmu.instance("bad-params");

@@ -17,8 +17,9 @@ fn the_plant_drives_senses_and_restores_its_state() {
     Common::enter_initialization_mode(&mut i).unwrap();
     Common::exit_initialization_mode(&mut i).unwrap();
     // The Fig. 4 world: the first box's near edge is 1.3 m ahead and 0.5 m to the left;
-    // straight ahead there is nothing within range.
-    assert!(fmu.get(&mut i, "lidar.range[181]").is_infinite());
+    // straight ahead there is nothing within range: 0, the RPLidar SDK's invalid
+    // measurement, so that every output is finite.
+    assert_eq!(fmu.get(&mut i, "lidar.range[181]"), 0.0);
     assert!(fmu.get(&mut i, "clearance") > 0.3);
     fmu.set(&mut i, &[("wheel.left", 8.0), ("wheel.right", 8.0)]);
     let h = 0.05;
@@ -86,4 +87,27 @@ fn a_missing_world_file_is_an_error_naming_the_parameter() {
         log::Level::Error,
         &["world.file", "/nonexistent/world.toml"]
     ));
+}
+
+/// A plant initialised at the origin of the Fig. 4 world with `lidar.no_return` set.
+fn no_return_reading(value: f64) -> Result<f64, ()> {
+    let fmu = Fmu::load_plant();
+    let mut i = fmu.instance("plant-no-return");
+    Common::setup_experiment(&mut i, None, 0.0, None).unwrap();
+    fmu.set(&mut i, &[("lidar.no_return", value)]);
+    Common::enter_initialization_mode(&mut i).unwrap();
+    Common::exit_initialization_mode(&mut i).map_err(|_| ())?;
+    Ok(fmu.get(&mut i, "lidar.range[181]"))
+}
+
+#[test]
+fn lidar_no_return_asks_for_inf_and_rejects_a_value_that_reads_as_a_return() {
+    assert_eq!(no_return_reading(f64::INFINITY), Ok(f64::INFINITY));
+    assert_eq!(no_return_reading(13.0), Ok(13.0));
+    assert_eq!(no_return_reading(1.0), Err(()));
+    assert!(logged(
+        log::Level::Error,
+        &["lidar.no_return", "= 1", "lidar.range_min = 0.15", "lidar.range_max = 12"]
+    ));
+    assert_eq!(no_return_reading(f64::NAN), Err(()));
 }

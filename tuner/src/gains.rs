@@ -41,7 +41,7 @@ pub struct GainsFile {
 }
 
 /// The FMU parameter names, in decision-vector order.
-pub const NAMES: [&str; 6] = ["k_rho", "k_alpha", "k_beta", "zeta", "eta", "q_star"];
+pub const NAMES: [&str; 6] = navigator::params::GAINS;
 
 /// Units of [`NAMES`], as the FMU declares them.
 pub const UNITS: [&str; 6] = ["1/s", "1/s", "1/s", "", "m3", "m"];

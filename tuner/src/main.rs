@@ -528,7 +528,7 @@ fn tune_cmd(args: TuneArgs) -> Result<()> {
         .map_err(anyhow::Error::msg)?;
         println!("{}", outcome.best.gains().to_json().trim_end());
         println!(
-            "wrote gains.json, KobukiNavigator.fmu, gains.ssv, report.json, report.md in {} ({:.0} s)",
+            "wrote gains.json, KobukiNavigator.fmu, KobukiNavigation.ssp, gains.ssv, report.json, report.md in {} ({:.0} s)",
             out.display(),
             started.elapsed().as_secs_f64()
         );

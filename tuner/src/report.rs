@@ -111,7 +111,18 @@ pub fn write_outputs(dir: &Path, base_fmu: &Path, t: &Tuned<'_>) -> Result<(), S
         beams,
         starts: g.named(),
     };
-    fmu::package::write_configured_fmu(base_fmu, dir, &cfg).map_err(|e| e.to_string())?;
+    let tuned = fmu::package::write_configured_fmu(base_fmu, dir, &cfg).map_err(|e| e.to_string())?;
+    // The system with the tuned navigator and the plant packaged beside the base FMU.
+    let plant_fmu = base_fmu.with_file_name(format!("{}.fmu", models::plant_fmu::MODEL_IDENTIFIER));
+    fmu::package::write_ssp_from(
+        (&cfg.description()?, &tuned),
+        (&models::plant_fmu::description(beams), &plant_fmu),
+        dir,
+        &fmu::ssp::Setup::fig4(g.named()),
+    )
+    .map_err(|e| {
+        format!("{e} (the plant FMU is packaged beside the navigator by `cargo run --release -p fmu --bin package`)")
+    })?;
 
     let costs: Vec<f64> = t.outcome.history.iter().map(|r| r.cost).collect();
     let conv = dir.join("convergence.svg");

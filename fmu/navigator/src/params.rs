@@ -382,6 +382,10 @@ impl Params {
     }
 }
 
+/// The six gains of the method, by their FMU names: the polar law's kρ, kα, kβ [1/s] and
+/// the field's ζ [1], η [m³] and Q* [m]. The tuner chooses these.
+pub const GAINS: [&str; 6] = ["k_rho", "k_alpha", "k_beta", "zeta", "eta", "q_star"];
+
 /// Names accepted by [`Params::set_by_name`]: the FMU's parameter names.
 pub const PARAMETER_NAMES: &[&str] = &[
     "k_rho",

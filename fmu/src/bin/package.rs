@@ -74,6 +74,11 @@ fn run(cli: Cli) -> Result<(), String> {
         "wrote {} (OspSystemStructure.xml and both FMUs)",
         system.display()
     );
+    let ssp = package::write_default_ssp(&out, beams).map_err(|e| e.to_string())?;
+    println!(
+        "wrote {} (SystemStructure.ssd, both FMUs, the goal and gains as parameters)",
+        ssp.display()
+    );
     Ok(())
 }
 

@@ -1,0 +1,46 @@
+"""The README's Python examples run as a new user pastes them, from the repository root,
+and print no flood: no fmpy "missing input" warning, no libcosim debug log."""
+
+import re
+import subprocess
+import sys
+
+import pytest
+
+from conftest import ROOT
+
+
+def _example(name):
+    text = (ROOT / "README.md").read_text()
+    m = re.search(rf"<!-- example:{name} -->\n```python\n(.*?)```", text, re.S)
+    assert m, f"README has no example `{name}`"
+    return m.group(1)
+
+
+def _run(code):
+    out = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True,
+                         timeout=300, check=False)
+    assert out.returncode == 0, out.stdout + out.stderr
+    return out.stdout + out.stderr
+
+
+def test_the_fmpy_example_sets_every_input_and_prints_no_warning(fmu_path):
+    log = _run(_example("fmpy"))
+    assert "missing input" not in log and "Warning" not in log, log[:2000]
+    (line,) = [l for l in log.splitlines() if l.startswith("middle goal at 3 s:")]
+    x, y = map(float, line.split(":")[1].split())
+    assert x == pytest.approx(0.0, abs=1e-9) and y == pytest.approx(0.5), line
+
+
+def test_the_libcosim_example_is_quiet(fmu_path):
+    log = _run(_example("libcosim"))
+    assert len(log.splitlines()) <= 5, log[:2000]
+    assert "debug" not in log.lower() and "info" not in log.lower(), log[:2000]
+
+
+def test_the_ssp_example_reaches_the_fig4_goal(fmu_path):
+    log = _run(_example("ssp"))
+    (line,) = [l for l in log.splitlines() if l.startswith("final pose:")]
+    x, y = map(float, line.split(":")[1].split())
+    assert abs(x - 4.0) < 0.05 and abs(y) < 0.05, line
+    assert len(log.splitlines()) <= 3, log[:2000]

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The project's whole test suite, as the README states it and CI runs it:
 #   1. installs what the tests need when it is missing (libclang-dev for fmi-sys's bindgen,
-#      a Python venv in target/venv with fmpy, libcosimpy and pytest),
+#      slurm-wlm and munge for the Slurm test, a Python venv in target/venv with fmpy,
+#      libcosimpy and pytest),
 #   2. builds the workspace and packages target/fmu/KobukiNavigator.fmu,
 #   3. runs the Rust tests (unit tests, and the packaged FMU through the `fmi` crate),
 #   4. runs the Python tests (fmpy, libcosim) against the same packaged FMU.
@@ -11,14 +12,28 @@ cd "$(dirname "$0")/.."
 
 say() { printf '\n==> %s\n' "$*"; }
 
+# Debian packages the tests need, installed when missing and this runs as root:
+#   libclang-dev      bindgen, for the `fmi` importer's fmi-sys (the tests' FMU loader);
+#   slurm-wlm, munge  a real single-node Slurm for the sharded-eval test.
+need=()
 if ! dpkg -s libclang-dev >/dev/null 2>&1 && ! ls /usr/lib/llvm-*/lib/libclang.so >/dev/null 2>&1; then
+  need+=(libclang-dev)
+fi
+for exe in slurmctld:slurm-wlm munged:munge; do
+  if ! command -v "${exe%%:*}" >/dev/null && [ ! -x "/usr/sbin/${exe%%:*}" ]; then
+    need+=("${exe#*:}")
+  fi
+done
+if [ "${#need[@]}" -gt 0 ]; then
   if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null; then
-    say "installing libclang-dev (bindgen for fmi-sys)"
+    say "installing ${need[*]}"
     DEBIAN_FRONTEND=noninteractive apt-get update -qq
-    DEBIAN_FRONTEND=noninteractive apt-get install -y -qq libclang-dev >/dev/null
-  else
+    DEBIAN_FRONTEND=noninteractive apt-get install -y -qq "${need[@]}" >/dev/null
+  elif [[ " ${need[*]} " == *" libclang-dev "* ]]; then
     echo "error: libclang is missing; install it (Debian: sudo apt-get install libclang-dev)" >&2
     exit 1
+  else
+    echo "note: ${need[*]} missing and not root: the Slurm test will be skipped" >&2
   fi
 fi
 
@@ -28,6 +43,10 @@ if ! "$VENV/bin/python" -c "import fmpy, libcosimpy, pytest" >/dev/null 2>&1; th
   python3 -m venv "$VENV"
   "$VENV/bin/pip" install -q --disable-pip-version-check -r tests/python/requirements.txt
 fi
+
+say "formatting and lints (cargo fmt --check, clippy -D warnings)"
+cargo fmt --all --check
+cargo clippy --release --workspace --all-targets -q -- -D warnings
 
 say "building the workspace"
 cargo build --release --workspace --all-targets
@@ -39,9 +58,9 @@ say "Rust tests"
 cargo test --release --workspace --all-targets
 cargo test --release --workspace --doc
 
-say "Python tests (fmpy, libcosim)"
+say "Python tests (fmpy, libcosim, SSP, Slurm)"
 set +e
-"$VENV/bin/python" -m pytest tests/python -q -p no:cacheprovider
+"$VENV/bin/python" -m pytest tests/python -q -rs -p no:cacheprovider
 rc=$?
 set -e
 if [ "$rc" -eq 5 ]; then

@@ -1051,7 +1051,11 @@ impl Model for NavigatorFmu {
             );
             let range_max = self.nav.params().lidar.range_max_m;
             for (x, v) in &mut reals {
-                *v = if *x == r.obstacle_distance { range_max } else { 0.0 };
+                *v = if *x == r.obstacle_distance {
+                    range_max
+                } else {
+                    0.0
+                };
             }
             status = Status::InvalidInput.code();
         }

@@ -382,11 +382,7 @@ pub fn interface_html(desc: &Description) -> String {
         if k == 1 {
             continue; // the Markdown separator row
         }
-        let cells: Vec<&str> = line
-            .trim_matches('|')
-            .split(" | ")
-            .map(str::trim)
-            .collect();
+        let cells: Vec<&str> = line.trim_matches('|').split(" | ").map(str::trim).collect();
         let tag = if k == 0 { "th" } else { "td" };
         s.push_str("<tr>");
         for c in cells {

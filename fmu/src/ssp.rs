@@ -68,10 +68,14 @@ pub fn default_gains(navigator: &Description) -> Vec<(String, f64)> {
     navigator::params::GAINS
         .iter()
         .filter_map(|name| {
-            navigator.variables.iter().find(|v| v.name == *name).and_then(|v| match v.kind {
-                Kind::Real { start, .. } => start.map(|s| (name.to_string(), s)),
-                _ => None,
-            })
+            navigator
+                .variables
+                .iter()
+                .find(|v| v.name == *name)
+                .and_then(|v| match v.kind {
+                    Kind::Real { start, .. } => start.map(|s| (name.to_string(), s)),
+                    _ => None,
+                })
         })
         .collect()
 }
@@ -92,10 +96,13 @@ fn connections(navigator: &Description) -> Vec<(bool, String)> {
 
 /// Unit of a Real variable by name.
 fn unit_of(desc: &Description, name: &str) -> Option<&'static str> {
-    desc.variables.iter().find(|v| v.name == name).and_then(|v| match v.kind {
-        Kind::Real { unit, .. } => unit,
-        _ => None,
-    })
+    desc.variables
+        .iter()
+        .find(|v| v.name == name)
+        .and_then(|v| match v.kind {
+            Kind::Real { unit, .. } => unit,
+            _ => None,
+        })
 }
 
 /// `<ssc:Real unit="…"/>` or the other type elements, for a connector.
@@ -154,16 +161,17 @@ pub fn system_structure(
 ) -> Result<String, PackageError> {
     let links = connections(navigator);
     let mut units = BTreeSet::new();
-    let mut connector = |desc: &Description, name: &str, kind: &str| -> Result<String, PackageError> {
-        if let Some(u) = unit_of(desc, name) {
-            units.insert(u);
-        }
-        Ok(format!(
-            "          <ssd:Connector name=\"{}\" kind=\"{kind}\">{}</ssd:Connector>\n",
-            escape(name),
-            type_element(desc, name)?
-        ))
-    };
+    let mut connector =
+        |desc: &Description, name: &str, kind: &str| -> Result<String, PackageError> {
+            if let Some(u) = unit_of(desc, name) {
+                units.insert(u);
+            }
+            Ok(format!(
+                "          <ssd:Connector name=\"{}\" kind=\"{kind}\">{}</ssd:Connector>\n",
+                escape(name),
+                type_element(desc, name)?
+            ))
+        };
     let mut nav = String::new();
     let mut pl = String::new();
     for (to_navigator, name) in &links {
@@ -237,14 +245,22 @@ pub fn parameter_values(
 ) -> Result<String, PackageError> {
     let mut rows: Vec<(String, f64, Option<&'static str>)> = Vec::new();
     for (k, name) in ["goal.x", "goal.y", "goal.theta"].iter().enumerate() {
-        rows.push((format!("{NAVIGATOR}.{name}"), setup.goal[k], unit_of(navigator, name)));
+        rows.push((
+            format!("{NAVIGATOR}.{name}"),
+            setup.goal[k],
+            unit_of(navigator, name),
+        ));
     }
     for (name, v) in &setup.navigator {
         type_element(navigator, name)?;
         rows.push((format!("{NAVIGATOR}.{name}"), *v, unit_of(navigator, name)));
     }
     for (k, name) in ["start.x", "start.y", "start.theta"].iter().enumerate() {
-        rows.push((format!("{PLANT}.{name}"), setup.start[k], unit_of(plant, name)));
+        rows.push((
+            format!("{PLANT}.{name}"),
+            setup.start[k],
+            unit_of(plant, name),
+        ));
     }
     let mut units = BTreeSet::new();
     let mut s = String::from(
@@ -295,7 +311,10 @@ pub fn write_ssp(
             format!("resources/{}.fmu", navigator.0.model_identifier),
             navigator.1,
         ),
-        (format!("resources/{}.fmu", plant.0.model_identifier), plant.1),
+        (
+            format!("resources/{}.fmu", plant.0.model_identifier),
+            plant.1,
+        ),
     ];
     let target = out_dir.join(SSP_FILE);
     write_archive(&target, &files)?;
@@ -318,7 +337,11 @@ mod tests {
         let (nav, plant) = descriptions(720);
         let setup = Setup::fig4(default_gains(&nav));
         let ssd = system_structure(&nav, &plant, &setup).unwrap();
-        for v in nav.variables.iter().filter(|v| v.causality == Causality::Input) {
+        for v in nav
+            .variables
+            .iter()
+            .filter(|v| v.causality == Causality::Input)
+        {
             let into = format!(
                 "endElement=\"navigator\" endConnector=\"{}\"",
                 escape(&v.name)
@@ -332,7 +355,12 @@ mod tests {
         }
         assert_eq!(ssd.matches("<ssd:Connection ").count(), 3 + 720 + 2);
         let ssv = parameter_values(&nav, &plant, &setup).unwrap();
-        for name in ["navigator.goal.x", "navigator.k_rho", "navigator.q_star", "plant.start.theta"] {
+        for name in [
+            "navigator.goal.x",
+            "navigator.k_rho",
+            "navigator.q_star",
+            "plant.start.theta",
+        ] {
             assert!(ssv.contains(&format!("name=\"{name}\"")), "{name}");
         }
         assert!(!ssv.contains("<ssv:String") && !ssv.contains("<ssv:Boolean"));

@@ -107,7 +107,12 @@ fn lidar_no_return_asks_for_inf_and_rejects_a_value_that_reads_as_a_return() {
     assert_eq!(no_return_reading(1.0), Err(()));
     assert!(logged(
         log::Level::Error,
-        &["lidar.no_return", "= 1", "lidar.range_min = 0.15", "lidar.range_max = 12"]
+        &[
+            "lidar.no_return",
+            "= 1",
+            "lidar.range_min = 0.15",
+            "lidar.range_max = 12"
+        ]
     ));
     assert_eq!(no_return_reading(f64::NAN), Err(()));
 }

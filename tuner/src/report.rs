@@ -111,7 +111,8 @@ pub fn write_outputs(dir: &Path, base_fmu: &Path, t: &Tuned<'_>) -> Result<(), S
         beams,
         starts: g.named(),
     };
-    let tuned = fmu::package::write_configured_fmu(base_fmu, dir, &cfg).map_err(|e| e.to_string())?;
+    let tuned =
+        fmu::package::write_configured_fmu(base_fmu, dir, &cfg).map_err(|e| e.to_string())?;
     // The system with the tuned navigator and the plant packaged beside the base FMU.
     let plant_fmu = base_fmu.with_file_name(format!("{}.fmu", models::plant_fmu::MODEL_IDENTIFIER));
     fmu::package::write_ssp_from(

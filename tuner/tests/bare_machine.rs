@@ -55,13 +55,21 @@ fn the_fmu_backend_feature_does_pull_the_importer() {
     let out = Command::new(cargo)
         .current_dir(env!("CARGO_MANIFEST_DIR"))
         .args(["tree", "--locked", "-p", "tuner", "-e", "normal,build"])
-        .args(["--features", "fmu-backend", "--prefix", "none", "--format", "{p}"])
+        .args([
+            "--features",
+            "fmu-backend",
+            "--prefix",
+            "none",
+            "--format",
+            "{p}",
+        ])
         .output()
         .expect("cargo runs");
     let tree = String::from_utf8_lossy(&out.stdout);
     for name in NEEDS_A_SYSTEM_PACKAGE {
         assert!(
-            tree.lines().any(|l| l.split_whitespace().next() == Some(name)),
+            tree.lines()
+                .any(|l| l.split_whitespace().next() == Some(name)),
             "{name} not in the fmu-backend tree"
         );
     }

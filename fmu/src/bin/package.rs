@@ -64,7 +64,9 @@ fn run(cli: Cli) -> Result<(), String> {
         .filter(|p| p.is_file())
         .max_by_key(|p| std::fs::metadata(p).and_then(|m| m.modified()).ok())
         .unwrap_or_else(|| exe_dir.join(&name));
-    let out = cli.out.unwrap_or_else(|| exe_dir.parent().unwrap_or(exe_dir).join("fmu"));
+    let out = cli
+        .out
+        .unwrap_or_else(|| exe_dir.parent().unwrap_or(exe_dir).join("fmu"));
     let nav = write_fmu(&out, beams, &library).map_err(|e| e.to_string())?;
     let plant = package::write_plant_fmu(&out, beams, &library).map_err(|e| e.to_string())?;
     let system = package::write_system(&out, beams, &library).map_err(|e| e.to_string())?;

@@ -1,12 +1,12 @@
 //! The navigator as an FMI model: its variable table and its step.
 
-use std::f64::consts::PI;
 use std::path::Path;
 
 use fmi2_shell::variables::{BoolRef, IntRef, RealRef, TableBuilder, Valid, Variability, Variable};
 use fmi2_shell::{DefaultExperiment, Description, Error, Model, Report, Store};
 use navigator::geometry::Pose2;
-use navigator::params::{Gains, Lidar, Limits, Planner, Repulsion, Robot};
+use navigator::params::table::{self, Access};
+use navigator::params::{Range, Spec, TABLE};
 use navigator::{Navigator, Params, Status};
 
 /// The FMU's `modelIdentifier`.
@@ -19,7 +19,7 @@ pub const MAX_BEAMS: usize = 8192;
 pub const CONFIG_FILE: &str = "navigator.cfg";
 
 /// Slots of every variable in the store.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Debug)]
 struct Refs {
     odom: [RealRef; 3],
     goal: [RealRef; 3],
@@ -36,29 +36,64 @@ struct Refs {
     obstacle_count: IntRef,
     status: IntRef,
     filter_active: BoolRef,
-    gains: [RealRef; 6],
-    robot: [RealRef; 3],
-    limits: [RealRef; 5],
-    lidar: [RealRef; 8],
-    step_max: RealRef,
-    repulsion: IntRef,
-    ge_cui_exponent: RealRef,
-    goal_tol: [RealRef; 2],
-    stuck: [RealRef; 2],
-    filter_enabled: BoolRef,
-    filter: [RealRef; 6],
-    filter_cbf: BoolRef,
     filter_status: IntRef,
     filter_slack: RealRef,
-    escape_enabled: BoolRef,
-    escape: [RealRef; 9],
+    /// One slot per row of the navigator's parameter table, in its order.
+    params: Box<[Slot]>,
+}
+
+/// Where a parameter lives in the store, with the table's setter for it.
+#[derive(Clone, Copy, Debug)]
+enum Slot {
+    Real(RealRef, fn(&mut Params, f64)),
+    Boolean(BoolRef, fn(&mut Params, bool)),
+    Integer(IntRef, fn(&mut Params, i32)),
+}
+
+/// Declares one parameter of the table, with its default from `base`.
+fn declare(t: &mut TableBuilder, row: &Spec, base: &Params) -> Slot {
+    let var = match row.variability {
+        table::Variability::Fixed => Variability::Fixed,
+        table::Variability::Tunable => Variability::Tunable,
+    };
+    let (name, d) = (row.name, row.description);
+    match row.access {
+        Access::Real {
+            unit,
+            range,
+            get,
+            set,
+        } => Slot::Real(
+            t.real_parameter(name, unit, get(base), valid(range), var, d),
+            set,
+        ),
+        Access::Boolean { get, set } => {
+            Slot::Boolean(t.boolean_parameter(name, get(base), var, d), set)
+        }
+        Access::Choice { max, get, set } => {
+            Slot::Integer(t.integer_parameter(name, get(base), (0, max), var, d), set)
+        }
+    }
+}
+
+/// The shell's valid set for a table range. `(0, b]` is `[smallest normal positive, b]`;
+/// the table has no other open bound (a positive `a` would take its next double).
+fn valid(range: Range) -> Valid {
+    match range {
+        Range::Finite => Valid::Finite,
+        Range::Positive => Valid::Positive,
+        Range::NonNegative => Valid::NonNegative,
+        Range::Negative => Valid::Negative,
+        Range::Closed(a, b) => Valid::Closed(a, b),
+        Range::OpenClosed(0.0, b) => Valid::Closed(f64::MIN_POSITIVE, b),
+        Range::OpenClosed(a, b) => Valid::Closed(f64::from_bits(a.to_bits() + 1), b),
+    }
 }
 
 /// Builds the variable table for `beams` lidar beams. The order of declaration fixes the
 /// value references; names and units follow the project's interface contract.
 fn table(beams: usize) -> (Vec<Variable>, Refs) {
     use Valid::*;
-    use Variability::{Fixed, Tunable};
     let mut t = TableBuilder::new();
     let m = Some("m");
     let rad = Some("rad");
@@ -242,448 +277,26 @@ fn table(beams: usize) -> (Vec<Variable>, Refs) {
         "True when the velocity filter changed the command in this step",
     );
 
-    let g = Gains::default();
-    let par = |t: &mut TableBuilder, n: &str, u, s: f64, v: Valid, var, d: &str| {
-        t.real_parameter(n, u, s, v, var, d)
-    };
-    let gains = [
-        par(
-            &mut t,
-            "k_rho",
-            Some("1/s"),
-            g.k_rho,
-            Positive,
-            Tunable,
-            "Polar gain k_rho > 0, v = k_rho*rho [1/s]",
-        ),
-        par(
-            &mut t,
-            "k_alpha",
-            Some("1/s"),
-            g.k_alpha,
-            Positive,
-            Tunable,
-            "Polar gain k_alpha > k_rho [1/s]",
-        ),
-        par(
-            &mut t,
-            "k_beta",
-            Some("1/s"),
-            g.k_beta,
-            Negative,
-            Tunable,
-            "Polar gain k_beta < 0 [1/s]",
-        ),
-        par(
-            &mut t,
-            "zeta",
-            None,
-            g.zeta,
-            NonNegative,
-            Tunable,
-            "Attractive gain zeta, force zeta*(q_goal - q) [1]",
-        ),
-        par(
-            &mut t,
-            "eta",
-            Some("m3"),
-            g.eta,
-            NonNegative,
-            Tunable,
-            "Repulsive gain eta, force eta*(1/D - 1/q_star)/D^2 [m^3]",
-        ),
-        par(
-            &mut t,
-            "q_star",
-            m,
-            g.q_star_m,
-            Positive,
-            Tunable,
-            "Repulsive range of influence Q* [m]",
-        ),
-    ];
-    let r = Robot::default();
-    let robot = [
-        par(
-            &mut t,
-            "robot.wheel_radius",
-            m,
-            r.wheel_radius_m,
-            Positive,
-            Fixed,
-            "Wheel radius [m]",
-        ),
-        par(
-            &mut t,
-            "robot.wheel_separation",
-            m,
-            r.wheel_separation_m,
-            Positive,
-            Fixed,
-            "Distance between the wheels [m]",
-        ),
-        par(
-            &mut t,
-            "robot.radius",
-            m,
-            r.radius_m,
-            NonNegative,
-            Fixed,
-            "Body radius [m]",
-        ),
-    ];
-    let l = Limits::default();
-    let limits = [
-        par(
-            &mut t,
-            "limit.v_max",
-            Some("m/s"),
-            l.v_max_m_s,
-            Positive,
-            Tunable,
-            "Maximum |v| [m/s]",
-        ),
-        par(
-            &mut t,
-            "limit.omega_max",
-            Some("rad/s"),
-            l.omega_max_rad_s,
-            Positive,
-            Tunable,
-            "Maximum |omega| [rad/s]",
-        ),
-        par(
-            &mut t,
-            "limit.wheel_max",
-            Some("rad/s"),
-            l.wheel_max_rad_s,
-            Positive,
-            Tunable,
-            "Maximum |wheel speed| [rad/s]",
-        ),
-        par(
-            &mut t,
-            "limit.accel",
-            Some("m/s2"),
-            l.accel_m_s2,
-            Positive,
-            Tunable,
-            "Maximum |dv/dt| [m/s^2]",
-        ),
-        par(
-            &mut t,
-            "limit.alpha",
-            Some("rad/s2"),
-            l.alpha_rad_s2,
-            Positive,
-            Tunable,
-            "Maximum |d omega/dt| [rad/s^2]",
-        ),
-    ];
-    let ld = Lidar::with_beams(beams);
-    let lidar = [
-        par(
-            &mut t,
-            "lidar.angle_min",
-            rad,
-            ld.angle_min_rad,
-            Closed(-2.0 * PI, 2.0 * PI),
-            Fixed,
-            "Angle of beam 1 in the lidar frame [rad]",
-        ),
-        par(
-            &mut t,
-            "lidar.angle_increment",
-            rad,
-            ld.angle_increment_rad,
-            Closed(f64::MIN_POSITIVE, 2.0 * PI),
-            Fixed,
-            "Angle between adjacent beams [rad]",
-        ),
-        par(
-            &mut t,
-            "lidar.range_min",
-            m,
-            ld.range_min_m,
-            NonNegative,
-            Fixed,
-            "Ranges below this are no return [m]",
-        ),
-        par(
-            &mut t,
-            "lidar.range_max",
-            m,
-            ld.range_max_m,
-            Positive,
-            Fixed,
-            "Ranges above this are no return [m]",
-        ),
-        par(
-            &mut t,
-            "lidar.mount.x",
-            m,
-            0.0,
-            Finite,
-            Fixed,
-            "Lidar frame x in the base frame [m]",
-        ),
-        par(
-            &mut t,
-            "lidar.mount.y",
-            m,
-            0.0,
-            Finite,
-            Fixed,
-            "Lidar frame y in the base frame [m]",
-        ),
-        par(
-            &mut t,
-            "lidar.mount.yaw",
-            rad,
-            0.0,
-            Finite,
-            Fixed,
-            "Lidar frame yaw in the base frame [rad]",
-        ),
-        par(
-            &mut t,
-            "lidar.cluster_gap",
-            m,
-            ld.cluster_gap_m,
-            Positive,
-            Tunable,
-            "Adjacent returns closer than this form one obstacle [m]",
-        ),
-    ];
-    let p = Planner::default();
-    let step_max = par(
-        &mut t,
-        "apf.step_max",
-        m,
-        p.step_max_m,
-        Positive,
-        Tunable,
-        "Largest distance from the robot to a middle goal [m]",
-    );
-    let repulsion = t.integer_parameter(
-        "apf.repulsion",
-        0,
-        (0, 1),
-        Tunable,
-        "Repulsive field: 0 classic (eqs. 8-9), 1 Ge-Cui goal-distance scaled",
-    );
-    let ge_cui_exponent = par(
-        &mut t,
-        "apf.ge_cui_exponent",
-        None,
-        p.ge_cui_exponent,
-        Closed(0.0, 10.0),
-        Tunable,
-        "Ge-Cui exponent n of the goal distance [1]",
-    );
-    let goal_tol = [
-        par(
-            &mut t,
-            "goal.tolerance",
-            m,
-            p.goal_tolerance_m,
-            Positive,
-            Tunable,
-            "Arrival: position error at most this; then the final rotation [m]",
-        ),
-        par(
-            &mut t,
-            "goal.heading_tolerance",
-            rad,
-            p.goal_heading_tolerance_rad,
-            Closed(f64::MIN_POSITIVE, PI),
-            Tunable,
-            "Arrival: heading error at most this [rad]",
-        ),
-    ];
-    let stuck = [
-        par(
-            &mut t,
-            "stuck.window",
-            Some("s"),
-            p.stuck_window_s,
-            Positive,
-            Tunable,
-            "Stuck when the goal distance has not shrunk by stuck.progress within this time [s]",
-        ),
-        par(
-            &mut t,
-            "stuck.progress",
-            m,
-            p.stuck_progress_m,
-            NonNegative,
-            Tunable,
-            "Progress required within stuck.window [m]",
-        ),
-    ];
-    let filter_enabled = t.boolean_parameter("filter.enabled", true, Tunable, "QP velocity filter on (wheel, speed and acceleration limits, safety rows); off: the polar command goes to the wheels unlimited");
-    let fd = navigator::params::FilterParams::default();
-    let filter = [
-        par(
-            &mut t,
-            "filter.weight_v",
-            Some("s2/m2"),
-            fd.weight_v,
-            NonNegative,
-            Tunable,
-            "QP filter weight of (v - v_des)^2 [s^2/m^2]",
-        ),
-        par(
-            &mut t,
-            "filter.weight_omega",
-            Some("s2/rad2"),
-            fd.weight_omega,
-            NonNegative,
-            Tunable,
-            "QP filter weight of (omega - omega_des)^2 [s^2/rad^2]",
-        ),
-        par(
-            &mut t,
-            "filter.weight_curvature",
-            None,
-            fd.weight_curvature,
-            NonNegative,
-            Tunable,
-            "QP filter weight of the distance from the ray through the desired command: keeps the curvature omega/v [1]",
-        ),
-        par(
-            &mut t,
-            "filter.cbf_gamma",
-            Some("1/s"),
-            fd.cbf_gamma,
-            Positive,
-            Tunable,
-            "Safety rows: decay rate gamma of the barrier, dh/dt >= -gamma*h [1/s]",
-        ),
-        par(
-            &mut t,
-            "filter.lookahead",
-            m,
-            fd.lookahead_m,
-            Positive,
-            Tunable,
-            "Safety rows: look-ahead distance of the safety point ahead of the base [m]",
-        ),
-        par(
-            &mut t,
-            "filter.d_safe",
-            m,
-            fd.d_safe_m,
-            Positive,
-            Tunable,
-            "Safety rows: distance the safety point keeps from every obstacle return [m]",
-        ),
-    ];
-    let filter_cbf = t.boolean_parameter(
-        "filter.cbf",
-        fd.cbf,
-        Tunable,
-        "Safety rows (control barrier function) in the QP filter",
-    );
-    let filter_status = t.integer_output("filter.status", "0 passed through, 1 solved, 2 a row relaxed (safety kept over the acceleration limits), 3 solver failure: braking, 4 filter disabled");
-    let filter_slack = t.real_output(
-        "filter.slack",
-        None,
-        "Largest slack of the QP filter's solve; non-zero: a row was relaxed",
-    );
-    let ed = navigator::params::EscapeParams::default();
-    let escape_enabled = t.boolean_parameter(
-        "escape.enabled",
-        ed.enabled,
-        Tunable,
-        "Local-minimum escape on (a navigation function on a map of the scans takes over when the field is trapped); off: the paper's plain method",
-    );
-    let escape = [
-        par(
-            &mut t,
-            "escape.window",
-            Some("s"),
-            ed.window_s,
-            Positive,
-            Tunable,
-            "A trap: the goal distance has not shrunk by stuck.progress for this long [s]",
-        ),
-        par(
-            &mut t,
-            "escape.cell",
-            m,
-            ed.cell_m,
-            Closed(0.02, 1.0),
-            Tunable,
-            "Map cell side; a new goal starts a new map [m]",
-        ),
-        par(
-            &mut t,
-            "escape.margin",
-            m,
-            ed.margin_m,
-            Closed(0.0, 100.0),
-            Tunable,
-            "The map covers the box around start and goal grown by this on each side [m]",
-        ),
-        par(
-            &mut t,
-            "escape.map_range",
-            m,
-            ed.map_range_m,
-            Positive,
-            Tunable,
-            "Returns farther than this are not mapped [m]",
-        ),
-        par(
-            &mut t,
-            "escape.inflation",
-            m,
-            ed.inflation_m,
-            Closed(0.0, 5.0),
-            Tunable,
-            "Clearance a planned escape path keeps from mapped returns [m]",
-        ),
-        par(
-            &mut t,
-            "escape.band",
-            m,
-            ed.band_m,
-            Closed(0.0, 5.0),
-            Tunable,
-            "Width of the costlier band beyond the inflation, which centres paths in gaps [m]",
-        ),
-        par(
-            &mut t,
-            "escape.leave",
-            m,
-            ed.leave_m,
-            NonNegative,
-            Tunable,
-            "Back to the plain field once the goal distance is this far below the trap's best and the segment to the goal is clear [m]",
-        ),
-        par(
-            &mut t,
-            "escape.budget",
-            Some("s"),
-            ed.budget_s,
-            Positive,
-            Tunable,
-            "Most time spent escaping for one goal; then status.code 2 and a stop [s]",
-        ),
-        par(
-            &mut t,
-            "escape.replan",
-            Some("s"),
-            ed.replan_s,
-            NonNegative,
-            Tunable,
-            "Shortest time between two plans while the map grows [s]",
-        ),
-    ];
+    // The parameters, in the table's order. The interface of version 0.1 declared the two
+    // filter outputs among them, after `filter.cbf`; they keep their value references.
+    let base = Params::with_beams(beams);
+    let mut params = Vec::with_capacity(TABLE.len());
+    let mut filter_outputs = None;
+    for row in TABLE {
+        params.push(declare(&mut t, row, &base));
+        if row.name == "filter.cbf" {
+            filter_outputs = Some((
+                t.integer_output("filter.status", "0 passed through, 1 solved, 2 a row relaxed (safety kept over the acceleration limits), 3 solver failure: braking, 4 filter disabled"),
+                t.real_output(
+                    "filter.slack",
+                    None,
+                    "Largest slack of the QP filter's solve; non-zero: a row was relaxed",
+                ),
+            ));
+        }
+    }
+    let (filter_status, filter_slack) = filter_outputs.expect("the table has filter.cbf");
     let refs = Refs {
-        escape_enabled,
-        escape,
         odom,
         goal,
         lidar_first,
@@ -699,20 +312,9 @@ fn table(beams: usize) -> (Vec<Variable>, Refs) {
         obstacle_count,
         status,
         filter_active,
-        gains,
-        robot,
-        limits,
-        lidar,
-        step_max,
-        repulsion,
-        ge_cui_exponent,
-        goal_tol,
-        stuck,
-        filter_enabled,
-        filter,
-        filter_cbf,
         filter_status,
         filter_slack,
+        params: params.into_boxed_slice(),
     };
     (t.finish(), refs)
 }
@@ -890,73 +492,15 @@ pub struct NavigatorFmu {
 impl NavigatorFmu {
     /// The parameters as currently set in the store.
     fn params(&self, s: &Store) -> Params {
-        let r = &self.refs;
-        let v = |x: RealRef| s.real(x);
-        Params {
-            gains: Gains {
-                k_rho: v(r.gains[0]),
-                k_alpha: v(r.gains[1]),
-                k_beta: v(r.gains[2]),
-                zeta: v(r.gains[3]),
-                eta: v(r.gains[4]),
-                q_star_m: v(r.gains[5]),
-            },
-            robot: Robot {
-                wheel_radius_m: v(r.robot[0]),
-                wheel_separation_m: v(r.robot[1]),
-                radius_m: v(r.robot[2]),
-            },
-            limits: Limits {
-                v_max_m_s: v(r.limits[0]),
-                omega_max_rad_s: v(r.limits[1]),
-                wheel_max_rad_s: v(r.limits[2]),
-                accel_m_s2: v(r.limits[3]),
-                alpha_rad_s2: v(r.limits[4]),
-            },
-            lidar: Lidar {
-                angle_min_rad: v(r.lidar[0]),
-                angle_increment_rad: v(r.lidar[1]),
-                range_min_m: v(r.lidar[2]),
-                range_max_m: v(r.lidar[3]),
-                mount: Pose2::new(v(r.lidar[4]), v(r.lidar[5]), v(r.lidar[6])),
-                cluster_gap_m: v(r.lidar[7]),
-            },
-            planner: Planner {
-                step_max_m: v(r.step_max),
-                ge_cui_exponent: v(r.ge_cui_exponent),
-                repulsion: if s.integer(r.repulsion) == 1 {
-                    Repulsion::GeCui
-                } else {
-                    Repulsion::Classic
-                },
-                goal_tolerance_m: v(r.goal_tol[0]),
-                goal_heading_tolerance_rad: v(r.goal_tol[1]),
-                stuck_window_s: v(r.stuck[0]),
-                stuck_progress_m: v(r.stuck[1]),
-            },
-            filter_enabled: s.boolean(r.filter_enabled),
-            filter: navigator::params::FilterParams {
-                weight_v: v(r.filter[0]),
-                weight_omega: v(r.filter[1]),
-                weight_curvature: v(r.filter[2]),
-                cbf: s.boolean(r.filter_cbf),
-                cbf_gamma: v(r.filter[3]),
-                lookahead_m: v(r.filter[4]),
-                d_safe_m: v(r.filter[5]),
-            },
-            escape: navigator::params::EscapeParams {
-                enabled: s.boolean(r.escape_enabled),
-                window_s: v(r.escape[0]),
-                cell_m: v(r.escape[1]),
-                margin_m: v(r.escape[2]),
-                map_range_m: v(r.escape[3]),
-                inflation_m: v(r.escape[4]),
-                band_m: v(r.escape[5]),
-                leave_m: v(r.escape[6]),
-                budget_s: v(r.escape[7]),
-                replan_s: v(r.escape[8]),
-            },
+        let mut p = Params::with_beams(self.beams);
+        for slot in &self.refs.params {
+            match *slot {
+                Slot::Real(r, set) => set(&mut p, s.real(r)),
+                Slot::Boolean(r, set) => set(&mut p, s.boolean(r)),
+                Slot::Integer(r, set) => set(&mut p, s.integer(r)),
+            }
         }
+        p
     }
 
     /// Validates and applies the store's parameters.
@@ -991,7 +535,7 @@ impl Model for NavigatorFmu {
 
     fn do_step(&mut self, store: &mut Store, _t_s: f64, h_s: f64) -> Result<Report, Error> {
         self.apply_params(store)?;
-        let r = self.refs;
+        let r = &self.refs;
         let pose =
             |p: [RealRef; 3]| Pose2::new(store.real(p[0]), store.real(p[1]), store.real(p[2]));
         let odom = pose(r.odom);

@@ -43,8 +43,12 @@ pub struct GainsFile {
 /// The FMU parameter names, in decision-vector order.
 pub const NAMES: [&str; 6] = navigator::params::GAINS;
 
-/// Units of [`NAMES`], as the FMU declares them.
-pub const UNITS: [&str; 6] = ["1/s", "1/s", "1/s", "", "m3", "m"];
+/// The unit of a gain as the parameter table declares it; "" for a pure number.
+pub fn unit(name: &str) -> &'static str {
+    navigator::params::table::spec(name)
+        .and_then(|s| s.unit())
+        .unwrap_or("")
+}
 
 /// Intervals of the transformed coordinates (module docs).
 pub const BOUNDS: [(f64, f64); 6] = [

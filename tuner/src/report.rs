@@ -13,7 +13,7 @@ use std::path::{Path, PathBuf};
 use models::scenario::Scenario;
 
 use crate::eval::{Backend, Evaluation, run_one, run_params};
-use crate::gains::{GainsFile, NAMES, UNITS};
+use crate::gains::{GainsFile, NAMES, unit};
 use crate::metrics::Metrics;
 use crate::search::{Outcome, Solver};
 use crate::sim::SimOptions;
@@ -32,7 +32,8 @@ pub fn ssv(g: &GainsFile) -> String {
     let mut s = String::from(
         "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<ssv:ParameterSet xmlns:ssv=\"http://ssp-standard.org/SSP1/SystemStructureParameterValues\" xmlns:ssc=\"http://ssp-standard.org/SSP1/SystemStructureCommon\" version=\"1.0\" name=\"KobukiNavigator tuned gains\">\n  <ssv:Parameters>\n",
     );
-    for ((name, unit), v) in NAMES.iter().zip(UNITS).zip(g.values()) {
+    for (name, v) in NAMES.iter().zip(g.values()) {
+        let unit = unit(name);
         let unit = if unit.is_empty() {
             String::new()
         } else {

@@ -116,5 +116,9 @@ fn behaviour_matches_the_recorded_digests() {
         "{} digests differ from tuner/tests/digests.txt: {changed:?}",
         changed.len()
     );
-    assert!(now.len() > 2 * 40, "every scenario and world: {}", now.len());
+    assert!(
+        now.len() > 2 * 40,
+        "every scenario and world: {}",
+        now.len()
+    );
 }

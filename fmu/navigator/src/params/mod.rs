@@ -1,12 +1,17 @@
 //! Navigator parameters, their defaults, and their validation.
 //!
-//! Every field carries its unit. [`Params::validate`] checks each value against its valid
-//! range and the polar law's stability conditions, and names the offending parameter by its
-//! FMU variable name, so that the same message reaches an FMU user.
+//! Every field carries its unit. The [`table`] lists every parameter once, by its FMU name,
+//! with its unit, range and accessor; [`Params::validate`] checks each value against the
+//! table's range and the polar law's stability conditions, and names the offending
+//! parameter by its FMU variable name, so that the same message reaches an FMU user.
 
 use std::f64::consts::PI;
 
 use crate::geometry::Pose2;
+
+pub mod table;
+
+pub use table::{GAINS, Range, Spec, TABLE};
 
 /// A rejected parameter: its FMU name, the value given, and the valid range.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
@@ -17,7 +22,7 @@ pub struct ParamError {
     /// The rejected value.
     pub value: f64,
     /// The valid range, in words, e.g. `> 0`.
-    pub range: &'static str,
+    pub range: String,
 }
 
 /// The six gains of the method: polar law (eqs. 4–5) and potential field (eqs. 6–9).
@@ -286,248 +291,70 @@ impl Params {
         }
     }
 
-    /// Checks every value against its valid range and the polar law's stability conditions
-    /// (Siegwart: kρ > 0, kβ < 0, kα − kρ > 0). The first violation is returned.
+    /// Checks every value against its range in the [`TABLE`], then the rules between
+    /// parameters: the polar law's stability conditions (Siegwart: kρ > 0, kβ < 0,
+    /// kα − kρ > 0), `lidar.range_max` above `lidar.range_min`, and a non-zero filter weight.
+    /// The first violation is returned.
     pub fn validate(&self) -> Result<(), ParamError> {
+        for row in TABLE {
+            if let table::Access::Real { range, get, .. } = row.access {
+                let value = get(self);
+                if !range.accepts(value) {
+                    return Err(ParamError {
+                        name: row.name,
+                        value,
+                        range: range.describe(),
+                    });
+                }
+            }
+        }
         let g = &self.gains;
-        check("k_rho", g.k_rho, "> 0", |v| v > 0.0)?;
-        check("k_beta", g.k_beta, "< 0", |v| v < 0.0)?;
         check(
             "k_alpha",
             g.k_alpha,
             "> k_rho (stability: k_alpha - k_rho > 0)",
-            |v| v > g.k_rho,
+            g.k_alpha > g.k_rho,
         )?;
-        check("zeta", g.zeta, ">= 0", |v| v >= 0.0)?;
-        check("eta", g.eta, ">= 0", |v| v >= 0.0)?;
-        check("q_star", g.q_star_m, "> 0", |v| v > 0.0)?;
-        let r = &self.robot;
-        check("robot.wheel_radius", r.wheel_radius_m, "> 0", |v| v > 0.0)?;
-        check("robot.wheel_separation", r.wheel_separation_m, "> 0", |v| {
-            v > 0.0
-        })?;
-        check("robot.radius", r.radius_m, ">= 0", |v| v >= 0.0)?;
-        let l = &self.limits;
-        check("limit.v_max", l.v_max_m_s, "> 0", |v| v > 0.0)?;
-        check("limit.omega_max", l.omega_max_rad_s, "> 0", |v| v > 0.0)?;
-        check("limit.wheel_max", l.wheel_max_rad_s, "> 0", |v| v > 0.0)?;
-        check("limit.accel", l.accel_m_s2, "> 0", |v| v > 0.0)?;
-        check("limit.alpha", l.alpha_rad_s2, "> 0", |v| v > 0.0)?;
         let s = &self.lidar;
-        check("lidar.angle_min", s.angle_min_rad, "[-2*pi, 2*pi]", |v| {
-            v.abs() <= 2.0 * PI
-        })?;
         check(
-            "lidar.angle_increment",
-            s.angle_increment_rad,
-            "(0, 2*pi]",
-            |v| v > 0.0 && v <= 2.0 * PI,
+            "lidar.range_max",
+            s.range_max_m,
+            "> lidar.range_min",
+            s.range_max_m > s.range_min_m,
         )?;
-        check("lidar.range_min", s.range_min_m, ">= 0", |v| v >= 0.0)?;
-        check("lidar.range_max", s.range_max_m, "> lidar.range_min", |v| {
-            v > s.range_min_m
-        })?;
-        check("lidar.mount.x", s.mount.x, "finite", f64::is_finite)?;
-        check("lidar.mount.y", s.mount.y, "finite", f64::is_finite)?;
-        check("lidar.mount.yaw", s.mount.theta, "finite", f64::is_finite)?;
-        check("lidar.cluster_gap", s.cluster_gap_m, "> 0", |v| v > 0.0)?;
-        let p = &self.planner;
-        check("apf.step_max", p.step_max_m, "> 0", |v| v > 0.0)?;
-        check("apf.ge_cui_exponent", p.ge_cui_exponent, "[0, 10]", |v| {
-            (0.0..=10.0).contains(&v)
-        })?;
-        check("goal.tolerance", p.goal_tolerance_m, "> 0", |v| v > 0.0)?;
-        check(
-            "goal.heading_tolerance",
-            p.goal_heading_tolerance_rad,
-            "(0, pi]",
-            |v| v > 0.0 && v <= PI,
-        )?;
-        check("stuck.window", p.stuck_window_s, "> 0", |v| v > 0.0)?;
-        check("stuck.progress", p.stuck_progress_m, ">= 0", |v| v >= 0.0)?;
         let f = &self.filter;
-        check("filter.weight_v", f.weight_v, ">= 0", |v| v >= 0.0)?;
-        check("filter.weight_omega", f.weight_omega, ">= 0", |v| v >= 0.0)?;
-        check("filter.weight_curvature", f.weight_curvature, ">= 0", |v| {
-            v >= 0.0
-        })?;
         check(
             "filter.weight_v",
             f.weight_v,
             "> 0 or filter.weight_omega > 0",
-            |v| v > 0.0 || f.weight_omega > 0.0,
-        )?;
-        check("filter.cbf_gamma", f.cbf_gamma, "> 0", |v| v > 0.0)?;
-        check("filter.lookahead", f.lookahead_m, "> 0", |v| v > 0.0)?;
-        check("filter.d_safe", f.d_safe_m, "> 0", |v| v > 0.0)?;
-        let e = &self.escape;
-        check("escape.window", e.window_s, "> 0", |v| v > 0.0)?;
-        check("escape.cell", e.cell_m, "[0.02, 1]", |v| {
-            (0.02..=1.0).contains(&v)
-        })?;
-        check("escape.margin", e.margin_m, "[0, 100]", |v| {
-            (0.0..=100.0).contains(&v)
-        })?;
-        check("escape.map_range", e.map_range_m, "> 0", |v| v > 0.0)?;
-        check("escape.inflation", e.inflation_m, "[0, 5]", |v| {
-            (0.0..=5.0).contains(&v)
-        })?;
-        check("escape.band", e.band_m, "[0, 5]", |v| {
-            (0.0..=5.0).contains(&v)
-        })?;
-        check("escape.leave", e.leave_m, ">= 0", |v| v >= 0.0)?;
-        check("escape.budget", e.budget_s, "> 0", |v| v > 0.0)?;
-        check("escape.replan", e.replan_s, ">= 0", |v| v >= 0.0)?;
+            f.weight_v > 0.0 || f.weight_omega > 0.0,
+        )
+    }
+
+    /// Sets one parameter by its FMU name (Booleans and `apf.repulsion` as numbers: 0 or 1).
+    /// Values are checked by [`Params::validate`], not here.
+    pub fn set_by_name(&mut self, name: &str, v: f64) -> Result<(), UnknownParameter> {
+        let row = table::spec(name).ok_or_else(|| UnknownParameter(name.to_string()))?;
+        row.set_value(self, v);
         Ok(())
     }
 }
-
-/// The six gains of the method, by their FMU names: the polar law's kρ, kα, kβ [1/s] and
-/// the field's ζ [1], η [m³] and Q* [m]. The tuner chooses these.
-pub const GAINS: [&str; 6] = ["k_rho", "k_alpha", "k_beta", "zeta", "eta", "q_star"];
-
-/// Names accepted by [`Params::set_by_name`]: the FMU's parameter names.
-pub const PARAMETER_NAMES: &[&str] = &[
-    "k_rho",
-    "k_alpha",
-    "k_beta",
-    "zeta",
-    "eta",
-    "q_star",
-    "robot.wheel_radius",
-    "robot.wheel_separation",
-    "robot.radius",
-    "limit.v_max",
-    "limit.omega_max",
-    "limit.wheel_max",
-    "limit.accel",
-    "limit.alpha",
-    "lidar.angle_min",
-    "lidar.angle_increment",
-    "lidar.range_min",
-    "lidar.range_max",
-    "lidar.mount.x",
-    "lidar.mount.y",
-    "lidar.mount.yaw",
-    "lidar.cluster_gap",
-    "apf.step_max",
-    "apf.repulsion",
-    "apf.ge_cui_exponent",
-    "goal.tolerance",
-    "goal.heading_tolerance",
-    "stuck.window",
-    "stuck.progress",
-    "filter.enabled",
-    "filter.weight_v",
-    "filter.weight_omega",
-    "filter.weight_curvature",
-    "filter.cbf",
-    "filter.cbf_gamma",
-    "filter.lookahead",
-    "filter.d_safe",
-    "escape.enabled",
-    "escape.window",
-    "escape.cell",
-    "escape.margin",
-    "escape.map_range",
-    "escape.inflation",
-    "escape.band",
-    "escape.leave",
-    "escape.budget",
-    "escape.replan",
-];
 
 /// An unknown parameter name.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 #[error("unknown navigator parameter `{0}`")]
 pub struct UnknownParameter(pub String);
 
-impl Params {
-    /// Sets one parameter by its FMU name (Booleans and `apf.repulsion` as numbers: 0 or 1).
-    /// Values are checked by [`Params::validate`], not here.
-    pub fn set_by_name(&mut self, name: &str, v: f64) -> Result<(), UnknownParameter> {
-        let slot: &mut f64 = match name {
-            "k_rho" => &mut self.gains.k_rho,
-            "k_alpha" => &mut self.gains.k_alpha,
-            "k_beta" => &mut self.gains.k_beta,
-            "zeta" => &mut self.gains.zeta,
-            "eta" => &mut self.gains.eta,
-            "q_star" => &mut self.gains.q_star_m,
-            "robot.wheel_radius" => &mut self.robot.wheel_radius_m,
-            "robot.wheel_separation" => &mut self.robot.wheel_separation_m,
-            "robot.radius" => &mut self.robot.radius_m,
-            "limit.v_max" => &mut self.limits.v_max_m_s,
-            "limit.omega_max" => &mut self.limits.omega_max_rad_s,
-            "limit.wheel_max" => &mut self.limits.wheel_max_rad_s,
-            "limit.accel" => &mut self.limits.accel_m_s2,
-            "limit.alpha" => &mut self.limits.alpha_rad_s2,
-            "lidar.angle_min" => &mut self.lidar.angle_min_rad,
-            "lidar.angle_increment" => &mut self.lidar.angle_increment_rad,
-            "lidar.range_min" => &mut self.lidar.range_min_m,
-            "lidar.range_max" => &mut self.lidar.range_max_m,
-            "lidar.mount.x" => &mut self.lidar.mount.x,
-            "lidar.mount.y" => &mut self.lidar.mount.y,
-            "lidar.mount.yaw" => &mut self.lidar.mount.theta,
-            "lidar.cluster_gap" => &mut self.lidar.cluster_gap_m,
-            "apf.step_max" => &mut self.planner.step_max_m,
-            "apf.ge_cui_exponent" => &mut self.planner.ge_cui_exponent,
-            "goal.tolerance" => &mut self.planner.goal_tolerance_m,
-            "goal.heading_tolerance" => &mut self.planner.goal_heading_tolerance_rad,
-            "stuck.window" => &mut self.planner.stuck_window_s,
-            "stuck.progress" => &mut self.planner.stuck_progress_m,
-            "apf.repulsion" => {
-                self.planner.repulsion = if v == 1.0 {
-                    Repulsion::GeCui
-                } else {
-                    Repulsion::Classic
-                };
-                return Ok(());
-            }
-            "filter.enabled" => {
-                self.filter_enabled = v != 0.0;
-                return Ok(());
-            }
-            "filter.cbf" => {
-                self.filter.cbf = v != 0.0;
-                return Ok(());
-            }
-            "filter.weight_v" => &mut self.filter.weight_v,
-            "filter.weight_omega" => &mut self.filter.weight_omega,
-            "filter.weight_curvature" => &mut self.filter.weight_curvature,
-            "filter.cbf_gamma" => &mut self.filter.cbf_gamma,
-            "filter.lookahead" => &mut self.filter.lookahead_m,
-            "filter.d_safe" => &mut self.filter.d_safe_m,
-            "escape.enabled" => {
-                self.escape.enabled = v != 0.0;
-                return Ok(());
-            }
-            "escape.window" => &mut self.escape.window_s,
-            "escape.cell" => &mut self.escape.cell_m,
-            "escape.margin" => &mut self.escape.margin_m,
-            "escape.map_range" => &mut self.escape.map_range_m,
-            "escape.inflation" => &mut self.escape.inflation_m,
-            "escape.band" => &mut self.escape.band_m,
-            "escape.leave" => &mut self.escape.leave_m,
-            "escape.budget" => &mut self.escape.budget_s,
-            "escape.replan" => &mut self.escape.replan_s,
-            other => return Err(UnknownParameter(other.to_string())),
-        };
-        *slot = v;
-        Ok(())
-    }
-}
-
-/// Fails with a [`ParamError`] unless `value` is finite and `ok(value)` holds.
-fn check(
-    name: &'static str,
-    value: f64,
-    range: &'static str,
-    ok: impl Fn(f64) -> bool,
-) -> Result<(), ParamError> {
-    if value.is_finite() && ok(value) {
+/// Fails with a [`ParamError`] unless `ok` (a rule between parameters).
+fn check(name: &'static str, value: f64, range: &str, ok: bool) -> Result<(), ParamError> {
+    if ok {
         Ok(())
     } else {
-        Err(ParamError { name, value, range })
+        Err(ParamError {
+            name,
+            value,
+            range: range.to_string(),
+        })
     }
 }
 
@@ -547,7 +374,7 @@ mod tests {
     #[test]
     fn every_listed_name_can_be_set() {
         let mut p = Params::with_beams(360);
-        for n in PARAMETER_NAMES {
+        for n in table::names() {
             p.set_by_name(n, 1.0).unwrap();
         }
         assert_eq!(p.gains.q_star_m, 1.0);

@@ -1,5 +1,6 @@
-//! Builds `KobukiNavigator.fmu`: `modelDescription.xml` from the variable table, the shared
-//! library as `binaries/linux64/KobukiNavigator.so`, and `resources/navigator.cfg`.
+//! Builds `KobukiNavigator.fmu` and `KobukiPlant.fmu`: `modelDescription.xml` from the
+//! variable table, the adapters' shared library as `binaries/linux64/<modelIdentifier>.so`,
+//! `resources/*.cfg`, and the documentation; and the OSP system folder.
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -7,7 +8,8 @@ use std::path::{Path, PathBuf};
 use fmi2_shell::variables::{Causality, Kind};
 use fmi2_shell::{Description, xml};
 
-use crate::model::{self, MAX_BEAMS};
+use fmu_adapters::config::{Config, ConfigError};
+use fmu_adapters::{MAX_BEAMS, navigator as model, plant};
 
 /// What can go wrong while packaging.
 #[derive(Debug, thiserror::Error)]
@@ -16,10 +18,13 @@ pub enum PackageError {
     #[error("--beams {0} is invalid: valid range is [1, {MAX_BEAMS}]")]
     Beams(usize),
     /// Bad start values.
+    #[error(transparent)]
+    Config(#[from] ConfigError),
+    /// Something the SSP archive cannot hold.
     #[error("{0}")]
-    Config(String),
+    Ssp(String),
     /// The shared library is missing.
-    #[error("shared library {0} not found: build it with `cargo build --release -p fmu`")]
+    #[error("shared library {0} not found: build it with `cargo build --release -p fmu-adapters`")]
     MissingLibrary(PathBuf),
     /// A file could not be read or written.
     #[error("{path}: {source}")]
@@ -128,7 +133,7 @@ fn check(beams: usize, library: &Path) -> Result<Vec<u8>, PackageError> {
 /// `library`.
 pub fn write_fmu(out_dir: &Path, beams: usize, library: &Path) -> Result<PathBuf, PackageError> {
     let lib = check(beams, library)?;
-    write_navigator(out_dir, &model::Config::with_beams(beams), &lib)
+    write_navigator(out_dir, &Config::with_beams(beams), &lib)
 }
 
 /// Writes `<out_dir>/KobukiNavigator.fmu` with the configuration `cfg` (beams and parameter
@@ -138,7 +143,7 @@ pub fn write_fmu(out_dir: &Path, beams: usize, library: &Path) -> Result<PathBuf
 pub fn write_configured_fmu(
     base: &Path,
     out_dir: &Path,
-    cfg: &model::Config,
+    cfg: &Config,
 ) -> Result<PathBuf, PackageError> {
     let io = |source| PackageError::Io {
         path: base.to_path_buf(),
@@ -160,27 +165,26 @@ pub fn write_configured_fmu(
     write_navigator(out_dir, cfg, &lib)
 }
 
-fn write_navigator(
-    out_dir: &Path,
-    cfg: &model::Config,
-    lib: &[u8],
-) -> Result<PathBuf, PackageError> {
+fn write_navigator(out_dir: &Path, cfg: &Config, lib: &[u8]) -> Result<PathBuf, PackageError> {
     if !(1..=MAX_BEAMS).contains(&cfg.beams) {
         return Err(PackageError::Beams(cfg.beams));
     }
-    let desc = cfg.description().map_err(PackageError::Config)?;
+    let desc = model::configured(cfg)?;
     std::fs::create_dir_all(out_dir).map_err(|source| PackageError::Io {
         path: out_dir.to_path_buf(),
         source,
     })?;
     let target = out_dir.join(format!("{}.fmu", model::MODEL_IDENTIFIER));
-    let resources = vec![(model::CONFIG_FILE.to_string(), cfg.text().into_bytes())];
+    let resources = vec![(
+        model::CONFIG_FILE.to_string(),
+        cfg.text(model::MODEL_IDENTIFIER).into_bytes(),
+    )];
     write_archive(&target, &fmu_entries(&desc, lib, resources))?;
     Ok(target)
 }
 
 /// The world shipped in the plant FMU's resources: the paper's Fig. 4 (two boxes).
-pub const PLANT_WORLD: &str = include_str!("../../models/worlds/paper-fig4.toml");
+pub const PLANT_WORLD: &str = models::PAPER_FIG4_WORLD;
 
 /// Writes `<out_dir>/KobukiPlant.fmu` for `beams` beams, with the Fig. 4 world in its
 /// resources.
@@ -189,7 +193,6 @@ pub fn write_plant_fmu(
     beams: usize,
     library: &Path,
 ) -> Result<PathBuf, PackageError> {
-    use models::plant_fmu as plant;
     let lib = check(beams, library)?;
     std::fs::create_dir_all(out_dir).map_err(|source| PackageError::Io {
         path: out_dir.to_path_buf(),
@@ -199,7 +202,9 @@ pub fn write_plant_fmu(
     let resources = vec![
         (
             plant::CONFIG_FILE.to_string(),
-            format!("# KobukiPlant build configuration\nbeams = {beams}\n").into_bytes(),
+            Config::with_beams(beams)
+                .text(plant::MODEL_IDENTIFIER)
+                .into_bytes(),
         ),
         (
             plant::WORLD_FILE.to_string(),
@@ -284,7 +289,7 @@ pub fn write_system(out_dir: &Path, beams: usize, library: &Path) -> Result<Path
 /// up for the paper's Fig. 4 with the navigator FMU's own gains.
 pub fn write_default_ssp(out_dir: &Path, beams: usize) -> Result<PathBuf, PackageError> {
     let navigator = model::description(beams);
-    let plant = models::plant_fmu::description(beams);
+    let plant = plant::description(beams);
     let setup = crate::ssp::Setup::fig4(crate::ssp::default_gains(&navigator));
     let fmu = |d: &Description| out_dir.join(format!("{}.fmu", d.model_identifier));
     write_ssp_from(
@@ -442,7 +447,7 @@ mod tests {
         let end = readme.find("<!-- plant-interface-table:end -->").unwrap();
         assert_eq!(
             &readme[start..end],
-            interface_table(&models::plant_fmu::description(360))
+            interface_table(&plant::description(360))
         );
     }
 

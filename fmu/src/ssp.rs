@@ -112,7 +112,7 @@ fn type_element(desc: &Description, name: &str) -> Result<String, PackageError> 
         .iter()
         .find(|v| v.name == name)
         .ok_or_else(|| {
-            PackageError::Config(format!(
+            PackageError::Ssp(format!(
                 "{}: no variable `{name}` for an SSP connector",
                 desc.model_identifier
             ))
@@ -268,7 +268,7 @@ pub fn parameter_values(
     );
     for (name, v, unit) in rows {
         if !v.is_finite() {
-            return Err(PackageError::Config(format!(
+            return Err(PackageError::Ssp(format!(
                 "SSP parameter `{name}` = {v} is invalid: valid range is finite"
             )));
         }
@@ -327,8 +327,8 @@ mod tests {
 
     fn descriptions(beams: usize) -> (Description, Description) {
         (
-            crate::model::description(beams),
-            models::plant_fmu::description(beams),
+            fmu_adapters::navigator::description(beams),
+            fmu_adapters::plant::description(beams),
         )
     }
 

@@ -4,15 +4,23 @@
 //!   motion, and encoder odometry kept apart from ground truth;
 //! * [`lidar`] and [`raycast`]: the RPLidar A2 simulated by ray casting with a grid index;
 //! * [`world`]: worlds from TOML or Gazebo SDF;
-//! * [`scenario`]: start, goal, limits and success rule, from TOML, and the BARN protocol;
-//! * [`plant_fmu`]: the plant as an FMI model for the generic shell (`KobukiPlant.fmu`).
+//! * [`scenario`]: start, goal, limits and success rule, from TOML, and the BARN protocol.
+//!
+//! It is pure simulation: the plant as an FMI model is `fmu-adapters`' `plant`.
 
 pub mod kobuki;
 pub mod lidar;
-pub mod plant_fmu;
 pub mod raycast;
 pub mod scenario;
 pub mod world;
+
+/// The paper's Fig. 4 world (two boxes), as shipped in `worlds/paper-fig4.toml`: the world
+/// the packaged plant FMU carries.
+pub const PAPER_FIG4_WORLD: &str = include_str!("../worlds/paper-fig4.toml");
+
+/// The paper's Fig. 2 scenario, as shipped in `scenarios/paper-fig2.toml`: the tuner's
+/// built-in demonstration.
+pub const PAPER_FIG2_SCENARIO: &str = include_str!("../scenarios/paper-fig2.toml");
 
 /// Kobuki wheel radius [m].
 pub const WHEEL_RADIUS_M: f64 = 0.035;

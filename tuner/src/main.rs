@@ -170,7 +170,7 @@ fn parse_solver(v: &str) -> Result<tuner::search::Solver, String> {
 }
 
 /// The Fig. 2 scenario, built in, so that the main job needs no file.
-const FIG2: &str = include_str!("../../models/scenarios/paper-fig2.toml");
+const FIG2: &str = models::PAPER_FIG2_SCENARIO;
 
 fn main_job() -> Result<()> {
     let scenario = Scenario::from_toml(FIG2, Path::new("paper-fig2.toml"))?;

@@ -108,17 +108,21 @@ pub fn write_outputs(dir: &Path, base_fmu: &Path, t: &Tuned<'_>) -> Result<(), S
     write_atomic(&dir.join("gains.json"), g.to_json().as_bytes())?;
     write_atomic(&dir.join("gains.ssv"), ssv(&g).as_bytes())?;
     let beams = SimOptions::default().lidar.beams;
-    let cfg = fmu::model::Config {
+    let cfg = fmu::Config {
         beams,
         starts: g.named(),
     };
     let tuned =
         fmu::package::write_configured_fmu(base_fmu, dir, &cfg).map_err(|e| e.to_string())?;
     // The system with the tuned navigator and the plant packaged beside the base FMU.
-    let plant_fmu = base_fmu.with_file_name(format!("{}.fmu", models::plant_fmu::MODEL_IDENTIFIER));
+    let plant_fmu =
+        base_fmu.with_file_name(format!("{}.fmu", fmu::adapters::plant::MODEL_IDENTIFIER));
     fmu::package::write_ssp_from(
-        (&cfg.description()?, &tuned),
-        (&models::plant_fmu::description(beams), &plant_fmu),
+        (
+            &fmu::adapters::navigator::configured(&cfg).map_err(|e| e.to_string())?,
+            &tuned,
+        ),
+        (&fmu::adapters::plant::description(beams), &plant_fmu),
         dir,
         &fmu::ssp::Setup::fig4(g.named()),
     )

@@ -48,6 +48,19 @@ fn the_main_jobs_default_trees_need_no_system_package() {
 }
 
 #[test]
+fn the_fmus_shared_library_links_no_packaging_code() {
+    // The .so inside every FMU is fmu-adapters'; zip and clap belong to the packager.
+    let tree = default_tree("fmu-adapters");
+    for name in ["zip", "clap"] {
+        assert!(
+            !tree.iter().any(|c| c == name),
+            "fmu-adapters depends on {name}: {tree:?}"
+        );
+    }
+    assert!(default_tree("fmu").iter().any(|c| c == "zip"));
+}
+
+#[test]
 fn the_fmu_backend_feature_does_pull_the_importer() {
     // The guard above would pass vacuously if the names were wrong: with the feature on,
     // the same query finds the importer's bindgen.

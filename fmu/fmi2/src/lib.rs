@@ -295,53 +295,6 @@ pub fn resource_path(location: &str) -> Option<PathBuf> {
     Some(Path::new(&s).to_path_buf())
 }
 
-/// Reads the beam-count style build setting `key = N` from `resources/<file>`: a line-based
-/// `key = value` file with `#` comments, written by a packager. Without a resources folder
-/// or the file, `default`. Errors name the file, the line, the value and the valid range.
-pub fn read_resource_count(
-    resources: Option<&Path>,
-    file: &str,
-    key: &str,
-    default: usize,
-    max: usize,
-) -> Result<usize, String> {
-    let Some(dir) = resources else {
-        return Ok(default);
-    };
-    let path = dir.join(file);
-    let text = match std::fs::read_to_string(&path) {
-        Ok(t) => t,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(default),
-        Err(e) => return Err(format!("{}: {e}", path.display())),
-    };
-    let mut value = default;
-    for (n, line) in text.lines().enumerate() {
-        let line = line.split('#').next().unwrap_or("").trim();
-        if line.is_empty() {
-            continue;
-        }
-        let at = format!("{}:{}", path.display(), n + 1);
-        let (k, v) = line
-            .split_once('=')
-            .ok_or_else(|| format!("{at}: expected `key = value`, found `{line}`"))?;
-        if k.trim() != key {
-            return Err(format!("{at}: unknown key `{}` (known: {key})", k.trim()));
-        }
-        value = v
-            .trim()
-            .parse::<usize>()
-            .ok()
-            .filter(|b| (1..=max).contains(b))
-            .ok_or_else(|| {
-                format!(
-                    "{at}: {key} = {} is invalid: valid range is [1, {max}]",
-                    v.trim()
-                )
-            })?;
-    }
-    Ok(value)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;

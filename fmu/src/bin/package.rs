@@ -42,20 +42,23 @@ fn run(cli: Cli) -> Result<(), String> {
     if cli.plant_interface_table {
         print!(
             "{}",
-            package::interface_table(&models::plant_fmu::description(beams))
+            package::interface_table(&fmu::adapters::plant::description(beams))
         );
         return Ok(());
     }
     if cli.interface_table {
-        print!("{}", package::interface_table(&fmu::description(beams)));
+        print!(
+            "{}",
+            package::interface_table(&fmu::adapters::navigator::description(beams))
+        );
         return Ok(());
     }
     let exe = std::env::current_exe().map_err(|e| format!("cannot locate this executable: {e}"))?;
     let exe_dir = exe.parent().ok_or("executable has no folder")?;
-    // cargo puts the shared library beside this executable, or only in deps/ when it was
-    // built as a dependency of the binary alone: take the newer.
+    // The adapters' shared library: cargo builds it in deps/ as this binary's dependency,
+    // and beside this executable when it is built on its own: take the newer.
     let name = format!(
-        "{}fmu{}",
+        "{}fmu_adapters{}",
         std::env::consts::DLL_PREFIX,
         std::env::consts::DLL_SUFFIX
     );

@@ -9,7 +9,7 @@ use std::sync::Arc;
 use criterion::{Criterion, criterion_group, criterion_main};
 use fmi2_shell::variables::by_name;
 use fmi2_shell::{Instance, Model};
-use fmu::NavigatorFmu;
+use fmu_adapters::NavigatorFmu;
 use navigator::geometry::Pose2;
 use navigator::{Navigator, Params};
 

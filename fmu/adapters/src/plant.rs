@@ -15,14 +15,16 @@ use fmi2_shell::variables::{
 };
 use fmi2_shell::{DefaultExperiment, Description, Error, Model, Report, Store};
 
-use crate::kobuki::{Kobuki, KobukiParams};
-use crate::lidar::{Lidar, LidarSpec};
-use crate::raycast::RayCaster;
-use crate::world::World;
+use models::kobuki::{Kobuki, KobukiParams};
+use models::lidar::{Lidar, LidarSpec};
+use models::raycast::RayCaster;
+use models::world::World;
+
+use crate::config::{Config, ConfigError, apply_starts};
 
 /// The plant FMU's `modelIdentifier`.
 pub const MODEL_IDENTIFIER: &str = "KobukiPlant";
-/// The configuration file the packager writes into `resources/` (`beams = N`).
+/// The configuration file the packager writes into `resources/` (see [`crate::config`]).
 pub const CONFIG_FILE: &str = "plant.cfg";
 /// The world the packager puts into `resources/`.
 pub const WORLD_FILE: &str = "world.toml";
@@ -300,9 +302,22 @@ fn describe(vars: Vec<Variable>) -> Description {
     )
 }
 
-/// The beam count from `resources/plant.cfg` (`beams = N`), 360 without one.
-pub fn read_config(resources: Option<&Path>) -> Result<usize, String> {
-    fmi2_shell::read_resource_count(resources, CONFIG_FILE, "beams", 360, 8192)
+/// The plant's description with `cfg`'s beams and start values.
+pub fn configured(cfg: &Config) -> Result<Description, ConfigError> {
+    let mut vars = table(cfg.beams).0;
+    apply_starts(&mut vars, &cfg.starts)?;
+    Ok(describe(vars))
+}
+
+/// Reads `resources/plant.cfg`, with its start values checked against the variable table;
+/// the default configuration without one.
+pub fn read_config(resources: Option<&Path>) -> Result<Config, ConfigError> {
+    let (cfg, origin) = Config::read(resources, CONFIG_FILE)?;
+    configured(&cfg).map_err(|e| ConfigError::In {
+        origin,
+        source: Box::new(e),
+    })?;
+    Ok(cfg)
 }
 
 /// The plant bound to the FMI shell.
@@ -426,8 +441,10 @@ impl Model for PlantFmu {
     const MODEL_IDENTIFIER: &'static str = MODEL_IDENTIFIER;
 
     fn instantiate(resources: Option<&Path>) -> Result<(Self, Description), String> {
-        let beams = read_config(resources)?;
-        let (vars, refs) = table(beams);
+        let cfg = read_config(resources).map_err(|e| e.to_string())?;
+        let beams = cfg.beams;
+        let (mut vars, refs) = table(beams);
+        apply_starts(&mut vars, &cfg.starts).map_err(|e| e.to_string())?;
         let desc = describe(vars);
         let world = Arc::new(World::default());
         let caster = Arc::new(RayCaster::new(&world, 0.3));
@@ -450,7 +467,7 @@ impl Model for PlantFmu {
     }
 
     fn guid(resources: Option<&Path>) -> Result<String, String> {
-        Ok(description(read_config(resources)?).guid)
+        Ok(description(read_config(resources).map_err(|e| e.to_string())?.beams).guid)
     }
 
     fn initialize(&mut self, store: &mut Store) -> Result<Report, Error> {

@@ -1,9 +1,14 @@
 //! The navigator as an FMI model: its variable table and its step.
+//!
+//! The parameters come from the navigator's own [`navigator::params::TABLE`]; this module
+//! adds the inputs and outputs around them.
 
 use std::path::Path;
 
 use fmi2_shell::variables::{BoolRef, IntRef, RealRef, TableBuilder, Valid, Variability, Variable};
 use fmi2_shell::{DefaultExperiment, Description, Error, Model, Report, Store};
+
+use crate::config::{Config, ConfigError, apply_starts};
 use navigator::geometry::Pose2;
 use navigator::params::table::{self, Access};
 use navigator::params::{Range, Spec, TABLE};
@@ -11,10 +16,6 @@ use navigator::{Navigator, Params, Status};
 
 /// The FMU's `modelIdentifier`.
 pub const MODEL_IDENTIFIER: &str = "KobukiNavigator";
-/// The default number of lidar beams.
-pub const DEFAULT_BEAMS: usize = 360;
-/// The largest supported number of lidar beams.
-pub const MAX_BEAMS: usize = 8192;
 /// The configuration file the packager writes into `resources/`.
 pub const CONFIG_FILE: &str = "navigator.cfg";
 
@@ -340,145 +341,22 @@ fn describe(vars: Vec<Variable>) -> Description {
     )
 }
 
-/// The build configuration in `resources/navigator.cfg`: the beam count, and start values
-/// that replace the parameters' defaults (a tuned FMU carries its gains this way).
-///
-/// ```text
-/// beams = 360
-/// start.k_rho = 0.62
-/// ```
-#[derive(Clone, Debug, PartialEq)]
-pub struct Config {
-    /// Lidar beams, [1, MAX_BEAMS].
-    pub beams: usize,
-    /// Parameter start values by FMU name, in file order.
-    pub starts: Vec<(String, f64)>,
+/// The navigator's description with `cfg`'s beams and start values (a tuned FMU's).
+pub fn configured(cfg: &Config) -> Result<Description, ConfigError> {
+    let mut vars = table(cfg.beams).0;
+    apply_starts(&mut vars, &cfg.starts)?;
+    Ok(describe(vars))
 }
 
-impl Default for Config {
-    fn default() -> Self {
-        Self {
-            beams: DEFAULT_BEAMS,
-            starts: Vec::new(),
-        }
-    }
-}
-
-impl Config {
-    /// The default configuration for `beams` beams.
-    pub fn with_beams(beams: usize) -> Self {
-        Self {
-            beams,
-            starts: Vec::new(),
-        }
-    }
-
-    /// Parses the file's text; `origin` names it in errors (`origin:line: …`).
-    pub fn parse(text: &str, origin: &str) -> Result<Self, String> {
-        let mut cfg = Self::default();
-        for (n, line) in text.lines().enumerate() {
-            let line = line.split('#').next().unwrap_or("").trim();
-            if line.is_empty() {
-                continue;
-            }
-            let at = format!("{origin}:{}", n + 1);
-            let (k, v) = line
-                .split_once('=')
-                .ok_or_else(|| format!("{at}: expected `key = value`, found `{line}`"))?;
-            let (k, v) = (k.trim(), v.trim());
-            if k == "beams" {
-                cfg.beams = v
-                    .parse::<usize>()
-                    .ok()
-                    .filter(|b| (1..=MAX_BEAMS).contains(b))
-                    .ok_or_else(|| {
-                        format!("{at}: beams = {v} is invalid: valid range is [1, {MAX_BEAMS}]")
-                    })?;
-            } else if let Some(name) = k.strip_prefix("start.") {
-                let value = v
-                    .parse::<f64>()
-                    .map_err(|_| format!("{at}: {k} = {v} is not a number"))?;
-                cfg.starts.push((name.to_string(), value));
-            } else {
-                return Err(format!(
-                    "{at}: unknown key `{k}` (known: beams, start.<parameter>)"
-                ));
-            }
-        }
-        // The names and values are checked against the variable table.
-        let mut vars = table(cfg.beams).0;
-        apply_starts(&mut vars, &cfg.starts).map_err(|e| format!("{origin}: {e}"))?;
-        Ok(cfg)
-    }
-
-    /// The file's text.
-    pub fn text(&self) -> String {
-        let mut s = format!(
-            "# KobukiNavigator build configuration, read at fmi2Instantiate\nbeams = {}\n",
-            self.beams
-        );
-        for (name, v) in &self.starts {
-            s.push_str(&format!("start.{name} = {v:?}\n"));
-        }
-        s
-    }
-
-    /// The FMU's description with these start values.
-    pub fn description(&self) -> Result<Description, String> {
-        let mut vars = table(self.beams).0;
-        apply_starts(&mut vars, &self.starts)?;
-        Ok(describe(vars))
-    }
-}
-
-/// Replaces the start values of Real and Boolean parameters (Booleans as 0 or 1). Every name
-/// must be a parameter and every value in its valid range.
-fn apply_starts(vars: &mut [Variable], starts: &[(String, f64)]) -> Result<(), String> {
-    use fmi2_shell::variables::{Causality, Kind};
-    for (name, value) in starts {
-        let var = vars
-            .iter_mut()
-            .find(|v| v.name == *name && v.causality == Causality::Parameter)
-            .ok_or_else(|| format!("start value for `{name}`: no such parameter"))?;
-        match &mut var.kind {
-            Kind::Real { start, valid, .. } => {
-                if !valid.accepts(*value) {
-                    return Err(format!(
-                        "start value `{name}` = {value} is invalid: valid range is {}",
-                        valid.describe()
-                    ));
-                }
-                *start = Some(*value);
-            }
-            Kind::Boolean { start, .. } if *value == 0.0 || *value == 1.0 => {
-                *start = Some(*value == 1.0);
-            }
-            _ => {
-                return Err(format!(
-                    "start value `{name}` = {value} is invalid: a Real, or 0/1 for a Boolean"
-                ));
-            }
-        }
-    }
-    Ok(())
-}
-
-/// Reads `resources/navigator.cfg`; the default configuration without one.
-pub fn read_config(resources: Option<&Path>) -> Result<Config, String> {
-    let Some(dir) = resources else {
-        return Ok(Config::default());
-    };
-    let path = dir.join(CONFIG_FILE);
-    match std::fs::read_to_string(&path) {
-        Ok(text) => Config::parse(&text, &path.display().to_string()),
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(Config::default()),
-        Err(e) => Err(format!("{}: {e}", path.display())),
-    }
-}
-
-/// The text of `resources/navigator.cfg` for `beams` beams and default start values.
-pub fn config_text(beams: usize) -> String {
-    Config::with_beams(beams).text()
+/// Reads `resources/navigator.cfg`, with its start values checked against the variable
+/// table; the default configuration without one.
+pub fn read_config(resources: Option<&Path>) -> Result<Config, ConfigError> {
+    let (cfg, origin) = Config::read(resources, CONFIG_FILE)?;
+    configured(&cfg).map_err(|e| ConfigError::In {
+        origin,
+        source: Box::new(e),
+    })?;
+    Ok(cfg)
 }
 
 /// The navigator bound to the FMI shell.
@@ -516,10 +394,10 @@ impl Model for NavigatorFmu {
     const MODEL_IDENTIFIER: &'static str = MODEL_IDENTIFIER;
 
     fn instantiate(resources: Option<&Path>) -> Result<(Self, Description), String> {
-        let cfg = read_config(resources)?;
+        let cfg = read_config(resources).map_err(|e| e.to_string())?;
         let beams = cfg.beams;
         let (mut vars, refs) = table(beams);
-        apply_starts(&mut vars, &cfg.starts)?;
+        apply_starts(&mut vars, &cfg.starts).map_err(|e| e.to_string())?;
         let desc = describe(vars);
         let nav = Navigator::new(Params::with_beams(beams)).map_err(|e| e.to_string())?;
         Ok((Self { refs, beams, nav }, desc))
@@ -646,15 +524,19 @@ mod tests {
             360,
             "no file: the default"
         );
-        std::fs::write(dir.join(CONFIG_FILE), config_text(720)).unwrap();
+        std::fs::write(
+            dir.join(CONFIG_FILE),
+            Config::with_beams(720).text(MODEL_IDENTIFIER),
+        )
+        .unwrap();
         assert_eq!(read_config(Some(&dir)).unwrap().beams, 720);
         let tuned = Config {
             beams: 360,
             starts: vec![("k_rho".into(), 0.61), ("escape.enabled".into(), 0.0)],
         };
-        std::fs::write(dir.join(CONFIG_FILE), tuned.text()).unwrap();
+        std::fs::write(dir.join(CONFIG_FILE), tuned.text(MODEL_IDENTIFIER)).unwrap();
         assert_eq!(read_config(Some(&dir)).unwrap(), tuned);
-        let desc = tuned.description().unwrap();
+        let desc = configured(&tuned).unwrap();
         assert_eq!(
             desc.guid,
             description(360).guid,
@@ -681,7 +563,7 @@ mod tests {
             ("start.wheel.left = 1\n", "no such parameter"),
         ] {
             std::fs::write(dir.join(CONFIG_FILE), text).unwrap();
-            let e = read_config(Some(&dir)).unwrap_err();
+            let e = read_config(Some(&dir)).unwrap_err().to_string();
             assert!(e.contains(needle), "{text:?}: {e}");
         }
         std::fs::remove_dir_all(&dir).unwrap();

@@ -505,7 +505,7 @@ impl Model for NavigatorFmu {
     fn load(&mut self, bytes: &[u8]) -> Result<(), Error> {
         self.nav.load(bytes).map_err(|message| Error::Argument {
             function: "fmi2DeSerializeFMUstate",
-            message,
+            message: message.to_string(),
         })
     }
 }

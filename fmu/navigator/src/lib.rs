@@ -29,6 +29,7 @@ pub mod escape;
 pub mod filter;
 pub mod geometry;
 pub mod kinematics;
+pub mod memory;
 pub mod middle_goal;
 pub mod params;
 pub mod polar;
@@ -36,6 +37,7 @@ pub mod scan;
 
 use geometry::{Pose2, wrap_angle};
 use kinematics::WheelSpeeds;
+pub use memory::MemoryError;
 use middle_goal::TargetKind;
 pub use params::{ParamError, Params};
 use polar::{Polar, Twist};
@@ -222,28 +224,24 @@ impl Navigator {
 
     /// Appends the whole memory (state and escape map) to `out`, for FMU states.
     pub fn save(&self, out: &mut Vec<u8>) {
+        let mut w = memory::Writer(out);
         for v in self.state.to_array() {
-            out.extend_from_slice(&v.to_bits().to_le_bytes());
+            w.f64(v);
         }
-        self.escape.save(out);
+        self.escape.save(&mut w);
     }
 
-    /// Restores memory written by [`Navigator::save`]. On error nothing changes.
-    pub fn load(&mut self, bytes: &[u8]) -> Result<(), String> {
-        let head = NavigatorState::LEN * 8;
-        if bytes.len() < head {
-            return Err(format!(
-                "navigator memory must be at least {head} bytes, found {}",
-                bytes.len()
-            ));
-        }
+    /// Restores memory written by [`Navigator::save`]; the whole slice must be read. On
+    /// error nothing changes.
+    pub fn load(&mut self, bytes: &[u8]) -> Result<(), MemoryError> {
+        let mut r = memory::Reader::new(bytes);
         let mut a = [0.0; NavigatorState::LEN];
-        for (v, chunk) in a.iter_mut().zip(bytes[..head].chunks_exact(8)) {
-            *v = f64::from_bits(u64::from_le_bytes(chunk.try_into().expect("8 bytes")));
+        for v in &mut a {
+            *v = r.f64()?;
         }
-        let state = NavigatorState::from_array(&a)
-            .ok_or("navigator memory holds an invalid status code")?;
-        let escape = escape::Escape::load(&bytes[head..])?;
+        let state = NavigatorState::from_array(&a).ok_or(MemoryError::Invalid("status code"))?;
+        let escape = escape::Escape::load(&mut r)?;
+        r.finish()?;
         self.state = state;
         self.escape = escape;
         Ok(())

@@ -1,10 +1,4 @@
-//! Local-minimum escape: trap detection, and a navigation function on an occupancy grid
-//! built from the robot's own scans.
-//!
-//! The plain potential field has spurious minima: among obstacles the attractive and
-//! repulsive forces cancel, and the robot stops or oscillates short of the goal. This module
-//! detects such a trap and drives the robot out of it with middle goals taken from a
-//! navigation function, so that the polar law and the velocity filter stay as they are.
+//! The escape's occupancy grid and its navigation function.
 //!
 //! # The map
 //! For each goal, a grid of `escape.cell` squares covers the box around the start position
@@ -31,33 +25,10 @@
 //! and right away when the robot's cell has no cost. The search stops once the robot's cell
 //! and a margin around it are settled.
 //!
-//! # Trap detection and the modes
-//! * **Plain:** the paper's method. A trap is declared when the best goal distance has not
-//!   shrunk by `stuck.progress` for `escape.window` (the progress tracker restarts with a new
-//!   goal and in the final rotation).
-//! * **Escaping** (`status.code` 4): middle goals from the navigation function. Control
-//!   returns to the plain field when the goal distance is `escape.leave` below the best one
-//!   at the trap *and* the straight segment to the goal is free on the map (every sample has
-//!   at least `robot.radius` of clearance).
-//! * **Unreachable** (`status.code` 2): with the current map no passable path joins the
-//!   robot to the goal, e.g. a goal inside an obstacle. The robot brakes to a stop.
-//! * **Budget spent** (`status.code` 2): more than `escape.budget` spent escaping for this
-//!   goal. The robot brakes to a stop.
-//!
-//! # Why it arrives
-//! *Escaping* is planning with the free-space assumption on a finite grid (Stentz 1994;
-//! Koenig, Tovey & Smirnov 2003). The robot follows a shortest path of the optimistic map;
-//! either it reaches the goal, or it sees an occupied cell on that path, and the map grows.
-//! The map can grow only finitely often, so in a static world the robot reaches the goal or
-//! the map proves it unreachable. Each return to the plain field happens at a goal distance
-//! `escape.leave` below the previous trap's best, so there can be only finitely many, and the
-//! last episode either arrives in the plain field or ends in an escape that is complete.
-//! The argument holds on the grid: passages narrower than twice the inflation are closed,
-//! and the robot stays inside the grid box.
 
-use crate::geometry::{Pose2, Vec2};
-use crate::params::{EscapeParams, Lidar};
-use crate::scan::{BeamTable, is_return};
+use crate::geometry::Vec2;
+use crate::memory::{MemoryError, Reader, Writer};
+use crate::params::EscapeParams;
 
 /// The largest grid, in cells (8 bytes each).
 pub const MAX_CELLS: usize = 1 << 20;
@@ -81,44 +52,6 @@ const NEIGHBOURS: [(i32, i32, u32); 8] = [
     (-1, -1, DIAGONAL),
 ];
 
-/// Which behaviour is in charge.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-#[repr(u8)]
-pub enum Mode {
-    /// The paper's potential field.
-    #[default]
-    Plain = 0,
-    /// Middle goals from the navigation function.
-    Escaping = 1,
-    /// No passable path to the goal on the map.
-    Unreachable = 2,
-    /// `escape.budget` spent for this goal.
-    BudgetSpent = 3,
-}
-
-impl Mode {
-    fn from_u8(v: u8) -> Option<Self> {
-        Some(match v {
-            0 => Self::Plain,
-            1 => Self::Escaping,
-            2 => Self::Unreachable,
-            3 => Self::BudgetSpent,
-            _ => return None,
-        })
-    }
-}
-
-/// What the escape asks of the navigator this step.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Decision {
-    /// Use the plain field's middle goal.
-    Plain,
-    /// Drive to this target; `true` when it is the goal pose itself.
-    Target(Pose2, bool),
-    /// Brake to a stop: the goal is unreachable or the budget is spent.
-    Stop,
-}
-
 /// The occupancy grid and its navigation function.
 #[derive(Clone, Debug, Default)]
 pub struct Grid {
@@ -134,13 +67,13 @@ pub struct Grid {
     band_mm: u32,
     occupied: Vec<bool>,
     /// Occupied cells, in the order they were marked.
-    marks: Vec<u32>,
+    pub(super) marks: Vec<u32>,
     /// Distance from each cell's centre to the nearest occupied cell's centre [mm], capped.
-    clearance_mm: Vec<u32>,
+    pub(super) clearance_mm: Vec<u32>,
     /// Cells within `inflation + band` of a cell: (dx, dy, distance [mm]).
     stamp: Vec<(i32, i32, u32)>,
     /// Cost to the goal, in tenths of a cell; [`UNSET`] where not reached.
-    cost: Vec<u32>,
+    pub(super) cost: Vec<u32>,
     /// The inputs of the last plan: marks used, goal, robot cell. `None`: no plan.
     plan: Option<PlanInputs>,
     /// Bucket queue, scratch.
@@ -212,6 +145,16 @@ impl Grid {
             plan: None,
             buckets: Vec::new(),
         }
+    }
+
+    /// The clearance a planned path keeps [m].
+    pub(super) fn inflation_m(&self) -> f64 {
+        f64::from(self.inflation_mm) / 1000.0
+    }
+
+    /// True once a plan was made.
+    pub(super) fn has_plan(&self) -> bool {
+        self.plan.is_some()
     }
 
     /// Cell side [m].
@@ -432,7 +375,7 @@ impl Grid {
     }
 
     /// [`Grid::entry`] for the cell holding world point `p`.
-    fn entry_at(&self, p: Vec2) -> Option<(usize, u32)> {
+    pub(super) fn entry_at(&self, p: Vec2) -> Option<(usize, u32)> {
         self.entry(self.cell_of(p)?)
     }
 
@@ -489,44 +432,45 @@ impl Grid {
         })
     }
 
-    /// Appends the grid (geometry, marks, plan inputs) to `out`. The clearance and the plan
+    /// Appends the grid (geometry, marks, plan inputs) to `w`. The clearance and the plan
     /// are not stored: [`Grid::load`] recomputes them from the marks.
-    fn save(&self, out: &mut Vec<u8>) {
-        put_f64(out, self.origin.x);
-        put_f64(out, self.origin.y);
-        put_f64(out, self.cell_m);
-        put_u64(out, self.nx as u64);
-        put_u64(out, self.ny as u64);
-        put_u64(out, u64::from(self.inflation_mm));
-        put_u64(out, u64::from(self.band_mm));
+    pub(super) fn save(&self, w: &mut Writer<'_>) {
+        w.f64(self.origin.x);
+        w.f64(self.origin.y);
+        w.f64(self.cell_m);
+        w.u64(self.nx as u64);
+        w.u64(self.ny as u64);
+        w.u64(u64::from(self.inflation_mm));
+        w.u64(u64::from(self.band_mm));
         match self.plan {
             Some(p) => {
-                put_u64(out, p.marks as u64);
-                put_f64(out, p.goal.x);
-                put_f64(out, p.goal.y);
-                put_u64(out, p.robot_cell as u64);
+                w.u64(p.marks as u64);
+                w.f64(p.goal.x);
+                w.f64(p.goal.y);
+                w.u64(p.robot_cell as u64);
             }
-            None => put_u64(out, u64::MAX),
+            None => w.u64(u64::MAX),
         }
-        put_u64(out, self.marks.len() as u64);
+        w.u64(self.marks.len() as u64);
         for &m in &self.marks {
-            out.extend_from_slice(&m.to_le_bytes());
+            w.u32(m);
         }
     }
 
-    fn load(r: &mut Reader<'_>) -> Result<Self, String> {
+    /// Reads a grid written by [`Grid::save`], replaying its marks and plan.
+    pub(super) fn load(r: &mut Reader<'_>) -> Result<Self, MemoryError> {
         let origin = Vec2::new(r.f64()?, r.f64()?);
         let cell_m = r.f64()?;
         let nx = r.u64()? as usize;
         let ny = r.u64()? as usize;
-        let inflation_mm = u32::try_from(r.u64()?).map_err(|_| "inflation out of range")?;
-        let band_mm = u32::try_from(r.u64()?).map_err(|_| "band out of range")?;
+        let inflation_mm = r.u64_as_u32("escape inflation out of range")?;
+        let band_mm = r.u64_as_u32("escape band out of range")?;
         if !(origin.is_finite() && cell_m.is_finite() && cell_m > 0.0)
             || nx == 0
             || ny == 0
             || nx.saturating_mul(ny) > MAX_CELLS
         {
-            return Err("escape grid geometry is invalid".into());
+            return Err(MemoryError::Invalid("escape grid geometry"));
         }
         let plan_marks = r.u64()?;
         let plan = if plan_marks == u64::MAX {
@@ -541,16 +485,22 @@ impl Grid {
         let count = r.u64()? as usize;
         let mut g = Self::with_geometry(origin, cell_m, nx, ny, inflation_mm, band_mm);
         if count > g.occupied.len() {
-            return Err("escape grid holds more marks than cells".into());
+            return Err(MemoryError::Invalid(
+                "escape grid holds more marks than cells",
+            ));
         }
         if plan.is_some_and(|p| p.marks > count || p.robot_cell >= g.occupied.len()) {
-            return Err("escape plan refers to marks or cells that do not exist".into());
+            return Err(MemoryError::Invalid(
+                "escape plan refers to marks or cells that do not exist",
+            ));
         }
         let mut marks = Vec::with_capacity(count);
         for _ in 0..count {
             let m = r.u32()? as usize;
             if m >= g.occupied.len() || g.occupied[m] {
-                return Err("escape grid mark is out of range or repeated".into());
+                return Err(MemoryError::Invalid(
+                    "escape grid mark is out of range or repeated",
+                ));
             }
             g.occupied[m] = true;
             marks.push(m);
@@ -567,336 +517,6 @@ impl Grid {
             }
         }
         Ok(g)
-    }
-}
-
-/// The escape's memory: the map for the current goal and the mode.
-#[derive(Clone, Debug, Default)]
-pub struct Escape {
-    grid: Option<Grid>,
-    /// The goal position the grid was built for [m].
-    goal: Vec2,
-    mode: Mode,
-    /// Best goal distance when the current escape began [m].
-    entry_best_m: f64,
-    /// Time spent escaping for this goal [s].
-    escaping_s: f64,
-    /// Time of the last plan [s].
-    planned_at_s: f64,
-    /// Escape episodes for this goal.
-    episodes: u32,
-    /// Where the robot was when it last moved by `stuck.progress` while escaping [m].
-    anchor: Vec2,
-    /// When it was there [s].
-    anchor_s: f64,
-    /// Passages closed because the robot could not pass them.
-    closed: u32,
-    /// The last scan mapped: a scan held between lidar updates is mapped once, at the pose
-    /// it was taken from, not again from later poses.
-    last_scan: Vec<f64>,
-}
-
-impl Escape {
-    /// The current mode.
-    pub fn mode(&self) -> Mode {
-        self.mode
-    }
-
-    /// The map, once a goal has been seen.
-    pub fn grid(&self) -> Option<&Grid> {
-        self.grid.as_ref()
-    }
-
-    /// Escape episodes for the current goal.
-    pub fn episodes(&self) -> u32 {
-        self.episodes
-    }
-
-    /// Passages closed for the current goal because the robot stalled in them.
-    pub fn closed(&self) -> u32 {
-        self.closed
-    }
-
-    /// Ends an escape (the final rotation has begun).
-    pub fn settle(&mut self) {
-        if self.mode == Mode::Escaping {
-            self.mode = Mode::Plain;
-        }
-    }
-
-    /// Forgets the map and the mode.
-    pub fn reset(&mut self) {
-        *self = Self::default();
-    }
-
-    /// Starts a new map when the goal position moved by more than a cell, and returns to the
-    /// plain field when the goal changed at all (`new_goal`).
-    pub fn track_goal(&mut self, robot: Vec2, goal: Vec2, new_goal: bool, p: &EscapeParams) {
-        let rebuild = self.grid.is_none() || (goal - self.goal).norm() > p.cell_m;
-        if !rebuild && !new_goal {
-            return;
-        }
-        let grid = if rebuild {
-            Some(Grid::new(robot, goal, p))
-        } else {
-            self.grid.take()
-        };
-        *self = Self {
-            grid,
-            goal,
-            ..Self::default()
-        };
-    }
-
-    /// Marks the scan's returns (module docs).
-    pub fn map_scan(
-        &mut self,
-        ranges: &[f64],
-        lidar: &Lidar,
-        table: &BeamTable,
-        pose: Pose2,
-        map_range_m: f64,
-    ) {
-        let Some(grid) = self.grid.as_mut() else {
-            return;
-        };
-        let held = ranges.len() == self.last_scan.len()
-            && ranges
-                .iter()
-                .zip(&self.last_scan)
-                .all(|(a, b)| a.to_bits() == b.to_bits());
-        if held {
-            return;
-        }
-        self.last_scan.clear();
-        self.last_scan.extend_from_slice(ranges);
-        let (s, c) = pose.theta.sin_cos();
-        let to_world = |p: Vec2| Vec2::new(pose.x + c * p.x - s * p.y, pose.y + s * p.x + c * p.y);
-        let mount = lidar.mount.position();
-        let gap2 = lidar.cluster_gap_m * lidar.cluster_gap_m;
-        let mut prev: Option<Vec2> = None;
-        for (&r, &dir) in ranges.iter().zip(table.dirs()) {
-            if !is_return(r, lidar) || r > map_range_m {
-                prev = None;
-                continue;
-            }
-            let p = mount + dir * r;
-            let w = to_world(p);
-            grid.mark(w);
-            if let Some(q) = prev {
-                let d2 = (p - q).norm_squared();
-                if d2 <= gap2 && d2 > grid.cell_m * grid.cell_m {
-                    let wq = to_world(q);
-                    let n = (d2.sqrt() / (0.5 * grid.cell_m)).ceil() as usize;
-                    for i in 1..n {
-                        grid.mark(wq + (w - wq) * (i as f64 / n as f64));
-                    }
-                }
-            }
-            prev = Some(p);
-        }
-    }
-
-    /// Chooses this step's behaviour.
-    ///
-    /// `since_progress_s` is the time since the best goal distance last shrank by
-    /// `stuck.progress`, `best_m` that best distance, `goal_m` the current goal distance.
-    #[allow(clippy::too_many_arguments)]
-    pub fn decide(
-        &mut self,
-        pose: Pose2,
-        goal: Pose2,
-        goal_m: f64,
-        best_m: f64,
-        since_progress_s: f64,
-        progress_m: f64,
-        time_s: f64,
-        h_s: f64,
-        robot_radius_m: f64,
-        step_max_m: f64,
-        p: &EscapeParams,
-    ) -> Decision {
-        let q = pose.position();
-        let Some(grid) = self.grid.as_mut() else {
-            return Decision::Plain;
-        };
-        match self.mode {
-            Mode::Unreachable | Mode::BudgetSpent => return Decision::Stop,
-            Mode::Plain => {
-                if since_progress_s < p.window_s || grid.cell_of(q).is_none() {
-                    return Decision::Plain;
-                }
-                self.mode = Mode::Escaping;
-                self.entry_best_m = best_m;
-                self.episodes += 1;
-                self.anchor = q;
-                self.anchor_s = time_s;
-            }
-            Mode::Escaping => {
-                self.escaping_s += h_s;
-                if self.escaping_s > p.budget_s {
-                    self.mode = Mode::BudgetSpent;
-                    return Decision::Stop;
-                }
-                if goal_m < self.entry_best_m - p.leave_m
-                    && grid.segment_clear(q, goal.position(), robot_radius_m)
-                {
-                    self.mode = Mode::Plain;
-                    return Decision::Plain;
-                }
-                if grid.cell_of(q).is_none() {
-                    // Outside the map the field cannot help: back to the plain field.
-                    self.mode = Mode::Plain;
-                    return Decision::Plain;
-                }
-                if (q - self.anchor).norm() > progress_m {
-                    self.anchor = q;
-                    self.anchor_s = time_s;
-                } else if time_s - self.anchor_s >= p.window_s {
-                    // The robot cannot pass where the route leads (the velocity filter keeps
-                    // more clearance than the map): close that passage and plan again.
-                    if let Some((at, _)) = grid.descend(q, f64::from(grid.inflation_mm) / 1000.0) {
-                        grid.mark(at);
-                        self.closed += 1;
-                    }
-                    self.anchor_s = time_s;
-                    self.planned_at_s = f64::NEG_INFINITY;
-                }
-            }
-        }
-        let due = time_s - self.planned_at_s >= p.replan_s;
-        if grid.plan.is_none() || grid.entry_at(q).is_none() || (!grid.fresh() && due) {
-            grid.plan(goal.position(), q);
-            self.planned_at_s = time_s;
-        }
-        let mut route = grid.descend(q, step_max_m);
-        if route.is_none() && !grid.fresh() {
-            grid.plan(goal.position(), q);
-            self.planned_at_s = time_s;
-            route = grid.descend(q, step_max_m);
-        }
-        match route {
-            None => {
-                self.mode = Mode::Unreachable;
-                Decision::Stop
-            }
-            Some((_, true)) if goal_m <= step_max_m => Decision::Target(goal, true),
-            Some((t, _)) => {
-                let d = t - q;
-                let heading = if d.norm() > 0.0 {
-                    d.angle()
-                } else {
-                    pose.theta
-                };
-                Decision::Target(Pose2::new(t.x, t.y, heading), false)
-            }
-        }
-    }
-
-    /// Appends the escape's memory to `out`.
-    pub fn save(&self, out: &mut Vec<u8>) {
-        out.push(self.mode as u8);
-        put_f64(out, self.goal.x);
-        put_f64(out, self.goal.y);
-        put_f64(out, self.entry_best_m);
-        put_f64(out, self.escaping_s);
-        put_f64(out, self.planned_at_s);
-        put_u64(out, u64::from(self.episodes));
-        put_f64(out, self.anchor.x);
-        put_f64(out, self.anchor.y);
-        put_f64(out, self.anchor_s);
-        put_u64(out, u64::from(self.closed));
-        put_u64(out, self.last_scan.len() as u64);
-        for r in &self.last_scan {
-            put_f64(out, *r);
-        }
-        match &self.grid {
-            Some(g) => {
-                out.push(1);
-                g.save(out);
-            }
-            None => out.push(0),
-        }
-    }
-
-    /// Reads memory written by [`Escape::save`]; the whole slice must be consumed.
-    pub fn load(bytes: &[u8]) -> Result<Self, String> {
-        let mut r = Reader { bytes, at: 0 };
-        let mode = Mode::from_u8(r.u8()?).ok_or("escape memory holds an invalid mode")?;
-        let goal = Vec2::new(r.f64()?, r.f64()?);
-        let entry_best_m = r.f64()?;
-        let escaping_s = r.f64()?;
-        let planned_at_s = r.f64()?;
-        let episodes = u32::try_from(r.u64()?).map_err(|_| "episode count out of range")?;
-        let anchor = Vec2::new(r.f64()?, r.f64()?);
-        let anchor_s = r.f64()?;
-        let closed = u32::try_from(r.u64()?).map_err(|_| "closed count out of range")?;
-        let beams = r.u64()? as usize;
-        if beams > 1 << 20 {
-            return Err("escape memory holds an implausible scan length".into());
-        }
-        let last_scan = (0..beams).map(|_| r.f64()).collect::<Result<Vec<_>, _>>()?;
-        let grid = match r.u8()? {
-            0 => None,
-            1 => Some(Grid::load(&mut r)?),
-            _ => return Err("escape memory is corrupt".into()),
-        };
-        if r.at != bytes.len() {
-            return Err(format!(
-                "escape memory has {} trailing bytes",
-                bytes.len() - r.at
-            ));
-        }
-        Ok(Self {
-            grid,
-            goal,
-            mode,
-            entry_best_m,
-            escaping_s,
-            planned_at_s,
-            episodes,
-            anchor,
-            anchor_s,
-            closed,
-            last_scan,
-        })
-    }
-}
-
-fn put_f64(out: &mut Vec<u8>, v: f64) {
-    out.extend_from_slice(&v.to_bits().to_le_bytes());
-}
-
-fn put_u64(out: &mut Vec<u8>, v: u64) {
-    out.extend_from_slice(&v.to_le_bytes());
-}
-
-struct Reader<'a> {
-    bytes: &'a [u8],
-    at: usize,
-}
-
-impl Reader<'_> {
-    fn take<const N: usize>(&mut self) -> Result<[u8; N], String> {
-        let end = self.at + N;
-        let s = self
-            .bytes
-            .get(self.at..end)
-            .ok_or("escape memory is truncated")?;
-        self.at = end;
-        Ok(s.try_into().expect("N bytes"))
-    }
-    fn u8(&mut self) -> Result<u8, String> {
-        Ok(self.take::<1>()?[0])
-    }
-    fn u32(&mut self) -> Result<u32, String> {
-        Ok(u32::from_le_bytes(self.take()?))
-    }
-    fn u64(&mut self) -> Result<u64, String> {
-        Ok(u64::from_le_bytes(self.take()?))
-    }
-    fn f64(&mut self) -> Result<f64, String> {
-        Ok(f64::from_bits(self.u64()?))
     }
 }
 
@@ -973,38 +593,6 @@ mod tests {
         }
         assert_eq!(g.plan(Vec2::new(4.0, 0.0), Vec2::new(0.0, 0.0)), None);
         assert_eq!(g.descend(Vec2::new(0.0, 0.0), 0.5), None);
-    }
-
-    #[test]
-    fn save_and_load_reproduce_map_and_plan() {
-        let mut e = Escape::default();
-        e.track_goal(Vec2::new(0.0, 0.0), Vec2::new(4.0, 0.0), true, &params());
-        let g = e.grid.as_mut().unwrap();
-        for i in 0..30 {
-            g.mark(Vec2::new(2.0, -1.5 + 0.05 * f64::from(i)));
-        }
-        g.plan(Vec2::new(4.0, 0.0), Vec2::new(0.0, 0.0));
-        for i in 30..=60 {
-            g.mark(Vec2::new(2.0, -1.5 + 0.05 * f64::from(i)));
-        }
-        e.mode = Mode::Escaping;
-        let mut bytes = Vec::new();
-        e.save(&mut bytes);
-        let back = Escape::load(&bytes).unwrap();
-        let (a, b) = (e.grid.as_ref().unwrap(), back.grid.as_ref().unwrap());
-        assert_eq!(a.cost, b.cost, "the plan saw the first 30 marks only");
-        assert_eq!(a.clearance_mm, b.clearance_mm);
-        assert_eq!(a.marks, b.marks);
-        assert_eq!(back.mode, Mode::Escaping);
-        let mut again = Vec::new();
-        back.save(&mut again);
-        assert_eq!(bytes, again);
-        for cut in [0, 1, bytes.len() / 2, bytes.len() - 1] {
-            assert!(Escape::load(&bytes[..cut]).is_err(), "cut at {cut}");
-        }
-        let mut extra = bytes.clone();
-        extra.push(0);
-        assert!(Escape::load(&extra).is_err());
     }
 
     #[test]

@@ -1,0 +1,416 @@
+//! Local-minimum escape: trap detection, and a navigation function on an occupancy grid
+//! built from the robot's own scans.
+//!
+//! The plain potential field has spurious minima: among obstacles the attractive and
+//! repulsive forces cancel, and the robot stops or oscillates short of the goal. This module
+//! detects such a trap and drives the robot out of it with middle goals taken from a
+//! navigation function, so that the polar law and the velocity filter stay as they are.
+//!
+//!
+//! The map and the navigation function are [`grid`]'s; this module is the mode machine.
+//!
+//! # Trap detection and the modes
+//! * **Plain:** the paper's method. A trap is declared when the best goal distance has not
+//!   shrunk by `stuck.progress` for `escape.window` (the progress tracker restarts with a new
+//!   goal and in the final rotation).
+//! * **Escaping** (`status.code` 4): middle goals from the navigation function. Control
+//!   returns to the plain field when the goal distance is `escape.leave` below the best one
+//!   at the trap *and* the straight segment to the goal is free on the map (every sample has
+//!   at least `robot.radius` of clearance).
+//! * **Unreachable** (`status.code` 2): with the current map no passable path joins the
+//!   robot to the goal, e.g. a goal inside an obstacle. The robot brakes to a stop.
+//! * **Budget spent** (`status.code` 2): more than `escape.budget` spent escaping for this
+//!   goal. The robot brakes to a stop.
+//!
+//! # Why it arrives
+//! *Escaping* is planning with the free-space assumption on a finite grid (Stentz 1994;
+//! Koenig, Tovey & Smirnov 2003). The robot follows a shortest path of the optimistic map;
+//! either it reaches the goal, or it sees an occupied cell on that path, and the map grows.
+//! The map can grow only finitely often, so in a static world the robot reaches the goal or
+//! the map proves it unreachable. Each return to the plain field happens at a goal distance
+//! `escape.leave` below the previous trap's best, so there can be only finitely many, and the
+//! last episode either arrives in the plain field or ends in an escape that is complete.
+//! The argument holds on the grid: passages narrower than twice the inflation are closed,
+//! and the robot stays inside the grid box.
+
+mod grid;
+
+pub use grid::{Grid, MAX_CELLS};
+
+use crate::geometry::{Pose2, Vec2};
+use crate::memory::{MemoryError, Reader, Writer};
+use crate::params::{EscapeParams, Lidar};
+use crate::scan::{BeamTable, is_return};
+
+/// Which behaviour is in charge.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[repr(u8)]
+pub enum Mode {
+    /// The paper's potential field.
+    #[default]
+    Plain = 0,
+    /// Middle goals from the navigation function.
+    Escaping = 1,
+    /// No passable path to the goal on the map.
+    Unreachable = 2,
+    /// `escape.budget` spent for this goal.
+    BudgetSpent = 3,
+}
+
+impl Mode {
+    fn from_u8(v: u8) -> Option<Self> {
+        Some(match v {
+            0 => Self::Plain,
+            1 => Self::Escaping,
+            2 => Self::Unreachable,
+            3 => Self::BudgetSpent,
+            _ => return None,
+        })
+    }
+}
+
+/// What the escape asks of the navigator this step.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Decision {
+    /// Use the plain field's middle goal.
+    Plain,
+    /// Drive to this target; `true` when it is the goal pose itself.
+    Target(Pose2, bool),
+    /// Brake to a stop: the goal is unreachable or the budget is spent.
+    Stop,
+}
+
+/// The escape's memory: the map for the current goal and the mode.
+#[derive(Clone, Debug, Default)]
+pub struct Escape {
+    grid: Option<Grid>,
+    /// The goal position the grid was built for [m].
+    goal: Vec2,
+    mode: Mode,
+    /// Best goal distance when the current escape began [m].
+    entry_best_m: f64,
+    /// Time spent escaping for this goal [s].
+    escaping_s: f64,
+    /// Time of the last plan [s].
+    planned_at_s: f64,
+    /// Escape episodes for this goal.
+    episodes: u32,
+    /// Where the robot was when it last moved by `stuck.progress` while escaping [m].
+    anchor: Vec2,
+    /// When it was there [s].
+    anchor_s: f64,
+    /// Passages closed because the robot could not pass them.
+    closed: u32,
+    /// The last scan mapped: a scan held between lidar updates is mapped once, at the pose
+    /// it was taken from, not again from later poses.
+    last_scan: Vec<f64>,
+}
+
+impl Escape {
+    /// The current mode.
+    pub fn mode(&self) -> Mode {
+        self.mode
+    }
+
+    /// The map, once a goal has been seen.
+    pub fn grid(&self) -> Option<&Grid> {
+        self.grid.as_ref()
+    }
+
+    /// Escape episodes for the current goal.
+    pub fn episodes(&self) -> u32 {
+        self.episodes
+    }
+
+    /// Passages closed for the current goal because the robot stalled in them.
+    pub fn closed(&self) -> u32 {
+        self.closed
+    }
+
+    /// Ends an escape (the final rotation has begun).
+    pub fn settle(&mut self) {
+        if self.mode == Mode::Escaping {
+            self.mode = Mode::Plain;
+        }
+    }
+
+    /// Forgets the map and the mode.
+    pub fn reset(&mut self) {
+        *self = Self::default();
+    }
+
+    /// Starts a new map when the goal position moved by more than a cell, and returns to the
+    /// plain field when the goal changed at all (`new_goal`).
+    pub fn track_goal(&mut self, robot: Vec2, goal: Vec2, new_goal: bool, p: &EscapeParams) {
+        let rebuild = self.grid.is_none() || (goal - self.goal).norm() > p.cell_m;
+        if !rebuild && !new_goal {
+            return;
+        }
+        let grid = if rebuild {
+            Some(Grid::new(robot, goal, p))
+        } else {
+            self.grid.take()
+        };
+        *self = Self {
+            grid,
+            goal,
+            ..Self::default()
+        };
+    }
+
+    /// Marks the scan's returns (module docs).
+    pub fn map_scan(
+        &mut self,
+        ranges: &[f64],
+        lidar: &Lidar,
+        table: &BeamTable,
+        pose: Pose2,
+        map_range_m: f64,
+    ) {
+        let Some(grid) = self.grid.as_mut() else {
+            return;
+        };
+        let held = ranges.len() == self.last_scan.len()
+            && ranges
+                .iter()
+                .zip(&self.last_scan)
+                .all(|(a, b)| a.to_bits() == b.to_bits());
+        if held {
+            return;
+        }
+        self.last_scan.clear();
+        self.last_scan.extend_from_slice(ranges);
+        let (s, c) = pose.theta.sin_cos();
+        let to_world = |p: Vec2| Vec2::new(pose.x + c * p.x - s * p.y, pose.y + s * p.x + c * p.y);
+        let mount = lidar.mount.position();
+        let gap2 = lidar.cluster_gap_m * lidar.cluster_gap_m;
+        let mut prev: Option<Vec2> = None;
+        for (&r, &dir) in ranges.iter().zip(table.dirs()) {
+            if !is_return(r, lidar) || r > map_range_m {
+                prev = None;
+                continue;
+            }
+            let p = mount + dir * r;
+            let w = to_world(p);
+            grid.mark(w);
+            if let Some(q) = prev {
+                let d2 = (p - q).norm_squared();
+                if d2 <= gap2 && d2 > grid.cell_m() * grid.cell_m() {
+                    let wq = to_world(q);
+                    let n = (d2.sqrt() / (0.5 * grid.cell_m())).ceil() as usize;
+                    for i in 1..n {
+                        grid.mark(wq + (w - wq) * (i as f64 / n as f64));
+                    }
+                }
+            }
+            prev = Some(p);
+        }
+    }
+
+    /// Chooses this step's behaviour.
+    ///
+    /// `since_progress_s` is the time since the best goal distance last shrank by
+    /// `stuck.progress`, `best_m` that best distance, `goal_m` the current goal distance.
+    #[allow(clippy::too_many_arguments)]
+    pub fn decide(
+        &mut self,
+        pose: Pose2,
+        goal: Pose2,
+        goal_m: f64,
+        best_m: f64,
+        since_progress_s: f64,
+        progress_m: f64,
+        time_s: f64,
+        h_s: f64,
+        robot_radius_m: f64,
+        step_max_m: f64,
+        p: &EscapeParams,
+    ) -> Decision {
+        let q = pose.position();
+        let Some(grid) = self.grid.as_mut() else {
+            return Decision::Plain;
+        };
+        match self.mode {
+            Mode::Unreachable | Mode::BudgetSpent => return Decision::Stop,
+            Mode::Plain => {
+                if since_progress_s < p.window_s || grid.cell_of(q).is_none() {
+                    return Decision::Plain;
+                }
+                self.mode = Mode::Escaping;
+                self.entry_best_m = best_m;
+                self.episodes += 1;
+                self.anchor = q;
+                self.anchor_s = time_s;
+            }
+            Mode::Escaping => {
+                self.escaping_s += h_s;
+                if self.escaping_s > p.budget_s {
+                    self.mode = Mode::BudgetSpent;
+                    return Decision::Stop;
+                }
+                if goal_m < self.entry_best_m - p.leave_m
+                    && grid.segment_clear(q, goal.position(), robot_radius_m)
+                {
+                    self.mode = Mode::Plain;
+                    return Decision::Plain;
+                }
+                if grid.cell_of(q).is_none() {
+                    // Outside the map the field cannot help: back to the plain field.
+                    self.mode = Mode::Plain;
+                    return Decision::Plain;
+                }
+                if (q - self.anchor).norm() > progress_m {
+                    self.anchor = q;
+                    self.anchor_s = time_s;
+                } else if time_s - self.anchor_s >= p.window_s {
+                    // The robot cannot pass where the route leads (the velocity filter keeps
+                    // more clearance than the map): close that passage and plan again.
+                    if let Some((at, _)) = grid.descend(q, grid.inflation_m()) {
+                        grid.mark(at);
+                        self.closed += 1;
+                    }
+                    self.anchor_s = time_s;
+                    self.planned_at_s = f64::NEG_INFINITY;
+                }
+            }
+        }
+        let due = time_s - self.planned_at_s >= p.replan_s;
+        if !grid.has_plan() || grid.entry_at(q).is_none() || (!grid.fresh() && due) {
+            grid.plan(goal.position(), q);
+            self.planned_at_s = time_s;
+        }
+        let mut route = grid.descend(q, step_max_m);
+        if route.is_none() && !grid.fresh() {
+            grid.plan(goal.position(), q);
+            self.planned_at_s = time_s;
+            route = grid.descend(q, step_max_m);
+        }
+        match route {
+            None => {
+                self.mode = Mode::Unreachable;
+                Decision::Stop
+            }
+            Some((_, true)) if goal_m <= step_max_m => Decision::Target(goal, true),
+            Some((t, _)) => {
+                let d = t - q;
+                let heading = if d.norm() > 0.0 {
+                    d.angle()
+                } else {
+                    pose.theta
+                };
+                Decision::Target(Pose2::new(t.x, t.y, heading), false)
+            }
+        }
+    }
+
+    /// Appends the escape's memory to `w`.
+    pub fn save(&self, w: &mut Writer<'_>) {
+        w.u8(self.mode as u8);
+        w.f64(self.goal.x);
+        w.f64(self.goal.y);
+        w.f64(self.entry_best_m);
+        w.f64(self.escaping_s);
+        w.f64(self.planned_at_s);
+        w.u64(u64::from(self.episodes));
+        w.f64(self.anchor.x);
+        w.f64(self.anchor.y);
+        w.f64(self.anchor_s);
+        w.u64(u64::from(self.closed));
+        w.u64(self.last_scan.len() as u64);
+        for r in &self.last_scan {
+            w.f64(*r);
+        }
+        match &self.grid {
+            Some(g) => {
+                w.u8(1);
+                g.save(w);
+            }
+            None => w.u8(0),
+        }
+    }
+
+    /// Reads memory written by [`Escape::save`].
+    pub fn load(r: &mut Reader<'_>) -> Result<Self, MemoryError> {
+        let mode = Mode::from_u8(r.u8()?).ok_or(MemoryError::Invalid("escape mode"))?;
+        let goal = Vec2::new(r.f64()?, r.f64()?);
+        let entry_best_m = r.f64()?;
+        let escaping_s = r.f64()?;
+        let planned_at_s = r.f64()?;
+        let episodes = r.u64_as_u32("escape episode count out of range")?;
+        let anchor = Vec2::new(r.f64()?, r.f64()?);
+        let anchor_s = r.f64()?;
+        let closed = r.u64_as_u32("escape closed count out of range")?;
+        let beams = r.u64()? as usize;
+        if beams > 1 << 20 {
+            return Err(MemoryError::Invalid("an implausible scan length"));
+        }
+        let last_scan = (0..beams).map(|_| r.f64()).collect::<Result<Vec<_>, _>>()?;
+        let grid = match r.u8()? {
+            0 => None,
+            1 => Some(Grid::load(r)?),
+            _ => return Err(MemoryError::Invalid("escape grid flag")),
+        };
+        Ok(Self {
+            grid,
+            goal,
+            mode,
+            entry_best_m,
+            escaping_s,
+            planned_at_s,
+            episodes,
+            anchor,
+            anchor_s,
+            closed,
+            last_scan,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn params() -> EscapeParams {
+        EscapeParams {
+            margin_m: 2.5,
+            ..EscapeParams::default()
+        }
+    }
+
+    #[test]
+    fn save_and_load_reproduce_map_and_plan() {
+        let mut e = Escape::default();
+        e.track_goal(Vec2::new(0.0, 0.0), Vec2::new(4.0, 0.0), true, &params());
+        let g = e.grid.as_mut().unwrap();
+        for i in 0..30 {
+            g.mark(Vec2::new(2.0, -1.5 + 0.05 * f64::from(i)));
+        }
+        g.plan(Vec2::new(4.0, 0.0), Vec2::new(0.0, 0.0));
+        for i in 30..=60 {
+            g.mark(Vec2::new(2.0, -1.5 + 0.05 * f64::from(i)));
+        }
+        e.mode = Mode::Escaping;
+        let mut bytes = Vec::new();
+        e.save(&mut Writer(&mut bytes));
+        let load = |b: &[u8]| {
+            let mut r = Reader::new(b);
+            let e = Escape::load(&mut r)?;
+            r.finish().map(|()| e)
+        };
+        let back = load(&bytes).unwrap();
+        let (a, b) = (e.grid.as_ref().unwrap(), back.grid.as_ref().unwrap());
+        assert_eq!(a.cost, b.cost, "the plan saw the first 30 marks only");
+        assert_eq!(a.clearance_mm, b.clearance_mm);
+        assert_eq!(a.marks, b.marks);
+        assert_eq!(back.mode, Mode::Escaping);
+        let mut again = Vec::new();
+        back.save(&mut Writer(&mut again));
+        assert_eq!(bytes, again);
+        for cut in [0, 1, bytes.len() / 2, bytes.len() - 1] {
+            assert!(load(&bytes[..cut]).is_err(), "cut at {cut}");
+        }
+        let mut extra = bytes.clone();
+        extra.push(0);
+        assert!(load(&extra).is_err());
+    }
+}

@@ -158,6 +158,27 @@ impl NavigatorState {
     }
 }
 
+/// The goal as the progress tracker sees it this step.
+#[derive(Clone, Copy, Debug)]
+struct Track {
+    /// Distance to the goal [m].
+    goal_distance_m: f64,
+    /// θ_goal − θ, wrapped [rad].
+    heading_error_rad: f64,
+    /// Time since the best goal distance last shrank by `stuck.progress` [s].
+    since_progress_s: f64,
+    /// The goal moved beyond the goal tolerances.
+    new_goal: bool,
+}
+
+/// The target of this step, its polar coordinates and the polar law's command.
+#[derive(Clone, Copy, Debug)]
+struct Aim {
+    target: Pose2,
+    polar: Polar,
+    command: Twist,
+}
+
 /// The navigator: parameters, memory, and scratch buffers. One per robot.
 #[derive(Clone, Debug)]
 pub struct Navigator {
@@ -256,159 +277,216 @@ impl Navigator {
     ///
     /// Non-finite odometry or goal gives a safe stop: zero wheel speeds and
     /// [`Status::InvalidInput`]. Non-finite, negative or out-of-range ranges are no returns.
+    ///
+    /// The step is the chain scan → field → target → polar → filter → status; each stage
+    /// below is one call.
     pub fn step(&mut self, odom: Pose2, goal: Pose2, ranges: &[f64], h_s: f64) -> StepOutput {
-        let p = self.params;
         if !odom.is_finite() || !goal.is_finite() {
-            self.state.previous = Twist::ZERO;
-            self.state.status = Status::InvalidInput;
-            self.state.time_s += h_s;
-            return StepOutput {
-                obstacle_distance_m: p.lidar.range_max_m,
-                status: Status::InvalidInput,
-                ..StepOutput::default()
-            };
+            return self.safe_stop(h_s);
         }
+        let p = self.params;
         let pose = Pose2::new(odom.x, odom.y, wrap_angle(odom.theta));
         let goal = Pose2::new(goal.x, goal.y, wrap_angle(goal.theta));
+        let nearest = self.scan(ranges, pose);
+        let field = apf::field(
+            &p.gains,
+            p.planner.repulsion,
+            p.planner.ge_cui_exponent,
+            pose.position(),
+            goal,
+            &self.obstacles,
+        );
+        let track = self.track(pose, goal, h_s);
+        let decision = self.escape_decision(ranges, pose, goal, &track, h_s);
+        let aim = self.aim(pose, goal, &field, nearest, decision, &track);
+        let arrived = track.goal_distance_m <= p.planner.goal_tolerance_m
+            && track.heading_error_rad.abs() <= p.planner.goal_heading_tolerance_rad;
+        let desired = if arrived { Twist::ZERO } else { aim.command };
+        let filtered = self.limit(desired, pose, h_s);
+        let command = filtered.command;
+        self.state.previous = command;
+        let status = self.status(arrived, track.since_progress_s);
+        self.state.status = status;
+        StepOutput {
+            wheels: kinematics::wheel_speeds(&p.robot, command),
+            command,
+            polar_command: aim.command,
+            polar: aim.polar,
+            target: aim.target,
+            field,
+            obstacle_distance_m: nearest,
+            status,
+            filter_active: command != desired,
+            filter_status: filtered.status,
+            filter_slack: filtered.slack,
+        }
+    }
+
+    /// The safe stop on non-finite odometry or goal.
+    fn safe_stop(&mut self, h_s: f64) -> StepOutput {
+        self.state.previous = Twist::ZERO;
+        self.state.status = Status::InvalidInput;
+        self.state.time_s += h_s;
+        StepOutput {
+            obstacle_distance_m: self.params.lidar.range_max_m,
+            status: Status::InvalidInput,
+            ..StepOutput::default()
+        }
+    }
+
+    /// Stage 1, the scan: the obstacle clusters of `ranges` seen from `pose`; returns the
+    /// distance to the nearest return [m] (`lidar.range_max` without one).
+    fn scan(&mut self, ranges: &[f64], pose: Pose2) -> f64 {
+        let p = &self.params;
         self.beams.update(ranges.len(), &p.lidar);
-        let nearest = scan::extract_obstacles(
+        scan::extract_obstacles(
             ranges,
             &p.lidar,
             &self.beams,
             pose,
             p.filter.lookahead_m,
             &mut self.obstacles,
-        );
+        )
+    }
+
+    /// The clock, the final-rotation latch and the progress tracker, advanced by one step.
+    fn track(&mut self, pose: Pose2, goal: Pose2, h_s: f64) -> Track {
         let q = pose.position();
-        let field = apf::field(
-            &p.gains,
-            p.planner.repulsion,
-            p.planner.ge_cui_exponent,
-            q,
-            goal,
-            &self.obstacles,
-        );
-        let goal_distance = (goal.position() - q).norm();
-        let heading_error = wrap_angle(goal.theta - pose.theta);
-        let tol = p.planner.goal_tolerance_m;
-        if goal_distance <= tol {
+        let goal_distance_m = (goal.position() - q).norm();
+        let heading_error_rad = wrap_angle(goal.theta - pose.theta);
+        let tol = self.params.planner.goal_tolerance_m;
+        if goal_distance_m <= tol {
             self.state.final_rotation = true;
-        } else if goal_distance > 2.0 * tol {
+        } else if goal_distance_m > 2.0 * tol {
             self.state.final_rotation = false;
         }
-
         self.state.time_s += h_s;
         let new_goal = self.goal_changed(goal);
-        let since_progress_s = self.progress(goal, goal_distance, new_goal);
-        let decision = if p.escape.enabled {
-            self.escape
-                .track_goal(q, goal.position(), new_goal, &p.escape);
-            self.escape
-                .map_scan(ranges, &p.lidar, &self.beams, pose, p.escape.map_range_m);
-            if self.state.final_rotation {
-                self.escape.settle();
-                escape::Decision::Plain
-            } else {
-                self.escape.decide(
+        let since_progress_s = self.progress(goal, goal_distance_m, new_goal);
+        Track {
+            goal_distance_m,
+            heading_error_rad,
+            since_progress_s,
+            new_goal,
+        }
+    }
+
+    /// The escape's map and mode, and its decision for this step.
+    fn escape_decision(
+        &mut self,
+        ranges: &[f64],
+        pose: Pose2,
+        goal: Pose2,
+        track: &Track,
+        h_s: f64,
+    ) -> escape::Decision {
+        let p = &self.params;
+        if !p.escape.enabled {
+            return escape::Decision::Plain;
+        }
+        let q = pose.position();
+        self.escape
+            .track_goal(q, goal.position(), track.new_goal, &p.escape);
+        self.escape
+            .map_scan(ranges, &p.lidar, &self.beams, pose, p.escape.map_range_m);
+        if self.state.final_rotation {
+            self.escape.settle();
+            return escape::Decision::Plain;
+        }
+        let progress = escape::Progress {
+            goal_distance_m: track.goal_distance_m,
+            best_distance_m: self.state.best_distance_m,
+            since_progress_s: track.since_progress_s,
+        };
+        let clock = escape::Clock {
+            time_s: self.state.time_s,
+            h_s,
+        };
+        self.escape.decide(pose, goal, progress, clock, p)
+    }
+
+    /// Stages 2 to 4, field → target → polar: the target (a middle goal, the goal, or an
+    /// escape target), its polar coordinates and the polar law's command. In the final
+    /// rotation the robot holds position and turns to θ_goal.
+    fn aim(
+        &self,
+        pose: Pose2,
+        goal: Pose2,
+        field: &apf::Field,
+        nearest_m: f64,
+        decision: escape::Decision,
+        track: &Track,
+    ) -> Aim {
+        let p = &self.params;
+        if self.state.final_rotation {
+            // ρ → 0: hold position and rotate to θ_goal.
+            return Aim {
+                target: goal,
+                polar: polar::polar_coordinates(pose, goal),
+                command: Twist::new(0.0, p.gains.k_alpha * track.heading_error_rad),
+            };
+        }
+        let (target, kind) = match decision {
+            escape::Decision::Plain => {
+                let in_range = nearest_m <= p.gains.q_star_m;
+                let t = middle_goal::middle_goal(
                     pose,
                     goal,
-                    goal_distance,
-                    self.state.best_distance_m,
-                    since_progress_s,
-                    p.planner.stuck_progress_m,
-                    self.state.time_s,
-                    h_s,
-                    p.robot.radius_m,
+                    field.total(),
                     p.planner.step_max_m,
-                    &p.escape,
-                )
+                    in_range,
+                );
+                (t.pose, t.kind)
             }
-        } else {
-            escape::Decision::Plain
+            escape::Decision::Target(t, true) => (t, TargetKind::Goal),
+            escape::Decision::Target(t, false) => (t, TargetKind::Middle),
+            // Brake: the robot's own pose as the target.
+            escape::Decision::Stop => (pose, TargetKind::Middle),
         };
+        let polar = polar::polar_coordinates(pose, target);
+        let mut command = polar::polar_law(&p.gains, polar);
+        if kind == TargetKind::Middle && polar.rho_m == 0.0 {
+            command = Twist::ZERO;
+        }
+        Aim {
+            target,
+            polar,
+            command,
+        }
+    }
 
-        let (target, polar, polar_command) = if self.state.final_rotation {
-            // ρ → 0: hold position and rotate to θ_goal.
-            let polar = polar::polar_coordinates(pose, goal);
-            (
-                goal,
-                polar,
-                Twist::new(0.0, p.gains.k_alpha * heading_error),
-            )
-        } else {
-            let (t, kind) = match decision {
-                escape::Decision::Plain => {
-                    let in_range = nearest <= p.gains.q_star_m;
-                    let t = middle_goal::middle_goal(
-                        pose,
-                        goal,
-                        field.total(),
-                        p.planner.step_max_m,
-                        in_range,
-                    );
-                    (t.pose, t.kind)
-                }
-                escape::Decision::Target(t, true) => (t, TargetKind::Goal),
-                escape::Decision::Target(t, false) => (t, TargetKind::Middle),
-                // Brake: the robot's own pose as the target.
-                escape::Decision::Stop => (pose, TargetKind::Middle),
-            };
-            let polar = polar::polar_coordinates(pose, t);
-            let mut cmd = polar::polar_law(&p.gains, polar);
-            if kind == TargetKind::Middle && polar.rho_m == 0.0 {
-                cmd = Twist::ZERO;
-            }
-            (t, polar, cmd)
-        };
-
-        let arrived =
-            goal_distance <= tol && heading_error.abs() <= p.planner.goal_heading_tolerance_rad;
-        let desired = if arrived { Twist::ZERO } else { polar_command };
-        let filtered = if p.filter_enabled {
-            self.filter.filter(
-                &p.robot,
-                &p.limits,
-                &p.filter,
-                desired,
-                self.state.previous,
-                h_s,
-                pose,
-                &self.obstacles,
-            )
-        } else {
-            filter::Filtered {
+    /// Stage 5, the filter: the desired command within the limits and the safety rows.
+    fn limit(&mut self, desired: Twist, pose: Pose2, h_s: f64) -> filter::Filtered {
+        let p = &self.params;
+        if !p.filter_enabled {
+            return filter::Filtered {
                 command: desired,
                 status: filter::FilterStatus::Disabled,
                 slack: 0.0,
-            }
-        };
-        let command = filtered.command;
-        let filter_active = command != desired;
-        self.state.previous = command;
+            };
+        }
+        self.filter.filter(
+            &p.robot,
+            &p.limits,
+            &p.filter,
+            desired,
+            self.state.previous,
+            h_s,
+            pose,
+            &self.obstacles,
+        )
+    }
 
-        let status = if arrived {
-            Status::Arrived
-        } else {
-            match self.escape.mode() {
-                _ if !p.escape.enabled => self.plain_status(since_progress_s),
-                escape::Mode::Escaping => Status::Escaping,
-                escape::Mode::Unreachable | escape::Mode::BudgetSpent => Status::Stuck,
-                escape::Mode::Plain => self.plain_status(since_progress_s),
-            }
-        };
-        self.state.status = status;
-        StepOutput {
-            wheels: kinematics::wheel_speeds(&p.robot, command),
-            command,
-            polar_command,
-            polar,
-            target,
-            field,
-            obstacle_distance_m: nearest,
-            status,
-            filter_active,
-            filter_status: filtered.status,
-            filter_slack: filtered.slack,
+    /// Stage 6, the status.
+    fn status(&self, arrived: bool, since_progress_s: f64) -> Status {
+        if arrived {
+            return Status::Arrived;
+        }
+        match self.escape.mode() {
+            _ if !self.params.escape.enabled => self.plain_status(since_progress_s),
+            escape::Mode::Escaping => Status::Escaping,
+            escape::Mode::Unreachable | escape::Mode::BudgetSpent => Status::Stuck,
+            escape::Mode::Plain => self.plain_status(since_progress_s),
         }
     }
 

@@ -39,7 +39,7 @@ pub use grid::{Grid, MAX_CELLS};
 
 use crate::geometry::{Pose2, Vec2};
 use crate::memory::{MemoryError, Reader, Writer};
-use crate::params::{EscapeParams, Lidar};
+use crate::params::{EscapeParams, Lidar, Params};
 use crate::scan::{BeamTable, is_return};
 
 /// Which behaviour is in charge.
@@ -67,6 +67,26 @@ impl Mode {
             _ => return None,
         })
     }
+}
+
+/// The progress tracker's view of this step.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Progress {
+    /// The current distance to the goal [m].
+    pub goal_distance_m: f64,
+    /// The best goal distance since the tracker last restarted [m].
+    pub best_distance_m: f64,
+    /// Time since the best goal distance last shrank by `stuck.progress` [s].
+    pub since_progress_s: f64,
+}
+
+/// The navigator's clock at this step.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Clock {
+    /// Time at the end of this step, since the navigator's start [s].
+    pub time_s: f64,
+    /// This step's length [s].
+    pub h_s: f64,
 }
 
 /// What the escape asks of the navigator this step.
@@ -207,25 +227,26 @@ impl Escape {
         }
     }
 
-    /// Chooses this step's behaviour.
-    ///
-    /// `since_progress_s` is the time since the best goal distance last shrank by
-    /// `stuck.progress`, `best_m` that best distance, `goal_m` the current goal distance.
-    #[allow(clippy::too_many_arguments)]
+    /// Chooses this step's behaviour from where the robot is (`pose`, `goal`), how the
+    /// progress tracker sees it, and the step's clock.
     pub fn decide(
         &mut self,
         pose: Pose2,
         goal: Pose2,
-        goal_m: f64,
-        best_m: f64,
-        since_progress_s: f64,
-        progress_m: f64,
-        time_s: f64,
-        h_s: f64,
-        robot_radius_m: f64,
-        step_max_m: f64,
-        p: &EscapeParams,
+        progress: Progress,
+        clock: Clock,
+        params: &Params,
     ) -> Decision {
+        let Progress {
+            goal_distance_m: goal_m,
+            best_distance_m: best_m,
+            since_progress_s,
+        } = progress;
+        let Clock { time_s, h_s } = clock;
+        let p = &params.escape;
+        let progress_m = params.planner.stuck_progress_m;
+        let robot_radius_m = params.robot.radius_m;
+        let step_max_m = params.planner.step_max_m;
         let q = pose.position();
         let Some(grid) = self.grid.as_mut() else {
             return Decision::Plain;

@@ -51,6 +51,10 @@ use crate::params::{FilterParams, Limits, Robot};
 use crate::polar::Twist;
 use crate::scan::Obstacle;
 
+mod exact;
+
+use exact::{Row, cheapest_candidate, quadratic, resid};
+
 /// At most this many safety rows, one per nearest obstacle cluster.
 pub const MAX_SAFETY_ROWS: usize = 4;
 const M_SAFE: f64 = 1e8;
@@ -91,31 +95,29 @@ pub struct Filtered {
     pub slack: f64,
 }
 
-/// The problem data of one step, in the solver's layout (see [`SafetyFilter::rows`]).
+/// The problem data of one step, in the solver's layout: the limit rows of [`LIMIT_ROWS`],
+/// then the safety rows, then σ ≥ 0.
 #[derive(Clone, Debug, PartialEq)]
-pub struct Problem {
+struct Problem {
     /// P, upper triangle: [P₀₀, P₀₁, P₁₁] of the (v, ω) block and P_σσ, a small curvature on
     /// the slack that keeps the problem strictly convex.
-    pub p: [f64; 4],
+    p: [f64; 4],
     /// q for every variable (v, ω, σ).
-    pub q: [f64; NVAR],
+    q: [f64; NVAR],
     /// CBF coefficients (a_v, a_ω) of each safety row (zero for unused rows).
-    pub cbf: [(f64, f64); K],
+    cbf: [(f64, f64); K],
     /// Right-hand sides of every row.
-    pub b: [f64; NROW],
+    b: [f64; NROW],
     /// Half the wheel separation L/2 [m].
-    pub half_l: f64,
+    half_l: f64,
 }
 
 /// The QP filter of one navigator. The solver is built once and reused through Clarabel's
 /// data-update API; cloning gives a filter that builds its own solver on first use.
 pub struct SafetyFilter {
     solver: Option<DefaultSolver<f64>>,
-    /// The same QP without the safety rows and their slack, tried first.
-    limits_solver: Option<DefaultSolver<f64>>,
-    /// L/2 the solvers were built with [m] (it is part of the constraint matrix).
+    /// L/2 the solver was built with [m] (it is part of the constraint matrix).
     built_half_l: f64,
-    limits_half_l: f64,
     obstacles: Vec<(f64, Obstacle)>,
 }
 
@@ -129,9 +131,7 @@ impl Default for SafetyFilter {
     fn default() -> Self {
         Self {
             solver: None,
-            limits_solver: None,
             built_half_l: f64::NAN,
-            limits_half_l: f64::NAN,
             obstacles: Vec::with_capacity(64),
         }
     }
@@ -145,48 +145,85 @@ impl std::fmt::Debug for SafetyFilter {
     }
 }
 
-/// The constraint matrix A (CSC) for L/2 and CBF coefficients, rows as in the module docs.
+/// The twelve limit rows a·u ≤ b over u = (v, ω), in the solver's row order: the four
+/// wheel rows |v ± ω·L/2| ≤ r·w_max, the speed rows |v| ≤ v_max and |ω| ≤ ω_max, and the
+/// acceleration rows |v − v_prev| ≤ a·h and |ω − ω_prev| ≤ α·h. The one table of their
+/// layout: the constraint matrix, the residuals and the exact solve all read it, and
+/// [`limit_bounds`] gives the right-hand sides in the same order.
+fn limit_rows(half_l: f64) -> [[f64; 2]; 12] {
+    let hl = half_l;
+    [
+        [1.0, hl],
+        [-1.0, -hl],
+        [1.0, -hl],
+        [-1.0, hl],
+        [1.0, 0.0],
+        [-1.0, 0.0],
+        [0.0, 1.0],
+        [0.0, -1.0],
+        [1.0, 0.0],
+        [-1.0, 0.0],
+        [0.0, 1.0],
+        [0.0, -1.0],
+    ]
+}
+
+/// The right-hand sides of [`limit_rows`].
+fn limit_bounds(robot: &Robot, limits: &Limits, previous: Twist, h_s: f64) -> [f64; 12] {
+    let wheel = robot.wheel_radius_m * limits.wheel_max_rad_s;
+    let (dv, dw) = (limits.accel_m_s2 * h_s, limits.alpha_rad_s2 * h_s);
+    [
+        wheel,
+        wheel,
+        wheel,
+        wheel,
+        limits.v_max_m_s,
+        limits.v_max_m_s,
+        limits.omega_max_rad_s,
+        limits.omega_max_rad_s,
+        previous.v_m_s + dv,
+        -previous.v_m_s + dv,
+        previous.omega_rad_s + dw,
+        -previous.omega_rad_s + dw,
+    ]
+}
+
+/// a·u with the zero coefficients left out, so that a row reads exactly v, −ω, v + ω·L/2, …
+fn dot(a: [f64; 2], v: f64, w: f64) -> f64 {
+    match (a[0] == 0.0, a[1] == 0.0) {
+        (true, _) => a[1] * w,
+        (_, true) => a[0] * v,
+        _ => a[0] * v + a[1] * w,
+    }
+}
+
+/// The constraint matrix A (CSC) for L/2 and CBF coefficients: [`limit_rows`], the safety
+/// rows, σ ≥ 0. Its sparsity does not depend on L/2, so that the solver's data updates
+/// find every coefficient where it was.
 fn matrix(half_l: f64, cbf: &[(f64, f64); K]) -> CscMatrix<f64> {
+    let (rows, pattern) = (limit_rows(half_l), limit_rows(1.0));
     let mut colptr = vec![0usize];
     let mut rowval = Vec::new();
     let mut nzval = Vec::new();
-    let mut col = |entries: &[(usize, f64)]| {
-        for &(r, v) in entries {
-            rowval.push(r);
-            nzval.push(v);
+    for c in 0..2 {
+        for (i, row) in rows.iter().enumerate() {
+            if pattern[i][c] != 0.0 {
+                rowval.push(i);
+                nzval.push(row[c]);
+            }
+        }
+        for (k, &(av, aw)) in cbf.iter().enumerate() {
+            rowval.push(12 + k);
+            nzval.push(if c == 0 { av } else { aw });
         }
         colptr.push(rowval.len());
-    };
-    // v
-    let mut e: Vec<(usize, f64)> = vec![
-        (0, 1.0),
-        (1, -1.0),
-        (2, 1.0),
-        (3, -1.0),
-        (4, 1.0),
-        (5, -1.0),
-        (8, 1.0),
-        (9, -1.0),
-    ];
-    e.extend((0..K).map(|k| (12 + k, cbf[k].0)));
-    col(&e);
-    // ω
-    let mut e: Vec<(usize, f64)> = vec![
-        (0, half_l),
-        (1, -half_l),
-        (2, -half_l),
-        (3, half_l),
-        (6, 1.0),
-        (7, -1.0),
-        (10, 1.0),
-        (11, -1.0),
-    ];
-    e.extend((0..K).map(|k| (12 + k, cbf[k].1)));
-    col(&e);
+    }
     // One slack σ shared by the safety rows (their largest violation), σ ≥ 0.
-    let mut e: Vec<(usize, f64)> = (0..K).map(|k| (12 + k, -1.0)).collect();
-    e.push((12 + K, -1.0));
-    col(&e);
+    for k in 0..=K {
+        rowval.push(12 + k);
+        nzval.push(-1.0);
+    }
+    colptr.push(rowval.len());
     CscMatrix::new(NROW, NVAR, colptr, rowval, nzval)
 }
 
@@ -229,7 +266,7 @@ impl SafetyFilter {
     /// Builds the problem data of one step: objective, constraint right-hand sides and the
     /// safety rows for the nearest obstacles.
     #[allow(clippy::too_many_arguments)]
-    pub fn problem(
+    fn problem(
         &mut self,
         robot: &Robot,
         limits: &Limits,
@@ -255,17 +292,8 @@ impl SafetyFilter {
         let mut q = [M_SAFE; NVAR];
         q[0] = -2.0 * (w00 * desired.v_m_s + w01 * desired.omega_rad_s);
         q[1] = -2.0 * (w01 * desired.v_m_s + w11 * desired.omega_rad_s);
-        let wheel = robot.wheel_radius_m * limits.wheel_max_rad_s;
         let mut b = [0.0; NROW];
-        b[..4].fill(wheel);
-        b[4] = limits.v_max_m_s;
-        b[5] = limits.v_max_m_s;
-        b[6] = limits.omega_max_rad_s;
-        b[7] = limits.omega_max_rad_s;
-        b[8] = previous.v_m_s + limits.accel_m_s2 * h_s;
-        b[9] = -previous.v_m_s + limits.accel_m_s2 * h_s;
-        b[10] = previous.omega_rad_s + limits.alpha_rad_s2 * h_s;
-        b[11] = -previous.omega_rad_s + limits.alpha_rad_s2 * h_s;
+        b[..12].copy_from_slice(&limit_bounds(robot, limits, previous, h_s));
         let mut cbf = [(0.0, 0.0); K];
         for r in &mut b[12..12 + K] {
             *r = 1.0; // unused safety rows: −σ ≤ 1
@@ -301,30 +329,18 @@ impl SafetyFilter {
 
     /// The rows of a problem evaluated at u with zero slacks: `A·x − b` for the first
     /// 12 + K rows (each must be ≤ 0 for u to be feasible).
-    pub fn rows(pr: &Problem, u: Twist) -> [f64; 12 + K] {
-        let (v, w, hl) = (u.v_m_s, u.omega_rad_s, pr.half_l);
-        let mut r = [0.0; 12 + K];
-        let lhs = [
-            v + hl * w,
-            -v - hl * w,
-            v - hl * w,
-            -v + hl * w,
-            v,
-            -v,
-            w,
-            -w,
-            v,
-            -v,
-            w,
-            -w,
-        ];
-        for i in 0..12 {
-            r[i] = lhs[i] - pr.b[i];
-        }
-        for k in 0..K {
-            r[12 + k] = pr.cbf[k].0 * v + pr.cbf[k].1 * w - pr.b[12 + k];
-        }
-        r
+    fn rows(pr: &Problem, u: Twist) -> [f64; 12 + K] {
+        let (v, w) = (u.v_m_s, u.omega_rad_s);
+        let a = limit_rows(pr.half_l);
+        std::array::from_fn(|i| {
+            let lhs = if i < 12 {
+                dot(a[i], v, w)
+            } else {
+                let (av, aw) = pr.cbf[i - 12];
+                av * v + aw * w
+            };
+            lhs - pr.b[i]
+        })
     }
 
     /// Filters `desired` (module docs).
@@ -354,7 +370,7 @@ impl SafetyFilter {
         // Screening: the minimiser under the limits alone is the full problem's minimiser
         // whenever it also satisfies the safety rows (a relaxation's optimum that is feasible
         // for the tighter problem is optimal for it). That smaller QP is cheaper.
-        if let Some(u) = self.solve_limits(&pr, desired)
+        if let Some(u) = Self::exact_limits(&pr, desired)
             && u.v_m_s.is_finite()
             && u.omega_rad_s.is_finite()
         {
@@ -398,44 +414,20 @@ impl SafetyFilter {
         }
     }
 
-    /// Solves the QP without the safety rows: exactly, by enumeration (see
-    /// [`SafetyFilter::exact_limits`]), or with Clarabel should that find no candidate;
-    /// `None` when both fail.
-    pub fn solve_limits(&mut self, pr: &Problem, desired: Twist) -> Option<Twist> {
-        Self::exact_limits(pr, desired).or_else(|| self.solve_limits_clarabel(pr))
-    }
-
     /// The exact minimiser of the QP without the safety rows. Two variables, twelve rows,
     /// a strictly convex objective: the minimiser is the unconstrained one, or the
     /// objective's minimiser on one row's line, or the intersection of two rows' lines.
     /// All 1 + 12 + 66 candidates are formed, and the cheapest that satisfies every row
-    /// (to 1e-10, relative) wins. `None` when none does or the objective is degenerate.
-    pub fn exact_limits(pr: &Problem, desired: Twist) -> Option<Twist> {
-        let g = limit_rows(pr);
+    /// (to 1e-10, relative) wins. `None` when none does or the objective is degenerate;
+    /// then Clarabel solves the full problem.
+    fn exact_limits(pr: &Problem, desired: Twist) -> Option<Twist> {
+        let g = limit_row_pairs(pr);
         let ud = [desired.v_m_s, desired.omega_rad_s];
         cheapest_candidate(objective(pr), ud, &g, &g, 1e-10).map(|(x, _)| Twist::new(x[0], x[1]))
     }
 
-    /// Solves the QP without the safety rows with Clarabel; `None` when the solver fails.
-    pub fn solve_limits_clarabel(&mut self, pr: &Problem) -> Option<Twist> {
-        match self.limits_solver.as_mut() {
-            Some(s) if self.limits_half_l.to_bits() == pr.half_l.to_bits() => {
-                s.update_P(&INDEX[..3].iter().zip(&pr.p[..3])).ok()?;
-                s.update_q(&INDEX[..2].iter().zip(&pr.q[..2])).ok()?;
-                s.update_b(&INDEX[..12].iter().zip(&pr.b[..12])).ok()?;
-            }
-            _ => {
-                self.limits_solver = Some(build_limits(pr)?);
-                self.limits_half_l = pr.half_l;
-            }
-        }
-        let s = self.limits_solver.as_mut()?;
-        s.solve();
-        solution(s).map(|x| Twist::new(x[0], x[1]))
-    }
-
     /// Solves the QP; `None` when the solver fails.
-    pub fn solve(&mut self, pr: &Problem) -> Option<(Twist, f64)> {
+    fn solve(&mut self, pr: &Problem) -> Option<(Twist, f64)> {
         match self.solver.as_mut() {
             Some(s) if self.built_half_l.to_bits() == pr.half_l.to_bits() => {
                 let mut cbf = [0.0; 2 * K];
@@ -470,7 +462,7 @@ impl SafetyFilter {
     fn refine(pr: &Problem, desired: Twist, u: Twist, safety: bool) -> Twist {
         let m = objective(pr);
         let ud = [desired.v_m_s, desired.omega_rad_s];
-        let mut g: Vec<Row> = limit_rows(pr).to_vec();
+        let mut g: Vec<Row> = limit_row_pairs(pr).to_vec();
         if safety {
             g.extend((0..K).map(|k| ([pr.cbf[k].0, pr.cbf[k].1], pr.b[12 + k])));
         }
@@ -501,21 +493,18 @@ impl SafetyFilter {
             u.omega_rad_s
                 .clamp(previous.omega_rad_s - dw, previous.omega_rad_s + dw),
         );
-        let s = speed_scale(robot, limits, u);
-        if s < 1.0 {
-            Twist::new(u.v_m_s * s, u.omega_rad_s * s)
-        } else {
-            u
-        }
+        within_speed_limits(robot, limits, u)
     }
 }
 
-/// A row (a, b) of a·u ≤ b over u = (v, ω).
-type Row = ([f64; 2], f64);
-
-/// a·x − b: ≤ 0 when x satisfies the row.
-fn resid(r: &Row, x: [f64; 2]) -> f64 {
-    r.0[0] * x[0] + r.0[1] * x[1] - r.1
+/// `u` scaled down along its own direction until it meets the wheel and speed limits.
+fn within_speed_limits(robot: &Robot, limits: &Limits, u: Twist) -> Twist {
+    let s = speed_scale(robot, limits, u);
+    if s < 1.0 {
+        Twist::new(u.v_m_s * s, u.omega_rad_s * s)
+    } else {
+        u
+    }
 }
 
 /// The objective's matrix M: the QP minimises (u − u_des)ᵀ M (u − u_des) over u.
@@ -526,90 +515,9 @@ fn objective(pr: &Problem) -> [[f64; 2]; 2] {
     ]
 }
 
-/// (x − ud)ᵀ M (x − ud).
-fn quadratic(m: [[f64; 2]; 2], ud: [f64; 2], x: [f64; 2]) -> f64 {
-    let d = [x[0] - ud[0], x[1] - ud[1]];
-    d[0] * (m[0][0] * d[0] + m[0][1] * d[1]) + d[1] * (m[1][0] * d[0] + m[1][1] * d[1])
-}
-
-/// The cheapest of the candidate minimisers of (u − ud)ᵀ M (u − ud) that satisfies every row
-/// of `all` (to `tol`, relative), with its cost. The candidates: the unconstrained
-/// minimiser ud, the minimiser on each row line of `lines`, and the intersection of each pair
-/// of them. Among equal costs the earliest candidate wins. `None` when M is not positive
-/// definite or no candidate is feasible.
-fn cheapest_candidate(
-    m: [[f64; 2]; 2],
-    ud: [f64; 2],
-    lines: &[Row],
-    all: &[Row],
-    tol: f64,
-) -> Option<([f64; 2], f64)> {
-    let det = m[0][0] * m[1][1] - m[0][1] * m[1][0];
-    if !(det > 0.0 && m[0][0] > 0.0) {
-        return None;
-    }
-    let minv = [
-        [m[1][1] / det, -m[0][1] / det],
-        [-m[1][0] / det, m[0][0] / det],
-    ];
-    let feasible = |x: [f64; 2]| {
-        x[0].is_finite()
-            && x[1].is_finite()
-            && all.iter().all(|r| resid(r, x) <= tol * (1.0 + r.1.abs()))
-    };
-    let mut best: Option<([f64; 2], f64)> = None;
-    let mut offer = |x: [f64; 2]| {
-        if feasible(x) {
-            let c = quadratic(m, ud, x);
-            if best.is_none_or(|(_, b)| c.total_cmp(&b).is_lt()) {
-                best = Some((x, c));
-            }
-        }
-    };
-    offer(ud);
-    for (a, c) in lines {
-        let ma = [
-            minv[0][0] * a[0] + minv[0][1] * a[1],
-            minv[1][0] * a[0] + minv[1][1] * a[1],
-        ];
-        let den = a[0] * ma[0] + a[1] * ma[1];
-        if den > 1e-15 {
-            let lam = (a[0] * ud[0] + a[1] * ud[1] - c) / den;
-            offer([ud[0] - lam * ma[0], ud[1] - lam * ma[1]]);
-        }
-    }
-    for i in 0..lines.len() {
-        for j in i + 1..lines.len() {
-            let (a, b) = (&lines[i], &lines[j]);
-            let d = a.0[0] * b.0[1] - a.0[1] * b.0[0];
-            if d.abs() > 1e-12 {
-                offer([
-                    (a.1 * b.0[1] - a.0[1] * b.1) / d,
-                    (a.0[0] * b.1 - a.1 * b.0[0]) / d,
-                ]);
-            }
-        }
-    }
-    best
-}
-
-/// The twelve limit rows of a problem as (a, b) with a·u ≤ b: wheels, speed, acceleration.
-fn limit_rows(pr: &Problem) -> [Row; 12] {
-    let hl = pr.half_l;
-    let a = [
-        [1.0, hl],
-        [-1.0, -hl],
-        [1.0, -hl],
-        [-1.0, hl],
-        [1.0, 0.0],
-        [-1.0, 0.0],
-        [0.0, 1.0],
-        [0.0, -1.0],
-        [1.0, 0.0],
-        [-1.0, 0.0],
-        [0.0, 1.0],
-        [0.0, -1.0],
-    ];
+/// The twelve limit rows of a problem as (a, b) with a·u ≤ b ([`limit_rows`]).
+fn limit_row_pairs(pr: &Problem) -> [Row; 12] {
+    let a = limit_rows(pr.half_l);
     std::array::from_fn(|i| (a[i], pr.b[i]))
 }
 
@@ -649,37 +557,9 @@ fn settings() -> Option<clarabel::solver::DefaultSettings<f64>> {
         .ok()
 }
 
-/// The limits-only solver: (v, ω) and the 12 wheel, speed and acceleration rows.
-fn build_limits(pr: &Problem) -> Option<DefaultSolver<f64>> {
-    let p = CscMatrix::new(2, 2, vec![0, 1, 3], vec![0, 0, 1], pr.p[..3].to_vec());
-    let full = matrix(pr.half_l, &[(0.0, 0.0); K]);
-    // The first two columns of the full matrix, restricted to rows 0..12.
-    let mut colptr = vec![0];
-    let (mut rowval, mut nzval) = (Vec::new(), Vec::new());
-    for c in 0..2 {
-        for k in full.colptr[c]..full.colptr[c + 1] {
-            if full.rowval[k] < 12 {
-                rowval.push(full.rowval[k]);
-                nzval.push(full.nzval[k]);
-            }
-        }
-        colptr.push(rowval.len());
-    }
-    let a = CscMatrix::new(12, 2, colptr, rowval, nzval);
-    DefaultSolver::new(
-        &p,
-        &pr.q[..2],
-        &a,
-        &pr.b[..12],
-        &[NonnegativeConeT(12)],
-        settings()?,
-    )
-    .ok()
-}
-
 /// The fallback: brake toward standstill as fast as the acceleration limits allow, inside
 /// the speed limits.
-pub fn brake(robot: &Robot, limits: &Limits, previous: Twist, h_s: f64) -> Twist {
+fn brake(robot: &Robot, limits: &Limits, previous: Twist, h_s: f64) -> Twist {
     let toward_zero = |x: f64, d: f64| {
         if x.is_finite() {
             x - x.clamp(-d, d)
@@ -691,12 +571,7 @@ pub fn brake(robot: &Robot, limits: &Limits, previous: Twist, h_s: f64) -> Twist
         toward_zero(previous.v_m_s, limits.accel_m_s2 * h_s),
         toward_zero(previous.omega_rad_s, limits.alpha_rad_s2 * h_s),
     );
-    let s = speed_scale(robot, limits, u);
-    if s < 1.0 {
-        Twist::new(u.v_m_s * s, u.omega_rad_s * s)
-    } else {
-        u
-    }
+    within_speed_limits(robot, limits, u)
 }
 
 #[cfg(test)]

@@ -206,7 +206,7 @@ mod tests {
                 r: 0.5,
             }],
         };
-        let rc = RayCaster::new(&w, 0.3);
+        let rc = RayCaster::new(&w);
         let mut spec = LidarSpec::rplidar_a2(360);
         spec.mount = (0.5, 0.0, 0.0);
         let mut l = Lidar::new(spec);

@@ -2,39 +2,27 @@
 //!
 //! Circles are kept as circles; polygons and boxes become their edges.
 //!
-//! * Single rays, [`RayCaster::cast`]: a uniform-grid spatial index. Each cell lists the
-//!   shapes whose bounding box overlaps it; a ray walks the cells it crosses in order
-//!   (Amanatides & Woo) and stops once the nearest hit lies within the cells walked.
-//! * Whole scans, [`RayCaster::scan`]: an angular sweep, the index turned around. Each shape
-//!   within range is projected once onto the scan's angles, which gives the few beams it
-//!   can cover; only those beams are tested against it, exactly. A scan costs one
-//!   projection per shape plus one exact test per (beam, shape it covers), instead of a
-//!   walk through the grid per beam.
-//!
-//! Both give the answer of testing every beam against every shape
-//! ([`RayCaster::cast_brute`]), which the tests check.
+//! Whole scans, [`RayCaster::scan`], by an angular sweep: each shape within range is
+//! projected once onto the scan's angles, which gives the few beams it can cover; only those
+//! beams are tested against it, exactly ([`ray_circle`], [`ray_segment`]). A scan costs one
+//! projection per shape plus one exact test per (beam, shape it covers). It gives the answer
+//! of testing every beam against every shape, which the tests check. (The benchmark also
+//! measures a uniform-grid index with one cast per beam, which this sweep replaced; it lives
+//! beside the benchmark.)
 
 use crate::world::{Shape, World};
 
-/// A world prepared for fast ray casts.
+/// A world prepared for fast ray casts: its circles (x, y, r) and segments
+/// (ax, ay, bx, by) [m].
 #[derive(Clone, Debug)]
 pub struct RayCaster {
     circles: Vec<(f64, f64, f64)>,
     segments: Vec<(f64, f64, f64, f64)>,
-    x0: f64,
-    y0: f64,
-    cell_m: f64,
-    nx: usize,
-    ny: usize,
-    /// Per cell, the start of its list in `items`; `nx·ny + 1` entries.
-    offsets: Vec<u32>,
-    /// Shape ids: circles first, then segments offset by `circles.len()`.
-    items: Vec<u32>,
 }
 
 /// Distance along a unit ray (ox, oy) + t·(dx, dy) to a circle, if hit at t ≥ 0.
 #[inline]
-fn hit_circle(ox: f64, oy: f64, dx: f64, dy: f64, c: (f64, f64, f64)) -> f64 {
+pub fn ray_circle(ox: f64, oy: f64, dx: f64, dy: f64, c: (f64, f64, f64)) -> f64 {
     let (px, py) = (ox - c.0, oy - c.1);
     let b = px * dx + py * dy;
     let cc = px * px + py * py - c.2 * c.2;
@@ -58,7 +46,7 @@ fn hit_circle(ox: f64, oy: f64, dx: f64, dy: f64, c: (f64, f64, f64)) -> f64 {
 
 /// Distance along a unit ray to a segment (ax, ay)–(bx, by), if hit at t ≥ 0.
 #[inline]
-fn hit_segment(ox: f64, oy: f64, dx: f64, dy: f64, s: (f64, f64, f64, f64)) -> f64 {
+pub fn ray_segment(ox: f64, oy: f64, dx: f64, dy: f64, s: (f64, f64, f64, f64)) -> f64 {
     let (ex, ey) = (s.2 - s.0, s.3 - s.1);
     let denom = dx * ey - dy * ex;
     if denom.abs() < 1e-15 {
@@ -182,8 +170,8 @@ fn segment_distance_sq(s: (f64, f64, f64, f64), x: f64, y: f64) -> f64 {
 }
 
 impl RayCaster {
-    /// Indexes `world` with cells of about `cell_m` metres (enlarged for huge worlds).
-    pub fn new(world: &World, cell_m: f64) -> Self {
+    /// The shapes of `world` as circles and segments (polygons become their edges).
+    pub fn new(world: &World) -> Self {
         let mut circles = Vec::new();
         let mut segments = Vec::new();
         for s in &world.shapes {
@@ -198,149 +186,22 @@ impl RayCaster {
                 }
             }
         }
-        let (bx0, by0, bx1, by1) = world.bounds().unwrap_or((0.0, 0.0, 1.0, 1.0));
-        let (w, h) = ((bx1 - bx0).max(1e-6), (by1 - by0).max(1e-6));
-        let mut cell_m = cell_m.max(1e-3);
-        while (w / cell_m) * (h / cell_m) > 1.0e6 {
-            cell_m *= 2.0;
-        }
-        let nx = (w / cell_m).ceil() as usize + 1;
-        let ny = (h / cell_m).ceil() as usize + 1;
-        let boxes: Vec<(f64, f64, f64, f64)> = circles
-            .iter()
-            .map(|&(x, y, r)| (x - r, y - r, x + r, y + r))
-            .chain(
-                segments
-                    .iter()
-                    .map(|&(ax, ay, bx, by)| (ax.min(bx), ay.min(by), ax.max(bx), ay.max(by))),
-            )
-            .collect();
-        let cell_of =
-            |v: f64, v0: f64, n: usize| (((v - v0) / cell_m).floor().max(0.0) as usize).min(n - 1);
-        let mut lists: Vec<Vec<u32>> = vec![Vec::new(); nx * ny];
-        for (id, b) in boxes.iter().enumerate() {
-            for cy in cell_of(b.1, by0, ny)..=cell_of(b.3, by0, ny) {
-                for cx in cell_of(b.0, bx0, nx)..=cell_of(b.2, bx0, nx) {
-                    lists[cy * nx + cx].push(id as u32);
-                }
-            }
-        }
-        let mut offsets = Vec::with_capacity(nx * ny + 1);
-        let mut items = Vec::new();
-        for l in &lists {
-            offsets.push(items.len() as u32);
-            items.extend_from_slice(l);
-        }
-        offsets.push(items.len() as u32);
-        Self {
-            circles,
-            segments,
-            x0: bx0,
-            y0: by0,
-            cell_m,
-            nx,
-            ny,
-            offsets,
-            items,
-        }
+        Self { circles, segments }
+    }
+
+    /// The circles (x, y, r) [m].
+    pub fn circles(&self) -> &[(f64, f64, f64)] {
+        &self.circles
+    }
+
+    /// The segments (ax, ay, bx, by) [m].
+    pub fn segments(&self) -> &[(f64, f64, f64, f64)] {
+        &self.segments
     }
 
     /// The number of primitive shapes (circles and segments).
     pub fn primitives(&self) -> usize {
         self.circles.len() + self.segments.len()
-    }
-
-    #[inline]
-    fn hit(&self, id: u32, ox: f64, oy: f64, dx: f64, dy: f64) -> f64 {
-        let id = id as usize;
-        if id < self.circles.len() {
-            hit_circle(ox, oy, dx, dy, self.circles[id])
-        } else {
-            hit_segment(ox, oy, dx, dy, self.segments[id - self.circles.len()])
-        }
-    }
-
-    /// Distance [m] from (ox, oy) along the direction `angle` [rad] to the first obstacle,
-    /// or `+inf` when nothing lies within `max_m`.
-    pub fn cast(&self, ox: f64, oy: f64, angle: f64, max_m: f64) -> f64 {
-        let (dy, dx) = angle.sin_cos();
-        self.cast_dir(ox, oy, dx, dy, max_m)
-    }
-
-    /// As [`RayCaster::cast`], with a unit direction (dx, dy).
-    pub fn cast_dir(&self, ox: f64, oy: f64, dx: f64, dy: f64, max_m: f64) -> f64 {
-        if self.items.is_empty() {
-            return f64::INFINITY;
-        }
-        let c = self.cell_m;
-        let (gx1, gy1) = (self.x0 + self.nx as f64 * c, self.y0 + self.ny as f64 * c);
-        // Clip the ray to the grid's box.
-        let (mut t0, mut t1) = (0.0f64, max_m);
-        for (o, d, lo, hi) in [(ox, dx, self.x0, gx1), (oy, dy, self.y0, gy1)] {
-            if d.abs() < 1e-15 {
-                if o < lo || o > hi {
-                    return f64::INFINITY;
-                }
-            } else {
-                let (a, b) = ((lo - o) / d, (hi - o) / d);
-                t0 = t0.max(a.min(b));
-                t1 = t1.min(a.max(b));
-            }
-        }
-        if t0 > t1 {
-            return f64::INFINITY;
-        }
-        let (px, py) = (ox + t0 * dx, oy + t0 * dy);
-        let mut cx = (((px - self.x0) / c).floor().max(0.0) as usize).min(self.nx - 1) as isize;
-        let mut cy = (((py - self.y0) / c).floor().max(0.0) as usize).min(self.ny - 1) as isize;
-        let step_x: isize = if dx > 0.0 { 1 } else { -1 };
-        let step_y: isize = if dy > 0.0 { 1 } else { -1 };
-        let next = |cell: isize, step: isize, v0: f64, o: f64, d: f64| {
-            if d.abs() < 1e-15 {
-                f64::INFINITY
-            } else {
-                let edge = v0 + (cell + if step > 0 { 1 } else { 0 }) as f64 * c;
-                (edge - o) / d
-            }
-        };
-        let mut t_max_x = next(cx, step_x, self.x0, ox, dx);
-        let mut t_max_y = next(cy, step_y, self.y0, oy, dy);
-        let t_dx = if dx.abs() < 1e-15 {
-            f64::INFINITY
-        } else {
-            c / dx.abs()
-        };
-        let t_dy = if dy.abs() < 1e-15 {
-            f64::INFINITY
-        } else {
-            c / dy.abs()
-        };
-        let mut best = f64::INFINITY;
-        loop {
-            let cell = cy as usize * self.nx + cx as usize;
-            let (a, b) = (self.offsets[cell] as usize, self.offsets[cell + 1] as usize);
-            for &id in &self.items[a..b] {
-                best = best.min(self.hit(id, ox, oy, dx, dy));
-            }
-            let t_exit = t_max_x.min(t_max_y);
-            if best <= t_exit || t_exit > t1 {
-                break;
-            }
-            if t_max_x < t_max_y {
-                cx += step_x;
-                t_max_x += t_dx;
-                if cx < 0 || cx >= self.nx as isize {
-                    break;
-                }
-            } else {
-                cy += step_y;
-                t_max_y += t_dy;
-                if cy < 0 || cy >= self.ny as isize {
-                    break;
-                }
-            }
-        }
-        if best <= max_m { best } else { f64::INFINITY }
     }
 
     /// A whole scan by the angular sweep (module docs). Beam `i` leaves the origin along
@@ -391,7 +252,7 @@ impl RayCaster {
             if d2 <= c.2 * c.2 {
                 // Inside: every beam sees the far wall.
                 fan.visit(mid - pi, mid + pi - 1e-9, out, |i| {
-                    hit_circle(ox, oy, dirs[i].0, dirs[i].1, c)
+                    ray_circle(ox, oy, dirs[i].0, dirs[i].1, c)
                 });
                 continue;
             }
@@ -402,7 +263,7 @@ impl RayCaster {
             let phi = near(fast_atan2(py, px), mid);
             let w = fast_asin_upper(c.2 / d);
             fan.visit(phi - w, phi + w, out, |i| {
-                hit_circle(ox, oy, dirs[i].0, dirs[i].1, c)
+                ray_circle(ox, oy, dirs[i].0, dirs[i].1, c)
             });
         }
         for &s in &self.segments {
@@ -417,7 +278,7 @@ impl RayCaster {
             }
             let (lo, hi) = if a <= b { (a, b) } else { (b, a) };
             fan.visit(lo, hi, out, |i| {
-                hit_segment(ox, oy, dirs[i].0, dirs[i].1, s)
+                ray_segment(ox, oy, dirs[i].0, dirs[i].1, s)
             });
         }
         for v in out.iter_mut() {
@@ -426,15 +287,6 @@ impl RayCaster {
             }
         }
     }
-
-    /// The same answer as [`RayCaster::cast`] by testing every shape: the baseline.
-    pub fn cast_brute(&self, ox: f64, oy: f64, angle: f64, max_m: f64) -> f64 {
-        let (dy, dx) = angle.sin_cos();
-        let best = (0..self.primitives() as u32)
-            .map(|id| self.hit(id, ox, oy, dx, dy))
-            .fold(f64::INFINITY, f64::min);
-        if best <= max_m { best } else { f64::INFINITY }
-    }
 }
 
 #[cfg(test)]
@@ -442,6 +294,18 @@ mod tests {
     use super::*;
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
+
+    /// Every shape against one ray: the reference.
+    fn cast_brute(rc: &RayCaster, ox: f64, oy: f64, angle: f64, max_m: f64) -> f64 {
+        let (dy, dx) = angle.sin_cos();
+        let best = rc
+            .circles
+            .iter()
+            .map(|&c| ray_circle(ox, oy, dx, dy, c))
+            .chain(rc.segments.iter().map(|&s| ray_segment(ox, oy, dx, dy, s)))
+            .fold(f64::INFINITY, f64::min);
+        if best <= max_m { best } else { f64::INFINITY }
+    }
 
     fn random_world(rng: &mut ChaCha8Rng) -> World {
         let mut shapes = Vec::new();
@@ -473,28 +337,12 @@ mod tests {
     }
 
     #[test]
-    fn grid_cast_equals_brute_force_on_random_worlds() {
-        let mut rng = ChaCha8Rng::seed_from_u64(3);
-        for _ in 0..200 {
-            let w = random_world(&mut rng);
-            let rc = RayCaster::new(&w, rng.gen_range(0.1..1.0));
-            for _ in 0..200 {
-                let (ox, oy) = (rng.gen_range(-8.0..8.0), rng.gen_range(-8.0..8.0));
-                let a = rng.gen_range(-4.0..4.0);
-                let max = rng.gen_range(0.5..15.0);
-                let (g, b) = (rc.cast(ox, oy, a, max), rc.cast_brute(ox, oy, a, max));
-                assert!(g == b || (g - b).abs() < 1e-9, "grid {g} vs brute {b}");
-            }
-        }
-    }
-
-    #[test]
     #[allow(clippy::needless_range_loop)]
     fn sweep_scan_equals_brute_force_on_random_worlds() {
         let mut rng = ChaCha8Rng::seed_from_u64(5);
         for case in 0..300 {
             let w = random_world(&mut rng);
-            let rc = RayCaster::new(&w, 0.3);
+            let rc = RayCaster::new(&w);
             let n = [4usize, 90, 360, 720][case % 4];
             // Full circles and partial fans.
             let span = if case % 3 == 0 {
@@ -515,12 +363,17 @@ mod tests {
             let mut out = vec![0.0; n];
             rc.scan((ox, oy), a0, inc, &dirs, max, &mut out);
             for i in 0..n {
-                let b = rc.cast_brute(ox, oy, a0 + i as f64 * inc, max);
+                let b = cast_brute(&rc, ox, oy, a0 + i as f64 * inc, max);
                 if !(out[i] == b || (out[i] - b).abs() < 1e-9) {
                     let a = a0 + i as f64 * inc;
                     let (dy, dx) = a.sin_cos();
                     for id in 0..rc.primitives() as u32 {
-                        let t = rc.hit(id, ox, oy, dx, dy);
+                        let nc = rc.circles.len() as u32;
+                        let t = if id < nc {
+                            ray_circle(ox, oy, dx, dy, rc.circles[id as usize])
+                        } else {
+                            ray_segment(ox, oy, dx, dy, rc.segments[(id - nc) as usize])
+                        };
                         if (t - b).abs() < 1e-12 {
                             eprintln!(
                                 "missed primitive {id} (circles {}): {:?} {:?} origin ({ox}, {oy}) a0 {a0} inc {inc} n {n}",
@@ -565,15 +418,23 @@ mod tests {
                 r: 0.5,
             }],
         };
-        let rc = RayCaster::new(&w, 0.3);
-        assert!((rc.cast(0.0, 0.0, 0.0, 12.0) - 1.5).abs() < 1e-12);
-        assert_eq!(rc.cast(0.0, 0.0, std::f64::consts::PI, 12.0), f64::INFINITY);
-        assert_eq!(
-            rc.cast(0.0, 0.0, 0.0, 1.0),
-            f64::INFINITY,
-            "beyond max range"
-        );
-        let empty = RayCaster::new(&World::default(), 0.3);
-        assert_eq!(empty.cast(0.0, 0.0, 0.3, 12.0), f64::INFINITY);
+        // Four beams from the origin: +x, +y, −x, −y.
+        let scan = |rc: &RayCaster, max_m: f64| {
+            let inc = std::f64::consts::FRAC_PI_2;
+            let dirs: Vec<(f64, f64)> = (0..4)
+                .map(|i| (f64::from(i) * inc).sin_cos())
+                .map(|(s, c)| (c, s))
+                .collect();
+            let mut out = vec![0.0; 4];
+            rc.scan((0.0, 0.0), 0.0, inc, &dirs, max_m, &mut out);
+            out
+        };
+        let rc = RayCaster::new(&w);
+        let out = scan(&rc, 12.0);
+        assert!((out[0] - 1.5).abs() < 1e-12, "{out:?}");
+        assert_eq!(out[2], f64::INFINITY);
+        assert_eq!(scan(&rc, 1.0)[0], f64::INFINITY, "beyond max range");
+        let empty = RayCaster::new(&World::default());
+        assert!(scan(&empty, 12.0).iter().all(|r| *r == f64::INFINITY));
     }
 }

@@ -25,7 +25,7 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
     let mut counts = [0usize; 5];
     for w in &worlds {
         let s = Scenario::load(w)?;
-        let caster = RayCaster::new(&s.world, 0.3);
+        let caster = RayCaster::new(&s.world);
         let mut lidar = Lidar::new(LidarSpec::rplidar_a2(360));
         let mut robot = Kobuki::new(Default::default(), s.start);
         let mut nav = Navigator::new(Params::with_beams(360))?;

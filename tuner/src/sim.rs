@@ -186,7 +186,7 @@ pub fn simulate(
     controller: &mut dyn Controller,
     opts: &SimOptions,
 ) -> Result<Trajectory, SimError> {
-    let caster = RayCaster::new(&scenario.world, 0.3);
+    let caster = RayCaster::new(&scenario.world);
     let mut lidar = Lidar::new(opts.lidar);
     let mut robot = Kobuki::new(opts.plant, scenario.start);
     let h = scenario.control_period_s;

@@ -364,7 +364,7 @@ impl PlantFmu {
                 Some(p) => World::load(p)
                     .map_err(|e| Error::Model(format!("parameter `world.file`: {e}")))?,
             };
-            self.caster = Arc::new(RayCaster::new(&world, 0.3));
+            self.caster = Arc::new(RayCaster::new(&world));
             self.world = Arc::new(world);
             self.world_source = source;
         }
@@ -447,7 +447,7 @@ impl Model for PlantFmu {
         apply_starts(&mut vars, &cfg.starts).map_err(|e| e.to_string())?;
         let desc = describe(vars);
         let world = Arc::new(World::default());
-        let caster = Arc::new(RayCaster::new(&world, 0.3));
+        let caster = Arc::new(RayCaster::new(&world));
         let spec = LidarSpec::rplidar_a2(beams);
         Ok((
             Self {

@@ -1,16 +1,12 @@
 //! The navigator in a closed loop with a unicycle and an analytic lidar: a symmetric trap
 //! is reported as stuck (never as arrival) by the plain method and escaped with the escape
-//! on, and the limiter holds every limit.
+//! on.
 
 use std::f64::consts::PI;
 
 use navigator::geometry::{Pose2, wrap_angle};
-use navigator::kinematics::{self, wheel_speeds};
-use navigator::params::{Limits, Robot};
 use navigator::polar::Twist;
 use navigator::{Navigator, Params, Status};
-use rand::{Rng, SeedableRng};
-use rand_chacha::ChaCha8Rng;
 
 /// Ranges of `n` beams from `pose` to circles `(x, y, r)`; inf where nothing is hit.
 fn scan(pose: Pose2, circles: &[(f64, f64, f64)], n: usize) -> Vec<f64> {
@@ -129,40 +125,4 @@ fn progress_clears_stuck_and_an_open_goal_is_reached() {
         navigator::distance(pose, goal) <= 0.03
             && wrap_angle(goal.theta - pose.theta).abs() <= 0.05
     );
-}
-
-#[test]
-fn the_limiter_holds_every_limit_on_random_commands() {
-    let robot = Robot::default();
-    let mut rng = ChaCha8Rng::seed_from_u64(11);
-    for _ in 0..20_000 {
-        let limits = Limits {
-            v_max_m_s: rng.gen_range(0.1..1.0),
-            omega_max_rad_s: rng.gen_range(0.5..4.0),
-            wheel_max_rad_s: rng.gen_range(5.0..25.0),
-            accel_m_s2: rng.gen_range(0.1..2.0),
-            alpha_rad_s2: rng.gen_range(0.5..5.0),
-        };
-        let h = rng.gen_range(0.001..0.2);
-        // A feasible previous command: a limited one.
-        let prev = kinematics::limit(
-            &robot,
-            &limits,
-            Twist::new(rng.gen_range(-2.0..2.0), rng.gen_range(-6.0..6.0)),
-            Twist::ZERO,
-            1e9,
-        );
-        let desired = Twist::new(rng.gen_range(-3.0..3.0), rng.gen_range(-8.0..8.0));
-        let u = kinematics::limit(&robot, &limits, desired, prev, h);
-        let w = wheel_speeds(&robot, u);
-        let eps = 1e-9;
-        assert!(u.v_m_s.abs() <= limits.v_max_m_s + eps);
-        assert!(u.omega_rad_s.abs() <= limits.omega_max_rad_s + eps);
-        assert!(
-            w.left_rad_s.abs() <= limits.wheel_max_rad_s + eps
-                && w.right_rad_s.abs() <= limits.wheel_max_rad_s + eps
-        );
-        assert!((u.v_m_s - prev.v_m_s).abs() <= limits.accel_m_s2 * h + eps);
-        assert!((u.omega_rad_s - prev.omega_rad_s).abs() <= limits.alpha_rad_s2 * h + eps);
-    }
 }

@@ -14,7 +14,8 @@ use std::process::Command;
 use std::time::Instant;
 
 use models::scenario::Scenario;
-use tuner::eval::{Backend, evaluate, expand, load_all, run_one};
+use tuner::eval::{Backend, evaluate, run_one};
+use tuner::files::{expand, load_all};
 use tuner::gains::GainsFile;
 use tuner::sim::SimOptions;
 

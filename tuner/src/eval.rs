@@ -1,7 +1,7 @@
 //! Scoring gains on a scenario set: every scenario in parallel (rayon), with the in-process
-//! navigator or the packaged FMU.
+//! navigator or the packaged FMU. (The scenario paths and files: [`crate::files`].)
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use models::scenario::Scenario;
 use navigator::Params;
@@ -38,17 +38,9 @@ impl Backend {
             #[cfg(not(feature = "fmu-backend"))]
             "fmu" => {
                 let _ = fmu;
-                Err(SimError::Params(
-                    "--backend fmu needs the tuner's `fmu-backend` cargo feature, which this \
-                     build lacks; it builds the `fmi` importer, whose bindgen needs libclang \
-                     (Debian: apt-get install libclang-dev). Run: cargo run --release -p tuner \
-                     --features fmu-backend -- ..."
-                        .into(),
-                ))
+                Err(SimError::FmuBackendMissing)
             }
-            other => Err(SimError::Params(format!(
-                "--backend `{other}` is invalid: valid values are in-process, fmu"
-            ))),
+            other => Err(SimError::UnknownBackend(other.to_string())),
         }
     }
 
@@ -136,6 +128,7 @@ pub fn run_one(
             Ok((t, m, None))
         }
         Err(SimError::Controller(e)) => {
+            let e = e.to_string();
             // A controller failure is a failed run, never a crash of the batch.
             let t = Trajectory {
                 samples: Vec::new(),
@@ -186,68 +179,4 @@ pub fn evaluate(
         cost: cost::aggregate(&costs),
         runs,
     })
-}
-
-/// Scenario files named on the command line: folders expand to their `.toml` and SDF
-/// files, recursively, in sorted order; a `.list` file names one path per line (relative
-/// to the list; `#` starts a comment).
-pub fn expand(paths: &[PathBuf]) -> Result<Vec<PathBuf>, String> {
-    let mut out = Vec::new();
-    for p in paths {
-        if p.is_dir() {
-            let mut found = Vec::new();
-            let mut stack = vec![p.clone()];
-            while let Some(d) = stack.pop() {
-                let entries =
-                    std::fs::read_dir(&d).map_err(|e| format!("reading {}: {e}", d.display()))?;
-                for entry in entries {
-                    let e = entry
-                        .map_err(|e| format!("reading {}: {e}", d.display()))?
-                        .path();
-                    if e.is_dir() {
-                        stack.push(e);
-                    } else if matches!(
-                        e.extension().and_then(|x| x.to_str()),
-                        Some("toml" | "world" | "sdf")
-                    ) {
-                        found.push(e);
-                    }
-                }
-            }
-            found.sort();
-            out.extend(found);
-        } else if p.extension().is_some_and(|x| x == "list") {
-            let text = std::fs::read_to_string(p).map_err(|e| format!("{}: {e}", p.display()))?;
-            let base = p.parent().unwrap_or(Path::new("."));
-            for (n, line) in text.lines().enumerate() {
-                let line = line.split('#').next().unwrap_or("").trim();
-                if line.is_empty() {
-                    continue;
-                }
-                let q = base.join(line);
-                if !q.exists() {
-                    return Err(format!(
-                        "{}:{}: {}: no such file or folder",
-                        p.display(),
-                        n + 1,
-                        line
-                    ));
-                }
-                out.extend(expand(&[q])?);
-            }
-        } else if p.exists() {
-            out.push(p.clone());
-        } else {
-            return Err(format!("{}: no such file or folder", p.display()));
-        }
-    }
-    Ok(out)
-}
-
-/// Loads every scenario first, so that a bad file stops the batch before any run.
-pub fn load_all(files: &[PathBuf]) -> Result<Vec<Scenario>, String> {
-    files
-        .iter()
-        .map(|f| Scenario::load(f).map_err(|e| e.to_string()))
-        .collect()
 }

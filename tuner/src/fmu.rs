@@ -33,7 +33,7 @@ impl FmuRefs {
         let get = |n: &str| {
             vr.get(n)
                 .copied()
-                .ok_or_else(|| SimError::Controller(format!("variable `{n}` missing from the FMU")))
+                .ok_or_else(|| SimError::controller(format!("variable `{n}` missing from the FMU")))
         };
         let mut inputs = [
             "odom.x",
@@ -82,7 +82,7 @@ pub fn fmu_step(
     ranges: &[f64],
     h_s: f64,
 ) -> Result<Control, SimError> {
-    let err = |e: fmi::fmi2::Fmi2Error| SimError::Controller(e.to_string());
+    let err = SimError::controller;
     let mut values = vec![odom.0, odom.1, odom.2, goal.0, goal.1, goal.2];
     values.extend_from_slice(ranges);
     inst.set_real(&refs.inputs, &values).map_err(err)?;
@@ -110,18 +110,22 @@ pub fn initialise(
     booleans: &HashSet<u32>,
     params: &[(String, f64)],
 ) -> Result<(), SimError> {
-    let err = |e: fmi::fmi2::Fmi2Error| SimError::Controller(e.to_string());
+    let err = SimError::controller;
     Common::setup_experiment(inst, None, 0.0, None).map_err(err)?;
     for (n, v) in params {
-        let r = *vr
-            .get(n)
-            .ok_or_else(|| SimError::Params(format!("the FMU has no parameter `{n}`")))?;
+        let r = *vr.get(n).ok_or_else(|| SimError::FmuParameter {
+            name: n.clone(),
+            message: "no such parameter".into(),
+        })?;
         let set = if booleans.contains(&r) {
             inst.set_boolean(&[r], &[i32::from(*v != 0.0)])
         } else {
             inst.set_real(&[r], &[*v])
         };
-        set.map_err(|e| SimError::Params(format!("setting `{n}` = {v}: {e}")))?;
+        set.map_err(|e| SimError::FmuParameter {
+            name: n.clone(),
+            message: format!("setting it to {v}: {e}"),
+        })?;
     }
     Common::enter_initialization_mode(inst).map_err(err)?;
     Common::exit_initialization_mode(inst).map_err(err)?;
@@ -166,7 +170,7 @@ impl FmuBackend {
     /// Unpacks and parses the FMU at `path`.
     pub fn load(path: &Path) -> Result<Self, SimError> {
         let import: Fmi2Import = fmi::import::from_path(path)
-            .map_err(|e| SimError::Controller(format!("{}: {e}", path.display())))?;
+            .map_err(|e| SimError::controller(format!("{}: {e}", path.display())))?;
         let vr: HashMap<String, u32> = import
             .model_description()
             .get_model_variables()
@@ -207,7 +211,7 @@ impl FmuBackend {
             let inst = match map.entry(self.id) {
                 std::collections::hash_map::Entry::Occupied(e) => {
                     let inst = e.into_mut();
-                    Common::reset(inst).map_err(|e| SimError::Controller(e.to_string()))?;
+                    Common::reset(inst).map_err(SimError::controller)?;
                     inst
                 }
                 std::collections::hash_map::Entry::Vacant(v) => {
@@ -215,7 +219,7 @@ impl FmuBackend {
                     let inst = self
                         .import
                         .instantiate_cs(&name, false, false)
-                        .map_err(|e| SimError::Controller(e.to_string()))?;
+                        .map_err(SimError::controller)?;
                     v.insert(inst)
                 }
             };

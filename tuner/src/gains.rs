@@ -40,6 +40,37 @@ pub struct GainsFile {
     pub q_star: f64,
 }
 
+/// A gains file that cannot be read or holds bad gains. Each names the file and the line.
+#[derive(Debug, thiserror::Error)]
+pub enum GainsError {
+    /// The file cannot be read.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file.
+        path: std::path::PathBuf,
+        /// The cause.
+        source: std::io::Error,
+    },
+    /// Not a gains object (the message carries line and column).
+    #[error("{path}:{line}:{column}: {source}", line = source.line(), column = source.column())]
+    Json {
+        /// The file.
+        path: std::path::PathBuf,
+        /// What serde_json found.
+        source: serde_json::Error,
+    },
+    /// A gain outside its range or the stability conditions.
+    #[error("{path}:{line}: field `{field}`: {source}", field = source.name)]
+    Invalid {
+        /// The file.
+        path: std::path::PathBuf,
+        /// The field's line.
+        line: usize,
+        /// The parameter's complaint.
+        source: navigator::ParamError,
+    },
+}
+
 /// The FMU parameter names, in decision-vector order.
 pub const NAMES: [&str; 6] = navigator::params::GAINS;
 
@@ -122,19 +153,25 @@ impl GainsFile {
     }
 
     /// Reads and checks a gains file. Errors name the file, the line and the field.
-    pub fn load(path: &Path) -> Result<Self, String> {
-        let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    pub fn load(path: &Path) -> Result<Self, GainsError> {
+        let text = std::fs::read_to_string(path).map_err(|source| GainsError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
         Self::parse(&text, path)
     }
 
     /// Parses and checks the text of a gains file found at `path`.
-    pub fn parse(text: &str, path: &Path) -> Result<Self, String> {
-        let g: Self = serde_json::from_str(text)
-            .map_err(|e| format!("{}:{}:{}: {e}", path.display(), e.line(), e.column()))?;
+    pub fn parse(text: &str, path: &Path) -> Result<Self, GainsError> {
+        let g: Self = serde_json::from_str(text).map_err(|source| GainsError::Json {
+            path: path.to_path_buf(),
+            source,
+        })?;
         let p = g.apply(Params::with_beams(360));
-        p.validate().map_err(|e| {
-            let line = field_line(text, e.name).unwrap_or(1);
-            format!("{}:{line}: field `{}`: {e}", path.display(), e.name)
+        p.validate().map_err(|source| GainsError::Invalid {
+            path: path.to_path_buf(),
+            line: field_line(text, source.name).unwrap_or(1),
+            source,
         })?;
         Ok(g)
     }
@@ -238,11 +275,16 @@ mod tests {
             ("{".to_string(), "gains.json:1:"),
         ];
         for (text, want) in cases {
-            let e = GainsFile::parse(&text, p).unwrap_err();
+            let e = GainsFile::parse(&text, p).unwrap_err().to_string();
             assert!(e.contains(want), "{text}\n→ {e}");
         }
         let e =
             GainsFile::parse(&ok.replace("\"k_beta\": -0.3", "\"k_beta\": 0.3"), p).unwrap_err();
+        assert!(
+            matches!(e, GainsError::Invalid { line: 4, .. }),
+            "{e}: the field's line"
+        );
+        let e = e.to_string();
         assert!(e.contains("= 0.3") && e.contains("< 0"), "{e}");
     }
 }

@@ -4,8 +4,10 @@
 //! in-process navigator or the packaged FMU ([`eval`], [`fmu`]), the argmin searches
 //! ([`search`]), and the outputs of a tuning run ([`report`]).
 
+pub mod checkpoint;
 pub mod cost;
 pub mod eval;
+pub mod files;
 #[cfg(feature = "fmu-backend")]
 pub mod fmu;
 pub mod gains;

@@ -165,7 +165,7 @@ fn parse_time(v: &str) -> Result<f64, String> {
 }
 
 /// `--solver`: a search by its name.
-fn parse_solver(v: &str) -> Result<tuner::search::Solver, String> {
+fn parse_solver(v: &str) -> Result<tuner::search::Solver, tuner::search::SearchError> {
     tuner::search::Solver::from_name(v)
 }
 
@@ -231,11 +231,11 @@ fn run(
 }
 
 fn write_atomic(path: &Path, data: &[u8]) -> Result<()> {
-    tuner::report::write_atomic(path, data).map_err(anyhow::Error::msg)
+    Ok(tuner::files::write_atomic(path, data)?)
 }
 
 fn expand(paths: &[PathBuf]) -> Result<Vec<PathBuf>> {
-    tuner::eval::expand(paths).map_err(anyhow::Error::msg)
+    Ok(tuner::files::expand(paths)?)
 }
 
 /// `NAME=VALUE`, with a navigator parameter name and a number (`true`/`false` for Booleans).
@@ -264,7 +264,7 @@ fn simulate_cmd(args: SimulateArgs) -> Result<()> {
         overrides,
     } = args;
     let files = expand(&inputs)?;
-    let scenarios = tuner::eval::load_all(&files).map_err(anyhow::Error::msg)?;
+    let scenarios = tuner::files::load_all(&files)?;
     let single = scenarios.len() == 1;
     // One output folder per scenario: a repeated name gets a numbered suffix.
     let mut seen = std::collections::HashMap::new();
@@ -310,8 +310,7 @@ fn simulate_cmd(args: SimulateArgs) -> Result<()> {
                     serde_json::to_string_pretty(&m)?.as_bytes(),
                 )?;
                 let svg = dir.join("plot.svg");
-                plot::write_svg(&dir.join("plot.partial.svg"), s, &params, &traj, &m)
-                    .map_err(anyhow::Error::msg)?;
+                plot::write_svg(&dir.join("plot.partial.svg"), s, &params, &traj, &m)?;
                 std::fs::rename(dir.join("plot.partial.svg"), &svg)?;
                 Ok(m)
             })();
@@ -394,7 +393,7 @@ impl Common {
         if files.is_empty() {
             bail!("no scenarios found in {inputs:?}");
         }
-        let scenarios = tuner::eval::load_all(&files).map_err(anyhow::Error::msg)?;
+        let scenarios = tuner::files::load_all(&files)?;
         Ok((files, scenarios))
     }
 
@@ -438,7 +437,7 @@ fn tune_cmd(args: TuneArgs) -> Result<()> {
     let opts = SimOptions::default();
     std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
     let names: Vec<String> = files.iter().map(|f| f.display().to_string()).collect();
-    let header = search::checkpoint_header(solver, seed, &names, backend.name());
+    let header = tuner::checkpoint::header(solver, seed, &names, backend.name());
     let checkpoint = out.join("checkpoint.jsonl");
     if resume && !checkpoint.is_file() {
         bail!("--resume: {} does not exist", checkpoint.display());
@@ -469,10 +468,8 @@ fn tune_cmd(args: TuneArgs) -> Result<()> {
                 .expect("valid template"),
         );
         let bar2 = bar.clone();
-        let eval = |g: &tuner::gains::GainsFile| -> std::result::Result<f64, String> {
-            tuner::eval::evaluate(&scenarios, g, &backend, &opts)
-                .map(|e| e.cost)
-                .map_err(|e| e.to_string())
+        let eval = |g: &tuner::gains::GainsFile| {
+            tuner::eval::evaluate(&scenarios, g, &backend, &opts).map(|e| e.cost)
         };
         let outcome = search::run(
             Search {
@@ -491,7 +488,7 @@ fn tune_cmd(args: TuneArgs) -> Result<()> {
             },
             &eval,
         )
-        .map_err(anyhow::Error::msg)?;
+        ?;
         bar.finish_and_clear();
         let after = tuner::eval::evaluate(&scenarios, &outcome.best.gains(), &backend, &opts)?;
         if after.cost.to_bits() != outcome.best.cost.to_bits() {
@@ -525,7 +522,7 @@ fn tune_cmd(args: TuneArgs) -> Result<()> {
                 threads,
             },
         )
-        .map_err(anyhow::Error::msg)?;
+        ?;
         println!("{}", outcome.best.gains().to_json().trim_end());
         println!(
             "wrote gains.json, KobukiNavigator.fmu, KobukiNavigation.ssp, gains.ssv, report.json, report.md in {} ({:.0} s)",
@@ -600,7 +597,7 @@ fn eval_cmd(args: EvalArgs) -> Result<()> {
         shard,
         common,
     } = args;
-    let gains = tuner::gains::GainsFile::load(&gains_file).map_err(anyhow::Error::msg)?;
+    let gains = tuner::gains::GainsFile::load(&gains_file)?;
     let (files, scenarios) = common.scenarios("eval.list")?;
     let total = scenarios.len();
     let picked: Vec<usize> = (0..total).filter(|i| i % shard.1 == shard.0).collect();

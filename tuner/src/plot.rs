@@ -11,6 +11,17 @@ use plotters::prelude::*;
 use crate::metrics::Metrics;
 use crate::sim::Trajectory;
 
+/// A picture that could not be drawn or written: the file, and the drawing backend's
+/// message.
+#[derive(Debug, thiserror::Error)]
+#[error("{path}: {message}")]
+pub struct PlotError {
+    /// The SVG file.
+    pub path: std::path::PathBuf,
+    /// What plotters said.
+    pub message: String,
+}
+
 /// The APF force at (x, y) with the world's obstacles known exactly: each shape's nearest
 /// boundary point stands for one obstacle, as a lidar cluster's nearest return does.
 pub fn field_at(scenario: &Scenario, p: &Params, x: f64, y: f64) -> (f64, f64) {
@@ -38,8 +49,11 @@ pub fn write_svg(
     params: &Params,
     traj: &Trajectory,
     metrics: &Metrics,
-) -> Result<(), String> {
-    let e = |x: &dyn std::fmt::Display| format!("{}: {x}", path.display());
+) -> Result<(), PlotError> {
+    let e = |x: &dyn std::fmt::Display| PlotError {
+        path: path.to_path_buf(),
+        message: x.to_string(),
+    };
     // Extent: obstacles, start, goal, path; square, so that the field is not distorted.
     let mut pts: Vec<(f64, f64)> = traj.samples.iter().map(|s| (s.pose.0, s.pose.1)).collect();
     pts.push((scenario.start.0, scenario.start.1));
@@ -221,8 +235,11 @@ pub fn write_svg(
 
 /// Writes the convergence curve of a search to `path` (SVG): the cost J of every
 /// evaluation, and the best so far.
-pub fn write_convergence(path: &Path, costs: &[f64], title: &str) -> Result<(), String> {
-    let e = |x: &dyn std::fmt::Display| format!("{}: {x}", path.display());
+pub fn write_convergence(path: &Path, costs: &[f64], title: &str) -> Result<(), PlotError> {
+    let e = |x: &dyn std::fmt::Display| PlotError {
+        path: path.to_path_buf(),
+        message: x.to_string(),
+    };
     let finite: Vec<f64> = costs.iter().copied().filter(|c| c.is_finite()).collect();
     let hi = finite.iter().copied().fold(f64::NEG_INFINITY, f64::max);
     let lo = finite.iter().copied().fold(f64::INFINITY, f64::min);

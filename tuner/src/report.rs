@@ -8,23 +8,51 @@
 //!   scenario's metrics before and after;
 //! * `report.md` with `convergence.svg` and before/after trajectories of a few scenarios.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use models::scenario::Scenario;
 
 use crate::eval::{Backend, Evaluation, run_one, run_params};
+use crate::files::{FileError, io, write_atomic};
 use crate::gains::{GainsFile, NAMES, unit};
 use crate::metrics::Metrics;
 use crate::search::{Outcome, Solver};
 use crate::sim::SimOptions;
 
-/// Writes `data` to `path` through `path.partial` and a rename.
-pub fn write_atomic(path: &Path, data: &[u8]) -> Result<(), String> {
-    let mut tmp = path.as_os_str().to_owned();
-    tmp.push(".partial");
-    let tmp = PathBuf::from(tmp);
-    std::fs::write(&tmp, data).map_err(|e| format!("writing {}: {e}", tmp.display()))?;
-    std::fs::rename(&tmp, path).map_err(|e| format!("writing {}: {e}", path.display()))
+/// Why the outputs of a tuning run could not be written.
+#[derive(Debug, thiserror::Error)]
+pub enum ReportError {
+    /// A file.
+    #[error(transparent)]
+    File(#[from] FileError),
+    /// The tuned FMU or the SSP archive.
+    #[error(transparent)]
+    Package(#[from] fmu::package::PackageError),
+    /// The tuned FMU's start values.
+    #[error(transparent)]
+    Config(#[from] fmu::adapters::ConfigError),
+    /// The plant FMU that the tuned SSP archive holds.
+    #[error(
+        "{source} (the plant FMU is packaged beside the navigator by `cargo run --release -p fmu --bin package`)"
+    )]
+    PlantFmu {
+        /// What failed.
+        source: fmu::package::PackageError,
+    },
+    /// A picture.
+    #[error(transparent)]
+    Plot(#[from] crate::plot::PlotError),
+    /// The parameters of a run.
+    #[error(transparent)]
+    Sim(#[from] crate::sim::SimError),
+    /// A showcase run.
+    #[error("scenario {scenario}: {source}")]
+    Scenario {
+        /// The scenario.
+        scenario: String,
+        /// What failed.
+        source: crate::sim::SimError,
+    },
 }
 
 /// The SSP 1.0 parameter set (`.ssv`) of the gains.
@@ -102,8 +130,8 @@ fn metrics_row(m: &Metrics, cost: f64) -> String {
 
 /// Writes every output into `dir`; `base_fmu` is the packaged navigator FMU whose binary the
 /// tuned FMU reuses.
-pub fn write_outputs(dir: &Path, base_fmu: &Path, t: &Tuned<'_>) -> Result<(), String> {
-    std::fs::create_dir_all(dir).map_err(|e| format!("creating {}: {e}", dir.display()))?;
+pub fn write_outputs(dir: &Path, base_fmu: &Path, t: &Tuned<'_>) -> Result<(), ReportError> {
+    std::fs::create_dir_all(dir).map_err(io(dir))?;
     let g = t.outcome.best.gains();
     write_atomic(&dir.join("gains.json"), g.to_json().as_bytes())?;
     write_atomic(&dir.join("gains.ssv"), ssv(&g).as_bytes())?;
@@ -112,23 +140,17 @@ pub fn write_outputs(dir: &Path, base_fmu: &Path, t: &Tuned<'_>) -> Result<(), S
         beams,
         starts: g.named(),
     };
-    let tuned =
-        fmu::package::write_configured_fmu(base_fmu, dir, &cfg).map_err(|e| e.to_string())?;
+    let tuned = fmu::package::write_configured_fmu(base_fmu, dir, &cfg)?;
     // The system with the tuned navigator and the plant packaged beside the base FMU.
     let plant_fmu =
         base_fmu.with_file_name(format!("{}.fmu", fmu::adapters::plant::MODEL_IDENTIFIER));
     fmu::package::write_ssp_from(
-        (
-            &fmu::adapters::navigator::configured(&cfg).map_err(|e| e.to_string())?,
-            &tuned,
-        ),
+        (&fmu::adapters::navigator::configured(&cfg)?, &tuned),
         (&fmu::adapters::plant::description(beams), &plant_fmu),
         dir,
         &fmu::ssp::Setup::fig4(g.named()),
     )
-    .map_err(|e| {
-        format!("{e} (the plant FMU is packaged beside the navigator by `cargo run --release -p fmu --bin package`)")
-    })?;
+    .map_err(|source| ReportError::PlantFmu { source })?;
 
     let costs: Vec<f64> = t.outcome.history.iter().map(|r| r.cost).collect();
     let conv = dir.join("convergence.svg");
@@ -143,8 +165,7 @@ pub fn write_outputs(dir: &Path, base_fmu: &Path, t: &Tuned<'_>) -> Result<(), S
             t.after.cost
         ),
     )?;
-    std::fs::rename(dir.join("convergence.partial.svg"), &conv)
-        .map_err(|e| format!("writing {}: {e}", conv.display()))?;
+    std::fs::rename(dir.join("convergence.partial.svg"), &conv).map_err(io(&conv))?;
 
     let opts = SimOptions::default();
     let defaults = GainsFile::defaults();
@@ -153,16 +174,21 @@ pub fn write_outputs(dir: &Path, base_fmu: &Path, t: &Tuned<'_>) -> Result<(), S
         let s = &t.scenarios[i];
         let mut pair = Vec::new();
         for (tag, gains) in [("before", &defaults), ("after", &g)] {
-            let (traj, m, _) = run_one(s, gains, &Backend::InProcess, &opts)
-                .map_err(|e| format!("scenario {}: {e}", s.name))?;
+            let (traj, m, _) = run_one(s, gains, &Backend::InProcess, &opts).map_err(|source| {
+                ReportError::Scenario {
+                    scenario: s.name.clone(),
+                    source,
+                }
+            })?;
             if traj.samples.is_empty() {
                 continue;
             }
             let name = format!("{tag}-{}.svg", s.name.replace(['/', ' '], "_"));
-            let params = run_params(s, gains, beams).map_err(|e| e.to_string())?;
+            let params = run_params(s, gains, beams)?;
             let tmp = dir.join(format!("{name}.partial.svg"));
             crate::plot::write_svg(&tmp, s, &params, &traj, &m)?;
-            std::fs::rename(&tmp, dir.join(&name)).map_err(|e| format!("writing {name}: {e}"))?;
+            let target = dir.join(&name);
+            std::fs::rename(&tmp, &target).map_err(io(&target))?;
             pair.push(name);
         }
         pictures.push((s.name.clone(), pair));
@@ -248,5 +274,5 @@ pub fn write_outputs(dir: &Path, base_fmu: &Path, t: &Tuned<'_>) -> Result<(), S
         }
         md.push('\n');
     }
-    write_atomic(&dir.join("report.md"), md.as_bytes())
+    Ok(write_atomic(&dir.join("report.md"), md.as_bytes())?)
 }

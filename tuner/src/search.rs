@@ -14,9 +14,7 @@
 //! them in scenario order; random numbers come from seeded generators only. The result is
 //! bitwise identical for any thread count.
 
-use std::collections::HashMap;
-use std::io::{BufRead, Write};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::sync::Mutex;
 use std::time::Instant;
 
@@ -27,7 +25,38 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
+use crate::checkpoint::{self, CheckpointError, Known};
 use crate::gains::GainsFile;
+use crate::sim::SimError;
+
+/// Why a search could not run or finish.
+#[derive(Debug, thiserror::Error)]
+pub enum SearchError {
+    /// An unknown solver name.
+    #[error("--solver `{0}` is invalid: valid values are nelder-mead, particle-swarm, multi-start")]
+    UnknownSolver(String),
+    /// Fewer evaluations than the solver needs to start.
+    #[error(
+        "the budget of {evaluations} evaluations is too small for {solver}: valid range is >= {least}"
+    )]
+    BudgetTooSmall {
+        /// The budget given.
+        evaluations: usize,
+        /// The solver's name.
+        solver: &'static str,
+        /// What it needs.
+        least: usize,
+    },
+    /// The checkpoint.
+    #[error(transparent)]
+    Checkpoint(#[from] CheckpointError),
+    /// An evaluation failed.
+    #[error(transparent)]
+    Eval(SimError),
+    /// The search itself failed.
+    #[error("the search failed: {0}")]
+    Failed(String),
+}
 
 /// Which search.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
@@ -44,14 +73,12 @@ pub enum Solver {
 
 impl Solver {
     /// From the command-line name.
-    pub fn from_name(s: &str) -> Result<Self, String> {
+    pub fn from_name(s: &str) -> Result<Self, SearchError> {
         match s {
             "nelder-mead" => Ok(Self::NelderMead),
             "particle-swarm" | "pso" => Ok(Self::ParticleSwarm),
             "multi-start" => Ok(Self::MultiStart),
-            other => Err(format!(
-                "--solver `{other}` is invalid: valid values are nelder-mead, particle-swarm, multi-start"
-            )),
+            other => Err(SearchError::UnknownSolver(other.to_string())),
         }
     }
 
@@ -113,35 +140,26 @@ const SIMPLEX: usize = 7;
 #[error("budget spent")]
 struct BudgetSpent;
 
-/// The record of a checkpoint file: a header line, then one line per evaluation.
-#[derive(serde::Serialize, serde::Deserialize)]
-struct Line {
-    /// z as IEEE-754 bit patterns (exact).
-    z: [u64; 6],
-    /// The cost's bit pattern.
-    cost: u64,
-}
-
 /// Everything the objective keeps between calls.
 struct Ledger<'a> {
     history: Vec<Record>,
     /// Costs from the checkpoint, by z's bits.
-    known: HashMap<[u64; 6], u64>,
+    known: Known,
     replayed: usize,
     /// The first evaluation error.
-    error: Option<String>,
+    error: Option<SimError>,
     /// The budget ran out (evaluations or wall time).
     spent: bool,
     /// Evaluations allowed in total for the current phase.
     limit: usize,
-    checkpoint: Option<std::fs::File>,
+    checkpoint: Option<checkpoint::Writer>,
     started: Instant,
     on_record: OnRecord<'a>,
 }
 
 /// The argmin problem: z ↦ J(gains(z)).
 struct Objective<'a, 'b> {
-    eval: &'a (dyn Fn(&GainsFile) -> Result<f64, String> + Sync),
+    eval: &'a Eval<'a>,
     ledger: &'a Mutex<Ledger<'b>>,
     wall_s: Option<f64>,
 }
@@ -180,12 +198,13 @@ impl Objective<'_, '_> {
                 Some(c) => Ok(*c),
                 None => (self.eval)(&GainsFile::from_z(z)),
             })
-            .collect::<Result<_, String>>()
+            .collect::<Result<_, SimError>>()
             .map_err(|e| {
+                let message = e.to_string();
                 if let Ok(mut l) = self.ledger.lock() {
-                    l.error.get_or_insert(e.clone());
+                    l.error.get_or_insert(e);
                 }
-                argmin::core::Error::msg(e)
+                argmin::core::Error::msg(message)
             })?;
         let mut l = self.ledger.lock().expect("ledger");
         for ((z, c), k) in zs[..take].iter().zip(&costs).zip(&known) {
@@ -199,13 +218,7 @@ impl Objective<'_, '_> {
             if k.is_some() {
                 l.replayed += 1;
             } else if let Some(f) = l.checkpoint.as_mut() {
-                let line = serde_json::to_string(&Line {
-                    z: bits(z),
-                    cost: c.to_bits(),
-                })
-                .expect("numbers serialise");
-                writeln!(f, "{line}")
-                    .and_then(|()| f.flush())
+                f.append(bits(z), c.to_bits())
                     .map_err(|e| argmin::core::Error::msg(format!("checkpoint: {e}")))?;
             }
             l.history.push(r);
@@ -242,50 +255,8 @@ fn best_of(h: &[Record]) -> Option<&Record> {
     h.iter().reduce(|a, b| if b.cost < a.cost { b } else { a })
 }
 
-/// The checkpoint's header: what must match for `--resume`.
-pub fn checkpoint_header(solver: Solver, seed: u64, set: &[String], backend: &str) -> String {
-    serde_json::json!({
-        "kobuki_tuner_checkpoint": 1,
-        "solver": solver.name(),
-        "seed": seed,
-        "backend": backend,
-        "scenarios": set,
-    })
-    .to_string()
-}
-
-/// Reads a checkpoint: its evaluations by z, after checking its header. A torn last line
-/// (an interrupted write) is ignored.
-fn read_checkpoint(path: &Path, header: &str) -> Result<HashMap<[u64; 6], u64>, String> {
-    let f = std::fs::File::open(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    let mut lines = std::io::BufReader::new(f).lines();
-    let first = lines
-        .next()
-        .transpose()
-        .map_err(|e| format!("{}: {e}", path.display()))?
-        .unwrap_or_default();
-    if first.trim() != header {
-        return Err(format!(
-            "{}:1: this checkpoint belongs to another run (solver, seed, backend or scenario set differ): found {first}, expected {header}",
-            path.display()
-        ));
-    }
-    let mut known = HashMap::new();
-    let all: Vec<String> = lines
-        .collect::<Result<_, _>>()
-        .map_err(|e| format!("{}: {e}", path.display()))?;
-    let n = all.len();
-    for (i, line) in all.iter().enumerate() {
-        match serde_json::from_str::<Line>(line) {
-            Ok(l) => {
-                known.insert(l.z, l.cost);
-            }
-            Err(_) if i + 1 == n => {} // torn last line
-            Err(e) => return Err(format!("{}:{}: {e}", path.display(), i + 2)),
-        }
-    }
-    Ok(known)
-}
+/// The cost of a gain set: the scenario set's J, or the error that stopped a run.
+pub type Eval<'a> = dyn Fn(&GainsFile) -> Result<f64, SimError> + Sync + 'a;
 
 /// Called after every evaluation with it and the best so far (e.g. a progress bar).
 pub type OnRecord<'a> = Box<dyn FnMut(&Record, &Record) + Send + 'a>;
@@ -307,10 +278,7 @@ pub struct Search<'a> {
 }
 
 /// Runs the search with `eval` as the cost of a gain set.
-pub fn run(
-    search: Search<'_>,
-    eval: &(dyn Fn(&GainsFile) -> Result<f64, String> + Sync),
-) -> Result<Outcome, String> {
+pub fn run(search: Search<'_>, eval: &Eval<'_>) -> Result<Outcome, SearchError> {
     let Search {
         solver,
         budget,
@@ -326,36 +294,20 @@ pub fn run(
         Solver::MultiStart => 4 * SIMPLEX,
     };
     if budget.evaluations < least {
-        return Err(format!(
-            "the budget of {} evaluations is too small for {}: valid range is >= {least}",
-            budget.evaluations,
-            solver.name()
-        ));
+        return Err(SearchError::BudgetTooSmall {
+            evaluations: budget.evaluations,
+            solver: solver.name(),
+            least,
+        });
     }
-    let mut known = HashMap::new();
+    let mut known = Known::new();
     let mut file = None;
     if let Some((path, header)) = &checkpoint {
         if resume && path.is_file() {
-            known = read_checkpoint(path, header)?;
+            known = checkpoint::read(path, header)?;
         }
         // Rewrite the header and the known lines, then append: a fresh, consistent file.
-        let tmp = path.with_extension("partial");
-        let mut f = std::fs::File::create(&tmp).map_err(|e| format!("{}: {e}", tmp.display()))?;
-        writeln!(f, "{header}").map_err(|e| format!("{}: {e}", tmp.display()))?;
-        let mut lines: Vec<_> = known.iter().collect();
-        lines.sort();
-        for (z, c) in lines {
-            let l = serde_json::to_string(&Line { z: *z, cost: *c }).expect("numbers");
-            writeln!(f, "{l}").map_err(|e| format!("{}: {e}", tmp.display()))?;
-        }
-        f.flush().map_err(|e| format!("{}: {e}", tmp.display()))?;
-        std::fs::rename(&tmp, path).map_err(|e| format!("{}: {e}", path.display()))?;
-        file = Some(
-            std::fs::OpenOptions::new()
-                .append(true)
-                .open(path)
-                .map_err(|e| format!("{}: {e}", path.display()))?,
-        );
+        file = Some(checkpoint::Writer::start(path, header, &known)?);
     }
     let ledger = Mutex::new(Ledger {
         history: Vec::new(),
@@ -387,6 +339,7 @@ pub fn run(
                 .run();
             stops.push(stop_reason(
                 r.map(|r| r.state().get_termination_status().to_string()),
+                &ledger,
             )?);
         }
         Solver::MultiStart => {
@@ -415,7 +368,8 @@ pub fn run(
         }
     }
     let l = ledger.into_inner().expect("ledger");
-    let best = *best_of(&l.history).ok_or("the search evaluated nothing")?;
+    let best = *best_of(&l.history)
+        .ok_or_else(|| SearchError::Failed("the search evaluated nothing".into()))?;
     Ok(Outcome {
         history: l.history,
         best,
@@ -424,7 +378,7 @@ pub fn run(
     })
 }
 
-fn nelder_mead(objective: Objective<'_, '_>, z0: &[f64]) -> Result<String, String> {
+fn nelder_mead(objective: Objective<'_, '_>, z0: &[f64]) -> Result<String, SearchError> {
     let mut simplex = vec![z0.to_vec()];
     for i in 0..z0.len() {
         let mut z = z0.to_vec();
@@ -433,7 +387,7 @@ fn nelder_mead(objective: Objective<'_, '_>, z0: &[f64]) -> Result<String, Strin
     }
     let nm = NelderMead::new(simplex)
         .with_sd_tolerance(1e-4)
-        .map_err(|e| e.to_string())?;
+        .map_err(|e| SearchError::Failed(e.to_string()))?;
     let ledger = objective.ledger;
     // argmin's Nelder–Mead unwraps the costs of its initial simplex: an evaluation error
     // there panics. Catch it and report the error itself.
@@ -443,23 +397,38 @@ fn nelder_mead(objective: Objective<'_, '_>, z0: &[f64]) -> Result<String, Strin
             .run()
     }));
     match r {
-        Ok(r) => stop_reason(r.map(|r| r.state().get_termination_status().to_string())),
+        Ok(r) => stop_reason(
+            r.map(|r| r.state().get_termination_status().to_string()),
+            ledger,
+        ),
         Err(_) => {
-            let l = ledger.lock().map_err(|_| "the search failed".to_string())?;
-            match &l.error {
-                Some(e) => Err(e.clone()),
+            let mut l = ledger
+                .lock()
+                .map_err(|_| SearchError::Failed("its state is poisoned".into()))?;
+            match l.error.take() {
+                Some(e) => Err(SearchError::Eval(e)),
                 // The wall time ran out inside the initial simplex.
                 None if l.spent => Ok("budget spent".into()),
-                None => Err("the search failed while evaluating its initial simplex".into()),
+                None => Err(SearchError::Failed(
+                    "while evaluating its initial simplex".into(),
+                )),
             }
         }
     }
 }
 
-fn stop_reason(r: Result<String, argmin::core::Error>) -> Result<String, String> {
+/// Why a solver stopped: the budget, its own criterion, or the error that stopped it (an
+/// evaluation's, when one failed).
+fn stop_reason(
+    r: Result<String, argmin::core::Error>,
+    ledger: &Mutex<Ledger<'_>>,
+) -> Result<String, SearchError> {
     match r {
         Ok(s) => Ok(s),
         Err(e) if e.downcast_ref::<BudgetSpent>().is_some() => Ok("budget spent".into()),
-        Err(e) => Err(e.to_string()),
+        Err(e) => match ledger.lock().ok().and_then(|mut l| l.error.take()) {
+            Some(eval) => Err(SearchError::Eval(eval)),
+            None => Err(SearchError::Failed(e.to_string())),
+        },
     }
 }

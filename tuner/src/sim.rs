@@ -11,7 +11,8 @@ use models::lidar::{Lidar, LidarSpec};
 use models::raycast::RayCaster;
 use models::scenario::Scenario;
 use navigator::geometry::Pose2;
-use navigator::{Navigator, Params};
+use navigator::params::UnknownParameter;
+use navigator::{Navigator, ParamError, Params};
 
 /// What the controller answers each period.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -56,7 +57,7 @@ impl InProcess {
     /// A controller with validated parameters.
     pub fn new(params: Params) -> Result<Self, SimError> {
         Ok(Self {
-            nav: Navigator::new(params).map_err(|e| SimError::Params(e.to_string()))?,
+            nav: Navigator::new(params)?,
         })
     }
 }
@@ -99,12 +100,53 @@ impl From<&navigator::StepOutput> for Control {
 /// What can stop a simulation.
 #[derive(Debug, thiserror::Error)]
 pub enum SimError {
-    /// Bad navigator parameters (from the scenario or the caller).
-    #[error("{0}")]
-    Params(String),
+    /// A navigator parameter outside its range.
+    #[error(transparent)]
+    Param(#[from] ParamError),
+    /// A name that is no navigator parameter.
+    #[error(transparent)]
+    UnknownParameter(#[from] UnknownParameter),
+    /// An error in a scenario's own parameters.
+    #[error("scenario {scenario}: {source}")]
+    InScenario {
+        /// The scenario's name.
+        scenario: String,
+        /// What was wrong.
+        source: Box<SimError>,
+    },
+    /// A backend name other than `in-process` and `fmu`.
+    #[error("--backend `{0}` is invalid: valid values are in-process, fmu")]
+    UnknownBackend(String),
+    /// `--backend fmu` in a build without the `fmu-backend` feature.
+    #[error(
+        "--backend fmu needs the tuner's `fmu-backend` cargo feature, which this build lacks; it builds the `fmi` importer, whose bindgen needs libclang (Debian: apt-get install libclang-dev). Run: cargo run --release -p tuner --features fmu-backend -- ..."
+    )]
+    FmuBackendMissing,
+    /// A parameter the FMU does not have or refuses.
+    #[error("the FMU's parameter `{name}`: {message}")]
+    FmuParameter {
+        /// The parameter.
+        name: String,
+        /// Why.
+        message: String,
+    },
     /// The controller failed (e.g. an FMU call returned an error).
     #[error("controller: {0}")]
-    Controller(String),
+    Controller(Box<dyn std::error::Error + Send + Sync>),
+}
+
+impl SimError {
+    /// A controller failure from any error or message.
+    pub fn controller(e: impl Into<Box<dyn std::error::Error + Send + Sync>>) -> Self {
+        Self::Controller(e.into())
+    }
+
+    fn in_scenario(scenario: &str, e: impl Into<SimError>) -> Self {
+        Self::InScenario {
+            scenario: scenario.to_string(),
+            source: Box::new(e.into()),
+        }
+    }
 }
 
 /// Plant and sensor settings of a run.
@@ -135,10 +177,10 @@ pub fn scenario_params(
     let mut p = base.unwrap_or_else(|| Params::with_beams(beams));
     for (name, value) in &scenario.params {
         p.set_by_name(name, *value)
-            .map_err(|e| SimError::Params(format!("scenario {}: {e}", scenario.name)))?;
+            .map_err(|e| SimError::in_scenario(&scenario.name, e))?;
     }
     p.validate()
-        .map_err(|e| SimError::Params(format!("scenario {}: {e}", scenario.name)))?;
+        .map_err(|e| SimError::in_scenario(&scenario.name, e))?;
     Ok(p)
 }
 

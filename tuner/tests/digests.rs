@@ -15,7 +15,8 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use rayon::prelude::*;
-use tuner::eval::{Backend, expand, load_all, run_one};
+use tuner::eval::{Backend, run_one};
+use tuner::files::{expand, load_all};
 use tuner::gains::GainsFile;
 use tuner::metrics::trajectory_csv;
 use tuner::sim::SimOptions;

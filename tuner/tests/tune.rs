@@ -35,12 +35,8 @@ fn tune(
         .build()
         .unwrap();
     let opts = SimOptions::default();
-    let eval = |g: &GainsFile| {
-        evaluate(set, g, &Backend::InProcess, &opts)
-            .map(|e| e.cost)
-            .map_err(|e| e.to_string())
-    };
-    let header = search::checkpoint_header(solver, 7, &["small".into()], "in-process");
+    let eval = |g: &GainsFile| evaluate(set, g, &Backend::InProcess, &opts).map(|e| e.cost);
+    let header = tuner::checkpoint::header(solver, 7, &["small".into()], "in-process");
     pool.install(|| {
         search::run(
             Search {
@@ -147,7 +143,7 @@ fn an_interrupted_run_resumes_without_losing_an_evaluation() {
     assert_eq!(bits(&first), bits(&full)[..bits(&first).len()]);
     // A checkpoint of another run is refused.
     let other =
-        search::checkpoint_header(Solver::ParticleSwarm, 7, &["small".into()], "in-process");
+        tuner::checkpoint::header(Solver::ParticleSwarm, 7, &["small".into()], "in-process");
     let e = search::run(
         Search {
             solver: Solver::ParticleSwarm,
@@ -162,7 +158,8 @@ fn an_interrupted_run_resumes_without_losing_an_evaluation() {
         },
         &|_| Ok(0.0),
     )
-    .unwrap_err();
+    .unwrap_err()
+    .to_string();
     assert!(
         e.contains("checkpoint.jsonl:1") && e.contains("another run"),
         "{e}"

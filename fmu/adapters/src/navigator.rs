@@ -384,22 +384,20 @@ impl NavigatorFmu {
     /// Validates and applies the store's parameters.
     fn apply_params(&mut self, s: &Store) -> Result<(), Error> {
         let p = self.params(s);
-        self.nav
-            .set_params(p)
-            .map_err(|e| Error::Model(e.to_string()))
+        self.nav.set_params(p).map_err(Error::model)
     }
 }
 
 impl Model for NavigatorFmu {
     const MODEL_IDENTIFIER: &'static str = MODEL_IDENTIFIER;
 
-    fn instantiate(resources: Option<&Path>) -> Result<(Self, Description), String> {
-        let cfg = read_config(resources).map_err(|e| e.to_string())?;
+    fn instantiate(resources: Option<&Path>) -> Result<(Self, Description), Error> {
+        let cfg = read_config(resources).map_err(Error::model)?;
         let beams = cfg.beams;
         let (mut vars, refs) = table(beams);
-        apply_starts(&mut vars, &cfg.starts).map_err(|e| e.to_string())?;
+        apply_starts(&mut vars, &cfg.starts).map_err(Error::model)?;
         let desc = describe(vars);
-        let nav = Navigator::new(Params::with_beams(beams)).map_err(|e| e.to_string())?;
+        let nav = Navigator::new(Params::with_beams(beams)).map_err(Error::model)?;
         Ok((Self { refs, beams, nav }, desc))
     }
 

@@ -362,7 +362,7 @@ impl PlantFmu {
             let world = match &source {
                 None => World::default(),
                 Some(p) => World::load(p)
-                    .map_err(|e| Error::Model(format!("parameter `world.file`: {e}")))?,
+                    .map_err(|e| Error::model(format!("parameter `world.file`: {e}")))?,
             };
             self.caster = Arc::new(RayCaster::new(&world));
             self.world = Arc::new(world);
@@ -391,14 +391,14 @@ impl PlantFmu {
             seed: store.integer(r.seed) as u64 ^ 0x5eed,
         };
         if spec.range_max_m <= spec.range_min_m {
-            return Err(Error::Model(format!(
+            return Err(Error::model(format!(
                 "parameter `lidar.range_max` = {} is invalid: valid range is > lidar.range_min = {}",
                 spec.range_max_m, spec.range_min_m
             )));
         }
         let no_return = v(r.no_return);
         if no_return.is_nan() || (spec.range_min_m..=spec.range_max_m).contains(&no_return) {
-            return Err(Error::Model(format!(
+            return Err(Error::model(format!(
                 "parameter `lidar.no_return` = {no_return} is invalid: valid range is below \
                  lidar.range_min = {} or above lidar.range_max = {} (e.g. 0 or inf), not NaN",
                 spec.range_min_m, spec.range_max_m
@@ -440,11 +440,11 @@ impl PlantFmu {
 impl Model for PlantFmu {
     const MODEL_IDENTIFIER: &'static str = MODEL_IDENTIFIER;
 
-    fn instantiate(resources: Option<&Path>) -> Result<(Self, Description), String> {
-        let cfg = read_config(resources).map_err(|e| e.to_string())?;
+    fn instantiate(resources: Option<&Path>) -> Result<(Self, Description), Error> {
+        let cfg = read_config(resources).map_err(Error::model)?;
         let beams = cfg.beams;
         let (mut vars, refs) = table(beams);
-        apply_starts(&mut vars, &cfg.starts).map_err(|e| e.to_string())?;
+        apply_starts(&mut vars, &cfg.starts).map_err(Error::model)?;
         let desc = describe(vars);
         let world = Arc::new(World::default());
         let caster = Arc::new(RayCaster::new(&world));
@@ -466,8 +466,8 @@ impl Model for PlantFmu {
         ))
     }
 
-    fn guid(resources: Option<&Path>) -> Result<String, String> {
-        Ok(description(read_config(resources).map_err(|e| e.to_string())?.beams).guid)
+    fn guid(resources: Option<&Path>) -> Result<String, Error> {
+        Ok(description(read_config(resources).map_err(Error::model)?.beams).guid)
     }
 
     fn initialize(&mut self, store: &mut Store) -> Result<Report, Error> {
@@ -494,9 +494,7 @@ impl Model for PlantFmu {
         self.configure(store)?;
         self.lidar = Lidar::new(self.lidar.spec);
         if !self.robot.load(&robot) || !self.lidar.load(&lidar) {
-            return Err(Error::Model(
-                "plant memory does not match its parameters".into(),
-            ));
+            return Err(Error::model("plant memory does not match its parameters"));
         }
         Ok(())
     }

@@ -107,12 +107,19 @@ pub enum Error {
         /// What is wrong.
         message: String,
     },
-    /// An error reported by the model.
+    /// An error reported by the model: its own typed error, or a message.
     #[error("{0}")]
-    Model(String),
+    Model(Box<dyn std::error::Error + Send + Sync>),
     /// A feature this FMU does not provide.
     #[error("{0} is not supported by this FMU")]
     Unsupported(&'static str),
+}
+
+impl Error {
+    /// A model's error, typed or a message.
+    pub fn model(e: impl Into<Box<dyn std::error::Error + Send + Sync>>) -> Self {
+        Self::Model(e.into())
+    }
 }
 
 /// The model's answer from a successful step or initialisation.
@@ -227,11 +234,11 @@ pub trait Model: Clone + Send + Sized + 'static {
 
     /// Builds a model and its description. `resources` is the FMU's `resources/` folder, when
     /// the importer gave a resource location.
-    fn instantiate(resources: Option<&Path>) -> Result<(Self, Description), String>;
+    fn instantiate(resources: Option<&Path>) -> Result<(Self, Description), Error>;
 
     /// The GUID an instance built from `resources` would have. The default builds one;
     /// override it when that is expensive.
-    fn guid(resources: Option<&Path>) -> Result<String, String> {
+    fn guid(resources: Option<&Path>) -> Result<String, Error> {
         Self::instantiate(resources).map(|(_, d)| d.guid)
     }
 

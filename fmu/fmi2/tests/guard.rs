@@ -19,7 +19,7 @@ struct Doubler {
 impl Model for Doubler {
     const MODEL_IDENTIFIER: &'static str = "Doubler";
 
-    fn instantiate(_: Option<&Path>) -> Result<(Self, Description), String> {
+    fn instantiate(_: Option<&Path>) -> Result<(Self, Description), Error> {
         let mut t = TableBuilder::new();
         let input = t.real_input("u", None, 0.0, Valid::Any, "input");
         let _gain = t.real_parameter(

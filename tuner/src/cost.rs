@@ -2,16 +2,17 @@
 //!
 //! # Per scenario
 //! With t_opt the optimal time (the BARN reference path, or the straight line from start to
-//! goal, at the Kobuki's `limit.v_max` = 0.7 m/s), the run's cost is the weighted sum
+//! goal, at the navigator's default `limit.v_max`, 0.7 m/s), the run's cost is the weighted
+//! sum
 //!
 //! | term | value | weight |
 //! |---|---|---|
-//! | failure | 1 when the run did not succeed (collision, timeout, stuck or diverged), else 0 | 10 |
-//! | collision | 1 on a collision (on top of the failure) | 10 |
-//! | time | t_end / t_opt, at most 10 | 1 |
-//! | closeness | time with less than `close_m` (0.1 m) between body and obstacle, / t_opt, at most 10 | 2 |
-//! | smoothness | mean \|dv/dt\| / 0.5 m/s² + mean \|dω/dt\| / 3.5 rad/s², at most 10 | 0.5 |
-//! | pose error | final position error / tolerance + final heading error / 0.1 rad, each at most 5 | 0.2 |
+//! | failure | 1 when the run did not succeed (collision, timeout, stuck or diverged), else 0 | [`W_FAILURE`] = 10 |
+//! | collision | 1 on a collision (on top of the failure) | [`W_COLLISION`] = 10 |
+//! | time | t_end / t_opt, at most [`CAP`] | [`W_TIME`] = 1 |
+//! | closeness | time with less than [`CLOSE_M`] (0.1 m) between body and obstacle, / t_opt, at most [`CAP`] | [`W_CLOSENESS`] = 2 |
+//! | smoothness | mean \|dv/dt\| / `limit.accel` + mean \|dω/dt\| / `limit.alpha` (the defaults, 0.5 m/s² and 3.5 rad/s²), at most [`CAP`] | [`W_SMOOTHNESS`] = 0.5 |
+//! | pose error | final position error / tolerance + final heading error / tolerance (0.1 rad without one), each at most [`POSE_CAP`] | [`W_POSE_ERROR`] = 0.2 |
 //!
 //! A non-finite term (a diverged run) takes its cap, so the cost is always finite.
 //!
@@ -21,15 +22,38 @@
 
 use models::scenario::Scenario;
 
+use navigator::params::Limits;
+
 use crate::metrics::Metrics;
 use crate::sim::{End, Trajectory};
 
-/// Speed of the optimal time t_opt [m/s] (the Kobuki's `limit.v_max`).
-pub const OPTIMAL_SPEED_M_S: f64 = 0.7;
 /// Body–obstacle distance below which time counts as "close" [m].
 pub const CLOSE_M: f64 = 0.1;
 /// Weight of the worst scenario in the set's cost.
 pub const WORST_WEIGHT: f64 = 0.25;
+/// Weight of a failed run (collision, timeout, stuck or diverged).
+pub const W_FAILURE: f64 = 10.0;
+/// Weight of a collision, on top of the failure.
+pub const W_COLLISION: f64 = 10.0;
+/// Weight of t_end / t_opt.
+pub const W_TIME: f64 = 1.0;
+/// Weight of the close time / t_opt.
+pub const W_CLOSENESS: f64 = 2.0;
+/// Weight of the normalised mean accelerations.
+pub const W_SMOOTHNESS: f64 = 0.5;
+/// Weight of the normalised final pose error.
+pub const W_POSE_ERROR: f64 = 0.2;
+/// Cap of the time, closeness and smoothness terms.
+pub const CAP: f64 = 10.0;
+/// Cap of each half of the pose-error term.
+pub const POSE_CAP: f64 = 5.0;
+/// Heading tolerance of the pose-error term when the scenario gives none [rad].
+pub const HEADING_TOLERANCE_RAD: f64 = 0.1;
+
+/// Speed of the optimal time t_opt [m/s]: the navigator's default `limit.v_max`.
+pub fn optimal_speed_m_s() -> f64 {
+    Limits::default().v_max_m_s
+}
 
 /// The terms of one run's cost (module docs), before weighting.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
@@ -51,12 +75,12 @@ pub struct Terms {
 impl Terms {
     /// The weighted sum.
     pub fn cost(&self) -> f64 {
-        10.0 * self.failure
-            + 10.0 * self.collision
-            + self.time
-            + 2.0 * self.closeness
-            + 0.5 * self.smoothness
-            + 0.2 * self.pose_error
+        W_FAILURE * self.failure
+            + W_COLLISION * self.collision
+            + W_TIME * self.time
+            + W_CLOSENESS * self.closeness
+            + W_SMOOTHNESS * self.smoothness
+            + W_POSE_ERROR * self.pose_error
     }
 }
 
@@ -66,7 +90,7 @@ pub fn optimal_time_s(s: &Scenario) -> f64 {
         Some(b) => b.path_length_m,
         None => (s.goal.0 - s.start.0).hypot(s.goal.1 - s.start.1),
     };
-    (length / OPTIMAL_SPEED_M_S).max(s.control_period_s)
+    (length / optimal_speed_m_s()).max(s.control_period_s)
 }
 
 fn capped(v: f64, cap: f64) -> f64 {
@@ -86,20 +110,25 @@ pub fn terms(s: &Scenario, traj: &Trajectory, m: &Metrics) -> Terms {
         .filter(|x| x.clearance_m.is_nan() || x.clearance_m < CLOSE_M)
         .count() as f64
         * s.control_period_s;
-    let heading_tol = s.success.heading_tolerance_rad.unwrap_or(0.1);
+    let heading_tol = s
+        .success
+        .heading_tolerance_rad
+        .unwrap_or(HEADING_TOLERANCE_RAD);
+    let limits = Limits::default();
     Terms {
         failure: f64::from(u8::from(!m.success || traj.end == End::Diverged)),
         collision: f64::from(u8::from(m.collision)),
-        time: capped(m.time_s / t_opt, 10.0),
-        closeness: capped(close_s / t_opt, 10.0),
+        time: capped(m.time_s / t_opt, CAP),
+        closeness: capped(close_s / t_opt, CAP),
         smoothness: capped(
-            m.mean_abs_accel_m_s2 / 0.5 + m.mean_abs_angular_accel_rad_s2 / 3.5,
-            10.0,
+            m.mean_abs_accel_m_s2 / limits.accel_m_s2
+                + m.mean_abs_angular_accel_rad_s2 / limits.alpha_rad_s2,
+            CAP,
         ),
         pose_error: capped(
             m.final_position_error_m / s.success.position_tolerance_m,
-            5.0,
-        ) + capped(m.final_heading_error_rad / heading_tol, 5.0),
+            POSE_CAP,
+        ) + capped(m.final_heading_error_rad / heading_tol, POSE_CAP),
     }
 }
 

@@ -14,7 +14,7 @@ use std::ffi::{CStr, c_char, c_int, c_void};
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::sync::Arc;
 
-use crate::instance::{Instance, Snapshot, State};
+use crate::instance::{Instance, Phase, Snapshot};
 use crate::types::*;
 use crate::{Error, Model};
 
@@ -52,7 +52,7 @@ pub unsafe fn guard<M: Model>(
     let result = catch_unwind(AssertUnwindSafe(|| {
         // SAFETY: as above; the borrow ends before the panic handler below re-borrows.
         let inst = unsafe { &mut *inst };
-        if inst.state() == State::Fatal && function != "fmi2FreeInstance" {
+        if inst.phase() == Phase::Fatal && function != "fmi2FreeInstance" {
             return Err(Error::IllegalCall {
                 function,
                 state: "Fatal",
@@ -71,7 +71,7 @@ pub unsafe fn guard<M: Model>(
             fmi2Status::fmi2Error
         }
         Err(payload) => {
-            inst.state = State::Fatal;
+            inst.phase = Phase::Fatal;
             let msg = format!(
                 "{function}: internal error (panic): {}",
                 panic_message(&*payload)
@@ -186,6 +186,8 @@ pub unsafe fn instantiate<M: Model>(
     let result = catch_unwind(AssertUnwindSafe(|| {
         // SAFETY: per the caller's promise.
         let callbacks = unsafe { functions.as_ref() }.copied();
+        // SAFETY: the importer passes NULL or a NUL-terminated string; `string` rejects
+        // NULL.
         let name = unsafe { string(instance_name, "fmi2Instantiate", "instanceName") }
             .map(str::to_owned)
             .unwrap_or_else(|_| "unnamed".into());
@@ -218,6 +220,8 @@ pub unsafe fn instantiate<M: Model>(
                 M::MODEL_IDENTIFIER
             ));
         }
+        // SAFETY: the importer passes NULL or a NUL-terminated string, as FMI 2.0 requires
+        // of it; `string` rejects NULL.
         let guid = match unsafe { string(guid, "fmi2Instantiate", "fmuGUID") } {
             Ok(g) => g,
             Err(e) => return fail(e.to_string()),
@@ -225,6 +229,8 @@ pub unsafe fn instantiate<M: Model>(
         let resources = if resource_location.is_null() {
             None
         } else {
+            // SAFETY: the importer passes NULL or a NUL-terminated string, as FMI 2.0
+            // requires of it; `string` rejects NULL.
             match unsafe { string(resource_location, "fmi2Instantiate", "fmuResourceLocation") } {
                 Ok("") => None,
                 Ok(loc) => match crate::resource_path(loc) {
@@ -279,12 +285,16 @@ pub unsafe fn is_instance_of<M: Model>(c: fmi2Component) -> bool {
 /// Pointer arguments must be NULL or NUL-terminated strings.
 pub unsafe fn guid_matches<M: Model>(guid: fmi2String, resource_location: fmi2String) -> bool {
     catch_unwind(AssertUnwindSafe(|| {
+        // SAFETY: the importer passes NULL or a NUL-terminated string, as FMI 2.0 requires
+        // of it; `string` rejects NULL.
         let Ok(g) = (unsafe { string(guid, "fmi2Instantiate", "fmuGUID") }) else {
             return false;
         };
         let res = if resource_location.is_null() {
             None
         } else {
+            // SAFETY: the importer passes NULL or a NUL-terminated string, as FMI 2.0
+            // requires of it; `string` rejects NULL.
             match unsafe { string(resource_location, "fmi2Instantiate", "fmuResourceLocation") } {
                 Ok(loc) => crate::resource_path(loc),
                 Err(_) => None,
@@ -311,6 +321,9 @@ pub unsafe fn free_instance<M: Model>(c: fmi2Component) {
     let _ = catch_unwind(AssertUnwindSafe(|| {
         // SAFETY: caller's promise; mark first so a double free is caught.
         unsafe { (*inst).invalidate() };
+        // SAFETY: `inst` came from `Box::into_raw` in `instantiate`, and FMI 2.0 lets the
+        // importer free it once; it was invalidated just above, so that a stale pointer
+        // fails `is_valid` in every other function instead of being used.
         drop(unsafe { Box::from_raw(inst) });
     }));
 }
@@ -325,6 +338,8 @@ pub unsafe fn set_debug_logging<M: Model>(
     n: usize,
     categories: *const fmi2String,
 ) -> fmi2Status {
+    // SAFETY: `guard` checks `c`; the importer promises `categories` holds `n`
+    // NUL-terminated strings, and `slice`/`string` reject NULL.
     unsafe {
         guard::<M>(c, "fmi2SetDebugLogging", |inst| {
             let cats = slice(categories, n, "fmi2SetDebugLogging", "categories")?;
@@ -349,6 +364,8 @@ pub unsafe fn setup_experiment<M: Model>(
     stop_defined: fmi2Boolean,
     stop: f64,
 ) -> fmi2Status {
+    // SAFETY: the importer passes a component from fmi2Instantiate, as `guard` requires;
+    // `guard` checks its tag before use.
     unsafe {
         guard::<M>(c, "fmi2SetupExperiment", |inst| {
             inst.setup_experiment(start, (stop_defined != 0).then_some(stop))
@@ -363,6 +380,8 @@ macro_rules! simple {
         /// # Safety
         /// FMI pointer rules.
         pub unsafe fn $fn_name<M: Model>(c: fmi2Component) -> fmi2Status {
+            // SAFETY: the importer passes a component from fmi2Instantiate, as `guard`
+            // requires; `guard` checks its tag before use.
             unsafe { guard::<M>(c, $fmi, |inst| inst.$method()) }
         }
     };
@@ -395,6 +414,8 @@ pub unsafe fn get_real<M: Model>(
     nvr: usize,
     value: *mut fmi2Real,
 ) -> fmi2Status {
+    // SAFETY: `guard` checks `c`; the importer promises `vr` and `value` hold `nvr`
+    // elements, and `slice`/`slice_mut` reject NULL.
     unsafe {
         guard::<M>(c, "fmi2GetReal", |inst| {
             let vrs = slice(vr, nvr, "fmi2GetReal", "vr")?;
@@ -414,6 +435,8 @@ pub unsafe fn get_integer<M: Model>(
     nvr: usize,
     value: *mut fmi2Integer,
 ) -> fmi2Status {
+    // SAFETY: `guard` checks `c`; the importer promises `vr` and `value` hold `nvr`
+    // elements, and `slice`/`slice_mut` reject NULL.
     unsafe {
         guard::<M>(c, "fmi2GetInteger", |inst| {
             let vrs = slice(vr, nvr, "fmi2GetInteger", "vr")?;
@@ -433,6 +456,8 @@ pub unsafe fn get_boolean<M: Model>(
     nvr: usize,
     value: *mut fmi2Boolean,
 ) -> fmi2Status {
+    // SAFETY: `guard` checks `c`; the importer promises `vr` and `value` hold `nvr`
+    // elements, and `slice`/`slice_mut` reject NULL.
     unsafe {
         guard::<M>(c, "fmi2GetBoolean", |inst| {
             let vrs = slice(vr, nvr, "fmi2GetBoolean", "vr")?;
@@ -457,6 +482,8 @@ pub unsafe fn get_string<M: Model>(
     nvr: usize,
     value: *mut fmi2String,
 ) -> fmi2Status {
+    // SAFETY: `guard` checks `c`; the importer promises `vr` and `value` hold `nvr`
+    // elements, and `slice`/`slice_mut` reject NULL.
     unsafe {
         guard::<M>(c, "fmi2GetString", |inst| {
             let vrs = slice(vr, nvr, "fmi2GetString", "vr")?;
@@ -485,6 +512,8 @@ pub unsafe fn set_real<M: Model>(
     nvr: usize,
     value: *const fmi2Real,
 ) -> fmi2Status {
+    // SAFETY: `guard` checks `c`; the importer promises `vr` and `value` hold `nvr`
+    // elements (strings NUL-terminated), and `slice`/`string` reject NULL.
     unsafe {
         guard::<M>(c, "fmi2SetReal", |inst| {
             let vrs = slice(vr, nvr, "fmi2SetReal", "vr")?;
@@ -504,6 +533,8 @@ pub unsafe fn set_integer<M: Model>(
     nvr: usize,
     value: *const fmi2Integer,
 ) -> fmi2Status {
+    // SAFETY: `guard` checks `c`; the importer promises `vr` and `value` hold `nvr`
+    // elements (strings NUL-terminated), and `slice`/`string` reject NULL.
     unsafe {
         guard::<M>(c, "fmi2SetInteger", |inst| {
             let vrs = slice(vr, nvr, "fmi2SetInteger", "vr")?;
@@ -523,6 +554,8 @@ pub unsafe fn set_boolean<M: Model>(
     nvr: usize,
     value: *const fmi2Boolean,
 ) -> fmi2Status {
+    // SAFETY: `guard` checks `c`; the importer promises `vr` and `value` hold `nvr`
+    // elements (strings NUL-terminated), and `slice`/`string` reject NULL.
     unsafe {
         guard::<M>(c, "fmi2SetBoolean", |inst| {
             let vrs = slice(vr, nvr, "fmi2SetBoolean", "vr")?;
@@ -543,6 +576,8 @@ pub unsafe fn set_string<M: Model>(
     nvr: usize,
     value: *const fmi2String,
 ) -> fmi2Status {
+    // SAFETY: `guard` checks `c`; the importer promises `vr` and `value` hold `nvr`
+    // elements (strings NUL-terminated), and `slice`/`string` reject NULL.
     unsafe {
         guard::<M>(c, "fmi2SetString", |inst| {
             let vrs = slice(vr, nvr, "fmi2SetString", "vr")?;
@@ -561,6 +596,8 @@ pub unsafe fn set_string<M: Model>(
 /// # Safety
 /// FMI pointer rules.
 pub unsafe fn get_fmu_state<M: Model>(c: fmi2Component, state: *mut fmi2FMUstate) -> fmi2Status {
+    // SAFETY: `guard` checks `c`; `state` is checked for NULL, and `*state` is NULL or a
+    // snapshot this FMU made, which `check_snapshot` verifies before it is written.
     unsafe {
         guard::<M>(c, "fmi2GetFMUstate", |inst| {
             if state.is_null() {
@@ -587,6 +624,9 @@ pub unsafe fn get_fmu_state<M: Model>(c: fmi2Component, state: *mut fmi2FMUstate
 /// # Safety
 /// FMI pointer rules.
 pub unsafe fn set_fmu_state<M: Model>(c: fmi2Component, state: fmi2FMUstate) -> fmi2Status {
+    // SAFETY: `guard` checks `c`; the snapshot pointer is checked for NULL and is one this
+    // FMU made (`restore`/`serialize` verify its tag), and output pointers are checked for
+    // NULL and hold what the importer promises.
     unsafe {
         guard::<M>(c, "fmi2SetFMUstate", |inst| {
             let snap = state.cast::<Snapshot<M>>();
@@ -606,6 +646,9 @@ pub unsafe fn set_fmu_state<M: Model>(c: fmi2Component, state: fmi2FMUstate) -> 
 /// # Safety
 /// FMI pointer rules.
 pub unsafe fn free_fmu_state<M: Model>(c: fmi2Component, state: *mut fmi2FMUstate) -> fmi2Status {
+    // SAFETY: `guard` checks `c`; `*state` is NULL or a snapshot this FMU allocated with
+    // `Box::into_raw`, which `check_snapshot` verifies and `invalidate_snapshot` marks
+    // before it is freed once.
     unsafe {
         guard::<M>(c, "fmi2FreeFMUstate", |_inst| {
             if state.is_null() {
@@ -636,6 +679,9 @@ pub unsafe fn serialized_fmu_state_size<M: Model>(
     state: fmi2FMUstate,
     size: *mut usize,
 ) -> fmi2Status {
+    // SAFETY: `guard` checks `c`; the snapshot pointer is checked for NULL and is one this
+    // FMU made (`restore`/`serialize` verify its tag), and output pointers are checked for
+    // NULL and hold what the importer promises.
     unsafe {
         guard::<M>(c, "fmi2SerializedFMUstateSize", |inst| {
             let snap = state.cast::<Snapshot<M>>();
@@ -668,6 +714,9 @@ pub unsafe fn serialize_fmu_state<M: Model>(
     bytes: *mut fmi2Byte,
     size: usize,
 ) -> fmi2Status {
+    // SAFETY: `guard` checks `c`; the snapshot pointer is checked for NULL and is one this
+    // FMU made (`restore`/`serialize` verify its tag), and output pointers are checked for
+    // NULL and hold what the importer promises.
     unsafe {
         guard::<M>(c, "fmi2SerializeFMUstate", |inst| {
             let snap = state.cast::<Snapshot<M>>();
@@ -709,6 +758,8 @@ pub unsafe fn deserialize_fmu_state<M: Model>(
     size: usize,
     state: *mut fmi2FMUstate,
 ) -> fmi2Status {
+    // SAFETY: `guard` checks `c`; `state` is checked for NULL, and `*state` is NULL or a
+    // snapshot this FMU made, which `check_snapshot` verifies before it is written.
     unsafe {
         guard::<M>(c, "fmi2DeSerializeFMUstate", |inst| {
             if state.is_null() {
@@ -746,6 +797,8 @@ pub unsafe fn do_step<M: Model>(
     h: f64,
     _no_set_prior: fmi2Boolean,
 ) -> fmi2Status {
+    // SAFETY: the importer passes a component from fmi2Instantiate, as `guard` requires;
+    // `guard` checks its tag before use.
     unsafe { guard::<M>(c, "fmi2DoStep", |inst| inst.do_step(t, h)) }
 }
 
@@ -754,6 +807,8 @@ pub unsafe fn do_step<M: Model>(
 /// # Safety
 /// FMI pointer rules.
 pub unsafe fn unsupported<M: Model>(c: fmi2Component, function: &'static str) -> fmi2Status {
+    // SAFETY: the importer passes a component from fmi2Instantiate, as `guard` requires;
+    // `guard` checks its tag before use.
     unsafe { guard::<M>(c, function, |_| Err(Error::Unsupported(function))) }
 }
 
@@ -767,6 +822,8 @@ pub unsafe fn no_async_status<M: Model>(
     function: &'static str,
     kind: c_int,
 ) -> fmi2Status {
+    // SAFETY: `guard` checks `c`; an output pointer is checked for NULL before it is
+    // written.
     unsafe {
         guard::<M>(c, function, |inst| {
             inst.check(function, crate::instance::mask::STATUS)?;
@@ -788,6 +845,8 @@ pub unsafe fn get_real_status<M: Model>(
     kind: c_int,
     value: *mut f64,
 ) -> fmi2Status {
+    // SAFETY: `guard` checks `c`; an output pointer is checked for NULL before it is
+    // written.
     unsafe {
         guard::<M>(c, "fmi2GetRealStatus", |inst| {
             if value.is_null() {
@@ -819,6 +878,8 @@ pub unsafe fn get_integer_status<M: Model>(
     kind: c_int,
     _value: *mut c_int,
 ) -> fmi2Status {
+    // SAFETY: `guard` checks `c`; an output pointer is checked for NULL before it is
+    // written.
     unsafe { no_async_status::<M>(c, "fmi2GetIntegerStatus", kind) }
 }
 
@@ -831,6 +892,8 @@ pub unsafe fn get_boolean_status<M: Model>(
     kind: c_int,
     value: *mut fmi2Boolean,
 ) -> fmi2Status {
+    // SAFETY: `guard` checks `c`; an output pointer is checked for NULL before it is
+    // written.
     unsafe {
         guard::<M>(c, "fmi2GetBooleanStatus", |inst| {
             if value.is_null() {
@@ -863,7 +926,11 @@ pub unsafe fn get_boolean_status<M: Model>(
 #[macro_export]
 macro_rules! __fmi2_dispatch {
     ($c:expr, $f:ident $args:tt, $($m:ty),+) => {{
+        // SAFETY: the importer passes NULL or a component this binary instantiated, which
+        // `is_instance_of` requires.
         $(if unsafe { $crate::export::is_instance_of::<$m>($c) } {
+            // SAFETY: `c` is an instance of this model (checked just above); the caller
+            // upholds the FMI pointer rules the callee requires.
             return unsafe { $crate::export::$f::<$m> $args };
         })+
         $crate::types::fmi2Status::fmi2Error
@@ -892,18 +959,32 @@ macro_rules! export_fmi2 {
             pub unsafe extern "C" fn fmi2SetDebugLogging(c: fmi2Component, on: fmi2Boolean, n: usize, cats: *const fmi2String) -> fmi2Status { $crate::__fmi2_dispatch!(c, set_debug_logging(c, on, n, cats), $first $(, $rest)*) }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2Instantiate(name: fmi2String, ty: c_int, guid: fmi2String, res: fmi2String, f: *const fmi2CallbackFunctions, visible: fmi2Boolean, logging: fmi2Boolean) -> fmi2Component {
+                // SAFETY: the importer passes NULL or NUL-terminated strings, which
+                // `guid_matches` requires.
                 $(if unsafe { e::guid_matches::<$rest>(guid, res) } {
+                    // SAFETY: the GUID names this model; the importer upholds FMI 2.0's
+                    // pointer rules for fmi2Instantiate, which `instantiate` requires.
                     return unsafe { e::instantiate::<$rest>(name, ty, guid, res, f, visible, logging) };
                 })*
                 // The first model also reports a GUID that matches no model.
+                // SAFETY: the importer upholds FMI 2.0's pointer rules for fmi2Instantiate,
+                // which `instantiate` requires.
                 unsafe { e::instantiate::<$first>(name, ty, guid, res, f, visible, logging) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2FreeInstance(c: fmi2Component) {
+                // SAFETY: the importer passes NULL or a component this binary instantiated,
+                // which `is_instance_of` requires.
                 if unsafe { e::is_instance_of::<$first>(c) } {
+                    // SAFETY: `c` is an instance of this model (checked just above), as
+                    // `free_instance` requires.
                     return unsafe { e::free_instance::<$first>(c) };
                 }
+                // SAFETY: the importer passes NULL or a component this binary instantiated,
+                // which `is_instance_of` requires.
                 $(if unsafe { e::is_instance_of::<$rest>(c) } {
+                    // SAFETY: `c` is an instance of this model (checked just above), as
+                    // `free_instance` requires.
                     return unsafe { e::free_instance::<$rest>(c) };
                 })*
             }

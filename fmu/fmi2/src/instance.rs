@@ -4,7 +4,7 @@
 use std::ffi::CString;
 use std::sync::Arc;
 
-use crate::state::{self, Reader, Writer};
+use crate::serial::{self, Reader, Writer};
 use crate::types::*;
 use crate::variables::{self, Causality, Kind, Store, Variability};
 use crate::{Description, Error, LOG_CATEGORIES, Model, Report};
@@ -12,7 +12,7 @@ use crate::{Description, Error, LOG_CATEGORIES, Model, Report};
 /// The states of FMI 2.0 Co-Simulation (the shell steps synchronously, so no
 /// "step in progress" or "canceled" state is ever entered).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum State {
+pub enum Phase {
     /// After `fmi2Instantiate` or `fmi2Reset`.
     Instantiated,
     /// Between `fmi2EnterInitializationMode` and `fmi2ExitInitializationMode`.
@@ -29,7 +29,7 @@ pub enum State {
     Fatal,
 }
 
-impl State {
+impl Phase {
     /// The state's bit in a [`mask`].
     pub const fn bit(self) -> u32 {
         1 << self as u32
@@ -38,25 +38,25 @@ impl State {
     /// The state's name, for messages.
     pub fn name(self) -> &'static str {
         match self {
-            State::Instantiated => "Instantiated",
-            State::InitializationMode => "InitializationMode",
-            State::StepComplete => "StepComplete",
-            State::StepFailed => "StepFailed",
-            State::Terminated => "Terminated",
-            State::Error => "Error",
-            State::Fatal => "Fatal",
+            Phase::Instantiated => "Instantiated",
+            Phase::InitializationMode => "InitializationMode",
+            Phase::StepComplete => "StepComplete",
+            Phase::StepFailed => "StepFailed",
+            Phase::Terminated => "Terminated",
+            Phase::Error => "Error",
+            Phase::Fatal => "Fatal",
         }
     }
 
-    fn from_u8(v: u8) -> Option<State> {
+    fn from_u8(v: u8) -> Option<Phase> {
         Some(match v {
-            0 => State::Instantiated,
-            1 => State::InitializationMode,
-            2 => State::StepComplete,
-            3 => State::StepFailed,
-            4 => State::Terminated,
-            5 => State::Error,
-            6 => State::Fatal,
+            0 => Phase::Instantiated,
+            1 => Phase::InitializationMode,
+            2 => Phase::StepComplete,
+            3 => Phase::StepFailed,
+            4 => Phase::Terminated,
+            5 => Phase::Error,
+            6 => Phase::Fatal,
             _ => return None,
         })
     }
@@ -64,9 +64,9 @@ impl State {
 
 /// The states in which each function may be called.
 pub mod mask {
-    use super::State::*;
+    use super::Phase::*;
 
-    const fn m(states: &[super::State]) -> u32 {
+    const fn m(states: &[super::Phase]) -> u32 {
         let mut bits = 0;
         let mut i = 0;
         while i < states.len() {
@@ -120,7 +120,7 @@ pub mod mask {
 #[derive(Clone, Debug)]
 pub struct Snapshot<M> {
     magic: u64,
-    state: State,
+    phase: Phase,
     time_s: f64,
     start_time_s: f64,
     stop_time_s: Option<f64>,
@@ -134,7 +134,7 @@ const SNAPSHOT_MAGIC: u64 = 0x464d_4932_534e_4150; // "FMI2SNAP"
 /// The tag at the start of every live instance of model `M`; it differs between models, so
 /// that one binary exporting several models can tell their instances apart.
 pub fn instance_magic<M: Model>() -> u64 {
-    INSTANCE_MAGIC ^ state::fnv1a64(M::MODEL_IDENTIFIER.as_bytes(), 0xcbf2_9ce4_8422_2325)
+    INSTANCE_MAGIC ^ serial::fnv1a64(M::MODEL_IDENTIFIER.as_bytes(), 0xcbf2_9ce4_8422_2325)
 }
 
 /// One instance of a model. `#[repr(C)]` keeps the magic tag at offset 0.
@@ -144,7 +144,7 @@ pub struct Instance<M: Model> {
     name: CString,
     callbacks: Option<fmi2CallbackFunctions>,
     logging_on: bool,
-    pub(crate) state: State,
+    pub(crate) phase: Phase,
     time_s: f64,
     start_time_s: f64,
     stop_time_s: Option<f64>,
@@ -171,7 +171,7 @@ impl<M: Model> Instance<M> {
             name: CString::new(name.replace('\0', " ")).unwrap_or_default(),
             callbacks,
             logging_on,
-            state: State::Instantiated,
+            phase: Phase::Instantiated,
             time_s: 0.0,
             start_time_s: 0.0,
             stop_time_s: None,
@@ -193,9 +193,9 @@ impl<M: Model> Instance<M> {
         self.magic = 0;
     }
 
-    /// The current state.
-    pub fn state(&self) -> State {
-        self.state
+    /// The current phase of the call-order state machine.
+    pub fn phase(&self) -> Phase {
+        self.phase
     }
 
     /// The FMU's time [s]: the end of the last completed step.
@@ -247,10 +247,10 @@ impl<M: Model> Instance<M> {
 
     /// Fails with "Illegal call sequence" unless the state is in `allowed`.
     pub fn check(&self, function: &'static str, allowed: u32) -> Result<(), Error> {
-        if allowed & self.state.bit() == 0 {
+        if allowed & self.phase.bit() == 0 {
             Err(Error::IllegalCall {
                 function,
-                state: self.state.name(),
+                state: self.phase.name(),
             })
         } else {
             Ok(())
@@ -309,7 +309,7 @@ impl<M: Model> Instance<M> {
     /// `fmi2EnterInitializationMode`.
     pub fn enter_initialization_mode(&mut self) -> Result<fmi2Status, Error> {
         self.check("fmi2EnterInitializationMode", mask::SETUP)?;
-        self.state = State::InitializationMode;
+        self.phase = Phase::InitializationMode;
         Ok(fmi2Status::fmi2OK)
     }
 
@@ -318,14 +318,14 @@ impl<M: Model> Instance<M> {
     pub fn exit_initialization_mode(&mut self) -> Result<fmi2Status, Error> {
         self.check("fmi2ExitInitializationMode", mask::EXIT_INIT)?;
         let report = self.model.initialize(&mut self.store)?;
-        self.state = State::StepComplete;
+        self.phase = Phase::StepComplete;
         Ok(self.report(report))
     }
 
     /// `fmi2Terminate`.
     pub fn terminate(&mut self) -> Result<fmi2Status, Error> {
         self.check("fmi2Terminate", mask::TERMINATE)?;
-        self.state = State::Terminated;
+        self.phase = Phase::Terminated;
         Ok(fmi2Status::fmi2OK)
     }
 
@@ -335,7 +335,7 @@ impl<M: Model> Instance<M> {
         self.model = self.pristine.clone();
         self.model.reset();
         self.store = variables::initial_store(&self.desc.variables);
-        self.state = State::Instantiated;
+        self.phase = Phase::Instantiated;
         self.time_s = 0.0;
         self.start_time_s = 0.0;
         self.stop_time_s = None;
@@ -375,13 +375,13 @@ impl<M: Model> Instance<M> {
 
     /// Whether `v` may be set in the current state (FMI 2.0, section 4.2.4).
     fn settable(&self, v: &variables::Variable) -> Result<(), Error> {
-        let ok = match (v.causality, self.state) {
+        let ok = match (v.causality, self.phase) {
             (Causality::Output, _) => false,
-            (Causality::Parameter, State::Instantiated | State::InitializationMode) => true,
-            (Causality::Parameter, State::StepComplete) => v.variability == Variability::Tunable,
+            (Causality::Parameter, Phase::Instantiated | Phase::InitializationMode) => true,
+            (Causality::Parameter, Phase::StepComplete) => v.variability == Variability::Tunable,
             (
                 Causality::Input,
-                State::Instantiated | State::InitializationMode | State::StepComplete,
+                Phase::Instantiated | Phase::InitializationMode | Phase::StepComplete,
             ) => true,
             _ => false,
         };
@@ -392,7 +392,7 @@ impl<M: Model> Instance<M> {
                 name: v.name.clone(),
                 causality: v.causality.as_str(),
                 variability: v.variability.as_str(),
-                state: self.state.name(),
+                state: self.phase.name(),
             })
         }
     }
@@ -568,7 +568,7 @@ impl<M: Model> Instance<M> {
         self.check("fmi2GetFMUstate", mask::FMU_STATE)?;
         Ok(Snapshot {
             magic: SNAPSHOT_MAGIC,
-            state: self.state,
+            phase: self.phase,
             time_s: self.time_s,
             start_time_s: self.start_time_s,
             stop_time_s: self.stop_time_s,
@@ -594,7 +594,7 @@ impl<M: Model> Instance<M> {
         }
         let mut model = s.model.clone();
         model.after_restore(&s.store)?;
-        self.state = s.state;
+        self.phase = s.phase;
         self.time_s = s.time_s;
         self.start_time_s = s.start_time_s;
         self.stop_time_s = s.stop_time_s;
@@ -620,15 +620,15 @@ impl<M: Model> Instance<M> {
         s.magic = 0;
     }
 
-    /// `fmi2SerializeFMUstate`: the byte format of [`crate::state`].
+    /// `fmi2SerializeFMUstate`: the byte format of [`crate::serial`].
     pub fn serialize(&self, s: &Snapshot<M>) -> Result<Vec<u8>, Error> {
         self.check("fmi2SerializeFMUstate", mask::FMU_STATE)?;
         Self::check_snapshot(s, "fmi2SerializeFMUstate")?;
         let mut w = Writer::default();
-        w.buf.extend_from_slice(state::MAGIC);
-        w.u32(state::FORMAT_VERSION);
+        w.buf.extend_from_slice(serial::MAGIC);
+        w.u32(serial::FORMAT_VERSION);
         w.bytes(self.desc.guid.as_bytes());
-        w.u8(s.state as u8);
+        w.u8(s.phase as u8);
         w.f64(s.time_s);
         w.f64(s.start_time_s);
         w.u8(u8::from(s.stop_time_s.is_some()));
@@ -644,7 +644,7 @@ impl<M: Model> Instance<M> {
         let mut blob = Vec::new();
         s.model.save(&mut blob);
         w.bytes(&blob);
-        let sum = state::checksum(&w.buf);
+        let sum = serial::checksum(&w.buf);
         w.u64(sum);
         Ok(w.buf)
     }
@@ -657,26 +657,26 @@ impl<M: Model> Instance<M> {
             function: F,
             message,
         };
-        if bytes.len() < state::MAGIC.len() + 4 + 8 || &bytes[..8] != state::MAGIC {
+        if bytes.len() < serial::MAGIC.len() + 4 + 8 || &bytes[..8] != serial::MAGIC {
             return Err(bad(
                 "bytes are not a serialised state of this shell (bad magic or too short)".into(),
             ));
         }
         let (body, tail) = bytes.split_at(bytes.len() - 8);
         let version = u32::from_le_bytes(body[8..12].try_into().expect("4 bytes"));
-        if version != state::FORMAT_VERSION {
+        if version != serial::FORMAT_VERSION {
             return Err(bad(format!(
                 "state format version {version} is not supported (this FMU reads version {})",
-                state::FORMAT_VERSION
+                serial::FORMAT_VERSION
             )));
         }
         let sum = u64::from_le_bytes(tail.try_into().expect("8 bytes"));
-        if sum != state::checksum(body) {
+        if sum != serial::checksum(body) {
             return Err(bad(
                 "state bytes are corrupt or truncated (checksum mismatch)".into(),
             ));
         }
-        let trunc = |e: state::Truncated| bad(e.to_string());
+        let trunc = |e: serial::Truncated| bad(e.to_string());
         let mut r = Reader::new(&body[12..]);
         let guid = r.bytes().map_err(trunc)?;
         if guid != self.desc.guid.as_bytes() {
@@ -686,7 +686,7 @@ impl<M: Model> Instance<M> {
                 self.desc.guid
             )));
         }
-        let fsm = State::from_u8(r.u8().map_err(trunc)?)
+        let fsm = Phase::from_u8(r.u8().map_err(trunc)?)
             .ok_or_else(|| bad("invalid instance state byte".into()))?;
         let time_s = r.f64().map_err(trunc)?;
         let start_time_s = r.f64().map_err(trunc)?;
@@ -728,7 +728,7 @@ impl<M: Model> Instance<M> {
         model.load(blob)?;
         Ok(Snapshot {
             magic: SNAPSHOT_MAGIC,
-            state: fsm,
+            phase: fsm,
             time_s,
             start_time_s,
             stop_time_s: has_stop.then_some(stop),

@@ -18,7 +18,7 @@
 
 pub mod export;
 pub mod instance;
-pub mod state;
+pub mod serial;
 pub mod types;
 pub mod variables;
 pub mod xml;
@@ -48,7 +48,8 @@ pub enum Error {
     IllegalCall {
         /// The FMI function.
         function: &'static str,
-        /// The instance's state.
+        /// The instance's phase, by the standard's name for that state of its state
+        /// machine.
         state: &'static str,
     },
     /// A NULL pointer where one is required.
@@ -86,7 +87,8 @@ pub enum Error {
         causality: &'static str,
         /// Its variability.
         variability: &'static str,
-        /// The instance's state.
+        /// The instance's phase, by the standard's name for that state of its state
+        /// machine.
         state: &'static str,
     },
     /// A value outside the variable's valid range.
@@ -212,8 +214,8 @@ pub fn structural_guid(model_identifier: &str, vars: &[Variable]) -> String {
             v.variability.as_str()
         ));
     }
-    let a = state::fnv1a64(text.as_bytes(), 0xcbf2_9ce4_8422_2325);
-    let b = state::fnv1a64(text.as_bytes(), 0x8422_2325_cbf2_9ce4);
+    let a = serial::fnv1a64(text.as_bytes(), 0xcbf2_9ce4_8422_2325);
+    let b = serial::fnv1a64(text.as_bytes(), 0x8422_2325_cbf2_9ce4);
     format!(
         "{{{:08x}-{:04x}-{:04x}-{:04x}-{:012x}}}",
         a >> 32,

@@ -98,7 +98,7 @@ pub struct StepOutput {
 
 /// The navigator's memory between steps. Saved and restored with the FMU state.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct NavigatorState {
+pub struct Memory {
     /// The command sent in the previous step, for the acceleration limits.
     pub previous: Twist,
     /// Time since start, the sum of step sizes [s].
@@ -115,11 +115,11 @@ pub struct NavigatorState {
     pub status: Status,
 }
 
-impl NavigatorState {
-    /// Number of `f64` values in [`NavigatorState::to_array`].
+impl Memory {
+    /// Number of `f64` values in [`Memory::to_array`].
     pub const LEN: usize = 11;
 
-    /// The state as plain numbers, for serialisation.
+    /// The memory as plain numbers, for serialisation.
     pub fn to_array(&self) -> [f64; Self::LEN] {
         [
             self.previous.v_m_s,
@@ -136,7 +136,7 @@ impl NavigatorState {
         ]
     }
 
-    /// The inverse of [`NavigatorState::to_array`]; `None` for an invalid array.
+    /// The inverse of [`Memory::to_array`]; `None` for an invalid array.
     pub fn from_array(a: &[f64; Self::LEN]) -> Option<Self> {
         let status = match a[9] as i32 {
             0 => Status::Driving,
@@ -183,7 +183,7 @@ struct Aim {
 #[derive(Clone, Debug)]
 pub struct Navigator {
     params: Params,
-    state: NavigatorState,
+    memory: Memory,
     beams: BeamTable,
     obstacles: Vec<Obstacle>,
     filter: filter::SafetyFilter,
@@ -196,9 +196,9 @@ impl Navigator {
         params.validate()?;
         Ok(Self {
             params,
-            state: NavigatorState {
+            memory: Memory {
                 best_distance_m: f64::INFINITY,
-                ..NavigatorState::default()
+                ..Memory::default()
             },
             beams: BeamTable::default(),
             obstacles: Vec::with_capacity(64),
@@ -220,20 +220,20 @@ impl Navigator {
     }
 
     /// The memory between steps.
-    pub fn state(&self) -> &NavigatorState {
-        &self.state
+    pub fn memory(&self) -> &Memory {
+        &self.memory
     }
 
-    /// Restores memory saved with [`Navigator::state`].
-    pub fn set_state(&mut self, state: NavigatorState) {
-        self.state = state;
+    /// Restores memory saved with [`Navigator::memory`].
+    pub fn set_memory(&mut self, memory: Memory) {
+        self.memory = memory;
     }
 
     /// Forgets everything since construction.
     pub fn reset(&mut self) {
-        self.state = NavigatorState {
+        self.memory = Memory {
             best_distance_m: f64::INFINITY,
-            ..NavigatorState::default()
+            ..Memory::default()
         };
         self.escape.reset();
     }
@@ -243,10 +243,11 @@ impl Navigator {
         &self.escape
     }
 
-    /// Appends the whole memory (state and escape map) to `out`, for FMU states.
+    /// Appends the navigator's memory ([`Memory`] and the escape map) to `out`, for FMU
+    /// states.
     pub fn save(&self, out: &mut Vec<u8>) {
         let mut w = memory::Writer(out);
-        for v in self.state.to_array() {
+        for v in self.memory.to_array() {
             w.f64(v);
         }
         self.escape.save(&mut w);
@@ -256,14 +257,14 @@ impl Navigator {
     /// error nothing changes.
     pub fn load(&mut self, bytes: &[u8]) -> Result<(), MemoryError> {
         let mut r = memory::Reader::new(bytes);
-        let mut a = [0.0; NavigatorState::LEN];
+        let mut a = [0.0; Memory::LEN];
         for v in &mut a {
             *v = r.f64()?;
         }
-        let state = NavigatorState::from_array(&a).ok_or(MemoryError::Invalid("status code"))?;
+        let memory = Memory::from_array(&a).ok_or(MemoryError::Invalid("status code"))?;
         let escape = escape::Escape::load(&mut r)?;
         r.finish()?;
-        self.state = state;
+        self.memory = memory;
         self.escape = escape;
         Ok(())
     }
@@ -304,9 +305,9 @@ impl Navigator {
         let desired = if arrived { Twist::ZERO } else { aim.command };
         let filtered = self.limit(desired, pose, h_s);
         let command = filtered.command;
-        self.state.previous = command;
+        self.memory.previous = command;
         let status = self.status(arrived, track.since_progress_s);
-        self.state.status = status;
+        self.memory.status = status;
         StepOutput {
             wheels: kinematics::wheel_speeds(&p.robot, command),
             command,
@@ -324,9 +325,9 @@ impl Navigator {
 
     /// The safe stop on non-finite odometry or goal.
     fn safe_stop(&mut self, h_s: f64) -> StepOutput {
-        self.state.previous = Twist::ZERO;
-        self.state.status = Status::InvalidInput;
-        self.state.time_s += h_s;
+        self.memory.previous = Twist::ZERO;
+        self.memory.status = Status::InvalidInput;
+        self.memory.time_s += h_s;
         StepOutput {
             obstacle_distance_m: self.params.lidar.range_max_m,
             status: Status::InvalidInput,
@@ -356,11 +357,11 @@ impl Navigator {
         let heading_error_rad = wrap_angle(goal.theta - pose.theta);
         let tol = self.params.planner.goal_tolerance_m;
         if goal_distance_m <= tol {
-            self.state.final_rotation = true;
+            self.memory.final_rotation = true;
         } else if goal_distance_m > 2.0 * tol {
-            self.state.final_rotation = false;
+            self.memory.final_rotation = false;
         }
-        self.state.time_s += h_s;
+        self.memory.time_s += h_s;
         let new_goal = self.goal_changed(goal);
         let since_progress_s = self.progress(goal, goal_distance_m, new_goal);
         Track {
@@ -389,17 +390,17 @@ impl Navigator {
             .track_goal(q, goal.position(), track.new_goal, &p.escape);
         self.escape
             .map_scan(ranges, &p.lidar, &self.beams, pose, p.escape.map_range_m);
-        if self.state.final_rotation {
+        if self.memory.final_rotation {
             self.escape.settle();
             return escape::Decision::Plain;
         }
         let progress = escape::Progress {
             goal_distance_m: track.goal_distance_m,
-            best_distance_m: self.state.best_distance_m,
+            best_distance_m: self.memory.best_distance_m,
             since_progress_s: track.since_progress_s,
         };
         let clock = escape::Clock {
-            time_s: self.state.time_s,
+            time_s: self.memory.time_s,
             h_s,
         };
         self.escape.decide(pose, goal, progress, clock, p)
@@ -418,7 +419,7 @@ impl Navigator {
         track: &Track,
     ) -> Aim {
         let p = &self.params;
-        if self.state.final_rotation {
+        if self.memory.final_rotation {
             // ρ → 0: hold position and rotate to θ_goal.
             return Aim {
                 target: goal,
@@ -470,7 +471,7 @@ impl Navigator {
             &p.limits,
             &p.filter,
             desired,
-            self.state.previous,
+            self.memory.previous,
             h_s,
             pose,
             &self.obstacles,
@@ -493,7 +494,7 @@ impl Navigator {
     /// True when the goal differs from the tracked one by more than the goal tolerances.
     fn goal_changed(&self, goal: Pose2) -> bool {
         let p = &self.params.planner;
-        let s = &self.state;
+        let s = &self.memory;
         (goal.position() - s.tracked_goal.position()).norm() > p.goal_tolerance_m
             || wrap_angle(goal.theta - s.tracked_goal.theta).abs() > p.goal_heading_tolerance_rad
     }
@@ -503,7 +504,7 @@ impl Navigator {
     /// improvement [s].
     fn progress(&mut self, goal: Pose2, goal_distance: f64, new_goal: bool) -> f64 {
         let p = &self.params.planner;
-        let s = &mut self.state;
+        let s = &mut self.memory;
         if new_goal || s.final_rotation || goal_distance < s.best_distance_m - p.stuck_progress_m {
             s.tracked_goal = goal;
             s.best_distance_m = goal_distance;

@@ -235,13 +235,13 @@ impl FmuController<'_> {
 }
 
 impl tuner::Controller for FmuController<'_> {
-    fn step(
-        &mut self,
-        odom: (f64, f64, f64),
-        goal: (f64, f64, f64),
-        ranges: &[f64],
-        h_s: f64,
-    ) -> Result<tuner::Control, tuner::SimError> {
+    fn step(&mut self, inputs: tuner::Inputs<'_>) -> Result<tuner::Control, tuner::SimError> {
+        let tuner::Inputs {
+            odom,
+            goal,
+            ranges,
+            h_s,
+        } = inputs;
         let c = tuner::fmu::fmu_step(
             &mut self.inst,
             &self.refs,

@@ -8,7 +8,7 @@ use fmi::traits::FmiStatus;
 use fmu_tests::{Fmu, FmuController, step};
 use models::scenario::Scenario;
 use tuner::sim::SimOptions;
-use tuner::{Control, Controller, SimError, simulate};
+use tuner::{Control, Controller, Inputs, SimError, simulate};
 
 /// A scan with a post to the left of the path, so that the repulsive field is active.
 fn scan(n: usize, t: f64) -> Vec<f64> {
@@ -109,13 +109,13 @@ struct Recorder<'a> {
 }
 
 impl Controller for Recorder<'_> {
-    fn step(
-        &mut self,
-        odom: (f64, f64, f64),
-        goal: (f64, f64, f64),
-        ranges: &[f64],
-        h_s: f64,
-    ) -> Result<Control, SimError> {
+    fn step(&mut self, inputs: Inputs<'_>) -> Result<Control, SimError> {
+        let Inputs {
+            odom,
+            goal,
+            ranges,
+            h_s,
+        } = inputs;
         if self.snapshot.is_none() && self.escaping >= self.snapshot_after {
             let t = self.inner.time();
             let i = self.inner.instance();
@@ -123,7 +123,7 @@ impl Controller for Recorder<'_> {
             let bytes = i.serialize_fmu_state(&s).unwrap();
             self.snapshot = Some((self.steps.len(), t, bytes));
         }
-        let c = self.inner.step(odom, goal, ranges, h_s)?;
+        let c = self.inner.step(inputs)?;
         if c.status == 4 {
             self.escaping += 1;
         }
@@ -158,7 +158,14 @@ fn a_state_saved_mid_escape_continues_bitwise_identically_in_a_fresh_instance() 
     }
     fresh.set_time(t);
     for (k, (odom, goal, ranges, h, expect)) in rec.steps[at..].iter().enumerate() {
-        let got = fresh.step(*odom, *goal, ranges, *h).unwrap();
+        let got = fresh
+            .step(Inputs {
+                odom: *odom,
+                goal: *goal,
+                ranges,
+                h_s: *h,
+            })
+            .unwrap();
         assert_eq!(&got, expect, "step {} after the restore", k);
     }
 }

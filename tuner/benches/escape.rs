@@ -12,7 +12,7 @@ use models::scenario::Scenario;
 use navigator::geometry::Pose2;
 use navigator::{Navigator, Params, Status};
 use tuner::sim::{SimOptions, scenario_params};
-use tuner::{Control, Controller, SimError, simulate};
+use tuner::{Control, Controller, Inputs, SimError, simulate};
 
 /// One recorded step's inputs.
 type Input = (Pose2, Pose2, Vec<f64>, f64);
@@ -27,13 +27,13 @@ struct Recorder {
 }
 
 impl Controller for Recorder {
-    fn step(
-        &mut self,
-        odom: (f64, f64, f64),
-        goal: (f64, f64, f64),
-        ranges: &[f64],
-        h_s: f64,
-    ) -> Result<Control, SimError> {
+    fn step(&mut self, inputs: Inputs<'_>) -> Result<Control, SimError> {
+        let Inputs {
+            odom,
+            goal,
+            ranges,
+            h_s,
+        } = inputs;
         let (o, g) = (
             Pose2::new(odom.0, odom.1, odom.2),
             Pose2::new(goal.0, goal.1, goal.2),

@@ -14,7 +14,7 @@ use fmi::fmi2::import::Fmi2Import;
 use fmi::fmi2::instance::{CoSimulation, Common, InstanceCS};
 use fmi::traits::FmiImport;
 
-use crate::sim::{Control, Controller, SimError};
+use crate::sim::{Control, Controller, Inputs, SimError};
 
 /// Value references of the variables the closed loop uses.
 #[derive(Clone, Debug)]
@@ -35,17 +35,10 @@ impl FmuRefs {
                 .copied()
                 .ok_or_else(|| SimError::controller(format!("variable `{n}` missing from the FMU")))
         };
-        let mut inputs = [
-            "odom.x",
-            "odom.y",
-            "odom.theta",
-            "goal.x",
-            "goal.y",
-            "goal.theta",
-        ]
-        .iter()
-        .map(|n| get(n))
-        .collect::<Result<Vec<_>, _>>()?;
+        let mut inputs = fmu::adapters::navigator::POSE_INPUTS
+            .iter()
+            .map(|n| get(n))
+            .collect::<Result<Vec<_>, _>>()?;
         for k in 1..=beams {
             inputs.push(get(&format!("lidar.range[{k}]"))?);
         }
@@ -241,13 +234,13 @@ struct Stepper<'a> {
 }
 
 impl Controller for Stepper<'_> {
-    fn step(
-        &mut self,
-        odom: (f64, f64, f64),
-        goal: (f64, f64, f64),
-        ranges: &[f64],
-        h_s: f64,
-    ) -> Result<Control, SimError> {
+    fn step(&mut self, inputs: Inputs<'_>) -> Result<Control, SimError> {
+        let Inputs {
+            odom,
+            goal,
+            ranges,
+            h_s,
+        } = inputs;
         let c = fmu_step(self.inst, self.refs, self.time_s, odom, goal, ranges, h_s)?;
         self.time_s += h_s;
         Ok(c)

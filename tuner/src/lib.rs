@@ -18,4 +18,4 @@ pub mod search;
 pub mod sim;
 
 pub use metrics::Metrics;
-pub use sim::{Control, Controller, InProcess, SimError, SimOptions, Trajectory, simulate};
+pub use sim::{Control, Controller, InProcess, Inputs, SimError, SimOptions, Trajectory, simulate};

@@ -35,16 +35,23 @@ pub struct Control {
     pub filter_status: i32,
 }
 
+/// What the closed loop gives a navigator each control period.
+#[derive(Clone, Copy, Debug)]
+pub struct Inputs<'a> {
+    /// Odometry: x, y [m], θ [rad], world frame.
+    pub odom: (f64, f64, f64),
+    /// Goal: x, y [m], θ [rad], world frame.
+    pub goal: (f64, f64, f64),
+    /// Lidar ranges [m], beam 1 first.
+    pub ranges: &'a [f64],
+    /// The control period [s].
+    pub h_s: f64,
+}
+
 /// A navigator the closed loop can drive: in-process, or an FMU.
 pub trait Controller {
-    /// One control period `h_s` [s] from odometry and goal (x, y [m], θ [rad]) and ranges [m].
-    fn step(
-        &mut self,
-        odom: (f64, f64, f64),
-        goal: (f64, f64, f64),
-        ranges: &[f64],
-        h_s: f64,
-    ) -> Result<Control, SimError>;
+    /// One control period from the inputs.
+    fn step(&mut self, inputs: Inputs<'_>) -> Result<Control, SimError>;
 }
 
 /// The navigator library, in-process.
@@ -63,13 +70,13 @@ impl InProcess {
 }
 
 impl Controller for InProcess {
-    fn step(
-        &mut self,
-        odom: (f64, f64, f64),
-        goal: (f64, f64, f64),
-        ranges: &[f64],
-        h_s: f64,
-    ) -> Result<Control, SimError> {
+    fn step(&mut self, inputs: Inputs<'_>) -> Result<Control, SimError> {
+        let Inputs {
+            odom,
+            goal,
+            ranges,
+            h_s,
+        } = inputs;
         let out = self.nav.step(
             Pose2::new(odom.0, odom.1, odom.2),
             Pose2::new(goal.0, goal.1, goal.2),
@@ -241,7 +248,12 @@ pub fn simulate(
         let pose = (robot.pose.x, robot.pose.y, robot.pose.theta);
         let odom = (robot.odom.x, robot.odom.y, robot.odom.theta);
         lidar.update(&caster, pose, t);
-        let control = controller.step(odom, scenario.goal, lidar.ranges(), h)?;
+        let control = controller.step(Inputs {
+            odom,
+            goal: scenario.goal,
+            ranges: lidar.ranges(),
+            h_s: h,
+        })?;
         let clearance_m = scenario.world.distance(pose.0, pose.1) - radius;
         samples.push(Sample {
             t_s: t,

@@ -13,6 +13,7 @@
 
 use std::path::Path;
 
+use fmi2_shell::Description;
 use fmi2_shell::variables::{Causality, Kind, Variable};
 
 /// The default number of lidar beams.
@@ -193,6 +194,38 @@ impl Config {
             s.push_str(&format!("start.{name} = {v:?}\n"));
         }
         s
+    }
+}
+
+/// How a model's description follows from its build settings: its configuration file, its
+/// variable table for a beam count, and the description around the table.
+#[derive(Clone, Copy, Debug)]
+pub struct Layout {
+    /// The file in `resources/`, e.g. `navigator.cfg`.
+    pub file: &'static str,
+    /// The variable table for a beam count.
+    pub table: fn(usize) -> Vec<Variable>,
+    /// The description around a table.
+    pub describe: fn(Vec<Variable>) -> Description,
+}
+
+impl Layout {
+    /// The description with `cfg`'s beams and start values.
+    pub fn configured(&self, cfg: &Config) -> Result<Description, ConfigError> {
+        let mut vars = (self.table)(cfg.beams);
+        apply_starts(&mut vars, &cfg.starts)?;
+        Ok((self.describe)(vars))
+    }
+
+    /// Reads `<resources>/<file>`, with its start values checked against the variable
+    /// table; the default configuration without one.
+    pub fn read(&self, resources: Option<&Path>) -> Result<Config, ConfigError> {
+        let (cfg, origin) = Config::read(resources, self.file)?;
+        self.configured(&cfg).map_err(|e| ConfigError::In {
+            origin,
+            source: Box::new(e),
+        })?;
+        Ok(cfg)
     }
 }
 

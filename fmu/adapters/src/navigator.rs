@@ -8,7 +8,7 @@ use std::path::Path;
 use fmi2_shell::variables::{BoolRef, IntRef, RealRef, TableBuilder, Valid, Variability, Variable};
 use fmi2_shell::{DefaultExperiment, Description, Error, Model, Report, Store};
 
-use crate::config::{Config, ConfigError, apply_starts};
+use crate::config::{Config, ConfigError, Layout, apply_starts};
 use navigator::geometry::Pose2;
 use navigator::params::table::{self, Access};
 use navigator::params::{Range, Spec, TABLE};
@@ -16,6 +16,15 @@ use navigator::{Navigator, Params, Status};
 
 /// The FMU's `modelIdentifier`.
 pub const MODEL_IDENTIFIER: &str = "KobukiNavigator";
+/// The pose inputs, odometry then goal, in their value-reference order.
+pub const POSE_INPUTS: [&str; 6] = [
+    "odom.x",
+    "odom.y",
+    "odom.theta",
+    "goal.x",
+    "goal.y",
+    "goal.theta",
+];
 /// The configuration file the packager writes into `resources/`.
 pub const CONFIG_FILE: &str = "navigator.cfg";
 
@@ -341,22 +350,21 @@ fn describe(vars: Vec<Variable>) -> Description {
     )
 }
 
-/// The navigator's description with `cfg`'s beams and start values (a tuned FMU's).
+/// How the description follows from `resources/navigator.cfg`.
+pub const LAYOUT: Layout = Layout {
+    file: CONFIG_FILE,
+    table: |beams| table(beams).0,
+    describe,
+};
+
+/// The description with `cfg`'s beams and start values (a tuned FMU's).
 pub fn configured(cfg: &Config) -> Result<Description, ConfigError> {
-    let mut vars = table(cfg.beams).0;
-    apply_starts(&mut vars, &cfg.starts)?;
-    Ok(describe(vars))
+    LAYOUT.configured(cfg)
 }
 
-/// Reads `resources/navigator.cfg`, with its start values checked against the variable
-/// table; the default configuration without one.
+/// Reads `resources/navigator.cfg` (see [`LAYOUT`]).
 pub fn read_config(resources: Option<&Path>) -> Result<Config, ConfigError> {
-    let (cfg, origin) = Config::read(resources, CONFIG_FILE)?;
-    configured(&cfg).map_err(|e| ConfigError::In {
-        origin,
-        source: Box::new(e),
-    })?;
-    Ok(cfg)
+    LAYOUT.read(resources)
 }
 
 /// The navigator bound to the FMI shell.
@@ -421,16 +429,8 @@ impl Model for NavigatorFmu {
             .step(odom, goal, store.real_slice(r.lidar_first, self.beams), h_s);
         let mut report = Report::ok();
         if out.status == Status::InvalidInput {
-            let names = [
-                "odom.x",
-                "odom.y",
-                "odom.theta",
-                "goal.x",
-                "goal.y",
-                "goal.theta",
-            ];
             let values = [odom.x, odom.y, odom.theta, goal.x, goal.y, goal.theta];
-            for (n, v) in names.iter().zip(values) {
+            for (n, v) in POSE_INPUTS.iter().zip(values) {
                 if !v.is_finite() {
                     report.warnings.push(format!(
                         "input `{n}` = {v} is invalid: valid range is finite; safe stop (zero wheel speeds, status.code = 3)"

@@ -20,7 +20,7 @@ use models::lidar::{Lidar, LidarSpec};
 use models::raycast::RayCaster;
 use models::world::World;
 
-use crate::config::{Config, ConfigError, apply_starts};
+use crate::config::{Config, ConfigError, Layout, apply_starts};
 
 /// The plant FMU's `modelIdentifier`.
 pub const MODEL_IDENTIFIER: &str = "KobukiPlant";
@@ -302,22 +302,21 @@ fn describe(vars: Vec<Variable>) -> Description {
     )
 }
 
-/// The plant's description with `cfg`'s beams and start values.
+/// How the description follows from `resources/plant.cfg`.
+pub const LAYOUT: Layout = Layout {
+    file: CONFIG_FILE,
+    table: |beams| table(beams).0,
+    describe,
+};
+
+/// The description with `cfg`'s beams and start values (a tuned FMU's).
 pub fn configured(cfg: &Config) -> Result<Description, ConfigError> {
-    let mut vars = table(cfg.beams).0;
-    apply_starts(&mut vars, &cfg.starts)?;
-    Ok(describe(vars))
+    LAYOUT.configured(cfg)
 }
 
-/// Reads `resources/plant.cfg`, with its start values checked against the variable table;
-/// the default configuration without one.
+/// Reads `resources/plant.cfg` (see [`LAYOUT`]).
 pub fn read_config(resources: Option<&Path>) -> Result<Config, ConfigError> {
-    let (cfg, origin) = Config::read(resources, CONFIG_FILE)?;
-    configured(&cfg).map_err(|e| ConfigError::In {
-        origin,
-        source: Box::new(e),
-    })?;
-    Ok(cfg)
+    LAYOUT.read(resources)
 }
 
 /// The plant bound to the FMI shell.

@@ -404,192 +404,116 @@ simple!(
     reset, "fmi2Reset", reset
 );
 
-/// `fmi2GetReal`.
-///
-/// # Safety
-/// FMI pointer rules.
-pub unsafe fn get_real<M: Model>(
-    c: fmi2Component,
-    vr: *const fmi2ValueReference,
-    nvr: usize,
-    value: *mut fmi2Real,
-) -> fmi2Status {
-    // SAFETY: `guard` checks `c`; the importer promises `vr` and `value` hold `nvr`
-    // elements, and `slice`/`slice_mut` reject NULL.
-    unsafe {
-        guard::<M>(c, "fmi2GetReal", |inst| {
-            let vrs = slice(vr, nvr, "fmi2GetReal", "vr")?;
-            let out = slice_mut(value, nvr, "fmi2GetReal", "value")?;
-            inst.get_real(vrs, out)
-        })
-    }
-}
-
-/// `fmi2GetInteger`.
-///
-/// # Safety
-/// FMI pointer rules.
-pub unsafe fn get_integer<M: Model>(
-    c: fmi2Component,
-    vr: *const fmi2ValueReference,
-    nvr: usize,
-    value: *mut fmi2Integer,
-) -> fmi2Status {
-    // SAFETY: `guard` checks `c`; the importer promises `vr` and `value` hold `nvr`
-    // elements, and `slice`/`slice_mut` reject NULL.
-    unsafe {
-        guard::<M>(c, "fmi2GetInteger", |inst| {
-            let vrs = slice(vr, nvr, "fmi2GetInteger", "vr")?;
-            let out = slice_mut(value, nvr, "fmi2GetInteger", "value")?;
-            inst.get_integer(vrs, out)
-        })
-    }
-}
-
-/// `fmi2GetBoolean`.
-///
-/// # Safety
-/// FMI pointer rules.
-pub unsafe fn get_boolean<M: Model>(
-    c: fmi2Component,
-    vr: *const fmi2ValueReference,
-    nvr: usize,
-    value: *mut fmi2Boolean,
-) -> fmi2Status {
-    // SAFETY: `guard` checks `c`; the importer promises `vr` and `value` hold `nvr`
-    // elements, and `slice`/`slice_mut` reject NULL.
-    unsafe {
-        guard::<M>(c, "fmi2GetBoolean", |inst| {
-            let vrs = slice(vr, nvr, "fmi2GetBoolean", "vr")?;
-            let out = slice_mut(value, nvr, "fmi2GetBoolean", "value")?;
-            let mut tmp = vec![false; nvr];
-            let s = inst.get_boolean(vrs, &mut tmp)?;
-            for (o, b) in out.iter_mut().zip(tmp) {
-                *o = if b { FMI2_TRUE } else { FMI2_FALSE };
+/// `fmi2Get<Type>` and `fmi2Set<Type>`, one pair per type: the arguments checked, then the
+/// body on the instance with the value references and values as slices.
+macro_rules! accessor {
+    ($(#[$doc:meta])* get $name:ident, $fmi:literal, $t:ty,
+     |$inst:ident, $vrs:ident, $out:ident| $body:expr) => {
+        $(#[$doc])*
+        ///
+        /// # Safety
+        /// FMI pointer rules.
+        pub unsafe fn $name<M: Model>(
+            c: fmi2Component,
+            vr: *const fmi2ValueReference,
+            nvr: usize,
+            value: *mut $t,
+        ) -> fmi2Status {
+            // SAFETY: `guard` checks `c`; the importer promises `vr` and `value` hold `nvr`
+            // elements, and `slice`/`slice_mut` reject NULL.
+            unsafe {
+                guard::<M>(c, $fmi, |$inst| {
+                    let $vrs = slice(vr, nvr, $fmi, "vr")?;
+                    let $out = slice_mut(value, nvr, $fmi, "value")?;
+                    $body
+                })
             }
-            Ok(s)
-        })
-    }
-}
-
-/// `fmi2GetString`. The strings stay valid until the next call on this instance.
-///
-/// # Safety
-/// FMI pointer rules.
-pub unsafe fn get_string<M: Model>(
-    c: fmi2Component,
-    vr: *const fmi2ValueReference,
-    nvr: usize,
-    value: *mut fmi2String,
-) -> fmi2Status {
-    // SAFETY: `guard` checks `c`; the importer promises `vr` and `value` hold `nvr`
-    // elements, and `slice`/`slice_mut` reject NULL.
-    unsafe {
-        guard::<M>(c, "fmi2GetString", |inst| {
-            let vrs = slice(vr, nvr, "fmi2GetString", "vr")?;
-            let out = slice_mut(value, nvr, "fmi2GetString", "value")?;
-            let cstrings: Vec<std::ffi::CString> = inst
-                .get_string(vrs)?
-                .into_iter()
-                .map(|s| std::ffi::CString::new(s.replace('\0', " ")).unwrap_or_default())
-                .collect();
-            inst.string_buffer = cstrings;
-            for (o, s) in out.iter_mut().zip(&inst.string_buffer) {
-                *o = s.as_ptr();
+        }
+    };
+    ($(#[$doc:meta])* set $name:ident, $fmi:literal, $t:ty,
+     |$inst:ident, $vrs:ident, $vals:ident| $body:expr) => {
+        $(#[$doc])*
+        ///
+        /// # Safety
+        /// FMI pointer rules.
+        pub unsafe fn $name<M: Model>(
+            c: fmi2Component,
+            vr: *const fmi2ValueReference,
+            nvr: usize,
+            value: *const $t,
+        ) -> fmi2Status {
+            // SAFETY: `guard` checks `c`; the importer promises `vr` and `value` hold `nvr`
+            // elements (strings NUL-terminated), and `slice`/`string` reject NULL.
+            unsafe {
+                guard::<M>(c, $fmi, |$inst| {
+                    let $vrs = slice(vr, nvr, $fmi, "vr")?;
+                    let $vals = slice(value, nvr, $fmi, "value")?;
+                    $body
+                })
             }
-            Ok(fmi2Status::fmi2OK)
-        })
-    }
+        }
+    };
 }
 
-/// `fmi2SetReal`.
-///
-/// # Safety
-/// FMI pointer rules.
-pub unsafe fn set_real<M: Model>(
-    c: fmi2Component,
-    vr: *const fmi2ValueReference,
-    nvr: usize,
-    value: *const fmi2Real,
-) -> fmi2Status {
-    // SAFETY: `guard` checks `c`; the importer promises `vr` and `value` hold `nvr`
-    // elements (strings NUL-terminated), and `slice`/`string` reject NULL.
-    unsafe {
-        guard::<M>(c, "fmi2SetReal", |inst| {
-            let vrs = slice(vr, nvr, "fmi2SetReal", "vr")?;
-            let vals = slice(value, nvr, "fmi2SetReal", "value")?;
-            inst.set_real(vrs, vals)
-        })
+accessor!(
+    /// `fmi2GetReal`.
+    get get_real, "fmi2GetReal", fmi2Real, |inst, vrs, out| inst.get_real(vrs, out)
+);
+accessor!(
+    /// `fmi2GetInteger`.
+    get get_integer, "fmi2GetInteger", fmi2Integer, |inst, vrs, out| inst.get_integer(vrs, out)
+);
+accessor!(
+    /// `fmi2GetBoolean`.
+    get get_boolean, "fmi2GetBoolean", fmi2Boolean, |inst, vrs, out| {
+        let mut tmp = vec![false; vrs.len()];
+        let s = inst.get_boolean(vrs, &mut tmp)?;
+        for (o, b) in out.iter_mut().zip(tmp) {
+            *o = if b { FMI2_TRUE } else { FMI2_FALSE };
+        }
+        Ok(s)
     }
-}
-
-/// `fmi2SetInteger`.
-///
-/// # Safety
-/// FMI pointer rules.
-pub unsafe fn set_integer<M: Model>(
-    c: fmi2Component,
-    vr: *const fmi2ValueReference,
-    nvr: usize,
-    value: *const fmi2Integer,
-) -> fmi2Status {
-    // SAFETY: `guard` checks `c`; the importer promises `vr` and `value` hold `nvr`
-    // elements (strings NUL-terminated), and `slice`/`string` reject NULL.
-    unsafe {
-        guard::<M>(c, "fmi2SetInteger", |inst| {
-            let vrs = slice(vr, nvr, "fmi2SetInteger", "vr")?;
-            let vals = slice(value, nvr, "fmi2SetInteger", "value")?;
-            inst.set_integer(vrs, vals)
-        })
+);
+accessor!(
+    /// `fmi2GetString`. The strings stay valid until the next call on this instance.
+    get get_string, "fmi2GetString", fmi2String, |inst, vrs, out| {
+        let cstrings: Vec<std::ffi::CString> = inst
+            .get_string(vrs)?
+            .into_iter()
+            .map(|s| std::ffi::CString::new(s.replace('\0', " ")).unwrap_or_default())
+            .collect();
+        inst.string_buffer = cstrings;
+        for (o, s) in out.iter_mut().zip(&inst.string_buffer) {
+            *o = s.as_ptr();
+        }
+        Ok(fmi2Status::fmi2OK)
     }
-}
-
-/// `fmi2SetBoolean`.
-///
-/// # Safety
-/// FMI pointer rules.
-pub unsafe fn set_boolean<M: Model>(
-    c: fmi2Component,
-    vr: *const fmi2ValueReference,
-    nvr: usize,
-    value: *const fmi2Boolean,
-) -> fmi2Status {
-    // SAFETY: `guard` checks `c`; the importer promises `vr` and `value` hold `nvr`
-    // elements (strings NUL-terminated), and `slice`/`string` reject NULL.
-    unsafe {
-        guard::<M>(c, "fmi2SetBoolean", |inst| {
-            let vrs = slice(vr, nvr, "fmi2SetBoolean", "vr")?;
-            let vals = slice(value, nvr, "fmi2SetBoolean", "value")?;
-            let vals: Vec<bool> = vals.iter().map(|b| *b != 0).collect();
-            inst.set_boolean(vrs, &vals)
-        })
+);
+accessor!(
+    /// `fmi2SetReal`.
+    set set_real, "fmi2SetReal", fmi2Real, |inst, vrs, vals| inst.set_real(vrs, vals)
+);
+accessor!(
+    /// `fmi2SetInteger`.
+    set set_integer, "fmi2SetInteger", fmi2Integer, |inst, vrs, vals| inst.set_integer(vrs, vals)
+);
+accessor!(
+    /// `fmi2SetBoolean`.
+    set set_boolean, "fmi2SetBoolean", fmi2Boolean, |inst, vrs, vals| {
+        let vals: Vec<bool> = vals.iter().map(|b| *b != 0).collect();
+        inst.set_boolean(vrs, &vals)
     }
-}
-
-/// `fmi2SetString`.
-///
-/// # Safety
-/// FMI pointer rules.
-pub unsafe fn set_string<M: Model>(
-    c: fmi2Component,
-    vr: *const fmi2ValueReference,
-    nvr: usize,
-    value: *const fmi2String,
-) -> fmi2Status {
-    // SAFETY: `guard` checks `c`; the importer promises `vr` and `value` hold `nvr`
-    // elements (strings NUL-terminated), and `slice`/`string` reject NULL.
-    unsafe {
-        guard::<M>(c, "fmi2SetString", |inst| {
-            let vrs = slice(vr, nvr, "fmi2SetString", "vr")?;
-            let vals = slice(value, nvr, "fmi2SetString", "value")?;
-            let vals = vals
-                .iter()
-                .map(|s| string(*s, "fmi2SetString", "value[i]").map(str::to_owned))
-                .collect::<Result<Vec<_>, _>>()?;
-            inst.set_string(vrs, &vals)
-        })
+);
+accessor!(
+    /// `fmi2SetString`.
+    set set_string, "fmi2SetString", fmi2String, |inst, vrs, vals| {
+        let vals = vals
+            .iter()
+            .map(|s| string(*s, "fmi2SetString", "value[i]").map(str::to_owned))
+            .collect::<Result<Vec<_>, _>>()?;
+        inst.set_string(vrs, &vals)
     }
-}
+);
 
 /// `fmi2GetFMUstate`: allocates a new state, or overwrites `*state` when it is one.
 ///

@@ -169,7 +169,7 @@ fn write_navigator(out_dir: &Path, cfg: &Config, lib: &[u8]) -> Result<PathBuf, 
     if !(1..=MAX_BEAMS).contains(&cfg.beams) {
         return Err(PackageError::Beams(cfg.beams));
     }
-    let desc = model::configured(cfg)?;
+    let desc = model::LAYOUT.configured(cfg)?;
     std::fs::create_dir_all(out_dir).map_err(|source| PackageError::Io {
         path: out_dir.to_path_buf(),
         source,

@@ -236,12 +236,7 @@ impl FmuController<'_> {
 
 impl tuner::Controller for FmuController<'_> {
     fn step(&mut self, inputs: tuner::Inputs<'_>) -> Result<tuner::Control, tuner::SimError> {
-        let tuner::Inputs {
-            odom,
-            goal,
-            ranges,
-            h_s,
-        } = inputs;
+        let (odom, goal, ranges, h_s) = (inputs.odom, inputs.goal, inputs.ranges, inputs.h_s);
         let c = tuner::fmu::fmu_step(
             &mut self.inst,
             &self.refs,

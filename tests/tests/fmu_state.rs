@@ -110,12 +110,7 @@ struct Recorder<'a> {
 
 impl Controller for Recorder<'_> {
     fn step(&mut self, inputs: Inputs<'_>) -> Result<Control, SimError> {
-        let Inputs {
-            odom,
-            goal,
-            ranges,
-            h_s,
-        } = inputs;
+        let (odom, goal, ranges, h_s) = (inputs.odom, inputs.goal, inputs.ranges, inputs.h_s);
         if self.snapshot.is_none() && self.escaping >= self.snapshot_after {
             let t = self.inner.time();
             let i = self.inner.instance();

@@ -28,12 +28,7 @@ struct Recorder {
 
 impl Controller for Recorder {
     fn step(&mut self, inputs: Inputs<'_>) -> Result<Control, SimError> {
-        let Inputs {
-            odom,
-            goal,
-            ranges,
-            h_s,
-        } = inputs;
+        let (odom, goal, ranges, h_s) = (inputs.odom, inputs.goal, inputs.ranges, inputs.h_s);
         let (o, g) = (
             Pose2::new(odom.0, odom.1, odom.2),
             Pose2::new(goal.0, goal.1, goal.2),

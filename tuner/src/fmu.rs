@@ -235,12 +235,7 @@ struct Stepper<'a> {
 
 impl Controller for Stepper<'_> {
     fn step(&mut self, inputs: Inputs<'_>) -> Result<Control, SimError> {
-        let Inputs {
-            odom,
-            goal,
-            ranges,
-            h_s,
-        } = inputs;
+        let (odom, goal, ranges, h_s) = (inputs.odom, inputs.goal, inputs.ranges, inputs.h_s);
         let c = fmu_step(self.inst, self.refs, self.time_s, odom, goal, ranges, h_s)?;
         self.time_s += h_s;
         Ok(c)

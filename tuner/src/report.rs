@@ -145,7 +145,7 @@ pub fn write_outputs(dir: &Path, base_fmu: &Path, t: &Tuned<'_>) -> Result<(), R
     let plant_fmu =
         base_fmu.with_file_name(format!("{}.fmu", fmu::adapters::plant::MODEL_IDENTIFIER));
     fmu::package::write_ssp_from(
-        (&fmu::adapters::navigator::configured(&cfg)?, &tuned),
+        (&fmu::adapters::navigator::LAYOUT.configured(&cfg)?, &tuned),
         (&fmu::adapters::plant::description(beams), &plant_fmu),
         dir,
         &fmu::ssp::Setup::fig4(g.named()),

@@ -71,12 +71,7 @@ impl InProcess {
 
 impl Controller for InProcess {
     fn step(&mut self, inputs: Inputs<'_>) -> Result<Control, SimError> {
-        let Inputs {
-            odom,
-            goal,
-            ranges,
-            h_s,
-        } = inputs;
+        let (odom, goal, ranges, h_s) = (inputs.odom, inputs.goal, inputs.ranges, inputs.h_s);
         let out = self.nav.step(
             Pose2::new(odom.0, odom.1, odom.2),
             Pose2::new(goal.0, goal.1, goal.2),

@@ -8,7 +8,7 @@ use std::path::Path;
 use fmi2_shell::variables::{BoolRef, IntRef, RealRef, TableBuilder, Valid, Variability, Variable};
 use fmi2_shell::{DefaultExperiment, Description, Error, Model, Report, Store};
 
-use crate::config::{Config, ConfigError, Layout, apply_starts};
+use crate::config::{Layout, apply_starts};
 use navigator::geometry::Pose2;
 use navigator::params::table::{self, Access};
 use navigator::params::{Range, Spec, TABLE};
@@ -357,16 +357,6 @@ pub const LAYOUT: Layout = Layout {
     describe,
 };
 
-/// The description with `cfg`'s beams and start values (a tuned FMU's).
-pub fn configured(cfg: &Config) -> Result<Description, ConfigError> {
-    LAYOUT.configured(cfg)
-}
-
-/// Reads `resources/navigator.cfg` (see [`LAYOUT`]).
-pub fn read_config(resources: Option<&Path>) -> Result<Config, ConfigError> {
-    LAYOUT.read(resources)
-}
-
 /// The navigator bound to the FMI shell.
 #[derive(Clone, Debug)]
 pub struct NavigatorFmu {
@@ -400,7 +390,7 @@ impl Model for NavigatorFmu {
     const MODEL_IDENTIFIER: &'static str = MODEL_IDENTIFIER;
 
     fn instantiate(resources: Option<&Path>) -> Result<(Self, Description), Error> {
-        let cfg = read_config(resources).map_err(Error::model)?;
+        let cfg = LAYOUT.read(resources).map_err(Error::model)?;
         let beams = cfg.beams;
         let (mut vars, refs) = table(beams);
         apply_starts(&mut vars, &cfg.starts).map_err(Error::model)?;
@@ -511,14 +501,15 @@ impl Model for NavigatorFmu {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::Config;
 
     #[test]
     fn config_file_sets_beams_and_start_values_and_bad_files_are_named() {
         let dir = std::env::temp_dir().join(format!("kobuki-cfg-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
-        assert_eq!(read_config(None).unwrap(), Config::default());
+        assert_eq!(LAYOUT.read(None).unwrap(), Config::default());
         assert_eq!(
-            read_config(Some(&dir)).unwrap().beams,
+            LAYOUT.read(Some(&dir)).unwrap().beams,
             360,
             "no file: the default"
         );
@@ -527,14 +518,14 @@ mod tests {
             Config::with_beams(720).text(MODEL_IDENTIFIER),
         )
         .unwrap();
-        assert_eq!(read_config(Some(&dir)).unwrap().beams, 720);
+        assert_eq!(LAYOUT.read(Some(&dir)).unwrap().beams, 720);
         let tuned = Config {
             beams: 360,
             starts: vec![("k_rho".into(), 0.61), ("escape.enabled".into(), 0.0)],
         };
         std::fs::write(dir.join(CONFIG_FILE), tuned.text(MODEL_IDENTIFIER)).unwrap();
-        assert_eq!(read_config(Some(&dir)).unwrap(), tuned);
-        let desc = configured(&tuned).unwrap();
+        assert_eq!(LAYOUT.read(Some(&dir)).unwrap(), tuned);
+        let desc = LAYOUT.configured(&tuned).unwrap();
         assert_eq!(
             desc.guid,
             description(360).guid,
@@ -561,7 +552,7 @@ mod tests {
             ("start.wheel.left = 1\n", "no such parameter"),
         ] {
             std::fs::write(dir.join(CONFIG_FILE), text).unwrap();
-            let e = read_config(Some(&dir)).unwrap_err().to_string();
+            let e = LAYOUT.read(Some(&dir)).unwrap_err().to_string();
             assert!(e.contains(needle), "{text:?}: {e}");
         }
         std::fs::remove_dir_all(&dir).unwrap();

@@ -20,7 +20,7 @@ use models::lidar::{Lidar, LidarSpec};
 use models::raycast::RayCaster;
 use models::world::World;
 
-use crate::config::{Config, ConfigError, Layout, apply_starts};
+use crate::config::{Layout, apply_starts};
 
 /// The plant FMU's `modelIdentifier`.
 pub const MODEL_IDENTIFIER: &str = "KobukiPlant";
@@ -309,16 +309,6 @@ pub const LAYOUT: Layout = Layout {
     describe,
 };
 
-/// The description with `cfg`'s beams and start values (a tuned FMU's).
-pub fn configured(cfg: &Config) -> Result<Description, ConfigError> {
-    LAYOUT.configured(cfg)
-}
-
-/// Reads `resources/plant.cfg` (see [`LAYOUT`]).
-pub fn read_config(resources: Option<&Path>) -> Result<Config, ConfigError> {
-    LAYOUT.read(resources)
-}
-
 /// The plant bound to the FMI shell.
 #[derive(Clone, Debug)]
 pub struct PlantFmu {
@@ -440,7 +430,7 @@ impl Model for PlantFmu {
     const MODEL_IDENTIFIER: &'static str = MODEL_IDENTIFIER;
 
     fn instantiate(resources: Option<&Path>) -> Result<(Self, Description), Error> {
-        let cfg = read_config(resources).map_err(Error::model)?;
+        let cfg = LAYOUT.read(resources).map_err(Error::model)?;
         let beams = cfg.beams;
         let (mut vars, refs) = table(beams);
         apply_starts(&mut vars, &cfg.starts).map_err(Error::model)?;
@@ -466,7 +456,7 @@ impl Model for PlantFmu {
     }
 
     fn guid(resources: Option<&Path>) -> Result<String, Error> {
-        Ok(description(read_config(resources).map_err(Error::model)?.beams).guid)
+        Ok(description(LAYOUT.read(resources).map_err(Error::model)?.beams).guid)
     }
 
     fn initialize(&mut self, store: &mut Store) -> Result<Report, Error> {

@@ -407,30 +407,7 @@ simple!(
 /// `fmi2Get<Type>` and `fmi2Set<Type>`, one pair per type: the arguments checked, then the
 /// body on the instance with the value references and values as slices.
 macro_rules! accessor {
-    ($(#[$doc:meta])* get $name:ident, $fmi:literal, $t:ty,
-     |$inst:ident, $vrs:ident, $out:ident| $body:expr) => {
-        $(#[$doc])*
-        ///
-        /// # Safety
-        /// FMI pointer rules.
-        pub unsafe fn $name<M: Model>(
-            c: fmi2Component,
-            vr: *const fmi2ValueReference,
-            nvr: usize,
-            value: *mut $t,
-        ) -> fmi2Status {
-            // SAFETY: `guard` checks `c`; the importer promises `vr` and `value` hold `nvr`
-            // elements, and `slice`/`slice_mut` reject NULL.
-            unsafe {
-                guard::<M>(c, $fmi, |$inst| {
-                    let $vrs = slice(vr, nvr, $fmi, "vr")?;
-                    let $out = slice_mut(value, nvr, $fmi, "value")?;
-                    $body
-                })
-            }
-        }
-    };
-    ($(#[$doc:meta])* set $name:ident, $fmi:literal, $t:ty,
+    ($(#[$doc:meta])* $name:ident, $fmi:literal, $value:ty, $slice:ident,
      |$inst:ident, $vrs:ident, $vals:ident| $body:expr) => {
         $(#[$doc])*
         ///
@@ -440,14 +417,15 @@ macro_rules! accessor {
             c: fmi2Component,
             vr: *const fmi2ValueReference,
             nvr: usize,
-            value: *const $t,
+            value: $value,
         ) -> fmi2Status {
             // SAFETY: `guard` checks `c`; the importer promises `vr` and `value` hold `nvr`
-            // elements (strings NUL-terminated), and `slice`/`string` reject NULL.
+            // elements (strings NUL-terminated), and `slice`, `slice_mut` and `string`
+            // reject NULL.
             unsafe {
                 guard::<M>(c, $fmi, |$inst| {
                     let $vrs = slice(vr, nvr, $fmi, "vr")?;
-                    let $vals = slice(value, nvr, $fmi, "value")?;
+                    let $vals = $slice(value, nvr, $fmi, "value")?;
                     $body
                 })
             }
@@ -457,15 +435,15 @@ macro_rules! accessor {
 
 accessor!(
     /// `fmi2GetReal`.
-    get get_real, "fmi2GetReal", fmi2Real, |inst, vrs, out| inst.get_real(vrs, out)
+    get_real, "fmi2GetReal", *mut fmi2Real, slice_mut, |inst, vrs, out| inst.get_real(vrs, out)
 );
 accessor!(
     /// `fmi2GetInteger`.
-    get get_integer, "fmi2GetInteger", fmi2Integer, |inst, vrs, out| inst.get_integer(vrs, out)
+    get_integer, "fmi2GetInteger", *mut fmi2Integer, slice_mut, |inst, vrs, out| inst.get_integer(vrs, out)
 );
 accessor!(
     /// `fmi2GetBoolean`.
-    get get_boolean, "fmi2GetBoolean", fmi2Boolean, |inst, vrs, out| {
+    get_boolean, "fmi2GetBoolean", *mut fmi2Boolean, slice_mut, |inst, vrs, out| {
         let mut tmp = vec![false; vrs.len()];
         let s = inst.get_boolean(vrs, &mut tmp)?;
         for (o, b) in out.iter_mut().zip(tmp) {
@@ -476,7 +454,7 @@ accessor!(
 );
 accessor!(
     /// `fmi2GetString`. The strings stay valid until the next call on this instance.
-    get get_string, "fmi2GetString", fmi2String, |inst, vrs, out| {
+    get_string, "fmi2GetString", *mut fmi2String, slice_mut, |inst, vrs, out| {
         let cstrings: Vec<std::ffi::CString> = inst
             .get_string(vrs)?
             .into_iter()
@@ -491,22 +469,22 @@ accessor!(
 );
 accessor!(
     /// `fmi2SetReal`.
-    set set_real, "fmi2SetReal", fmi2Real, |inst, vrs, vals| inst.set_real(vrs, vals)
+    set_real, "fmi2SetReal", *const fmi2Real, slice, |inst, vrs, vals| inst.set_real(vrs, vals)
 );
 accessor!(
     /// `fmi2SetInteger`.
-    set set_integer, "fmi2SetInteger", fmi2Integer, |inst, vrs, vals| inst.set_integer(vrs, vals)
+    set_integer, "fmi2SetInteger", *const fmi2Integer, slice, |inst, vrs, vals| inst.set_integer(vrs, vals)
 );
 accessor!(
     /// `fmi2SetBoolean`.
-    set set_boolean, "fmi2SetBoolean", fmi2Boolean, |inst, vrs, vals| {
+    set_boolean, "fmi2SetBoolean", *const fmi2Boolean, slice, |inst, vrs, vals| {
         let vals: Vec<bool> = vals.iter().map(|b| *b != 0).collect();
         inst.set_boolean(vrs, &vals)
     }
 );
 accessor!(
     /// `fmi2SetString`.
-    set set_string, "fmi2SetString", fmi2String, |inst, vrs, vals| {
+    set_string, "fmi2SetString", *const fmi2String, slice, |inst, vrs, vals| {
         let vals = vals
             .iter()
             .map(|s| string(*s, "fmi2SetString", "value[i]").map(str::to_owned))

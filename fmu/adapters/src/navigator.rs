@@ -363,6 +363,10 @@ pub struct NavigatorFmu {
     refs: Refs,
     beams: usize,
     nav: Navigator,
+    /// The bits of every parameter slot as last applied to `nav`, in table order; `None`
+    /// before the first apply. A step whose parameters are unchanged skips building and
+    /// validating them again.
+    applied: Option<Vec<u64>>,
 }
 
 impl NavigatorFmu {
@@ -379,10 +383,27 @@ impl NavigatorFmu {
         p
     }
 
-    /// Validates and applies the store's parameters.
+    /// Validates and applies the store's parameters, unless they are the ones applied
+    /// last. Invalid parameters are not recorded as applied, so every step reports them
+    /// until they are corrected.
     fn apply_params(&mut self, s: &Store) -> Result<(), Error> {
+        let bits = |slot: &Slot| match *slot {
+            Slot::Real(r, _) => s.real(r).to_bits(),
+            Slot::Boolean(r, _) => u64::from(s.boolean(r)),
+            Slot::Integer(r, _) => u64::from(s.integer(r) as u32),
+        };
+        if let Some(applied) = &self.applied
+            && applied
+                .iter()
+                .zip(&self.refs.params)
+                .all(|(a, slot)| *a == bits(slot))
+        {
+            return Ok(());
+        }
         let p = self.params(s);
-        self.nav.set_params(p).map_err(Error::model)
+        self.nav.set_params(p).map_err(Error::model)?;
+        self.applied = Some(self.refs.params.iter().map(bits).collect());
+        Ok(())
     }
 }
 
@@ -396,7 +417,15 @@ impl Model for NavigatorFmu {
         apply_starts(&mut vars, &cfg.starts).map_err(Error::model)?;
         let desc = describe(vars);
         let nav = Navigator::new(Params::with_beams(beams)).map_err(Error::model)?;
-        Ok((Self { refs, beams, nav }, desc))
+        Ok((
+            Self {
+                refs,
+                beams,
+                nav,
+                applied: None,
+            },
+            desc,
+        ))
     }
 
     fn initialize(&mut self, store: &mut Store) -> Result<Report, Error> {

@@ -6,6 +6,7 @@
 //! same variable tables the binary uses. `cargo run --release -p fmu --bin package` builds
 //! the library and packages it.
 
+pub mod icon;
 pub mod package;
 pub mod ssp;
 

@@ -100,6 +100,14 @@ fn fmu_entries(desc: &Description, library: &[u8], resources: Vec<Entry>) -> Vec
             library.to_vec(),
         ),
         (
+            "model.png".to_string(),
+            crate::icon::png(if desc.model_identifier == model::MODEL_IDENTIFIER {
+                [0, 150, 80]
+            } else {
+                [40, 110, 200]
+            }),
+        ),
+        (
             "documentation/index.html".to_string(),
             interface_html(desc).into_bytes(),
         ),

@@ -9,7 +9,7 @@ use std::time::{Duration, Instant};
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use models::scenario::Scenario;
-use navigator::geometry::Pose2;
+use navigator::geometry::{Planar, Pose2, pose2};
 use navigator::{Navigator, Params, Status};
 use tuner::sim::{SimOptions, scenario_params};
 use tuner::{Control, Controller, Inputs, SimError, simulate};
@@ -29,10 +29,7 @@ struct Recorder {
 impl Controller for Recorder {
     fn step(&mut self, inputs: Inputs<'_>) -> Result<Control, SimError> {
         let (odom, goal, ranges, h_s) = (inputs.odom, inputs.goal, inputs.ranges, inputs.h_s);
-        let (o, g) = (
-            Pose2::new(odom.0, odom.1, odom.2),
-            Pose2::new(goal.0, goal.1, goal.2),
-        );
+        let (o, g) = (pose2(odom.0, odom.1, odom.2), pose2(goal.0, goal.1, goal.2));
         let copy = self.before_escape.is_none().then(|| self.nav.clone());
         let out = self.nav.step(o, g, ranges, h_s);
         if let Some(c) = copy.filter(|_| out.status == Status::Escaping) {

@@ -11,7 +11,7 @@ use models::lidar::{Lidar, LidarSpec};
 use models::raycast::RayCaster;
 use models::scenario::Scenario;
 use navigator::filter::FilterStatus;
-use navigator::geometry::Pose2;
+use navigator::geometry::pose2;
 use navigator::{Navigator, Params};
 
 fn run() -> Result<(), Box<dyn std::error::Error>> {
@@ -36,14 +36,9 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
                 break;
             }
             lidar.update(&caster, pose, n as f64 * h);
-            let odom = Pose2::new(robot.odom.x, robot.odom.y, robot.odom.theta);
+            let odom = pose2(robot.odom.x, robot.odom.y, robot.odom.theta);
             let t0 = Instant::now();
-            let out = nav.step(
-                odom,
-                Pose2::new(s.goal.0, s.goal.1, s.goal.2),
-                lidar.ranges(),
-                h,
-            );
+            let out = nav.step(odom, pose2(s.goal.0, s.goal.1, s.goal.2), lidar.ranges(), h);
             let us = t0.elapsed().as_secs_f64() * 1e6;
             counts[out.filter_status as usize] += 1;
             if matches!(

@@ -10,7 +10,7 @@ use models::kobuki::{Kobuki, KobukiParams};
 use models::lidar::{Lidar, LidarSpec};
 use models::raycast::RayCaster;
 use models::scenario::Scenario;
-use navigator::geometry::Pose2;
+use navigator::geometry::{Planar, pose2};
 use navigator::params::UnknownParameter;
 use navigator::{Navigator, ParamError, Params};
 
@@ -73,8 +73,8 @@ impl Controller for InProcess {
     fn step(&mut self, inputs: Inputs<'_>) -> Result<Control, SimError> {
         let (odom, goal, ranges, h_s) = (inputs.odom, inputs.goal, inputs.ranges, inputs.h_s);
         let out = self.nav.step(
-            Pose2::new(odom.0, odom.1, odom.2),
-            Pose2::new(goal.0, goal.1, goal.2),
+            pose2(odom.0, odom.1, odom.2),
+            pose2(goal.0, goal.1, goal.2),
             ranges,
             h_s,
         );
@@ -91,7 +91,7 @@ impl From<&navigator::StepOutput> for Control {
             wheel_right_rad_s: out.wheels.right_rad_s,
             v_m_s: out.command.v_m_s,
             omega_rad_s: out.command.omega_rad_s,
-            mid: (out.target.x, out.target.y, out.target.theta),
+            mid: (out.target.x(), out.target.y(), out.target.theta()),
             force: (f.x, f.y),
             status: out.status.code(),
             filter_status: out.filter_status as i32,

@@ -10,7 +10,7 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use fmi2_shell::variables::by_name;
 use fmi2_shell::{Instance, Model};
 use fmu_adapters::NavigatorFmu;
-use navigator::geometry::Pose2;
+use navigator::geometry::pose2;
 use navigator::{Navigator, Params};
 
 fn bench(c: &mut Criterion) {
@@ -44,13 +44,13 @@ fn bench(c: &mut Criterion) {
         })
     });
     let mut nav = Navigator::new(Params::with_beams(360)).unwrap();
-    let goal_pose = Pose2::new(6.0, 1.0, 0.0);
+    let goal_pose = pose2(6.0, 1.0, 0.0);
     g.bench_function("navigator_step_360_beams", |b| {
         let mut t = 0.0f64;
         b.iter(|| {
             t += 1e-3;
             black_box(nav.step(
-                Pose2::new(0.1 * t.sin(), 0.0, 0.01),
+                pose2(0.1 * t.sin(), 0.0, 0.01),
                 goal_pose,
                 black_box(&ranges),
                 h,

@@ -9,7 +9,7 @@ use fmi2_shell::variables::{BoolRef, IntRef, RealRef, TableBuilder, Valid, Varia
 use fmi2_shell::{DefaultExperiment, Description, Error, Model, Report, Store};
 
 use crate::config::{Layout, apply_starts};
-use navigator::geometry::Pose2;
+use navigator::geometry::{Planar, pose2};
 use navigator::params::table::{self, Access};
 use navigator::params::{Range, Spec, TABLE};
 use navigator::{Navigator, Params, Status};
@@ -439,16 +439,16 @@ impl Model for NavigatorFmu {
     fn do_step(&mut self, store: &mut Store, _t_s: f64, h_s: f64) -> Result<Report, Error> {
         self.apply_params(store)?;
         let r = &self.refs;
-        let pose =
-            |p: [RealRef; 3]| Pose2::new(store.real(p[0]), store.real(p[1]), store.real(p[2]));
-        let odom = pose(r.odom);
-        let goal = pose(r.goal);
+        let raw = |p: [RealRef; 3]| [store.real(p[0]), store.real(p[1]), store.real(p[2])];
+        let (o, g) = (raw(r.odom), raw(r.goal));
+        let odom = pose2(o[0], o[1], o[2]);
+        let goal = pose2(g[0], g[1], g[2]);
         let out = self
             .nav
             .step(odom, goal, store.real_slice(r.lidar_first, self.beams), h_s);
         let mut report = Report::ok();
         if out.status == Status::InvalidInput {
-            let values = [odom.x, odom.y, odom.theta, goal.x, goal.y, goal.theta];
+            let values = [o[0], o[1], o[2], g[0], g[1], g[2]];
             for (n, v) in POSE_INPUTS.iter().zip(values) {
                 if !v.is_finite() {
                     report.warnings.push(format!(
@@ -468,9 +468,9 @@ impl Model for NavigatorFmu {
             (r.polar[0], out.polar.rho_m),
             (r.polar[1], out.polar.alpha_rad),
             (r.polar[2], out.polar.beta_rad),
-            (r.mid[0], out.target.x),
-            (r.mid[1], out.target.y),
-            (r.mid[2], out.target.theta),
+            (r.mid[0], out.target.x()),
+            (r.mid[1], out.target.y()),
+            (r.mid[2], out.target.theta()),
             (r.force[0], f.x),
             (r.force[1], f.y),
             (r.attractive[0], out.field.attractive.x),

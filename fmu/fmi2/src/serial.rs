@@ -13,8 +13,9 @@
 
 /// Leading magic bytes.
 pub const MAGIC: &[u8; 8] = b"FMI2SHST";
-/// The version of the byte format. Bump on any layout change.
-pub const FORMAT_VERSION: u32 = 1;
+/// The version of the byte format. Bump on any layout change, the models' memory included
+/// (2: the navigator stores its tracked goal's heading as a unit complex number).
+pub const FORMAT_VERSION: u32 = 2;
 
 /// FNV-1a, 64 bit, with a chosen offset basis.
 pub fn fnv1a64(bytes: &[u8], basis: u64) -> u64 {

@@ -9,7 +9,7 @@ use std::hint::black_box;
 use criterion::{Criterion, criterion_group, criterion_main};
 use navigator::filter::{FilterStatus, SafetyFilter};
 use navigator::geometry::Pose2;
-use navigator::geometry::Vec2;
+use navigator::geometry::{Point2, pose2};
 use navigator::polar::Twist;
 use navigator::scan::Obstacle;
 use navigator::{Navigator, Params};
@@ -38,13 +38,13 @@ fn bench(c: &mut Criterion) {
     let n = 360;
     let ranges = scene(n);
     let mut nav = Navigator::new(Params::with_beams(n)).unwrap();
-    let goal = Pose2::new(6.0, 1.0, 0.3);
+    let goal = pose2(6.0, 1.0, 0.3);
     let mut g = c.benchmark_group("navigator");
     g.bench_function("step_360_beams", |b| {
         let mut t = 0.0f64;
         b.iter(|| {
             t += 1e-3;
-            let pose = Pose2::new(0.1 * t.sin(), 0.0, 0.01);
+            let pose = pose2(0.1 * t.sin(), 0.0, 0.01);
             black_box(nav.step(black_box(pose), goal, black_box(&ranges), 0.05))
         })
     });
@@ -73,7 +73,7 @@ fn bench(c: &mut Criterion) {
         b.iter(|| {
             from_rest.reset();
             let out = from_rest.step(
-                black_box(Pose2::new(0.0, 0.0, 0.01)),
+                black_box(pose2(0.0, 0.0, 0.01)),
                 goal,
                 black_box(&ranges),
                 0.05,
@@ -89,7 +89,7 @@ fn bench(c: &mut Criterion) {
         let mut t = 0.0f64;
         b.iter(|| {
             t += 1e-3;
-            let pose = Pose2::new(0.1 * t.sin(), 0.0, 0.01);
+            let pose = pose2(0.1 * t.sin(), 0.0, 0.01);
             black_box(bare.step(black_box(pose), goal, black_box(&ranges), 0.05))
         })
     });
@@ -103,7 +103,7 @@ fn bench(c: &mut Criterion) {
     let fp = navigator::params::FilterParams::default();
     let obstacles: Vec<Obstacle> = [(0.6, 0.3), (0.9, -0.4), (-0.5, 0.8)]
         .iter()
-        .map(|&(x, y)| Obstacle::at(Vec2::new(x, y), Pose2::default(), fp.lookahead_m))
+        .map(|&(x, y)| Obstacle::at(Point2::new(x, y), Pose2::default(), fp.lookahead_m))
         .collect();
     let prev = Twist::new(0.3, 0.2);
     let mut g = c.benchmark_group("filter");
@@ -128,7 +128,7 @@ fn bench(c: &mut Criterion) {
     });
     // A post 0.4 m straight ahead: the safety row binds, so the full QP is solved.
     let close = [Obstacle::at(
-        Vec2::new(0.4, 0.0),
+        Point2::new(0.4, 0.0),
         Pose2::default(),
         fp.lookahead_m,
     )];

@@ -1,114 +1,68 @@
-//! Planar geometry: vectors, poses and angle wrapping (ROS REP 103: x forward, y left,
-//! angles counter-clockwise positive).
+//! Planar geometry in nalgebra's types (ROS REP 103: x forward, y left, angles
+//! counter-clockwise positive): positions are [`Point2`] [m], directions and forces
+//! [`Vector2`], poses [`Pose2`], an [`Isometry2`]: a translation [m] and a rotation, read as
+//! the heading θ [rad] in (−π, π].
 
 use std::f64::consts::PI;
-use std::ops::{Add, Mul, Neg, Sub};
 
-/// A planar vector. Its unit depends on use: metres for positions, force units for fields.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct Vec2 {
-    /// x component.
-    pub x: f64,
-    /// y component.
-    pub y: f64,
+pub use nalgebra::{Isometry2, Point2, UnitComplex, Vector2};
+
+/// A pose in the plane: nalgebra's isometry (translation x, y [m]; rotation θ [rad]).
+pub type Pose2 = Isometry2<f64>;
+
+/// The pose at x, y [m] with heading θ [rad].
+pub fn pose2(x: f64, y: f64, theta: f64) -> Pose2 {
+    Isometry2::new(Vector2::new(x, y), theta)
 }
 
-impl Vec2 {
-    /// The zero vector.
-    pub const ZERO: Vec2 = Vec2 { x: 0.0, y: 0.0 };
-
-    /// A vector from its components.
-    pub const fn new(x: f64, y: f64) -> Self {
-        Self { x, y }
-    }
-
-    /// Euclidean norm.
-    pub fn norm(self) -> f64 {
-        self.x.hypot(self.y)
-    }
-
-    /// Squared Euclidean norm.
-    pub fn norm_squared(self) -> f64 {
-        self.x * self.x + self.y * self.y
-    }
-
-    /// Direction angle, `atan2(y, x)`, in (−π, π] [rad].
-    pub fn angle(self) -> f64 {
-        self.y.atan2(self.x)
-    }
-
-    /// True when both components are finite.
-    pub fn is_finite(self) -> bool {
-        self.x.is_finite() && self.y.is_finite()
-    }
-}
-
-impl Add for Vec2 {
-    type Output = Vec2;
-    fn add(self, o: Vec2) -> Vec2 {
-        Vec2::new(self.x + o.x, self.y + o.y)
-    }
-}
-
-impl Sub for Vec2 {
-    type Output = Vec2;
-    fn sub(self, o: Vec2) -> Vec2 {
-        Vec2::new(self.x - o.x, self.y - o.y)
-    }
-}
-
-impl Neg for Vec2 {
-    type Output = Vec2;
-    fn neg(self) -> Vec2 {
-        Vec2::new(-self.x, -self.y)
-    }
-}
-
-impl Mul<f64> for Vec2 {
-    type Output = Vec2;
-    fn mul(self, s: f64) -> Vec2 {
-        Vec2::new(self.x * s, self.y * s)
-    }
-}
-
-/// A planar pose: position [m] and heading `theta` [rad] in a world frame.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct Pose2 {
+/// What the navigator reads of a pose.
+pub trait Planar {
     /// x position [m].
-    pub x: f64,
+    fn x(&self) -> f64;
     /// y position [m].
-    pub y: f64,
-    /// Heading [rad], counter-clockwise from the x axis.
-    pub theta: f64,
+    fn y(&self) -> f64;
+    /// Heading [rad], in (−π, π].
+    fn theta(&self) -> f64;
+    /// The position [m].
+    fn position(&self) -> Point2<f64>;
+    /// True when translation and rotation are finite.
+    fn is_finite(&self) -> bool;
 }
 
-impl Pose2 {
-    /// A pose from its components: `x`, `y` [m], `theta` [rad].
-    pub const fn new(x: f64, y: f64, theta: f64) -> Self {
-        Self { x, y, theta }
+impl Planar for Pose2 {
+    fn x(&self) -> f64 {
+        self.translation.x
     }
 
-    /// The position part [m].
-    pub fn position(self) -> Vec2 {
-        Vec2::new(self.x, self.y)
+    fn y(&self) -> f64 {
+        self.translation.y
     }
 
-    /// True when all three components are finite.
-    pub fn is_finite(self) -> bool {
-        self.x.is_finite() && self.y.is_finite() && self.theta.is_finite()
+    fn theta(&self) -> f64 {
+        wrap_angle(self.rotation.angle())
     }
 
-    /// Maps a point given in this pose's frame into the parent frame.
-    pub fn transform_point(self, p: Vec2) -> Vec2 {
-        let (s, c) = self.theta.sin_cos();
-        Vec2::new(self.x + c * p.x - s * p.y, self.y + s * p.x + c * p.y)
+    fn position(&self) -> Point2<f64> {
+        Point2::new(self.translation.x, self.translation.y)
     }
 
-    /// Composes `self ∘ child`: the pose `child`, given in this pose's frame, in the parent frame.
-    pub fn compose(self, child: Pose2) -> Pose2 {
-        let p = self.transform_point(child.position());
-        Pose2::new(p.x, p.y, wrap_angle(self.theta + child.theta))
+    fn is_finite(&self) -> bool {
+        let c = self.rotation.complex();
+        self.translation.x.is_finite()
+            && self.translation.y.is_finite()
+            && c.re.is_finite()
+            && c.im.is_finite()
     }
+}
+
+/// Direction angle of a vector, atan2(y, x), in (−π, π] [rad].
+pub fn direction(v: Vector2<f64>) -> f64 {
+    v.y.atan2(v.x)
+}
+
+/// True when both components are finite.
+pub fn finite(v: Vector2<f64>) -> bool {
+    v.x.is_finite() && v.y.is_finite()
 }
 
 /// Wraps an angle [rad] into (−π, π].
@@ -141,12 +95,15 @@ mod tests {
     }
 
     #[test]
-    fn compose_applies_rotation_then_translation() {
-        let base = Pose2::new(1.0, 2.0, PI / 2.0);
-        let p = base.transform_point(Vec2::new(1.0, 0.0));
+    fn poses_compose_rotation_then_translation() {
+        let base = pose2(1.0, 2.0, PI / 2.0);
+        let p = base * Point2::new(1.0, 0.0);
         assert!((p.x - 1.0).abs() < 1e-12 && (p.y - 3.0).abs() < 1e-12);
-        let c = base.compose(Pose2::new(0.0, 1.0, PI / 2.0));
-        assert!((c.x - 0.0).abs() < 1e-12 && (c.y - 2.0).abs() < 1e-12);
-        assert!((c.theta - PI).abs() < 1e-12);
+        let c = base * pose2(0.0, 1.0, PI / 2.0);
+        assert!((c.x() - 0.0).abs() < 1e-12 && (c.y() - 2.0).abs() < 1e-12);
+        assert!((c.theta() - PI).abs() < 1e-12);
+        assert_eq!(pose2(0.0, 0.0, -PI).theta(), PI, "(−π, π]");
+        assert!(!pose2(0.0, 0.0, f64::INFINITY).is_finite());
+        assert_eq!(direction(Vector2::new(0.0, 2.0)), PI / 2.0);
     }
 }

@@ -35,7 +35,7 @@ pub mod params;
 pub mod polar;
 pub mod scan;
 
-use geometry::{Pose2, wrap_angle};
+use geometry::{Planar, Pose2, pose2, wrap_angle};
 use kinematics::WheelSpeeds;
 pub use memory::MemoryError;
 use middle_goal::TargetKind;
@@ -119,20 +119,23 @@ impl Memory {
     /// Number of `f64` values in [`Memory::to_array`].
     pub const LEN: usize = 11;
 
-    /// The memory as plain numbers, for serialisation.
+    /// The memory as plain numbers, for serialisation. The tracked goal's rotation is
+    /// stored as its unit complex number (cos θ at 7, sin θ at 10), so that it reads back
+    /// bit for bit.
     pub fn to_array(&self) -> [f64; Self::LEN] {
+        let r = self.tracked_goal.rotation.complex();
         [
             self.previous.v_m_s,
             self.previous.omega_rad_s,
             self.time_s,
             self.best_distance_m,
             self.best_time_s,
-            self.tracked_goal.x,
-            self.tracked_goal.y,
-            self.tracked_goal.theta,
+            self.tracked_goal.x(),
+            self.tracked_goal.y(),
+            r.re,
             f64::from(u8::from(self.final_rotation)),
             f64::from(self.status.code()),
-            0.0,
+            r.im,
         ]
     }
 
@@ -146,12 +149,21 @@ impl Memory {
             4 => Status::Escaping,
             _ => return None,
         };
+        let (re, im) = (a[7], a[10]);
+        let unit = (re * re + im * im - 1.0).abs() <= 1e-9;
+        if !unit {
+            return None; // not a rotation (NaN included)
+        }
+        let rotation = geometry::UnitComplex::new_unchecked(nalgebra::Complex::new(re, im));
         Some(Self {
             previous: Twist::new(a[0], a[1]),
             time_s: a[2],
             best_distance_m: a[3],
             best_time_s: a[4],
-            tracked_goal: Pose2::new(a[5], a[6], a[7]),
+            tracked_goal: geometry::Isometry2::from_parts(
+                geometry::Vector2::new(a[5], a[6]).into(),
+                rotation,
+            ),
             final_rotation: a[8] != 0.0,
             status,
         })
@@ -286,8 +298,8 @@ impl Navigator {
             return self.safe_stop(h_s);
         }
         let p = self.params;
-        let pose = Pose2::new(odom.x, odom.y, wrap_angle(odom.theta));
-        let goal = Pose2::new(goal.x, goal.y, wrap_angle(goal.theta));
+        let pose = pose2(odom.x(), odom.y(), wrap_angle(odom.theta()));
+        let goal = pose2(goal.x(), goal.y(), wrap_angle(goal.theta()));
         let nearest = self.scan(ranges, pose);
         let field = apf::field(
             &p.gains,
@@ -354,7 +366,7 @@ impl Navigator {
     fn track(&mut self, pose: Pose2, goal: Pose2, h_s: f64) -> Track {
         let q = pose.position();
         let goal_distance_m = (goal.position() - q).norm();
-        let heading_error_rad = wrap_angle(goal.theta - pose.theta);
+        let heading_error_rad = wrap_angle(goal.theta() - pose.theta());
         let tol = self.params.planner.goal_tolerance_m;
         if goal_distance_m <= tol {
             self.memory.final_rotation = true;
@@ -496,7 +508,8 @@ impl Navigator {
         let p = &self.params.planner;
         let s = &self.memory;
         (goal.position() - s.tracked_goal.position()).norm() > p.goal_tolerance_m
-            || wrap_angle(goal.theta - s.tracked_goal.theta).abs() > p.goal_heading_tolerance_rad
+            || wrap_angle(goal.theta() - s.tracked_goal.theta()).abs()
+                > p.goal_heading_tolerance_rad
     }
 
     /// The progress tracker: the best goal distance, improved by at least `stuck.progress`.

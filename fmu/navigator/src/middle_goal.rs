@@ -6,7 +6,7 @@
 //! When the goal lies within one step (`|q_goal − q| ≤ step_max`) and no obstacle lies
 //! inside Q*, the target is the goal pose itself, so that the robot arrives with θ_goal.
 
-use crate::geometry::{Pose2, Vec2};
+use crate::geometry::{Planar, Pose2, Vector2, direction, pose2};
 
 /// What the current target is.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -32,7 +32,7 @@ pub struct Target {
 pub fn middle_goal(
     pose: Pose2,
     goal: Pose2,
-    force: Vec2,
+    force: Vector2<f64>,
     step_max_m: f64,
     obstacle_in_range: bool,
 ) -> Target {
@@ -53,7 +53,7 @@ pub fn middle_goal(
     let step = magnitude.min(step_max_m);
     let p = q + force * (step / magnitude);
     Target {
-        pose: Pose2::new(p.x, p.y, force.angle()),
+        pose: pose2(p.x, p.y, direction(force)),
         kind: TargetKind::Middle,
     }
 }
@@ -65,29 +65,29 @@ mod tests {
     #[test]
     fn step_is_bounded_and_along_the_force() {
         let t = middle_goal(
-            Pose2::new(1.0, 1.0, 0.0),
-            Pose2::new(10.0, 1.0, 0.0),
-            Vec2::new(0.0, 5.0),
+            pose2(1.0, 1.0, 0.0),
+            pose2(10.0, 1.0, 0.0),
+            Vector2::new(0.0, 5.0),
             0.5,
             false,
         );
         assert_eq!(t.kind, TargetKind::Middle);
-        assert!((t.pose.x - 1.0).abs() < 1e-12 && (t.pose.y - 1.5).abs() < 1e-12);
-        assert!((t.pose.theta - std::f64::consts::FRAC_PI_2).abs() < 1e-12);
+        assert!((t.pose.x() - 1.0).abs() < 1e-12 && (t.pose.y() - 1.5).abs() < 1e-12);
+        assert!((t.pose.theta() - std::f64::consts::FRAC_PI_2).abs() < 1e-12);
         let t = middle_goal(
             Pose2::default(),
-            Pose2::new(10.0, 0.0, 0.0),
-            Vec2::new(0.2, 0.0),
+            pose2(10.0, 0.0, 0.0),
+            Vector2::new(0.2, 0.0),
             0.5,
             false,
         );
-        assert!((t.pose.x - 0.2).abs() < 1e-12);
+        assert!((t.pose.x() - 0.2).abs() < 1e-12);
     }
 
     #[test]
     fn final_approach_only_when_close_and_clear() {
-        let goal = Pose2::new(0.3, 0.0, 1.0);
-        let f = Vec2::new(0.1, 0.0);
+        let goal = pose2(0.3, 0.0, 1.0);
+        let f = Vector2::new(0.1, 0.0);
         assert_eq!(
             middle_goal(Pose2::default(), goal, f, 0.5, false).pose,
             goal

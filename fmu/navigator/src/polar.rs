@@ -13,7 +13,7 @@
 
 use std::f64::consts::FRAC_PI_2;
 
-use crate::geometry::{Pose2, wrap_angle};
+use crate::geometry::{Planar, Pose2, wrap_angle};
 use crate::params::Gains;
 
 /// Polar coordinates of a target relative to the robot.
@@ -51,13 +51,13 @@ impl Twist {
 
 /// Eqs. 1–3 for the robot `pose` and the `target` pose.
 pub fn polar_coordinates(pose: Pose2, target: Pose2) -> Polar {
-    let dx = target.x - pose.x;
-    let dy = target.y - pose.y;
+    let dx = target.x() - pose.x();
+    let dy = target.y() - pose.y();
     let bearing = dy.atan2(dx);
     Polar {
         rho_m: dx.hypot(dy),
-        alpha_rad: wrap_angle(bearing - pose.theta),
-        beta_rad: wrap_angle(target.theta - bearing),
+        alpha_rad: wrap_angle(bearing - pose.theta()),
+        beta_rad: wrap_angle(target.theta() - bearing),
     }
 }
 
@@ -75,12 +75,13 @@ pub fn polar_law(gains: &Gains, p: Polar) -> Twist {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::geometry::pose2;
     use std::f64::consts::PI;
 
     #[test]
     fn paper_fig2_start_values() {
         // From (0, 0, 0) to (3, 3, 90°): ρ = 3√2, α = 45°, β = 45°.
-        let p = polar_coordinates(Pose2::default(), Pose2::new(3.0, 3.0, PI / 2.0));
+        let p = polar_coordinates(Pose2::default(), pose2(3.0, 3.0, PI / 2.0));
         assert!((p.rho_m - 18f64.sqrt()).abs() < 1e-12);
         assert!((p.alpha_rad - PI / 4.0).abs() < 1e-12);
         assert!((p.beta_rad - PI / 4.0).abs() < 1e-12);
@@ -92,7 +93,7 @@ mod tests {
 
     #[test]
     fn angles_are_wrapped() {
-        let p = polar_coordinates(Pose2::new(0.0, 0.0, 3.0), Pose2::new(-1.0, -0.1, -3.0));
+        let p = polar_coordinates(pose2(0.0, 0.0, 3.0), pose2(-1.0, -0.1, -3.0));
         assert!(p.alpha_rad > -PI && p.alpha_rad <= PI);
         assert!(p.beta_rad > -PI && p.beta_rad <= PI);
         assert!(p.alpha_rad.abs() < 0.3);
@@ -100,7 +101,7 @@ mod tests {
 
     #[test]
     fn target_behind_turns_in_place() {
-        let p = polar_coordinates(Pose2::default(), Pose2::new(-2.0, 0.1, 0.0));
+        let p = polar_coordinates(Pose2::default(), pose2(-2.0, 0.1, 0.0));
         let t = polar_law(&Gains::default(), p);
         assert_eq!(t.v_m_s, 0.0);
         assert!(t.omega_rad_s > 0.0);

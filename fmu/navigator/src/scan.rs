@@ -12,7 +12,7 @@
 //! adjacent to the first. Each cluster is represented by its nearest return to the base
 //! origin, so that a wall counts once in the repulsive sum, not once per beam.
 
-use crate::geometry::{Pose2, Vec2};
+use crate::geometry::{Planar, Point2, Pose2, Vector2};
 use crate::params::Lidar;
 
 /// One obstacle: a cluster of returns, by two of its returns.
@@ -20,13 +20,13 @@ use crate::params::Lidar;
 pub struct Obstacle {
     /// The cluster's return nearest to the base origin, in the world frame [m]: the APF's
     /// obstacle point (eqs. 8–9).
-    pub point: Vec2,
+    pub point: Point2<f64>,
     /// Distance from the robot's base origin to `point` [m].
     pub distance_m: f64,
     /// The cluster's return nearest to the velocity filter's look-ahead point (base frame
     /// (`filter.lookahead`, 0)), in the world frame [m]: the point its safety row keeps
     /// clear of. For a long cluster it differs from `point`.
-    pub safety_point: Vec2,
+    pub safety_point: Point2<f64>,
     /// Distance from the look-ahead point to `safety_point` [m].
     pub safety_distance_m: f64,
 }
@@ -34,10 +34,10 @@ pub struct Obstacle {
 impl Obstacle {
     /// An obstacle of one return at world point `p`, seen from `pose` with the look-ahead
     /// `lookahead_m` (for tests and tools that place obstacles directly).
-    pub fn at(p: Vec2, pose: Pose2, lookahead_m: f64) -> Self {
+    pub fn at(p: Point2<f64>, pose: Pose2, lookahead_m: f64) -> Self {
         let q = pose.position();
-        let (s, c) = pose.theta.sin_cos();
-        let ahead = q + Vec2::new(c, s) * lookahead_m;
+        let (s, c) = pose.theta().sin_cos();
+        let ahead = q + Vector2::new(c, s) * lookahead_m;
         Self {
             point: p,
             distance_m: (p - q).norm(),
@@ -51,13 +51,13 @@ impl Obstacle {
 #[derive(Clone, Copy)]
 struct Cluster {
     near_d2: f64,
-    near: Vec2,
+    near: Point2<f64>,
     safe_d2: f64,
-    safe: Vec2,
+    safe: Point2<f64>,
 }
 
 impl Cluster {
-    fn new(p: Vec2, d2: f64, s2: f64) -> Self {
+    fn new(p: Point2<f64>, d2: f64, s2: f64) -> Self {
         Self {
             near_d2: d2,
             near: p,
@@ -66,7 +66,7 @@ impl Cluster {
         }
     }
 
-    fn add(&mut self, p: Vec2, d2: f64, s2: f64) {
+    fn add(&mut self, p: Point2<f64>, d2: f64, s2: f64) {
         if d2 < self.near_d2 {
             self.near_d2 = d2;
             self.near = p;
@@ -84,9 +84,9 @@ impl Cluster {
 
     fn obstacle(&self, pose: Pose2) -> Obstacle {
         Obstacle {
-            point: pose.transform_point(self.near),
+            point: pose.transform_point(&self.near),
             distance_m: self.near_d2.sqrt(),
-            safety_point: pose.transform_point(self.safe),
+            safety_point: pose.transform_point(&self.safe),
             safety_distance_m: self.safe_d2.sqrt(),
         }
     }
@@ -97,7 +97,7 @@ impl Cluster {
 pub struct BeamTable {
     key: Option<(usize, u64, u64, u64)>,
     /// Beam directions (cos, sin) of `mount.yaw + angle_min + i·increment`, base frame.
-    dirs: Vec<Vec2>,
+    dirs: Vec<Vector2<f64>>,
     /// True when the beams cover the full circle, so beam N−1 neighbours beam 0.
     wraps: bool,
 }
@@ -109,16 +109,17 @@ impl BeamTable {
             beams,
             lidar.angle_min_rad.to_bits(),
             lidar.angle_increment_rad.to_bits(),
-            lidar.mount.theta.to_bits(),
+            lidar.mount.theta().to_bits(),
         );
         if self.key == Some(key) {
             return;
         }
         self.dirs.clear();
         self.dirs.extend((0..beams).map(|i| {
-            let a = lidar.mount.theta + lidar.angle_min_rad + i as f64 * lidar.angle_increment_rad;
+            let a =
+                lidar.mount.theta() + lidar.angle_min_rad + i as f64 * lidar.angle_increment_rad;
             let (s, c) = a.sin_cos();
-            Vec2::new(c, s)
+            Vector2::new(c, s)
         }));
         let span = beams as f64 * lidar.angle_increment_rad;
         self.wraps =
@@ -127,7 +128,7 @@ impl BeamTable {
     }
 
     /// Beam directions in the base frame, beam 0 first.
-    pub fn dirs(&self) -> &[Vec2] {
+    pub fn dirs(&self) -> &[Vector2<f64>] {
         &self.dirs
     }
 }
@@ -156,12 +157,12 @@ pub fn extract_obstacles(
     out.clear();
     let gap2 = lidar.cluster_gap_m * lidar.cluster_gap_m;
     let mount = lidar.mount.position();
-    let ahead = Vec2::new(lookahead_m, 0.0);
+    let ahead = Point2::new(lookahead_m, 0.0);
     let mut current: Option<Cluster> = None;
     // The cluster that began at beam 0, kept apart so that a full circle can join it.
     let mut head: Option<Cluster> = None;
     let mut head_open = false;
-    let mut prev: Option<Vec2> = None;
+    let mut prev: Option<Point2<f64>> = None;
     let mut nearest_d2 = f64::INFINITY;
 
     for (i, (&r, &dir)) in ranges.iter().zip(&table.dirs).enumerate() {
@@ -178,7 +179,7 @@ pub fn extract_obstacles(
             continue;
         }
         let p = mount + dir * r;
-        let d2 = p.norm_squared();
+        let d2 = p.coords.norm_squared();
         let s2 = (p - ahead).norm_squared();
         nearest_d2 = nearest_d2.min(d2);
         match (prev, current.as_mut()) {
@@ -229,6 +230,7 @@ pub fn extract_obstacles(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::geometry::pose2;
     use std::f64::consts::PI;
 
     fn run(ranges: &[f64], lidar: &Lidar, pose: Pose2) -> (Vec<Obstacle>, f64) {
@@ -338,10 +340,10 @@ mod tests {
     #[test]
     fn mount_and_pose_carry_returns_into_the_world_frame() {
         let mut lidar = Lidar::with_beams(4);
-        lidar.mount = Pose2::new(0.1, 0.0, PI / 2.0); // lidar rotated left, 10 cm ahead
+        lidar.mount = pose2(0.1, 0.0, PI / 2.0); // lidar rotated left, 10 cm ahead
         // Beam at angle 0 in the lidar frame points along base +y.
         let ranges = [f64::INFINITY, f64::INFINITY, 1.0, f64::INFINITY];
-        let pose = Pose2::new(2.0, 3.0, PI); // robot faces −x
+        let pose = pose2(2.0, 3.0, PI); // robot faces −x
         let (obs, d) = run(&ranges, &lidar, pose);
         assert_eq!(obs.len(), 1);
         // Base frame point (0.1, 1.0) → world (2 − 0.1, 3 − 1).

@@ -4,7 +4,7 @@
 
 use std::f64::consts::PI;
 
-use navigator::geometry::{Pose2, wrap_angle};
+use navigator::geometry::{Planar, Pose2, pose2, wrap_angle};
 use navigator::polar::Twist;
 use navigator::{Navigator, Params, Status};
 
@@ -12,12 +12,12 @@ use navigator::{Navigator, Params, Status};
 fn scan(pose: Pose2, circles: &[(f64, f64, f64)], n: usize) -> Vec<f64> {
     (0..n)
         .map(|i| {
-            let a = pose.theta - PI + i as f64 * 2.0 * PI / n as f64;
+            let a = pose.theta() - PI + i as f64 * 2.0 * PI / n as f64;
             let (dx, dy) = (a.cos(), a.sin());
             circles
                 .iter()
                 .filter_map(|&(cx, cy, r)| {
-                    let (ox, oy) = (pose.x - cx, pose.y - cy);
+                    let (ox, oy) = (pose.x() - cx, pose.y() - cy);
                     let b = ox * dx + oy * dy;
                     let c = ox * ox + oy * oy - r * r;
                     let disc = b * b - c;
@@ -29,10 +29,12 @@ fn scan(pose: Pose2, circles: &[(f64, f64, f64)], n: usize) -> Vec<f64> {
 }
 
 fn advance(p: &mut Pose2, t: Twist, h: f64) {
-    let th = p.theta + 0.5 * t.omega_rad_s * h;
-    p.x += t.v_m_s * h * th.cos();
-    p.y += t.v_m_s * h * th.sin();
-    p.theta = wrap_angle(p.theta + t.omega_rad_s * h);
+    let th = p.theta() + 0.5 * t.omega_rad_s * h;
+    *p = pose2(
+        p.x() + t.v_m_s * h * th.cos(),
+        p.y() + t.v_m_s * h * th.sin(),
+        wrap_angle(p.theta() + t.omega_rad_s * h),
+    );
 }
 
 /// A U-shaped cup of posts opening toward a robot at the origin, the goal (5, 0) behind its
@@ -55,9 +57,9 @@ fn cup() -> Vec<(f64, f64, f64)> {
 /// Runs the cup for `t_max` seconds; returns the status of every step and the final pose.
 fn run_cup(params: Params, t_max: f64) -> (Vec<Status>, Pose2) {
     let post = cup();
-    let goal = Pose2::new(5.0, 0.0, 0.0);
+    let goal = pose2(5.0, 0.0, 0.0);
     let mut nav = Navigator::new(params).unwrap();
-    let mut pose = Pose2::new(0.0, 0.0, 0.0);
+    let mut pose = pose2(0.0, 0.0, 0.0);
     let h = 0.05;
     let mut statuses = Vec::new();
     for _ in 0..(t_max / h) as usize {
@@ -69,7 +71,7 @@ fn run_cup(params: Params, t_max: f64) -> (Vec<Status>, Pose2) {
         advance(&mut pose, out.command, h);
         let clearance = post
             .iter()
-            .map(|&(x, y, r)| (pose.x - x).hypot(pose.y - y) - r)
+            .map(|&(x, y, r)| (pose.x() - x).hypot(pose.y() - y) - r)
             .fold(f64::INFINITY, f64::min)
             - 0.178;
         assert!(clearance > 0.0, "collision at {pose:?}");
@@ -90,7 +92,7 @@ fn with_the_escape_off_a_symmetric_trap_is_reported_stuck_never_arrived() {
     let first = statuses.iter().position(|s| *s == Status::Stuck);
     let t = first.expect("the trap is detected") as f64 * 0.05;
     assert!(t < 25.0, "detected late, at {t} s");
-    assert!(navigator::distance(pose, Pose2::new(5.0, 0.0, 0.0)) > 2.0);
+    assert!(navigator::distance(pose, pose2(5.0, 0.0, 0.0)) > 2.0);
 }
 
 #[test]
@@ -105,9 +107,9 @@ fn with_the_escape_on_the_robot_leaves_the_cup_and_arrives() {
 
 #[test]
 fn progress_clears_stuck_and_an_open_goal_is_reached() {
-    let goal = Pose2::new(2.0, -1.0, -PI / 2.0);
+    let goal = pose2(2.0, -1.0, -PI / 2.0);
     let mut nav = Navigator::new(Params::with_beams(360)).unwrap();
-    let mut pose = Pose2::new(0.0, 0.0, PI); // facing away: turns in place first
+    let mut pose = pose2(0.0, 0.0, PI); // facing away: turns in place first
     let h = 0.05;
     let inf = vec![f64::INFINITY; 360];
     let mut arrived = false;
@@ -123,6 +125,6 @@ fn progress_clears_stuck_and_an_open_goal_is_reached() {
     assert!(arrived, "{pose:?}");
     assert!(
         navigator::distance(pose, goal) <= 0.03
-            && wrap_angle(goal.theta - pose.theta).abs() <= 0.05
+            && wrap_angle(goal.theta() - pose.theta()).abs() <= 0.05
     );
 }

@@ -3,7 +3,7 @@
 //! minimiser, found by enumerating the active sets, to 1e-6, with and without safety rows.
 
 use navigator::filter::{FilterStatus, SafetyFilter};
-use navigator::geometry::{Pose2, Vec2};
+use navigator::geometry::{Planar, Point2, Pose2, pose2};
 use navigator::params::{FilterParams, Limits, Robot};
 use navigator::polar::Twist;
 use navigator::scan::Obstacle;
@@ -39,8 +39,8 @@ fn rows(
     if fp.cbf {
         let mut near: Vec<&Obstacle> = obs.iter().collect();
         near.sort_by(|a, b| a.safety_distance_m.total_cmp(&b.safety_distance_m));
-        let (s, c) = pose.theta.sin_cos();
-        let p = Vec2::new(pose.x + fp.lookahead_m * c, pose.y + fp.lookahead_m * s);
+        let (s, c) = pose.theta().sin_cos();
+        let p = Point2::new(pose.x() + fp.lookahead_m * c, pose.y() + fp.lookahead_m * s);
         for o in near.into_iter().take(navigator::filter::MAX_SAFETY_ROWS) {
             let d = p - o.safety_point;
             let hval = d.norm_squared() - fp.d_safe_m * fp.d_safe_m;
@@ -138,7 +138,7 @@ fn run(cbf: bool, seed: u64) -> (usize, usize) {
             }
         };
         let desired = Twist::new(rng.gen_range(-1.5..1.5), rng.gen_range(-5.0..5.0));
-        let pose = Pose2::new(
+        let pose = pose2(
             rng.gen_range(-2.0..2.0),
             rng.gen_range(-2.0..2.0),
             rng.gen_range(-3.1..3.1),
@@ -147,7 +147,7 @@ fn run(cbf: bool, seed: u64) -> (usize, usize) {
             .map(|_| {
                 let (r, a) = (rng.gen_range(0.45..1.5), rng.gen_range(-3.2..3.2));
                 Obstacle::at(
-                    Vec2::new(pose.x + r * f64::cos(a), pose.y + r * f64::sin(a)),
+                    Point2::new(pose.x() + r * f64::cos(a), pose.y() + r * f64::sin(a)),
                     pose,
                     fp.lookahead_m,
                 )

@@ -26,7 +26,7 @@
 //! and a margin around it are settled.
 //!
 
-use crate::geometry::Vec2;
+use crate::geometry::{Point2, Vector2};
 use crate::memory::{MemoryError, Reader, Writer};
 use crate::params::EscapeParams;
 
@@ -56,7 +56,7 @@ const NEIGHBOURS: [(i32, i32, u32); 8] = [
 #[derive(Clone, Debug, Default)]
 pub struct Grid {
     /// World position of the lower-left corner of cell (0, 0) [m].
-    origin: Vec2,
+    origin: Point2<f64>,
     /// Cell side [m].
     cell_m: f64,
     nx: usize,
@@ -84,15 +84,15 @@ pub struct Grid {
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct PlanInputs {
     marks: usize,
-    goal: Vec2,
+    goal: Point2<f64>,
     robot_cell: usize,
 }
 
 impl Grid {
     /// An empty grid over the box around `a` and `b`, grown by `margin_m`.
-    pub fn new(a: Vec2, b: Vec2, p: &EscapeParams) -> Self {
-        let lo = Vec2::new(a.x.min(b.x), a.y.min(b.y)) - Vec2::new(p.margin_m, p.margin_m);
-        let hi = Vec2::new(a.x.max(b.x), a.y.max(b.y)) + Vec2::new(p.margin_m, p.margin_m);
+    pub fn new(a: Point2<f64>, b: Point2<f64>, p: &EscapeParams) -> Self {
+        let lo = Point2::new(a.x.min(b.x), a.y.min(b.y)) - Vector2::new(p.margin_m, p.margin_m);
+        let hi = Point2::new(a.x.max(b.x), a.y.max(b.y)) + Vector2::new(p.margin_m, p.margin_m);
         let size = hi - lo;
         let mut cell = p.cell_m;
         let count = |cell: f64| {
@@ -111,7 +111,7 @@ impl Grid {
     }
 
     fn with_geometry(
-        origin: Vec2,
+        origin: Point2<f64>,
         cell_m: f64,
         nx: usize,
         ny: usize,
@@ -168,7 +168,7 @@ impl Grid {
     }
 
     /// The cell holding world point `p`, if inside the grid.
-    pub fn cell_of(&self, p: Vec2) -> Option<usize> {
+    pub fn cell_of(&self, p: Point2<f64>) -> Option<usize> {
         let fx = (p.x - self.origin.x) / self.cell_m;
         let fy = (p.y - self.origin.y) / self.cell_m;
         if !(fx >= 0.0 && fy >= 0.0) {
@@ -178,9 +178,9 @@ impl Grid {
         (ix < self.nx && iy < self.ny).then_some(iy * self.nx + ix)
     }
 
-    fn centre(&self, c: usize) -> Vec2 {
+    fn centre(&self, c: usize) -> Point2<f64> {
         let (ix, iy) = (c % self.nx, c / self.nx);
-        self.origin + Vec2::new(ix as f64 + 0.5, iy as f64 + 0.5) * self.cell_m
+        self.origin + Vector2::new(ix as f64 + 0.5, iy as f64 + 0.5) * self.cell_m
     }
 
     fn offset(&self, c: usize, dx: i32, dy: i32) -> Option<usize> {
@@ -196,7 +196,7 @@ impl Grid {
     }
 
     /// The world point's clearance [m]; `None` outside the grid.
-    pub fn clearance_m(&self, p: Vec2) -> Option<f64> {
+    pub fn clearance_m(&self, p: Point2<f64>) -> Option<f64> {
         self.cell_of(p).map(|c| match self.clearance_mm[c] {
             u32::MAX => f64::INFINITY,
             mm => f64::from(mm) / 1000.0,
@@ -204,7 +204,7 @@ impl Grid {
     }
 
     /// Marks the cell holding `p` occupied. Returns true when it was new.
-    pub fn mark(&mut self, p: Vec2) -> bool {
+    pub fn mark(&mut self, p: Point2<f64>) -> bool {
         let Some(c) = self.cell_of(p) else {
             return false;
         };
@@ -251,7 +251,7 @@ impl Grid {
 
     /// Recomputes the cost to `goal` (module docs). Returns the robot cell's cost, or `None`
     /// when the robot's cell (or its passable neighbourhood) cannot reach the goal.
-    pub fn plan(&mut self, goal: Vec2, robot: Vec2) -> Option<u32> {
+    pub fn plan(&mut self, goal: Point2<f64>, robot: Point2<f64>) -> Option<u32> {
         let robot_cell = self.cell_of(robot)?;
         self.plan = Some(PlanInputs {
             marks: self.marks.len(),
@@ -262,7 +262,7 @@ impl Grid {
         self.entry(robot_cell).map(|(_, cost)| cost)
     }
 
-    fn search(&mut self, goal: Vec2, robot_cell: usize) {
+    fn search(&mut self, goal: Point2<f64>, robot_cell: usize) {
         self.cost.fill(UNSET);
         let max_edge = DIAGONAL * BAND_FACTOR;
         // Seeds: passable cells within the inflation of the goal, at their straight-line cost.
@@ -375,7 +375,7 @@ impl Grid {
     }
 
     /// [`Grid::entry`] for the cell holding world point `p`.
-    pub(super) fn entry_at(&self, p: Vec2) -> Option<(usize, u32)> {
+    pub(super) fn entry_at(&self, p: Point2<f64>) -> Option<(usize, u32)> {
         self.entry(self.cell_of(p)?)
     }
 
@@ -386,7 +386,7 @@ impl Grid {
 
     /// Steepest descent from the robot, up to `step_max_m` away: the target position and
     /// whether it reached a seed (the goal's cells). `None` when the robot has no route.
-    pub fn descend(&self, robot: Vec2, step_max_m: f64) -> Option<(Vec2, bool)> {
+    pub fn descend(&self, robot: Point2<f64>, step_max_m: f64) -> Option<(Point2<f64>, bool)> {
         let (mut c, _) = self.entry(self.cell_of(robot)?)?;
         let limit = 4 * ((step_max_m / self.cell_m).ceil() as usize + 2);
         for _ in 0..limit {
@@ -422,7 +422,7 @@ impl Grid {
 
     /// True when every point of segment a–b, sampled every half cell, has at least
     /// `clearance_m` of clearance and lies in the grid.
-    pub fn segment_clear(&self, a: Vec2, b: Vec2, clearance_m: f64) -> bool {
+    pub fn segment_clear(&self, a: Point2<f64>, b: Point2<f64>, clearance_m: f64) -> bool {
         let need = (clearance_m * 1000.0).round().max(0.0) as u32;
         let n = ((b - a).norm() / (0.5 * self.cell_m)).ceil() as usize;
         (0..=n).all(|i| {
@@ -459,13 +459,13 @@ impl Grid {
 
     /// Reads a grid written by [`Grid::save`], replaying its marks and plan.
     pub(super) fn load(r: &mut Reader<'_>) -> Result<Self, MemoryError> {
-        let origin = Vec2::new(r.f64()?, r.f64()?);
+        let origin = Point2::new(r.f64()?, r.f64()?);
         let cell_m = r.f64()?;
         let nx = r.u64()? as usize;
         let ny = r.u64()? as usize;
         let inflation_mm = r.u64_as_u32("escape inflation out of range")?;
         let band_mm = r.u64_as_u32("escape band out of range")?;
-        if !(origin.is_finite() && cell_m.is_finite() && cell_m > 0.0)
+        if !((origin.x.is_finite() && origin.y.is_finite()) && cell_m.is_finite() && cell_m > 0.0)
             || nx == 0
             || ny == 0
             || nx.saturating_mul(ny) > MAX_CELLS
@@ -478,7 +478,7 @@ impl Grid {
         } else {
             Some(PlanInputs {
                 marks: plan_marks as usize,
-                goal: Vec2::new(r.f64()?, r.f64()?),
+                goal: Point2::new(r.f64()?, r.f64()?),
                 robot_cell: r.u64()? as usize,
             })
         };
@@ -533,9 +533,9 @@ mod tests {
 
     /// A wall from (2, −1.5) to (2, 1.5) between the robot at the origin and a goal at (4, 0).
     fn walled() -> Grid {
-        let mut g = Grid::new(Vec2::new(0.0, 0.0), Vec2::new(4.0, 0.0), &params());
+        let mut g = Grid::new(Point2::new(0.0, 0.0), Point2::new(4.0, 0.0), &params());
         for i in 0..=60 {
-            g.mark(Vec2::new(2.0, -1.5 + 0.05 * f64::from(i)));
+            g.mark(Point2::new(2.0, -1.5 + 0.05 * f64::from(i)));
         }
         g
     }
@@ -543,8 +543,8 @@ mod tests {
     #[test]
     fn the_field_leads_around_a_wall_without_local_minima() {
         let mut g = walled();
-        let robot = Vec2::new(0.0, 0.0);
-        let goal = Vec2::new(4.0, 0.0);
+        let robot = Point2::new(0.0, 0.0);
+        let goal = Point2::new(4.0, 0.0);
         assert!(g.plan(goal, robot).is_some());
         // Every reached cell but the seeds has a strictly lower neighbour.
         for c in 0..g.cost.len() {
@@ -578,26 +578,30 @@ mod tests {
 
     #[test]
     fn an_enclosed_goal_is_unreachable() {
-        let mut g = Grid::new(Vec2::new(0.0, 0.0), Vec2::new(4.0, 0.0), &params());
+        let mut g = Grid::new(Point2::new(0.0, 0.0), Point2::new(4.0, 0.0), &params());
         // A closed box 1 m × 1 m around the goal.
         for i in 0..=20 {
             let t = -0.5 + 0.05 * f64::from(i);
             for p in [
-                Vec2::new(3.5, t),
-                Vec2::new(4.5, t),
-                Vec2::new(4.0 + t, -0.5),
-                Vec2::new(4.0 + t, 0.5),
+                Point2::new(3.5, t),
+                Point2::new(4.5, t),
+                Point2::new(4.0 + t, -0.5),
+                Point2::new(4.0 + t, 0.5),
             ] {
                 g.mark(p);
             }
         }
-        assert_eq!(g.plan(Vec2::new(4.0, 0.0), Vec2::new(0.0, 0.0)), None);
-        assert_eq!(g.descend(Vec2::new(0.0, 0.0), 0.5), None);
+        assert_eq!(g.plan(Point2::new(4.0, 0.0), Point2::new(0.0, 0.0)), None);
+        assert_eq!(g.descend(Point2::new(0.0, 0.0), 0.5), None);
     }
 
     #[test]
     fn huge_boxes_get_coarser_cells() {
-        let g = Grid::new(Vec2::new(0.0, 0.0), Vec2::new(1000.0, 1000.0), &params());
+        let g = Grid::new(
+            Point2::new(0.0, 0.0),
+            Point2::new(1000.0, 1000.0),
+            &params(),
+        );
         assert!(g.nx * g.ny <= MAX_CELLS);
         assert!(g.cell_m > 0.9);
     }

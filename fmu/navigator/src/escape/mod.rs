@@ -37,7 +37,7 @@ mod grid;
 
 pub use grid::{Grid, MAX_CELLS};
 
-use crate::geometry::{Pose2, Vec2};
+use crate::geometry::{Planar, Point2, Pose2, direction, pose2};
 use crate::memory::{MemoryError, Reader, Writer};
 use crate::params::{EscapeParams, Lidar, Params};
 use crate::scan::{BeamTable, is_return};
@@ -105,7 +105,7 @@ pub enum Decision {
 pub struct Escape {
     grid: Option<Grid>,
     /// The goal position the grid was built for [m].
-    goal: Vec2,
+    goal: Point2<f64>,
     mode: Mode,
     /// Best goal distance when the current escape began [m].
     entry_best_m: f64,
@@ -116,7 +116,7 @@ pub struct Escape {
     /// Escape episodes for this goal.
     episodes: u32,
     /// Where the robot was when it last moved by `stuck.progress` while escaping [m].
-    anchor: Vec2,
+    anchor: Point2<f64>,
     /// When it was there [s].
     anchor_s: f64,
     /// Passages closed because the robot could not pass them.
@@ -161,7 +161,13 @@ impl Escape {
 
     /// Starts a new map when the goal position moved by more than a cell, and returns to the
     /// plain field when the goal changed at all (`new_goal`).
-    pub fn track_goal(&mut self, robot: Vec2, goal: Vec2, new_goal: bool, p: &EscapeParams) {
+    pub fn track_goal(
+        &mut self,
+        robot: Point2<f64>,
+        goal: Point2<f64>,
+        new_goal: bool,
+        p: &EscapeParams,
+    ) {
         let rebuild = self.grid.is_none() || (goal - self.goal).norm() > p.cell_m;
         if !rebuild && !new_goal {
             return;
@@ -200,11 +206,13 @@ impl Escape {
         }
         self.last_scan.clear();
         self.last_scan.extend_from_slice(ranges);
-        let (s, c) = pose.theta.sin_cos();
-        let to_world = |p: Vec2| Vec2::new(pose.x + c * p.x - s * p.y, pose.y + s * p.x + c * p.y);
+        let (s, c) = pose.theta().sin_cos();
+        let to_world = |p: Point2<f64>| {
+            Point2::new(pose.x() + c * p.x - s * p.y, pose.y() + s * p.x + c * p.y)
+        };
         let mount = lidar.mount.position();
         let gap2 = lidar.cluster_gap_m * lidar.cluster_gap_m;
-        let mut prev: Option<Vec2> = None;
+        let mut prev: Option<Point2<f64>> = None;
         for (&r, &dir) in ranges.iter().zip(table.dirs()) {
             if !is_return(r, lidar) || r > map_range_m {
                 prev = None;
@@ -315,11 +323,11 @@ impl Escape {
             Some((t, _)) => {
                 let d = t - q;
                 let heading = if d.norm() > 0.0 {
-                    d.angle()
+                    direction(d)
                 } else {
-                    pose.theta
+                    pose.theta()
                 };
-                Decision::Target(Pose2::new(t.x, t.y, heading), false)
+                Decision::Target(pose2(t.x, t.y, heading), false)
             }
         }
     }
@@ -353,12 +361,12 @@ impl Escape {
     /// Reads memory written by [`Escape::save`].
     pub fn load(r: &mut Reader<'_>) -> Result<Self, MemoryError> {
         let mode = Mode::from_u8(r.u8()?).ok_or(MemoryError::Invalid("escape mode"))?;
-        let goal = Vec2::new(r.f64()?, r.f64()?);
+        let goal = Point2::new(r.f64()?, r.f64()?);
         let entry_best_m = r.f64()?;
         let escaping_s = r.f64()?;
         let planned_at_s = r.f64()?;
         let episodes = r.u64_as_u32("escape episode count out of range")?;
-        let anchor = Vec2::new(r.f64()?, r.f64()?);
+        let anchor = Point2::new(r.f64()?, r.f64()?);
         let anchor_s = r.f64()?;
         let closed = r.u64_as_u32("escape closed count out of range")?;
         let beams = r.u64()? as usize;
@@ -401,14 +409,19 @@ mod tests {
     #[test]
     fn save_and_load_reproduce_map_and_plan() {
         let mut e = Escape::default();
-        e.track_goal(Vec2::new(0.0, 0.0), Vec2::new(4.0, 0.0), true, &params());
+        e.track_goal(
+            Point2::new(0.0, 0.0),
+            Point2::new(4.0, 0.0),
+            true,
+            &params(),
+        );
         let g = e.grid.as_mut().unwrap();
         for i in 0..30 {
-            g.mark(Vec2::new(2.0, -1.5 + 0.05 * f64::from(i)));
+            g.mark(Point2::new(2.0, -1.5 + 0.05 * f64::from(i)));
         }
-        g.plan(Vec2::new(4.0, 0.0), Vec2::new(0.0, 0.0));
+        g.plan(Point2::new(4.0, 0.0), Point2::new(0.0, 0.0));
         for i in 30..=60 {
-            g.mark(Vec2::new(2.0, -1.5 + 0.05 * f64::from(i)));
+            g.mark(Point2::new(2.0, -1.5 + 0.05 * f64::from(i)));
         }
         e.mode = Mode::Escaping;
         let mut bytes = Vec::new();

@@ -45,7 +45,7 @@ use clarabel::solver::{
     DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus,
 };
 
-use crate::geometry::Pose2;
+use crate::geometry::{Planar, Pose2};
 use crate::kinematics::speed_scale;
 use crate::params::{FilterParams, Limits, Robot};
 use crate::polar::Twist;
@@ -307,9 +307,9 @@ impl SafetyFilter {
                 self.obstacles
                     .select_nth_unstable_by(K - 1, |a, b| a.0.total_cmp(&b.0));
             }
-            let (s, c) = pose.theta.sin_cos();
+            let (s, c) = pose.theta().sin_cos();
             let l = fp.lookahead_m;
-            let (px, py) = (pose.x + l * c, pose.y + l * s);
+            let (px, py) = (pose.x() + l * c, pose.y() + l * s);
             for (k, (_, o)) in self.obstacles[..n].iter().enumerate() {
                 let (dx, dy) = (px - o.safety_point.x, py - o.safety_point.y);
                 let hval = dx * dx + dy * dy - fp.d_safe_m * fp.d_safe_m;
@@ -577,7 +577,7 @@ fn brake(robot: &Robot, limits: &Limits, previous: Twist, h_s: f64) -> Twist {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::geometry::Vec2;
+    use crate::geometry::Point2;
 
     #[test]
     fn safety_coefficient_positions_match_the_matrix() {
@@ -644,7 +644,7 @@ mod tests {
             ..FilterParams::default()
         };
         let run = |f: &mut SafetyFilter, x: f64, v_prev: f64| {
-            let o = Obstacle::at(Vec2::new(x, 0.0), Pose2::default(), fp.lookahead_m);
+            let o = Obstacle::at(Point2::new(x, 0.0), Pose2::default(), fp.lookahead_m);
             f.filter(
                 &robot,
                 &limits,

@@ -2,16 +2,18 @@
 //!
 //! * no command: the paper's Fig. 2 scenario, in-process, printed;
 //! * `tune`: choose the six gains on the training set (argmin, rayon), write them, a tuned
-//!   FMU, an SSP parameter set and a report;
+//!   FMU, the tuned SSP archive, an SSP parameter set and a report;
 //! * `eval`: score given gains on any scenario set, whole or one shard of it;
 //! * `merge`: join shard results into one;
 //! * `simulate`: closed-loop runs that write `trajectory.csv`, `metrics.json` and `plot.svg`.
+//!
+//! The options are [`cli`]'s.
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use anyhow::{Context, Result, bail};
-use clap::{Parser, Subcommand};
+use clap::Parser;
 use indicatif::{ProgressBar, ProgressStyle};
 use models::scenario::Scenario;
 use navigator::Params;
@@ -20,154 +22,9 @@ use tuner::metrics::{Metrics, trajectory_csv};
 use tuner::sim::{SimOptions, scenario_params};
 use tuner::{InProcess, plot, simulate};
 
-/// Closed-loop simulation and gain tuning of the Kobuki APF + polar navigator.
-///
-/// Without a command: simulate the paper's Fig. 2 scenario in-process and print the result.
-#[derive(Parser, Debug)]
-#[command(name = "tuner", version, about, long_about)]
-struct Cli {
-    #[command(subcommand)]
-    command: Option<Cmd>,
-}
+mod cli;
 
-#[derive(Subcommand, Debug)]
-enum Cmd {
-    /// Choose k_rho, k_alpha, k_beta, zeta, eta and q_star on the training set; write the
-    /// tuned gains, a tuned FMU, an SSP parameter set, a report and a checkpoint.
-    Tune(TuneArgs),
-    /// Score given gains on a scenario set, whole or one shard of it.
-    Eval(EvalArgs),
-    /// Join the JSON files of `eval --shard` into one result.
-    Merge(MergeArgs),
-    /// Closed-loop runs that write trajectory.csv, metrics.json and plot.svg per scenario.
-    Simulate(SimulateArgs),
-}
-
-/// Which navigator drives the plant.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
-enum BackendName {
-    /// The navigator library, in-process.
-    #[value(alias = "inprocess")]
-    InProcess,
-    /// The packaged FMU through the `fmi` importer (needs the `fmu-backend` feature).
-    Fmu,
-}
-
-/// Options shared by `tune` and `eval`.
-#[derive(clap::Args, Debug)]
-struct Common {
-    /// Worker threads (default: one per core); results do not depend on it.
-    #[arg(long, value_name = "N", value_parser = parse_threads)]
-    threads: Option<usize>,
-    /// Seed of the random numbers (tune: the search, default 1; eval: the plant's and
-    /// the lidar's noise).
-    #[arg(long, value_name = "S", value_parser = parse_seed)]
-    seed: Option<u64>,
-    /// The navigator that drives the plant.
-    #[arg(long, value_enum, default_value = "in-process")]
-    backend: BackendName,
-    /// The navigator FMU for `--backend fmu` (default: <target>/fmu/KobukiNavigator.fmu).
-    #[arg(long, value_name = "PATH")]
-    fmu: Option<PathBuf>,
-    /// Scenario TOML files, SDF worlds (BARN protocol), folders of them, or .list files.
-    #[arg(value_name = "SCENARIOS")]
-    inputs: Vec<PathBuf>,
-}
-
-#[derive(clap::Args, Debug)]
-struct TuneArgs {
-    /// Output folder.
-    #[arg(long, value_name = "DIR", default_value = "target/tuned")]
-    out: PathBuf,
-    /// The argmin search.
-    #[arg(long, value_name = "NAME", default_value = "nelder-mead", value_parser = parse_solver)]
-    solver: tuner::search::Solver,
-    /// Budget: at most this many evaluations of the training set (deterministic).
-    #[arg(long, value_name = "N", default_value_t = 300, value_parser = parse_evals)]
-    evals: usize,
-    /// Budget: at most this much wall time, in seconds (where it stops then depends on the
-    /// machine).
-    #[arg(long, value_name = "S", value_parser = parse_time)]
-    time: Option<f64>,
-    /// Continue from DIR/checkpoint.jsonl (same solver, seed, backend and scenarios).
-    #[arg(long)]
-    resume: bool,
-    #[command(flatten)]
-    common: Common,
-}
-
-#[derive(clap::Args, Debug)]
-struct EvalArgs {
-    /// The gains file to score (e.g. target/tuned/gains.json).
-    #[arg(long, value_name = "FILE", required = true)]
-    gains: PathBuf,
-    /// Write every run's metrics, cost terms and the summary to this file.
-    #[arg(long, value_name = "OUT")]
-    json: Option<PathBuf>,
-    /// Run only scenarios I, I+N, I+2N, ... of the expanded, sorted list.
-    #[arg(long, value_name = "I/N", default_value = "0/1", value_parser = parse_shard)]
-    shard: (usize, usize),
-    #[command(flatten)]
-    common: Common,
-}
-
-#[derive(clap::Args, Debug)]
-struct MergeArgs {
-    /// The merged result.
-    #[arg(long, value_name = "OUT", required = true)]
-    json: PathBuf,
-    /// The shard files written by `eval --shard I/N --json`.
-    #[arg(value_name = "SHARD.json", required = true)]
-    inputs: Vec<PathBuf>,
-}
-
-#[derive(clap::Args, Debug)]
-struct SimulateArgs {
-    /// Scenario TOML files, SDF worlds, folders of them, or .list files.
-    #[arg(value_name = "SCENARIO", required = true)]
-    inputs: Vec<PathBuf>,
-    /// Output folder (one subfolder per scenario when there are several).
-    #[arg(long, value_name = "DIR", default_value = "target/simulate")]
-    out: PathBuf,
-    /// Override a navigator parameter by its FMU name, e.g. --set escape.enabled=false.
-    #[arg(long = "set", value_name = "NAME=VALUE", value_parser = parse_set)]
-    overrides: Vec<(String, f64)>,
-}
-
-/// `--threads`: 1 to 1024.
-fn parse_threads(v: &str) -> Result<usize, String> {
-    v.parse()
-        .ok()
-        .filter(|n| (1..=1024).contains(n))
-        .ok_or_else(|| format!("--threads {v} is invalid: valid range is [1, 1024]"))
-}
-
-/// `--seed`: any u64.
-fn parse_seed(v: &str) -> Result<u64, String> {
-    v.parse()
-        .map_err(|_| format!("--seed {v} is invalid: expected an integer in [0, 2^64)"))
-}
-
-/// `--evals`: at least 1.
-fn parse_evals(v: &str) -> Result<usize, String> {
-    v.parse()
-        .ok()
-        .filter(|n| *n >= 1)
-        .ok_or_else(|| format!("--evals {v} is invalid: valid range is >= 1"))
-}
-
-/// `--time`: a positive, finite number of seconds.
-fn parse_time(v: &str) -> Result<f64, String> {
-    v.parse::<f64>()
-        .ok()
-        .filter(|t| t.is_finite() && *t > 0.0)
-        .ok_or_else(|| format!("--time {v} is invalid: valid range is > 0 s"))
-}
-
-/// `--solver`: a search by its name.
-fn parse_solver(v: &str) -> Result<tuner::search::Solver, tuner::search::SearchError> {
-    tuner::search::Solver::from_name(v)
-}
+use cli::{BackendName, Cli, Cmd, Common, EvalArgs, MergeArgs, SimulateArgs, TuneArgs};
 
 /// The Fig. 2 scenario, built in, so that the main job needs no file.
 const FIG2: &str = models::PAPER_FIG2_SCENARIO;
@@ -236,25 +93,6 @@ fn write_atomic(path: &Path, data: &[u8]) -> Result<()> {
 
 fn expand(paths: &[PathBuf]) -> Result<Vec<PathBuf>> {
     Ok(tuner::files::expand(paths)?)
-}
-
-/// `NAME=VALUE`, with a navigator parameter name and a number (`true`/`false` for Booleans).
-fn parse_set(text: &str) -> Result<(String, f64), String> {
-    let (name, value) = text
-        .split_once('=')
-        .ok_or_else(|| format!("--set `{text}`: expected NAME=VALUE"))?;
-    let v = match value.trim() {
-        "true" => 1.0,
-        "false" => 0.0,
-        v => v
-            .parse::<f64>()
-            .map_err(|_| format!("--set `{text}`: `{v}` is not a number"))?,
-    };
-    let name = name.trim().to_string();
-    Params::default()
-        .set_by_name(&name, v)
-        .map_err(|e| e.to_string())?;
-    Ok((name, v))
 }
 
 fn simulate_cmd(args: SimulateArgs) -> Result<()> {
@@ -531,20 +369,6 @@ fn tune_cmd(args: TuneArgs) -> Result<()> {
         );
         Ok(())
     })
-}
-
-/// `I/N` with 0 ≤ I < N.
-fn parse_shard(v: &str) -> Result<(usize, usize), String> {
-    let bad = || format!("--shard {v} is invalid: expected I/N with 0 <= I < N");
-    let (i, n) = v.split_once('/').ok_or_else(bad)?;
-    let (i, n): (usize, usize) = (
-        i.trim().parse().map_err(|_| bad())?,
-        n.trim().parse().map_err(|_| bad())?,
-    );
-    if n == 0 || i >= n {
-        return Err(bad());
-    }
-    Ok((i, n))
 }
 
 /// The summary figures of a list of runs (JSON values as `eval` writes them).

@@ -27,6 +27,8 @@ pub trait Planar {
     fn position(&self) -> Point2<f64>;
     /// True when translation and rotation are finite.
     fn is_finite(&self) -> bool;
+    /// (sin θ, cos θ), as the rotation stores them: no trigonometry.
+    fn heading_sin_cos(&self) -> (f64, f64);
 }
 
 impl Planar for Pose2 {
@@ -44,6 +46,11 @@ impl Planar for Pose2 {
 
     fn position(&self) -> Point2<f64> {
         Point2::new(self.translation.x, self.translation.y)
+    }
+
+    fn heading_sin_cos(&self) -> (f64, f64) {
+        let c = self.rotation.complex();
+        (c.im, c.re)
     }
 
     fn is_finite(&self) -> bool {

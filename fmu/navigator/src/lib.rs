@@ -35,7 +35,7 @@ pub mod params;
 pub mod polar;
 pub mod scan;
 
-use geometry::{Planar, Pose2, pose2, wrap_angle};
+use geometry::{Planar, Pose2, wrap_angle};
 use kinematics::WheelSpeeds;
 pub use memory::MemoryError;
 use middle_goal::TargetKind;
@@ -298,8 +298,8 @@ impl Navigator {
             return self.safe_stop(h_s);
         }
         let p = self.params;
-        let pose = pose2(odom.x(), odom.y(), wrap_angle(odom.theta()));
-        let goal = pose2(goal.x(), goal.y(), wrap_angle(goal.theta()));
+        // Poses are isometries: their headings are wrapped by construction.
+        let pose = odom;
         let nearest = self.scan(ranges, pose);
         let field = apf::field(
             &p.gains,
@@ -366,7 +366,7 @@ impl Navigator {
     fn track(&mut self, pose: Pose2, goal: Pose2, h_s: f64) -> Track {
         let q = pose.position();
         let goal_distance_m = (goal.position() - q).norm();
-        let heading_error_rad = wrap_angle(goal.theta() - pose.theta());
+        let heading_error_rad = wrap_angle((goal.rotation / pose.rotation).angle());
         let tol = self.params.planner.goal_tolerance_m;
         if goal_distance_m <= tol {
             self.memory.final_rotation = true;

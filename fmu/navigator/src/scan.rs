@@ -95,7 +95,7 @@ impl Cluster {
 /// Unit vectors of every beam in the base frame, cached for one lidar layout.
 #[derive(Clone, Debug, Default)]
 pub struct BeamTable {
-    key: Option<(usize, u64, u64, u64)>,
+    key: Option<(usize, u64, u64, u64, u64)>,
     /// Beam directions (cos, sin) of `mount.yaw + angle_min + i·increment`, base frame.
     dirs: Vec<Vector2<f64>>,
     /// True when the beams cover the full circle, so beam N−1 neighbours beam 0.
@@ -109,7 +109,8 @@ impl BeamTable {
             beams,
             lidar.angle_min_rad.to_bits(),
             lidar.angle_increment_rad.to_bits(),
-            lidar.mount.theta().to_bits(),
+            lidar.mount.rotation.re.to_bits(),
+            lidar.mount.rotation.im.to_bits(),
         );
         if self.key == Some(key) {
             return;

@@ -206,7 +206,7 @@ impl Escape {
         }
         self.last_scan.clear();
         self.last_scan.extend_from_slice(ranges);
-        let (s, c) = pose.theta().sin_cos();
+        let (s, c) = pose.heading_sin_cos();
         let to_world = |p: Point2<f64>| {
             Point2::new(pose.x() + c * p.x - s * p.y, pose.y() + s * p.x + c * p.y)
         };

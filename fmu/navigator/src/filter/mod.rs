@@ -307,7 +307,7 @@ impl SafetyFilter {
                 self.obstacles
                     .select_nth_unstable_by(K - 1, |a, b| a.0.total_cmp(&b.0));
             }
-            let (s, c) = pose.theta().sin_cos();
+            let (s, c) = pose.heading_sin_cos();
             let l = fp.lookahead_m;
             let (px, py) = (pose.x() + l * c, pose.y() + l * s);
             for (k, (_, o)) in self.obstacles[..n].iter().enumerate() {

@@ -47,6 +47,9 @@ fi
 say "formatting and lints (cargo fmt --check, clippy -D warnings)"
 cargo fmt --all --check
 cargo clippy --release --workspace --all-targets -q -- -D warnings
+# The main job's own build: the tuner without the fmu-backend feature that the workspace
+# build above unifies in.
+cargo clippy --release -p tuner --all-targets -q -- -D warnings
 
 say "building the workspace"
 cargo build --release --workspace --all-targets

@@ -78,9 +78,7 @@ fn run(
     for (name, value) in overrides {
         params.set_by_name(name, *value)?;
     }
-    params
-        .validate()
-        .with_context(|| format!("scenario {} with --set", scenario.name))?;
+    params.validate().context("with the --set values")?;
     let mut ctl = InProcess::new(params)?;
     let traj = simulate(scenario, &mut ctl, &opts)?;
     let m = Metrics::of(scenario, &traj);

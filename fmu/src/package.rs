@@ -261,14 +261,13 @@ pub fn osp_system_structure(beams: usize) -> String {
             "    <VariableConnection><Variable simulator=\"{from}\" name=\"{name}\"/><Variable simulator=\"{to}\" name=\"{name}\"/></VariableConnection>\n"
         ));
     };
-    for n in ["odom.x", "odom.y", "odom.theta"] {
-        connect("plant", "navigator", n);
-    }
-    for i in 1..=beams {
-        connect("plant", "navigator", &format!("lidar.range[{i}]"));
-    }
-    for n in ["wheel.left", "wheel.right"] {
-        connect("navigator", "plant", n);
+    let (navigator, plant) = (model::description(beams), plant::description(beams));
+    for (to_navigator, name) in crate::ssp::connections(&navigator, &plant) {
+        if to_navigator {
+            connect("plant", "navigator", &name);
+        } else {
+            connect("navigator", "plant", &name);
+        }
     }
     x.push_str("  </Connections>\n</OspSystemStructure>\n");
     x

@@ -80,18 +80,29 @@ pub fn default_gains(navigator: &Description) -> Vec<(String, f64)> {
         .collect()
 }
 
-/// A connection from `PLANT` to `NAVIGATOR` (`true`) or back, by variable name.
-fn connections(navigator: &Description) -> Vec<(bool, String)> {
-    let mut c = Vec::new();
+/// The system's connections, name to name: `(true, name)` from the plant's output to the
+/// navigator's input of that name, `(false, name)` from the navigator's output to the
+/// plant's input. Derived from the two variable tables, in the navigator's declaration
+/// order; the OSP system structure uses the same list.
+pub fn connections(navigator: &Description, plant: &Description) -> Vec<(bool, String)> {
+    let has = |d: &Description, name: &str, c: Causality| {
+        d.variables
+            .iter()
+            .any(|v| v.name == name && v.causality == c)
+    };
+    let mut links = Vec::new();
     for v in &navigator.variables {
-        let fed = v.name.starts_with("odom.") || v.name.starts_with("lidar.range[");
         match v.causality {
-            Causality::Input if fed => c.push((true, v.name.clone())),
-            Causality::Output if v.name.starts_with("wheel.") => c.push((false, v.name.clone())),
+            Causality::Input if has(plant, &v.name, Causality::Output) => {
+                links.push((true, v.name.clone()))
+            }
+            Causality::Output if has(plant, &v.name, Causality::Input) => {
+                links.push((false, v.name.clone()))
+            }
             _ => {}
         }
     }
-    c
+    links
 }
 
 /// Unit of a Real variable by name.
@@ -159,7 +170,7 @@ pub fn system_structure(
     plant: &Description,
     setup: &Setup,
 ) -> Result<String, PackageError> {
-    let links = connections(navigator);
+    let links = connections(navigator, plant);
     let mut units = BTreeSet::new();
     let mut connector =
         |desc: &Description, name: &str, kind: &str| -> Result<String, PackageError> {

@@ -171,17 +171,7 @@ macro_rules! real {
         }
     };
     ($name:literal, $($field:ident).+, $unit:expr, $range:expr, $var:ident, $desc:literal) => {
-        Spec {
-            name: $name,
-            variability: Variability::$var,
-            description: $desc,
-            access: Access::Real {
-                unit: $unit,
-                range: $range,
-                get: |p| p.$($field).+,
-                set: |p, v| p.$($field).+ = v,
-            },
-        }
+        real!($name, get |p| p.$($field).+, set |p, v| p.$($field).+ = v, $unit, $range, $var, $desc)
     };
 }
 

@@ -456,9 +456,14 @@ impl Model for NavigatorFmu {
                     ));
                 }
             }
+            if report.warnings.is_empty() {
+                report.warnings.push(
+                    "inputs so large that the navigator's arithmetic overflows: safe stop (zero wheel speeds, status.code = 3)".into(),
+                );
+            }
         }
         let f = out.field.total();
-        let mut reals = [
+        let reals = [
             (r.wheel[0], out.wheels.left_rad_s),
             (r.wheel[1], out.wheels.right_rad_s),
             (r.cmd[0], out.command.v_m_s),
@@ -480,29 +485,11 @@ impl Model for NavigatorFmu {
             (r.obstacle_distance, out.obstacle_distance_m),
             (r.filter_slack, out.filter_slack),
         ];
-        let mut status = out.status.code();
-        if reals.iter().any(|(_, v)| !v.is_finite()) {
-            // Finite inputs so large that the arithmetic overflows (e.g. |goal - odom| near
-            // 1e308): no output may be non-finite (some importers stop on one), so this is
-            // the invalid-input safe stop.
-            report.warnings.push(
-                "inputs so large that the navigator's arithmetic overflows: safe stop (zero wheel speeds, status.code = 3)".into(),
-            );
-            let range_max = self.nav.params().lidar.range_max_m;
-            for (x, v) in &mut reals {
-                *v = if *x == r.obstacle_distance {
-                    range_max
-                } else {
-                    0.0
-                };
-            }
-            status = Status::InvalidInput.code();
-        }
         for (x, v) in reals {
             store.set_real(x, v);
         }
         store.set_integer(r.obstacle_count, self.nav.obstacles().len() as i32);
-        store.set_integer(r.status, status);
+        store.set_integer(r.status, out.status.code());
         store.set_boolean(r.filter_active, out.filter_active);
         store.set_integer(r.filter_status, out.filter_status as i32);
         if out.filter_status == navigator::filter::FilterStatus::Fallback {

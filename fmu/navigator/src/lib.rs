@@ -96,6 +96,35 @@ pub struct StepOutput {
     pub filter_slack: f64,
 }
 
+impl StepOutput {
+    /// True when every number in it is finite.
+    pub fn is_finite(&self) -> bool {
+        let f = self.field.total();
+        [
+            self.wheels.left_rad_s,
+            self.wheels.right_rad_s,
+            self.command.v_m_s,
+            self.command.omega_rad_s,
+            self.polar_command.v_m_s,
+            self.polar_command.omega_rad_s,
+            self.polar.rho_m,
+            self.polar.alpha_rad,
+            self.polar.beta_rad,
+            f.x,
+            f.y,
+            self.field.attractive.x,
+            self.field.attractive.y,
+            self.field.repulsive.x,
+            self.field.repulsive.y,
+            self.obstacle_distance_m,
+            self.filter_slack,
+        ]
+        .iter()
+        .all(|v| v.is_finite())
+            && self.target.is_finite()
+    }
+}
+
 /// The navigator's memory between steps. Saved and restored with the FMU state.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Memory {
@@ -289,7 +318,9 @@ impl Navigator {
     /// One control step of length `h_s` [s] (> 0), from odometry, goal and lidar ranges [m].
     ///
     /// Non-finite odometry or goal gives a safe stop: zero wheel speeds and
-    /// [`Status::InvalidInput`]. Non-finite, negative or out-of-range ranges are no returns.
+    /// [`Status::InvalidInput`], and so do finite ones so large that the arithmetic
+    /// overflows: every output is finite. Non-finite, negative or out-of-range ranges are no
+    /// returns.
     ///
     /// The step is the chain scan → field → target → polar → filter → status; each stage
     /// below is one call.
@@ -320,7 +351,7 @@ impl Navigator {
         self.memory.previous = command;
         let status = self.status(arrived, track.since_progress_s);
         self.memory.status = status;
-        StepOutput {
+        let out = StepOutput {
             wheels: kinematics::wheel_speeds(&p.robot, command),
             command,
             polar_command: aim.command,
@@ -332,10 +363,17 @@ impl Navigator {
             filter_active: command != desired,
             filter_status: filtered.status,
             filter_slack: filtered.slack,
+        };
+        if out.is_finite() {
+            out
+        } else {
+            // Finite inputs so large that the arithmetic overflows (|goal − odom| near
+            // 1e308, say): the same safe stop as for non-finite ones.
+            self.safe_stop(0.0)
         }
     }
 
-    /// The safe stop on non-finite odometry or goal.
+    /// The safe stop on invalid odometry or goal; the clock advances by `h_s` [s].
     fn safe_stop(&mut self, h_s: f64) -> StepOutput {
         self.memory.previous = Twist::ZERO;
         self.memory.status = Status::InvalidInput;

@@ -7,7 +7,7 @@ use std::f64::consts::PI;
 use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use navigator::filter::{FilterStatus, SafetyFilter};
+use navigator::filter::{FilterStatus, Request, SafetyFilter};
 use navigator::geometry::Pose2;
 use navigator::geometry::{Point2, pose2};
 use navigator::polar::Twist;
@@ -116,10 +116,12 @@ fn bench(c: &mut Criterion) {
                 &robot,
                 &limits,
                 &fp,
-                black_box(desired),
-                prev,
-                0.05,
-                Pose2::default(),
+                Request {
+                    desired: black_box(desired),
+                    previous: prev,
+                    h_s: 0.05,
+                    pose: Pose2::default(),
+                },
                 &obstacles,
             );
             debug_assert_ne!(r.status, FilterStatus::PassThrough);
@@ -140,10 +142,12 @@ fn bench(c: &mut Criterion) {
                 &robot,
                 &limits,
                 &fp,
-                black_box(desired),
-                Twist::new(0.5, 0.0),
-                0.05,
-                Pose2::default(),
+                Request {
+                    desired: black_box(desired),
+                    previous: Twist::new(0.5, 0.0),
+                    h_s: 0.05,
+                    pose: Pose2::default(),
+                },
                 &close,
             );
             debug_assert!(matches!(
@@ -159,10 +163,12 @@ fn bench(c: &mut Criterion) {
                 &robot,
                 &limits,
                 &fp,
-                black_box(Twist::new(0.31, 0.2)),
-                prev,
-                0.05,
-                Pose2::default(),
+                Request {
+                    desired: black_box(Twist::new(0.31, 0.2)),
+                    previous: prev,
+                    h_s: 0.05,
+                    pose: Pose2::default(),
+                },
                 &[],
             ))
         })

@@ -520,10 +520,12 @@ impl Navigator {
             &p.robot,
             &p.limits,
             &p.filter,
-            desired,
-            self.memory.previous,
-            h_s,
-            pose,
+            filter::Request {
+                desired,
+                previous: self.memory.previous,
+                h_s,
+                pose,
+            },
             &self.obstacles,
         )
     }

@@ -2,7 +2,7 @@
 //! instances whose rows are jointly feasible, the filter's command equals the exact
 //! minimiser, found by enumerating the active sets, to 1e-6, with and without safety rows.
 
-use navigator::filter::{FilterStatus, SafetyFilter};
+use navigator::filter::{FilterStatus, Request, SafetyFilter};
 use navigator::geometry::{Planar, Point2, Pose2, pose2};
 use navigator::params::{FilterParams, Limits, Robot};
 use navigator::polar::Twist;
@@ -169,7 +169,13 @@ fn run(cbf: bool, seed: u64) -> (usize, usize) {
         let Some(exact) = reference(m, [desired.v_m_s, desired.omega_rad_s], &rs) else {
             continue;
         };
-        let got = filter.filter(&robot, &limits, &fp, desired, prev, h, pose, &obs);
+        let request = Request {
+            desired,
+            previous: prev,
+            h_s: h,
+            pose,
+        };
+        let got = filter.filter(&robot, &limits, &fp, request, &obs);
         assert!(
             matches!(got.status, FilterStatus::PassThrough | FilterStatus::Solved),
             "case {case}: {got:?}"

@@ -84,6 +84,19 @@ pub enum FilterStatus {
     Disabled = 4,
 }
 
+/// One step's question to the filter.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Request {
+    /// The command the polar law wants.
+    pub desired: Twist,
+    /// The command sent in the previous step (the acceleration rows start from it).
+    pub previous: Twist,
+    /// The step [s].
+    pub h_s: f64,
+    /// The robot's pose (the safety rows' look-ahead point follows from it).
+    pub pose: Pose2,
+}
+
 /// The filter's answer.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Filtered {
@@ -265,18 +278,20 @@ fn solution(s: &DefaultSolver<f64>) -> Option<&[f64]> {
 impl SafetyFilter {
     /// Builds the problem data of one step: objective, constraint right-hand sides and the
     /// safety rows for the nearest obstacles.
-    #[allow(clippy::too_many_arguments)]
     fn problem(
         &mut self,
         robot: &Robot,
         limits: &Limits,
         fp: &FilterParams,
-        desired: Twist,
-        previous: Twist,
-        h_s: f64,
-        pose: Pose2,
+        req: Request,
         obstacles: &[Obstacle],
     ) -> Problem {
+        let Request {
+            desired,
+            previous,
+            h_s,
+            pose,
+        } = req;
         let (wv, ww, wk) = (fp.weight_v, fp.weight_omega, fp.weight_curvature);
         // Curvature term: n ⊥ u_des; without a direction, none.
         let norm = desired.v_m_s.hypot(desired.omega_rad_s);
@@ -343,20 +358,22 @@ impl SafetyFilter {
         })
     }
 
-    /// Filters `desired` (module docs).
-    #[allow(clippy::too_many_arguments)]
+    /// Filters the request's desired command (module docs).
     pub fn filter(
         &mut self,
         robot: &Robot,
         limits: &Limits,
         fp: &FilterParams,
-        desired: Twist,
-        previous: Twist,
-        h_s: f64,
-        pose: Pose2,
+        req: Request,
         obstacles: &[Obstacle],
     ) -> Filtered {
-        let pr = self.problem(robot, limits, fp, desired, previous, h_s, pose, obstacles);
+        let pr = self.problem(robot, limits, fp, req, obstacles);
+        let Request {
+            desired,
+            previous,
+            h_s,
+            ..
+        } = req;
         if desired.v_m_s.is_finite()
             && desired.omega_rad_s.is_finite()
             && Self::rows(&pr, desired).iter().all(|r| *r <= 0.0)
@@ -597,10 +614,12 @@ mod tests {
             &Robot::default(),
             &Limits::default(),
             &FilterParams::default(),
-            Twist::new(0.2, 0.1),
-            Twist::new(0.19, 0.1),
-            0.05,
-            Pose2::default(),
+            Request {
+                desired: Twist::new(0.2, 0.1),
+                previous: Twist::new(0.19, 0.1),
+                h_s: 0.05,
+                pose: Pose2::default(),
+            },
             &[],
         );
         assert_eq!(r.status, FilterStatus::PassThrough);
@@ -617,10 +636,12 @@ mod tests {
             &robot,
             &limits,
             &FilterParams::default(),
-            Twist::new(2.0, 4.0),
-            prev,
-            1.0,
-            Pose2::default(),
+            Request {
+                desired: Twist::new(2.0, 4.0),
+                previous: prev,
+                h_s: 1.0,
+                pose: Pose2::default(),
+            },
             &[],
         );
         assert_eq!(r.status, FilterStatus::Solved);
@@ -649,10 +670,12 @@ mod tests {
                 &robot,
                 &limits,
                 &fp,
-                Twist::new(0.5, 0.0),
-                Twist::new(v_prev, 0.0),
-                0.05,
-                Pose2::default(),
+                Request {
+                    desired: Twist::new(0.5, 0.0),
+                    previous: Twist::new(v_prev, 0.0),
+                    h_s: 0.05,
+                    pose: Pose2::default(),
+                },
                 &[o],
             )
         };

@@ -1,7 +1,7 @@
 //! `fmi2GetFMUstate`, `fmi2SetFMUstate`, `fmi2FreeFMUstate` and their serialisation: the
 //! FMU-state functions of the `extern "C"` layer, with the same guarantees as the rest of it.
 
-use super::{guard, slice, slice_mut};
+use super::{guard, non_null, slice, slice_mut};
 use crate::Error;
 use crate::Model;
 use crate::instance::{Instance, Snapshot};
@@ -16,12 +16,7 @@ pub unsafe fn get_fmu_state<M: Model>(c: fmi2Component, state: *mut fmi2FMUstate
     // snapshot this FMU made, which `check_snapshot` verifies before it is written.
     unsafe {
         guard::<M>(c, "fmi2GetFMUstate", |inst| {
-            if state.is_null() {
-                return Err(Error::Null {
-                    function: "fmi2GetFMUstate",
-                    argument: "FMUstate",
-                });
-            }
+            non_null(!state.is_null(), "fmi2GetFMUstate", "FMUstate")?;
             let snap = inst.snapshot()?;
             let existing = (*state).cast::<Snapshot<M>>();
             if existing.is_null() {
@@ -46,12 +41,7 @@ pub unsafe fn set_fmu_state<M: Model>(c: fmi2Component, state: fmi2FMUstate) -> 
     unsafe {
         guard::<M>(c, "fmi2SetFMUstate", |inst| {
             let snap = state.cast::<Snapshot<M>>();
-            if snap.is_null() {
-                return Err(Error::Null {
-                    function: "fmi2SetFMUstate",
-                    argument: "FMUstate",
-                });
-            }
+            non_null(!snap.is_null(), "fmi2SetFMUstate", "FMUstate")?;
             inst.restore(&*snap)
         })
     }
@@ -67,12 +57,7 @@ pub unsafe fn free_fmu_state<M: Model>(c: fmi2Component, state: *mut fmi2FMUstat
     // before it is freed once.
     unsafe {
         guard::<M>(c, "fmi2FreeFMUstate", |_inst| {
-            if state.is_null() {
-                return Err(Error::Null {
-                    function: "fmi2FreeFMUstate",
-                    argument: "FMUstate",
-                });
-            }
+            non_null(!state.is_null(), "fmi2FreeFMUstate", "FMUstate")?;
             let snap = (*state).cast::<Snapshot<M>>();
             if snap.is_null() {
                 return Ok(fmi2Status::fmi2OK);
@@ -101,18 +86,8 @@ pub unsafe fn serialized_fmu_state_size<M: Model>(
     unsafe {
         guard::<M>(c, "fmi2SerializedFMUstateSize", |inst| {
             let snap = state.cast::<Snapshot<M>>();
-            if snap.is_null() {
-                return Err(Error::Null {
-                    function: "fmi2SerializedFMUstateSize",
-                    argument: "FMUstate",
-                });
-            }
-            if size.is_null() {
-                return Err(Error::Null {
-                    function: "fmi2SerializedFMUstateSize",
-                    argument: "size",
-                });
-            }
+            non_null(!snap.is_null(), "fmi2SerializedFMUstateSize", "FMUstate")?;
+            non_null(!size.is_null(), "fmi2SerializedFMUstateSize", "size")?;
             *size = inst.serialize(&*snap)?.len();
             Ok(fmi2Status::fmi2OK)
         })
@@ -136,12 +111,7 @@ pub unsafe fn serialize_fmu_state<M: Model>(
     unsafe {
         guard::<M>(c, "fmi2SerializeFMUstate", |inst| {
             let snap = state.cast::<Snapshot<M>>();
-            if snap.is_null() {
-                return Err(Error::Null {
-                    function: "fmi2SerializeFMUstate",
-                    argument: "FMUstate",
-                });
-            }
+            non_null(!snap.is_null(), "fmi2SerializeFMUstate", "FMUstate")?;
             let data = inst.serialize(&*snap)?;
             if size != data.len() {
                 return Err(Error::Argument {
@@ -178,12 +148,7 @@ pub unsafe fn deserialize_fmu_state<M: Model>(
     // snapshot this FMU made, which `check_snapshot` verifies before it is written.
     unsafe {
         guard::<M>(c, "fmi2DeSerializeFMUstate", |inst| {
-            if state.is_null() {
-                return Err(Error::Null {
-                    function: "fmi2DeSerializeFMUstate",
-                    argument: "FMUstate",
-                });
-            }
+            non_null(!state.is_null(), "fmi2DeSerializeFMUstate", "FMUstate")?;
             let data = slice(
                 bytes.cast::<u8>(),
                 size,

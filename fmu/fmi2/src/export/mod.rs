@@ -95,17 +95,7 @@ pub unsafe fn slice<'a, T>(
     if n == 0 {
         return Ok(&[]);
     }
-    if ptr.is_null() {
-        return Err(Error::Null { function, argument });
-    }
-    if n > MAX_VALUES_PER_CALL {
-        return Err(Error::Argument {
-            function,
-            message: format!(
-                "`{argument}` length {n} is invalid: valid range is [0, {MAX_VALUES_PER_CALL}]"
-            ),
-        });
-    }
+    check_array(!ptr.is_null(), n, function, argument)?;
     // SAFETY: non-NULL, and the caller promises `n` values.
     Ok(unsafe { std::slice::from_raw_parts(ptr, n) })
 }
@@ -123,17 +113,7 @@ pub unsafe fn slice_mut<'a, T>(
     if n == 0 {
         return Ok(&mut []);
     }
-    if ptr.is_null() {
-        return Err(Error::Null { function, argument });
-    }
-    if n > MAX_VALUES_PER_CALL {
-        return Err(Error::Argument {
-            function,
-            message: format!(
-                "`{argument}` length {n} is invalid: valid range is [0, {MAX_VALUES_PER_CALL}]"
-            ),
-        });
-    }
+    check_array(!ptr.is_null(), n, function, argument)?;
     // SAFETY: non-NULL, and the caller promises `n` writable values.
     Ok(unsafe { std::slice::from_raw_parts_mut(ptr, n) })
 }
@@ -147,9 +127,7 @@ pub unsafe fn string<'a>(
     function: &'static str,
     argument: &'static str,
 ) -> Result<&'a str, Error> {
-    if s.is_null() {
-        return Err(Error::Null { function, argument });
-    }
+    non_null(!s.is_null(), function, argument)?;
     // SAFETY: non-NULL and NUL-terminated by the caller's promise.
     unsafe { CStr::from_ptr(s) }
         .to_str()
@@ -157,6 +135,39 @@ pub unsafe fn string<'a>(
             function,
             message: format!("`{argument}` is not UTF-8"),
         })
+}
+
+/// `Err(Error::Null)` for `argument` of `function` unless `present`.
+pub(crate) fn non_null(
+    present: bool,
+    function: &'static str,
+    argument: &'static str,
+) -> Result<(), Error> {
+    if present {
+        Ok(())
+    } else {
+        Err(Error::Null { function, argument })
+    }
+}
+
+/// The checks of a non-empty array argument: present, and at most
+/// `MAX_VALUES_PER_CALL` long.
+fn check_array(
+    present: bool,
+    n: usize,
+    function: &'static str,
+    argument: &'static str,
+) -> Result<(), Error> {
+    non_null(present, function, argument)?;
+    if n > MAX_VALUES_PER_CALL {
+        return Err(Error::Argument {
+            function,
+            message: format!(
+                "`{argument}` length {n} is invalid: valid range is [0, {MAX_VALUES_PER_CALL}]"
+            ),
+        });
+    }
+    Ok(())
 }
 
 /// `fmi2GetTypesPlatform`.
@@ -555,12 +566,7 @@ pub unsafe fn get_real_status<M: Model>(
     // written.
     unsafe {
         guard::<M>(c, "fmi2GetRealStatus", |inst| {
-            if value.is_null() {
-                return Err(Error::Null {
-                    function: "fmi2GetRealStatus",
-                    argument: "value",
-                });
-            }
+            non_null(!value.is_null(), "fmi2GetRealStatus", "value")?;
             if kind != fmi2StatusKind::fmi2LastSuccessfulTime as c_int {
                 return Err(Error::Argument {
                     function: "fmi2GetRealStatus",
@@ -584,8 +590,8 @@ pub unsafe fn get_integer_status<M: Model>(
     kind: c_int,
     _value: *mut c_int,
 ) -> fmi2Status {
-    // SAFETY: `guard` checks `c`; an output pointer is checked for NULL before it is
-    // written.
+    // SAFETY: `guard` (inside) checks `c`; `value` is never written: there is no Integer
+    // status.
     unsafe { no_async_status::<M>(c, "fmi2GetIntegerStatus", kind) }
 }
 
@@ -602,12 +608,7 @@ pub unsafe fn get_boolean_status<M: Model>(
     // written.
     unsafe {
         guard::<M>(c, "fmi2GetBooleanStatus", |inst| {
-            if value.is_null() {
-                return Err(Error::Null {
-                    function: "fmi2GetBooleanStatus",
-                    argument: "value",
-                });
-            }
+            non_null(!value.is_null(), "fmi2GetBooleanStatus", "value")?;
             if kind != fmi2StatusKind::fmi2Terminated as c_int {
                 return Err(Error::Argument {
                     function: "fmi2GetBooleanStatus",

@@ -273,9 +273,19 @@ pub fn parameter_values(
             unit_of(plant, name),
         ));
     }
+    parameter_set("KobukiNavigation", &rows)
+}
+
+/// An SSP 1.0 parameter set (`.ssv`) named `name`: one Real parameter per row (name,
+/// value, unit), and the units it uses. A non-finite value is an error naming it.
+pub fn parameter_set(
+    name: &str,
+    rows: &[(String, f64, Option<&'static str>)],
+) -> Result<String, PackageError> {
     let mut units = BTreeSet::new();
-    let mut s = String::from(
-        "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<ssv:ParameterSet xmlns:ssv=\"http://ssp-standard.org/SSP1/SystemStructureParameterValues\" xmlns:ssc=\"http://ssp-standard.org/SSP1/SystemStructureCommon\" version=\"1.0\" name=\"KobukiNavigation\">\n  <ssv:Parameters>\n",
+    let mut s = format!(
+        "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<ssv:ParameterSet xmlns:ssv=\"http://ssp-standard.org/SSP1/SystemStructureParameterValues\" xmlns:ssc=\"http://ssp-standard.org/SSP1/SystemStructureCommon\" version=\"1.0\" name=\"{}\">\n  <ssv:Parameters>\n",
+        escape(name)
     );
     for (name, v, unit) in rows {
         if !v.is_finite() {
@@ -285,14 +295,14 @@ pub fn parameter_values(
         }
         let unit = match unit {
             Some(u) => {
-                units.insert(u);
+                units.insert(*u);
                 format!(" unit=\"{}\"", escape(u))
             }
             None => String::new(),
         };
         s.push_str(&format!(
             "    <ssv:Parameter name=\"{}\"><ssv:Real value=\"{v:?}\"{unit}/></ssv:Parameter>\n",
-            escape(&name)
+            escape(name)
         ));
     }
     s.push_str("  </ssv:Parameters>\n");

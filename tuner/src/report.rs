@@ -55,30 +55,20 @@ pub enum ReportError {
     },
 }
 
-/// The SSP 1.0 parameter set (`.ssv`) of the gains.
-pub fn ssv(g: &GainsFile) -> String {
-    let mut s = String::from(
-        "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<ssv:ParameterSet xmlns:ssv=\"http://ssp-standard.org/SSP1/SystemStructureParameterValues\" xmlns:ssc=\"http://ssp-standard.org/SSP1/SystemStructureCommon\" version=\"1.0\" name=\"KobukiNavigator tuned gains\">\n  <ssv:Parameters>\n",
-    );
-    for (name, v) in NAMES.iter().zip(g.values()) {
-        let unit = unit(name);
-        let unit = if unit.is_empty() {
-            String::new()
-        } else {
-            format!(" unit=\"{unit}\"")
-        };
-        s.push_str(&format!(
-            "    <ssv:Parameter name=\"{name}\">\n      <ssv:Real value=\"{v:?}\"{unit}/>\n    </ssv:Parameter>\n"
-        ));
-    }
-    s.push_str("  </ssv:Parameters>\n  <ssv:Units>\n");
-    for (unit, base) in [("1/s", "s=\"-1\""), ("m", "m=\"1\""), ("m3", "m=\"3\"")] {
-        s.push_str(&format!(
-            "    <ssc:Unit name=\"{unit}\">\n      <ssc:BaseUnit {base}/>\n    </ssc:Unit>\n"
-        ));
-    }
-    s.push_str("  </ssv:Units>\n</ssv:ParameterSet>\n");
-    s
+/// The SSP 1.0 parameter set (`.ssv`) of the gains, by their FMU names.
+pub fn ssv(g: &GainsFile) -> Result<String, fmu::package::PackageError> {
+    let rows: Vec<_> = NAMES
+        .iter()
+        .zip(g.values())
+        .map(|(name, v)| {
+            (
+                name.to_string(),
+                v,
+                Some(unit(name)).filter(|u| !u.is_empty()),
+            )
+        })
+        .collect();
+    fmu::ssp::parameter_set("KobukiNavigator tuned gains", &rows)
 }
 
 /// Everything a tuning run produced.
@@ -134,7 +124,7 @@ pub fn write_outputs(dir: &Path, base_fmu: &Path, t: &Tuned<'_>) -> Result<(), R
     std::fs::create_dir_all(dir).map_err(io(dir))?;
     let g = t.outcome.best.gains();
     write_atomic(&dir.join("gains.json"), g.to_json().as_bytes())?;
-    write_atomic(&dir.join("gains.ssv"), ssv(&g).as_bytes())?;
+    write_atomic(&dir.join("gains.ssv"), ssv(&g)?.as_bytes())?;
     let beams = SimOptions::default().lidar.beams;
     let cfg = fmu::Config {
         beams,

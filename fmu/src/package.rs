@@ -229,32 +229,41 @@ pub fn write_plant_fmu(
 /// The OSP system structure connecting plant and navigator name to name, set up for the
 /// paper's Fig. 4 (start (0, 0, 0), goal (4, 0, 0)).
 pub fn osp_system_structure(beams: usize) -> String {
-    let mut x = String::from(
+    let fig4 = crate::ssp::Setup::fig4(Vec::new());
+    let initial = |names: [&str; 3], values: [f64; 3]| {
+        names
+            .iter()
+            .zip(values)
+            .map(|(n, v)| {
+                format!(
+                    "        <InitialValue variable=\"{n}\"><Real value=\"{v:?}\"/></InitialValue>\n"
+                )
+            })
+            .collect::<String>()
+    };
+    let step = fig4.step_size_s;
+    let mut x = format!(
         r#"<?xml version="1.0" encoding="utf-8"?>
 <!-- KobukiNavigation: the navigator drives the plant; the plant's odometry and lidar feed the
      navigator. Variables connect name to name. Set up for the paper's Fig. 4. -->
 <OspSystemStructure xmlns="http://opensimulationplatform.com/MSMI/OSPSystemStructure" version="0.1">
   <StartTime>0.0</StartTime>
-  <BaseStepSize>0.05</BaseStepSize>
+  <BaseStepSize>{step:?}</BaseStepSize>
   <Algorithm>fixedStep</Algorithm>
   <Simulators>
-    <Simulator name="navigator" source="KobukiNavigator.fmu" stepSize="0.05">
+    <Simulator name="navigator" source="KobukiNavigator.fmu" stepSize="{step:?}">
       <InitialValues>
-        <InitialValue variable="goal.x"><Real value="4.0"/></InitialValue>
-        <InitialValue variable="goal.y"><Real value="0.0"/></InitialValue>
-        <InitialValue variable="goal.theta"><Real value="0.0"/></InitialValue>
-      </InitialValues>
+{}      </InitialValues>
     </Simulator>
-    <Simulator name="plant" source="KobukiPlant.fmu" stepSize="0.05">
+    <Simulator name="plant" source="KobukiPlant.fmu" stepSize="{step:?}">
       <InitialValues>
-        <InitialValue variable="start.x"><Real value="0.0"/></InitialValue>
-        <InitialValue variable="start.y"><Real value="0.0"/></InitialValue>
-        <InitialValue variable="start.theta"><Real value="0.0"/></InitialValue>
-      </InitialValues>
+{}      </InitialValues>
     </Simulator>
   </Simulators>
   <Connections>
 "#,
+        initial(["goal.x", "goal.y", "goal.theta"], fig4.goal),
+        initial(["start.x", "start.y", "start.theta"], fig4.start),
     );
     let mut connect = |from: &str, to: &str, name: &str| {
         x.push_str(&format!(

@@ -548,7 +548,7 @@ impl Navigator {
         let p = &self.params.planner;
         let s = &self.memory;
         (goal.position() - s.tracked_goal.position()).norm() > p.goal_tolerance_m
-            || wrap_angle(goal.theta() - s.tracked_goal.theta()).abs()
+            || (goal.rotation / s.tracked_goal.rotation).angle().abs()
                 > p.goal_heading_tolerance_rad
     }
 

@@ -521,10 +521,11 @@ impl Grid {
 }
 
 #[cfg(test)]
-mod tests {
+pub(super) mod tests {
     use super::*;
 
-    fn params() -> EscapeParams {
+    /// The escape settings of the tests: the defaults with a 2.5 m margin.
+    pub(crate) fn params() -> EscapeParams {
         EscapeParams {
             margin_m: 2.5,
             ..EscapeParams::default()

@@ -397,14 +397,8 @@ impl Escape {
 
 #[cfg(test)]
 mod tests {
+    use super::grid::tests::params;
     use super::*;
-
-    fn params() -> EscapeParams {
-        EscapeParams {
-            margin_m: 2.5,
-            ..EscapeParams::default()
-        }
-    }
 
     #[test]
     fn save_and_load_reproduce_map_and_plan() {

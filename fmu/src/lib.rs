@@ -1,4 +1,5 @@
-//! The packager of `KobukiNavigator.fmu` and `KobukiPlant.fmu` ([`package`]), the OSP system
+//! The packager of `KobukiNavigator.fmu` and `KobukiPlant.fmu`, FMI 2.0 and FMI 3.0
+//! ([`package`]), the OSP system
 //! folder and the SSP archive ([`ssp`]).
 //!
 //! The FMUs' binary is the `fmu-adapters` crate's shared library (re-exported here as
@@ -10,5 +11,6 @@ pub mod icon;
 pub mod package;
 pub mod ssp;
 
+pub use fmi_shell::Standard;
 pub use fmu_adapters as adapters;
 pub use fmu_adapters::{Config, DEFAULT_BEAMS, MAX_BEAMS};

@@ -1,12 +1,13 @@
-//! Builds `KobukiNavigator.fmu` and `KobukiPlant.fmu`: `modelDescription.xml` from the
-//! variable table, the adapters' shared library as `binaries/linux64/<modelIdentifier>.so`,
+//! Builds `KobukiNavigator.fmu` and `KobukiPlant.fmu`, as FMI 2.0 and as FMI 3.0 FMUs:
+//! `modelDescription.xml` from the variable table, the adapters' shared library (which
+//! exports both standards' functions) as `binaries/<platform>/<modelIdentifier>.so`,
 //! `resources/*.cfg`, and the documentation; and the OSP system folder.
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-use fmi2_shell::variables::{Causality, Kind};
-use fmi2_shell::{Description, xml};
+use fmi_shell::variables::{Causality, Kind};
+use fmi_shell::{Description, Standard, xml};
 
 use fmu_adapters::config::{Config, ConfigError};
 use fmu_adapters::{MAX_BEAMS, navigator as model, plant};
@@ -44,14 +45,35 @@ pub enum PackageError {
     },
 }
 
-/// The platform folder inside `binaries/` for the running platform.
-pub fn platform_folder() -> &'static str {
-    match (std::env::consts::OS, std::env::consts::ARCH) {
-        ("linux", "x86") => "linux32",
-        ("macos", _) => "darwin64",
-        ("windows", "x86_64") => "win64",
-        // FMI 2.0 has no aarch64 folder; importers look in linux64 for it too.
-        _ => "linux64",
+/// The platform folder inside `binaries/` for the running platform in `standard`: FMI
+/// 2.0's `linux64`, FMI 3.0's platform tuple `x86_64-linux`.
+pub fn platform_folder(standard: Standard) -> String {
+    use std::env::consts::{ARCH, OS};
+    match standard {
+        Standard::Fmi2 => match (OS, ARCH) {
+            ("linux", "x86") => "linux32",
+            ("macos", _) => "darwin64",
+            ("windows", "x86_64") => "win64",
+            // FMI 2.0 has no aarch64 folder; importers look in linux64 for it too.
+            _ => "linux64",
+        }
+        .into(),
+        Standard::Fmi3 => {
+            let os = match OS {
+                "macos" => "darwin",
+                os => os,
+            };
+            format!("{ARCH}-{os}")
+        }
+    }
+}
+
+/// The folder an FMU of `standard` goes to inside the output folder: FMI 2.0's at its top,
+/// FMI 3.0's in `fmi3/`.
+pub fn standard_dir(out_dir: &Path, standard: Standard) -> PathBuf {
+    match standard {
+        Standard::Fmi2 => out_dir.to_path_buf(),
+        Standard::Fmi3 => out_dir.join("fmi3"),
     }
 }
 
@@ -85,22 +107,33 @@ pub fn write_archive(target: &Path, files: &[Entry]) -> Result<(), PackageError>
     std::fs::rename(&tmp, target).map_err(io(target))
 }
 
-fn fmu_entries(desc: &Description, library: &[u8], resources: Vec<Entry>) -> Vec<Entry> {
+/// The path of the shared library inside an FMU of `standard`.
+fn library_entry(standard: Standard, model_identifier: &str) -> String {
+    format!(
+        "binaries/{}/{model_identifier}{}",
+        platform_folder(standard),
+        std::env::consts::DLL_SUFFIX
+    )
+}
+
+fn fmu_entries(
+    desc: &Description,
+    standard: Standard,
+    library: &[u8],
+    resources: Vec<Entry>,
+) -> Vec<Entry> {
+    let (xml, icon) = match standard {
+        Standard::Fmi2 => (desc.to_xml(), "model.png"),
+        Standard::Fmi3 => (desc.to_fmi3_xml(), "terminalsAndIcons/icon.png"),
+    };
     let mut files = vec![
+        ("modelDescription.xml".to_string(), xml.into_bytes()),
         (
-            "modelDescription.xml".to_string(),
-            desc.to_xml().into_bytes(),
-        ),
-        (
-            format!(
-                "binaries/{}/{}.so",
-                platform_folder(),
-                desc.model_identifier
-            ),
+            library_entry(standard, &desc.model_identifier),
             library.to_vec(),
         ),
         (
-            "model.png".to_string(),
+            icon.to_string(),
             crate::icon::png(if desc.model_identifier == model::MODEL_IDENTIFIER {
                 [0, 150, 80]
             } else {
@@ -109,11 +142,11 @@ fn fmu_entries(desc: &Description, library: &[u8], resources: Vec<Entry>) -> Vec
         ),
         (
             "documentation/index.html".to_string(),
-            interface_html(desc).into_bytes(),
+            interface_html(desc, standard).into_bytes(),
         ),
         (
             "documentation/index.md".to_string(),
-            interface_table(desc).into_bytes(),
+            interface_table(desc, standard).into_bytes(),
         ),
     ];
     files.extend(
@@ -137,20 +170,27 @@ fn check(beams: usize, library: &Path) -> Result<Vec<u8>, PackageError> {
     })
 }
 
-/// Writes `<out_dir>/KobukiNavigator.fmu` for `beams` beams from the shared library at
-/// `library`.
-pub fn write_fmu(out_dir: &Path, beams: usize, library: &Path) -> Result<PathBuf, PackageError> {
+/// Writes `KobukiNavigator.fmu` of `standard` for `beams` beams from the shared library at
+/// `library`, into [`standard_dir`]`(out_dir, standard)`.
+pub fn write_fmu(
+    out_dir: &Path,
+    standard: Standard,
+    beams: usize,
+    library: &Path,
+) -> Result<PathBuf, PackageError> {
     let lib = check(beams, library)?;
-    write_navigator(out_dir, &Config::with_beams(beams), &lib)
+    write_navigator(out_dir, standard, &Config::with_beams(beams), &lib)
 }
 
-/// Writes `<out_dir>/KobukiNavigator.fmu` with the configuration `cfg` (beams and parameter
-/// start values), taking the shared library from the already packaged FMU at `base`. The
-/// start values go into `modelDescription.xml` and into `resources/navigator.cfg`, which the
-/// binary reads at `fmi2Instantiate`, so that both agree.
+/// Writes `KobukiNavigator.fmu` of `standard` with the configuration `cfg` (beams and
+/// parameter start values) into [`standard_dir`]`(out_dir, standard)`, taking the shared
+/// library from the already packaged FMI 2.0 FMU at `base` (the same library serves both
+/// standards). The start values go into `modelDescription.xml` and into
+/// `resources/navigator.cfg`, which the binary reads at instantiation, so that both agree.
 pub fn write_configured_fmu(
     base: &Path,
     out_dir: &Path,
+    standard: Standard,
     cfg: &Config,
 ) -> Result<PathBuf, PackageError> {
     let io = |source| PackageError::Io {
@@ -163,21 +203,23 @@ pub fn write_configured_fmu(
     };
     let file = std::fs::File::open(base).map_err(io)?;
     let mut zip = zip::ZipArchive::new(file).map_err(zerr)?;
-    let name = format!(
-        "binaries/{}/{}.so",
-        platform_folder(),
-        model::MODEL_IDENTIFIER
-    );
+    let name = library_entry(Standard::Fmi2, model::MODEL_IDENTIFIER);
     let mut lib = Vec::new();
     std::io::Read::read_to_end(&mut zip.by_name(&name).map_err(zerr)?, &mut lib).map_err(io)?;
-    write_navigator(out_dir, cfg, &lib)
+    write_navigator(out_dir, standard, cfg, &lib)
 }
 
-fn write_navigator(out_dir: &Path, cfg: &Config, lib: &[u8]) -> Result<PathBuf, PackageError> {
+fn write_navigator(
+    out_dir: &Path,
+    standard: Standard,
+    cfg: &Config,
+    lib: &[u8],
+) -> Result<PathBuf, PackageError> {
     if !(1..=MAX_BEAMS).contains(&cfg.beams) {
         return Err(PackageError::Beams(cfg.beams));
     }
     let desc = model::LAYOUT.configured(cfg)?;
+    let out_dir = &standard_dir(out_dir, standard);
     std::fs::create_dir_all(out_dir).map_err(|source| PackageError::Io {
         path: out_dir.to_path_buf(),
         source,
@@ -187,21 +229,23 @@ fn write_navigator(out_dir: &Path, cfg: &Config, lib: &[u8]) -> Result<PathBuf, 
         model::CONFIG_FILE.to_string(),
         cfg.text(model::MODEL_IDENTIFIER).into_bytes(),
     )];
-    write_archive(&target, &fmu_entries(&desc, lib, resources))?;
+    write_archive(&target, &fmu_entries(&desc, standard, lib, resources))?;
     Ok(target)
 }
 
 /// The world shipped in the plant FMU's resources: the paper's Fig. 4 (two boxes).
 pub const PLANT_WORLD: &str = models::PAPER_FIG4_WORLD;
 
-/// Writes `<out_dir>/KobukiPlant.fmu` for `beams` beams, with the Fig. 4 world in its
-/// resources.
+/// Writes `KobukiPlant.fmu` of `standard` for `beams` beams, with the Fig. 4 world in its
+/// resources, into [`standard_dir`]`(out_dir, standard)`.
 pub fn write_plant_fmu(
     out_dir: &Path,
+    standard: Standard,
     beams: usize,
     library: &Path,
 ) -> Result<PathBuf, PackageError> {
     let lib = check(beams, library)?;
+    let out_dir = &standard_dir(out_dir, standard);
     std::fs::create_dir_all(out_dir).map_err(|source| PackageError::Io {
         path: out_dir.to_path_buf(),
         source,
@@ -221,7 +265,7 @@ pub fn write_plant_fmu(
     ];
     write_archive(
         &target,
-        &fmu_entries(&plant::description(beams), &lib, resources),
+        &fmu_entries(&plant::description(beams), standard, &lib, resources),
     )?;
     Ok(target)
 }
@@ -286,8 +330,8 @@ pub fn osp_system_structure(beams: usize) -> String {
 /// `OspSystemStructure.xml`, ready for libcosim (`cosim run`, libcosimpy).
 pub fn write_system(out_dir: &Path, beams: usize, library: &Path) -> Result<PathBuf, PackageError> {
     let dir = out_dir.join("KobukiNavigation");
-    write_fmu(&dir, beams, library)?;
-    write_plant_fmu(&dir, beams, library)?;
+    write_fmu(&dir, Standard::Fmi2, beams, library)?;
+    write_plant_fmu(&dir, Standard::Fmi2, beams, library)?;
     let xml = dir.join("OspSystemStructure.xml");
     let tmp = dir.join("OspSystemStructure.xml.partial");
     std::fs::write(&tmp, osp_system_structure(beams)).map_err(|source| PackageError::Io {
@@ -338,42 +382,52 @@ pub fn write_ssp_from(
     )
 }
 
-/// The interface as a Markdown table: name, causality, type, unit, start, description.
-/// The README's interface section is this table for 360 beams, with the beams collapsed.
-pub fn interface_table(desc: &Description) -> String {
+/// The interface of `standard` as a Markdown table: name, causality, variability, type,
+/// unit, start, description. FMI 2.0 collapses an array's element rows into one
+/// (`lidar.range[1] … lidar.range[N]`); FMI 3.0 declares the array as one variable of
+/// type `Float64[N]`, and adds the independent variable `time`. The README's interface
+/// sections are these tables for 360 beams.
+pub fn interface_table(desc: &Description, standard: Standard) -> String {
     let mut s = String::from(
         "| Name | Causality | Variability | Type | Unit | Start | Description |\n|---|---|---|---|---|---|---|\n",
     );
-    let mut beams = 0;
+    if standard == Standard::Fmi3 {
+        s.push_str(
+            "| `time` | independent | continuous | Float64 | s |  | Simulation time [s] |\n",
+        );
+    }
     for v in &desc.variables {
-        if v.name.starts_with("lidar.range[") {
-            beams += 1;
-            if beams > 1 {
-                continue;
-            }
+        if v.element.is_some_and(|e| e.index > 0) {
+            continue;
         }
         let (ty, unit, start) = match &v.kind {
             Kind::Real { unit, start, .. } => (
-                "Real",
+                v.kind.type_name_in(standard),
                 unit.unwrap_or(""),
                 start.map(fmt_real).unwrap_or_default(),
             ),
             Kind::Integer { start, .. } => (
-                "Integer",
+                v.kind.type_name_in(standard),
                 "",
                 start.map(|s| s.to_string()).unwrap_or_default(),
             ),
             Kind::Boolean { start, .. } => (
-                "Boolean",
+                v.kind.type_name_in(standard),
                 "",
                 start.map(|s| s.to_string()).unwrap_or_default(),
             ),
-            Kind::String { start, .. } => ("String", "", start.clone().unwrap_or_default()),
+            Kind::String { start, .. } => (
+                v.kind.type_name_in(standard),
+                "",
+                start.clone().unwrap_or_default(),
+            ),
         };
-        let name = if v.name.starts_with("lidar.range[") {
-            "lidar.range[1] … lidar.range[N]".to_string()
-        } else {
-            v.name.clone()
+        let (name, ty) = match (v.element, standard) {
+            (None, _) => (v.name.clone(), ty.to_string()),
+            (Some(_), Standard::Fmi2) => {
+                (format!("{0}[1] … {0}[N]", v.array_name()), ty.to_string())
+            }
+            (Some(e), Standard::Fmi3) => (v.array_name().to_string(), format!("{ty}[{}]", e.len)),
         };
         let causality = match v.causality {
             Causality::Parameter => "parameter",
@@ -389,17 +443,21 @@ pub fn interface_table(desc: &Description) -> String {
     s
 }
 
-/// The interface as an HTML page, `documentation/index.html`: the entry point FMI 2.0 names
+/// The interface as an HTML page, `documentation/index.html`: the entry point FMI names
 /// for an FMU's documentation. The same rows as [`interface_table`].
-pub fn interface_html(desc: &Description) -> String {
+pub fn interface_html(desc: &Description, standard: Standard) -> String {
     let title = xml::escape(&desc.model_name);
     let mut s = format!(
-        "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>{title}</title>\n<style>body{{font-family:sans-serif;margin:2em}}table{{border-collapse:collapse}}td,th{{border:1px solid #bbb;padding:0.2em 0.5em;text-align:left;vertical-align:top}}code{{white-space:nowrap}}</style>\n</head>\n<body>\n<h1>{title}</h1>\n<p>{}</p>\n<p>FMI 2.0 Co-Simulation, <code>modelIdentifier</code> {}, version {}. SI units; angles in radians, counter-clockwise positive (ROS REP 103).</p>\n<table>\n",
+        "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>{title}</title>\n<style>body{{font-family:sans-serif;margin:2em}}table{{border-collapse:collapse}}td,th{{border:1px solid #bbb;padding:0.2em 0.5em;text-align:left;vertical-align:top}}code{{white-space:nowrap}}</style>\n</head>\n<body>\n<h1>{title}</h1>\n<p>{}</p>\n<p>FMI {} Co-Simulation, <code>modelIdentifier</code> {}, version {}. SI units; angles in radians, counter-clockwise positive (ROS REP 103).</p>\n<table>\n",
         xml::escape(&desc.description),
+        match standard {
+            Standard::Fmi2 => "2.0",
+            Standard::Fmi3 => "3.0",
+        },
         xml::escape(&desc.model_identifier),
         xml::escape(&desc.version),
     );
-    for (k, line) in interface_table(desc).lines().enumerate() {
+    for (k, line) in interface_table(desc, standard).lines().enumerate() {
         if k == 1 {
             continue; // the Markdown separator row
         }
@@ -446,7 +504,7 @@ mod tests {
         let end = readme.find("<!-- interface-table:end -->").unwrap();
         assert_eq!(
             &readme[start..end],
-            interface_table(&model::description(360)),
+            interface_table(&model::description(360), Standard::Fmi2),
             "README's interface table is stale: regenerate it with `package --interface-table`"
         );
     }
@@ -463,7 +521,7 @@ mod tests {
         let end = readme.find("<!-- plant-interface-table:end -->").unwrap();
         assert_eq!(
             &readme[start..end],
-            interface_table(&plant::description(360))
+            interface_table(&plant::description(360), Standard::Fmi2)
         );
     }
 
@@ -478,10 +536,16 @@ mod tests {
     fn packaging_rejects_bad_beam_counts_and_missing_libraries() {
         let dir = std::env::temp_dir().join("kobuki-package-test");
         assert!(matches!(
-            write_fmu(&dir, 0, Path::new("/nonexistent")),
+            write_fmu(&dir, Standard::Fmi2, 0, Path::new("/nonexistent")),
             Err(PackageError::Beams(0))
         ));
-        let e = write_fmu(&dir, 360, Path::new("/nonexistent/libfmu.so")).unwrap_err();
+        let e = write_fmu(
+            &dir,
+            Standard::Fmi3,
+            360,
+            Path::new("/nonexistent/libfmu.so"),
+        )
+        .unwrap_err();
         assert!(
             e.to_string().contains("cargo build --release -p fmu"),
             "{e}"

@@ -20,8 +20,8 @@
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 
-use fmi2_shell::variables::{Causality, Kind};
-use fmi2_shell::{Description, xml::escape};
+use fmi_shell::variables::{Causality, Kind};
+use fmi_shell::{Description, xml::escape};
 
 use crate::package::{Entry, PackageError, write_archive};
 

@@ -130,7 +130,9 @@ pub fn write_outputs(dir: &Path, base_fmu: &Path, t: &Tuned<'_>) -> Result<(), R
         beams,
         starts: g.named(),
     };
-    let tuned = fmu::package::write_configured_fmu(base_fmu, dir, &cfg)?;
+    let tuned = fmu::package::write_configured_fmu(base_fmu, dir, fmu::Standard::Fmi2, &cfg)?;
+    // Its FMI 3.0 twin, with the same gains, in `fmi3/`.
+    fmu::package::write_configured_fmu(base_fmu, dir, fmu::Standard::Fmi3, &cfg)?;
     // The system with the tuned navigator and the plant packaged beside the base FMU.
     let plant_fmu =
         base_fmu.with_file_name(format!("{}.fmu", fmu::adapters::plant::MODEL_IDENTIFIER));

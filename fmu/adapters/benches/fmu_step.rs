@@ -7,8 +7,8 @@ use std::hint::black_box;
 use std::sync::Arc;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use fmi2_shell::variables::by_name;
-use fmi2_shell::{Instance, Model};
+use fmi_shell::variables::by_name;
+use fmi_shell::{Instance, Model};
 use fmu_adapters::NavigatorFmu;
 use navigator::geometry::pose2;
 use navigator::{Navigator, Params};

@@ -13,8 +13,8 @@
 
 use std::path::Path;
 
-use fmi2_shell::Description;
-use fmi2_shell::variables::{Causality, Kind, Variable};
+use fmi_shell::Description;
+use fmi_shell::variables::{Causality, Kind, Variable};
 
 /// The default number of lidar beams.
 pub const DEFAULT_BEAMS: usize = 360;

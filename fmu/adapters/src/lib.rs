@@ -1,5 +1,5 @@
 //! The FMI models: the navigator ([`navigator`], `KobukiNavigator.fmu`) and the Kobuki
-//! plant ([`plant`], `KobukiPlant.fmu`), each bound to the generic [`fmi2_shell`], side by
+//! plant ([`plant`], `KobukiPlant.fmu`), each bound to the generic [`fmi_shell`], side by
 //! side, with the one reader of their `resources/*.cfg` build settings ([`config`]).
 //!
 //! The shared library built from this crate exports every FMI 2.0 common and
@@ -16,4 +16,5 @@ pub use config::{Config, ConfigError, DEFAULT_BEAMS, MAX_BEAMS};
 pub use navigator::NavigatorFmu;
 pub use plant::PlantFmu;
 
-fmi2_shell::export_fmi2!(navigator::NavigatorFmu, plant::PlantFmu);
+fmi_shell::export_fmi2!(navigator::NavigatorFmu, plant::PlantFmu);
+fmi_shell::export_fmi3!(navigator::NavigatorFmu, plant::PlantFmu);

@@ -5,8 +5,8 @@
 
 use std::path::Path;
 
-use fmi2_shell::variables::{BoolRef, IntRef, RealRef, TableBuilder, Valid, Variability, Variable};
-use fmi2_shell::{DefaultExperiment, Description, Error, Model, Report, Store};
+use fmi_shell::variables::{BoolRef, IntRef, RealRef, TableBuilder, Valid, Variability, Variable};
+use fmi_shell::{DefaultExperiment, Description, Error, Model, Report, Store};
 
 use crate::config::{Layout, apply_starts};
 use navigator::geometry::{Planar, pose2};
@@ -148,16 +148,14 @@ fn table(beams: usize) -> (Vec<Variable>, Refs) {
             "Goal heading [rad]; non-finite: safe stop",
         ),
     ];
-    let lidar_first = RealRef(odom[0].0 + 6);
-    for i in 1..=beams {
-        let r = inp(
-            &mut t,
-            &format!("lidar.range[{i}]"),
-            m,
-            "Lidar range of this beam [m]; inf, NaN, 0, or outside [range_min, range_max]: no return",
-        );
-        debug_assert_eq!(r.0, lidar_first.0 + i - 1);
-    }
+    let lidar_first = t.real_input_array(
+        "lidar.range",
+        beams,
+        m,
+        0.0,
+        Any,
+        "Lidar range of this beam [m]; inf, NaN, 0, or outside [range_min, range_max]: no return",
+    );
     let out = |t: &mut TableBuilder, n: &str, u, d: &str| t.real_output(n, u, d);
     let wheel = [
         out(
@@ -507,10 +505,7 @@ impl Model for NavigatorFmu {
     }
 
     fn load(&mut self, bytes: &[u8]) -> Result<(), Error> {
-        self.nav.load(bytes).map_err(|message| Error::Argument {
-            function: "fmi2DeSerializeFMUstate",
-            message: message.to_string(),
-        })
+        self.nav.load(bytes).map_err(Error::model)
     }
 }
 

@@ -10,10 +10,10 @@ use std::f64::consts::PI;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use fmi2_shell::variables::{
+use fmi_shell::variables::{
     BoolRef, IntRef, RealRef, StrRef, TableBuilder, Valid, Variability, Variable,
 };
-use fmi2_shell::{DefaultExperiment, Description, Error, Model, Report, Store};
+use fmi_shell::{DefaultExperiment, Description, Error, Model, Report, Store};
 
 use models::kobuki::{Kobuki, KobukiParams};
 use models::lidar::{Lidar, LidarSpec};
@@ -74,15 +74,12 @@ fn table(beams: usize) -> (Vec<Variable>, Refs) {
         t.real_output("odom.y", m, "Odometry y [m]"),
         t.real_output("odom.theta", rad, "Odometry heading [rad]"),
     ];
-    let lidar_first = RealRef(odom[2].0 + 1);
-    for i in 1..=beams {
-        let r = t.real_output(
-            &format!("lidar.range[{i}]"),
-            m,
-            "Lidar range of this beam [m]; lidar.no_return (default 0): no return",
-        );
-        debug_assert_eq!(r.0, lidar_first.0 + i - 1);
-    }
+    let lidar_first = t.real_output_array(
+        "lidar.range",
+        beams,
+        m,
+        "Lidar range of this beam [m]; lidar.no_return (default 0): no return",
+    );
     let pose = [
         t.real_output("pose.x", m, "True x position [m]"),
         t.real_output("pose.y", m, "True y position [m]"),
@@ -519,10 +516,7 @@ impl Model for PlantFmu {
     }
 
     fn load(&mut self, bytes: &[u8]) -> Result<(), Error> {
-        let bad = |m: &str| Error::Argument {
-            function: "fmi2DeSerializeFMUstate",
-            message: format!("plant memory: {m}"),
-        };
+        let bad = |m: &str| Error::model(format!("plant memory: {m}"));
         if bytes.len() < 4 || !(bytes.len() - 4).is_multiple_of(8) {
             return Err(bad("wrong length"));
         }

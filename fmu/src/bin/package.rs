@@ -1,13 +1,15 @@
 //! `cargo run --release -p fmu --bin package [--beams N] [--out DIR] [--interface-table]`
 //!
-//! Writes `DIR/KobukiNavigator.fmu`, `DIR/KobukiPlant.fmu` and the co-simulation system
-//! folder `DIR/KobukiNavigation/` (default DIR: `target/fmu`) for N lidar beams (default
-//! 360). `--interface-table` prints the navigator's interface as Markdown instead.
+//! Writes the FMI 2.0 FMUs `DIR/KobukiNavigator.fmu` and `DIR/KobukiPlant.fmu`, their FMI
+//! 3.0 twins in `DIR/fmi3/`, the co-simulation system folder `DIR/KobukiNavigation/` and
+//! `DIR/KobukiNavigation.ssp` (default DIR: `target/fmu`) for N lidar beams (default 360).
+//! `--interface-table` prints the navigator's interface as Markdown instead.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use clap::Parser;
+use clap::{Parser, ValueEnum};
+use fmu::Standard;
 use fmu::package::{self, write_fmu};
 
 /// Package KobukiNavigator.fmu, KobukiPlant.fmu and the co-simulation system (an OSP
@@ -27,6 +29,20 @@ struct Cli {
     /// Print the plant FMU's interface as a Markdown table and exit.
     #[arg(long)]
     plant_interface_table: bool,
+    /// The FMI version of the printed interface table.
+    #[arg(long, value_enum, value_name = "VERSION", default_value = "2")]
+    fmi_version: FmiVersion,
+}
+
+/// `--fmi-version`.
+#[derive(Clone, Copy, Debug, ValueEnum)]
+enum FmiVersion {
+    /// FMI 2.0: an array as its elements.
+    #[value(name = "2")]
+    Fmi2,
+    /// FMI 3.0: an array as one variable.
+    #[value(name = "3")]
+    Fmi3,
 }
 
 /// `--beams`: a positive integer.
@@ -39,18 +55,18 @@ fn parse_beams(v: &str) -> Result<usize, String> {
 
 fn run(cli: Cli) -> Result<(), String> {
     let beams = cli.beams;
+    let standard = match cli.fmi_version {
+        FmiVersion::Fmi2 => Standard::Fmi2,
+        FmiVersion::Fmi3 => Standard::Fmi3,
+    };
     if cli.plant_interface_table {
-        print!(
-            "{}",
-            package::interface_table(&fmu::adapters::plant::description(beams))
-        );
+        let desc = fmu::adapters::plant::description(beams);
+        print!("{}", package::interface_table(&desc, standard));
         return Ok(());
     }
     if cli.interface_table {
-        print!(
-            "{}",
-            package::interface_table(&fmu::adapters::navigator::description(beams))
-        );
+        let desc = fmu::adapters::navigator::description(beams);
+        print!("{}", package::interface_table(&desc, standard));
         return Ok(());
     }
     let exe = std::env::current_exe().map_err(|e| format!("cannot locate this executable: {e}"))?;
@@ -70,11 +86,14 @@ fn run(cli: Cli) -> Result<(), String> {
     let out = cli
         .out
         .unwrap_or_else(|| exe_dir.parent().unwrap_or(exe_dir).join("fmu"));
-    let nav = write_fmu(&out, beams, &library).map_err(|e| e.to_string())?;
-    let plant = package::write_plant_fmu(&out, beams, &library).map_err(|e| e.to_string())?;
+    for standard in [Standard::Fmi2, Standard::Fmi3] {
+        let nav = write_fmu(&out, standard, beams, &library).map_err(|e| e.to_string())?;
+        let plant =
+            package::write_plant_fmu(&out, standard, beams, &library).map_err(|e| e.to_string())?;
+        println!("wrote {} ({beams} beams)", nav.display());
+        println!("wrote {}", plant.display());
+    }
     let system = package::write_system(&out, beams, &library).map_err(|e| e.to_string())?;
-    println!("wrote {} ({beams} beams)", nav.display());
-    println!("wrote {}", plant.display());
     println!(
         "wrote {} (OspSystemStructure.xml and both FMUs)",
         system.display()

@@ -1,7 +1,7 @@
 //! The variable table: one list that drives get/set dispatch, range checks and the
 //! generated `modelDescription.xml`, units included.
 
-use crate::Error;
+use crate::{Error, Standard};
 
 /// FMI causality.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -153,7 +153,7 @@ impl Kind {
         }
     }
 
-    /// The FMI type name.
+    /// The FMI 2.0 type name.
     pub fn type_name(&self) -> &'static str {
         match self {
             Kind::Real { .. } => "Real",
@@ -162,6 +162,32 @@ impl Kind {
             Kind::String { .. } => "String",
         }
     }
+
+    /// The type name in `standard`: FMI 3.0 calls a `Real` `Float64` and an `Integer`
+    /// `Int32`.
+    pub fn type_name_in(&self, standard: Standard) -> &'static str {
+        type_name_in(self.type_name(), standard)
+    }
+}
+
+/// An FMI 2.0 type name as `standard` spells it.
+pub fn type_name_in(fmi2_name: &'static str, standard: Standard) -> &'static str {
+    match (standard, fmi2_name) {
+        (Standard::Fmi3, "Real") => "Float64",
+        (Standard::Fmi3, "Integer") => "Int32",
+        (_, name) => name,
+    }
+}
+
+/// A scalar's place in a 1-D array variable. FMI 2.0 declares each element as its own
+/// scalar `name[1]`…`name[len]`; FMI 3.0 declares the array as one variable `name`, with
+/// the value reference of its first element.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Element {
+    /// 0-based position in the array.
+    pub index: u32,
+    /// Number of elements.
+    pub len: u32,
 }
 
 /// One scalar variable.
@@ -179,6 +205,22 @@ pub struct Variable {
     pub variability: Variability,
     /// Type, start and storage.
     pub kind: Kind,
+    /// Set for an element of an array variable.
+    pub element: Option<Element>,
+}
+
+impl Variable {
+    /// The name of the array this variable is an element of (`lidar.range` for
+    /// `lidar.range[3]`), or its own name.
+    pub fn array_name(&self) -> &str {
+        match self.element {
+            Some(_) => self
+                .name
+                .rsplit_once('[')
+                .map_or(&self.name, |(base, _)| base),
+            None => &self.name,
+        }
+    }
 }
 
 /// Slot of a Real variable in the [`Store`].
@@ -282,7 +324,19 @@ impl TableBuilder {
             causality,
             variability,
             kind,
+            element: None,
         });
+    }
+
+    /// Marks the last `len` variables as the elements of one array, in order.
+    fn mark_array(&mut self, len: usize) {
+        let n = self.vars.len();
+        for (i, v) in self.vars[n - len..].iter_mut().enumerate() {
+            v.element = Some(Element {
+                index: i as u32,
+                len: len as u32,
+            });
+        }
     }
 
     fn slot(&mut self, i: usize) -> usize {
@@ -314,6 +368,44 @@ impl TableBuilder {
             kind,
         );
         RealRef(slot)
+    }
+
+    /// A Real input array of `len` ≥ 1 elements `name[1]`…`name[len]`, in consecutive
+    /// value references and store slots; returns the first slot.
+    pub fn real_input_array(
+        &mut self,
+        name: &str,
+        len: usize,
+        unit: Option<&'static str>,
+        start: f64,
+        valid: Valid,
+        description: &str,
+    ) -> RealRef {
+        assert!(len >= 1, "array {name} has no elements");
+        let first = self.real_input(&format!("{name}[1]"), unit, start, valid, description);
+        for i in 2..=len {
+            self.real_input(&format!("{name}[{i}]"), unit, start, valid, description);
+        }
+        self.mark_array(len);
+        first
+    }
+
+    /// A Real output array of `len` ≥ 1 elements `name[1]`…`name[len]`, in consecutive
+    /// value references and store slots; returns the first slot.
+    pub fn real_output_array(
+        &mut self,
+        name: &str,
+        len: usize,
+        unit: Option<&'static str>,
+        description: &str,
+    ) -> RealRef {
+        assert!(len >= 1, "array {name} has no elements");
+        let first = self.real_output(&format!("{name}[1]"), unit, description);
+        for i in 2..=len {
+            self.real_output(&format!("{name}[{i}]"), unit, description);
+        }
+        self.mark_array(len);
+        first
     }
 
     /// A Real parameter, checked against `valid` on every set.

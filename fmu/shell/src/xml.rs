@@ -22,7 +22,7 @@ pub fn escape(s: &str) -> String {
 }
 
 /// The SI base-unit exponents of the units this shell knows (`m`, `s`, `rad`).
-fn base_unit(unit: &str) -> Option<&'static str> {
+pub(crate) fn base_unit(unit: &str) -> Option<&'static str> {
     Some(match unit {
         "m" => r#"m="1""#,
         "s" => r#"s="1""#,
@@ -40,7 +40,7 @@ fn base_unit(unit: &str) -> Option<&'static str> {
 }
 
 /// Formats a Real so that it reads back bit-identically (`{:?}` is shortest round-trip).
-fn real(v: f64) -> String {
+pub(crate) fn real(v: f64) -> String {
     if v.is_finite() {
         format!("{v:?}")
     } else if v.is_nan() {
@@ -71,52 +71,7 @@ pub fn model_description(d: &Description) -> String {
         r#"  <CoSimulation modelIdentifier="{}" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>"#,
         escape(&d.model_identifier)
     );
-    let mut units: Vec<&str> = d
-        .variables
-        .iter()
-        .filter_map(|v| match v.kind {
-            Kind::Real { unit, .. } => unit,
-            _ => None,
-        })
-        .collect();
-    units.sort_unstable();
-    units.dedup();
-    if !units.is_empty() {
-        let _ = writeln!(w, "  <UnitDefinitions>");
-        for u in units {
-            match base_unit(u) {
-                Some(b) => {
-                    let _ = writeln!(
-                        w,
-                        r#"    <Unit name="{}"><BaseUnit {b}/></Unit>"#,
-                        escape(u)
-                    );
-                }
-                None => {
-                    let _ = writeln!(w, r#"    <Unit name="{}"/>"#, escape(u));
-                }
-            }
-        }
-        let _ = writeln!(w, "  </UnitDefinitions>");
-    }
-    let _ = writeln!(w, "  <LogCategories>");
-    for (name, text) in crate::LOG_CATEGORIES {
-        let _ = writeln!(
-            w,
-            r#"    <Category name="{name}" description="{}"/>"#,
-            escape(text)
-        );
-    }
-    let _ = writeln!(w, "  </LogCategories>");
-    if let Some(e) = &d.default_experiment {
-        let _ = writeln!(
-            w,
-            r#"  <DefaultExperiment startTime="{}" stopTime="{}" stepSize="{}"/>"#,
-            real(e.start_time_s),
-            real(e.stop_time_s),
-            real(e.step_size_s)
-        );
-    }
+    shared_elements(w, d, &[]);
     let _ = writeln!(w, "  <ModelVariables>");
     for (i, v) in d.variables.iter().enumerate() {
         let _ = writeln!(w, "    <!-- index {} -->", i + 1);
@@ -205,4 +160,57 @@ pub fn model_description(d: &Description) -> String {
     let _ = writeln!(w, "  </ModelStructure>");
     let _ = writeln!(w, "</fmiModelDescription>");
     x
+}
+
+/// `<UnitDefinitions>`, `<LogCategories>` and `<DefaultExperiment>`, which FMI 2.0 and
+/// FMI 3.0 write alike.
+/// `extra` names units beyond those of the variables (FMI 3.0's `time` is in `s`).
+pub(crate) fn shared_elements(w: &mut String, d: &Description, extra: &[&'static str]) {
+    let mut units: Vec<&str> = d
+        .variables
+        .iter()
+        .filter_map(|v| match v.kind {
+            Kind::Real { unit, .. } => unit,
+            _ => None,
+        })
+        .chain(extra.iter().copied())
+        .collect();
+    units.sort_unstable();
+    units.dedup();
+    if !units.is_empty() {
+        let _ = writeln!(w, "  <UnitDefinitions>");
+        for u in units {
+            match base_unit(u) {
+                Some(b) => {
+                    let _ = writeln!(
+                        w,
+                        r#"    <Unit name="{}"><BaseUnit {b}/></Unit>"#,
+                        escape(u)
+                    );
+                }
+                None => {
+                    let _ = writeln!(w, r#"    <Unit name="{}"/>"#, escape(u));
+                }
+            }
+        }
+        let _ = writeln!(w, "  </UnitDefinitions>");
+    }
+    let _ = writeln!(w, "  <LogCategories>");
+    for (name, text) in crate::LOG_CATEGORIES {
+        let _ = writeln!(
+            w,
+            r#"    <Category name="{name}" description="{}"/>"#,
+            escape(text)
+        );
+    }
+    let _ = writeln!(w, "  </LogCategories>");
+    if let Some(e) = &d.default_experiment {
+        let _ = writeln!(
+            w,
+            r#"  <DefaultExperiment startTime="{}" stopTime="{}" stepSize="{}"/>"#,
+            real(e.start_time_s),
+            real(e.stop_time_s),
+            real(e.step_size_s)
+        );
+    }
 }

@@ -5,9 +5,9 @@ use std::ffi::{CString, c_char, c_void};
 use std::path::Path;
 use std::sync::Mutex;
 
-use fmi2_shell::types::{fmi2CallbackFunctions, fmi2Status};
-use fmi2_shell::variables::{RealRef, TableBuilder, Valid, Variability};
-use fmi2_shell::{Description, Error, Model, Report, Store, export};
+use fmi_shell::types::{fmi2CallbackFunctions, fmi2Status};
+use fmi_shell::variables::{RealRef, TableBuilder, Valid, Variability};
+use fmi_shell::{Description, Error, Model, Report, Store, export};
 
 /// Doubles its input; panics when the input is 13.
 #[derive(Clone, Debug)]
@@ -83,7 +83,7 @@ fn callbacks() -> fmi2CallbackFunctions {
     fmi2CallbackFunctions {
         // SAFETY: see `logger`; the shell calls it with exactly one variadic `char*`.
         logger: Some(unsafe {
-            std::mem::transmute::<*const c_void, fmi2_shell::types::fmi2CallbackLogger>(
+            std::mem::transmute::<*const c_void, fmi_shell::types::fmi2CallbackLogger>(
                 logger as *const c_void,
             )
         }),

@@ -4,20 +4,22 @@
 use std::ffi::CString;
 use std::sync::Arc;
 
+use crate::fmi3::types::{fmi3InstanceEnvironment, fmi3LogMessageCallback, fmi3Status};
 use crate::serial::{self, Reader, Writer};
 use crate::types::*;
 use crate::variables::{self, Causality, Kind, Store, Variability};
-use crate::{Description, Error, LOG_CATEGORIES, Model, Report};
+use crate::{Description, Error, LOG_CATEGORIES, Model, Report, Standard};
 
-/// The states of FMI 2.0 Co-Simulation (the shell steps synchronously, so no
-/// "step in progress" or "canceled" state is ever entered).
+/// The states of Co-Simulation, FMI 2.0 and FMI 3.0 alike (the shell steps synchronously
+/// and has no event mode, so no "step in progress", "canceled", event or configuration
+/// state is ever entered).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Phase {
     /// After `fmi2Instantiate` or `fmi2Reset`.
     Instantiated,
     /// Between `fmi2EnterInitializationMode` and `fmi2ExitInitializationMode`.
     InitializationMode,
-    /// Ready for `fmi2DoStep`.
+    /// Ready for `fmi2DoStep` (FMI 3.0: Step Mode).
     StepComplete,
     /// The last step failed; outputs may be inspected.
     StepFailed,
@@ -35,11 +37,12 @@ impl Phase {
         1 << self as u32
     }
 
-    /// The state's name, for messages.
-    pub fn name(self) -> &'static str {
+    /// The state's name in `standard`, for messages.
+    pub fn name(self, standard: Standard) -> &'static str {
         match self {
             Phase::Instantiated => "Instantiated",
             Phase::InitializationMode => "InitializationMode",
+            Phase::StepComplete if standard == Standard::Fmi3 => "StepMode",
             Phase::StepComplete => "StepComplete",
             Phase::StepFailed => "StepFailed",
             Phase::Terminated => "Terminated",
@@ -128,13 +131,88 @@ pub struct Snapshot<M> {
     model: M,
 }
 
-const INSTANCE_MAGIC: u64 = 0x464d_4932_494e_5354; // "FMI2INST"
+const INSTANCE_MAGIC: [u64; 2] = [
+    0x464d_4932_494e_5354, // "FMI2INST"
+    0x464d_4933_494e_5354, // "FMI3INST"
+];
 const SNAPSHOT_MAGIC: u64 = 0x464d_4932_534e_4150; // "FMI2SNAP"
 
-/// The tag at the start of every live instance of model `M`; it differs between models, so
-/// that one binary exporting several models can tell their instances apart.
-pub fn instance_magic<M: Model>() -> u64 {
-    INSTANCE_MAGIC ^ serial::fnv1a64(M::MODEL_IDENTIFIER.as_bytes(), 0xcbf2_9ce4_8422_2325)
+/// The tag at the start of every live instance of model `M` created through `standard`'s
+/// functions; it differs between models and between standards, so that one binary
+/// exporting several models through both standards can tell their instances apart.
+pub fn instance_magic<M: Model>(standard: Standard) -> u64 {
+    INSTANCE_MAGIC[standard as usize]
+        ^ serial::fnv1a64(M::MODEL_IDENTIFIER.as_bytes(), 0xcbf2_9ce4_8422_2325)
+}
+
+/// Where an instance sends its messages: the importer's callback of the standard it was
+/// instantiated through.
+#[derive(Clone, Copy, Debug)]
+pub enum Logger {
+    /// FMI 2.0: `fmi2CallbackFunctions` (its logger may be NULL).
+    Fmi2(Option<fmi2CallbackFunctions>),
+    /// FMI 3.0: `fmi3LogMessageCallback` (may be NULL) and the instance environment.
+    Fmi3 {
+        /// Passed back to the callback.
+        environment: fmi3InstanceEnvironment,
+        /// The callback.
+        log_message: Option<fmi3LogMessageCallback>,
+    },
+}
+
+impl Logger {
+    /// The standard whose functions created the instance.
+    pub fn standard(&self) -> Standard {
+        match self {
+            Logger::Fmi2(_) => Standard::Fmi2,
+            Logger::Fmi3 { .. } => Standard::Fmi3,
+        }
+    }
+
+    /// Sends one message, with its category, to the importer.
+    pub fn send(&self, instance_name: &std::ffi::CStr, status: fmi2Status, message: &str) {
+        let category: &std::ffi::CStr = match status {
+            fmi2Status::fmi2OK | fmi2Status::fmi2Pending => c"logAll",
+            fmi2Status::fmi2Warning | fmi2Status::fmi2Discard => c"logStatusWarning",
+            fmi2Status::fmi2Error => c"logStatusError",
+            fmi2Status::fmi2Fatal => c"logStatusFatal",
+        };
+        let msg = CString::new(message.replace('\0', " ")).unwrap_or_default();
+        match *self {
+            Logger::Fmi2(callbacks) => {
+                let Some(cb) = callbacks else { return };
+                let Some(logger) = cb.logger else { return };
+                // SAFETY: the logger is the importer's; "%s" makes a '%' in the message
+                // harmless.
+                unsafe {
+                    logger(
+                        cb.componentEnvironment,
+                        instance_name.as_ptr(),
+                        status,
+                        category.as_ptr(),
+                        c"%s".as_ptr(),
+                        msg.as_ptr(),
+                    )
+                };
+            }
+            Logger::Fmi3 {
+                environment,
+                log_message,
+            } => {
+                let Some(log) = log_message else { return };
+                // SAFETY: the callback is the importer's, called with its own environment
+                // and NUL-terminated strings that outlive the call.
+                unsafe {
+                    log(
+                        environment,
+                        fmi3Status::from(status),
+                        category.as_ptr(),
+                        msg.as_ptr(),
+                    )
+                };
+            }
+        }
+    }
 }
 
 /// One instance of a model. `#[repr(C)]` keeps the magic tag at offset 0.
@@ -142,7 +220,7 @@ pub fn instance_magic<M: Model>() -> u64 {
 pub struct Instance<M: Model> {
     magic: u64,
     name: CString,
-    callbacks: Option<fmi2CallbackFunctions>,
+    logger: Logger,
     logging_on: bool,
     pub(crate) phase: Phase,
     time_s: f64,
@@ -157,7 +235,7 @@ pub struct Instance<M: Model> {
 }
 
 impl<M: Model> Instance<M> {
-    /// A new instance in state Instantiated.
+    /// A new FMI 2.0 instance in state Instantiated.
     pub fn new(
         name: &str,
         callbacks: Option<fmi2CallbackFunctions>,
@@ -165,11 +243,23 @@ impl<M: Model> Instance<M> {
         model: M,
         desc: Arc<Description>,
     ) -> Self {
+        Self::with_logger(name, Logger::Fmi2(callbacks), logging_on, model, desc)
+    }
+
+    /// A new instance in state Instantiated that logs through `logger`, and so speaks the
+    /// standard of that logger in its messages.
+    pub fn with_logger(
+        name: &str,
+        logger: Logger,
+        logging_on: bool,
+        model: M,
+        desc: Arc<Description>,
+    ) -> Self {
         let store = variables::initial_store(&desc.variables);
         Self {
-            magic: instance_magic::<M>(),
+            magic: instance_magic::<M>(logger.standard()),
             name: CString::new(name.replace('\0', " ")).unwrap_or_default(),
-            callbacks,
+            logger,
             logging_on,
             phase: Phase::Instantiated,
             time_s: 0.0,
@@ -183,9 +273,28 @@ impl<M: Model> Instance<M> {
         }
     }
 
-    /// True when this looks like a live instance (a guard against stale pointers).
-    pub fn is_valid(&self) -> bool {
-        self.magic == instance_magic::<M>()
+    /// True when this looks like a live instance created through `standard`'s functions
+    /// (a guard against stale pointers).
+    pub fn is_valid(&self, standard: Standard) -> bool {
+        self.magic == instance_magic::<M>(standard)
+    }
+
+    /// The standard whose functions created this instance.
+    pub fn standard(&self) -> Standard {
+        self.logger.standard()
+    }
+
+    /// The name of a function in this instance's standard.
+    fn f(&self, fmi2: &'static str, fmi3: &'static str) -> &'static str {
+        match self.standard() {
+            Standard::Fmi2 => fmi2,
+            Standard::Fmi3 => fmi3,
+        }
+    }
+
+    /// The current phase's name in this instance's standard.
+    pub fn phase_name(&self) -> &'static str {
+        self.phase.name(self.standard())
     }
 
     /// Marks the instance as freed.
@@ -219,30 +328,7 @@ impl<M: Model> Instance<M> {
         if status == fmi2Status::fmi2OK && !self.logging_on {
             return;
         }
-        let Some(logger) = self.callbacks.and_then(|c| c.logger) else {
-            return;
-        };
-        let env = self
-            .callbacks
-            .map_or(std::ptr::null_mut(), |c| c.componentEnvironment);
-        let category: &std::ffi::CStr = match status {
-            fmi2Status::fmi2OK | fmi2Status::fmi2Pending => c"logAll",
-            fmi2Status::fmi2Warning | fmi2Status::fmi2Discard => c"logStatusWarning",
-            fmi2Status::fmi2Error => c"logStatusError",
-            fmi2Status::fmi2Fatal => c"logStatusFatal",
-        };
-        let msg = CString::new(message.replace('\0', " ")).unwrap_or_default();
-        // SAFETY: the logger is the importer's; "%s" makes a '%' in the message harmless.
-        unsafe {
-            logger(
-                env,
-                self.name.as_ptr(),
-                status,
-                category.as_ptr(),
-                c"%s".as_ptr(),
-                msg.as_ptr(),
-            )
-        };
+        self.logger.send(&self.name, status, message);
     }
 
     /// Fails with "Illegal call sequence" unless the state is in `allowed`.
@@ -250,7 +336,7 @@ impl<M: Model> Instance<M> {
         if allowed & self.phase.bit() == 0 {
             Err(Error::IllegalCall {
                 function,
-                state: self.phase.name(),
+                state: self.phase_name(),
             })
         } else {
             Ok(())
@@ -263,12 +349,13 @@ impl<M: Model> Instance<M> {
         on: bool,
         categories: &[String],
     ) -> Result<fmi2Status, Error> {
-        self.check("fmi2SetDebugLogging", mask::ALIVE)?;
+        let function = self.f("fmi2SetDebugLogging", "fmi3SetDebugLogging");
+        self.check(function, mask::ALIVE)?;
         for c in categories {
             if !LOG_CATEGORIES.iter().any(|(n, _)| n == c) {
                 let known: Vec<&str> = LOG_CATEGORIES.iter().map(|(n, _)| *n).collect();
                 return Err(Error::Argument {
-                    function: "fmi2SetDebugLogging",
+                    function,
                     message: format!("unknown log category `{c}`; known: {}", known.join(", ")),
                 });
             }
@@ -283,11 +370,18 @@ impl<M: Model> Instance<M> {
         start_s: f64,
         stop_s: Option<f64>,
     ) -> Result<fmi2Status, Error> {
-        self.check("fmi2SetupExperiment", mask::SETUP)?;
-        let bad = |message: String| Error::Argument {
-            function: "fmi2SetupExperiment",
-            message,
-        };
+        self.experiment("fmi2SetupExperiment", start_s, stop_s)
+    }
+
+    /// Checks and sets the start and stop times [s].
+    fn experiment(
+        &mut self,
+        function: &'static str,
+        start_s: f64,
+        stop_s: Option<f64>,
+    ) -> Result<fmi2Status, Error> {
+        self.check(function, mask::SETUP)?;
+        let bad = |message: String| Error::Argument { function, message };
         if !start_s.is_finite() {
             return Err(bad(format!(
                 "startTime = {start_s} is invalid: must be finite"
@@ -308,15 +402,28 @@ impl<M: Model> Instance<M> {
 
     /// `fmi2EnterInitializationMode`.
     pub fn enter_initialization_mode(&mut self) -> Result<fmi2Status, Error> {
-        self.check("fmi2EnterInitializationMode", mask::SETUP)?;
+        let function = self.f("fmi2EnterInitializationMode", "fmi3EnterInitializationMode");
+        self.check(function, mask::SETUP)?;
         self.phase = Phase::InitializationMode;
         Ok(fmi2Status::fmi2OK)
+    }
+
+    /// `fmi3EnterInitializationMode`: the start and stop times [s] of FMI 2.0's
+    /// `fmi2SetupExperiment`, then initialisation mode.
+    pub fn enter_initialization_mode_at(
+        &mut self,
+        start_s: f64,
+        stop_s: Option<f64>,
+    ) -> Result<fmi2Status, Error> {
+        self.experiment("fmi3EnterInitializationMode", start_s, stop_s)?;
+        self.enter_initialization_mode()
     }
 
     /// `fmi2ExitInitializationMode`: the model checks its parameters; on error the instance
     /// stays in initialisation mode so that the importer can correct them.
     pub fn exit_initialization_mode(&mut self) -> Result<fmi2Status, Error> {
-        self.check("fmi2ExitInitializationMode", mask::EXIT_INIT)?;
+        let function = self.f("fmi2ExitInitializationMode", "fmi3ExitInitializationMode");
+        self.check(function, mask::EXIT_INIT)?;
         let report = self.model.initialize(&mut self.store)?;
         self.phase = Phase::StepComplete;
         Ok(self.report(report))
@@ -324,14 +431,14 @@ impl<M: Model> Instance<M> {
 
     /// `fmi2Terminate`.
     pub fn terminate(&mut self) -> Result<fmi2Status, Error> {
-        self.check("fmi2Terminate", mask::TERMINATE)?;
+        self.check(self.f("fmi2Terminate", "fmi3Terminate"), mask::TERMINATE)?;
         self.phase = Phase::Terminated;
         Ok(fmi2Status::fmi2OK)
     }
 
     /// `fmi2Reset`: as if freshly instantiated.
     pub fn reset(&mut self) -> Result<fmi2Status, Error> {
-        self.check("fmi2Reset", mask::ALIVE)?;
+        self.check(self.f("fmi2Reset", "fmi3Reset"), mask::ALIVE)?;
         self.model = self.pristine.clone();
         self.model.reset();
         self.store = variables::initial_store(&self.desc.variables);
@@ -353,6 +460,7 @@ impl<M: Model> Instance<M> {
         }
     }
 
+    /// The variable `vr` when it is of type `requested` (by its FMI 2.0 name).
     fn lookup(&self, vr: u32, requested: &'static str) -> Result<&variables::Variable, Error> {
         let v = variables::lookup(&self.desc.variables, vr)?;
         let same = matches!(
@@ -363,11 +471,12 @@ impl<M: Model> Instance<M> {
                 | (Kind::String { .. }, "String")
         );
         if !same {
+            let standard = self.standard();
             return Err(Error::WrongType {
                 name: v.name.clone(),
                 vr,
-                actual: v.kind.type_name(),
-                requested,
+                actual: v.kind.type_name_in(standard),
+                requested: variables::type_name_in(requested, standard),
             });
         }
         Ok(v)
@@ -392,7 +501,7 @@ impl<M: Model> Instance<M> {
                 name: v.name.clone(),
                 causality: v.causality.as_str(),
                 variability: v.variability.as_str(),
-                state: self.phase.name(),
+                state: self.phase_name(),
             })
         }
     }
@@ -416,22 +525,25 @@ impl<M: Model> Instance<M> {
 
     /// `fmi2GetReal`.
     pub fn get_real(&self, vrs: &[u32], out: &mut [f64]) -> Result<fmi2Status, Error> {
-        self.get_values("fmi2GetReal", "Real", vrs, out, |s| &s.reals)
+        let function = self.f("fmi2GetReal", "fmi3GetFloat64");
+        self.get_values(function, "Real", vrs, out, |s| &s.reals)
     }
 
     /// `fmi2GetInteger`.
     pub fn get_integer(&self, vrs: &[u32], out: &mut [i32]) -> Result<fmi2Status, Error> {
-        self.get_values("fmi2GetInteger", "Integer", vrs, out, |s| &s.integers)
+        let function = self.f("fmi2GetInteger", "fmi3GetInt32");
+        self.get_values(function, "Integer", vrs, out, |s| &s.integers)
     }
 
     /// `fmi2GetBoolean`.
     pub fn get_boolean(&self, vrs: &[u32], out: &mut [bool]) -> Result<fmi2Status, Error> {
-        self.get_values("fmi2GetBoolean", "Boolean", vrs, out, |s| &s.booleans)
+        let function = self.f("fmi2GetBoolean", "fmi3GetBoolean");
+        self.get_values(function, "Boolean", vrs, out, |s| &s.booleans)
     }
 
     /// `fmi2GetString`: the values stay valid until the next call on this instance.
     pub fn get_string(&self, vrs: &[u32]) -> Result<Vec<&str>, Error> {
-        self.check("fmi2GetString", mask::GET)?;
+        self.check(self.f("fmi2GetString", "fmi3GetString"), mask::GET)?;
         vrs.iter()
             .map(|vr| Ok(self.store.strings[self.lookup(*vr, "String")?.kind.slot()].as_str()))
             .collect()
@@ -475,9 +587,8 @@ impl<M: Model> Instance<M> {
             Kind::Real { valid, .. } if !valid.accepts(*x) => Some(valid.describe()),
             _ => None,
         };
-        self.set_values("fmi2SetReal", "Real", vrs, values, invalid, |s| {
-            &mut s.reals
-        })
+        let function = self.f("fmi2SetReal", "fmi3SetFloat64");
+        self.set_values(function, "Real", vrs, values, invalid, |s| &mut s.reals)
     }
 
     /// `fmi2SetInteger`, all or nothing; each value is checked against `[min, max]`.
@@ -489,7 +600,8 @@ impl<M: Model> Instance<M> {
             } if !(lo..=hi).contains(&x) => Some(format!("[{lo}, {hi}]")),
             _ => None,
         };
-        self.set_values("fmi2SetInteger", "Integer", vrs, values, invalid, |s| {
+        let function = self.f("fmi2SetInteger", "fmi3SetInt32");
+        self.set_values(function, "Integer", vrs, values, invalid, |s| {
             &mut s.integers
         })
     }
@@ -497,7 +609,7 @@ impl<M: Model> Instance<M> {
     /// `fmi2SetBoolean`, all or nothing.
     pub fn set_boolean(&mut self, vrs: &[u32], values: &[bool]) -> Result<fmi2Status, Error> {
         self.set_values(
-            "fmi2SetBoolean",
+            self.f("fmi2SetBoolean", "fmi3SetBoolean"),
             "Boolean",
             vrs,
             values,
@@ -509,7 +621,7 @@ impl<M: Model> Instance<M> {
     /// `fmi2SetString`, all or nothing.
     pub fn set_string(&mut self, vrs: &[u32], values: &[String]) -> Result<fmi2Status, Error> {
         self.set_values(
-            "fmi2SetString",
+            self.f("fmi2SetString", "fmi3SetString"),
             "String",
             vrs,
             values,
@@ -521,11 +633,9 @@ impl<M: Model> Instance<M> {
     /// `fmi2DoStep`. The communication point must equal the FMU's time (to a relative
     /// 1e-9), the step must be positive and finite, and it must not pass the stop time.
     pub fn do_step(&mut self, t_s: f64, h_s: f64) -> Result<fmi2Status, Error> {
-        self.check("fmi2DoStep", mask::DO_STEP)?;
-        let bad = |message: String| Error::Argument {
-            function: "fmi2DoStep",
-            message,
-        };
+        let function = self.f("fmi2DoStep", "fmi3DoStep");
+        self.check(function, mask::DO_STEP)?;
+        let bad = |message: String| Error::Argument { function, message };
         if !(h_s.is_finite() && h_s > 0.0) {
             return Err(bad(format!(
                 "communicationStepSize = {h_s} is invalid: valid range is > 0 (finite)"
@@ -565,7 +675,10 @@ impl<M: Model> Instance<M> {
 
     /// `fmi2GetFMUstate`.
     pub fn snapshot(&self) -> Result<Snapshot<M>, Error> {
-        self.check("fmi2GetFMUstate", mask::FMU_STATE)?;
+        self.check(
+            self.f("fmi2GetFMUstate", "fmi3GetFMUState"),
+            mask::FMU_STATE,
+        )?;
         Ok(Snapshot {
             magic: SNAPSHOT_MAGIC,
             phase: self.phase,
@@ -579,16 +692,17 @@ impl<M: Model> Instance<M> {
 
     /// `fmi2SetFMUstate`.
     pub fn restore(&mut self, s: &Snapshot<M>) -> Result<fmi2Status, Error> {
-        self.check("fmi2SetFMUstate", mask::FMU_STATE)?;
+        let function = self.f("fmi2SetFMUstate", "fmi3SetFMUState");
+        self.check(function, mask::FMU_STATE)?;
         if s.magic != SNAPSHOT_MAGIC {
             return Err(Error::Argument {
-                function: "fmi2SetFMUstate",
+                function,
                 message: "FMUstate is not a state of this FMU (freed or foreign)".into(),
             });
         }
         if s.store.reals.len() != self.store.reals.len() {
             return Err(Error::Argument {
-                function: "fmi2SetFMUstate",
+                function,
                 message: "FMUstate belongs to an FMU with another variable table".into(),
             });
         }
@@ -622,8 +736,9 @@ impl<M: Model> Instance<M> {
 
     /// `fmi2SerializeFMUstate`: the byte format of [`crate::serial`].
     pub fn serialize(&self, s: &Snapshot<M>) -> Result<Vec<u8>, Error> {
-        self.check("fmi2SerializeFMUstate", mask::FMU_STATE)?;
-        Self::check_snapshot(s, "fmi2SerializeFMUstate")?;
+        let function = self.f("fmi2SerializeFMUstate", "fmi3SerializeFMUState");
+        self.check(function, mask::FMU_STATE)?;
+        Self::check_snapshot(s, function)?;
         let mut w = Writer::default();
         w.buf.extend_from_slice(serial::MAGIC);
         w.u32(serial::FORMAT_VERSION);
@@ -651,12 +766,9 @@ impl<M: Model> Instance<M> {
 
     /// `fmi2DeSerializeFMUstate`: checks magic, version, checksum, GUID and sizes.
     pub fn deserialize(&self, bytes: &[u8]) -> Result<Snapshot<M>, Error> {
-        const F: &str = "fmi2DeSerializeFMUstate";
-        self.check(F, mask::FMU_STATE)?;
-        let bad = |message: String| Error::Argument {
-            function: F,
-            message,
-        };
+        let function = self.f("fmi2DeSerializeFMUstate", "fmi3DeserializeFMUState");
+        self.check(function, mask::FMU_STATE)?;
+        let bad = |message: String| Error::Argument { function, message };
         if bytes.len() < serial::MAGIC.len() + 4 + 8 || &bytes[..8] != serial::MAGIC {
             return Err(bad(
                 "bytes are not a serialised state of this shell (bad magic or too short)".into(),
@@ -725,7 +837,10 @@ impl<M: Model> Instance<M> {
             return Err(bad(format!("{} unexpected trailing bytes", r.remaining())));
         }
         let mut model = self.model.clone();
-        model.load(blob)?;
+        model.load(blob).map_err(|e| match e {
+            Error::Model(m) => bad(m.to_string()),
+            other => other,
+        })?;
         Ok(Snapshot {
             magic: SNAPSHOT_MAGIC,
             phase: fsm,

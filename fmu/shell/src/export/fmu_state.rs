@@ -1,9 +1,19 @@
 //! `fmi2GetFMUstate`, `fmi2SetFMUstate`, `fmi2FreeFMUstate` and their serialisation: the
 //! FMU-state functions of the `extern "C"` layer, with the same guarantees as the rest of it.
+//! FMI 3.0's `fmi3GetFMUState` and the others have the same arguments; each function takes
+//! the standard of its caller, which names it in messages.
 
-use super::{guard, non_null, slice, slice_mut};
+use super::{guard_in, non_null, slice, slice_mut};
 use crate::Error;
-use crate::Model;
+use crate::{Model, Standard};
+
+/// A function's name in `standard`.
+fn named(standard: Standard, fmi2: &'static str, fmi3: &'static str) -> &'static str {
+    match standard {
+        Standard::Fmi2 => fmi2,
+        Standard::Fmi3 => fmi3,
+    }
+}
 use crate::instance::{Instance, Snapshot};
 use crate::types::*;
 
@@ -11,18 +21,23 @@ use crate::types::*;
 ///
 /// # Safety
 /// FMI pointer rules.
-pub unsafe fn get_fmu_state<M: Model>(c: fmi2Component, state: *mut fmi2FMUstate) -> fmi2Status {
+pub unsafe fn get_fmu_state<M: Model>(
+    c: fmi2Component,
+    standard: Standard,
+    state: *mut fmi2FMUstate,
+) -> fmi2Status {
+    let function = named(standard, "fmi2GetFMUstate", "fmi3GetFMUState");
     // SAFETY: `guard` checks `c`; `state` is checked for NULL, and `*state` is NULL or a
     // snapshot this FMU made, which `check_snapshot` verifies before it is written.
     unsafe {
-        guard::<M>(c, "fmi2GetFMUstate", |inst| {
-            non_null(!state.is_null(), "fmi2GetFMUstate", "FMUstate")?;
+        guard_in::<M>(c, standard, function, |inst| {
+            non_null(!state.is_null(), function, "FMUstate")?;
             let snap = inst.snapshot()?;
             let existing = (*state).cast::<Snapshot<M>>();
             if existing.is_null() {
                 *state = Box::into_raw(Box::new(snap)).cast();
             } else {
-                Instance::<M>::check_snapshot(&*existing, "fmi2GetFMUstate")?;
+                Instance::<M>::check_snapshot(&*existing, function)?;
                 *existing = snap;
             }
             Ok(fmi2Status::fmi2OK)
@@ -34,14 +49,19 @@ pub unsafe fn get_fmu_state<M: Model>(c: fmi2Component, state: *mut fmi2FMUstate
 ///
 /// # Safety
 /// FMI pointer rules.
-pub unsafe fn set_fmu_state<M: Model>(c: fmi2Component, state: fmi2FMUstate) -> fmi2Status {
+pub unsafe fn set_fmu_state<M: Model>(
+    c: fmi2Component,
+    standard: Standard,
+    state: fmi2FMUstate,
+) -> fmi2Status {
+    let function = named(standard, "fmi2SetFMUstate", "fmi3SetFMUState");
     // SAFETY: `guard` checks `c`; the snapshot pointer is checked for NULL and is one this
     // FMU made (`restore`/`serialize` verify its tag), and output pointers are checked for
     // NULL and hold what the importer promises.
     unsafe {
-        guard::<M>(c, "fmi2SetFMUstate", |inst| {
+        guard_in::<M>(c, standard, function, |inst| {
             let snap = state.cast::<Snapshot<M>>();
-            non_null(!snap.is_null(), "fmi2SetFMUstate", "FMUstate")?;
+            non_null(!snap.is_null(), function, "FMUstate")?;
             inst.restore(&*snap)
         })
     }
@@ -51,18 +71,23 @@ pub unsafe fn set_fmu_state<M: Model>(c: fmi2Component, state: fmi2FMUstate) -> 
 ///
 /// # Safety
 /// FMI pointer rules.
-pub unsafe fn free_fmu_state<M: Model>(c: fmi2Component, state: *mut fmi2FMUstate) -> fmi2Status {
+pub unsafe fn free_fmu_state<M: Model>(
+    c: fmi2Component,
+    standard: Standard,
+    state: *mut fmi2FMUstate,
+) -> fmi2Status {
+    let function = named(standard, "fmi2FreeFMUstate", "fmi3FreeFMUState");
     // SAFETY: `guard` checks `c`; `*state` is NULL or a snapshot this FMU allocated with
     // `Box::into_raw`, which `check_snapshot` verifies and `invalidate_snapshot` marks
     // before it is freed once.
     unsafe {
-        guard::<M>(c, "fmi2FreeFMUstate", |_inst| {
-            non_null(!state.is_null(), "fmi2FreeFMUstate", "FMUstate")?;
+        guard_in::<M>(c, standard, function, |_inst| {
+            non_null(!state.is_null(), function, "FMUstate")?;
             let snap = (*state).cast::<Snapshot<M>>();
             if snap.is_null() {
                 return Ok(fmi2Status::fmi2OK);
             }
-            Instance::<M>::check_snapshot(&*snap, "fmi2FreeFMUstate")?;
+            Instance::<M>::check_snapshot(&*snap, function)?;
             Instance::<M>::invalidate_snapshot(&mut *snap);
             drop(Box::from_raw(snap));
             *state = std::ptr::null_mut();
@@ -77,17 +102,23 @@ pub unsafe fn free_fmu_state<M: Model>(c: fmi2Component, state: *mut fmi2FMUstat
 /// FMI pointer rules.
 pub unsafe fn serialized_fmu_state_size<M: Model>(
     c: fmi2Component,
+    standard: Standard,
     state: fmi2FMUstate,
     size: *mut usize,
 ) -> fmi2Status {
+    let function = named(
+        standard,
+        "fmi2SerializedFMUstateSize",
+        "fmi3SerializedFMUStateSize",
+    );
     // SAFETY: `guard` checks `c`; the snapshot pointer is checked for NULL and is one this
     // FMU made (`restore`/`serialize` verify its tag), and output pointers are checked for
     // NULL and hold what the importer promises.
     unsafe {
-        guard::<M>(c, "fmi2SerializedFMUstateSize", |inst| {
+        guard_in::<M>(c, standard, function, |inst| {
             let snap = state.cast::<Snapshot<M>>();
-            non_null(!snap.is_null(), "fmi2SerializedFMUstateSize", "FMUstate")?;
-            non_null(!size.is_null(), "fmi2SerializedFMUstateSize", "size")?;
+            non_null(!snap.is_null(), function, "FMUstate")?;
+            non_null(!size.is_null(), function, "size")?;
             *size = inst.serialize(&*snap)?.len();
             Ok(fmi2Status::fmi2OK)
         })
@@ -101,33 +132,30 @@ pub unsafe fn serialized_fmu_state_size<M: Model>(
 /// FMI pointer rules.
 pub unsafe fn serialize_fmu_state<M: Model>(
     c: fmi2Component,
+    standard: Standard,
     state: fmi2FMUstate,
     bytes: *mut fmi2Byte,
     size: usize,
 ) -> fmi2Status {
+    let function = named(standard, "fmi2SerializeFMUstate", "fmi3SerializeFMUState");
     // SAFETY: `guard` checks `c`; the snapshot pointer is checked for NULL and is one this
     // FMU made (`restore`/`serialize` verify its tag), and output pointers are checked for
     // NULL and hold what the importer promises.
     unsafe {
-        guard::<M>(c, "fmi2SerializeFMUstate", |inst| {
+        guard_in::<M>(c, standard, function, |inst| {
             let snap = state.cast::<Snapshot<M>>();
-            non_null(!snap.is_null(), "fmi2SerializeFMUstate", "FMUstate")?;
+            non_null(!snap.is_null(), function, "FMUstate")?;
             let data = inst.serialize(&*snap)?;
             if size != data.len() {
                 return Err(Error::Argument {
-                    function: "fmi2SerializeFMUstate",
+                    function,
                     message: format!(
                         "size = {size} is invalid: the state needs exactly {} bytes",
                         data.len()
                     ),
                 });
             }
-            let out = slice_mut(
-                bytes.cast::<u8>(),
-                size,
-                "fmi2SerializeFMUstate",
-                "serializedState",
-            )?;
+            let out = slice_mut(bytes.cast::<u8>(), size, function, "serializedState")?;
             out.copy_from_slice(&data);
             Ok(fmi2Status::fmi2OK)
         })
@@ -140,27 +168,28 @@ pub unsafe fn serialize_fmu_state<M: Model>(
 /// FMI pointer rules.
 pub unsafe fn deserialize_fmu_state<M: Model>(
     c: fmi2Component,
+    standard: Standard,
     bytes: *const fmi2Byte,
     size: usize,
     state: *mut fmi2FMUstate,
 ) -> fmi2Status {
+    let function = named(
+        standard,
+        "fmi2DeSerializeFMUstate",
+        "fmi3DeserializeFMUState",
+    );
     // SAFETY: `guard` checks `c`; `state` is checked for NULL, and `*state` is NULL or a
     // snapshot this FMU made, which `check_snapshot` verifies before it is written.
     unsafe {
-        guard::<M>(c, "fmi2DeSerializeFMUstate", |inst| {
-            non_null(!state.is_null(), "fmi2DeSerializeFMUstate", "FMUstate")?;
-            let data = slice(
-                bytes.cast::<u8>(),
-                size,
-                "fmi2DeSerializeFMUstate",
-                "serializedState",
-            )?;
+        guard_in::<M>(c, standard, function, |inst| {
+            non_null(!state.is_null(), function, "FMUstate")?;
+            let data = slice(bytes.cast::<u8>(), size, function, "serializedState")?;
             let snap = inst.deserialize(data)?;
             let existing = (*state).cast::<Snapshot<M>>();
             if existing.is_null() {
                 *state = Box::into_raw(Box::new(snap)).cast();
             } else {
-                Instance::<M>::check_snapshot(&*existing, "fmi2DeSerializeFMUstate")?;
+                Instance::<M>::check_snapshot(&*existing, function)?;
                 *existing = snap;
             }
             Ok(fmi2Status::fmi2OK)

@@ -97,17 +97,17 @@ macro_rules! export_fmi2 {
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2SetString(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *const fmi2String) -> fmi2Status { $crate::__fmi2_dispatch!(c, set_string(c, vr, n, v), $first $(, $rest)*) }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetFMUstate(c: fmi2Component, s: *mut fmi2FMUstate) -> fmi2Status { $crate::__fmi2_dispatch!(c, get_fmu_state(c, s), $first $(, $rest)*) }
+            pub unsafe extern "C" fn fmi2GetFMUstate(c: fmi2Component, s: *mut fmi2FMUstate) -> fmi2Status { $crate::__fmi2_dispatch!(c, get_fmu_state(c, $crate::Standard::Fmi2, s), $first $(, $rest)*) }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SetFMUstate(c: fmi2Component, s: fmi2FMUstate) -> fmi2Status { $crate::__fmi2_dispatch!(c, set_fmu_state(c, s), $first $(, $rest)*) }
+            pub unsafe extern "C" fn fmi2SetFMUstate(c: fmi2Component, s: fmi2FMUstate) -> fmi2Status { $crate::__fmi2_dispatch!(c, set_fmu_state(c, $crate::Standard::Fmi2, s), $first $(, $rest)*) }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2FreeFMUstate(c: fmi2Component, s: *mut fmi2FMUstate) -> fmi2Status { $crate::__fmi2_dispatch!(c, free_fmu_state(c, s), $first $(, $rest)*) }
+            pub unsafe extern "C" fn fmi2FreeFMUstate(c: fmi2Component, s: *mut fmi2FMUstate) -> fmi2Status { $crate::__fmi2_dispatch!(c, free_fmu_state(c, $crate::Standard::Fmi2, s), $first $(, $rest)*) }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SerializedFMUstateSize(c: fmi2Component, s: fmi2FMUstate, size: *mut usize) -> fmi2Status { $crate::__fmi2_dispatch!(c, serialized_fmu_state_size(c, s, size), $first $(, $rest)*) }
+            pub unsafe extern "C" fn fmi2SerializedFMUstateSize(c: fmi2Component, s: fmi2FMUstate, size: *mut usize) -> fmi2Status { $crate::__fmi2_dispatch!(c, serialized_fmu_state_size(c, $crate::Standard::Fmi2, s, size), $first $(, $rest)*) }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SerializeFMUstate(c: fmi2Component, s: fmi2FMUstate, b: *mut fmi2Byte, size: usize) -> fmi2Status { $crate::__fmi2_dispatch!(c, serialize_fmu_state(c, s, b, size), $first $(, $rest)*) }
+            pub unsafe extern "C" fn fmi2SerializeFMUstate(c: fmi2Component, s: fmi2FMUstate, b: *mut fmi2Byte, size: usize) -> fmi2Status { $crate::__fmi2_dispatch!(c, serialize_fmu_state(c, $crate::Standard::Fmi2, s, b, size), $first $(, $rest)*) }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2DeSerializeFMUstate(c: fmi2Component, b: *const fmi2Byte, size: usize, s: *mut fmi2FMUstate) -> fmi2Status { $crate::__fmi2_dispatch!(c, deserialize_fmu_state(c, b, size, s), $first $(, $rest)*) }
+            pub unsafe extern "C" fn fmi2DeSerializeFMUstate(c: fmi2Component, b: *const fmi2Byte, size: usize, s: *mut fmi2FMUstate) -> fmi2Status { $crate::__fmi2_dispatch!(c, deserialize_fmu_state(c, $crate::Standard::Fmi2, b, size, s), $first $(, $rest)*) }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2GetDirectionalDerivative(c: fmi2Component, _u: *const fmi2ValueReference, _nu: usize, _z: *const fmi2ValueReference, _nz: usize, _dv: *const fmi2Real, _dz: *mut fmi2Real) -> fmi2Status { $crate::__fmi2_dispatch!(c, unsupported(c, "fmi2GetDirectionalDerivative"), $first $(, $rest)*) }
             #[unsafe(no_mangle)]

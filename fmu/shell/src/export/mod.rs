@@ -14,9 +14,9 @@ use std::ffi::{CStr, c_char, c_int, c_void};
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::sync::Arc;
 
-use crate::instance::{Instance, Phase};
+use crate::instance::{Instance, Logger, Phase};
 use crate::types::*;
-use crate::{Error, Model};
+use crate::{Error, Model, Standard};
 
 /// The largest number of values accepted in one get/set call. A larger count cannot come
 /// from a real variable table and is taken for a corrupted length.
@@ -32,7 +32,7 @@ fn panic_message(p: &(dyn std::any::Any + Send)) -> String {
     }
 }
 
-/// Runs `f` on the instance behind `c`, with the four steps of the module docs.
+/// Runs `f` on the FMI 2.0 instance behind `c`, with the four steps of the module docs.
 ///
 /// # Safety
 /// `c` must be NULL or a pointer returned by [`instantiate`] and not yet freed.
@@ -41,18 +41,35 @@ pub unsafe fn guard<M: Model>(
     function: &'static str,
     f: impl FnOnce(&mut Instance<M>) -> Result<fmi2Status, Error>,
 ) -> fmi2Status {
+    // SAFETY: the caller's promise.
+    unsafe { guard_in(c, Standard::Fmi2, function, f) }
+}
+
+/// Runs `f` on the instance behind `c`, created through `standard`'s functions, with the
+/// four steps of the module docs; `fmi2Error` when `c` is no live instance of that kind.
+/// The status is FMI 2.0's; FMI 3.0's has the same values.
+///
+/// # Safety
+/// `c` must be NULL or a pointer returned by an instantiate function of this shell and not
+/// yet freed.
+pub unsafe fn guard_in<M: Model>(
+    c: *mut c_void,
+    standard: Standard,
+    function: &'static str,
+    f: impl FnOnce(&mut Instance<M>) -> Result<fmi2Status, Error>,
+) -> fmi2Status {
     if c.is_null() {
         return fmi2Status::fmi2Error;
     }
     let inst = c.cast::<Instance<M>>();
-    // SAFETY: the caller promises `c` came from `instantiate`.
-    if !unsafe { &*inst }.is_valid() {
+    // SAFETY: the caller promises `c` came from an instantiate function.
+    if !unsafe { &*inst }.is_valid(standard) {
         return fmi2Status::fmi2Error;
     }
     let result = catch_unwind(AssertUnwindSafe(|| {
         // SAFETY: as above; the borrow ends before the panic handler below re-borrows.
         let inst = unsafe { &mut *inst };
-        if inst.phase() == Phase::Fatal && function != "fmi2FreeInstance" {
+        if inst.phase() == Phase::Fatal {
             return Err(Error::IllegalCall {
                 function,
                 state: "Fatal",
@@ -202,24 +219,10 @@ pub unsafe fn instantiate<M: Model>(
         let name = unsafe { string(instance_name, "fmi2Instantiate", "instanceName") }
             .map(str::to_owned)
             .unwrap_or_else(|_| "unnamed".into());
+        let logger = Logger::Fmi2(callbacks);
         let fail = |message: String| {
-            if let Some(cb) = callbacks
-                && let Some(logger) = cb.logger
-            {
-                let n = std::ffi::CString::new(name.replace('\0', " ")).unwrap_or_default();
-                let m = std::ffi::CString::new(message.replace('\0', " ")).unwrap_or_default();
-                // SAFETY: importer's logger, "%s" format.
-                unsafe {
-                    logger(
-                        cb.componentEnvironment,
-                        n.as_ptr(),
-                        fmi2Status::fmi2Error,
-                        c"logStatusError".as_ptr(),
-                        c"%s".as_ptr(),
-                        m.as_ptr(),
-                    )
-                };
-            }
+            let n = std::ffi::CString::new(name.replace('\0', " ")).unwrap_or_default();
+            logger.send(&n, fmi2Status::fmi2Error, &message);
             std::ptr::null_mut()
         };
         if callbacks.is_none() {
@@ -255,39 +258,75 @@ pub unsafe fn instantiate<M: Model>(
                 Err(e) => return fail(e.to_string()),
             }
         };
-        let (model, desc) = match M::instantiate(resources.as_deref()) {
-            Ok(x) => x,
-            Err(e) => return fail(format!("fmi2Instantiate: {e}")),
-        };
-        if guid != desc.guid {
-            return fail(format!(
-                "fmi2Instantiate: fmuGUID {guid} does not match this binary's GUID {} (modelDescription.xml and binary come from different builds)",
-                desc.guid
-            ));
-        }
-        let inst = Box::new(Instance::new(
+        match create::<M>(
+            "fmi2Instantiate",
+            "fmuGUID",
             &name,
-            callbacks,
+            guid,
+            resources,
+            logger,
             logging_on != 0,
-            model,
-            Arc::new(desc),
-        ));
-        inst.log(
-            fmi2Status::fmi2OK,
-            &format!("instantiated {}", M::MODEL_IDENTIFIER),
-        );
-        Box::into_raw(inst).cast::<c_void>()
+        ) {
+            Ok(c) => c,
+            Err(message) => fail(message),
+        }
     }));
     result.unwrap_or(std::ptr::null_mut())
 }
 
-/// True when `c` is a live instance of model `M` (its tag at offset 0 matches).
+/// Builds an instance of `M` for the importer's GUID (`argument` of `function`) and
+/// resource folder, and hands it out as a pointer; the error says why not.
+pub(crate) fn create<M: Model>(
+    function: &'static str,
+    argument: &'static str,
+    name: &str,
+    guid: &str,
+    resources: Option<std::path::PathBuf>,
+    logger: Logger,
+    logging_on: bool,
+) -> Result<*mut c_void, String> {
+    let (model, desc) =
+        M::instantiate(resources.as_deref()).map_err(|e| format!("{function}: {e}"))?;
+    if guid != desc.guid {
+        let noun = match function.starts_with("fmi2") {
+            true => "GUID",
+            false => "instantiation token",
+        };
+        return Err(format!(
+            "{function}: {argument} {guid} does not match this binary's {noun} {} (modelDescription.xml and binary come from different builds)",
+            desc.guid
+        ));
+    }
+    let inst = Box::new(Instance::with_logger(
+        name,
+        logger,
+        logging_on,
+        model,
+        Arc::new(desc),
+    ));
+    inst.log(
+        fmi2Status::fmi2OK,
+        &format!("instantiated {}", M::MODEL_IDENTIFIER),
+    );
+    Ok(Box::into_raw(inst).cast::<c_void>())
+}
+
+/// True when `c` is a live FMI 2.0 instance of model `M` (its tag at offset 0 matches).
 ///
 /// # Safety
 /// `c` must be NULL or a pointer returned by [`instantiate`] of any model of this binary.
 pub unsafe fn is_instance_of<M: Model>(c: fmi2Component) -> bool {
+    // SAFETY: the caller's promise.
+    unsafe { is_instance_in::<M>(c, Standard::Fmi2) }
+}
+
+/// True when `c` is a live instance of model `M` created through `standard`'s functions.
+///
+/// # Safety
+/// `c` must be NULL or a pointer returned by an instantiate function of this binary.
+pub unsafe fn is_instance_in<M: Model>(c: *mut c_void, standard: Standard) -> bool {
     // SAFETY: instances are `#[repr(C)]` with the u64 tag first.
-    !c.is_null() && unsafe { *c.cast::<u64>() } == crate::instance::instance_magic::<M>()
+    !c.is_null() && unsafe { *c.cast::<u64>() } == crate::instance::instance_magic::<M>(standard)
 }
 
 /// True when `guid` is the GUID of model `M` for this resource location.
@@ -321,19 +360,29 @@ pub unsafe fn guid_matches<M: Model>(guid: fmi2String, resource_location: fmi2St
 /// # Safety
 /// `c` must be NULL or a live instance; it is invalid afterwards.
 pub unsafe fn free_instance<M: Model>(c: fmi2Component) {
+    // SAFETY: the caller's promise.
+    unsafe { free_instance_in::<M>(c, Standard::Fmi2) }
+}
+
+/// Frees an instance created through `standard`'s functions (`fmi2FreeInstance`,
+/// `fmi3FreeInstance`).
+///
+/// # Safety
+/// `c` must be NULL or a live instance; it is invalid afterwards.
+pub unsafe fn free_instance_in<M: Model>(c: *mut c_void, standard: Standard) {
     if c.is_null() {
         return;
     }
     let inst = c.cast::<Instance<M>>();
     // SAFETY: caller's promise.
-    if !unsafe { &*inst }.is_valid() {
+    if !unsafe { &*inst }.is_valid(standard) {
         return;
     }
     let _ = catch_unwind(AssertUnwindSafe(|| {
         // SAFETY: caller's promise; mark first so a double free is caught.
         unsafe { (*inst).invalidate() };
-        // SAFETY: `inst` came from `Box::into_raw` in `instantiate`, and FMI 2.0 lets the
-        // importer free it once; it was invalidated just above, so that a stale pointer
+        // SAFETY: `inst` came from `Box::into_raw` in an instantiate function, and the
+        // standard lets the importer free it once; it was invalidated just above, so that a stale pointer
         // fails `is_valid` in every other function instead of being used.
         drop(unsafe { Box::from_raw(inst) });
     }));

@@ -1,7 +1,7 @@
-//! A generic FMI 2.0 Co-Simulation shell.
+//! A generic FMI 2.0 and FMI 3.0 Co-Simulation shell.
 //!
 //! A model supplies a variable table and a step function through [`Model`]; the shell does
-//! the rest, the same way for every model:
+//! the rest, the same way for every model and for both standards:
 //!
 //! * [`variables`]: one table drives get/set dispatch, per-variable range checks, and
 //!   [`xml::model_description`], units included, so the binary and its XML cannot drift.
@@ -12,11 +12,17 @@
 //!   checked lengths, calls a safe function that returns `Result`, and maps the result to an
 //!   `fmi2Status`. A panic is caught and becomes `fmi2Fatal`. [`export_fmi2!`] emits every
 //!   common and Co-Simulation function of FMI 2.0 for one model type.
+//! * [`fmi3`]: the same for FMI 3.0 over the same [`Instance`], so the same call-order
+//!   checks, all-or-nothing sets, range checks and FMU states: its own C types, its XML
+//!   (an array of the table, such as `lidar.range[1..n]`, is one variable there), its value
+//!   references (those of FMI 2.0, an array taking its first element's), and
+//!   [`export_fmi3!`], which emits every function of `fmi3Functions.h`.
 //!
 //! The shell keeps no global mutable state: instances are independent and may run in
 //! parallel threads.
 
 pub mod export;
+pub mod fmi3;
 pub mod instance;
 pub mod serial;
 pub mod types;
@@ -28,6 +34,16 @@ use std::path::{Path, PathBuf};
 pub use instance::Instance;
 pub use types::fmi2Status;
 pub use variables::{Store, Variable};
+
+/// The FMI standard an instance was created through: it picks the names of functions,
+/// types and states in messages, and the importer's callback.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Standard {
+    /// FMI 2.0.
+    Fmi2 = 0,
+    /// FMI 3.0.
+    Fmi3 = 1,
+}
 
 /// Log categories declared in the XML and accepted by `fmi2SetDebugLogging`.
 pub const LOG_CATEGORIES: [(&str, &str); 4] = [
@@ -186,16 +202,21 @@ impl Description {
             model_identifier: model_identifier.into(),
             description: description.into(),
             version: version.into(),
-            generation_tool: format!("fmi2-shell {}", env!("CARGO_PKG_VERSION")),
+            generation_tool: format!("fmi-shell {}", env!("CARGO_PKG_VERSION")),
             guid,
             default_experiment,
             variables,
         }
     }
 
-    /// The `modelDescription.xml` text.
+    /// The FMI 2.0 `modelDescription.xml` text.
     pub fn to_xml(&self) -> String {
         xml::model_description(self)
+    }
+
+    /// The FMI 3.0 `modelDescription.xml` text, from the same table.
+    pub fn to_fmi3_xml(&self) -> String {
+        fmi3::xml::model_description(self)
     }
 }
 

@@ -61,7 +61,8 @@ def test_the_interface_is_the_fmi2_one_with_the_scan_as_one_array(fmi3, fmi2):
     assert set(v3) == scalars | {"lidar.range", "time"}
     for n in scalars:
         a, b = v3[n], v2[n]
-        assert (a.valueReference, a.causality, a.variability, a.unit) == (b.valueReference, b.causality, b.variability, b.unit), n
+        unit3 = a.unit or (a.declaredType.unit if a.declaredType else None)
+        assert (a.valueReference, a.causality, a.variability, unit3) == (b.valueReference, b.causality, b.variability, b.unit), n
         assert {"Real": "Float64", "Integer": "Int32"}.get(b.type, b.type) == a.type, n
         assert a.start == b.start, n
     units = {u.name for u in md3.unitDefinitions}

@@ -38,6 +38,9 @@ pub enum BackendName {
     InProcess,
     /// The packaged FMU through the `fmi` importer (needs the `fmu-backend` feature).
     Fmu,
+    /// The packaged FMI 3.0 FMU through the `fmi` importer (needs the `fmu-backend`
+    /// feature).
+    Fmu3,
 }
 
 /// Options shared by `tune` and `eval`.
@@ -53,7 +56,8 @@ pub struct Common {
     /// The navigator that drives the plant.
     #[arg(long, value_enum, default_value = "in-process")]
     pub backend: BackendName,
-    /// The navigator FMU for `--backend fmu` (default: <target>/fmu/KobukiNavigator.fmu).
+    /// The navigator FMU for `--backend fmu` (default: <target>/fmu/KobukiNavigator.fmu)
+    /// or `--backend fmu3` (default: <target>/fmu/fmi3/KobukiNavigator.fmu).
     #[arg(long, value_name = "PATH")]
     pub fmu: Option<PathBuf>,
     /// Scenario TOML files, SDF worlds (BARN protocol), folders of them, or .list files.

@@ -10,6 +10,8 @@ use rayon::prelude::*;
 use crate::cost::{self, Terms};
 #[cfg(feature = "fmu-backend")]
 use crate::fmu::FmuBackend;
+#[cfg(feature = "fmu-backend")]
+use crate::fmu3::Fmu3Backend;
 use crate::gains::GainsFile;
 use crate::metrics::Metrics;
 use crate::sim::{End, InProcess, SimError, SimOptions, Trajectory, scenario_params, simulate};
@@ -23,10 +25,15 @@ pub enum Backend {
     /// `fmu-backend` feature).
     #[cfg(feature = "fmu-backend")]
     Fmu(Box<FmuBackend>),
+    /// The packaged FMI 3.0 FMU through the `fmi` crate's FMI 3.0 importer, one instance
+    /// per thread (the `fmu-backend` feature).
+    #[cfg(feature = "fmu-backend")]
+    Fmu3(Box<Fmu3Backend>),
 }
 
 impl Backend {
-    /// The backend named on the command line: `in-process`, or `fmu` with the FMU's path.
+    /// The backend named on the command line: `in-process`, or `fmu` (FMI 2.0) or `fmu3`
+    /// (FMI 3.0) with the FMU's path.
     ///
     /// `fmu` in a build without the `fmu-backend` feature is an error that says how to
     /// build with it.
@@ -35,8 +42,10 @@ impl Backend {
             "in-process" | "inprocess" => Ok(Self::InProcess),
             #[cfg(feature = "fmu-backend")]
             "fmu" => Ok(Self::Fmu(Box::new(FmuBackend::load(fmu)?))),
+            #[cfg(feature = "fmu-backend")]
+            "fmu3" => Ok(Self::Fmu3(Box::new(Fmu3Backend::load(fmu)?))),
             #[cfg(not(feature = "fmu-backend"))]
-            "fmu" => {
+            "fmu" | "fmu3" => {
                 let _ = fmu;
                 Err(SimError::FmuBackendMissing)
             }
@@ -50,6 +59,8 @@ impl Backend {
             Self::InProcess => "in-process",
             #[cfg(feature = "fmu-backend")]
             Self::Fmu(_) => "fmu",
+            #[cfg(feature = "fmu-backend")]
+            Self::Fmu3(_) => "fmu3",
         }
     }
 }
@@ -116,6 +127,13 @@ pub fn run_one(
         #[cfg(feature = "fmu-backend")]
         Backend::Fmu(f) => {
             // Checked here too, so that a bad parameter is an error, not a failed run.
+            run_params(s, gains, f.beams())?;
+            let mut params = gains.named();
+            params.extend(s.params.iter().cloned());
+            f.with_controller(&params, |c| simulate(s, c, opts))
+        }
+        #[cfg(feature = "fmu-backend")]
+        Backend::Fmu3(f) => {
             run_params(s, gains, f.beams())?;
             let mut params = gains.named();
             params.extend(s.params.iter().cloned());

@@ -42,25 +42,42 @@ impl FmuRefs {
         for k in 1..=beams {
             inputs.push(get(&format!("lidar.range[{k}]"))?);
         }
-        let outputs = [
-            "wheel.left",
-            "wheel.right",
-            "cmd.v",
-            "cmd.omega",
-            "mid.x",
-            "mid.y",
-            "mid.theta",
-            "apf.force.x",
-            "apf.force.y",
-        ]
-        .iter()
-        .map(|n| get(n))
-        .collect::<Result<Vec<_>, _>>()?;
+        let outputs = OUTPUTS
+            .iter()
+            .map(|n| get(n))
+            .collect::<Result<Vec<_>, _>>()?;
         Ok(Self {
             inputs,
             outputs,
             integers: [get("status.code")?, get("filter.status")?],
         })
+    }
+}
+
+/// The Real outputs the closed loop reads, in the order of [`control`].
+pub const OUTPUTS: [&str; 9] = [
+    "wheel.left",
+    "wheel.right",
+    "cmd.v",
+    "cmd.omega",
+    "mid.x",
+    "mid.y",
+    "mid.theta",
+    "apf.force.x",
+    "apf.force.y",
+];
+
+/// The control from the values of [`OUTPUTS`] and of `status.code`, `filter.status`.
+pub fn control(o: &[f64], s: [i32; 2]) -> Control {
+    Control {
+        wheel_left_rad_s: o[0],
+        wheel_right_rad_s: o[1],
+        v_m_s: o[2],
+        omega_rad_s: o[3],
+        mid: (o[4], o[5], o[6]),
+        force: (o[7], o[8]),
+        status: s[0],
+        filter_status: s[1],
     }
 }
 
@@ -84,16 +101,7 @@ pub fn fmu_step(
     inst.get_real(&refs.outputs, &mut o).map_err(err)?;
     let mut s = [0, 0];
     inst.get_integer(&refs.integers, &mut s).map_err(err)?;
-    Ok(Control {
-        wheel_left_rad_s: o[0],
-        wheel_right_rad_s: o[1],
-        v_m_s: o[2],
-        omega_rad_s: o[3],
-        mid: (o[4], o[5], o[6]),
-        force: (o[7], o[8]),
-        status: s[0],
-        filter_status: s[1],
-    })
+    Ok(control(&o, s))
 }
 
 /// Sets parameters by name (Booleans as 0 or 1), enters and leaves initialisation at t = 0.

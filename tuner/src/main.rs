@@ -237,13 +237,20 @@ impl Common {
         let name = match self.backend {
             BackendName::InProcess => "in-process",
             BackendName::Fmu => "fmu",
+            BackendName::Fmu3 => "fmu3",
         };
         Ok(tuner::eval::Backend::from_name(name, &self.fmu_path())?)
     }
 
-    /// `--fmu`, or where the packager put the navigator FMU.
+    /// `--fmu`, or where the packager put the navigator FMU of the backend's FMI version.
     fn fmu_path(&self) -> PathBuf {
-        self.fmu.clone().unwrap_or_else(default_fmu)
+        self.fmu.clone().unwrap_or_else(|| {
+            let fmi2 = default_fmu();
+            match (self.backend, fmi2.parent(), fmi2.file_name()) {
+                (BackendName::Fmu3, Some(dir), Some(name)) => dir.join("fmi3").join(name),
+                _ => fmi2,
+            }
+        })
     }
 }
 

@@ -71,7 +71,7 @@ pub fn model_description(d: &Description) -> String {
         r#"  <CoSimulation modelIdentifier="{}" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>"#,
         escape(&d.model_identifier)
     );
-    shared_elements(w, d, &[]);
+    shared_elements(w, d, &[], |_| ());
     let _ = writeln!(w, "  <ModelVariables>");
     for (i, v) in d.variables.iter().enumerate() {
         let _ = writeln!(w, "    <!-- index {} -->", i + 1);
@@ -162,10 +162,8 @@ pub fn model_description(d: &Description) -> String {
     x
 }
 
-/// `<UnitDefinitions>`, `<LogCategories>` and `<DefaultExperiment>`, which FMI 2.0 and
-/// FMI 3.0 write alike.
-/// `extra` names units beyond those of the variables (FMI 3.0's `time` is in `s`).
-pub(crate) fn shared_elements(w: &mut String, d: &Description, extra: &[&'static str]) {
+/// The units of the Real variables and `extra`, sorted, each once.
+pub(crate) fn units<'a>(d: &'a Description, extra: &[&'static str]) -> Vec<&'a str> {
     let mut units: Vec<&str> = d
         .variables
         .iter()
@@ -177,6 +175,19 @@ pub(crate) fn shared_elements(w: &mut String, d: &Description, extra: &[&'static
         .collect();
     units.sort_unstable();
     units.dedup();
+    units
+}
+
+/// `<UnitDefinitions>`, `<LogCategories>` and `<DefaultExperiment>`, which FMI 2.0 and
+/// FMI 3.0 write alike, with `between` (FMI 3.0's `<TypeDefinitions>`) after the units.
+/// `extra` names units beyond those of the variables (FMI 3.0's `time` is in `s`).
+pub(crate) fn shared_elements(
+    w: &mut String,
+    d: &Description,
+    extra: &[&'static str],
+    between: impl FnOnce(&mut String),
+) {
+    let units = units(d, extra);
     if !units.is_empty() {
         let _ = writeln!(w, "  <UnitDefinitions>");
         for u in units {
@@ -195,6 +206,7 @@ pub(crate) fn shared_elements(w: &mut String, d: &Description, extra: &[&'static
         }
         let _ = writeln!(w, "  </UnitDefinitions>");
     }
+    between(w);
     let _ = writeln!(w, "  <LogCategories>");
     for (name, text) in crate::LOG_CATEGORIES {
         let _ = writeln!(

@@ -2,12 +2,46 @@
 //! names, value references, units, ranges and start values. An array of the table is one
 //! variable, with a `<Dimension>` of fixed size and the value reference of its first
 //! element; `time` is the independent variable FMI 3.0 requires.
+//!
+//! A Float64 carries its unit through a declared type (`<Float64Type name="Length"
+//! unit="m"/>`, `declaredType="Length"`), which FMI 3.0 allows as well as a `unit`
+//! attribute on the variable: the `fmi` crate's importer (fmi-schema 0.8) reads the former
+//! and rejects the latter, fmpy reads both.
 
 use std::fmt::Write;
 
 use crate::Description;
 use crate::variables::{Causality, Kind, Variable};
-use crate::xml::{escape, real, shared_elements};
+use crate::xml::{escape, real, shared_elements, units};
+
+/// The declared type that carries `unit`: a quantity's name where there is one.
+pub fn declared_type(unit: &str) -> String {
+    let quantity = match unit {
+        "m" => "Length",
+        "s" => "Time",
+        "rad" => "Angle",
+        "m/s" => "Velocity",
+        "rad/s" => "AngularVelocity",
+        "m/s2" => "Acceleration",
+        "rad/s2" => "AngularAcceleration",
+        "1/s" => "Rate",
+        other => {
+            let name: String = other
+                .replace('/', "_per_")
+                .chars()
+                .map(|c| {
+                    if c.is_ascii_alphanumeric() || c == '_' {
+                        c
+                    } else {
+                        '_'
+                    }
+                })
+                .collect();
+            return format!("Float64_{name}");
+        }
+    };
+    quantity.to_string()
+}
 
 /// The value reference of the independent variable `time`: the first one after the table.
 pub fn time_vr(d: &Description) -> u32 {
@@ -57,12 +91,24 @@ pub fn model_description(d: &Description) -> String {
         r#"  <CoSimulation modelIdentifier="{}" needsExecutionTool="false" canBeInstantiatedOnlyOncePerProcess="false" canGetAndSetFMUState="true" canSerializeFMUState="true" providesDirectionalDerivatives="false" providesAdjointDerivatives="false" providesPerElementDependencies="false" canHandleVariableCommunicationStepSize="true" maxOutputDerivativeOrder="0" providesIntermediateUpdate="false" mightReturnEarlyFromDoStep="false" canReturnEarlyAfterIntermediateUpdate="false" hasEventMode="false" providesEvaluateDiscreteStates="false"/>"#,
         escape(&d.model_identifier)
     );
-    shared_elements(w, d, &["s"]);
+    shared_elements(w, d, &["s"], |w| {
+        let _ = writeln!(w, "  <TypeDefinitions>");
+        for u in units(d, &["s"]) {
+            let _ = writeln!(
+                w,
+                r#"    <Float64Type name="{}" unit="{}"/>"#,
+                escape(&declared_type(u)),
+                escape(u)
+            );
+        }
+        let _ = writeln!(w, "  </TypeDefinitions>");
+    });
     let _ = writeln!(w, "  <ModelVariables>");
     let _ = writeln!(
         w,
-        r#"    <Float64 name="time" valueReference="{}" description="Simulation time [s]" causality="independent" variability="continuous" unit="s"/>"#,
-        time_vr(d)
+        r#"    <Float64 name="time" valueReference="{}" description="Simulation time [s]" causality="independent" variability="continuous" declaredType="{}"/>"#,
+        time_vr(d),
+        declared_type("s")
     );
     for v in declared(d) {
         write_variable(w, d, v);
@@ -111,7 +157,7 @@ fn write_variable(w: &mut String, d: &Description, v: &Variable) {
     match &v.kind {
         Kind::Real { unit, valid, .. } => {
             if let Some(u) = unit {
-                let _ = write!(w, r#" unit="{}""#, escape(u));
+                let _ = write!(w, r#" declaredType="{}""#, escape(&declared_type(u)));
             }
             let (lo, hi) = valid.bounds();
             if let Some(lo) = lo {

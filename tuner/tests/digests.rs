@@ -75,7 +75,12 @@ fn digests() -> BTreeMap<String, String> {
     );
     std::fs::remove_dir_all(&dir).unwrap();
 
-    for fmu in ["KobukiNavigator", "KobukiPlant"] {
+    for fmu in [
+        "KobukiNavigator",
+        "KobukiPlant",
+        "fmi3/KobukiNavigator",
+        "fmi3/KobukiPlant",
+    ] {
         let path = r.join(format!("target/fmu/{fmu}.fmu"));
         let file = std::fs::File::open(&path)
             .unwrap_or_else(|e| panic!("{}: {e}: package the FMUs first", path.display()));

@@ -526,6 +526,26 @@ mod tests {
     }
 
     #[test]
+    fn readme_fmi3_interface_table_matches_the_variable_table() {
+        let readme =
+            std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../README.md")).unwrap();
+        let begin = "<!-- fmi3-interface-table:begin -->\n";
+        let start = readme
+            .find(begin)
+            .expect("README has the FMI 3.0 table markers")
+            + begin.len();
+        let end = readme.find("<!-- fmi3-interface-table:end -->").unwrap();
+        let table = interface_table(&model::description(360), Standard::Fmi3);
+        assert_eq!(
+            &readme[start..end],
+            table,
+            "README's FMI 3.0 table is stale: regenerate it with `package --interface-table --fmi-version 3`"
+        );
+        assert!(table.contains("| `lidar.range` | input | continuous | Float64[360] | m |"));
+        assert!(!table.contains("lidar.range[2]"));
+    }
+
+    #[test]
     fn system_structure_connects_every_beam_name_to_name() {
         let x = osp_system_structure(720);
         assert_eq!(x.matches("<VariableConnection>").count(), 3 + 720 + 2);

@@ -44,3 +44,14 @@ def test_the_ssp_example_reaches_the_fig4_goal(fmu_path):
     x, y = map(float, line.split(":")[1].split())
     assert abs(x - 4.0) < 0.05 and abs(y) < 0.05, line
     assert len(log.splitlines()) <= 3, log[:2000]
+
+
+def test_the_fmi3_example_sets_the_scan_as_one_array_and_veers_away():
+    log = _run(_example("fmpy3"))
+    (wheels,) = [l for l in log.splitlines() if l.startswith("wheels at 1 s:")]
+    left, right = map(float, wheels.split(":")[1].split("#")[0].split())
+    assert left > right > 0, wheels
+    (mid,) = [l for l in log.splitlines() if l.startswith("middle goal:")]
+    x, y = map(float, mid.split(":")[1].split())
+    assert x > 0 and y < 0, mid
+    assert len(log.splitlines()) == 2, log[:2000]

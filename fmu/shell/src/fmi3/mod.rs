@@ -143,13 +143,32 @@ fn elements(
     Ok(out)
 }
 
+/// When every one of `vrs` is a scalar of the table (no array, no `time`) and they hold
+/// `n_values` values, the references themselves are the table's: no copy is needed. The
+/// common case of a few scalars per call takes this path.
+fn all_scalars(d: &Description, vrs: &[u32], n_values: usize) -> bool {
+    vrs.len() == n_values
+        && vrs.iter().all(|&vr| {
+            vr != xml::time_vr(d)
+                && d.variables
+                    .get(vr as usize)
+                    .is_some_and(|v| v.element.is_none())
+        })
+}
+
 impl<M: Model> Instance<M> {
     /// `fmi3GetFloat64`: scalars, whole arrays and `time`.
     pub fn get_float64(&self, vrs: &[u32], out: &mut [f64]) -> Result<crate::fmi2Status, Error> {
         const F: &str = "fmi3GetFloat64";
         self.check(F, mask::GET)?;
         let d = self.description();
+        if all_scalars(d, vrs, out.len()) {
+            return self.get_real(vrs, out);
+        }
         let targets = resolve_all(d, F, vrs, out.len())?;
+        if !targets.contains(&Target::Time) {
+            return self.get_real(&elements(d, F, &targets, "Float64", false)?, out);
+        }
         let mut at = 0;
         for t in targets {
             let n = t.len();
@@ -170,6 +189,9 @@ impl<M: Model> Instance<M> {
         const F: &str = "fmi3SetFloat64";
         self.check(F, mask::SET)?;
         let d = self.description();
+        if all_scalars(d, vrs, values.len()) {
+            return self.set_real(vrs, values);
+        }
         let targets = resolve_all(d, F, vrs, values.len())?;
         let vrs = elements(d, F, &targets, "Float64", true)?;
         self.set_real(&vrs, values)

@@ -289,3 +289,69 @@ def test_event_mode_and_model_exchange_are_refused_with_a_reason(capfd):
     log = capfd.readouterr().out
     assert "eventModeUsed = true is not supported: KobukiNavigator has no event mode" in log
     assert "instantiationToken {not-this-token} does not match this binary's instantiation token" in log
+
+
+# FMI 2.0's names of what FMI 3.0 renames; messages are otherwise the same text.
+RENAMED = [
+    ("fmi2SetReal", "fmi3SetFloat64"),
+    ("fmi2GetReal", "fmi3GetFloat64"),
+    ("fmi2DoStep", "fmi3DoStep"),
+    ("fmi2ExitInitializationMode", "fmi3ExitInitializationMode"),
+    ("StepComplete", "StepMode"),
+    ("is Real", "is Float64"),
+]
+
+
+def _bad_calls(version, capfd):
+    """The same bad calls through FMI 2.0 or FMI 3.0: what each returned, and every logged
+    line, in FMI 3.0's names."""
+    if version == 3:
+        fmu, vr = _slave3(NAV3, "same")
+        set_, get = fmu.setFloat64, fmu.getFloat64
+        init = lambda: fmu.enterInitializationMode(startTime=0.0)  # noqa: E731
+    else:
+        fmu, vr = _slave2(NAV2, "same")
+        set_, get = fmu.setReal, fmu.getReal
+        init = fmu.enterInitializationMode
+    answers = []
+
+    def call(f, *args):
+        """Whether the call failed, and what a get returned."""
+        try:
+            r = f(*args)
+            answers.append(("ok", r if f is get else None))
+        except FMICallException:
+            answers.append(("error", None))
+
+    capfd.readouterr()
+    call(set_, [vr["k_rho"]], [-1.0])
+    call(set_, [vr["q_star"]], [0.0])
+    call(set_, [vr["filter.weight_v"]], [-1.0])
+    call(set_, [vr["wheel.left"]], [1.0])
+    call(fmu.doStep, 0.0, 0.05)
+    call(set_, [vr["k_alpha"], vr["k_rho"]], [0.4, 0.5])  # each in range, together not
+    init()
+    call(fmu.exitInitializationMode)
+    call(set_, [vr["k_alpha"]], [1.5])
+    call(fmu.exitInitializationMode)
+    call(set_, [vr["goal.x"], vr["odom.x"]], [3.0, float("nan")])
+    call(fmu.doStep, 0.0, 0.05)
+    call(get, [vr["wheel.left"], vr["wheel.right"], vr["cmd.v"]])
+    call(fmu.doStep, 0.05, -1.0)
+    call(fmu.doStep, 7.0, 0.05)
+    call(set_, [vr["odom.x"], vr["lidar.range" if version == 3 else "lidar.range[1]"]], [1e308, -1.0] if version == 2 else [1e308] + [-1.0] * 360)
+    call(fmu.doStep, 0.05, 0.05)
+    fmu.terminate()
+    fmu.freeInstance()
+    log = capfd.readouterr().out
+    for a, b in RENAMED:
+        log = log.replace(a, b)
+    return answers, [l for l in log.splitlines() if l.startswith("[")]
+
+
+def test_the_same_bad_input_gets_the_same_answers_as_in_fmi2(capfd):
+    answers3, log3 = _bad_calls(3, capfd)
+    answers2, log2 = _bad_calls(2, capfd)
+    assert answers3 == answers2
+    assert log3 == log2
+    assert len(log3) >= 8 and any("safe stop" in l for l in log3), log3

@@ -30,8 +30,8 @@ fn vr(import: &Fmi3Import, name: &str) -> u32 {
 
 #[test]
 fn the_plant_writes_its_scan_as_one_array_and_the_navigator_reads_it() {
-    let plant: Fmi3Import = fmi::import::from_path(&fmi3_dir().join("KobukiPlant.fmu")).unwrap();
-    let nav: Fmi3Import = fmi::import::from_path(&fmi3_dir().join("KobukiNavigator.fmu")).unwrap();
+    let plant: Fmi3Import = fmi::import::from_path(fmi3_dir().join("KobukiPlant.fmu")).unwrap();
+    let nav: Fmi3Import = fmi::import::from_path(fmi3_dir().join("KobukiNavigator.fmu")).unwrap();
     let scan = plant
         .model_description()
         .model_variables

@@ -116,12 +116,12 @@ pub enum SimError {
         /// What was wrong.
         source: Box<SimError>,
     },
-    /// A backend name other than `in-process` and `fmu`.
-    #[error("--backend `{0}` is invalid: valid values are in-process, fmu")]
+    /// A backend name other than `in-process`, `fmu` and `fmu3`.
+    #[error("--backend `{0}` is invalid: valid values are in-process, fmu, fmu3")]
     UnknownBackend(String),
-    /// `--backend fmu` in a build without the `fmu-backend` feature.
+    /// `--backend fmu` or `fmu3` in a build without the `fmu-backend` feature.
     #[error(
-        "--backend fmu needs the tuner's `fmu-backend` cargo feature, which this build lacks; it builds the `fmi` importer, whose bindgen needs libclang (Debian: apt-get install libclang-dev). Run: cargo run --release -p tuner --features fmu-backend -- ..."
+        "--backend fmu and --backend fmu3 need the tuner's `fmu-backend` cargo feature, which this build lacks; it builds the `fmi` importer, whose bindgen needs libclang (Debian: apt-get install libclang-dev). Run: cargo run --release -p tuner --features fmu-backend -- ..."
     )]
     FmuBackendMissing,
     /// A parameter the FMU does not have or refuses.

@@ -10,7 +10,9 @@
 //!
 //! Odometry is computed as the real robot does: encoder ticks (2578.33 per wheel turn,
 //! optionally quantised) read every 20 ms, each wheel's travel optionally scaled by a
-//! seeded slip factor, integrated as an arc. Ground truth and odometry are kept apart.
+//! seeded slip factor, integrated as an arc. Optionally (the realistic profile) the
+//! travelled distance carries a per-run scale error and the heading comes from the gyro:
+//! the true turn plus a per-run bias. Ground truth and odometry are kept apart.
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -43,7 +45,15 @@ pub struct KobukiParams {
     pub feedback_period_s: f64,
     /// Standard deviation of each wheel's relative slip, drawn per feedback period [1].
     pub slip_std: f64,
-    /// Seed of the slip noise.
+    /// Per-run error of the odometry's distance scale, 1σ [1]: the run draws a factor
+    /// 1 + N(0, σ).
+    pub odom_scale_std: f64,
+    /// When true, odometry takes its heading from the gyro (the true turn plus a bias),
+    /// not from the encoders.
+    pub gyro_heading: bool,
+    /// Per-run gyro bias, 1σ [rad/s]: the run draws one bias from N(0, σ).
+    pub gyro_bias_std_rad_s: f64,
+    /// Seed of the slip noise and the per-run draws.
     pub seed: u64,
     /// Largest plant integration step [s].
     pub substep_s: f64,
@@ -63,6 +73,9 @@ impl Default for KobukiParams {
             quantize_encoders: true,
             feedback_period_s: 0.02,
             slip_std: 0.0,
+            odom_scale_std: 0.0,
+            gyro_heading: false,
+            gyro_bias_std_rad_s: 0.0,
             seed: 0,
             substep_s: 0.005,
         }
@@ -87,6 +100,14 @@ pub struct Kobuki {
     /// Time since start [s].
     pub time_s: f64,
     next_feedback_s: f64,
+    /// True body rotation since start, as a gyro integrates it [rad].
+    turned_rad: f64,
+    /// `turned_rad` at the last odometry update [rad].
+    last_turned_rad: f64,
+    /// This run's odometry distance scale [1].
+    pub odom_scale: f64,
+    /// This run's gyro bias [rad/s].
+    pub gyro_bias_rad_s: f64,
     rng: ChaCha8Rng,
 }
 
@@ -94,6 +115,18 @@ impl Kobuki {
     /// A robot at `start` (x, y [m], θ [rad]).
     pub fn new(params: KobukiParams, start: (f64, f64, f64)) -> Self {
         let pose = DiffDrive::new(start.0, start.1, start.2);
+        let mut rng = ChaCha8Rng::seed_from_u64(params.seed);
+        // The per-run draws come first, and only when asked for, so that a run without
+        // them draws its slip exactly as before.
+        let mut draw = |std: f64| {
+            if std > 0.0 {
+                std * Normal::new(0.0, 1.0).expect("unit normal").sample(&mut rng)
+            } else {
+                0.0
+            }
+        };
+        let odom_scale = 1.0 + draw(params.odom_scale_std);
+        let gyro_bias_rad_s = draw(params.gyro_bias_std_rad_s);
         Self {
             params,
             pose,
@@ -103,7 +136,11 @@ impl Kobuki {
             last_read_rad: [0.0; 2],
             time_s: 0.0,
             next_feedback_s: params.feedback_period_s,
-            rng: ChaCha8Rng::seed_from_u64(params.seed),
+            turned_rad: 0.0,
+            last_turned_rad: 0.0,
+            odom_scale,
+            gyro_bias_rad_s,
+            rng,
         }
     }
 
@@ -127,12 +164,14 @@ impl Kobuki {
             self.next_feedback_s,
             f64::from_bits(pos as u64),
             f64::from_bits((pos >> 64) as u64),
+            self.turned_rad,
+            self.last_turned_rad,
         ]
     }
 
     /// Restores [`Kobuki::save`]; false when `v` has the wrong length.
     pub fn load(&mut self, v: &[f64]) -> bool {
-        if v.len() != 16 {
+        if v.len() != 18 {
             return false;
         }
         self.pose = DiffDrive::new(v[0], v[1], v[2]);
@@ -144,6 +183,8 @@ impl Kobuki {
         self.next_feedback_s = v[13];
         self.rng
             .set_word_pos(u128::from(v[14].to_bits()) | (u128::from(v[15].to_bits()) << 64));
+        self.turned_rad = v[16];
+        self.last_turned_rad = v[17];
         true
     }
 
@@ -193,6 +234,7 @@ impl Kobuki {
         self.wheel_rad_s = wheels;
         let (v, w) = self.twist(wheels);
         self.pose.advance_twist(v, w, h);
+        self.turned_rad += w * h;
         for (e, wi) in self.encoder_rad.iter_mut().zip(wheels) {
             *e += wi * h;
         }
@@ -227,8 +269,16 @@ impl Kobuki {
             }
         }
         let r = p.wheel_radius_m;
-        let ds = 0.5 * r * (d[0] + d[1]);
-        let dth = r * (d[1] - d[0]) / p.wheel_separation_m;
+        let mut ds = 0.5 * r * (d[0] + d[1]);
+        let mut dth = r * (d[1] - d[0]) / p.wheel_separation_m;
+        if p.odom_scale_std > 0.0 {
+            ds *= self.odom_scale;
+        }
+        if p.gyro_heading {
+            dth =
+                self.turned_rad - self.last_turned_rad + self.gyro_bias_rad_s * p.feedback_period_s;
+        }
+        self.last_turned_rad = self.turned_rad;
         // The travel over the period as an arc: v = ds/T, ω = dθ/T over T = 1.
         self.odom.advance_twist(ds, dth, 1.0);
     }
@@ -271,5 +321,60 @@ mod tests {
             "slip changes odometry, not truth"
         );
         assert!((s.odom.x - k.odom.x).hypot(s.odom.y - k.odom.y) > 1e-3);
+    }
+}
+
+#[cfg(test)]
+mod profile_tests {
+    use super::*;
+    use crate::lidar::LidarSpec;
+    use crate::profile::Profile;
+
+    fn drive(p: KobukiParams, cmd: [f64; 2], seconds: f64) -> Kobuki {
+        let mut k = Kobuki::new(p, (0.0, 0.0, 0.0));
+        for _ in 0..(seconds / 0.05).round() as usize {
+            k.advance(cmd, 0.05);
+        }
+        k
+    }
+
+    #[test]
+    fn the_realistic_odometry_scales_distance_and_drifts_in_heading_per_run() {
+        let mut seen_scale = Vec::new();
+        for seed in 1..=20 {
+            let (mut p, mut l) = (KobukiParams::default(), LidarSpec::rplidar_a2(360));
+            Profile::Realistic.apply(seed, &mut p, &mut l);
+            // Straight at 0.35 m/s for 10 s: the odometry's distance is off by its scale.
+            let k = drive(p, [10.0, 10.0], 10.0);
+            let truth = k.pose.x.hypot(k.pose.y);
+            let odom = k.odom.x.hypot(k.odom.y);
+            assert!((odom / truth - k.odom_scale).abs() < 2e-3, "seed {seed}");
+            seen_scale.push(k.odom_scale);
+            // Standing still, the gyro heading drifts at the bias; the truth does not move.
+            let still = drive(p, [0.0, 0.0], 20.0);
+            assert_eq!(still.pose.theta, 0.0);
+            let drift = still.odom.theta / 20.0;
+            assert!((drift - still.gyro_bias_rad_s).abs() < 1e-9, "seed {seed}");
+            assert!(still.gyro_bias_rad_s.abs() < 5.0 * 0.0005);
+        }
+        let mean = seen_scale.iter().sum::<f64>() / 20.0;
+        let spread = seen_scale.iter().map(|s| (s - mean).powi(2)).sum::<f64>() / 19.0;
+        assert!((mean - 1.0).abs() < 0.01 && spread.sqrt() > 0.003 && spread.sqrt() < 0.02);
+        // The same seed draws the same run.
+        let (mut a, mut l) = (KobukiParams::default(), LidarSpec::rplidar_a2(360));
+        Profile::Realistic.apply(3, &mut a, &mut l);
+        let (x, y) = (drive(a, [8.0, 9.0], 3.0), drive(a, [8.0, 9.0], 3.0));
+        assert_eq!(x.odom, y.odom);
+    }
+
+    #[test]
+    fn the_ideal_profile_draws_nothing_new() {
+        let p = KobukiParams {
+            slip_std: 0.05,
+            seed: 9,
+            ..KobukiParams::default()
+        };
+        let k = Kobuki::new(p, (0.0, 0.0, 0.0));
+        assert_eq!((k.odom_scale, k.gyro_bias_rad_s), (1.0, 0.0));
     }
 }

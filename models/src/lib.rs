@@ -4,12 +4,15 @@
 //!   motion, and encoder odometry kept apart from ground truth;
 //! * [`lidar`] and [`raycast`]: the RPLidar A2 simulated by ray casting with a grid index;
 //! * [`world`]: worlds from TOML or Gazebo SDF;
-//! * [`scenario`]: start, goal, limits and success rule, from TOML, and the BARN protocol.
+//! * [`scenario`]: start, goal, limits and success rule, from TOML, and the BARN protocol;
+//! * [`profile`]: the ideal robot, or a realistic Kobuki and RPLidar A2 (range noise,
+//!   dropped beams, odometry scale error, gyro bias, latency), seeded per run.
 //!
 //! It is pure simulation: the plant as an FMI model is `fmu-adapters`' `plant`.
 
 pub mod kobuki;
 pub mod lidar;
+pub mod profile;
 pub mod raycast;
 pub mod scenario;
 pub mod world;

@@ -1,7 +1,8 @@
-//! The RPLidar A2: N beams over 360°, 0.15–12 m, inf for no return, seeded range noise,
-//! a mount pose, and scans at 10 Hz held between scans.
+//! The RPLidar A2: N beams over 360°, 0.15–12 m, inf for no return, seeded range noise
+//! (absolute plus relative to the range) and dropped beams, a mount pose, and scans at
+//! 10 Hz held between scans.
 
-use rand::SeedableRng;
+use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 
@@ -20,8 +21,13 @@ pub struct LidarSpec {
     pub range_min_m: f64,
     /// Longest range [m]; farther hits read inf.
     pub range_max_m: f64,
-    /// Standard deviation of the range noise [m].
+    /// Standard deviation of the range noise, absolute part [m].
     pub noise_std_m: f64,
+    /// Standard deviation of the range noise, part relative to the range [1]: a return at
+    /// d m has σ = `noise_std_m` + `noise_rel`·d.
+    pub noise_rel: f64,
+    /// Probability that a beam with a return reads none [1].
+    pub dropout: f64,
     /// Lidar frame in the base frame: x, y [m], yaw [rad].
     pub mount: (f64, f64, f64),
     /// Time between scans [s] (RPLidar A2: 10 Hz).
@@ -40,6 +46,8 @@ impl LidarSpec {
             range_min_m: 0.15,
             range_max_m: 12.0,
             noise_std_m: 0.0,
+            noise_rel: 0.0,
+            dropout: 0.0,
             mount: (0.0, 0.0, 0.0),
             scan_period_s: 0.1,
             seed: 0,
@@ -174,14 +182,15 @@ pub fn scan_into(
         spec.range_max_m,
         out,
     );
-    let noise =
-        (spec.noise_std_m > 0.0).then(|| Normal::new(0.0, spec.noise_std_m).expect("finite noise"));
+    let noisy = spec.noise_std_m > 0.0 || spec.noise_rel > 0.0;
+    let unit = Normal::new(0.0, 1.0).expect("unit normal");
     for r in out.iter_mut() {
         let mut d = *r;
-        if let Some(n) = &noise
-            && d.is_finite()
-        {
-            d += n.sample(rng);
+        if noisy && d.is_finite() {
+            d += (spec.noise_std_m + spec.noise_rel * d) * unit.sample(rng);
+        }
+        if spec.dropout > 0.0 && d.is_finite() && rng.r#gen::<f64>() < spec.dropout {
+            d = f64::INFINITY;
         }
         *r = if d.is_finite() && d >= spec.range_min_m && d <= spec.range_max_m {
             d
@@ -224,5 +233,63 @@ mod tests {
             l.ranges()[180].is_infinite(),
             "0.1 m is below range_min: no return"
         );
+    }
+}
+
+#[cfg(test)]
+mod profile_tests {
+    use super::*;
+    use crate::kobuki::KobukiParams;
+    use crate::profile::Profile;
+    use crate::world::{Shape, World};
+
+    #[test]
+    fn the_realistic_lidar_is_noisy_in_proportion_and_drops_beams() {
+        // Inside a circle of radius 5 m: every beam returns at exactly 5 m.
+        let w = World {
+            name: "ring".into(),
+            shapes: (0..720)
+                .map(|i| {
+                    let a = i as f64 * std::f64::consts::TAU / 720.0;
+                    Shape::Circle {
+                        x: 5.2 * a.cos(),
+                        y: 5.2 * a.sin(),
+                        r: 0.2,
+                    }
+                })
+                .collect(),
+        };
+        let rc = RayCaster::new(&w);
+        let mut ideal = Lidar::new(LidarSpec::rplidar_a2(360));
+        ideal.update(&rc, (0.0, 0.0, 0.0), 0.0);
+        let (mut k, mut spec) = (KobukiParams::default(), LidarSpec::rplidar_a2(360));
+        Profile::Realistic.apply(5, &mut k, &mut spec);
+        let mut l = Lidar::new(spec);
+        let (mut dropped, mut err2, mut n) = (0, 0.0, 0);
+        for scan in 0..50 {
+            l.update(&rc, (0.0, 0.0, 0.0), scan as f64 * 0.1);
+            for (r, exact) in l.ranges().iter().zip(ideal.ranges()) {
+                assert!(exact.is_finite());
+                if r.is_infinite() {
+                    dropped += 1;
+                } else {
+                    err2 += (r - exact).powi(2);
+                    n += 1;
+                }
+            }
+        }
+        let share = dropped as f64 / (50.0 * 360.0);
+        assert!((share - 0.03).abs() < 0.006, "dropped {share}");
+        // σ = 3 mm + 1 % of about 5 m, so about 5.3 cm.
+        let sigma = (err2 / n as f64).sqrt();
+        assert!((sigma - 0.053).abs() < 0.006, "σ = {sigma}");
+        let again = {
+            let mut m = Lidar::new(spec);
+            m.update(&rc, (0.0, 0.0, 0.0), 0.0);
+            m.ranges().to_vec()
+        };
+        let mut first = Lidar::new(spec);
+        first.update(&rc, (0.0, 0.0, 0.0), 0.0);
+        assert_eq!(first.ranges(), &again[..], "seeded");
     }
 }

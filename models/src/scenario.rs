@@ -9,6 +9,8 @@
 //! goal = [4.0, 0.0, 0.0]
 //! time_limit_s = 60.0
 //! control_period_s = 0.05             # optional, default 0.05 (20 Hz)
+//! profile = "realistic"               # optional: "ideal" or "realistic" (models::profile);
+//!                                     # default: the command line's --profile
 //! [success]                           # optional
 //! position_tolerance_m = 0.1          # default 0.1
 //! heading_tolerance_rad = 0.2         # optional: no heading condition without it
@@ -23,6 +25,7 @@ use std::path::{Path, PathBuf};
 
 use serde::Deserialize;
 
+use crate::profile::Profile;
 use crate::world::{World, WorldError, line_of, toml_error};
 
 /// When a run counts as a success: the true pose within these tolerances, no collision,
@@ -69,6 +72,9 @@ pub struct Scenario {
     pub params: Vec<(String, f64)>,
     /// Set for BARN runs.
     pub barn: Option<Barn>,
+    /// The robot profile this scenario asks for (`profile = "realistic"`); `None`: the
+    /// one the command line picks.
+    pub profile: Option<Profile>,
 }
 
 /// What can be wrong with a scenario file.
@@ -110,6 +116,7 @@ struct File {
     control_period_s: Option<f64>,
     success: Option<SuccessFile>,
     params: Option<toml::Table>,
+    profile: Option<String>,
 }
 
 #[derive(Deserialize)]
@@ -164,6 +171,7 @@ impl Scenario {
                 path_length_m,
                 reference_speed_m_s: 2.0,
             }),
+            profile: None,
         }
     }
 
@@ -255,6 +263,7 @@ impl Scenario {
                 },
                 params: Vec::new(),
                 barn: None,
+                profile: None,
             }
         };
         s.name = f.name.unwrap_or_else(|| {
@@ -268,6 +277,16 @@ impl Scenario {
         }
         if let Some(h) = f.control_period_s {
             s.control_period_s = h;
+        }
+        if let Some(name) = &f.profile {
+            s.profile = Some(Profile::from_name(name).ok_or_else(|| {
+                err(
+                    key_line("profile"),
+                    format!(
+                        "field `profile` = \"{name}\" is invalid: valid values are \"ideal\", \"realistic\""
+                    ),
+                )
+            })?);
         }
         let finite3 = |v: (f64, f64, f64)| v.0.is_finite() && v.1.is_finite() && v.2.is_finite();
         if !finite3(s.start) {

@@ -6,6 +6,7 @@ use std::collections::HashMap;
 use std::io::{BufRead, Write};
 use std::path::{Path, PathBuf};
 
+use crate::eval::Robot;
 use crate::search::Solver;
 
 /// Evaluations by the bits of z: the cost's bits.
@@ -64,12 +65,14 @@ struct Line {
 }
 
 /// The header: what must match for `--resume`.
-pub fn header(solver: Solver, seed: u64, set: &[String], backend: &str) -> String {
+pub fn header(solver: Solver, seed: u64, set: &[String], backend: &str, robot: &Robot) -> String {
     serde_json::json!({
         "kobuki_tuner_checkpoint": 1,
         "solver": solver.name(),
         "seed": seed,
         "backend": backend,
+        "profile": robot.profile.name(),
+        "seeds": robot.seeds,
         "scenarios": set,
     })
     .to_string()

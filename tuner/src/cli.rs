@@ -43,6 +43,25 @@ pub enum BackendName {
     Fmu3,
 }
 
+/// `--profile`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum ProfileName {
+    /// Exact ranges; odometry with encoder quantisation only.
+    Ideal,
+    /// The realistic Kobuki and RPLidar A2.
+    Realistic,
+}
+
+impl ProfileName {
+    /// The profile.
+    pub fn profile(self) -> models::profile::Profile {
+        match self {
+            Self::Ideal => models::profile::Profile::Ideal,
+            Self::Realistic => models::profile::Profile::Realistic,
+        }
+    }
+}
+
 /// Options shared by `tune` and `eval`.
 #[derive(clap::Args, Debug)]
 pub struct Common {
@@ -56,6 +75,16 @@ pub struct Common {
     /// The navigator that drives the plant.
     #[arg(long, value_enum, default_value = "in-process")]
     pub backend: BackendName,
+    /// The robot: `ideal` (exact ranges and odometry) or `realistic` (lidar noise and
+    /// dropped beams, odometry scale error, gyro bias, latency; see the README). A
+    /// scenario's own `profile` wins. Default: realistic for `tune`, ideal for `eval`.
+    #[arg(long, value_enum, value_name = "PROFILE")]
+    pub profile: Option<ProfileName>,
+    /// Runs per scenario, each with its own seed of the profile's draws (seeds 1..=K, or
+    /// from `--seed` for `eval`); J is taken over all runs. Default: 3 for `tune`, 1 for
+    /// `eval`.
+    #[arg(long, value_name = "K", value_parser = parse_seeds)]
+    pub seeds: Option<usize>,
     /// The navigator FMU for `--backend fmu` (default: <target>/fmu/KobukiNavigator.fmu)
     /// or `--backend fmu3` (default: <target>/fmu/fmi3/KobukiNavigator.fmu).
     #[arg(long, value_name = "PATH")]
@@ -123,6 +152,12 @@ pub struct SimulateArgs {
     /// Override a navigator parameter by its FMU name, e.g. --set escape.enabled=false.
     #[arg(long = "set", value_name = "NAME=VALUE", value_parser = parse_set)]
     pub overrides: Vec<(String, f64)>,
+    /// The robot (a scenario's own `profile` wins).
+    #[arg(long, value_enum, value_name = "PROFILE", default_value = "ideal")]
+    pub profile: ProfileName,
+    /// The seed of the profile's draws.
+    #[arg(long, value_name = "S", default_value_t = 1, value_parser = parse_seed)]
+    pub seed: u64,
 }
 
 /// `--threads`: 1 to 1024.
@@ -145,6 +180,14 @@ fn parse_evals(v: &str) -> Result<usize, String> {
         .ok()
         .filter(|n| *n >= 1)
         .ok_or_else(|| format!("--evals {v} is invalid: valid range is >= 1"))
+}
+
+/// `--seeds`: a whole number in [1, 1000].
+fn parse_seeds(v: &str) -> Result<usize, String> {
+    v.parse()
+        .ok()
+        .filter(|n| (1..=1000).contains(n))
+        .ok_or_else(|| format!("--seeds {v} is invalid: valid range is [1, 1000]"))
 }
 
 /// `--time`: a positive, finite number of seconds.

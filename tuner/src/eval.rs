@@ -65,11 +65,33 @@ impl Backend {
     }
 }
 
+/// The robot an evaluation scores on: the profile of scenarios that name none, and the
+/// run seeds (one run per scenario and seed).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Robot {
+    /// The profile.
+    pub profile: models::profile::Profile,
+    /// The run seeds.
+    pub seeds: Vec<u64>,
+}
+
+impl Robot {
+    /// `profile` with the seeds `first`, `first + 1`, … (`count` of them).
+    pub fn new(profile: models::profile::Profile, first: u64, count: usize) -> Self {
+        Self {
+            profile,
+            seeds: (0..count as u64).map(|k| first + k).collect(),
+        }
+    }
+}
+
 /// One scenario's result.
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct Run {
     /// Position of the scenario in the set.
     pub index: usize,
+    /// The run's seed (the robot profile's draws).
+    pub seed: u64,
     /// The scenario's metrics.
     pub metrics: Metrics,
     /// The cost terms (see [`crate::cost`]).
@@ -86,7 +108,7 @@ pub struct Run {
 pub struct Evaluation {
     /// The set's cost J.
     pub cost: f64,
-    /// Per scenario, in set order.
+    /// Per scenario in set order, and per seed within a scenario.
     pub runs: Vec<Run>,
 }
 
@@ -158,40 +180,68 @@ pub fn run_one(
     }
 }
 
-/// Scores `gains` on `scenarios`, in parallel; the result does not depend on the thread
-/// count (rayon keeps the order, and J is summed in order).
+/// Scores `gains` on `scenarios`, one run each with `opts` (its profile and seed
+/// included), in parallel; see [`evaluate_on`].
 pub fn evaluate(
     scenarios: &[Scenario],
     gains: &GainsFile,
     backend: &Backend,
     opts: &SimOptions,
 ) -> Result<Evaluation, SimError> {
+    let robot = Robot {
+        profile: opts.profile,
+        seeds: vec![opts.seed],
+    };
+    evaluate_on(scenarios, gains, backend, opts, &robot)
+}
+
+/// Scores `gains` on `scenarios` with `robot`: one run per scenario and seed, in
+/// parallel, and J taken over all runs. The result does not depend on the thread count
+/// (rayon keeps the order, and J is summed in order: scenario by scenario, seed by seed).
+pub fn evaluate_on(
+    scenarios: &[Scenario],
+    gains: &GainsFile,
+    backend: &Backend,
+    opts: &SimOptions,
+    robot: &Robot,
+) -> Result<Evaluation, SimError> {
+    let seeds = &robot.seeds;
     // Longest time limits first, one scenario per task, so that no thread idles at the end
     // of the batch; the results go back into set order, which alone the cost depends on.
-    let mut order: Vec<usize> = (0..scenarios.len()).collect();
+    let mut order: Vec<(usize, usize)> = (0..scenarios.len())
+        .flat_map(|i| (0..seeds.len()).map(move |k| (i, k)))
+        .collect();
     order.sort_by(|&a, &b| {
-        scenarios[b]
+        scenarios[b.0]
             .time_limit_s
-            .total_cmp(&scenarios[a].time_limit_s)
+            .total_cmp(&scenarios[a.0].time_limit_s)
             .then(a.cmp(&b))
     });
-    let mut runs: Vec<Run> = order
+    let mut runs: Vec<(usize, Run)> = order
         .par_iter()
         .with_max_len(1)
-        .map(|&index| {
+        .map(|&(index, k)| {
             let s = &scenarios[index];
-            let (t, metrics, error) = run_one(s, gains, backend, opts)?;
+            let opts = SimOptions {
+                seed: seeds[k],
+                profile: robot.profile,
+                ..*opts
+            };
+            let (t, metrics, error) = run_one(s, gains, backend, &opts)?;
             let terms = cost::terms(s, &t, &metrics);
-            Ok(Run {
+            let run = Run {
                 index,
+                seed: seeds[k],
                 cost: terms.cost(),
                 metrics,
                 terms,
                 error,
-            })
+            };
+            Ok((k, run))
         })
         .collect::<Result<_, SimError>>()?;
-    runs.sort_by_key(|r| r.index);
+    runs.sort_by_key(|(k, r)| (r.index, *k));
+    let runs: Vec<Run> = runs.into_iter().map(|(_, r)| r).collect();
     let costs: Vec<f64> = runs.iter().map(|r| r.cost).collect();
     Ok(Evaluation {
         cost: cost::aggregate(&costs),

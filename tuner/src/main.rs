@@ -15,6 +15,7 @@ use std::process::ExitCode;
 use anyhow::{Context, Result, bail};
 use clap::Parser;
 use indicatif::{ProgressBar, ProgressStyle};
+use models::profile::Profile;
 use models::scenario::Scenario;
 use navigator::Params;
 use rayon::prelude::*;
@@ -31,7 +32,7 @@ const FIG2: &str = models::PAPER_FIG2_SCENARIO;
 
 fn main_job() -> Result<()> {
     let scenario = Scenario::from_toml(FIG2, Path::new("paper-fig2.toml"))?;
-    let (traj, m, _) = run(&scenario, &[])?;
+    let (traj, m, _) = run(&scenario, &[], &SimOptions::default())?;
     println!("scenario: {} — {}", scenario.name, scenario.description);
     println!("  t [s]     x [m]     y [m]   theta [deg]   v [m/s]   omega [rad/s]  status");
     let every = (1.0 / scenario.control_period_s).round() as usize;
@@ -72,15 +73,15 @@ fn main_job() -> Result<()> {
 fn run(
     scenario: &Scenario,
     overrides: &[(String, f64)],
+    opts: &SimOptions,
 ) -> Result<(tuner::Trajectory, Metrics, Params)> {
-    let opts = SimOptions::default();
     let mut params = scenario_params(scenario, opts.lidar.beams, None)?;
     for (name, value) in overrides {
         params.set_by_name(name, *value)?;
     }
     params.validate().context("with the --set values")?;
     let mut ctl = InProcess::new(params)?;
-    let traj = simulate(scenario, &mut ctl, &opts)?;
+    let traj = simulate(scenario, &mut ctl, opts)?;
     let m = Metrics::of(scenario, &traj);
     Ok((traj, m, params))
 }
@@ -98,7 +99,14 @@ fn simulate_cmd(args: SimulateArgs) -> Result<()> {
         inputs,
         out,
         overrides,
+        profile,
+        seed,
     } = args;
+    let opts = SimOptions {
+        profile: profile.profile(),
+        seed,
+        ..SimOptions::default()
+    };
     let files = expand(&inputs)?;
     let scenarios = tuner::files::load_all(&files)?;
     let single = scenarios.len() == 1;
@@ -136,7 +144,7 @@ fn simulate_cmd(args: SimulateArgs) -> Result<()> {
             let r = (|| -> Result<Metrics> {
                 std::fs::create_dir_all(&dir)
                     .with_context(|| format!("creating {}", dir.display()))?;
-                let (traj, m, params) = run(s, &overrides)?;
+                let (traj, m, params) = run(s, &overrides, &opts)?;
                 write_atomic(
                     &dir.join("trajectory.csv"),
                     trajectory_csv(&traj).as_bytes(),
@@ -242,6 +250,15 @@ impl Common {
         Ok(tuner::eval::Backend::from_name(name, &self.fmu_path())?)
     }
 
+    /// `--profile` and `--seeds`, or the command's defaults; the seeds count from `first`.
+    fn robot(&self, profile: Profile, first: u64, seeds: usize) -> tuner::eval::Robot {
+        tuner::eval::Robot::new(
+            self.profile.map_or(profile, |p| p.profile()),
+            first,
+            self.seeds.unwrap_or(seeds),
+        )
+    }
+
     /// `--fmu`, or where the packager put the navigator FMU of the backend's FMI version.
     fn fmu_path(&self) -> PathBuf {
         self.fmu.clone().unwrap_or_else(|| {
@@ -278,27 +295,31 @@ fn tune_cmd(args: TuneArgs) -> Result<()> {
     let pool = common.pool()?;
     let threads = pool.current_num_threads();
     let opts = SimOptions::default();
+    let robot = common.robot(Profile::Realistic, 1, 3);
     std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
     let names: Vec<String> = files.iter().map(|f| f.display().to_string()).collect();
-    let header = tuner::checkpoint::header(solver, seed, &names, backend.name());
+    let header = tuner::checkpoint::header(solver, seed, &names, backend.name(), &robot);
     let checkpoint = out.join("checkpoint.jsonl");
     if resume && !checkpoint.is_file() {
         bail!("--resume: {} does not exist", checkpoint.display());
     }
     println!(
-        "tuning on {} scenarios with {} ({} evaluations{}), {} backend, {threads} threads, seed {seed}",
+        "tuning on {} scenarios × {} seeds of the {} robot with {} ({} evaluations{}), {} backend, {threads} threads, seed {seed}",
         scenarios.len(),
+        robot.seeds.len(),
+        robot.profile.name(),
         solver.name(),
         evaluations,
         wall_s.map(|w| format!(" or {w} s")).unwrap_or_default(),
         backend.name()
     );
     pool.install(|| -> Result<()> {
-        let before = tuner::eval::evaluate(
+        let before = tuner::eval::evaluate_on(
             &scenarios,
             &tuner::gains::GainsFile::defaults(),
             &backend,
             &opts,
+            &robot,
         )?;
         println!(
             "defaults: cost J = {:.4}, success {:.3}",
@@ -312,7 +333,7 @@ fn tune_cmd(args: TuneArgs) -> Result<()> {
         );
         let bar2 = bar.clone();
         let eval = |g: &tuner::gains::GainsFile| {
-            tuner::eval::evaluate(&scenarios, g, &backend, &opts).map(|e| e.cost)
+            tuner::eval::evaluate_on(&scenarios, g, &backend, &opts, &robot).map(|e| e.cost)
         };
         let outcome = search::run(
             Search {
@@ -333,7 +354,8 @@ fn tune_cmd(args: TuneArgs) -> Result<()> {
         )
         ?;
         bar.finish_and_clear();
-        let after = tuner::eval::evaluate(&scenarios, &outcome.best.gains(), &backend, &opts)?;
+        let after =
+            tuner::eval::evaluate_on(&scenarios, &outcome.best.gains(), &backend, &opts, &robot)?;
         if after.cost.to_bits() != outcome.best.cost.to_bits() {
             bail!(
                 "internal error: the best gains re-evaluate to J = {} instead of {}",
@@ -431,20 +453,17 @@ fn eval_cmd(args: EvalArgs) -> Result<()> {
     let total = scenarios.len();
     let picked: Vec<usize> = (0..total).filter(|i| i % shard.1 == shard.0).collect();
     let mine: Vec<Scenario> = picked.iter().map(|&i| scenarios[i].clone()).collect();
-    let mut opts = SimOptions::default();
-    if let Some(s) = common.seed {
-        opts.plant.seed = s;
-        opts.lidar.seed = s;
-    }
+    let opts = SimOptions::default();
+    let robot = common.robot(Profile::Ideal, common.seed.unwrap_or(1), 1);
     let backend = common.backend()?;
     let ev = common
         .pool()?
-        .install(|| tuner::eval::evaluate(&mine, &gains, &backend, &opts))?;
+        .install(|| tuner::eval::evaluate_on(&mine, &gains, &backend, &opts, &robot))?;
     let runs: Vec<serde_json::Value> = ev
         .runs
         .iter()
-        .zip(&picked)
-        .map(|(r, &i)| {
+        .map(|r| {
+            let i = picked[r.index];
             let mut v = serde_json::to_value(r).expect("plain values");
             v["index"] = i.into();
             v["file"] = files[i].display().to_string().into();
@@ -453,8 +472,13 @@ fn eval_cmd(args: EvalArgs) -> Result<()> {
         .collect();
     for r in &ev.runs {
         let m = &r.metrics;
+        let seed = if robot.seeds.len() > 1 {
+            format!(" seed {:<3}", r.seed)
+        } else {
+            String::new()
+        };
         println!(
-            "{:<28} {:<9} t = {:6.1} s  min clearance {:6.3} m  cost {:.3}{}",
+            "{:<28}{seed} {:<9} t = {:6.1} s  min clearance {:6.3} m  cost {:.3}{}",
             m.scenario,
             if m.success { "reached" } else { "FAILED" },
             m.time_s,
@@ -471,6 +495,8 @@ fn eval_cmd(args: EvalArgs) -> Result<()> {
         let doc = serde_json::json!({
             "gains": gains,
             "backend": backend.name(),
+            "profile": robot.profile.name(),
+            "seeds": robot.seeds,
             "shard": format!("{}/{}", shard.0, shard.1),
             "scenarios_total": total,
             "summary": sum,

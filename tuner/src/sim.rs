@@ -4,10 +4,12 @@
 //! if a scan is due (10 Hz, held between scans), the controller computes wheel speeds from
 //! odometry, the goal and the held scan, the sample is recorded, and the run ends when the
 //! true pose meets the success rule, on a collision, or at the time limit. Otherwise the
-//! plant advances by h in its own sub-steps with those wheel speeds held.
+//! plant advances by h in its own sub-steps with those wheel speeds held, or, with a
+//! latency of L periods, with the wheel speeds commanded L periods earlier (zero before).
 
 use models::kobuki::{Kobuki, KobukiParams};
 use models::lidar::{Lidar, LidarSpec};
+use models::profile::Profile;
 use models::raycast::RayCaster;
 use models::scenario::Scenario;
 use navigator::geometry::{Planar, pose2};
@@ -158,6 +160,12 @@ pub struct SimOptions {
     pub plant: KobukiParams,
     /// The lidar.
     pub lidar: LidarSpec,
+    /// Control periods between a command and the wheels.
+    pub latency_periods: usize,
+    /// The robot profile of scenarios that do not name one.
+    pub profile: Profile,
+    /// The run's seed: the profile's draws come from it.
+    pub seed: u64,
 }
 
 impl Default for SimOptions {
@@ -165,7 +173,24 @@ impl Default for SimOptions {
         Self {
             plant: KobukiParams::default(),
             lidar: LidarSpec::rplidar_a2(360),
+            latency_periods: 0,
+            profile: Profile::Ideal,
+            seed: 1,
         }
+    }
+}
+
+impl SimOptions {
+    /// The settings of one run of `scenario`: its own profile, or [`SimOptions::profile`],
+    /// with that profile's errors drawn from [`SimOptions::seed`]. The ideal profile leaves
+    /// every setting as it is.
+    pub fn for_run(&self, scenario: &Scenario) -> Self {
+        let mut o = *self;
+        let profile = scenario.profile.unwrap_or(self.profile);
+        profile.apply(self.seed, &mut o.plant, &mut o.lidar);
+        o.latency_periods = o.latency_periods.max(profile.latency_periods());
+        o.profile = profile;
+        o
     }
 }
 
@@ -230,6 +255,7 @@ pub fn simulate(
     controller: &mut dyn Controller,
     opts: &SimOptions,
 ) -> Result<Trajectory, SimError> {
+    let opts = &opts.for_run(scenario);
     let caster = RayCaster::new(&scenario.world);
     let mut lidar = Lidar::new(opts.lidar);
     let mut robot = Kobuki::new(opts.plant, scenario.start);
@@ -238,6 +264,8 @@ pub fn simulate(
     let mut samples = Vec::with_capacity(steps + 1);
     let radius = opts.plant.radius_m;
     let mut end = End::Timeout;
+    // The commands on their way to the wheels, oldest first.
+    let mut in_flight = std::collections::VecDeque::from(vec![[0.0; 2]; opts.latency_periods]);
     for n in 0..=steps {
         let t = n as f64 * h;
         let pose = (robot.pose.x, robot.pose.y, robot.pose.theta);
@@ -276,7 +304,9 @@ pub fn simulate(
         if n == steps {
             break;
         }
-        robot.advance([control.wheel_left_rad_s, control.wheel_right_rad_s], h);
+        in_flight.push_back([control.wheel_left_rad_s, control.wheel_right_rad_s]);
+        let wheels = in_flight.pop_front().expect("the command just sent");
+        robot.advance(wheels, h);
     }
     Ok(Trajectory { samples, end })
 }

@@ -36,7 +36,13 @@ fn tune(
         .unwrap();
     let opts = SimOptions::default();
     let eval = |g: &GainsFile| evaluate(set, g, &Backend::InProcess, &opts).map(|e| e.cost);
-    let header = tuner::checkpoint::header(solver, 7, &["small".into()], "in-process");
+    let header = tuner::checkpoint::header(
+        solver,
+        7,
+        &["small".into()],
+        "in-process",
+        &tuner::eval::Robot::new(models::profile::Profile::Ideal, 1, 1),
+    );
     pool.install(|| {
         search::run(
             Search {
@@ -142,8 +148,13 @@ fn an_interrupted_run_resumes_without_losing_an_evaluation() {
     );
     assert_eq!(bits(&first), bits(&full)[..bits(&first).len()]);
     // A checkpoint of another run is refused.
-    let other =
-        tuner::checkpoint::header(Solver::ParticleSwarm, 7, &["small".into()], "in-process");
+    let other = tuner::checkpoint::header(
+        Solver::ParticleSwarm,
+        7,
+        &["small".into()],
+        "in-process",
+        &tuner::eval::Robot::new(models::profile::Profile::Ideal, 1, 1),
+    );
     let e = search::run(
         Search {
             solver: Solver::ParticleSwarm,

@@ -372,6 +372,8 @@ impl PlantFmu {
             range_min_m: v(r.lidar[2]),
             range_max_m: v(r.lidar[3]),
             noise_std_m: v(r.lidar[4]),
+            noise_rel: 0.0,
+            dropout: 0.0,
             mount: (v(r.lidar[5]), v(r.lidar[6]), v(r.lidar[7])),
             scan_period_s: v(r.lidar[8]),
             seed: store.integer(r.seed) as u64 ^ 0x5eed,

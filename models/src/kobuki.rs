@@ -166,12 +166,14 @@ impl Kobuki {
             f64::from_bits((pos >> 64) as u64),
             self.turned_rad,
             self.last_turned_rad,
+            self.odom_scale,
+            self.gyro_bias_rad_s,
         ]
     }
 
     /// Restores [`Kobuki::save`]; false when `v` has the wrong length.
     pub fn load(&mut self, v: &[f64]) -> bool {
-        if v.len() != 18 {
+        if v.len() != 20 {
             return false;
         }
         self.pose = DiffDrive::new(v[0], v[1], v[2]);
@@ -185,6 +187,8 @@ impl Kobuki {
             .set_word_pos(u128::from(v[14].to_bits()) | (u128::from(v[15].to_bits()) << 64));
         self.turned_rad = v[16];
         self.last_turned_rad = v[17];
+        self.odom_scale = v[18];
+        self.gyro_bias_rad_s = v[19];
         true
     }
 

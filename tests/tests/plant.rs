@@ -116,3 +116,83 @@ fn lidar_no_return_asks_for_inf_and_rejects_a_value_that_reads_as_a_return() {
     ));
     assert_eq!(no_return_reading(f64::NAN), Err(()));
 }
+
+/// The realistic plant from its `profile` parameter: a wheel input reaches the wheels one
+/// step later, the scan is noisy, and a state (the input in flight included) restores bit
+/// for bit, into a fresh instance too.
+#[test]
+fn the_realistic_profile_delays_the_wheels_and_restores_bit_for_bit() {
+    let fmu = Fmu::load_plant();
+    let start = |name: &str, profile: i32| {
+        let mut i = fmu.instance(name);
+        Common::setup_experiment(&mut i, None, 0.0, None).unwrap();
+        i.set_integer(&[fmu.r("profile"), fmu.r("seed")], &[profile, 4])
+            .unwrap();
+        Common::enter_initialization_mode(&mut i).unwrap();
+        Common::exit_initialization_mode(&mut i).unwrap();
+        i
+    };
+    let (mut ideal, mut real) = (start("ideal", 0), start("realistic", 1));
+    let h = 0.05;
+    for i in [&mut ideal, &mut real] {
+        fmu.set(i, &[("wheel.left", 8.0), ("wheel.right", 8.0)]);
+        step(i, 0.0, h).unwrap();
+    }
+    assert!(fmu.get(&mut ideal, "pose.x") > 0.0);
+    assert_eq!(
+        fmu.get(&mut real, "pose.x"),
+        0.0,
+        "the input is still in flight"
+    );
+    step(&mut real, h, h).unwrap();
+    assert!(
+        fmu.get(&mut real, "pose.x") > 0.0,
+        "and arrives a step later"
+    );
+    // The box 1.3 m ahead-left: beams that see it read a little off, not exactly.
+    let beams = fmu.beams();
+    let scan = |i: &mut fmi::fmi2::instance::InstanceCS| {
+        let vrs: Vec<u32> = (1..=beams)
+            .map(|k| fmu.r(&format!("lidar.range[{k}]")))
+            .collect();
+        let mut v = vec![0.0; beams];
+        i.get_real(&vrs, &mut v).unwrap();
+        v
+    };
+    step(&mut ideal, h, h).unwrap();
+    let (a, b) = (scan(&mut ideal), scan(&mut real));
+    let returns = a.iter().filter(|r| **r > 0.0).count();
+    assert!(returns > 20);
+    let differ = a.iter().zip(&b).filter(|(x, y)| x != y).count();
+    assert!(differ * 10 > returns * 9, "noise on nearly every return");
+
+    let saved = real.get_fmu_state().unwrap();
+    let bytes = real.serialize_fmu_state(&saved).unwrap();
+    let outs = fmu.real_outputs();
+    let run = |i: &mut fmi::fmi2::instance::InstanceCS| {
+        let mut all = Vec::new();
+        for n in 2..30 {
+            fmu.set(
+                i,
+                &[("wheel.left", 6.0 + 0.2 * n as f64), ("wheel.right", 9.0)],
+            );
+            step(i, n as f64 * h, h).unwrap();
+            let mut v = vec![0.0; outs.len()];
+            i.get_real(&outs, &mut v).unwrap();
+            all.extend(v.iter().map(|x| x.to_bits()));
+        }
+        all
+    };
+    let reference = run(&mut real);
+    real.set_fmu_state(&saved).ok().unwrap();
+    assert_eq!(run(&mut real), reference, "get/set state");
+    let mut fresh = fmu.instance("fresh");
+    Common::setup_experiment(&mut fresh, None, 0.0, None).unwrap();
+    let restored = fresh.deserialize_fmu_state(&bytes).unwrap();
+    fresh.set_fmu_state(&restored).ok().unwrap();
+    assert_eq!(
+        run(&mut fresh),
+        reference,
+        "deserialized into a fresh instance"
+    );
+}

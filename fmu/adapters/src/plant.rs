@@ -17,6 +17,7 @@ use fmi_shell::{DefaultExperiment, Description, Error, Model, Report, Store};
 
 use models::kobuki::{Kobuki, KobukiParams};
 use models::lidar::{Lidar, LidarSpec};
+use models::profile::Profile;
 use models::raycast::RayCaster;
 use models::world::World;
 
@@ -45,6 +46,7 @@ struct Refs {
     lidar: [RealRef; 9],
     seed: IntRef,
     no_return: RealRef,
+    profile: IntRef,
 }
 
 fn table(beams: usize) -> (Vec<Variable>, Refs) {
@@ -257,6 +259,16 @@ fn table(beams: usize) -> (Vec<Variable>, Refs) {
          measurement; finite, as every output by default) or inf (the ROS LaserScan \
          convention); any value below lidar.range_min or above lidar.range_max, not NaN",
     );
+    let profile = t.integer_parameter(
+        "profile",
+        0,
+        (0, 1),
+        Fixed,
+        "0 ideal; 1 realistic: lidar noise 1 % of the range + 3 mm and 3 % dropped beams, \
+         odometry scale error (1 %) and gyro heading bias (0.0005 rad/s) drawn per run from \
+         `seed`, and one communication step of latency between wheel input and wheels; it \
+         replaces odom.slip_std, lidar.noise_std and the noise seeds",
+    );
     (
         t.finish(),
         Refs {
@@ -274,6 +286,7 @@ fn table(beams: usize) -> (Vec<Variable>, Refs) {
             lidar,
             seed,
             no_return,
+            profile,
         },
     )
 }
@@ -322,6 +335,10 @@ pub struct PlantFmu {
     caster: Arc<RayCaster>,
     robot: Kobuki,
     lidar: Lidar,
+    /// Steps between a wheel input and the wheels (`profile` 1: one).
+    latency_steps: usize,
+    /// The wheel inputs on their way to the wheels, oldest first [rad/s].
+    in_flight: Vec<[f64; 2]>,
 }
 
 impl PlantFmu {
@@ -355,7 +372,7 @@ impl PlantFmu {
             self.world_source = source;
         }
         let v = |x: RealRef| store.real(x);
-        let params = KobukiParams {
+        let mut params = KobukiParams {
             motor_time_constant_s: v(r.plant[0]),
             wheel_max_rad_s: v(r.plant[1]),
             accel_m_s2: v(r.plant[2]),
@@ -365,7 +382,7 @@ impl PlantFmu {
             seed: store.integer(r.seed) as u64,
             ..KobukiParams::default()
         };
-        let spec = LidarSpec {
+        let mut spec = LidarSpec {
             beams: self.beams,
             angle_min_rad: v(r.lidar[0]),
             angle_increment_rad: v(r.lidar[1]),
@@ -393,6 +410,12 @@ impl PlantFmu {
             )));
         }
         self.no_return_m = no_return;
+        let profile = match store.integer(r.profile) {
+            1 => Profile::Realistic,
+            _ => Profile::Ideal,
+        };
+        profile.apply(store.integer(r.seed) as u64, &mut params, &mut spec);
+        self.latency_steps = profile.latency_periods();
         self.robot.params = params;
         self.lidar.spec = spec;
         self.configured = true;
@@ -449,6 +472,8 @@ impl Model for PlantFmu {
                 caster,
                 robot: Kobuki::new(KobukiParams::default(), (0.0, 0.0, 0.0)),
                 lidar: Lidar::new(spec),
+                latency_steps: 0,
+                in_flight: Vec::new(),
             },
             desc,
         ))
@@ -467,6 +492,7 @@ impl Model for PlantFmu {
             (v(r.start[0]), v(r.start[1]), v(r.start[2])),
         );
         self.lidar = Lidar::new(self.lidar.spec);
+        self.in_flight = vec![[0.0; 2]; self.latency_steps];
         let pose = (self.robot.pose.x, self.robot.pose.y, self.robot.pose.theta);
         self.lidar.update(&self.caster, pose, 0.0);
         self.write_outputs(store);
@@ -481,7 +507,10 @@ impl Model for PlantFmu {
         let lidar = self.lidar.save();
         self.configure(store)?;
         self.lidar = Lidar::new(self.lidar.spec);
-        if !self.robot.load(&robot) || !self.lidar.load(&lidar) {
+        if !self.robot.load(&robot)
+            || !self.lidar.load(&lidar)
+            || self.in_flight.len() != self.latency_steps
+        {
             return Err(Error::model("plant memory does not match its parameters"));
         }
         Ok(())
@@ -499,7 +528,9 @@ impl Model for PlantFmu {
                 *c = 0.0;
             }
         }
-        self.robot.advance(cmd, h_s);
+        self.in_flight.push(cmd);
+        let wheels = self.in_flight.remove(0);
+        self.robot.advance(wheels, h_s);
         let pose = (self.robot.pose.x, self.robot.pose.y, self.robot.pose.theta);
         self.lidar.update(&self.caster, pose, t_s + h_s);
         self.write_outputs(store);
@@ -511,25 +542,39 @@ impl Model for PlantFmu {
     fn save(&self, out: &mut Vec<u8>) {
         let a = self.robot.save();
         let b = self.lidar.save();
+        let c: Vec<f64> = self.in_flight.iter().flatten().copied().collect();
         out.extend_from_slice(&(a.len() as u32).to_le_bytes());
-        for v in a.iter().chain(&b) {
+        out.extend_from_slice(&(b.len() as u32).to_le_bytes());
+        for v in a.iter().chain(&b).chain(&c) {
             out.extend_from_slice(&v.to_bits().to_le_bytes());
         }
     }
 
     fn load(&mut self, bytes: &[u8]) -> Result<(), Error> {
         let bad = |m: &str| Error::model(format!("plant memory: {m}"));
-        if bytes.len() < 4 || !(bytes.len() - 4).is_multiple_of(8) {
+        if bytes.len() < 8 || !(bytes.len() - 8).is_multiple_of(8) {
             return Err(bad("wrong length"));
         }
         let na = u32::from_le_bytes(bytes[..4].try_into().expect("4 bytes")) as usize;
-        let vals: Vec<f64> = bytes[4..]
+        let nb = u32::from_le_bytes(bytes[4..8].try_into().expect("4 bytes")) as usize;
+        let vals: Vec<f64> = bytes[8..]
             .chunks_exact(8)
             .map(|c| f64::from_bits(u64::from_le_bytes(c.try_into().expect("8 bytes"))))
             .collect();
-        if na > vals.len() || !self.robot.load(&vals[..na]) || !self.lidar.load(&vals[na..]) {
+        let rest = vals
+            .len()
+            .checked_sub(na + nb)
+            .ok_or_else(|| bad("wrong length"))?;
+        if !rest.is_multiple_of(2)
+            || !self.robot.load(&vals[..na])
+            || !self.lidar.load(&vals[na..na + nb])
+        {
             return Err(bad("wrong length"));
         }
+        self.in_flight = vals[na + nb..]
+            .chunks_exact(2)
+            .map(|w| [w[0], w[1]])
+            .collect();
         Ok(())
     }
 }

@@ -14,8 +14,10 @@
 /// Leading magic bytes.
 pub const MAGIC: &[u8; 8] = b"FMI2SHST";
 /// The version of the byte format. Bump on any layout change, the models' memory included
-/// (2: the navigator stores its tracked goal's heading as a unit complex number).
-pub const FORMAT_VERSION: u32 = 2;
+/// (2: the navigator stores its tracked goal's heading as a unit complex number; 3: the
+/// escape map stores each cell's evidence and its plan's cost field, and the plant its
+/// wheel inputs in flight and its per-run odometry draws).
+pub const FORMAT_VERSION: u32 = 3;
 
 /// FNV-1a, 64 bit, with a chosen offset basis.
 pub fn fnv1a64(bytes: &[u8], basis: u64) -> u64 {

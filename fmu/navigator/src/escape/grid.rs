@@ -4,11 +4,18 @@
 //! For each goal, a grid of `escape.cell` squares covers the box around the start position
 //! and the goal, grown by `escape.margin` on every side (at most [`MAX_CELLS`] cells: a larger
 //! box gets coarser cells). Every new scan (a scan held between lidar updates is mapped
-//! once), each return closer than `escape.map_range` marks its
-//! cell occupied, and so does the segment between two adjacent returns of one cluster (see
-//! [`crate::scan`]), so that a wall seen at a grazing angle has no holes. Cells are never
-//! cleared: the worlds are static. Each cell keeps its clearance, the distance between its
-//! centre and the nearest occupied cell's centre.
+//! once), each return closer than `escape.map_range` is evidence that its cell is
+//! occupied, and so is the segment between two adjacent returns of one cluster (see
+//! [`crate::scan`]), so that a wall seen at a grazing angle has no holes; the cells a
+//! return's beam crosses before it, up to a cell short of the return, are evidence that
+//! they are free. A cell holds its evidence between 0 and [`EVIDENCE_FULL`]: a return adds
+//! [`HIT`], a crossing beam takes [`MISS`], and the cell is occupied at [`HIT`] or more. So
+//! a single return marks a cell at once, and a cell that later scans see through is cleared:
+//! a noisy return in free space, or an obstacle smeared to where it is not by drifting
+//! odometry, fades, while a surface hit in every scan stays. Beams without a return are no
+//! evidence (a dropped beam looks like one). Cells the escape closes itself (a passage the
+//! robot could not pass, see [`super`]) stay occupied. Each cell keeps its clearance, the
+//! distance between its centre and the nearest occupied cell's centre.
 //!
 //! # The navigation function
 //! A cell is *passable* when its clearance is at least `escape.inflation`. Unknown cells are
@@ -30,8 +37,15 @@ use crate::geometry::{Point2, Vector2};
 use crate::memory::{MemoryError, Reader, Writer};
 use crate::params::EscapeParams;
 
-/// The largest grid, in cells (8 bytes each).
+/// The largest grid, in cells (12 bytes each).
 pub const MAX_CELLS: usize = 1 << 20;
+/// Evidence a return adds to its cell; a cell at this evidence or more is occupied.
+pub const HIT: u8 = 3;
+/// Evidence a beam that crosses a cell takes from it.
+pub const MISS: u8 = 1;
+/// The most evidence a cell holds: a surface seen for long is cleared after this many
+/// crossings.
+pub const EVIDENCE_FULL: u8 = 12;
 /// Cost of a straight move, in tenths of a cell.
 const STRAIGHT: u32 = 10;
 /// Cost of a diagonal move, in tenths of a cell.
@@ -66,8 +80,18 @@ pub struct Grid {
     /// Width of the costly band beyond the inflation [mm].
     band_mm: u32,
     occupied: Vec<bool>,
-    /// Occupied cells, in the order they were marked.
+    /// Each cell's evidence of being occupied (module docs).
+    evidence: Vec<u8>,
+    /// Cells the escape closed: occupied for good.
+    closed: Vec<bool>,
+    /// Cells that ever held evidence, in the order they were first touched.
     pub(super) marks: Vec<u32>,
+    /// True for the cells in `marks`.
+    listed: Vec<bool>,
+    /// Occupancy changes so far; a plan made at the current count is fresh.
+    version: u64,
+    /// Number of occupied cells.
+    occupied_count: usize,
     /// Distance from each cell's centre to the nearest occupied cell's centre [mm], capped.
     pub(super) clearance_mm: Vec<u32>,
     /// Cells within `inflation + band` of a cell: (dx, dy, distance [mm]).
@@ -80,10 +104,11 @@ pub struct Grid {
     buckets: Vec<Vec<u32>>,
 }
 
-/// What a plan was computed from, so that it can be recomputed after a restore.
+/// What a plan was computed from.
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct PlanInputs {
-    marks: usize,
+    /// The map's [`Grid::version`] then.
+    version: u64,
     goal: Point2<f64>,
     robot_cell: usize,
 }
@@ -138,7 +163,12 @@ impl Grid {
             inflation_mm,
             band_mm,
             occupied: vec![false; n],
+            evidence: vec![0; n],
+            closed: vec![false; n],
             marks: Vec::new(),
+            listed: vec![false; n],
+            version: 0,
+            occupied_count: 0,
             clearance_mm: vec![u32::MAX; n],
             stamp,
             cost: vec![UNSET; n],
@@ -164,7 +194,7 @@ impl Grid {
 
     /// Number of occupied cells.
     pub fn occupied_count(&self) -> usize {
-        self.marks.len()
+        self.occupied_count
     }
 
     /// The cell holding world point `p`, if inside the grid.
@@ -203,18 +233,100 @@ impl Grid {
         })
     }
 
-    /// Marks the cell holding `p` occupied. Returns true when it was new.
+    /// A return at `p`: evidence that its cell is occupied. Returns true when the cell
+    /// became occupied.
     pub fn mark(&mut self, p: Point2<f64>) -> bool {
         let Some(c) = self.cell_of(p) else {
             return false;
         };
-        if self.occupied[c] {
+        self.touch(c);
+        self.evidence[c] = self.evidence[c].saturating_add(HIT).min(EVIDENCE_FULL);
+        self.update(c)
+    }
+
+    /// Closes the cell holding `p` for good (a passage the robot could not pass).
+    pub fn close(&mut self, p: Point2<f64>) -> bool {
+        let Some(c) = self.cell_of(p) else {
+            return false;
+        };
+        self.touch(c);
+        self.closed[c] = true;
+        self.update(c)
+    }
+
+    /// A beam from `from` that returned at `to`: the cells it crosses, sampled every half
+    /// cell up to a cell short of `to` and never `to`'s own, lose evidence.
+    pub fn pass(&mut self, from: Point2<f64>, to: Point2<f64>) {
+        let d = to - from;
+        let len = d.norm();
+        let reach = len - self.cell_m;
+        if !(reach > 0.0) {
+            return;
+        }
+        let end = self.cell_of(to);
+        let n = (reach / (0.5 * self.cell_m)).ceil() as usize;
+        let mut last = None;
+        for i in 0..=n {
+            let t = (i as f64 * 0.5 * self.cell_m).min(reach) / len;
+            let Some(c) = self.cell_of(from + d * t) else {
+                continue;
+            };
+            if Some(c) == last || Some(c) == end {
+                continue;
+            }
+            last = Some(c);
+            if self.evidence[c] > 0 {
+                self.evidence[c] = self.evidence[c].saturating_sub(MISS);
+                self.update(c);
+            }
+        }
+    }
+
+    /// Remembers a cell that holds evidence, for saving.
+    fn touch(&mut self, c: usize) {
+        if !self.listed[c] {
+            self.listed[c] = true;
+            self.marks.push(c as u32);
+        }
+    }
+
+    /// Sets the cell's occupancy from its evidence; true when it became occupied.
+    fn update(&mut self, c: usize) -> bool {
+        let occ = self.closed[c] || self.evidence[c] >= HIT;
+        if occ == self.occupied[c] {
             return false;
         }
-        self.occupied[c] = true;
-        self.marks.push(c as u32);
-        self.stamp_clearance(c);
-        true
+        self.occupied[c] = occ;
+        self.version += 1;
+        if occ {
+            self.occupied_count += 1;
+            self.stamp_clearance(c);
+        } else {
+            self.occupied_count -= 1;
+            self.unstamp_clearance(c);
+        }
+        occ
+    }
+
+    /// After cell `c` was freed: the cells whose clearance may have come from it take it
+    /// from their nearest occupied cell again.
+    fn unstamp_clearance(&mut self, c: usize) {
+        for i in 0..self.stamp.len() {
+            let (dx, dy, d) = self.stamp[i];
+            let Some(n) = self.offset(c, dx, dy) else {
+                continue;
+            };
+            if self.clearance_mm[n] != d {
+                continue;
+            }
+            let mut best = u32::MAX;
+            for &(ex, ey, e) in &self.stamp {
+                if e < best && self.offset(n, ex, ey).is_some_and(|m| self.occupied[m]) {
+                    best = e;
+                }
+            }
+            self.clearance_mm[n] = best;
+        }
     }
 
     fn stamp_clearance(&mut self, c: usize) {
@@ -254,7 +366,7 @@ impl Grid {
     pub fn plan(&mut self, goal: Point2<f64>, robot: Point2<f64>) -> Option<u32> {
         let robot_cell = self.cell_of(robot)?;
         self.plan = Some(PlanInputs {
-            marks: self.marks.len(),
+            version: self.version,
             goal,
             robot_cell,
         });
@@ -379,9 +491,9 @@ impl Grid {
         self.entry(self.cell_of(p)?)
     }
 
-    /// True when the plan was computed from the whole current map.
+    /// True when the plan was computed from the current map.
     pub fn fresh(&self) -> bool {
-        self.plan.is_some_and(|p| p.marks == self.marks.len())
+        self.plan.is_some_and(|p| p.version == self.version)
     }
 
     /// Steepest descent from the robot, up to `step_max_m` away: the target position and
@@ -432,8 +544,8 @@ impl Grid {
         })
     }
 
-    /// Appends the grid (geometry, marks, plan inputs) to `w`. The clearance and the plan
-    /// are not stored: [`Grid::load`] recomputes them from the marks.
+    /// Appends the grid (geometry, each touched cell's evidence, the plan and its cost
+    /// field) to `w`. The clearance is not stored: [`Grid::load`] recomputes it.
     pub(super) fn save(&self, w: &mut Writer<'_>) {
         w.f64(self.origin.x);
         w.f64(self.origin.y);
@@ -442,22 +554,33 @@ impl Grid {
         w.u64(self.ny as u64);
         w.u64(u64::from(self.inflation_mm));
         w.u64(u64::from(self.band_mm));
-        match self.plan {
-            Some(p) => {
-                w.u64(p.marks as u64);
-                w.f64(p.goal.x);
-                w.f64(p.goal.y);
-                w.u64(p.robot_cell as u64);
-            }
-            None => w.u64(u64::MAX),
-        }
+        w.u64(self.version);
         w.u64(self.marks.len() as u64);
         for &m in &self.marks {
             w.u32(m);
+            let c = m as usize;
+            w.u32(u32::from(self.evidence[c]) | (u32::from(self.closed[c]) << 8));
+        }
+        match self.plan {
+            Some(p) => {
+                w.u64(p.version);
+                w.f64(p.goal.x);
+                w.f64(p.goal.y);
+                w.u64(p.robot_cell as u64);
+                let reached: Vec<usize> = (0..self.cost.len())
+                    .filter(|&c| self.cost[c] != UNSET)
+                    .collect();
+                w.u64(reached.len() as u64);
+                for c in reached {
+                    w.u32(c as u32);
+                    w.u32(self.cost[c]);
+                }
+            }
+            None => w.u64(u64::MAX),
         }
     }
 
-    /// Reads a grid written by [`Grid::save`], replaying its marks and plan.
+    /// Reads a grid written by [`Grid::save`].
     pub(super) fn load(r: &mut Reader<'_>) -> Result<Self, MemoryError> {
         let origin = Point2::new(r.f64()?, r.f64()?);
         let cell_m = r.f64()?;
@@ -472,48 +595,56 @@ impl Grid {
         {
             return Err(MemoryError::Invalid("escape grid geometry"));
         }
-        let plan_marks = r.u64()?;
-        let plan = if plan_marks == u64::MAX {
-            None
-        } else {
-            Some(PlanInputs {
-                marks: plan_marks as usize,
-                goal: Point2::new(r.f64()?, r.f64()?),
-                robot_cell: r.u64()? as usize,
-            })
-        };
-        let count = r.u64()? as usize;
         let mut g = Self::with_geometry(origin, cell_m, nx, ny, inflation_mm, band_mm);
+        let version = r.u64()?;
+        let count = r.u64()? as usize;
         if count > g.occupied.len() {
             return Err(MemoryError::Invalid(
                 "escape grid holds more marks than cells",
             ));
         }
-        if plan.is_some_and(|p| p.marks > count || p.robot_cell >= g.occupied.len()) {
-            return Err(MemoryError::Invalid(
-                "escape plan refers to marks or cells that do not exist",
-            ));
-        }
-        let mut marks = Vec::with_capacity(count);
         for _ in 0..count {
-            let m = r.u32()? as usize;
-            if m >= g.occupied.len() || g.occupied[m] {
+            let c = r.u32()? as usize;
+            let v = r.u32()?;
+            let (evidence, closed) = ((v & 0xff) as u8, v >> 8);
+            if c >= g.occupied.len() || g.listed[c] || evidence > EVIDENCE_FULL || closed > 1 {
                 return Err(MemoryError::Invalid(
-                    "escape grid mark is out of range or repeated",
+                    "escape grid cell is out of range, repeated or invalid",
                 ));
             }
-            g.occupied[m] = true;
-            marks.push(m);
+            g.touch(c);
+            g.evidence[c] = evidence;
+            g.closed[c] = closed == 1;
+            g.update(c);
         }
-        // Replay: the plan saw exactly its first `marks` marks.
-        for i in 0..=count {
-            if let Some(p) = plan.filter(|p| p.marks == i) {
-                g.plan = Some(p);
-                g.search(p.goal, p.robot_cell);
+        g.version = version;
+        let plan_version = r.u64()?;
+        if plan_version != u64::MAX {
+            let goal = Point2::new(r.f64()?, r.f64()?);
+            let robot_cell = r.u64()? as usize;
+            if plan_version > version || robot_cell >= g.occupied.len() {
+                return Err(MemoryError::Invalid(
+                    "escape plan refers to a map or a cell that does not exist",
+                ));
             }
-            if let Some(&m) = marks.get(i) {
-                g.marks.push(m as u32);
-                g.stamp_clearance(m);
+            g.plan = Some(PlanInputs {
+                version: plan_version,
+                goal,
+                robot_cell,
+            });
+            let reached = r.u64()? as usize;
+            if reached > g.cost.len() {
+                return Err(MemoryError::Invalid(
+                    "escape plan reaches more cells than exist",
+                ));
+            }
+            for _ in 0..reached {
+                let c = r.u32()? as usize;
+                let cost = r.u32()?;
+                if c >= g.cost.len() || cost == UNSET {
+                    return Err(MemoryError::Invalid("escape plan cell out of range"));
+                }
+                g.cost[c] = cost;
             }
         }
         Ok(g)
@@ -594,6 +725,51 @@ pub(super) mod tests {
         }
         assert_eq!(g.plan(Point2::new(4.0, 0.0), Point2::new(0.0, 0.0)), None);
         assert_eq!(g.descend(Point2::new(0.0, 0.0), 0.5), None);
+    }
+
+    #[test]
+    fn cells_seen_through_are_cleared_and_surfaces_and_closures_stay() {
+        let mut g = Grid::new(Point2::new(0.0, 0.0), Point2::new(4.0, 0.0), &params());
+        let lidar = Point2::new(0.0, 0.0);
+        // A noisy return 1 m ahead, then a beam through it that returns at the wall, 3 m.
+        let noise = Point2::new(1.0, 0.02);
+        let wall = Point2::new(3.0, 0.02);
+        assert!(g.mark(noise));
+        let clear_before = g.clearance_m(Point2::new(1.0, 0.3)).unwrap();
+        assert!(clear_before < 0.35);
+        g.pass(lidar, wall);
+        g.mark(wall);
+        assert!(
+            !g.occupied[g.cell_of(noise).unwrap()],
+            "seen through: cleared"
+        );
+        assert!(
+            g.clearance_m(Point2::new(1.0, 0.3)).unwrap() > clear_before,
+            "its clearance is gone with it"
+        );
+        // A surface seen in many scans outlasts a few grazing crossings.
+        for _ in 0..10 {
+            g.mark(wall);
+        }
+        for _ in 0..5 {
+            g.pass(Point2::new(2.0, -2.0), Point2::new(4.0, 2.0));
+        }
+        assert!(g.occupied[g.cell_of(wall).unwrap()]);
+        // A closed cell stays closed whatever crosses it.
+        let gate = Point2::new(2.0, 1.0);
+        g.close(gate);
+        for _ in 0..20 {
+            g.pass(Point2::new(2.0, 0.0), Point2::new(2.0, 2.0));
+        }
+        assert!(g.occupied[g.cell_of(gate).unwrap()]);
+        // The evidence survives a save and load.
+        let mut bytes = Vec::new();
+        g.save(&mut Writer(&mut bytes));
+        let back = Grid::load(&mut Reader::new(&bytes)).unwrap();
+        assert_eq!(back.occupied, g.occupied);
+        assert_eq!(back.evidence, g.evidence);
+        assert_eq!(back.clearance_mm, g.clearance_mm);
+        assert_eq!(back.occupied_count(), g.occupied_count());
     }
 
     #[test]

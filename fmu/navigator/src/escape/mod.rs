@@ -22,16 +22,27 @@
 //! * **Budget spent** (`status.code` 2): more than `escape.budget` spent escaping for this
 //!   goal. The robot brakes to a stop.
 //!
-//! # Why it arrives
+//! # Why it arrives, and what that now assumes
 //! *Escaping* is planning with the free-space assumption on a finite grid (Stentz 1994;
 //! Koenig, Tovey & Smirnov 2003). The robot follows a shortest path of the optimistic map;
-//! either it reaches the goal, or it sees an occupied cell on that path, and the map grows.
-//! The map can grow only finitely often, so in a static world the robot reaches the goal or
-//! the map proves it unreachable. Each return to the plain field happens at a goal distance
-//! `escape.leave` below the previous trap's best, so there can be only finitely many, and the
-//! last episode either arrives in the plain field or ends in an escape that is complete.
-//! The argument holds on the grid: passages narrower than twice the inflation are closed,
-//! and the robot stays inside the grid box.
+//! either it reaches the goal, or it sees an occupied cell on that path and the map changes.
+//! Each return to the plain field happens at a goal distance `escape.leave` below the
+//! previous trap's best, so there can be only finitely many, and the last episode either
+//! arrives in the plain field or ends in an escape.
+//!
+//! The map is no longer a set that only grows: a cell that later beams see through loses its
+//! evidence and is cleared ([`grid`]), so that noisy returns and obstacles smeared by
+//! drifting odometry do not close passages that are open. The completeness argument of the
+//! growing map (finitely many additions, so the search ends) therefore holds under an
+//! assumption: **the evidence settles**, i.e. after some time each cell's occupancy stops
+//! changing. That is the case when odometry is consistent with the world (a static world,
+//! bounded noise, a surface hit in every scan stays above [`grid::HIT`]); with drift it
+//! holds between the moments the drift moves an obstacle's image by a cell. Where it does
+//! not hold, `escape.budget` bounds the time spent escaping: the escape ends in arrival, an
+//! unreachable goal, or a stop when the budget is spent, never in endless motion. Cells the
+//! escape closes itself (a passage the robot could not pass) are never cleared, so that
+//! closing cannot cycle. As before, the argument holds on the grid: passages narrower than
+//! twice the inflation are closed, and the robot stays inside the grid box.
 
 mod grid;
 
@@ -211,6 +222,7 @@ impl Escape {
             Point2::new(pose.x() + c * p.x - s * p.y, pose.y() + s * p.x + c * p.y)
         };
         let mount = lidar.mount.position();
+        let origin = to_world(mount);
         let gap2 = lidar.cluster_gap_m * lidar.cluster_gap_m;
         let mut prev: Option<Point2<f64>> = None;
         for (&r, &dir) in ranges.iter().zip(table.dirs()) {
@@ -220,6 +232,7 @@ impl Escape {
             }
             let p = mount + dir * r;
             let w = to_world(p);
+            grid.pass(origin, w);
             grid.mark(w);
             if let Some(q) = prev {
                 let d2 = (p - q).norm_squared();
@@ -295,7 +308,7 @@ impl Escape {
                     // The robot cannot pass where the route leads (the velocity filter keeps
                     // more clearance than the map): close that passage and plan again.
                     if let Some((at, _)) = grid.descend(q, grid.inflation_m()) {
-                        grid.mark(at);
+                        grid.close(at);
                         self.closed += 1;
                     }
                     self.anchor_s = time_s;
@@ -427,7 +440,7 @@ mod tests {
         };
         let back = load(&bytes).unwrap();
         let (a, b) = (e.grid.as_ref().unwrap(), back.grid.as_ref().unwrap());
-        assert_eq!(a.cost, b.cost, "the plan saw the first 30 marks only");
+        assert_eq!(a.cost, b.cost, "the plan of the first 30 marks");
         assert_eq!(a.clearance_mm, b.clearance_mm);
         assert_eq!(a.marks, b.marks);
         assert_eq!(back.mode, Mode::Escaping);

@@ -134,6 +134,30 @@ pub fn run_params(s: &Scenario, gains: &GainsFile, beams: usize) -> Result<Param
     scenario_params(s, beams, Some(gains.apply(Params::with_beams(beams))))
 }
 
+/// [`run_params`] with what the run's robot tells the navigator
+/// ([`SimOptions::navigator_params`]) between the gains and the scenario's parameters.
+pub fn run_params_for(
+    s: &Scenario,
+    gains: &GainsFile,
+    opts: &SimOptions,
+    beams: usize,
+) -> Result<Params, SimError> {
+    let mut base = gains.apply(Params::with_beams(beams));
+    for (name, value) in opts.navigator_params(s) {
+        base.set_by_name(&name, value)?;
+    }
+    scenario_params(s, beams, Some(base))
+}
+
+/// The parameters an FMU backend sets, by name, in the order of [`run_params_for`].
+#[cfg(feature = "fmu-backend")]
+fn fmu_params(s: &Scenario, gains: &GainsFile, opts: &SimOptions) -> Vec<(String, f64)> {
+    let mut params = gains.named();
+    params.extend(opts.navigator_params(s));
+    params.extend(s.params.iter().cloned());
+    params
+}
+
 /// One closed-loop run: its trajectory and metrics, or the controller error that ended it.
 pub fn run_one(
     s: &Scenario,
@@ -143,22 +167,20 @@ pub fn run_one(
 ) -> Result<(Trajectory, Metrics, Option<String>), SimError> {
     let traj = match backend {
         Backend::InProcess => {
-            let p = run_params(s, gains, opts.lidar.beams)?;
+            let p = run_params_for(s, gains, opts, opts.lidar.beams)?;
             simulate(s, &mut InProcess::new(p)?, opts)
         }
         #[cfg(feature = "fmu-backend")]
         Backend::Fmu(f) => {
             // Checked here too, so that a bad parameter is an error, not a failed run.
-            run_params(s, gains, f.beams())?;
-            let mut params = gains.named();
-            params.extend(s.params.iter().cloned());
+            run_params_for(s, gains, opts, f.beams())?;
+            let params = fmu_params(s, gains, opts);
             f.with_controller(&params, |c| simulate(s, c, opts))
         }
         #[cfg(feature = "fmu-backend")]
         Backend::Fmu3(f) => {
-            run_params(s, gains, f.beams())?;
-            let mut params = gains.named();
-            params.extend(s.params.iter().cloned());
+            run_params_for(s, gains, opts, f.beams())?;
+            let params = fmu_params(s, gains, opts);
             f.with_controller(&params, |c| simulate(s, c, opts))
         }
     };

@@ -75,7 +75,11 @@ fn run(
     overrides: &[(String, f64)],
     opts: &SimOptions,
 ) -> Result<(tuner::Trajectory, Metrics, Params)> {
-    let mut params = scenario_params(scenario, opts.lidar.beams, None)?;
+    let mut base = Params::with_beams(opts.lidar.beams);
+    for (name, value) in opts.navigator_params(scenario) {
+        base.set_by_name(&name, value)?;
+    }
+    let mut params = scenario_params(scenario, opts.lidar.beams, Some(base))?;
     for (name, value) in overrides {
         params.set_by_name(name, *value)?;
     }

@@ -192,6 +192,21 @@ impl SimOptions {
         o.profile = profile;
         o
     }
+
+    /// What the navigator is told about the robot of a run of `scenario`, as a user
+    /// configures it for theirs: `robot.latency`, the plant's latency, unless the scenario
+    /// sets it. Applied after the gains and before the scenario's own parameters.
+    pub fn navigator_params(&self, scenario: &Scenario) -> Vec<(String, f64)> {
+        let o = self.for_run(scenario);
+        let set = scenario.params.iter().any(|(n, _)| n == "robot.latency");
+        if o.latency_periods == 0 || set {
+            return Vec::new();
+        }
+        vec![(
+            "robot.latency".into(),
+            o.latency_periods as f64 * scenario.control_period_s,
+        )]
+    }
 }
 
 /// The navigator parameters for a scenario: the defaults for `beams` beams, then the

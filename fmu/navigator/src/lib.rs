@@ -35,7 +35,7 @@ pub mod params;
 pub mod polar;
 pub mod scan;
 
-use geometry::{Planar, Pose2, wrap_angle};
+use geometry::{Planar, Pose2, pose2, wrap_angle};
 use kinematics::WheelSpeeds;
 pub use memory::MemoryError;
 use middle_goal::TargetKind;
@@ -329,9 +329,11 @@ impl Navigator {
             return self.safe_stop(h_s);
         }
         let p = self.params;
-        // Poses are isometries: their headings are wrapped by construction.
-        let pose = odom;
-        let nearest = self.scan(ranges, pose);
+        // Poses are isometries: their headings are wrapped by construction. The scan was
+        // taken at `odom`; the new command acts from `pose`, where the command in flight
+        // brings the robot after `robot.latency`.
+        let pose = self.predicted(odom);
+        let nearest = self.scan(ranges, odom);
         let field = apf::field(
             &p.gains,
             p.planner.repulsion,
@@ -341,7 +343,7 @@ impl Navigator {
             &self.obstacles,
         );
         let track = self.track(pose, goal, h_s);
-        let decision = self.escape_decision(ranges, pose, goal, &track, h_s);
+        let decision = self.escape_decision(ranges, odom, pose, goal, &track, h_s);
         let aim = self.aim(pose, goal, &field, nearest, decision, &track);
         let arrived = track.goal_distance_m <= p.planner.goal_tolerance_m
             && track.heading_error_rad.abs() <= p.planner.goal_heading_tolerance_rad;
@@ -422,10 +424,35 @@ impl Navigator {
         }
     }
 
-    /// The escape's map and mode, and its decision for this step.
+    /// The pose the robot will be at when a command sent now reaches the wheels: `odom`
+    /// moved along the exact arc of the command in flight for `robot.latency`. With no
+    /// latency, `odom` itself.
+    fn predicted(&self, odom: Pose2) -> Pose2 {
+        let tau = self.params.robot.latency_s;
+        if tau <= 0.0 {
+            return odom;
+        }
+        let Twist {
+            v_m_s: v,
+            omega_rad_s: w,
+        } = self.memory.previous;
+        let (s0, c0) = odom.heading_sin_cos();
+        let th1 = odom.theta() + w * tau;
+        let (x, y) = if (w * tau).abs() < 1e-9 {
+            (odom.x() + v * tau * c0, odom.y() + v * tau * s0)
+        } else {
+            let (s1, c1) = th1.sin_cos();
+            (odom.x() + v / w * (s1 - s0), odom.y() - v / w * (c1 - c0))
+        };
+        pose2(x, y, th1)
+    }
+
+    /// The escape's map and mode, and its decision for this step: the scan is mapped from
+    /// `scan_pose`, where it was taken; the robot plans from `pose`.
     fn escape_decision(
         &mut self,
         ranges: &[f64],
+        scan_pose: Pose2,
         pose: Pose2,
         goal: Pose2,
         track: &Track,
@@ -438,8 +465,13 @@ impl Navigator {
         let q = pose.position();
         self.escape
             .track_goal(q, goal.position(), track.new_goal, &p.escape);
-        self.escape
-            .map_scan(ranges, &p.lidar, &self.beams, pose, p.escape.map_range_m);
+        self.escape.map_scan(
+            ranges,
+            &p.lidar,
+            &self.beams,
+            scan_pose,
+            p.escape.map_range_m,
+        );
         if self.memory.final_rotation {
             self.escape.settle();
             return escape::Decision::Plain;

@@ -64,6 +64,9 @@ pub struct Robot {
     pub wheel_separation_m: f64,
     /// Body radius [m], for safety margins.
     pub radius_m: f64,
+    /// Time from a command to the wheels [s]: the navigator plans from the pose predicted
+    /// that far ahead along the command in flight. 0: no prediction.
+    pub latency_s: f64,
 }
 
 impl Default for Robot {
@@ -72,6 +75,7 @@ impl Default for Robot {
             wheel_radius_m: 0.035,
             wheel_separation_m: 0.230,
             radius_m: 0.178,
+            latency_s: 0.0,
         }
     }
 }

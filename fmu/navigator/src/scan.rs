@@ -140,6 +140,23 @@ pub fn is_return(r: f64, lidar: &Lidar) -> bool {
     r.is_finite() && r >= lidar.range_min_m && r <= lidar.range_max_m
 }
 
+/// Copies a scan into `out`, bridging dropped beams (`lidar.bridge`): a single beam
+/// without a return between two returns whose ranges differ by at most
+/// `lidar.cluster_gap` gets their mean, so that a beam the sensor dropped does not split an
+/// obstacle in two (each piece would repel on its own). Every other beam stays as it is, so
+/// a scan without dropped beams is unchanged.
+pub fn bridge_dropped(ranges: &[f64], lidar: &Lidar, out: &mut Vec<f64>) {
+    out.clear();
+    out.extend_from_slice(ranges);
+    let ok = |r: f64| is_return(r, lidar);
+    for i in 1..ranges.len().saturating_sub(1) {
+        let (a, r, b) = (ranges[i - 1], ranges[i], ranges[i + 1]);
+        if !ok(r) && ok(a) && ok(b) && (a - b).abs() <= lidar.cluster_gap_m {
+            out[i] = 0.5 * (a + b);
+        }
+    }
+}
+
 /// Clusters the scan into obstacles (see the module docs for the rule).
 ///
 /// `table` must have been updated for `ranges.len()` beams and this `lidar`. Obstacles are
@@ -351,5 +368,33 @@ mod tests {
         assert!((obs[0].point.x - 1.9).abs() < 1e-12, "{obs:?}");
         assert!((obs[0].point.y - 2.0).abs() < 1e-12);
         assert!((d - (0.01f64 + 1.0).sqrt()).abs() < 1e-12);
+    }
+}
+
+#[cfg(test)]
+mod bridge_tests {
+    use super::*;
+
+    #[test]
+    fn a_dropped_beam_between_close_returns_is_bridged_and_nothing_else_changes() {
+        let lidar = Lidar::with_beams(8);
+        let inf = f64::INFINITY;
+        let scan = [1.0, 1.0, 0.7, 1.0, inf, 1.02, inf, 3.0];
+        let mut out = Vec::new();
+        bridge_dropped(&scan, &lidar, &mut out);
+        assert_eq!(
+            out[4],
+            0.5 * (1.0 + 1.02),
+            "a dropped beam between close returns"
+        );
+        assert_eq!(out[6], inf, "between returns 1.98 m apart: a real gap");
+        assert_eq!(&out[..4], &scan[..4], "returns stay, spikes too");
+        assert_eq!(out[7], 3.0);
+        let wide = [1.0, inf, inf, 1.0];
+        bridge_dropped(&wide, &lidar, &mut out);
+        assert_eq!(
+            out, wide,
+            "two beams without a return: not a single dropped beam"
+        );
     }
 }

@@ -122,6 +122,10 @@ pub struct Lidar {
     pub mount: Pose2,
     /// Two adjacent returns closer than this belong to one obstacle cluster [m].
     pub cluster_gap_m: f64,
+    /// When true, a single beam without a return between two returns whose ranges differ by
+    /// at most `cluster_gap_m` gets their mean before use: a beam the sensor dropped does
+    /// not split an obstacle.
+    pub bridge: bool,
 }
 
 impl Lidar {
@@ -134,6 +138,7 @@ impl Lidar {
             range_max_m: 12.0,
             mount: Pose2::default(),
             cluster_gap_m: 0.2,
+            bridge: true,
         }
     }
 }

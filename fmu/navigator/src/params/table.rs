@@ -264,6 +264,7 @@ pub const TABLE: &[Spec] = &[
     real!("escape.leave", escape.leave_m, M, NonNegative, Tunable, "Back to the plain field once the goal distance is this far below the trap's best and the segment to the goal is clear [m]"),
     real!("escape.budget", escape.budget_s, S, Positive, Tunable, "Most time spent escaping for one goal; then status.code 2 and a stop [s]"),
     real!("escape.replan", escape.replan_s, S, NonNegative, Tunable, "Shortest time between two plans while the map grows [s]"),
+    boolean!("lidar.bridge", lidar.bridge, Tunable, "A single beam without a return between two returns whose ranges differ by at most lidar.cluster_gap gets their mean: a dropped beam does not split an obstacle"),
     real!("robot.latency", robot.latency_s, S, Closed(0.0, 1.0), Tunable, "Time from a command to the wheels; the navigator plans from the pose predicted that far ahead along the command in flight (0: none) [s]"),
 ];
 

@@ -92,6 +92,8 @@ pub struct Grid {
     version: u64,
     /// Number of occupied cells.
     occupied_count: usize,
+    /// True when cells were freed since the clearance was last computed.
+    stale: bool,
     /// Distance from each cell's centre to the nearest occupied cell's centre [mm], capped.
     pub(super) clearance_mm: Vec<u32>,
     /// Cells within `inflation + band` of a cell: (dx, dy, distance [mm]).
@@ -169,6 +171,7 @@ impl Grid {
             listed: vec![false; n],
             version: 0,
             occupied_count: 0,
+            stale: false,
             clearance_mm: vec![u32::MAX; n],
             stamp,
             cost: vec![UNSET; n],
@@ -254,30 +257,64 @@ impl Grid {
         self.update(c)
     }
 
-    /// A beam from `from` that returned at `to`: the cells it crosses, sampled every half
-    /// cell up to a cell short of `to` and never `to`'s own, lose evidence.
+    /// A beam from `from` that returned at `to`: the cells it crosses up to a cell short of
+    /// `to`, never `to`'s own, lose evidence. The cells are visited once each, in order, by
+    /// a grid traversal (Amanatides & Woo 1987).
     pub fn pass(&mut self, from: Point2<f64>, to: Point2<f64>) {
         let d = to - from;
         let len = d.norm();
         let reach = len - self.cell_m;
-        if !(reach > 0.0) {
+        if reach.is_nan() || reach <= 0.0 {
             return;
         }
         let end = self.cell_of(to);
-        let n = (reach / (0.5 * self.cell_m)).ceil() as usize;
-        let mut last = None;
-        for i in 0..=n {
-            let t = (i as f64 * 0.5 * self.cell_m).min(reach) / len;
-            let Some(c) = self.cell_of(from + d * t) else {
-                continue;
-            };
-            if Some(c) == last || Some(c) == end {
-                continue;
+        // In cell units, from the grid's origin.
+        let (fx, fy) = (
+            (from.x - self.origin.x) / self.cell_m,
+            (from.y - self.origin.y) / self.cell_m,
+        );
+        let (dx, dy) = (d.x / self.cell_m, d.y / self.cell_m);
+        let t_end = reach / len;
+        let (mut ix, mut iy) = (fx.floor() as i64, fy.floor() as i64);
+        let step = |v: f64| if v > 0.0 { 1 } else { -1 };
+        let (sx, sy) = (step(dx), step(dy));
+        let first = |f: f64, i: i64, s: i64, v: f64| {
+            if v == 0.0 {
+                f64::INFINITY
+            } else {
+                ((i + i64::from(s > 0)) as f64 - f) / v
             }
-            last = Some(c);
-            if self.evidence[c] > 0 {
-                self.evidence[c] = self.evidence[c].saturating_sub(MISS);
-                self.update(c);
+        };
+        let (mut tx, mut ty) = (first(fx, ix, sx, dx), first(fy, iy, sy, dy));
+        let (ddx, ddy) = (
+            if dx == 0.0 {
+                f64::INFINITY
+            } else {
+                1.0 / dx.abs()
+            },
+            if dy == 0.0 {
+                f64::INFINITY
+            } else {
+                1.0 / dy.abs()
+            },
+        );
+        let mut t = 0.0;
+        while t <= t_end {
+            if ix >= 0 && iy >= 0 && (ix as usize) < self.nx && (iy as usize) < self.ny {
+                let c = iy as usize * self.nx + ix as usize;
+                if Some(c) != end && self.evidence[c] > 0 {
+                    self.evidence[c] = self.evidence[c].saturating_sub(MISS);
+                    self.update(c);
+                }
+            }
+            if tx < ty {
+                t = tx;
+                tx += ddx;
+                ix += sx;
+            } else {
+                t = ty;
+                ty += ddy;
+                iy += sy;
             }
         }
     }
@@ -302,30 +339,35 @@ impl Grid {
             self.occupied_count += 1;
             self.stamp_clearance(c);
         } else {
+            // Recomputed when the map is next planned on ([`Grid::refresh`]): freeing cells
+            // one by one would cost a neighbourhood search each. Until then the clearance of
+            // the cells around a freed one is too small, never too large: the map errs on
+            // the side of caution.
             self.occupied_count -= 1;
-            self.unstamp_clearance(c);
+            self.stale = true;
         }
         occ
     }
 
-    /// After cell `c` was freed: the cells whose clearance may have come from it take it
-    /// from their nearest occupied cell again.
-    fn unstamp_clearance(&mut self, c: usize) {
-        for i in 0..self.stamp.len() {
-            let (dx, dy, d) = self.stamp[i];
-            let Some(n) = self.offset(c, dx, dy) else {
-                continue;
-            };
-            if self.clearance_mm[n] != d {
-                continue;
+    /// [`Grid::refresh`], then the grid.
+    pub(super) fn refreshed(&mut self) -> &Self {
+        self.refresh();
+        self
+    }
+
+    /// Recomputes the clearance after cells were freed; [`Grid::plan`] and the escape's
+    /// check of a free segment to the goal run it first.
+    pub fn refresh(&mut self) {
+        if !self.stale {
+            return;
+        }
+        self.stale = false;
+        self.clearance_mm.fill(u32::MAX);
+        for i in 0..self.marks.len() {
+            let c = self.marks[i] as usize;
+            if self.occupied[c] {
+                self.stamp_clearance(c);
             }
-            let mut best = u32::MAX;
-            for &(ex, ey, e) in &self.stamp {
-                if e < best && self.offset(n, ex, ey).is_some_and(|m| self.occupied[m]) {
-                    best = e;
-                }
-            }
-            self.clearance_mm[n] = best;
         }
     }
 
@@ -364,6 +406,7 @@ impl Grid {
     /// Recomputes the cost to `goal` (module docs). Returns the robot cell's cost, or `None`
     /// when the robot's cell (or its passable neighbourhood) cannot reach the goal.
     pub fn plan(&mut self, goal: Point2<f64>, robot: Point2<f64>) -> Option<u32> {
+        self.refresh();
         let robot_cell = self.cell_of(robot)?;
         self.plan = Some(PlanInputs {
             version: self.version,
@@ -617,6 +660,7 @@ impl Grid {
             g.closed[c] = closed == 1;
             g.update(c);
         }
+        g.refresh();
         g.version = version;
         let plan_version = r.u64()?;
         if plan_version != u64::MAX {
@@ -743,6 +787,7 @@ pub(super) mod tests {
             !g.occupied[g.cell_of(noise).unwrap()],
             "seen through: cleared"
         );
+        g.refresh();
         assert!(
             g.clearance_m(Point2::new(1.0, 0.3)).unwrap() > clear_before,
             "its clearance is gone with it"

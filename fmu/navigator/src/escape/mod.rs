@@ -291,7 +291,9 @@ impl Escape {
                     return Decision::Stop;
                 }
                 if goal_m < self.entry_best_m - p.leave_m
-                    && grid.segment_clear(q, goal.position(), robot_radius_m)
+                    && grid
+                        .refreshed()
+                        .segment_clear(q, goal.position(), robot_radius_m)
                 {
                     self.mode = Mode::Plain;
                     return Decision::Plain;

@@ -229,8 +229,6 @@ pub struct Navigator {
     obstacles: Vec<Obstacle>,
     filter: filter::SafetyFilter,
     escape: escape::Escape,
-    /// The scan after `lidar.bridge`, scratch.
-    clean: Vec<f64>,
 }
 
 impl Navigator {
@@ -244,7 +242,6 @@ impl Navigator {
                 ..Memory::default()
             },
             beams: BeamTable::default(),
-            clean: Vec::new(),
             obstacles: Vec::with_capacity(64),
             filter: filter::SafetyFilter::default(),
             escape: escape::Escape::default(),
@@ -336,13 +333,6 @@ impl Navigator {
         // taken at `odom`; the new command acts from `pose`, where the command in flight
         // brings the robot after `robot.latency`.
         let pose = self.predicted(odom);
-        let mut clean = std::mem::take(&mut self.clean);
-        let ranges = if p.lidar.bridge {
-            scan::bridge_dropped(ranges, &p.lidar, &mut clean);
-            &clean[..]
-        } else {
-            ranges
-        };
         let nearest = self.scan(ranges, odom);
         let field = apf::field(
             &p.gains,
@@ -354,7 +344,6 @@ impl Navigator {
         );
         let track = self.track(pose, goal, h_s);
         let decision = self.escape_decision(ranges, odom, pose, goal, &track, h_s);
-        self.clean = clean;
         let aim = self.aim(pose, goal, &field, nearest, decision, &track);
         let arrived = track.goal_distance_m <= p.planner.goal_tolerance_m
             && track.heading_error_rad.abs() <= p.planner.goal_heading_tolerance_rad;

@@ -140,23 +140,6 @@ pub fn is_return(r: f64, lidar: &Lidar) -> bool {
     r.is_finite() && r >= lidar.range_min_m && r <= lidar.range_max_m
 }
 
-/// Copies a scan into `out`, bridging dropped beams (`lidar.bridge`): a single beam
-/// without a return between two returns whose ranges differ by at most
-/// `lidar.cluster_gap` gets their mean, so that a beam the sensor dropped does not split an
-/// obstacle in two (each piece would repel on its own). Every other beam stays as it is, so
-/// a scan without dropped beams is unchanged.
-pub fn bridge_dropped(ranges: &[f64], lidar: &Lidar, out: &mut Vec<f64>) {
-    out.clear();
-    out.extend_from_slice(ranges);
-    let ok = |r: f64| is_return(r, lidar);
-    for i in 1..ranges.len().saturating_sub(1) {
-        let (a, r, b) = (ranges[i - 1], ranges[i], ranges[i + 1]);
-        if !ok(r) && ok(a) && ok(b) && (a - b).abs() <= lidar.cluster_gap_m {
-            out[i] = 0.5 * (a + b);
-        }
-    }
-}
-
 /// Clusters the scan into obstacles (see the module docs for the rule).
 ///
 /// `table` must have been updated for `ranges.len()` beams and this `lidar`. Obstacles are
@@ -184,6 +167,19 @@ pub fn extract_obstacles(
     let mut nearest_d2 = f64::INFINITY;
 
     for (i, (&r, &dir)) in ranges.iter().zip(&table.dirs).enumerate() {
+        // `lidar.bridge`: a single beam without a return between two close returns reads
+        // their mean (checked only here, where a beam without a return follows a return).
+        let r = if lidar.bridge
+            && !is_return(r, lidar)
+            && prev.is_some()
+            && i + 1 < ranges.len()
+            && is_return(ranges[i + 1], lidar)
+            && (ranges[i - 1] - ranges[i + 1]).abs() <= lidar.cluster_gap_m
+        {
+            0.5 * (ranges[i - 1] + ranges[i + 1])
+        } else {
+            r
+        };
         if !is_return(r, lidar) {
             if let Some(c) = current.take() {
                 if head_open {
@@ -376,25 +372,28 @@ mod bridge_tests {
     use super::*;
 
     #[test]
-    fn a_dropped_beam_between_close_returns_is_bridged_and_nothing_else_changes() {
-        let lidar = Lidar::with_beams(8);
+    fn a_dropped_beam_does_not_split_an_obstacle_and_a_real_gap_does() {
+        let mut lidar = Lidar::with_beams(360);
+        let mut t = BeamTable::default();
+        t.update(360, &lidar);
         let inf = f64::INFINITY;
-        let scan = [1.0, 1.0, 0.7, 1.0, inf, 1.02, inf, 3.0];
+        let mut wall = vec![inf; 360];
+        for r in &mut wall[170..191] {
+            *r = 1.0;
+        }
         let mut out = Vec::new();
-        bridge_dropped(&scan, &lidar, &mut out);
-        assert_eq!(
-            out[4],
-            0.5 * (1.0 + 1.02),
-            "a dropped beam between close returns"
-        );
-        assert_eq!(out[6], inf, "between returns 1.98 m apart: a real gap");
-        assert_eq!(&out[..4], &scan[..4], "returns stay, spikes too");
-        assert_eq!(out[7], 3.0);
-        let wide = [1.0, inf, inf, 1.0];
-        bridge_dropped(&wide, &lidar, &mut out);
-        assert_eq!(
-            out, wide,
-            "two beams without a return: not a single dropped beam"
-        );
+        let count = |ranges: &[f64], lidar: &Lidar, out: &mut Vec<Obstacle>| {
+            extract_obstacles(ranges, lidar, &t, Pose2::default(), 0.3, out);
+            out.len()
+        };
+        assert_eq!(count(&wall, &lidar, &mut out), 1);
+        let mut dropped = wall.clone();
+        dropped[180] = inf;
+        assert_eq!(count(&dropped, &lidar, &mut out), 1, "bridged");
+        let mut gap = dropped.clone();
+        gap[181] = inf;
+        assert_eq!(count(&gap, &lidar, &mut out), 2, "two beams: a gap");
+        lidar.bridge = false;
+        assert_eq!(count(&dropped, &lidar, &mut out), 2, "lidar.bridge off");
     }
 }

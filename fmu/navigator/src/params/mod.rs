@@ -123,8 +123,8 @@ pub struct Lidar {
     /// Two adjacent returns closer than this belong to one obstacle cluster [m].
     pub cluster_gap_m: f64,
     /// When true, a single beam without a return between two returns whose ranges differ by
-    /// at most `cluster_gap_m` gets their mean before use: a beam the sensor dropped does
-    /// not split an obstacle.
+    /// at most `cluster_gap_m` reads their mean in the obstacle extraction: a beam the sensor
+    /// dropped does not split an obstacle. (The escape map takes it as no evidence.)
     pub bridge: bool,
 }
 

@@ -450,10 +450,7 @@ pub fn interface_html(desc: &Description, standard: Standard) -> String {
     let mut s = format!(
         "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>{title}</title>\n<style>body{{font-family:sans-serif;margin:2em}}table{{border-collapse:collapse}}td,th{{border:1px solid #bbb;padding:0.2em 0.5em;text-align:left;vertical-align:top}}code{{white-space:nowrap}}</style>\n</head>\n<body>\n<h1>{title}</h1>\n<p>{}</p>\n<p>FMI {} Co-Simulation, <code>modelIdentifier</code> {}, version {}. SI units; angles in radians, counter-clockwise positive (ROS REP 103).</p>\n<table>\n",
         xml::escape(&desc.description),
-        match standard {
-            Standard::Fmi2 => "2.0",
-            Standard::Fmi3 => "3.0",
-        },
+        standard.pick("2.0", "3.0"),
         xml::escape(&desc.model_identifier),
         xml::escape(&desc.version),
     );

@@ -83,6 +83,47 @@ impl Profile {
     }
 }
 
+/// The wheel commands on their way to the wheels: each reaches them a fixed number of
+/// control periods after it was sent, and the wheels get zero before the first one arrives.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct CommandDelay {
+    in_flight: std::collections::VecDeque<[f64; 2]>,
+}
+
+impl CommandDelay {
+    /// A delay of `periods` control periods, with zeros in flight.
+    pub fn new(periods: usize) -> Self {
+        Self {
+            in_flight: std::iter::repeat_n([0.0; 2], periods).collect(),
+        }
+    }
+
+    /// The delay in control periods.
+    pub fn periods(&self) -> usize {
+        self.in_flight.len()
+    }
+
+    /// Sends `command` (left, right [rad/s]); returns the one that reaches the wheels now.
+    pub fn pass(&mut self, command: [f64; 2]) -> [f64; 2] {
+        self.in_flight.push_back(command);
+        self.in_flight.pop_front().expect("the command just sent")
+    }
+
+    /// The commands in flight, oldest first, as numbers (for FMU state serialisation).
+    pub fn save(&self) -> Vec<f64> {
+        self.in_flight.iter().flatten().copied().collect()
+    }
+
+    /// Restores [`CommandDelay::save`]; false when `v` has an odd length.
+    pub fn load(&mut self, v: &[f64]) -> bool {
+        if !v.len().is_multiple_of(2) {
+            return false;
+        }
+        self.in_flight = v.chunks_exact(2).map(|w| [w[0], w[1]]).collect();
+        true
+    }
+}
+
 /// Independent seeds for the parts of one run (SplitMix64 of the run seed and the part).
 pub fn mix(seed: u64, part: u64) -> u64 {
     let mut z = seed

@@ -1,5 +1,6 @@
 """Shared fixtures: the packaged FMU a user gets, built by the README's test command."""
 
+import math
 import os
 import pathlib
 import subprocess
@@ -10,6 +11,39 @@ ROOT = pathlib.Path(__file__).resolve().parents[2]
 
 # The six gains by their FMU names.
 GAINS = ["k_rho", "k_alpha", "k_beta", "zeta", "eta", "q_star"]
+
+
+def unicycle(x, y, th, left, right, h, r=0.035, half_l=0.115):
+    """A plain Kobuki unicycle moved by wheel speeds `left`, `right` [rad/s] for `h` [s],
+    integrated exactly (wheel radius `r`, half the wheel separation `half_l` [m])."""
+    v, w = r * (left + right) / 2, r * (right - left) / (2 * half_l)
+    if abs(w) < 1e-12:
+        x, y = x + v * h * math.cos(th), y + v * h * math.sin(th)
+    else:
+        x += v / w * (math.sin(th + w * h) - math.sin(th))
+        y += v / w * (math.cos(th) - math.cos(th + w * h))
+    return x, y, math.atan2(math.sin(th + w * h), math.cos(th + w * h))
+
+
+def slave(path, name):
+    """An instantiated FMU2Slave or FMU3Slave (after the FMU's `fmiVersion`) of the FMU at
+    `path`, FMI 2.0's experiment set up at t = 0, and its value references by name."""
+    from fmpy import extract, read_model_description
+    from fmpy.fmi2 import FMU2Slave
+    from fmpy.fmi3 import FMU3Slave
+
+    md = read_model_description(str(path))
+    fmi3 = md.fmiVersion.startswith("3")
+    fmu = (FMU3Slave if fmi3 else FMU2Slave)(
+        guid=md.instantiationToken if fmi3 else md.guid,
+        unzipDirectory=extract(str(path)),
+        modelIdentifier=md.coSimulation.modelIdentifier,
+        instanceName=name,
+    )
+    fmu.instantiate()
+    if not fmi3:
+        fmu.setupExperiment(startTime=0.0)
+    return fmu, {v.name: v.valueReference for v in md.modelVariables}
 
 
 @pytest.fixture(scope="session")

@@ -13,9 +13,10 @@ from xml.etree import ElementTree
 import pytest
 from fmpy import extract, read_model_description
 from fmpy.fmi1 import FMICallException
-from fmpy.fmi2 import FMU2Slave
 from fmpy.fmi3 import FMU3Slave
 from fmpy.validation import validate_fmu
+
+from conftest import slave, unicycle
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 FMI3 = ROOT / "target" / "fmu" / "fmi3"
@@ -69,44 +70,14 @@ def test_the_interface_is_the_fmi2_one_with_the_scan_as_one_array(fmi3, fmi2):
     assert {"m", "rad", "rad/s", "s"} <= units
 
 
-def _vrs(md):
-    return {v.name: v.valueReference for v in md.modelVariables}
-
-
-def _slave3(path, name):
-    md = read_model_description(str(path))
-    fmu = FMU3Slave(
-        guid=md.instantiationToken,
-        unzipDirectory=extract(str(path)),
-        modelIdentifier=md.coSimulation.modelIdentifier,
-        instanceName=name,
-    )
-    fmu.instantiate()
-    return fmu, _vrs(md)
-
-
-def _slave2(path, name):
-    md = read_model_description(str(path))
-    fmu = FMU2Slave(
-        guid=md.guid,
-        unzipDirectory=extract(str(path)),
-        modelIdentifier=md.coSimulation.modelIdentifier,
-        instanceName=name,
-    )
-    fmu.instantiate()
-    fmu.setupExperiment(startTime=0.0)
-    return fmu, _vrs(md)
-
-
 def test_fmu3slave_drives_the_navigator_to_the_paper_fig2_pose():
-    fmu, vr = _slave3(NAV3, "fig2")
+    fmu, vr = slave(NAV3, "fig2")
     fmu.enterInitializationMode(startTime=0.0)
     fmu.exitInitializationMode()
     goal = (3.0, 3.0, math.pi / 2)
     fmu.setFloat64([vr["goal.x"], vr["goal.y"], vr["goal.theta"]], list(goal))
     fmu.setFloat64([vr["lidar.range"]], [math.inf] * 360)  # the whole scan in one call
     x = y = th = 0.0
-    r, half_l = 0.035, 0.115
     h = 0.05
     arrived = None
     for n in range(600):
@@ -118,14 +89,7 @@ def test_fmu3slave_drives_the_navigator_to_the_paper_fig2_pose():
         if fmu.getInt32([vr["status.code"]])[0] == 1:
             arrived = n * h
             break
-        # A plain unicycle, integrated exactly over the step.
-        v, w = r * (left + right) / 2, r * (right - left) / (2 * half_l)
-        if abs(w) < 1e-12:
-            x, y = x + v * h * math.cos(th), y + v * h * math.sin(th)
-        else:
-            x += v / w * (math.sin(th + w * h) - math.sin(th))
-            y += v / w * (math.cos(th) - math.cos(th + w * h))
-        th = math.atan2(math.sin(th + w * h), math.cos(th + w * h))
+        x, y, th = unicycle(x, y, th, left, right, h)
     assert fmu.getFloat64([vr["time"]]) == [pytest.approx((n + 1) * h)]
     fmu.terminate()
     fmu.freeInstance()
@@ -143,15 +107,15 @@ def _fig4(version, steps=200):
     pose and scan, step by step."""
     h = 0.05
     if version == 3:
-        nav, nv = _slave3(NAV3, "nav")
-        plant, pv = _slave3(PLANT3, "plant")
+        nav, nv = slave(NAV3, "nav")
+        plant, pv = slave(PLANT3, "plant")
         for f in (nav, plant):
             f.enterInitializationMode(startTime=0.0)
         get, set_ = (lambda f, vrs, n=None: f.getFloat64(vrs, n)), (lambda f, vrs, v: f.setFloat64(vrs, v))
         scan_out, scan_in = [pv["lidar.range"]], [nv["lidar.range"]]
     else:
-        nav, nv = _slave2(NAV2, "nav")
-        plant, pv = _slave2(PLANT2, "plant")
+        nav, nv = slave(NAV2, "nav")
+        plant, pv = slave(PLANT2, "plant")
         for f in (nav, plant):
             f.enterInitializationMode()
         get, set_ = (lambda f, vrs, n=None: f.getReal(vrs)), (lambda f, vrs, v: f.setReal(vrs, v))
@@ -186,7 +150,7 @@ def test_fmi3_navigator_and_plant_give_the_fmi2_trajectory_bit_for_bit():
 
 
 def test_fmu_states_continue_bit_for_bit():
-    fmu, vr = _slave3(NAV3, "state")
+    fmu, vr = slave(NAV3, "state")
     fmu.enterInitializationMode(startTime=0.0)
     fmu.exitInitializationMode()
     fmu.setFloat64([vr["goal.x"], vr["goal.y"]], [3.0, 1.0])
@@ -214,7 +178,7 @@ def test_fmu_states_continue_bit_for_bit():
     fmu.terminate()
     fmu.freeInstance()
 
-    other, _ = _slave3(NAV3, "restored")
+    other, _ = slave(NAV3, "restored")
     restored = other.deserializeFMUState(blob)
     other.setFMUState(restored)
     fmu = other
@@ -225,7 +189,7 @@ def test_fmu_states_continue_bit_for_bit():
 
 
 def test_bad_input_gets_the_fmi2_answers(capfd):
-    fmu, vr = _slave3(NAV3, "bad")
+    fmu, vr = slave(NAV3, "bad")
     with pytest.raises(FMICallException):
         fmu.setFloat64([vr["k_rho"]], [-1.0])
     with pytest.raises(FMICallException):
@@ -306,11 +270,11 @@ def _bad_calls(version, capfd):
     """The same bad calls through FMI 2.0 or FMI 3.0: what each returned, and every logged
     line, in FMI 3.0's names."""
     if version == 3:
-        fmu, vr = _slave3(NAV3, "same")
+        fmu, vr = slave(NAV3, "same")
         set_, get = fmu.setFloat64, fmu.getFloat64
         init = lambda: fmu.enterInitializationMode(startTime=0.0)  # noqa: E731
     else:
-        fmu, vr = _slave2(NAV2, "same")
+        fmu, vr = slave(NAV2, "same")
         set_, get = fmu.setReal, fmu.getReal
         init = fmu.enterInitializationMode
     answers = []

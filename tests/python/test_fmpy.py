@@ -10,8 +10,9 @@ import numpy as np
 import pytest
 from fmpy import read_model_description, simulate_fmu
 from fmpy.fmi1 import FMICallException
-from fmpy.fmi2 import FMU2Slave
 from fmpy.validation import validate_fmu
+
+from conftest import slave, unicycle
 
 
 def test_validate_reports_no_problems(fmu_path):
@@ -47,34 +48,13 @@ def test_simulate_fmu_follows_an_input_signal(fmu_path):
     assert set(result["status.code"]) == {0}
 
 
-def _vrs(md):
-    return {v.name: v.valueReference for v in md.modelVariables}
-
-
-def _slave(fmu_path, name="py"):
-    md = read_model_description(fmu_path)
-    from fmpy import extract
-
-    unzipdir = extract(fmu_path)
-    fmu = FMU2Slave(
-        guid=md.guid,
-        unzipDirectory=unzipdir,
-        modelIdentifier=md.coSimulation.modelIdentifier,
-        instanceName=name,
-    )
-    fmu.instantiate()
-    fmu.setupExperiment(startTime=0.0)
-    return fmu, _vrs(md)
-
-
 def test_closed_loop_reaches_the_paper_fig2_pose(fmu_path):
-    fmu, vr = _slave(fmu_path, "fig2")
+    fmu, vr = slave(fmu_path, "fig2")
     fmu.enterInitializationMode()
     fmu.exitInitializationMode()
     goal = (3.0, 3.0, math.pi / 2)
     fmu.setReal([vr["goal.x"], vr["goal.y"], vr["goal.theta"]], list(goal))
     x = y = th = 0.0
-    r, half_l = 0.035, 0.115
     h = 0.05
     arrived = None
     for n in range(600):
@@ -85,14 +65,7 @@ def test_closed_loop_reaches_the_paper_fig2_pose(fmu_path):
         if fmu.getInteger([vr["status.code"]])[0] == 1:
             arrived = n * h
             break
-        # A plain unicycle, integrated exactly over the step.
-        v, w = r * (left + right) / 2, r * (right - left) / (2 * half_l)
-        if abs(w) < 1e-12:
-            x, y = x + v * h * math.cos(th), y + v * h * math.sin(th)
-        else:
-            x += v / w * (math.sin(th + w * h) - math.sin(th))
-            y += v / w * (math.cos(th) - math.cos(th + w * h))
-        th = math.atan2(math.sin(th + w * h), math.cos(th + w * h))
+        x, y, th = unicycle(x, y, th, left, right, h)
     fmu.terminate()
     fmu.freeInstance()
     assert arrived is not None and arrived < 30.0
@@ -101,7 +74,7 @@ def test_closed_loop_reaches_the_paper_fig2_pose(fmu_path):
 
 
 def test_bad_input_gets_its_answer(fmu_path, capfd):
-    fmu, vr = _slave(fmu_path, "bad")
+    fmu, vr = slave(fmu_path, "bad")
     with pytest.raises(FMICallException):
         fmu.setReal([vr["k_rho"]], [-1.0])
     with pytest.raises(FMICallException):

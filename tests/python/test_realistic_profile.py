@@ -7,24 +7,13 @@ import csv
 import subprocess
 
 import pytest
-from fmpy import extract, read_model_description
-from fmpy.fmi2 import FMU2Slave
 
-from conftest import ROOT
+from conftest import ROOT, slave
 
 NAV = ROOT / "target" / "fmu" / "KobukiNavigator.fmu"
 PLANT = ROOT / "target" / "fmu" / "KobukiPlant.fmu"
 POSE = ["pose.x", "pose.y", "pose.theta"]
 ODOM = ["odom.x", "odom.y", "odom.theta"]
-
-
-def _slave(path, name):
-    md = read_model_description(str(path))
-    fmu = FMU2Slave(guid=md.guid, unzipDirectory=extract(str(path)),
-                    modelIdentifier=md.coSimulation.modelIdentifier, instanceName=name)
-    fmu.instantiate()
-    fmu.setupExperiment(startTime=0.0)
-    return fmu, {v.name: v.valueReference for v in md.modelVariables}
 
 
 @pytest.mark.parametrize("seed", [3, 8])
@@ -38,8 +27,8 @@ def test_the_realistic_plant_fmu_follows_the_in_process_trajectory(tmp_path, see
     with open(tmp_path / "trajectory.csv") as f:
         reference = [(float(r["x_m"]), float(r["y_m"]), float(r["theta_rad"])) for r in csv.DictReader(f)]
 
-    nav, nv = _slave(NAV, "nav")
-    plant, pv = _slave(PLANT, "plant")
+    nav, nv = slave(NAV, "nav")
+    plant, pv = slave(PLANT, "plant")
     plant.setInteger([pv["profile"], pv["seed"]], [1, seed])
     nav.setReal([nv["robot.latency"]], [0.05])
     for f in (nav, plant):

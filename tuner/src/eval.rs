@@ -128,15 +128,10 @@ fn rate(it: impl Iterator<Item = bool>) -> f64 {
     if n == 0 { 0.0 } else { k as f64 / n as f64 }
 }
 
-/// The navigator parameters of a run: defaults, the gains, then the scenario's own
-/// parameters (a scenario that fixes η, say, keeps it).
-pub fn run_params(s: &Scenario, gains: &GainsFile, beams: usize) -> Result<Params, SimError> {
-    scenario_params(s, beams, Some(gains.apply(Params::with_beams(beams))))
-}
-
-/// [`run_params`] with what the run's robot tells the navigator
-/// ([`SimOptions::navigator_params`]) between the gains and the scenario's parameters.
-pub fn run_params_for(
+/// The navigator parameters of a run: defaults, the gains, what the run's robot tells the
+/// navigator ([`SimOptions::navigator_params`]), then the scenario's own parameters (a
+/// scenario that fixes η, say, keeps it).
+pub fn run_params(
     s: &Scenario,
     gains: &GainsFile,
     opts: &SimOptions,
@@ -149,7 +144,7 @@ pub fn run_params_for(
     scenario_params(s, beams, Some(base))
 }
 
-/// The parameters an FMU backend sets, by name, in the order of [`run_params_for`].
+/// The parameters an FMU backend sets, by name, in the order of [`run_params`].
 #[cfg(feature = "fmu-backend")]
 fn fmu_params(s: &Scenario, gains: &GainsFile, opts: &SimOptions) -> Vec<(String, f64)> {
     let mut params = gains.named();
@@ -167,19 +162,19 @@ pub fn run_one(
 ) -> Result<(Trajectory, Metrics, Option<String>), SimError> {
     let traj = match backend {
         Backend::InProcess => {
-            let p = run_params_for(s, gains, opts, opts.lidar.beams)?;
+            let p = run_params(s, gains, opts, opts.lidar.beams)?;
             simulate(s, &mut InProcess::new(p)?, opts)
         }
         #[cfg(feature = "fmu-backend")]
         Backend::Fmu(f) => {
             // Checked here too, so that a bad parameter is an error, not a failed run.
-            run_params_for(s, gains, opts, f.beams())?;
+            run_params(s, gains, opts, f.beams())?;
             let params = fmu_params(s, gains, opts);
             f.with_controller(&params, |c| simulate(s, c, opts))
         }
         #[cfg(feature = "fmu-backend")]
         Backend::Fmu3(f) => {
-            run_params_for(s, gains, opts, f.beams())?;
+            run_params(s, gains, opts, f.beams())?;
             let params = fmu_params(s, gains, opts);
             f.with_controller(&params, |c| simulate(s, c, opts))
         }

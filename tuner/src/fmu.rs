@@ -5,6 +5,7 @@
 //! instance, created on first use and reset (`fmi2Reset`) before every further run, so that
 //! instances are never shared between threads.
 
+use std::any::Any;
 use std::cell::RefCell;
 use std::collections::{HashMap, HashSet};
 use std::path::{Path, PathBuf};
@@ -113,31 +114,81 @@ pub fn initialise(
 ) -> Result<(), SimError> {
     let err = SimError::controller;
     Common::setup_experiment(inst, None, 0.0, None).map_err(err)?;
-    for (n, v) in params {
-        let r = *vr.get(n).ok_or_else(|| SimError::FmuParameter {
-            name: n.clone(),
-            message: "no such parameter".into(),
-        })?;
-        let set = if booleans.contains(&r) {
-            inst.set_boolean(&[r], &[i32::from(*v != 0.0)])
+    set_parameters(vr, booleans, params, |r, v, boolean| {
+        let set = if boolean {
+            inst.set_boolean(&[r], &[i32::from(v != 0.0)])
         } else {
-            inst.set_real(&[r], &[*v])
+            inst.set_real(&[r], &[v])
         };
-        set.map_err(|e| SimError::FmuParameter {
-            name: n.clone(),
-            message: format!("setting it to {v}: {e}"),
-        })?;
-    }
+        set.map(|_| ()).map_err(|e| e.to_string())
+    })?;
     Common::enter_initialization_mode(inst).map_err(err)?;
     Common::exit_initialization_mode(inst).map_err(err)?;
     Ok(())
 }
 
+/// Sets parameters by name through `set(value reference, value, is Boolean)`; an unknown
+/// name or a refused value is an error naming the parameter. Both FMU backends use it.
+pub(crate) fn set_parameters(
+    vr: &HashMap<String, u32>,
+    booleans: &HashSet<u32>,
+    params: &[(String, f64)],
+    mut set: impl FnMut(u32, f64, bool) -> Result<(), String>,
+) -> Result<(), SimError> {
+    for (n, v) in params {
+        let r = *vr.get(n).ok_or_else(|| SimError::FmuParameter {
+            name: n.clone(),
+            message: "no such parameter".into(),
+        })?;
+        set(r, *v, booleans.contains(&r)).map_err(|e| SimError::FmuParameter {
+            name: n.clone(),
+            message: format!("setting it to {v}: {e}"),
+        })?;
+    }
+    Ok(())
+}
+
 static NEXT_ID: AtomicU64 = AtomicU64::new(1);
 
+/// A new backend's id, which keys its instances in every thread.
+pub(crate) fn next_id() -> u64 {
+    NEXT_ID.fetch_add(1, Ordering::Relaxed)
+}
+
 thread_local! {
-    /// This thread's instances, by backend id.
-    static INSTANCES: RefCell<HashMap<u64, InstanceCS>> = RefCell::new(HashMap::new());
+    /// This thread's instances of every FMU backend, by backend id.
+    static INSTANCES: RefCell<HashMap<u64, Box<dyn Any>>> = RefCell::new(HashMap::new());
+}
+
+/// Runs `f` with this thread's instance of the backend `id`: made by `make` (given an
+/// instance name) on the thread's first run, reset by `reset` before every later one.
+/// Instances never leave the thread that made them.
+pub(crate) fn with_thread_instance<I: 'static, R>(
+    id: u64,
+    make: impl FnOnce(&str) -> Result<I, SimError>,
+    reset: impl FnOnce(&mut I) -> Result<(), SimError>,
+    f: impl FnOnce(&mut I) -> Result<R, SimError>,
+) -> Result<R, SimError> {
+    INSTANCES.with(|cell| {
+        let mut map = cell.borrow_mut();
+        let inst = match map.entry(id) {
+            std::collections::hash_map::Entry::Occupied(e) => {
+                let inst = e
+                    .into_mut()
+                    .downcast_mut::<I>()
+                    .expect("one backend id, one instance type");
+                reset(inst)?;
+                inst
+            }
+            std::collections::hash_map::Entry::Vacant(v) => {
+                let name = format!("tuner-{}", rayon::current_thread_index().unwrap_or(0));
+                v.insert(Box::new(make(&name)?))
+                    .downcast_mut::<I>()
+                    .expect("just inserted")
+            }
+        };
+        f(inst)
+    })
 }
 
 /// The unpacked FMU, shared by all threads; instances are per thread.
@@ -192,7 +243,7 @@ impl FmuBackend {
             refs,
             beams,
             path: path.to_path_buf(),
-            id: NEXT_ID.fetch_add(1, Ordering::Relaxed),
+            id: next_id(),
         })
     }
 
@@ -207,31 +258,28 @@ impl FmuBackend {
         params: &[(String, f64)],
         f: impl FnOnce(&mut dyn Controller) -> Result<R, SimError>,
     ) -> Result<R, SimError> {
-        INSTANCES.with(|cell| {
-            let mut map = cell.borrow_mut();
-            let inst = match map.entry(self.id) {
-                std::collections::hash_map::Entry::Occupied(e) => {
-                    let inst = e.into_mut();
-                    Common::reset(inst).map_err(SimError::controller)?;
-                    inst
-                }
-                std::collections::hash_map::Entry::Vacant(v) => {
-                    let name = format!("tuner-{}", rayon::current_thread_index().unwrap_or(0));
-                    let inst = self
-                        .import
-                        .instantiate_cs(&name, false, false)
-                        .map_err(SimError::controller)?;
-                    v.insert(inst)
-                }
-            };
-            initialise(inst, &self.vr, &self.booleans, params)?;
-            let mut ctl = Stepper {
-                inst,
-                refs: &self.refs,
-                time_s: 0.0,
-            };
-            f(&mut ctl)
-        })
+        with_thread_instance(
+            self.id,
+            |name| {
+                self.import
+                    .instantiate_cs(name, false, false)
+                    .map_err(SimError::controller)
+            },
+            |inst: &mut InstanceCS| {
+                Common::reset(inst)
+                    .map(|_| ())
+                    .map_err(SimError::controller)
+            },
+            |inst| {
+                initialise(inst, &self.vr, &self.booleans, params)?;
+                let mut ctl = Stepper {
+                    inst,
+                    refs: &self.refs,
+                    time_s: 0.0,
+                };
+                f(&mut ctl)
+            },
+        )
     }
 }
 

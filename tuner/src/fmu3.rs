@@ -2,10 +2,8 @@
 //! controller, through the `fmi` crate's FMI 3.0 importer: the same loop as
 //! [`crate::fmu`], with the scan set as the one array variable `lidar.range`.
 
-use std::cell::RefCell;
 use std::collections::{HashMap, HashSet};
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicU64, Ordering};
 
 use fmi::fmi3::import::Fmi3Import;
 use fmi::fmi3::instance::InstanceCS;
@@ -24,13 +22,6 @@ struct Refs {
     outputs: Vec<u32>,
     /// status.code, filter.status.
     integers: [u32; 2],
-}
-
-static NEXT_ID: AtomicU64 = AtomicU64::new(1);
-
-thread_local! {
-    /// This thread's instances, by backend id.
-    static INSTANCES: RefCell<HashMap<u64, InstanceCS>> = RefCell::new(HashMap::new());
 }
 
 /// The unpacked FMI 3.0 FMU, shared by all threads; instances are per thread.
@@ -108,7 +99,7 @@ impl Fmu3Backend {
             refs,
             beams,
             path: path.to_path_buf(),
-            id: NEXT_ID.fetch_add(1, Ordering::Relaxed),
+            id: crate::fmu::next_id(),
         })
     }
 
@@ -123,38 +114,32 @@ impl Fmu3Backend {
         params: &[(String, f64)],
         f: impl FnOnce(&mut dyn Controller) -> Result<R, SimError>,
     ) -> Result<R, SimError> {
-        INSTANCES.with(|cell| {
-            let mut map = cell.borrow_mut();
-            let inst = match map.entry(self.id) {
-                std::collections::hash_map::Entry::Occupied(e) => {
-                    let inst = e.into_mut();
-                    inst.reset().map_err(SimError::controller)?;
-                    inst
-                }
-                std::collections::hash_map::Entry::Vacant(v) => {
-                    let name = format!("tuner-{}", rayon::current_thread_index().unwrap_or(0));
-                    let inst = fmi::fmi3::Fmi3Model::instantiate_cs(
-                        &self.import,
-                        &name,
-                        false,
-                        false,
-                        false,
-                        false,
-                        &[],
-                    )
-                    .map_err(SimError::controller)?;
-                    v.insert(inst)
-                }
-            };
-            initialise(inst, &self.vr, &self.booleans, params)?;
-            let mut ctl = Stepper {
-                inst,
-                refs: &self.refs,
-                time_s: 0.0,
-                values: Vec::new(),
-            };
-            f(&mut ctl)
-        })
+        crate::fmu::with_thread_instance(
+            self.id,
+            |name| {
+                fmi::fmi3::Fmi3Model::instantiate_cs(
+                    &self.import,
+                    name,
+                    false,
+                    false,
+                    false,
+                    false,
+                    &[],
+                )
+                .map_err(SimError::controller)
+            },
+            |inst: &mut InstanceCS| inst.reset().map(|_| ()).map_err(SimError::controller),
+            |inst| {
+                initialise(inst, &self.vr, &self.booleans, params)?;
+                let mut ctl = Stepper {
+                    inst,
+                    refs: &self.refs,
+                    time_s: 0.0,
+                    values: Vec::new(),
+                };
+                f(&mut ctl)
+            },
+        )
     }
 }
 
@@ -166,21 +151,14 @@ fn initialise(
     params: &[(String, f64)],
 ) -> Result<(), SimError> {
     let err = SimError::controller;
-    for (n, v) in params {
-        let r = *vr.get(n).ok_or_else(|| SimError::FmuParameter {
-            name: n.clone(),
-            message: "no such parameter".into(),
-        })?;
-        let set = if booleans.contains(&r) {
-            inst.set_boolean(&[r], &[*v != 0.0]).map(|_| ())
+    crate::fmu::set_parameters(vr, booleans, params, |r, v, boolean| {
+        let set = if boolean {
+            inst.set_boolean(&[r], &[v != 0.0])
         } else {
-            inst.set_float64(&[r], &[*v]).map(|_| ())
+            inst.set_float64(&[r], &[v])
         };
-        set.map_err(|e| SimError::FmuParameter {
-            name: n.clone(),
-            message: format!("setting it to {v}: {e}"),
-        })?;
-    }
+        set.map(|_| ()).map_err(|e| e.to_string())
+    })?;
     inst.enter_initialization_mode(None, 0.0, None)
         .map_err(err)?;
     inst.exit_initialization_mode().map_err(err)?;

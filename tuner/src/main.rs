@@ -20,7 +20,7 @@ use models::scenario::Scenario;
 use navigator::Params;
 use rayon::prelude::*;
 use tuner::metrics::{Metrics, trajectory_csv};
-use tuner::sim::{SimOptions, scenario_params};
+use tuner::sim::SimOptions;
 use tuner::{InProcess, plot, simulate};
 
 mod cli;
@@ -75,11 +75,8 @@ fn run(
     overrides: &[(String, f64)],
     opts: &SimOptions,
 ) -> Result<(tuner::Trajectory, Metrics, Params)> {
-    let mut base = Params::with_beams(opts.lidar.beams);
-    for (name, value) in opts.navigator_params(scenario) {
-        base.set_by_name(&name, value)?;
-    }
-    let mut params = scenario_params(scenario, opts.lidar.beams, Some(base))?;
+    let defaults = tuner::gains::GainsFile::defaults();
+    let mut params = tuner::eval::run_params(scenario, &defaults, opts, opts.lidar.beams)?;
     for (name, value) in overrides {
         params.set_by_name(name, *value)?;
     }

@@ -176,7 +176,7 @@ pub fn write_outputs(dir: &Path, base_fmu: &Path, t: &Tuned<'_>) -> Result<(), R
                 continue;
             }
             let name = format!("{tag}-{}.svg", s.name.replace(['/', ' '], "_"));
-            let params = run_params(s, gains, beams)?;
+            let params = run_params(s, gains, &opts, beams)?;
             let tmp = dir.join(format!("{name}.partial.svg"));
             crate::plot::write_svg(&tmp, s, &params, &traj, &m)?;
             let target = dir.join(&name);

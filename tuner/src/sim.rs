@@ -9,7 +9,7 @@
 
 use models::kobuki::{Kobuki, KobukiParams};
 use models::lidar::{Lidar, LidarSpec};
-use models::profile::Profile;
+use models::profile::{CommandDelay, Profile};
 use models::raycast::RayCaster;
 use models::scenario::Scenario;
 use navigator::geometry::{Planar, pose2};
@@ -160,9 +160,8 @@ pub struct SimOptions {
     pub plant: KobukiParams,
     /// The lidar.
     pub lidar: LidarSpec,
-    /// Control periods between a command and the wheels.
-    pub latency_periods: usize,
-    /// The robot profile of scenarios that do not name one.
+    /// The robot profile of scenarios that do not name one; it sets the latency between a
+    /// command and the wheels too.
     pub profile: Profile,
     /// The run's seed: the profile's draws come from it.
     pub seed: u64,
@@ -173,7 +172,6 @@ impl Default for SimOptions {
         Self {
             plant: KobukiParams::default(),
             lidar: LidarSpec::rplidar_a2(360),
-            latency_periods: 0,
             profile: Profile::Ideal,
             seed: 1,
         }
@@ -186,25 +184,29 @@ impl SimOptions {
     /// every setting as it is.
     pub fn for_run(&self, scenario: &Scenario) -> Self {
         let mut o = *self;
-        let profile = scenario.profile.unwrap_or(self.profile);
+        let profile = self.profile_of(scenario);
         profile.apply(self.seed, &mut o.plant, &mut o.lidar);
-        o.latency_periods = o.latency_periods.max(profile.latency_periods());
         o.profile = profile;
         o
+    }
+
+    /// The profile a run of `scenario` has: its own, or [`SimOptions::profile`].
+    fn profile_of(&self, scenario: &Scenario) -> Profile {
+        scenario.profile.unwrap_or(self.profile)
     }
 
     /// What the navigator is told about the robot of a run of `scenario`, as a user
     /// configures it for theirs: `robot.latency`, the plant's latency, unless the scenario
     /// sets it. Applied after the gains and before the scenario's own parameters.
     pub fn navigator_params(&self, scenario: &Scenario) -> Vec<(String, f64)> {
-        let o = self.for_run(scenario);
+        let periods = self.profile_of(scenario).latency_periods();
         let set = scenario.params.iter().any(|(n, _)| n == "robot.latency");
-        if o.latency_periods == 0 || set {
+        if periods == 0 || set {
             return Vec::new();
         }
         vec![(
             "robot.latency".into(),
-            o.latency_periods as f64 * scenario.control_period_s,
+            periods as f64 * scenario.control_period_s,
         )]
     }
 }
@@ -279,8 +281,7 @@ pub fn simulate(
     let mut samples = Vec::with_capacity(steps + 1);
     let radius = opts.plant.radius_m;
     let mut end = End::Timeout;
-    // The commands on their way to the wheels, oldest first.
-    let mut in_flight = std::collections::VecDeque::from(vec![[0.0; 2]; opts.latency_periods]);
+    let mut delay = CommandDelay::new(opts.profile.latency_periods());
     for n in 0..=steps {
         let t = n as f64 * h;
         let pose = (robot.pose.x, robot.pose.y, robot.pose.theta);
@@ -319,8 +320,7 @@ pub fn simulate(
         if n == steps {
             break;
         }
-        in_flight.push_back([control.wheel_left_rad_s, control.wheel_right_rad_s]);
-        let wheels = in_flight.pop_front().expect("the command just sent");
+        let wheels = delay.pass([control.wheel_left_rad_s, control.wheel_right_rad_s]);
         robot.advance(wheels, h);
     }
     Ok(Trajectory { samples, end })

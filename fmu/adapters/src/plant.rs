@@ -17,7 +17,7 @@ use fmi_shell::{DefaultExperiment, Description, Error, Model, Report, Store};
 
 use models::kobuki::{Kobuki, KobukiParams};
 use models::lidar::{Lidar, LidarSpec};
-use models::profile::Profile;
+use models::profile::{CommandDelay, Profile};
 use models::raycast::RayCaster;
 use models::world::World;
 
@@ -337,8 +337,8 @@ pub struct PlantFmu {
     lidar: Lidar,
     /// Steps between a wheel input and the wheels (`profile` 1: one).
     latency_steps: usize,
-    /// The wheel inputs on their way to the wheels, oldest first [rad/s].
-    in_flight: Vec<[f64; 2]>,
+    /// The wheel inputs on their way to the wheels.
+    delay: CommandDelay,
 }
 
 impl PlantFmu {
@@ -473,7 +473,7 @@ impl Model for PlantFmu {
                 robot: Kobuki::new(KobukiParams::default(), (0.0, 0.0, 0.0)),
                 lidar: Lidar::new(spec),
                 latency_steps: 0,
-                in_flight: Vec::new(),
+                delay: CommandDelay::default(),
             },
             desc,
         ))
@@ -492,7 +492,7 @@ impl Model for PlantFmu {
             (v(r.start[0]), v(r.start[1]), v(r.start[2])),
         );
         self.lidar = Lidar::new(self.lidar.spec);
-        self.in_flight = vec![[0.0; 2]; self.latency_steps];
+        self.delay = CommandDelay::new(self.latency_steps);
         let pose = (self.robot.pose.x, self.robot.pose.y, self.robot.pose.theta);
         self.lidar.update(&self.caster, pose, 0.0);
         self.write_outputs(store);
@@ -509,7 +509,7 @@ impl Model for PlantFmu {
         self.lidar = Lidar::new(self.lidar.spec);
         if !self.robot.load(&robot)
             || !self.lidar.load(&lidar)
-            || self.in_flight.len() != self.latency_steps
+            || self.delay.periods() != self.latency_steps
         {
             return Err(Error::model("plant memory does not match its parameters"));
         }
@@ -528,8 +528,7 @@ impl Model for PlantFmu {
                 *c = 0.0;
             }
         }
-        self.in_flight.push(cmd);
-        let wheels = self.in_flight.remove(0);
+        let wheels = self.delay.pass(cmd);
         self.robot.advance(wheels, h_s);
         let pose = (self.robot.pose.x, self.robot.pose.y, self.robot.pose.theta);
         self.lidar.update(&self.caster, pose, t_s + h_s);
@@ -542,7 +541,7 @@ impl Model for PlantFmu {
     fn save(&self, out: &mut Vec<u8>) {
         let a = self.robot.save();
         let b = self.lidar.save();
-        let c: Vec<f64> = self.in_flight.iter().flatten().copied().collect();
+        let c = self.delay.save();
         out.extend_from_slice(&(a.len() as u32).to_le_bytes());
         out.extend_from_slice(&(b.len() as u32).to_le_bytes());
         for v in a.iter().chain(&b).chain(&c) {
@@ -561,20 +560,13 @@ impl Model for PlantFmu {
             .chunks_exact(8)
             .map(|c| f64::from_bits(u64::from_le_bytes(c.try_into().expect("8 bytes"))))
             .collect();
-        let rest = vals
-            .len()
-            .checked_sub(na + nb)
-            .ok_or_else(|| bad("wrong length"))?;
-        if !rest.is_multiple_of(2)
+        if na + nb > vals.len()
             || !self.robot.load(&vals[..na])
             || !self.lidar.load(&vals[na..na + nb])
+            || !self.delay.load(&vals[na + nb..])
         {
             return Err(bad("wrong length"));
         }
-        self.in_flight = vals[na + nb..]
-            .chunks_exact(2)
-            .map(|w| [w[0], w[1]])
-            .collect();
         Ok(())
     }
 }

@@ -42,8 +42,7 @@ impl Phase {
         match self {
             Phase::Instantiated => "Instantiated",
             Phase::InitializationMode => "InitializationMode",
-            Phase::StepComplete if standard == Standard::Fmi3 => "StepMode",
-            Phase::StepComplete => "StepComplete",
+            Phase::StepComplete => standard.pick("StepComplete", "StepMode"),
             Phase::StepFailed => "StepFailed",
             Phase::Terminated => "Terminated",
             Phase::Error => "Error",
@@ -286,10 +285,7 @@ impl<M: Model> Instance<M> {
 
     /// The name of a function in this instance's standard.
     fn f(&self, fmi2: &'static str, fmi3: &'static str) -> &'static str {
-        match self.standard() {
-            Standard::Fmi2 => fmi2,
-            Standard::Fmi3 => fmi3,
-        }
+        self.standard().pick(fmi2, fmi3)
     }
 
     /// The current phase's name in this instance's standard.

@@ -45,6 +45,16 @@ pub enum Standard {
     Fmi3 = 1,
 }
 
+impl Standard {
+    /// `fmi2` or `fmi3`, whichever is this standard's (a function's name, say).
+    pub fn pick<T>(self, fmi2: T, fmi3: T) -> T {
+        match self {
+            Standard::Fmi2 => fmi2,
+            Standard::Fmi3 => fmi3,
+        }
+    }
+}
+
 /// Log categories declared in the XML and accepted by `fmi2SetDebugLogging`.
 pub const LOG_CATEGORIES: [(&str, &str); 4] = [
     (

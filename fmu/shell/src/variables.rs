@@ -172,11 +172,12 @@ impl Kind {
 
 /// An FMI 2.0 type name as `standard` spells it.
 pub fn type_name_in(fmi2_name: &'static str, standard: Standard) -> &'static str {
-    match (standard, fmi2_name) {
-        (Standard::Fmi3, "Real") => "Float64",
-        (Standard::Fmi3, "Integer") => "Int32",
-        (_, name) => name,
-    }
+    let fmi3 = match fmi2_name {
+        "Real" => "Float64",
+        "Integer" => "Int32",
+        name => name,
+    };
+    standard.pick(fmi2_name, fmi3)
 }
 
 /// A scalar's place in a 1-D array variable. FMI 2.0 declares each element as its own
@@ -381,13 +382,9 @@ impl TableBuilder {
         valid: Valid,
         description: &str,
     ) -> RealRef {
-        assert!(len >= 1, "array {name} has no elements");
-        let first = self.real_input(&format!("{name}[1]"), unit, start, valid, description);
-        for i in 2..=len {
-            self.real_input(&format!("{name}[{i}]"), unit, start, valid, description);
-        }
-        self.mark_array(len);
-        first
+        self.array(name, len, |t, element| {
+            t.real_input(element, unit, start, valid, description)
+        })
     }
 
     /// A Real output array of `len` ≥ 1 elements `name[1]`…`name[len]`, in consecutive
@@ -399,10 +396,23 @@ impl TableBuilder {
         unit: Option<&'static str>,
         description: &str,
     ) -> RealRef {
+        self.array(name, len, |t, element| {
+            t.real_output(element, unit, description)
+        })
+    }
+
+    /// Declares the elements `name[1]`…`name[len]` with `element` and marks them as one
+    /// array; returns the first element's slot.
+    fn array(
+        &mut self,
+        name: &str,
+        len: usize,
+        mut element: impl FnMut(&mut Self, &str) -> RealRef,
+    ) -> RealRef {
         assert!(len >= 1, "array {name} has no elements");
-        let first = self.real_output(&format!("{name}[1]"), unit, description);
+        let first = element(self, &format!("{name}[1]"));
         for i in 2..=len {
-            self.real_output(&format!("{name}[{i}]"), unit, description);
+            element(self, &format!("{name}[{i}]"));
         }
         self.mark_array(len);
         first

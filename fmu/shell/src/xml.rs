@@ -52,6 +52,39 @@ pub(crate) fn real(v: f64) -> String {
     }
 }
 
+/// The `min` and `max` attributes of a Real or an Integer (none for the other types).
+pub(crate) fn bounds(k: &Kind) -> String {
+    match k {
+        Kind::Real { valid, .. } => {
+            let (lo, hi) = valid.bounds();
+            let mut out = String::new();
+            if let Some(lo) = lo {
+                let _ = write!(out, r#" min="{}""#, real(lo));
+            }
+            if let Some(hi) = hi {
+                let _ = write!(out, r#" max="{}""#, real(hi));
+            }
+            out
+        }
+        Kind::Integer {
+            range: Some((lo, hi)),
+            ..
+        } => format!(r#" min="{lo}" max="{hi}""#),
+        _ => String::new(),
+    }
+}
+
+/// A Real, Integer or Boolean start value as the XML writes it; `None` without one, and for
+/// a String (whose text each standard writes its own way).
+pub(crate) fn start_text(k: &Kind) -> Option<String> {
+    match k {
+        Kind::Real { start, .. } => start.map(real),
+        Kind::Integer { start, .. } => start.map(|s| s.to_string()),
+        Kind::Boolean { start, .. } => start.map(|s| s.to_string()),
+        Kind::String { .. } => None,
+    }
+}
+
 /// The whole `modelDescription.xml`.
 pub fn model_description(d: &Description) -> String {
     let mut x = String::new();
@@ -88,51 +121,19 @@ pub fn model_description(d: &Description) -> String {
             v.causality.as_str(),
             v.variability.as_str(),
         );
-        match &v.kind {
-            Kind::Real {
-                unit, start, valid, ..
-            } => {
-                let _ = write!(w, "<Real");
-                if let Some(u) = unit {
-                    let _ = write!(w, r#" unit="{}""#, escape(u));
-                }
-                let (lo, hi) = valid.bounds();
-                if let Some(lo) = lo {
-                    let _ = write!(w, r#" min="{}""#, real(lo));
-                }
-                if let Some(hi) = hi {
-                    let _ = write!(w, r#" max="{}""#, real(hi));
-                }
-                if let Some(s) = start {
-                    let _ = write!(w, r#" start="{}""#, real(*s));
-                }
-                let _ = write!(w, "/>");
-            }
-            Kind::Integer { start, range, .. } => {
-                let _ = write!(w, "<Integer");
-                if let Some((lo, hi)) = range {
-                    let _ = write!(w, r#" min="{lo}" max="{hi}""#);
-                }
-                if let Some(s) = start {
-                    let _ = write!(w, r#" start="{s}""#);
-                }
-                let _ = write!(w, "/>");
-            }
-            Kind::Boolean { start, .. } => {
-                let _ = write!(w, "<Boolean");
-                if let Some(s) = start {
-                    let _ = write!(w, r#" start="{s}""#);
-                }
-                let _ = write!(w, "/>");
-            }
-            Kind::String { start, .. } => {
-                let _ = write!(w, "<String");
-                if let Some(s) = start {
-                    let _ = write!(w, r#" start="{}""#, escape(s));
-                }
-                let _ = write!(w, "/>");
-            }
+        let _ = write!(w, "<{}", v.kind.type_name());
+        if let Kind::Real { unit: Some(u), .. } = &v.kind {
+            let _ = write!(w, r#" unit="{}""#, escape(u));
         }
+        w.push_str(&bounds(&v.kind));
+        let start = match &v.kind {
+            Kind::String { start, .. } => start.as_deref().map(escape),
+            k => start_text(k),
+        };
+        if let Some(s) = start {
+            let _ = write!(w, r#" start="{s}""#);
+        }
+        let _ = write!(w, "/>");
         let _ = writeln!(w, "</ScalarVariable>");
     }
     let _ = writeln!(w, "  </ModelVariables>");

@@ -239,9 +239,24 @@ impl Grid {
     /// A return at `p`: evidence that its cell is occupied. Returns true when the cell
     /// became occupied.
     pub fn mark(&mut self, p: Point2<f64>) -> bool {
-        let Some(c) = self.cell_of(p) else {
-            return false;
-        };
+        match self.cell_of(p) {
+            Some(c) => self.hit(c),
+            None => false,
+        }
+    }
+
+    /// A beam from `from` that returned at `to`: [`Grid::pass`], then [`Grid::mark`] at
+    /// `to`, finding `to`'s cell once.
+    pub fn observe(&mut self, from: Point2<f64>, to: Point2<f64>) {
+        let end = self.cell_of(to);
+        self.pass_to(from, to, end);
+        if let Some(c) = end {
+            self.hit(c);
+        }
+    }
+
+    /// Evidence that cell `c` is occupied; true when it became occupied.
+    fn hit(&mut self, c: usize) -> bool {
         self.touch(c);
         self.evidence[c] = self.evidence[c].saturating_add(HIT).min(EVIDENCE_FULL);
         self.update(c)
@@ -261,13 +276,17 @@ impl Grid {
     /// `to`, never `to`'s own, lose evidence. The cells are visited once each, in order, by
     /// a grid traversal (Amanatides & Woo 1987).
     pub fn pass(&mut self, from: Point2<f64>, to: Point2<f64>) {
+        self.pass_to(from, to, self.cell_of(to));
+    }
+
+    /// [`Grid::pass`] with `to`'s cell given.
+    fn pass_to(&mut self, from: Point2<f64>, to: Point2<f64>, end: Option<usize>) {
         let d = to - from;
         let len = d.norm();
         let reach = len - self.cell_m;
         if reach.is_nan() || reach <= 0.0 {
             return;
         }
-        let end = self.cell_of(to);
         // In cell units, from the grid's origin.
         let (fx, fy) = (
             (from.x - self.origin.x) / self.cell_m,

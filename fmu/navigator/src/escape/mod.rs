@@ -232,8 +232,7 @@ impl Escape {
             }
             let p = mount + dir * r;
             let w = to_world(p);
-            grid.pass(origin, w);
-            grid.mark(w);
+            grid.observe(origin, w);
             if let Some(q) = prev {
                 let d2 = (p - q).norm_squared();
                 if d2 <= gap2 && d2 > grid.cell_m() * grid.cell_m() {

@@ -7,13 +7,6 @@ use super::{guard_in, non_null, slice, slice_mut};
 use crate::Error;
 use crate::{Model, Standard};
 
-/// A function's name in `standard`.
-fn named(standard: Standard, fmi2: &'static str, fmi3: &'static str) -> &'static str {
-    match standard {
-        Standard::Fmi2 => fmi2,
-        Standard::Fmi3 => fmi3,
-    }
-}
 use crate::instance::{Instance, Snapshot};
 use crate::types::*;
 
@@ -26,7 +19,7 @@ pub unsafe fn get_fmu_state<M: Model>(
     standard: Standard,
     state: *mut fmi2FMUstate,
 ) -> fmi2Status {
-    let function = named(standard, "fmi2GetFMUstate", "fmi3GetFMUState");
+    let function = standard.pick("fmi2GetFMUstate", "fmi3GetFMUState");
     // SAFETY: `guard` checks `c`; `state` is checked for NULL, and `*state` is NULL or a
     // snapshot this FMU made, which `check_snapshot` verifies before it is written.
     unsafe {
@@ -54,7 +47,7 @@ pub unsafe fn set_fmu_state<M: Model>(
     standard: Standard,
     state: fmi2FMUstate,
 ) -> fmi2Status {
-    let function = named(standard, "fmi2SetFMUstate", "fmi3SetFMUState");
+    let function = standard.pick("fmi2SetFMUstate", "fmi3SetFMUState");
     // SAFETY: `guard` checks `c`; the snapshot pointer is checked for NULL and is one this
     // FMU made (`restore`/`serialize` verify its tag), and output pointers are checked for
     // NULL and hold what the importer promises.
@@ -76,7 +69,7 @@ pub unsafe fn free_fmu_state<M: Model>(
     standard: Standard,
     state: *mut fmi2FMUstate,
 ) -> fmi2Status {
-    let function = named(standard, "fmi2FreeFMUstate", "fmi3FreeFMUState");
+    let function = standard.pick("fmi2FreeFMUstate", "fmi3FreeFMUState");
     // SAFETY: `guard` checks `c`; `*state` is NULL or a snapshot this FMU allocated with
     // `Box::into_raw`, which `check_snapshot` verifies and `invalidate_snapshot` marks
     // before it is freed once.
@@ -106,11 +99,7 @@ pub unsafe fn serialized_fmu_state_size<M: Model>(
     state: fmi2FMUstate,
     size: *mut usize,
 ) -> fmi2Status {
-    let function = named(
-        standard,
-        "fmi2SerializedFMUstateSize",
-        "fmi3SerializedFMUStateSize",
-    );
+    let function = standard.pick("fmi2SerializedFMUstateSize", "fmi3SerializedFMUStateSize");
     // SAFETY: `guard` checks `c`; the snapshot pointer is checked for NULL and is one this
     // FMU made (`restore`/`serialize` verify its tag), and output pointers are checked for
     // NULL and hold what the importer promises.
@@ -137,7 +126,7 @@ pub unsafe fn serialize_fmu_state<M: Model>(
     bytes: *mut fmi2Byte,
     size: usize,
 ) -> fmi2Status {
-    let function = named(standard, "fmi2SerializeFMUstate", "fmi3SerializeFMUState");
+    let function = standard.pick("fmi2SerializeFMUstate", "fmi3SerializeFMUState");
     // SAFETY: `guard` checks `c`; the snapshot pointer is checked for NULL and is one this
     // FMU made (`restore`/`serialize` verify its tag), and output pointers are checked for
     // NULL and hold what the importer promises.
@@ -173,11 +162,7 @@ pub unsafe fn deserialize_fmu_state<M: Model>(
     size: usize,
     state: *mut fmi2FMUstate,
 ) -> fmi2Status {
-    let function = named(
-        standard,
-        "fmi2DeSerializeFMUstate",
-        "fmi3DeserializeFMUState",
-    );
+    let function = standard.pick("fmi2DeSerializeFMUstate", "fmi3DeserializeFMUState");
     // SAFETY: `guard` checks `c`; `state` is checked for NULL, and `*state` is NULL or a
     // snapshot this FMU made, which `check_snapshot` verifies before it is written.
     unsafe {

@@ -12,7 +12,7 @@ use std::fmt::Write;
 
 use crate::Description;
 use crate::variables::{Causality, Kind, Variable};
-use crate::xml::{escape, real, shared_elements, units};
+use crate::xml::{bounds, escape, shared_elements, start_text, units};
 
 /// The declared type that carries `unit`: a quantity's name where there is one.
 pub fn declared_type(unit: &str) -> String {
@@ -149,54 +149,19 @@ fn write_variable(w: &mut String, d: &Description, v: &Variable) {
         v.causality.as_str(),
         v.variability.as_str(),
     );
-    let starts = |f: &dyn Fn(&Kind) -> Option<String>| -> Option<String> {
-        let all: Option<Vec<String>> = elements.iter().map(|e| f(&e.kind)).collect();
-        all.map(|s| s.join(" "))
-    };
-    let mut string_start = None;
-    match &v.kind {
-        Kind::Real { unit, valid, .. } => {
-            if let Some(u) = unit {
-                let _ = write!(w, r#" declaredType="{}""#, escape(&declared_type(u)));
-            }
-            let (lo, hi) = valid.bounds();
-            if let Some(lo) = lo {
-                let _ = write!(w, r#" min="{}""#, real(lo));
-            }
-            if let Some(hi) = hi {
-                let _ = write!(w, r#" max="{}""#, real(hi));
-            }
-            let start = starts(&|k| match k {
-                Kind::Real { start, .. } => start.map(real),
-                _ => None,
-            });
-            if let Some(s) = start {
-                let _ = write!(w, r#" start="{s}""#);
-            }
-        }
-        Kind::Integer { range, .. } => {
-            if let Some((lo, hi)) = range {
-                let _ = write!(w, r#" min="{lo}" max="{hi}""#);
-            }
-            let start = starts(&|k| match k {
-                Kind::Integer { start, .. } => start.map(|s| s.to_string()),
-                _ => None,
-            });
-            if let Some(s) = start {
-                let _ = write!(w, r#" start="{s}""#);
-            }
-        }
-        Kind::Boolean { .. } => {
-            let start = starts(&|k| match k {
-                Kind::Boolean { start, .. } => start.map(|s| s.to_string()),
-                _ => None,
-            });
-            if let Some(s) = start {
-                let _ = write!(w, r#" start="{s}""#);
-            }
-        }
-        Kind::String { start, .. } => string_start = start.clone(),
+    if let Kind::Real { unit: Some(u), .. } = &v.kind {
+        let _ = write!(w, r#" declaredType="{}""#, escape(&declared_type(u)));
     }
+    w.push_str(&bounds(&v.kind));
+    // An array's start lists every element's.
+    let start: Option<Vec<String>> = elements.iter().map(|e| start_text(&e.kind)).collect();
+    if let Some(s) = start {
+        let _ = write!(w, r#" start="{}""#, s.join(" "));
+    }
+    let string_start = match &v.kind {
+        Kind::String { start, .. } => start.clone(),
+        _ => None,
+    };
     let dimension = v.element.map(|e| e.len);
     if dimension.is_none() && string_start.is_none() {
         let _ = writeln!(w, "/>");

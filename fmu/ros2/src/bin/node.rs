@@ -1,0 +1,214 @@
+//! `kobuki-navigator-node`: the packaged KobukiNavigator.fmu as a ROS 2 node.
+//!
+//! It subscribes to `/scan`, `/odom` and `/goal_pose`, steps the FMU at the control rate and
+//! publishes `/cmd_vel`, the status, the filter status, a status text and the middle goal.
+//! SIGINT or SIGTERM stop it: it publishes a zero Twist, prints its statistics and exits 0.
+
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use anyhow::{Context as _, Result, bail};
+use clap::Parser;
+
+use kobuki_ros2::control::{Config, Control, FmuNavigator};
+use kobuki_ros2::node::{self, Topics};
+
+/// Runs the navigator FMU on a robot: /scan, /odom and /goal_pose in, /cmd_vel out.
+///
+/// No ROS installation is needed: the node speaks DDS itself (ros2-client). It joins the
+/// domain in ROS_DOMAIN_ID (default 0).
+#[derive(Parser, Debug)]
+#[command(name = "kobuki-navigator-node", version, about, long_about)]
+struct Args {
+    /// The navigator FMU (FMI 2.0). Default: the tuned one, target/tuned/KobukiNavigator.fmu,
+    /// if present, else the packaged target/fmu/KobukiNavigator.fmu (beside this executable's
+    /// target folder).
+    #[arg(long, value_name = "FMU")]
+    fmu: Option<PathBuf>,
+    /// A gains.json (as `tuner tune` writes it) to set on the FMU.
+    #[arg(long, value_name = "FILE")]
+    gains: Option<PathBuf>,
+    /// Any other FMU parameter, by its FMU name, e.g. `--param lidar.mount.yaw=3.14159`
+    /// (Booleans: 0 or 1). Repeatable; applied after --gains.
+    #[arg(long = "param", value_name = "NAME=VALUE", value_parser = parse_param)]
+    params: Vec<(String, f64)>,
+    /// Control rate [Hz]: one fmi2DoStep per tick.
+    #[arg(long, value_name = "HZ", default_value_t = 20.0, value_parser = parse_rate)]
+    rate: f64,
+    /// Brake when no scan came for this long [s].
+    #[arg(long, value_name = "S", default_value_t = 0.5, value_parser = parse_timeout)]
+    scan_timeout: f64,
+    /// Brake when no odometry came for this long [s].
+    #[arg(long, value_name = "S", default_value_t = 0.2, value_parser = parse_timeout)]
+    odom_timeout: f64,
+    /// Accept goals in any frame (the node has no transforms: by default a goal's frame_id
+    /// must be empty or the odometry's).
+    #[arg(long)]
+    any_goal_frame: bool,
+    /// The scan topic (sensor_msgs/msg/LaserScan).
+    #[arg(long, value_name = "TOPIC", default_value = "/scan")]
+    scan_topic: String,
+    /// The odometry topic (nav_msgs/msg/Odometry).
+    #[arg(long, value_name = "TOPIC", default_value = "/odom")]
+    odom_topic: String,
+    /// The goal topic (geometry_msgs/msg/PoseStamped, as RViz's 2D Goal Pose sends it).
+    #[arg(long, value_name = "TOPIC", default_value = "/goal_pose")]
+    goal_topic: String,
+    /// The command topic (geometry_msgs/msg/Twist); the Kobuki driver listens on
+    /// /commands/velocity.
+    #[arg(long, value_name = "TOPIC", default_value = "/cmd_vel")]
+    cmd_vel_topic: String,
+    /// The namespace of the status topics: <NS>/status, <NS>/filter_status,
+    /// <NS>/status_text, <NS>/middle_goal.
+    #[arg(long, value_name = "NS", default_value = "/navigator")]
+    status_namespace: String,
+    /// The node's name.
+    #[arg(long, value_name = "NAME", default_value = "kobuki_navigator")]
+    name: String,
+}
+
+fn parse_param(s: &str) -> Result<(String, f64), String> {
+    let (n, v) = s
+        .split_once('=')
+        .ok_or_else(|| format!("`{s}` is invalid: valid is NAME=VALUE"))?;
+    let v: f64 = v
+        .trim()
+        .parse()
+        .map_err(|_| format!("`{s}`: value `{v}` is invalid: valid is a number"))?;
+    Ok((n.trim().to_string(), v))
+}
+
+fn parse_rate(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() && (0.5..=1000.0).contains(&v) => Ok(v),
+        _ => Err(format!(
+            "--rate {s} is invalid: valid range is [0.5, 1000] Hz"
+        )),
+    }
+}
+
+fn parse_timeout(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 && v <= 60.0 => Ok(v),
+        _ => Err(format!("{s} is invalid: valid range is (0, 60] s")),
+    }
+}
+
+/// The FMU to load: the tuned one if present, else the packaged one.
+fn default_fmu() -> PathBuf {
+    let target = std::env::current_exe()
+        .ok()
+        .and_then(|e| e.parent()?.parent().map(Path::to_path_buf))
+        .unwrap_or_else(|| PathBuf::from("target"));
+    let tuned = target.join("tuned/KobukiNavigator.fmu");
+    if tuned.is_file() {
+        tuned
+    } else {
+        target.join("fmu/KobukiNavigator.fmu")
+    }
+}
+
+static STOP: AtomicBool = AtomicBool::new(false);
+
+extern "C" fn on_signal(_: libc::c_int) {
+    // Only an atomic store: async-signal-safe.
+    STOP.store(true, Ordering::Relaxed);
+}
+
+/// Logs to stderr: this node's lines and the FMU's messages (whose target is the instance
+/// name) from Info up, everything else (DDS) from Warn up.
+struct StderrLog;
+
+const INSTANCE: &str = "kobuki_navigator";
+
+impl log::Log for StderrLog {
+    fn enabled(&self, m: &log::Metadata<'_>) -> bool {
+        m.level() <= log::Level::Warn
+            || (m.level() <= log::Level::Info
+                && (m.target() == INSTANCE || m.target().starts_with("kobuki")))
+    }
+    fn log(&self, r: &log::Record<'_>) {
+        if self.enabled(r.metadata()) {
+            eprintln!("[{} {}] {}", r.level(), r.target(), r.args());
+        }
+    }
+    fn flush(&self) {}
+}
+
+fn main() {
+    if let Err(e) = run() {
+        eprintln!("kobuki-navigator-node: error: {e:#}");
+        std::process::exit(1);
+    }
+}
+
+fn run() -> Result<()> {
+    let args = Args::parse();
+    let _ = log::set_logger(&StderrLog).map(|()| log::set_max_level(log::LevelFilter::Info));
+    // SAFETY: installing a handler that only stores to an atomic.
+    unsafe {
+        libc::signal(libc::SIGINT, on_signal as *const () as libc::sighandler_t);
+        libc::signal(libc::SIGTERM, on_signal as *const () as libc::sighandler_t);
+    }
+    let domain: u16 = match std::env::var("ROS_DOMAIN_ID") {
+        Ok(s) if !s.trim().is_empty() => match s.trim().parse::<u16>() {
+            Ok(d) if d <= 232 => d,
+            _ => bail!("ROS_DOMAIN_ID={s} is invalid: valid range is 0..=232"),
+        },
+        _ => 0,
+    };
+
+    let fmu = args.fmu.clone().unwrap_or_else(default_fmu);
+    if !fmu.is_file() {
+        bail!(
+            "{}: no such FMU; build it with `cargo run --release -p fmu --bin package` (or \
+             `tuner tune`), or pass --fmu",
+            fmu.display()
+        );
+    }
+    let mut params = Vec::new();
+    if let Some(g) = &args.gains {
+        params.extend(tuner::gains::GainsFile::load(g)?.named());
+    }
+    params.extend(args.params.iter().cloned());
+    let nav = FmuNavigator::load(&fmu, INSTANCE, params)
+        .with_context(|| format!("loading {}", fmu.display()))?;
+    let beams = kobuki_ros2::control::Navigator::beams(&nav);
+    let cfg = Config {
+        rate_hz: args.rate,
+        scan_timeout_s: args.scan_timeout,
+        odom_timeout_s: args.odom_timeout,
+        any_goal_frame: args.any_goal_frame,
+    };
+    let ns = args.status_namespace.trim_end_matches('/');
+    let topics = Topics {
+        scan: args.scan_topic.clone(),
+        odom: args.odom_topic.clone(),
+        goal: args.goal_topic.clone(),
+        cmd_vel: args.cmd_vel_topic.clone(),
+        status: format!("{ns}/status"),
+        filter_status: format!("{ns}/filter_status"),
+        status_text: format!("{ns}/status_text"),
+        middle_goal: format!("{ns}/middle_goal"),
+    };
+    let (_ctx, mut ros) = node::make_node(domain, "/", &args.name)?;
+    eprintln!(
+        "kobuki-navigator-node: {} ({} beams from {:.4} rad by {:.6} rad), {} Hz, domain {domain}; \
+         {} {} {} -> {}",
+        fmu.display(),
+        beams.count,
+        beams.angle_min_rad,
+        beams.angle_increment_rad,
+        cfg.rate_hz,
+        topics.scan,
+        topics.odom,
+        topics.goal,
+        topics.cmd_vel
+    );
+    let control = Control::new(nav, cfg);
+    let stats = node::run(&mut ros, &topics, control, &STOP, |line| {
+        eprintln!("kobuki-navigator-node: {line}")
+    })?;
+    eprintln!("kobuki-navigator-node: stopped: {stats}");
+    Ok(())
+}

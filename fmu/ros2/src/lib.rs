@@ -1,0 +1,14 @@
+//! A ROS 2 node that hosts the packaged `KobukiNavigator.fmu` on a robot: `/scan`, `/odom`
+//! and `/goal_pose` in, `/cmd_vel` out, over DDS with the pure-Rust `ros2-client`, so that
+//! neither building nor running it needs a ROS installation.
+//!
+//! - [`msgs`]: the ROS 2 messages, field by field as their IDL declares them.
+//! - [`resample`]: any `LaserScan` onto the FMU's beams, by angle.
+//! - [`control`]: one control tick without DDS: the latest inputs, their freshness, the FMU
+//!   step, and the brake with its reason.
+//! - [`node`]: the topics, the timer and the signals around it.
+
+pub mod control;
+pub mod msgs;
+pub mod node;
+pub mod resample;

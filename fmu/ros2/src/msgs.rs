@@ -1,0 +1,319 @@
+//! The ROS 2 messages the node speaks, field by field as their IDL declares them, so that
+//! serde and the CDR encoding ros2-client uses put every field where an rclcpp node expects
+//! it: the same order, the same widths (`float32` is `f32`, `float64` is `f64`), strings and
+//! sequences with their length prefixes, fixed arrays without one.
+//!
+//! Units follow REP 103: metres, radians, seconds; angles counter-clockwise.
+
+use serde::{Deserialize, Serialize};
+
+/// `builtin_interfaces/msg/Time`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Time {
+    /// Whole seconds since the epoch [s].
+    pub sec: i32,
+    /// Nanoseconds past `sec` [ns], below 10⁹.
+    pub nanosec: u32,
+}
+
+impl Time {
+    /// The time from seconds since the epoch [s].
+    pub fn from_secs_f64(t_s: f64) -> Self {
+        let sec = t_s.floor();
+        let nanosec = ((t_s - sec) * 1e9).round().min(999_999_999.0);
+        Self {
+            sec: sec as i32,
+            nanosec: nanosec as u32,
+        }
+    }
+
+    /// Seconds since the epoch [s].
+    pub fn as_secs_f64(self) -> f64 {
+        f64::from(self.sec) + f64::from(self.nanosec) * 1e-9
+    }
+
+    /// The system clock now, as ROS stamps it.
+    pub fn now() -> Self {
+        let d = std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .unwrap_or_default();
+        Self {
+            sec: i32::try_from(d.as_secs()).unwrap_or(i32::MAX),
+            nanosec: d.subsec_nanos(),
+        }
+    }
+}
+
+/// `std_msgs/msg/Header`.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Header {
+    /// When the data was acquired.
+    pub stamp: Time,
+    /// The frame the data is expressed in.
+    pub frame_id: String,
+}
+
+/// `geometry_msgs/msg/Point` [m].
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Point {
+    /// x [m].
+    pub x: f64,
+    /// y [m].
+    pub y: f64,
+    /// z [m].
+    pub z: f64,
+}
+
+/// `geometry_msgs/msg/Vector3`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Vector3 {
+    /// x component (m/s for a linear velocity, rad/s for an angular one).
+    pub x: f64,
+    /// y component.
+    pub y: f64,
+    /// z component.
+    pub z: f64,
+}
+
+/// `geometry_msgs/msg/Quaternion`.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Quaternion {
+    /// x.
+    pub x: f64,
+    /// y.
+    pub y: f64,
+    /// z.
+    pub z: f64,
+    /// w.
+    pub w: f64,
+}
+
+impl Default for Quaternion {
+    /// The identity rotation (the IDL's default w = 1).
+    fn default() -> Self {
+        Self::from_yaw(0.0)
+    }
+}
+
+impl Quaternion {
+    /// A rotation by `yaw_rad` [rad] about z.
+    pub fn from_yaw(yaw_rad: f64) -> Self {
+        let (s, c) = (0.5 * yaw_rad).sin_cos();
+        Self {
+            x: 0.0,
+            y: 0.0,
+            z: s,
+            w: c,
+        }
+    }
+
+    /// The yaw [rad] in (−π, π] of this rotation's x axis projected onto the plane (the
+    /// z-y-x Euler yaw), or `None` for a quaternion that is not finite or has norm zero.
+    /// The quaternion need not be normalised.
+    pub fn yaw(&self) -> Option<f64> {
+        let Self { x, y, z, w } = *self;
+        let n2 = x * x + y * y + z * z + w * w;
+        if !n2.is_finite() || n2 < 1e-12 {
+            return None;
+        }
+        let siny = 2.0 * (w * z + x * y);
+        let cosy = n2 - 2.0 * (y * y + z * z);
+        if siny == 0.0 && cosy == 0.0 {
+            // x axis along ±z: no planar heading.
+            return None;
+        }
+        Some(siny.atan2(cosy))
+    }
+}
+
+/// `geometry_msgs/msg/Pose`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Pose {
+    /// Position [m].
+    pub position: Point,
+    /// Orientation.
+    pub orientation: Quaternion,
+}
+
+/// `geometry_msgs/msg/PoseStamped`: what RViz's "2D Goal Pose" tool sends.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct PoseStamped {
+    /// Stamp and frame.
+    pub header: Header,
+    /// The pose.
+    pub pose: Pose,
+}
+
+/// A row-major 6 × 6 covariance, `float64[36]`: a fixed array, serialised without a length.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Covariance(pub [f64; 36]);
+
+impl Default for Covariance {
+    fn default() -> Self {
+        Self([0.0; 36])
+    }
+}
+
+impl Serialize for Covariance {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeTuple;
+        let mut t = s.serialize_tuple(36)?;
+        for v in &self.0 {
+            t.serialize_element(v)?;
+        }
+        t.end()
+    }
+}
+
+impl<'de> Deserialize<'de> for Covariance {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> serde::de::Visitor<'de> for V {
+            type Value = Covariance;
+            fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str("36 float64 values")
+            }
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(
+                self,
+                mut a: A,
+            ) -> Result<Covariance, A::Error> {
+                let mut c = [0.0; 36];
+                for (i, v) in c.iter_mut().enumerate() {
+                    *v = a
+                        .next_element()?
+                        .ok_or_else(|| serde::de::Error::invalid_length(i, &self))?;
+                }
+                Ok(Covariance(c))
+            }
+        }
+        d.deserialize_tuple(36, V)
+    }
+}
+
+/// `geometry_msgs/msg/PoseWithCovariance`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct PoseWithCovariance {
+    /// The pose.
+    pub pose: Pose,
+    /// Its covariance (x, y, z, rotations about x, y, z).
+    pub covariance: Covariance,
+}
+
+/// `geometry_msgs/msg/Twist`: what `/cmd_vel` carries.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Twist {
+    /// Linear velocity [m/s]; x forward.
+    pub linear: Vector3,
+    /// Angular velocity [rad/s]; z counter-clockwise.
+    pub angular: Vector3,
+}
+
+impl Twist {
+    /// A planar command: forward speed `v_m_s` [m/s] and yaw rate `omega_rad_s` [rad/s].
+    pub fn planar(v_m_s: f64, omega_rad_s: f64) -> Self {
+        Self {
+            linear: Vector3 {
+                x: v_m_s,
+                ..Vector3::default()
+            },
+            angular: Vector3 {
+                z: omega_rad_s,
+                ..Vector3::default()
+            },
+        }
+    }
+}
+
+/// `geometry_msgs/msg/TwistWithCovariance`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct TwistWithCovariance {
+    /// The twist.
+    pub twist: Twist,
+    /// Its covariance.
+    pub covariance: Covariance,
+}
+
+/// `nav_msgs/msg/Odometry`.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Odometry {
+    /// Stamp, and the frame of the pose (the odometry frame, e.g. `odom`).
+    pub header: Header,
+    /// The frame of the twist (the base, e.g. `base_footprint`).
+    pub child_frame_id: String,
+    /// Pose in `header.frame_id`.
+    pub pose: PoseWithCovariance,
+    /// Twist in `child_frame_id`.
+    pub twist: TwistWithCovariance,
+}
+
+/// `sensor_msgs/msg/LaserScan`.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct LaserScan {
+    /// Stamp of the first beam, and the lidar's frame.
+    pub header: Header,
+    /// Angle of the first beam [rad].
+    pub angle_min: f32,
+    /// Angle of the last beam [rad].
+    pub angle_max: f32,
+    /// Angle between beams [rad].
+    pub angle_increment: f32,
+    /// Time between beams [s].
+    pub time_increment: f32,
+    /// Time between scans [s].
+    pub scan_time: f32,
+    /// Shortest valid range [m].
+    pub range_min: f32,
+    /// Longest valid range [m].
+    pub range_max: f32,
+    /// Ranges [m]; outside [range_min, range_max], inf or NaN: no return.
+    pub ranges: Vec<f32>,
+    /// Intensities (device units); may be empty.
+    pub intensities: Vec<f32>,
+}
+
+/// `std_msgs/msg/Int32`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Int32 {
+    /// The value.
+    pub data: i32,
+}
+
+/// `std_msgs/msg/String`.
+#[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Text {
+    /// The text.
+    pub data: String,
+}
+
+impl ros2_client::Message for Time {}
+impl ros2_client::Message for PoseStamped {}
+impl ros2_client::Message for Twist {}
+impl ros2_client::Message for Odometry {}
+impl ros2_client::Message for LaserScan {}
+impl ros2_client::Message for Int32 {}
+impl ros2_client::Message for Text {}
+
+/// The ROS type (package, name) of each message, as `MessageTypeName::new` takes it.
+pub trait RosType {
+    /// Package and type name, e.g. `("sensor_msgs", "LaserScan")`.
+    const TYPE: (&'static str, &'static str);
+}
+
+impl RosType for LaserScan {
+    const TYPE: (&'static str, &'static str) = ("sensor_msgs", "LaserScan");
+}
+impl RosType for Odometry {
+    const TYPE: (&'static str, &'static str) = ("nav_msgs", "Odometry");
+}
+impl RosType for PoseStamped {
+    const TYPE: (&'static str, &'static str) = ("geometry_msgs", "PoseStamped");
+}
+impl RosType for Twist {
+    const TYPE: (&'static str, &'static str) = ("geometry_msgs", "Twist");
+}
+impl RosType for Int32 {
+    const TYPE: (&'static str, &'static str) = ("std_msgs", "Int32");
+}
+impl RosType for Text {
+    const TYPE: (&'static str, &'static str) = ("std_msgs", "String");
+}

@@ -1,0 +1,302 @@
+//! The ROS 2 side: topics, QoS, the control timer and the statistics.
+//!
+//! Each tick takes every message that has arrived since the last one (the newest of each kind
+//! wins), runs [`Control::tick`], and publishes the command, the status, the filter status,
+//! the status text and the middle goal. Ticks are scheduled at fixed instants
+//! `start + k / rate`; a tick that comes late is not made up for.
+
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+use anyhow::{Context as _, Result};
+use ros2_client::{
+    Context, MessageTypeName, Name, Node, NodeName, NodeOptions, QosProfile,
+    qos::{Durability, History, WhenFull},
+};
+
+use crate::control::{Control, Navigator};
+use crate::msgs::{
+    Header, Int32, LaserScan, Odometry, Pose, PoseStamped, Quaternion, RosType, Text, Time, Twist,
+};
+
+/// The topic names (absolute or relative ROS names).
+#[derive(Clone, Debug)]
+pub struct Topics {
+    /// `sensor_msgs/msg/LaserScan` in.
+    pub scan: String,
+    /// `nav_msgs/msg/Odometry` in.
+    pub odom: String,
+    /// `geometry_msgs/msg/PoseStamped` in.
+    pub goal: String,
+    /// `geometry_msgs/msg/Twist` out; the Kobuki driver listens on `/commands/velocity`.
+    pub cmd_vel: String,
+    /// `std_msgs/msg/Int32` out: the FMU's `status.code`, or the node's brake code.
+    pub status: String,
+    /// `std_msgs/msg/Int32` out: the FMU's `filter.status`, −1 while braked.
+    pub filter_status: String,
+    /// `std_msgs/msg/String` out: "driving", or why the robot is braked.
+    pub status_text: String,
+    /// `geometry_msgs/msg/PoseStamped` out: the current middle goal, for RViz.
+    pub middle_goal: String,
+}
+
+impl Default for Topics {
+    fn default() -> Self {
+        Self {
+            scan: "/scan".into(),
+            odom: "/odom".into(),
+            goal: "/goal_pose".into(),
+            cmd_vel: "/cmd_vel".into(),
+            status: "/navigator/status".into(),
+            filter_status: "/navigator/filter_status".into(),
+            status_text: "/navigator/status_text".into(),
+            middle_goal: "/navigator/middle_goal".into(),
+        }
+    }
+}
+
+/// A ROS name from a topic string such as `/commands/velocity` or `scan`.
+pub fn topic_name(topic: &str) -> Result<Name> {
+    Name::parse(topic).map_err(|e| anyhow::anyhow!("topic name `{topic}` is invalid: {e:?}"))
+}
+
+/// Sensor input: best effort, so that it matches best-effort drivers (the lidar's
+/// sensor-data QoS) and reliable ones alike.
+pub fn sensor_qos() -> QosProfile {
+    QosProfile::subscription_default()
+        .durability(Durability::Volatile)
+        .history(History::KeepLast { depth: 5 })
+}
+
+/// Commands, goals and status: reliable, volatile, as rclcpp's and RViz's defaults.
+pub fn reliable_qos() -> QosProfile {
+    QosProfile::publisher_default()
+        .reliability_reliable(WhenFull::DEFAULT)
+        .durability(Durability::Volatile)
+        .history(History::KeepLast { depth: 10 })
+}
+
+/// A ROS 2 context on `domain_id` (as `ROS_DOMAIN_ID` gives it) and a node in it.
+pub fn make_node(domain_id: u16, namespace: &str, name: &str) -> Result<(Context, Node)> {
+    let ctx = Context::with_options(ros2_client::dds::ContextOptions::new().domain_id(domain_id))
+        .map_err(|e| anyhow::anyhow!("starting DDS on domain {domain_id}: {e:?}"))?;
+    let node = ctx
+        .new_node(
+            NodeName::new(namespace, name)
+                .map_err(|e| anyhow::anyhow!("node name `{namespace}/{name}`: {e:?}"))?,
+            NodeOptions::new()
+                .enable_rosout(false)
+                .start_parameter_services(false),
+        )
+        .map_err(|e| anyhow::anyhow!("creating the node: {e:?}"))?;
+    Ok((ctx, node))
+}
+
+/// A publisher of `M` on `topic`.
+pub fn publisher<M: RosType + serde::Serialize>(
+    node: &mut Node,
+    topic: &str,
+    qos: &QosProfile,
+) -> Result<ros2_client::Publisher<M>> {
+    let (pkg, ty) = M::TYPE;
+    let t = node
+        .create_topic(&topic_name(topic)?, MessageTypeName::new(pkg, ty), qos)
+        .map_err(|e| anyhow::anyhow!("topic {topic}: {e:?}"))?;
+    node.create_publisher(&t, None)
+        .map_err(|e| anyhow::anyhow!("publisher on {topic}: {e:?}"))
+}
+
+/// A subscription to `M` on `topic`.
+pub fn subscription<M: RosType + serde::de::DeserializeOwned + 'static>(
+    node: &mut Node,
+    topic: &str,
+    qos: &QosProfile,
+) -> Result<ros2_client::Subscription<M>> {
+    let (pkg, ty) = M::TYPE;
+    let t = node
+        .create_topic(&topic_name(topic)?, MessageTypeName::new(pkg, ty), qos)
+        .map_err(|e| anyhow::anyhow!("topic {topic}: {e:?}"))?;
+    node.create_subscription(&t, None)
+        .map_err(|e| anyhow::anyhow!("subscription to {topic}: {e:?}"))
+}
+
+/// Takes every message that has arrived; returns the newest. A message that cannot be
+/// deserialised is counted in `bad` and skipped.
+fn newest<M: 'static + serde::de::DeserializeOwned>(
+    sub: &ros2_client::Subscription<M>,
+    bad: &mut u64,
+) -> Option<M> {
+    let mut last = None;
+    loop {
+        match sub.take() {
+            Ok(Some((m, _info))) => last = Some(m),
+            Ok(None) => return last,
+            Err(_) => *bad += 1,
+        }
+    }
+}
+
+/// The most samples each statistic keeps (the first ones: about 14 h at 20 Hz).
+const MAX_SAMPLES: usize = 1 << 20;
+
+fn record(v: &mut Vec<f64>, x: f64) {
+    if v.len() < MAX_SAMPLES {
+        v.push(x);
+    }
+}
+
+/// What the loop measured, printed when the node stops.
+#[derive(Clone, Debug, Default)]
+pub struct Stats {
+    /// Ticks run.
+    pub ticks: u64,
+    /// Each tick's cost from waking to the last publish [s].
+    pub tick_s: Vec<f64>,
+    /// Each `fmi2DoStep` call's cost (set inputs, step, get outputs) [s].
+    pub step_s: Vec<f64>,
+    /// For each tick that used a new scan: its publication minus the scan's header stamp
+    /// [s] (both on the system clock, so meaningful when the scan's producer shares it).
+    pub scan_to_twist_s: Vec<f64>,
+    /// Ticks that started more than one period late.
+    pub late_ticks: u64,
+    /// Messages that could not be deserialised.
+    pub bad_messages: u64,
+}
+
+fn summary(xs: &[f64], scale: f64, unit: &str) -> String {
+    if xs.is_empty() {
+        return "none".into();
+    }
+    let mut v = xs.to_vec();
+    v.sort_by(f64::total_cmp);
+    let q = |p: f64| v[((v.len() - 1) as f64 * p).round() as usize] * scale;
+    let mean = v.iter().sum::<f64>() / v.len() as f64 * scale;
+    format!(
+        "mean {mean:.1} {unit}, median {:.1} {unit}, p99 {:.1} {unit}, max {:.1} {unit}",
+        q(0.5),
+        q(0.99),
+        q(1.0)
+    )
+}
+
+impl std::fmt::Display for Stats {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "{} ticks ({} late, {} undecodable messages); tick cost: {}; fmi2DoStep: {}; \
+             scan stamp to Twist published: {}",
+            self.ticks,
+            self.late_ticks,
+            self.bad_messages,
+            summary(&self.tick_s, 1e6, "us"),
+            summary(&self.step_s, 1e6, "us"),
+            summary(&self.scan_to_twist_s, 1e3, "ms"),
+        )
+    }
+}
+
+/// Runs the node until `stop` is set: subscribes, ticks at the control rate, publishes. On
+/// the way out it publishes one zero Twist, so the robot stops now and not at its driver's
+/// command timeout. `log` gets every line to log.
+pub fn run<N: Navigator>(
+    node: &mut Node,
+    topics: &Topics,
+    mut control: Control<N>,
+    stop: &AtomicBool,
+    mut log: impl FnMut(&str),
+) -> Result<Stats> {
+    let sensor = sensor_qos();
+    let reliable = reliable_qos();
+    let scan_sub = subscription::<LaserScan>(node, &topics.scan, &sensor)?;
+    let odom_sub = subscription::<Odometry>(node, &topics.odom, &sensor)?;
+    let goal_sub = subscription::<PoseStamped>(node, &topics.goal, &reliable)?;
+    let cmd_pub = publisher::<Twist>(node, &topics.cmd_vel, &reliable)?;
+    let status_pub = publisher::<Int32>(node, &topics.status, &reliable)?;
+    let filter_pub = publisher::<Int32>(node, &topics.filter_status, &reliable)?;
+    let text_pub = publisher::<Text>(node, &topics.status_text, &reliable)?;
+    let mid_pub = publisher::<PoseStamped>(node, &topics.middle_goal, &reliable)?;
+
+    let period = Duration::from_secs_f64(1.0 / control.config().rate_hz);
+    let start = Instant::now();
+    let mut next = start;
+    let mut stats = Stats::default();
+    let clock = |t: Instant| t.duration_since(start).as_secs_f64();
+    let mut publish_failures = 0u64;
+    while !stop.load(Ordering::Relaxed) {
+        let now = Instant::now();
+        if now < next {
+            std::thread::sleep((next - now).min(Duration::from_millis(20)));
+            continue;
+        }
+        if now - next > period {
+            stats.late_ticks += 1;
+            next = now;
+        }
+        next += period;
+        let woke = Instant::now();
+        let t = clock(woke);
+        if let Some(m) = newest(&scan_sub, &mut stats.bad_messages) {
+            control.on_scan(&m, t);
+        }
+        if let Some(m) = newest(&odom_sub, &mut stats.bad_messages) {
+            control.on_odom(&m, t);
+        }
+        if let Some(m) = newest(&goal_sub, &mut stats.bad_messages) {
+            control.on_goal(&m, t);
+        }
+        let out = control.tick(t);
+        for line in &out.log {
+            log(line);
+        }
+        let stamp = Time::now();
+        let mut ok = cmd_pub.publish(out.twist).is_ok();
+        ok &= status_pub.publish(Int32 { data: out.status }).is_ok();
+        ok &= filter_pub
+            .publish(Int32 {
+                data: out.filter_status,
+            })
+            .is_ok();
+        ok &= text_pub.publish(Text { data: out.text }).is_ok();
+        if let Some((x, y, th)) = out.mid {
+            let mut pose = Pose {
+                orientation: Quaternion::from_yaw(th),
+                ..Pose::default()
+            };
+            pose.position.x = x;
+            pose.position.y = y;
+            ok &= mid_pub
+                .publish(PoseStamped {
+                    header: Header {
+                        stamp,
+                        frame_id: control.odom_frame().to_string(),
+                    },
+                    pose,
+                })
+                .is_ok();
+        }
+        if !ok {
+            publish_failures += 1;
+            if publish_failures == 1 {
+                log("publishing failed (DDS write); retrying every tick, logged once");
+            }
+        }
+        let done = Instant::now();
+        if let Some(scan_stamp) = control.take_fresh_scan_stamp() {
+            let age = Time::now().as_secs_f64() - scan_stamp;
+            if (0.0..10.0).contains(&age) {
+                record(&mut stats.scan_to_twist_s, age);
+            }
+        }
+        stats.ticks += 1;
+        record(&mut stats.tick_s, (done - woke).as_secs_f64());
+        if let Some(s) = out.step_s {
+            record(&mut stats.step_s, s);
+        }
+    }
+    cmd_pub
+        .publish(Twist::default())
+        .context("publishing the last zero Twist")?;
+    // Give reliable delivery of the last Twist a moment before the writer goes away.
+    std::thread::sleep(Duration::from_millis(100));
+    Ok(stats)
+}

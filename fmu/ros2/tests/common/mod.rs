@@ -87,6 +87,14 @@ impl NodeProcess {
             .is_some_and(|c| matches!(c.try_wait(), Ok(None)))
     }
 
+    /// Sends SIGTERM to the pid, without waiting.
+    pub fn terminate(&self) {
+        if let Some(c) = &self.child {
+            // SAFETY: signalling our own child by its pid.
+            unsafe { libc::kill(c.id() as libc::pid_t, libc::SIGTERM) };
+        }
+    }
+
     /// Sends SIGTERM to the pid and waits up to `within`; SIGKILL after that. Returns the
     /// exit status (None if it had to be killed) and the stderr.
     pub fn stop(&mut self, within: Duration) -> (Option<ExitStatus>, String) {

@@ -375,7 +375,7 @@ pub fn wait_for(
             return true;
         }
         each(bus);
-        std::thread::sleep(Duration::from_millis(10));
+        std::thread::sleep(Duration::from_millis(2));
     }
     false
 }

@@ -4,7 +4,8 @@
 #      slurm-wlm and munge for the Slurm test, a Python venv in target/venv with fmpy,
 #      libcosimpy and pytest),
 #   2. builds the workspace and packages target/fmu/KobukiNavigator.fmu,
-#   3. runs the Rust tests (unit tests, and the packaged FMU through the `fmi` crate),
+#   3. runs the Rust tests (unit tests, the packaged FMU through the `fmi` crate, and the
+#      ROS 2 node as a child process over DDS on loopback),
 #   4. runs the Python tests (fmpy, libcosim) against the same packaged FMU.
 # Exits non-zero when anything fails, or when pytest collects no test.
 set -euo pipefail

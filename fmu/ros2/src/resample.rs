@@ -204,10 +204,10 @@ impl Resampler {
                     .filter(|&k| k < n as f64)
                     .map(|k| (k as usize, angle_between(a0 + k * inc, centre)))
                     .min_by(|a, b| a.1.total_cmp(&b.1));
-                if let Some((k, d)) = nearest {
-                    if d <= inc.abs() {
-                        fill.push((j, k));
-                    }
+                if let Some((k, d)) = nearest
+                    && d <= inc.abs()
+                {
+                    fill.push((j, k));
                 }
             }
         }
@@ -243,10 +243,10 @@ impl Resampler {
             if b == NO_BIN {
                 continue;
             }
-            if let Some(r) = valid(r) {
-                if r < out[b] {
-                    out[b] = r;
-                }
+            if let Some(r) = valid(r)
+                && r < out[b]
+            {
+                out[b] = r;
             }
         }
         for &(j, k) in &self.fill {

@@ -359,10 +359,10 @@ fn sigterm_stops_the_node_cleanly_with_a_zero_twist_on_the_remapped_topic() {
             |b| {
                 n += 1;
                 b.odom(0.0, 0.0, 0.0);
-                if n % 5 == 0 {
+                if n.is_multiple_of(5) {
                     b.scan(scan_msg(360, -std::f64::consts::PI, CLEAR));
                 }
-                if n % 30 == 0 {
+                if n.is_multiple_of(30) {
                     b.goal(3.0, 0.0, 0.0, "");
                 }
             },

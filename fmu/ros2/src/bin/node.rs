@@ -7,7 +7,7 @@
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 
-use anyhow::{Context as _, Result, bail};
+use anyhow::{Result, bail};
 use clap::Parser;
 
 use kobuki_ros2::control::{Config, Control, FmuNavigator};
@@ -171,8 +171,7 @@ fn run() -> Result<()> {
         params.extend(tuner::gains::GainsFile::load(g)?.named());
     }
     params.extend(args.params.iter().cloned());
-    let nav = FmuNavigator::load(&fmu, INSTANCE, params)
-        .with_context(|| format!("loading {}", fmu.display()))?;
+    let nav = FmuNavigator::load(&fmu, INSTANCE, params)?;
     let beams = kobuki_ros2::control::Navigator::beams(&nav);
     let cfg = Config {
         rate_hz: args.rate,

@@ -1,8 +1,9 @@
 #![allow(missing_docs)]
-//! 360 beams in a BARN world: the lidar's angular-sweep scan against two baselines in the
-//! same run, one cast per beam through a uniform-grid index (which the sweep replaced; it
-//! lives here, beside its only use) and brute force (every beam against every shape). All
-//! three must give the same ranges, which the benchmark checks before it measures.
+//! 360 beams in a BARN world: the lidar's angular-sweep scan against three baselines in the
+//! same run: the sweep before its near-first culling (common/sweep_baseline.rs), one cast
+//! per beam through a uniform-grid index (which the sweep replaced; it lives here, beside its
+//! only use), and brute force (every beam against every shape). All must give the same
+//! ranges, which the benchmark checks before it measures.
 
 use std::f64::consts::PI;
 use std::hint::black_box;
@@ -15,6 +16,9 @@ use models::scenario::BARN_START;
 use models::world::World;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
+
+#[path = "common/sweep_baseline.rs"]
+mod sweep_baseline;
 
 /// One ray against every shape.
 fn brute(rc: &RayCaster, (ox, oy): (f64, f64), (dx, dy): (f64, f64), max_m: f64) -> f64 {
@@ -214,6 +218,53 @@ fn bench(c: &mut Criterion) {
                 &mut out,
                 &mut rng,
             )
+        })
+    });
+    // The sweep with and without skipping what nearer hits hide (the same bits), from the
+    // start pose above and from poses along the BARN path through the field.
+    let a0 = pose.2 - PI;
+    let inc = spec.angle_increment_rad;
+    let path: Vec<(f64, f64)> = (0..10)
+        .map(|k| (BARN_START.0, BARN_START.1 + k as f64))
+        .collect();
+    let mut base = vec![0.0; 360];
+    for &o in std::iter::once(&(pose.0, pose.1)).chain(&path) {
+        caster.scan(o, a0, inc, &dirs, 12.0, &mut out);
+        sweep_baseline::scan(&caster, o, a0, inc, &dirs, 12.0, &mut base);
+        assert!(
+            out.iter()
+                .zip(&base)
+                .all(|(a, b)| a.to_bits() == b.to_bits())
+        );
+    }
+    g.bench_function("sweep_culled_360_beams", |b| {
+        b.iter(|| caster.scan(black_box((pose.0, pose.1)), a0, inc, &dirs, 12.0, &mut out))
+    });
+    g.bench_function("sweep_baseline_360_beams", |b| {
+        b.iter(|| {
+            sweep_baseline::scan(
+                &caster,
+                black_box((pose.0, pose.1)),
+                a0,
+                inc,
+                &dirs,
+                12.0,
+                &mut out,
+            )
+        })
+    });
+    g.bench_function("sweep_culled_360_beams_x10_poses_on_the_path", |b| {
+        b.iter(|| {
+            for &o in &path {
+                caster.scan(black_box(o), a0, inc, &dirs, 12.0, &mut out);
+            }
+        })
+    });
+    g.bench_function("sweep_baseline_360_beams_x10_poses_on_the_path", |b| {
+        b.iter(|| {
+            for &o in &path {
+                sweep_baseline::scan(&caster, black_box(o), a0, inc, &dirs, 12.0, &mut out);
+            }
         })
     });
     g.bench_function("grid_cast_360_beams", |b| {

@@ -4,11 +4,16 @@
 //!
 //! Whole scans, [`RayCaster::scan`], by an angular sweep: each shape within range is
 //! projected once onto the scan's angles, which gives the few beams it can cover; only those
-//! beams are tested against it, exactly ([`ray_circle`], [`ray_segment`]). A scan costs one
-//! projection per shape plus one exact test per (beam, shape it covers). It gives the answer
-//! of testing every beam against every shape, which the tests check. (The benchmark also
-//! measures a uniform-grid index with one cast per beam, which this sweep replaced; it lives
-//! beside the benchmark.)
+//! beams are tested against it, exactly ([`ray_circle`], [`ray_segment`]). It gives the
+//! answer of testing every beam against every shape, which the tests check.
+//!
+//! The circles are visited nearest first, by the rings of a uniform grid of their centres
+//! (1 m cells) around the origin. A cell whose circles could only reach beams that already
+//! hold nearer hits is skipped whole, and so is such a circle: in a dense field, most of the
+//! far ones. Since each beam keeps its nearest hit, skipping changes nothing, bit for bit;
+//! the order only decides how much is skipped. (The benchmark measures, in the same run, the
+//! sweep as it was before (benches/sweep_baseline.rs, which `tests/raycast_baseline.rs`
+//! checks bit for bit against this one), and a uniform-grid index with one cast per beam.)
 
 use crate::world::{Shape, World};
 
@@ -18,6 +23,77 @@ use crate::world::{Shape, World};
 pub struct RayCaster {
     circles: Vec<(f64, f64, f64)>,
     segments: Vec<(f64, f64, f64, f64)>,
+    grid: CircleGrid,
+}
+
+/// Side of a [`CircleGrid`] cell [m].
+const GRID_CELL_M: f64 = 1.0;
+
+/// The circles bucketed by the cell of their centre on a uniform grid, so that a scan can
+/// visit them nearest cells first, and skip a cell, or a circle, that nearer hits already
+/// hide. Cell `iy·nx + ix` holds `circles[start[c]..start[c + 1]]`.
+#[derive(Clone, Debug, Default)]
+struct CircleGrid {
+    /// Lower-left corner of cell (0, 0) [m].
+    x0: f64,
+    /// …
+    y0: f64,
+    /// Cell side [m].
+    cell: f64,
+    nx: usize,
+    ny: usize,
+    start: Vec<u32>,
+    /// The circles (x, y, r) [m], in cell order.
+    circles: Vec<(f64, f64, f64)>,
+    /// The largest radius [m].
+    r_max: f64,
+}
+
+impl CircleGrid {
+    fn new(circles: &[(f64, f64, f64)]) -> Self {
+        if circles.is_empty() {
+            return Self::default();
+        }
+        let fold = |f: fn(f64, f64) -> f64, init: f64, k: fn(&(f64, f64, f64)) -> f64| {
+            circles.iter().map(k).fold(init, f)
+        };
+        let (x0, y0) = (
+            fold(f64::min, f64::INFINITY, |c| c.0),
+            fold(f64::min, f64::INFINITY, |c| c.1),
+        );
+        let (x1, y1) = (
+            fold(f64::max, f64::NEG_INFINITY, |c| c.0),
+            fold(f64::max, f64::NEG_INFINITY, |c| c.1),
+        );
+        // At most 2¹⁶ cells a side: a huge world gets coarser cells, never a huge grid.
+        let cell = GRID_CELL_M.max((x1 - x0).max(y1 - y0) / 65_536.0);
+        let nx = ((x1 - x0) / cell).floor() as usize + 1;
+        let ny = ((y1 - y0) / cell).floor() as usize + 1;
+        let cell_of = |c: &(f64, f64, f64)| {
+            let ix = (((c.0 - x0) / cell).floor() as usize).min(nx - 1);
+            let iy = (((c.1 - y0) / cell).floor() as usize).min(ny - 1);
+            iy * nx + ix
+        };
+        let mut order: Vec<usize> = (0..circles.len()).collect();
+        order.sort_by_key(|&i| (cell_of(&circles[i]), i));
+        let mut start = vec![0u32; nx * ny + 1];
+        for c in circles {
+            start[cell_of(c) + 1] += 1;
+        }
+        for i in 0..nx * ny {
+            start[i + 1] += start[i];
+        }
+        Self {
+            x0,
+            y0,
+            cell,
+            nx,
+            ny,
+            start,
+            circles: order.iter().map(|&i| circles[i]).collect(),
+            r_max: fold(f64::max, 0.0, |c| c.2),
+        }
+    }
 }
 
 /// Distance along a unit ray (ox, oy) + t·(dx, dy) to a circle, if hit at t ≥ 0.
@@ -63,7 +139,7 @@ pub fn ray_segment(ox: f64, oy: f64, dx: f64, dy: f64, s: (f64, f64, f64, f64)) 
 }
 
 /// atan2(y, x) within 2e-5 rad (a minimax polynomial on [0, 1] and octant folding). The
-/// sweep pads every interval by a whole beam, so this error never drops a beam.
+/// sweep pads every interval by 1e-4 rad, so this error never drops a beam.
 #[inline]
 fn fast_atan2(y: f64, x: f64) -> f64 {
     let (ax, ay) = (x.abs(), y.abs());
@@ -101,10 +177,28 @@ fn fast_asin_upper(x: f64) -> f64 {
     }
 }
 
+/// ⌊x⌋ for |x| < 2⁶³ (an index), without the libm call that `f64::floor` is on baseline
+/// x86-64, which has no rounding instruction.
+#[inline(always)]
+fn floor_i64(x: f64) -> i64 {
+    let t = x as i64;
+    t - i64::from((t as f64) > x)
+}
+
+/// ⌈x⌉ for |x| < 2⁶³, as [`floor_i64`].
+#[inline(always)]
+fn ceil_i64(x: f64) -> i64 {
+    let t = x as i64;
+    t + i64::from((t as f64) < x)
+}
+
 /// The beams of a scan: angles `a0 + i·inc`, i < n; `full` when they close the circle.
 struct Fan {
     a0: f64,
-    inc: f64,
+    /// 1 / the beam increment: beam indices by a product. Its rounding shifts an index bound by at most
+    /// one beam at the interval's padded ends, which only adds or drops a beam that the
+    /// shape cannot reach.
+    inv_inc: f64,
     n: usize,
     full: bool,
 }
@@ -115,41 +209,65 @@ impl Fan {
     /// approximations' error, so a beam is never missed; extra beams only cost a test.
     #[inline]
     fn visit(&self, lo: f64, hi: f64, out: &mut [f64], hit: impl Fn(usize) -> f64) {
-        self.range(lo, hi, out, &hit);
-        if !self.full {
-            // A fan's angles are taken near its middle; an interval that crosses the
-            // opposite direction also covers the fan's other end.
-            self.range(
-                lo - std::f64::consts::TAU,
-                hi - std::f64::consts::TAU,
-                out,
-                &hit,
-            );
-            self.range(
-                lo + std::f64::consts::TAU,
-                hi + std::f64::consts::TAU,
-                out,
-                &hit,
-            );
-        }
-    }
-
-    #[inline]
-    fn range(&self, lo: f64, hi: f64, out: &mut [f64], hit: &impl Fn(usize) -> f64) {
-        let n = self.n as i64;
-        let first = ((lo - 1e-4 - self.a0) / self.inc).floor() as i64;
-        let last = ((hi + 1e-4 - self.a0) / self.inc).ceil() as i64;
-        let mut visit = |i: usize| {
+        self.each(lo, hi, |i| {
             let t = hit(i);
             if t < out[i] {
                 out[i] = t;
             }
-        };
+            true
+        });
+    }
+
+    /// True when every beam [`Fan::visit`] would test for [lo, hi] already holds a hit no
+    /// farther than `limit` [m]: then nothing at least `limit` away can change the scan there.
+    #[inline]
+    fn hidden(&self, lo: f64, hi: f64, out: &[f64], limit: f64) -> bool {
+        self.each(lo, hi, |i| out[i] <= limit)
+    }
+
+    /// Calls `f` on the beams of [lo, hi], padded as [`Fan::visit`] says, until it returns
+    /// false; true when it never did.
+    #[inline(always)]
+    fn each(&self, lo: f64, hi: f64, mut f: impl FnMut(usize) -> bool) -> bool {
+        if !self.range(lo, hi, &mut f) {
+            return false;
+        }
+        // A fan's angles are taken near its middle; an interval that crosses the opposite
+        // direction also covers the fan's other end.
+        self.full
+            || (self.range(
+                lo - std::f64::consts::TAU,
+                hi - std::f64::consts::TAU,
+                &mut f,
+            ) && self.range(
+                lo + std::f64::consts::TAU,
+                hi + std::f64::consts::TAU,
+                &mut f,
+            ))
+    }
+
+    #[inline(always)]
+    fn range(&self, lo: f64, hi: f64, f: &mut impl FnMut(usize) -> bool) -> bool {
+        let n = self.n as i64;
+        // The beams whose angles lie in the padded interval, and no more.
+        let first = ceil_i64((lo - 1e-4 - self.a0) * self.inv_inc);
+        let last = floor_i64((hi + 1e-4 - self.a0) * self.inv_inc);
         if self.full {
             let count = (last - first).min(n - 1) + 1;
-            let mut i = first.rem_euclid(n) as usize;
+            // Angles lie within a turn or two of the fan: a few conditional turns, no
+            // integer division.
+            let mut i = first;
+            while i < 0 {
+                i += n;
+            }
+            while i >= n {
+                i -= n;
+            }
+            let mut i = i as usize;
             for _ in 0..count {
-                visit(i);
+                if !f(i) {
+                    return false;
+                }
                 i += 1;
                 if i == self.n {
                     i = 0;
@@ -157,9 +275,12 @@ impl Fan {
             }
         } else {
             for i in first.max(0)..=last.min(n - 1) {
-                visit(i as usize);
+                if !f(i as usize) {
+                    return false;
+                }
             }
         }
+        true
     }
 }
 
@@ -186,7 +307,11 @@ impl RayCaster {
                 }
             }
         }
-        Self { circles, segments }
+        Self {
+            grid: CircleGrid::new(&circles),
+            circles,
+            segments,
+        }
     }
 
     /// The circles (x, y, r) [m].
@@ -208,6 +333,19 @@ impl RayCaster {
     /// `dirs[i]` (unit vectors, world frame), whose angles are `a0 + i·inc` [rad]; `out[i]`
     /// gets the distance to the first hit, or `+inf` beyond `max_m`.
     pub fn scan(
+        &self,
+        origin: (f64, f64),
+        a0: f64,
+        inc: f64,
+        dirs: &[(f64, f64)],
+        max_m: f64,
+        out: &mut [f64],
+    ) {
+        self.scan_with(origin, a0, inc, dirs, max_m, out);
+    }
+
+    #[inline]
+    fn scan_with(
         &self,
         (ox, oy): (f64, f64),
         a0: f64,
@@ -232,7 +370,7 @@ impl RayCaster {
         let mid = mid_raw - turns;
         let fan = Fan {
             a0: a0 - turns,
-            inc,
+            inv_inc: 1.0 / inc,
             n,
             full: inc * n as f64 >= tau - 0.5 * inc,
         };
@@ -246,26 +384,6 @@ impl RayCaster {
                 a
             }
         };
-        for &c in &self.circles {
-            let (px, py) = (c.0 - ox, c.1 - oy);
-            let d2 = px * px + py * py;
-            if d2 <= c.2 * c.2 {
-                // Inside: every beam sees the far wall.
-                fan.visit(mid - pi, mid + pi - 1e-9, out, |i| {
-                    ray_circle(ox, oy, dirs[i].0, dirs[i].1, c)
-                });
-                continue;
-            }
-            let d = d2.sqrt();
-            if d - c.2 > max_m {
-                continue;
-            }
-            let phi = near(fast_atan2(py, px), mid);
-            let w = fast_asin_upper(c.2 / d);
-            fan.visit(phi - w, phi + w, out, |i| {
-                ray_circle(ox, oy, dirs[i].0, dirs[i].1, c)
-            });
-        }
         for &s in &self.segments {
             if segment_distance_sq(s, ox, oy) > max_m * max_m {
                 continue;
@@ -281,6 +399,103 @@ impl RayCaster {
                 ray_segment(ox, oy, dirs[i].0, dirs[i].1, s)
             });
         }
+        // One circle: its beams, found by its angular span; nothing when nearer hits
+        // already hide that span.
+        let one_circle = |c: (f64, f64, f64), out: &mut [f64]| {
+            let (px, py) = (c.0 - ox, c.1 - oy);
+            let d2 = px * px + py * py;
+            if d2 <= c.2 * c.2 {
+                // Inside: every beam sees the far wall.
+                fan.visit(mid - pi, mid + pi - 1e-9, out, |i| {
+                    ray_circle(ox, oy, dirs[i].0, dirs[i].1, c)
+                });
+                return;
+            }
+            let d = d2.sqrt();
+            if d - c.2 > max_m {
+                return;
+            }
+            let phi = near(fast_atan2(py, px), mid);
+            let w = fast_asin_upper(c.2 / d);
+            if fan.hidden(phi - w, phi + w, out, d - c.2 - 1e-9) {
+                return;
+            }
+            fan.visit(phi - w, phi + w, out, |i| {
+                ray_circle(ox, oy, dirs[i].0, dirs[i].1, c)
+            });
+        };
+        // The circles, nearest cells first: ring k of the grid holds the cells k cells
+        // away from the origin's (Chebyshev), and no circle of ring k comes nearer than
+        // (k − 1)·cell − r_max. A cell, or a circle, is skipped when every beam it could
+        // reach already holds a nearer hit (`Fan::hidden`): that cannot change the scan,
+        // since each beam keeps its nearest hit, so the scan is the same whatever is skipped.
+        // The order only decides how much is.
+        let g = &self.grid;
+        if g.circles.is_empty() {
+            return self.finish(out, max_m);
+        }
+        let cx = ((ox - g.x0) / g.cell).floor() as i64;
+        let cy = ((oy - g.y0) / g.cell).floor() as i64;
+        let (nx, ny) = (g.nx as i64, g.ny as i64);
+        let k_min = (-cx).max(cx - (nx - 1)).max(-cy).max(cy - (ny - 1)).max(0);
+        let k_max = cx.max(nx - 1 - cx).max(cy).max(ny - 1 - cy).max(k_min);
+        // Half the diagonal of a cell, grown by the largest radius: every point of a cell's
+        // circles lies within this of the cell's centre.
+        let reach = g.cell * std::f64::consts::FRAC_1_SQRT_2 + g.r_max;
+        let cell_visit = |ix: i64, iy: i64, out: &mut [f64]| {
+            let c = iy as usize * g.nx + ix as usize;
+            let (a, b) = (g.start[c] as usize, g.start[c + 1] as usize);
+            if a == b {
+                return;
+            }
+            if b - a > 1 {
+                let (qx, qy) = (
+                    g.x0 + (ix as f64 + 0.5) * g.cell - ox,
+                    g.y0 + (iy as f64 + 0.5) * g.cell - oy,
+                );
+                let dc = (qx * qx + qy * qy).sqrt();
+                if dc > reach * 1.001 + 1e-9 {
+                    let phi = near(fast_atan2(qy, qx), mid);
+                    let w = fast_asin_upper(reach / dc);
+                    if fan.hidden(phi - w, phi + w, out, dc - reach - 1e-9) {
+                        return;
+                    }
+                }
+            }
+            for &c in &g.circles[a..b] {
+                one_circle(c, out);
+            }
+        };
+        for k in k_min..=k_max {
+            if (k - 1) as f64 * g.cell - g.r_max > max_m {
+                break;
+            }
+            let (xlo, xhi) = ((cx - k).max(0), (cx + k).min(nx - 1));
+            let (ylo, yhi) = ((cy - k).max(0), (cy + k).min(ny - 1));
+            if k == 0 {
+                cell_visit(cx, cy, out);
+                continue;
+            }
+            for iy in [cy - k, cy + k] {
+                if (0..ny).contains(&iy) {
+                    for ix in xlo..=xhi {
+                        cell_visit(ix, iy, out);
+                    }
+                }
+            }
+            for ix in [cx - k, cx + k] {
+                if (0..nx).contains(&ix) {
+                    for iy in ylo.max(cy - k + 1)..=yhi.min(cy + k - 1) {
+                        cell_visit(ix, iy, out);
+                    }
+                }
+            }
+        }
+        self.finish(out, max_m);
+    }
+
+    /// Beyond `max_m`: no return.
+    fn finish(&self, out: &mut [f64], max_m: f64) {
         for v in out.iter_mut() {
             if *v > max_m {
                 *v = f64::INFINITY;
@@ -392,6 +607,22 @@ mod tests {
                 );
             }
         }
+    }
+
+    #[test]
+    fn integer_floor_and_ceil_are_floor_and_ceil() {
+        let mut rng = ChaCha8Rng::seed_from_u64(13);
+        for k in 0..100_000 {
+            let x: f64 = match k % 4 {
+                0 => rng.gen_range(-1e6..1e6),
+                1 => f64::from(rng.gen_range(-1000..1000)),
+                2 => f64::from(rng.gen_range(-1000..1000)) + 0.5,
+                _ => rng.gen_range(-2.0..2.0),
+            };
+            assert_eq!(floor_i64(x), x.floor() as i64, "{x}");
+            assert_eq!(ceil_i64(x), x.ceil() as i64, "{x}");
+        }
+        assert_eq!((floor_i64(-0.0), ceil_i64(-0.0)), (0, 0));
     }
 
     #[test]

@@ -1,0 +1,199 @@
+//! The angular sweep as it was before the near-first culling (commit 3f5649f), kept beside
+//! the benchmark as its baseline: every circle in the order given, floor/ceil index bounds
+//! through libm, an integer remainder per interval. The benchmark measures it in the same run
+//! as [`RayCaster::scan`], which gives the same bits.
+
+#![allow(dead_code, clippy::all)]
+
+use models::raycast::{RayCaster, ray_circle, ray_segment};
+
+/// atan2(y, x) within 2e-5 rad (a minimax polynomial on [0, 1] and octant folding). The
+/// sweep pads every interval by a whole beam, so this error never drops a beam.
+#[inline]
+fn fast_atan2(y: f64, x: f64) -> f64 {
+    let (ax, ay) = (x.abs(), y.abs());
+    let (num, den, swap) = if ay > ax {
+        (ax, ay, true)
+    } else {
+        (ay, ax, false)
+    };
+    if den == 0.0 {
+        return 0.0;
+    }
+    let t = num / den;
+    let t2 = t * t;
+    let mut a = t
+        * (0.999_866_0
+            + t2 * (-0.330_299_5 + t2 * (0.180_141_0 + t2 * (-0.085_133_0 + t2 * 0.020_835_1))));
+    if swap {
+        a = std::f64::consts::FRAC_PI_2 - a;
+    }
+    if x < 0.0 {
+        a = std::f64::consts::PI - a;
+    }
+    if y < 0.0 { -a } else { a }
+}
+
+/// An upper bound of asin(x) for x in [0, 1], tight for small x.
+#[inline]
+fn fast_asin_upper(x: f64) -> f64 {
+    if x < 0.5 {
+        // x + x³/6 + 3x⁵/40 + 5x⁷/112 + (rest ≤ 1.2e-3 at 0.5), padded.
+        let x2 = x * x;
+        x * (1.0 + x2 * (1.0 / 6.0 + x2 * (3.0 / 40.0 + x2 * (5.0 / 112.0 + x2 * 0.1)))) + 1e-9
+    } else {
+        x.min(1.0).asin()
+    }
+}
+
+/// The beams of a scan: angles `a0 + i·inc`, i < n; `full` when they close the circle.
+struct Fan {
+    a0: f64,
+    inc: f64,
+    n: usize,
+    full: bool,
+}
+
+impl Fan {
+    /// Tests `hit` on every beam whose angle lies in [lo, hi] (hi − lo < 2π), keeping the
+    /// nearest hit per beam. The interval is widened by 1e-4 rad, more than the angle
+    /// approximations' error, so a beam is never missed; extra beams only cost a test.
+    #[inline]
+    fn visit(&self, lo: f64, hi: f64, out: &mut [f64], hit: impl Fn(usize) -> f64) {
+        self.range(lo, hi, out, &hit);
+        if !self.full {
+            // A fan's angles are taken near its middle; an interval that crosses the
+            // opposite direction also covers the fan's other end.
+            self.range(
+                lo - std::f64::consts::TAU,
+                hi - std::f64::consts::TAU,
+                out,
+                &hit,
+            );
+            self.range(
+                lo + std::f64::consts::TAU,
+                hi + std::f64::consts::TAU,
+                out,
+                &hit,
+            );
+        }
+    }
+
+    #[inline]
+    fn range(&self, lo: f64, hi: f64, out: &mut [f64], hit: &impl Fn(usize) -> f64) {
+        let n = self.n as i64;
+        let first = ((lo - 1e-4 - self.a0) / self.inc).floor() as i64;
+        let last = ((hi + 1e-4 - self.a0) / self.inc).ceil() as i64;
+        let mut visit = |i: usize| {
+            let t = hit(i);
+            if t < out[i] {
+                out[i] = t;
+            }
+        };
+        if self.full {
+            let count = (last - first).min(n - 1) + 1;
+            let mut i = first.rem_euclid(n) as usize;
+            for _ in 0..count {
+                visit(i);
+                i += 1;
+                if i == self.n {
+                    i = 0;
+                }
+            }
+        } else {
+            for i in first.max(0)..=last.min(n - 1) {
+                visit(i as usize);
+            }
+        }
+    }
+}
+
+/// Squared distance from (x, y) to a segment (ax, ay, bx, by).
+fn segment_distance_sq(s: (f64, f64, f64, f64), x: f64, y: f64) -> f64 {
+    let (px, py) = models::world::segment_nearest((s.0, s.1), (s.2, s.3), x, y);
+    (x - px) * (x - px) + (y - py) * (y - py)
+}
+
+/// A whole scan by the angular sweep (module docs). Beam `i` leaves the origin along
+/// `dirs[i]` (unit vectors, world frame), whose angles are `a0 + i·inc` [rad]; `out[i]`
+/// gets the distance to the first hit, or `+inf` beyond `max_m`.
+pub fn scan(
+    rc: &RayCaster,
+    (ox, oy): (f64, f64),
+    a0: f64,
+    inc: f64,
+    dirs: &[(f64, f64)],
+    max_m: f64,
+    out: &mut [f64],
+) {
+    let n = dirs.len().min(out.len());
+    let out = &mut out[..n];
+    out.fill(f64::INFINITY);
+    if n == 0 {
+        return;
+    }
+    let pi = std::f64::consts::PI;
+    let tau = std::f64::consts::TAU;
+    // Shape angles are taken within π of the fan's middle. The middle is wrapped into
+    // (−π, π], so that one conditional turn brings any atan2 result there, and the fan's
+    // first angle is turned by the same whole turns.
+    let mid_raw = a0 + 0.5 * inc * (n as f64 - 1.0);
+    let turns = tau * ((mid_raw + pi) / tau).floor();
+    let mid = mid_raw - turns;
+    let fan = Fan {
+        a0: a0 - turns,
+        inc,
+        n,
+        full: inc * n as f64 >= tau - 0.5 * inc,
+    };
+    let near = |a: f64, reference: f64| {
+        let d = a - reference;
+        if d > pi {
+            a - tau
+        } else if d <= -pi {
+            a + tau
+        } else {
+            a
+        }
+    };
+    for &c in rc.circles() {
+        let (px, py) = (c.0 - ox, c.1 - oy);
+        let d2 = px * px + py * py;
+        if d2 <= c.2 * c.2 {
+            // Inside: every beam sees the far wall.
+            fan.visit(mid - pi, mid + pi - 1e-9, out, |i| {
+                ray_circle(ox, oy, dirs[i].0, dirs[i].1, c)
+            });
+            continue;
+        }
+        let d = d2.sqrt();
+        if d - c.2 > max_m {
+            continue;
+        }
+        let phi = near(fast_atan2(py, px), mid);
+        let w = fast_asin_upper(c.2 / d);
+        fan.visit(phi - w, phi + w, out, |i| {
+            ray_circle(ox, oy, dirs[i].0, dirs[i].1, c)
+        });
+    }
+    for &s in rc.segments() {
+        if segment_distance_sq(s, ox, oy) > max_m * max_m {
+            continue;
+        }
+        let a = near(fast_atan2(s.1 - oy, s.0 - ox), mid);
+        let mut b = near(fast_atan2(s.3 - oy, s.2 - ox), a);
+        if (b - a).abs() >= pi - 1e-9 {
+            // The origin is (nearly) on the segment's line between its ends: all beams.
+            b = a + tau - 1e-9;
+        }
+        let (lo, hi) = if a <= b { (a, b) } else { (b, a) };
+        fan.visit(lo, hi, out, |i| {
+            ray_segment(ox, oy, dirs[i].0, dirs[i].1, s)
+        });
+    }
+    for v in out.iter_mut() {
+        if *v > max_m {
+            *v = f64::INFINITY;
+        }
+    }
+}

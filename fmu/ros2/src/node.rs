@@ -120,20 +120,32 @@ pub fn subscription<M: RosType + serde::de::DeserializeOwned + 'static>(
         .map_err(|e| anyhow::anyhow!("subscription to {topic}: {e:?}"))
 }
 
-/// Takes every message that has arrived; returns the newest. A message that cannot be
-/// deserialised is counted in `bad` and skipped.
+/// Takes every message that has arrived (at most 1000 a tick); returns the newest. A
+/// message that cannot be deserialised is counted in `bad`, and the first one on each topic
+/// is logged.
 fn newest<M: 'static + serde::de::DeserializeOwned>(
     sub: &ros2_client::Subscription<M>,
+    topic: &str,
     bad: &mut u64,
+    log: &mut impl FnMut(&str),
 ) -> Option<M> {
     let mut last = None;
-    loop {
+    for _ in 0..1000 {
         match sub.take() {
             Ok(Some((m, _info))) => last = Some(m),
-            Ok(None) => return last,
-            Err(_) => *bad += 1,
+            Ok(None) => break,
+            Err(e) => {
+                *bad += 1;
+                if *bad == 1 {
+                    log(&format!(
+                        "undecodable message on {topic}, skipped: {e:?} (further ones are \
+                         counted, not logged)"
+                    ));
+                }
+            }
         }
     }
+    last
 }
 
 /// The most samples each statistic keeps (the first ones: about 14 h at 20 Hz).
@@ -222,6 +234,8 @@ pub fn run<N: Navigator>(
     let mut stats = Stats::default();
     let clock = |t: Instant| t.duration_since(start).as_secs_f64();
     let mut publish_failures = 0u64;
+    // Undecodable messages on the scan, odometry and goal topics.
+    let mut bad = [0u64; 3];
     while !stop.load(Ordering::Relaxed) {
         let now = Instant::now();
         if now < next {
@@ -235,15 +249,16 @@ pub fn run<N: Navigator>(
         next += period;
         let woke = Instant::now();
         let t = clock(woke);
-        if let Some(m) = newest(&scan_sub, &mut stats.bad_messages) {
+        if let Some(m) = newest(&scan_sub, &topics.scan, &mut bad[0], &mut log) {
             control.on_scan(&m, t);
         }
-        if let Some(m) = newest(&odom_sub, &mut stats.bad_messages) {
+        if let Some(m) = newest(&odom_sub, &topics.odom, &mut bad[1], &mut log) {
             control.on_odom(&m, t);
         }
-        if let Some(m) = newest(&goal_sub, &mut stats.bad_messages) {
+        if let Some(m) = newest(&goal_sub, &topics.goal, &mut bad[2], &mut log) {
             control.on_goal(&m, t);
         }
+        stats.bad_messages = bad.iter().sum();
         let out = control.tick(t);
         for line in &out.log {
             log(line);

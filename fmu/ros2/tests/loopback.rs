@@ -174,6 +174,8 @@ fn stale_input_brakes_the_robot_and_says_why_once_per_episode() {
                 }
                 if scan_due() {
                     b.scan(scan_msg(360, -std::f64::consts::PI, CLEAR));
+                    // And one that does not decode: skipped, counted, logged once.
+                    b.not_a_scan();
                 }
                 if goal_due() {
                     b.goal(3.0, 0.0, 0.0, "odom");
@@ -330,6 +332,11 @@ fn stale_input_brakes_the_robot_and_says_why_once_per_episode() {
     assert!(stat.is_some_and(|s| s.success()), "{stat:?}\n{log}");
     let count = |s: &str| log.matches(s).count();
     assert_eq!(count("braking: no scan for"), 1, "{log}");
+    assert_eq!(count("undecodable message on /scan"), 1, "{log}");
+    assert!(
+        log.contains(" undecodable messages)") && !log.contains(" 0 undecodable messages)"),
+        "{log}"
+    );
     assert_eq!(count("braking: no odometry for"), 1, "{log}");
     assert_eq!(
         count("braking: invalid odometry: Odometry.pose.pose.position.x = NaN"),

@@ -127,12 +127,22 @@ impl Drop for NodeProcess {
     }
 }
 
+/// A message under `LaserScan`'s type name that is not one: four bytes, which no scan
+/// decodes from.
+#[derive(Debug, serde::Serialize)]
+pub struct NotAScan(pub i32);
+
+impl kobuki_ros2::msgs::RosType for NotAScan {
+    const TYPE: (&'static str, &'static str) = LaserScan::TYPE;
+}
+
 /// The test's own participant: publishes what the robot's drivers would, listens to the
 /// node.
 pub struct Bus {
     _ctx: ros2_client::Context,
     _node: ros2_client::Node,
     scan: ros2_client::Publisher<LaserScan>,
+    not_a_scan: ros2_client::Publisher<NotAScan>,
     odom: ros2_client::Publisher<Odometry>,
     goal: ros2_client::Publisher<PoseStamped>,
     cmd: ros2_client::Subscription<Twist>,
@@ -166,6 +176,7 @@ impl Bus {
         let r = reliable_qos();
         Self {
             scan: publisher(&mut n, "/scan", &sensor_qos()).unwrap(),
+            not_a_scan: publisher(&mut n, "/scan", &sensor_qos()).unwrap(),
             odom: publisher(&mut n, "/odom", &r).unwrap(),
             goal: publisher(&mut n, "/goal_pose", &r).unwrap(),
             cmd: subscription(&mut n, cmd_topic, &r).unwrap(),
@@ -236,6 +247,13 @@ impl Bus {
     /// Publishes a scan.
     pub fn scan(&self, m: LaserScan) {
         self.scan.publish(m).expect("publishing the scan");
+    }
+
+    /// Publishes four bytes on the scan topic, under the scan's type name.
+    pub fn not_a_scan(&self) {
+        self.not_a_scan
+            .publish(NotAScan(7))
+            .expect("publishing junk");
     }
 }
 

@@ -4,9 +4,11 @@
 
 use std::path::Path;
 
+use models::profile::Profile;
 use models::scenario::Scenario;
 use navigator::Params;
 use navigator::params::Repulsion;
+use tuner::gains::GainsFile;
 use tuner::sim::{End, SimOptions, Trajectory, scenario_params};
 use tuner::{InProcess, Metrics, simulate};
 
@@ -95,5 +97,31 @@ fn without_a_trap_the_paper_trajectory_is_unchanged_bit_for_bit() {
         for (a, b) in on.samples.iter().zip(&off.samples) {
             assert_eq!(a, b, "{rel}: trajectories differ at t = {} s", a.t_s);
         }
+    }
+}
+
+#[test]
+fn the_realistic_robot_gets_through_barn_world_140_where_its_own_closures_left_no_route() {
+    // With these seeds the escape once closed, one after another, the passages the velocity
+    // filter would not let the noisy robot through, and then called the goal unreachable.
+    // Now the closures are opened again before that verdict, and the robot gets through.
+    let s = Scenario::load(
+        &Path::new(env!("CARGO_MANIFEST_DIR")).join("../models/worlds/barn/world_140.world"),
+    )
+    .unwrap();
+    for seed in [1, 2] {
+        let opts = SimOptions {
+            profile: Profile::Realistic,
+            seed,
+            ..SimOptions::default()
+        };
+        let p = tuner::eval::run_params(&s, &GainsFile::defaults(), &opts, 360).unwrap();
+        let t = simulate(&s, &mut InProcess::new(p).unwrap(), &opts).unwrap();
+        let m = Metrics::of(&s, &t);
+        assert!(m.success && !m.collision, "seed {seed}: {m:?}");
+        assert!(
+            t.samples.iter().any(|x| x.control.status == 4),
+            "seed {seed}: it escaped on the way"
+        );
     }
 }

@@ -272,6 +272,20 @@ impl Grid {
         self.update(c)
     }
 
+    /// Reopens every cell [`Grid::close`] closed; true when there was one.
+    pub fn reopen(&mut self) -> bool {
+        let mut any = false;
+        for i in 0..self.marks.len() {
+            let c = self.marks[i] as usize;
+            if self.closed[c] {
+                self.closed[c] = false;
+                self.update(c);
+                any = true;
+            }
+        }
+        any
+    }
+
     /// A beam from `from` that returned at `to`: the cells it crosses up to a cell short of
     /// `to`, never `to`'s own, lose evidence. The cells are visited once each, in order, by
     /// a grid traversal (Amanatides & Woo 1987).
@@ -834,6 +848,11 @@ pub(super) mod tests {
         assert_eq!(back.evidence, g.evidence);
         assert_eq!(back.clearance_mm, g.clearance_mm);
         assert_eq!(back.occupied_count(), g.occupied_count());
+        // Reopened, the closed cell is as its evidence says: free, since beams crossed it.
+        assert!(g.reopen());
+        assert!(!g.occupied[g.cell_of(gate).unwrap()]);
+        assert!(g.occupied[g.cell_of(wall).unwrap()], "evidence stays");
+        assert!(!g.reopen(), "nothing left to reopen");
     }
 
     #[test]

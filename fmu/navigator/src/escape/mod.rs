@@ -18,7 +18,8 @@
 //!   at the trap *and* the straight segment to the goal is free on the map (every sample has
 //!   at least `robot.radius` of clearance).
 //! * **Unreachable** (`status.code` 2): with the current map no passable path joins the
-//!   robot to the goal, e.g. a goal inside an obstacle. The robot brakes to a stop.
+//!   robot to the goal, e.g. a goal inside an obstacle, even with the passages this escape
+//!   closed itself opened again. The robot brakes to a stop.
 //! * **Budget spent** (`status.code` 2): more than `escape.budget` spent escaping for this
 //!   goal. The robot brakes to a stop.
 //!
@@ -40,8 +41,12 @@
 //! holds between the moments the drift moves an obstacle's image by a cell. Where it does
 //! not hold, `escape.budget` bounds the time spent escaping: the escape ends in arrival, an
 //! unreachable goal, or a stop when the budget is spent, never in endless motion. Cells the
-//! escape closes itself (a passage the robot could not pass) are never cleared, so that
-//! closing cannot cycle. As before, the argument holds on the grid: passages narrower than
+//! escape closes itself (a passage the robot could not pass) are not cleared by beams. When
+//! they leave no route, they are all opened again and the robot tries those passages once
+//! more, before the goal is called unreachable, which the map's evidence alone decides. With
+//! a noisy lidar a passage that blocked the robot once can let it through from another
+//! approach. Closing can therefore cycle, and `escape.budget` is what ends a cycle that
+//! never gets through. As before, the argument holds on the grid: passages narrower than
 //! twice the inflation are closed, and the robot stays inside the grid box.
 
 mod grid;
@@ -324,6 +329,14 @@ impl Escape {
         }
         let mut route = grid.descend(q, step_max_m);
         if route.is_none() && !grid.fresh() {
+            grid.plan(goal.position(), q);
+            self.planned_at_s = time_s;
+            route = grid.descend(q, step_max_m);
+        }
+        if route.is_none() && grid.reopen() {
+            // No route with the passages this escape closed: try them again, before the goal
+            // is called unreachable on the evidence alone.
+            self.closed = 0;
             grid.plan(goal.position(), q);
             self.planned_at_s = time_s;
             route = grid.descend(q, step_max_m);

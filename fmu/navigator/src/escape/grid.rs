@@ -14,7 +14,8 @@
 //! a noisy return in free space, or an obstacle smeared to where it is not by drifting
 //! odometry, fades, while a surface hit in every scan stays. Beams without a return are no
 //! evidence (a dropped beam looks like one). Cells the escape closes itself (a passage the
-//! robot could not pass, see [`super`]) stay occupied. Each cell keeps its clearance, the
+//! robot could not pass, see [`super`]) stay occupied until the escape opens them again
+//! ([`Grid::reopen`]). Each cell keeps its clearance, the
 //! distance between its centre and the nearest occupied cell's centre.
 //!
 //! # The navigation function
@@ -82,7 +83,7 @@ pub struct Grid {
     occupied: Vec<bool>,
     /// Each cell's evidence of being occupied (module docs).
     evidence: Vec<u8>,
-    /// Cells the escape closed: occupied for good.
+    /// Cells the escape closed: occupied whatever beams say, until [`Grid::reopen`].
     closed: Vec<bool>,
     /// Cells that ever held evidence, in the order they were first touched.
     pub(super) marks: Vec<u32>,
@@ -262,7 +263,8 @@ impl Grid {
         self.update(c)
     }
 
-    /// Closes the cell holding `p` for good (a passage the robot could not pass).
+    /// Closes the cell holding `p` (a passage the robot could not pass): occupied whatever
+    /// beams say, until [`Grid::reopen`].
     pub fn close(&mut self, p: Point2<f64>) -> bool {
         let Some(c) = self.cell_of(p) else {
             return false;

@@ -305,6 +305,8 @@ pub struct Control<N: Navigator> {
     odom: Latest<(f64, f64, f64)>,
     odom_frame: String,
     goal: Latest<(f64, f64, f64)>,
+    /// The newest goal's frame, without a leading slash.
+    goal_frame: String,
     brake: Option<Brake>,
     /// The FMU must be reset before its next step.
     reset_pending: bool,
@@ -333,6 +335,7 @@ impl<N: Navigator> Control<N> {
             odom: Latest::None,
             odom_frame: String::new(),
             goal: Latest::None,
+            goal_frame: String::new(),
             brake: None,
             reset_pending: false,
             last_tick_s: None,
@@ -417,17 +420,6 @@ impl<N: Navigator> Control<N> {
             Err(bad("position.x", p.position.x))
         } else if !p.position.y.is_finite() {
             Err(bad("position.y", p.position.y))
-        } else if !self.cfg.any_goal_frame
-            && !goal.header.frame_id.is_empty()
-            && !self.odom_frame.is_empty()
-            && frame(&goal.header.frame_id) != self.odom_frame
-        {
-            Err(format!(
-                "PoseStamped.header.frame_id = `{}`, but the odometry frame is `{}`: the node \
-                 has no transforms; send goals in `{}` (RViz: Fixed Frame), or start it with \
-                 --any-goal-frame",
-                goal.header.frame_id, self.odom_frame, self.odom_frame
-            ))
         } else {
             p.orientation.yaw().ok_or_else(|| {
                 let q = p.orientation;
@@ -445,6 +437,21 @@ impl<N: Navigator> Control<N> {
             },
             Err(e) => Latest::Invalid(e),
         };
+        self.goal_frame = frame(&goal.header.frame_id).to_string();
+    }
+
+    /// Why the goal's frame cannot be used, if it cannot: the node has no transforms, so the
+    /// goal must be in the odometry frame (checked whenever either changes, whichever came
+    /// first).
+    fn goal_frame_error(&self) -> Option<String> {
+        let (g, o) = (&self.goal_frame, &self.odom_frame);
+        (!self.cfg.any_goal_frame && !g.is_empty() && !o.is_empty() && g != o).then(|| {
+            format!(
+                "PoseStamped.header.frame_id = `{g}`, but the odometry frame is `{o}`: the node \
+                 has no transforms; send goals in `{o}` (RViz: Fixed Frame), or start it with \
+                 --any-goal-frame"
+            )
+        })
     }
 
     /// Why the robot must brake at `now_s`, if it must (before stepping the FMU).
@@ -452,7 +459,11 @@ impl<N: Navigator> Control<N> {
         match &self.goal {
             Latest::None => return Some(Brake::NoGoal),
             Latest::Invalid(e) => return Some(Brake::InvalidGoal(e.clone())),
-            Latest::Valid { .. } => {}
+            Latest::Valid { .. } => {
+                if let Some(e) = self.goal_frame_error() {
+                    return Some(Brake::InvalidGoal(e));
+                }
+            }
         }
         match &self.scan {
             Latest::None => return Some(Brake::ScanStale(None)),

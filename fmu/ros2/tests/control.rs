@@ -212,6 +212,23 @@ fn bad_messages_get_the_safe_answer_and_a_message_naming_the_field() {
 }
 
 #[test]
+fn a_goal_in_another_frame_is_refused_whichever_comes_first() {
+    let mut c = control();
+    // The goal in `map` before any odometry names its frame.
+    c.on_goal(&goal(3.0, 0.0, 0.0, "map"), 0.0);
+    c.on_scan(&clear_scan(), 0.0);
+    c.on_odom(&odom(0.0, 0.0, 0.0), 0.01);
+    let o = c.tick(0.05);
+    assert_eq!(o.status, code::INVALID_GOAL, "{}", o.text);
+    assert!(o.text.contains("frame_id = `map`"), "{}", o.text);
+    // The same goal in `odom` drives.
+    c.on_goal(&goal(3.0, 0.0, 0.0, "odom"), 0.06);
+    c.on_scan(&clear_scan(), 0.06);
+    c.on_odom(&odom(0.0, 0.0, 0.0), 0.06);
+    assert_eq!(c.tick(0.10).status, 0);
+}
+
+#[test]
 fn a_720_beam_scan_from_zero_reaches_the_fmu_by_angle() {
     let mut c = control();
     // A wall 1 m ahead (±30°) in a 720-beam scan that starts at 0 rad, as some drivers send.

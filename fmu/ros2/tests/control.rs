@@ -4,8 +4,9 @@
 
 mod common;
 
-use kobuki_ros2::control::{Config, Control, FmuNavigator, Navigator, Output, code};
+use kobuki_ros2::control::{Config, Control, FmuNavigator, Navigator, Output, Step, code};
 use kobuki_ros2::msgs::{Header, LaserScan, Odometry, PoseStamped, Time};
+use kobuki_ros2::resample::Beams;
 
 fn control() -> Control<FmuNavigator> {
     let nav = FmuNavigator::load(&common::fmu_path(), "control-test", Vec::new()).unwrap();
@@ -40,7 +41,13 @@ fn clear_scan() -> LaserScan {
 
 /// Ticks at 20 Hz from `t` for `n` ticks, feeding odometry and (when `scan`) scans at every
 /// tick; returns the outputs.
-fn run(c: &mut Control<FmuNavigator>, t: &mut f64, n: usize, scan: bool, odo: bool) -> Vec<Output> {
+fn run<N: Navigator>(
+    c: &mut Control<N>,
+    t: &mut f64,
+    n: usize,
+    scan: bool,
+    odo: bool,
+) -> Vec<Output> {
     (0..n)
         .map(|_| {
             *t += 0.05;
@@ -226,6 +233,81 @@ fn a_goal_in_another_frame_is_refused_whichever_comes_first() {
     c.on_scan(&clear_scan(), 0.06);
     c.on_odom(&odom(0.0, 0.0, 0.0), 0.06);
     assert_eq!(c.tick(0.10).status, 0);
+}
+
+/// The packaged FMU, with `fmi2DoStep` failing on the steps `fail` names (0-based count of
+/// step calls), as an FMU error would.
+struct Failing {
+    fmu: FmuNavigator,
+    calls: usize,
+    resets: usize,
+    fail: std::ops::Range<usize>,
+}
+
+impl Navigator for Failing {
+    fn beams(&self) -> Beams {
+        self.fmu.beams()
+    }
+    fn step(
+        &mut self,
+        t_s: f64,
+        h_s: f64,
+        odom: (f64, f64, f64),
+        goal: (f64, f64, f64),
+        ranges: &[f64],
+    ) -> Result<Step, String> {
+        let k = self.calls;
+        self.calls += 1;
+        if self.fail.contains(&k) {
+            return Err("fmi2DoStep returned fmi2Error".into());
+        }
+        self.fmu.step(t_s, h_s, odom, goal, ranges)
+    }
+    fn reset(&mut self) -> Result<(), String> {
+        self.resets += 1;
+        self.fmu.reset()
+    }
+}
+
+#[test]
+fn an_fmu_error_brakes_logs_once_and_driving_resumes_after_a_reset() {
+    let fmu = FmuNavigator::load(&common::fmu_path(), "failing", Vec::new()).unwrap();
+    let nav = Failing {
+        fmu,
+        calls: 0,
+        resets: 0,
+        fail: 10..15,
+    };
+    let mut c = Control::new(nav, Config::default());
+    let mut t = 0.0;
+    c.on_goal(&goal(3.0, 0.0, 0.0, "odom"), 0.0);
+    let o = run(&mut c, &mut t, 25, true, true);
+    // Steps 0–9 drive, 10–14 fail, then it drives again.
+    let failed: Vec<_> = o.iter().filter(|o| o.status == code::FMU_ERROR).collect();
+    assert_eq!(failed.len(), 5);
+    assert!(
+        failed
+            .iter()
+            .all(|o| o.twist.linear.x == 0.0 && o.twist.angular.z == 0.0)
+    );
+    assert!(
+        failed[0]
+            .text
+            .contains("FMU error: fmi2DoStep returned fmi2Error"),
+        "{}",
+        failed[0].text
+    );
+    let logs: Vec<_> = o.iter().flat_map(|o| o.log.clone()).collect();
+    assert_eq!(
+        logs.iter()
+            .filter(|l| l.starts_with("braking: FMU error"))
+            .count(),
+        1,
+        "{logs:?}"
+    );
+    assert_eq!(o.last().unwrap().status, 0, "drives again");
+    // Reset before each retry after an error (5), and once before the first step.
+    assert!(c.navigator().resets >= 5, "{}", c.navigator().resets);
 }
 
 #[test]

@@ -102,8 +102,10 @@ pub struct TuneArgs {
     /// The argmin search.
     #[arg(long, value_name = "NAME", default_value = "nelder-mead", value_parser = parse_solver)]
     pub solver: tuner::search::Solver,
-    /// Budget: at most this many evaluations of the training set (deterministic).
-    #[arg(long, value_name = "N", default_value_t = 300, value_parser = parse_evals)]
+    /// Budget: at most this many evaluations of the training set (deterministic). On the
+    /// shipped training set, Nelder–Mead's best cost after 150 is within 0.6 % of its best
+    /// after 300.
+    #[arg(long, value_name = "N", default_value_t = 150, value_parser = parse_evals)]
     pub evals: usize,
     /// Budget: at most this much wall time, in seconds (where it stops then depends on the
     /// machine).

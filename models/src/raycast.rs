@@ -12,10 +12,16 @@
 //! hold nearer hits is skipped whole, and so is such a circle: in a dense field, most of the
 //! far ones. Since each beam keeps its nearest hit, skipping changes nothing, bit for bit;
 //! the order only decides how much is skipped. (The benchmark measures, in the same run, the
-//! sweep as it was before (benches/sweep_baseline.rs, which `tests/raycast_baseline.rs`
-//! checks bit for bit against this one), and a uniform-grid index with one cast per beam.)
+//! sweep as it was before (benches/common/sweep_baseline.rs, which the unit tests check bit
+//! for bit against this one), and a uniform-grid index with one cast per beam.)
 
 use crate::world::{Shape, World};
+
+/// The sweep before the near-first culling, which the unit tests compare with bit for bit
+/// (the benchmark measures it beside the new one).
+#[cfg(test)]
+#[path = "../benches/common/sweep_baseline.rs"]
+mod sweep_baseline;
 
 /// A world prepared for fast ray casts: its circles (x, y, r) and segments
 /// (ax, ay, bx, by) [m].
@@ -140,8 +146,9 @@ pub fn ray_segment(ox: f64, oy: f64, dx: f64, dy: f64, s: (f64, f64, f64, f64)) 
 
 /// atan2(y, x) within 2e-5 rad (a minimax polynomial on [0, 1] and octant folding). The
 /// sweep pads every interval by 1e-4 rad, so this error never drops a beam.
+#[doc(hidden)] // shared with the benchmark's baseline sweep
 #[inline]
-fn fast_atan2(y: f64, x: f64) -> f64 {
+pub fn fast_atan2(y: f64, x: f64) -> f64 {
     let (ax, ay) = (x.abs(), y.abs());
     let (num, den, swap) = if ay > ax {
         (ax, ay, true)
@@ -166,8 +173,9 @@ fn fast_atan2(y: f64, x: f64) -> f64 {
 }
 
 /// An upper bound of asin(x) for x in [0, 1], tight for small x.
+#[doc(hidden)] // shared with the benchmark's baseline sweep
 #[inline]
-fn fast_asin_upper(x: f64) -> f64 {
+pub fn fast_asin_upper(x: f64) -> f64 {
     if x < 0.5 {
         // x + x³/6 + 3x⁵/40 + 5x⁷/112 + (rest ≤ 1.2e-3 at 0.5), padded.
         let x2 = x * x;
@@ -285,7 +293,8 @@ impl Fan {
 }
 
 /// Squared distance from (x, y) to a segment (ax, ay, bx, by).
-fn segment_distance_sq(s: (f64, f64, f64, f64), x: f64, y: f64) -> f64 {
+#[doc(hidden)] // shared with the benchmark's baseline sweep
+pub fn segment_distance_sq(s: (f64, f64, f64, f64), x: f64, y: f64) -> f64 {
     let (px, py) = crate::world::segment_nearest((s.0, s.1), (s.2, s.3), x, y);
     (x - px) * (x - px) + (y - py) * (y - py)
 }
@@ -522,9 +531,20 @@ mod tests {
         if best <= max_m { best } else { f64::INFINITY }
     }
 
-    fn random_world(rng: &mut ChaCha8Rng) -> World {
+    /// The unit directions (cos, sin) of the beams at `a0 + i·inc`, i < n.
+    fn fan_dirs(a0: f64, inc: f64, n: usize) -> Vec<(f64, f64)> {
+        (0..n)
+            .map(|i| {
+                let (s, c) = (a0 + i as f64 * inc).sin_cos();
+                (c, s)
+            })
+            .collect()
+    }
+
+    /// A world of 1 to `most − 1` random circles, segments and boxes.
+    fn random_world(rng: &mut ChaCha8Rng, most: usize) -> World {
         let mut shapes = Vec::new();
-        for _ in 0..rng.gen_range(1..60) {
+        for _ in 0..rng.gen_range(1..most) {
             let (x, y) = (rng.gen_range(-5.0..5.0), rng.gen_range(-5.0..5.0));
             shapes.push(match rng.gen_range(0..3) {
                 0 => Shape::Circle {
@@ -556,7 +576,7 @@ mod tests {
     fn sweep_scan_equals_brute_force_on_random_worlds() {
         let mut rng = ChaCha8Rng::seed_from_u64(5);
         for case in 0..300 {
-            let w = random_world(&mut rng);
+            let w = random_world(&mut rng, 60);
             let rc = RayCaster::new(&w);
             let n = [4usize, 90, 360, 720][case % 4];
             // Full circles and partial fans.
@@ -568,12 +588,7 @@ mod tests {
             let inc = span / n as f64;
             let a0 = rng.gen_range(-7.0..7.0);
             let (ox, oy) = (rng.gen_range(-7.0..7.0), rng.gen_range(-7.0..7.0));
-            let dirs: Vec<(f64, f64)> = (0..n)
-                .map(|i| {
-                    let (s, c) = (a0 + i as f64 * inc).sin_cos();
-                    (c, s)
-                })
-                .collect();
+            let dirs = fan_dirs(a0, inc, n);
             let max = rng.gen_range(1.0..15.0);
             let mut out = vec![0.0; n];
             rc.scan((ox, oy), a0, inc, &dirs, max, &mut out);
@@ -605,6 +620,44 @@ mod tests {
                     "case {case} beam {i}: sweep {} vs brute {b}",
                     out[i]
                 );
+            }
+        }
+    }
+
+    #[test]
+    fn the_culled_sweep_is_the_baseline_sweep_bit_for_bit() {
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        let barn =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("worlds/barn/world_10.world");
+        let mut worlds: Vec<World> = (0..300).map(|_| random_world(&mut rng, 120)).collect();
+        worlds.push(World::load(&barn).unwrap());
+        for (case, w) in worlds.iter().enumerate() {
+            let rc = RayCaster::new(w);
+            let poses = if case == 300 { 200 } else { 10 };
+            for _ in 0..poses {
+                let n = [90usize, 360, 720][rng.gen_range(0..3)];
+                let span = if rng.gen_bool(0.5) {
+                    std::f64::consts::TAU
+                } else {
+                    rng.gen_range(0.5..6.0)
+                };
+                let inc = span / n as f64;
+                let a0 = rng.gen_range(-7.0..7.0);
+                let (ox, oy) = (rng.gen_range(-7.0..7.0), rng.gen_range(-4.0..14.0));
+                let dirs = fan_dirs(a0, inc, n);
+                let max = rng.gen_range(1.0..15.0);
+                let (mut a, mut b) = (vec![0.0; n], vec![0.0; n]);
+                rc.scan((ox, oy), a0, inc, &dirs, max, &mut a);
+                super::sweep_baseline::scan(&rc, (ox, oy), a0, inc, &dirs, max, &mut b);
+                for i in 0..n {
+                    assert_eq!(
+                        a[i].to_bits(),
+                        b[i].to_bits(),
+                        "world {case} beam {i}: {} vs {}",
+                        a[i],
+                        b[i]
+                    );
+                }
             }
         }
     }

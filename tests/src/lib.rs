@@ -51,11 +51,7 @@ impl Fmu {
         install_logger();
         let import: Fmi2Import =
             fmi::import::from_path(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-        let vr = import
-            .model_description()
-            .get_model_variables()
-            .map(|v| (v.name.clone(), v.value_reference))
-            .collect();
+        let vr = tuner::fmu::Variables::of(&import).vr;
         Self { import, vr }
     }
 
@@ -201,6 +197,7 @@ pub struct FmuController<'a> {
     inst: InstanceCS,
     refs: tuner::fmu::FmuRefs,
     time_s: f64,
+    values: Vec<f64>,
 }
 
 impl<'a> FmuController<'a> {
@@ -213,6 +210,7 @@ impl<'a> FmuController<'a> {
             inst,
             refs,
             time_s: 0.0,
+            values: Vec::new(),
         }
     }
 }
@@ -236,15 +234,13 @@ impl FmuController<'_> {
 
 impl tuner::Controller for FmuController<'_> {
     fn step(&mut self, inputs: tuner::Inputs<'_>) -> Result<tuner::Control, tuner::SimError> {
-        let (odom, goal, ranges, h_s) = (inputs.odom, inputs.goal, inputs.ranges, inputs.h_s);
+        let h_s = inputs.h_s;
         let c = tuner::fmu::fmu_step(
             &mut self.inst,
             &self.refs,
             self.time_s,
-            odom,
-            goal,
-            ranges,
-            h_s,
+            inputs,
+            &mut self.values,
         )?;
         self.time_s += h_s;
         Ok(c)

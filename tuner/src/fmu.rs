@@ -83,26 +83,59 @@ pub fn control(o: &[f64], s: [i32; 2]) -> Control {
 }
 
 /// One control period through an FMU instance: set the inputs, `fmi2DoStep` from `t_s` by
-/// `h_s`, read the outputs.
+/// `inputs.h_s`, read the outputs. `values` is scratch for the inputs, kept by the caller so
+/// that a step allocates nothing.
 pub fn fmu_step(
     inst: &mut InstanceCS,
     refs: &FmuRefs,
     t_s: f64,
-    odom: (f64, f64, f64),
-    goal: (f64, f64, f64),
-    ranges: &[f64],
-    h_s: f64,
+    inputs: Inputs<'_>,
+    values: &mut Vec<f64>,
 ) -> Result<Control, SimError> {
     let err = SimError::controller;
-    let mut values = vec![odom.0, odom.1, odom.2, goal.0, goal.1, goal.2];
-    values.extend_from_slice(ranges);
-    inst.set_real(&refs.inputs, &values).map_err(err)?;
-    inst.do_step(t_s, h_s, true).map_err(err)?;
-    let mut o = vec![0.0; refs.outputs.len()];
-    inst.get_real(&refs.outputs, &mut o).map_err(err)?;
+    let (o, g) = (inputs.odom, inputs.goal);
+    values.clear();
+    values.extend_from_slice(&[o.0, o.1, o.2, g.0, g.1, g.2]);
+    values.extend_from_slice(inputs.ranges);
+    inst.set_real(&refs.inputs, values).map_err(err)?;
+    inst.do_step(t_s, inputs.h_s, true).map_err(err)?;
+    let mut out = [0.0; OUTPUTS.len()];
+    inst.get_real(&refs.outputs, &mut out).map_err(err)?;
     let mut s = [0, 0];
     inst.get_integer(&refs.integers, &mut s).map_err(err)?;
-    Ok(control(&o, s))
+    Ok(control(&out, s))
+}
+
+/// An FMI 2.0 model description's variables: value references by name, the Boolean ones,
+/// and the lidar's beam count (its `lidar.range[i]` inputs).
+#[derive(Clone, Debug)]
+pub struct Variables {
+    /// Value references by variable name.
+    pub vr: HashMap<String, u32>,
+    /// The value references of the Boolean variables.
+    pub booleans: HashSet<u32>,
+    /// The number of `lidar.range[i]` inputs.
+    pub beams: usize,
+}
+
+impl Variables {
+    /// The variables of `import`'s model description.
+    pub fn of(import: &Fmi2Import) -> Self {
+        let vars = || import.model_description().get_model_variables();
+        let vr: HashMap<String, u32> = vars()
+            .map(|v| (v.name.clone(), v.value_reference))
+            .collect();
+        let booleans = vars()
+            .filter(|v| matches!(v.elem, fmi::fmi2::schema::ScalarVariableElement::Boolean(_)))
+            .map(|v| v.value_reference)
+            .collect();
+        let beams = vr.keys().filter(|k| k.starts_with("lidar.range[")).count();
+        Self {
+            vr,
+            booleans,
+            beams,
+        }
+    }
 }
 
 /// Sets parameters by name (Booleans as 0 or 1), enters and leaves initialisation at t = 0.
@@ -223,18 +256,11 @@ impl FmuBackend {
     pub fn load(path: &Path) -> Result<Self, SimError> {
         let import: Fmi2Import = fmi::import::from_path(path)
             .map_err(|e| SimError::controller(format!("{}: {e}", path.display())))?;
-        let vr: HashMap<String, u32> = import
-            .model_description()
-            .get_model_variables()
-            .map(|v| (v.name.clone(), v.value_reference))
-            .collect();
-        let booleans = import
-            .model_description()
-            .get_model_variables()
-            .filter(|v| matches!(v.elem, fmi::fmi2::schema::ScalarVariableElement::Boolean(_)))
-            .map(|v| v.value_reference)
-            .collect();
-        let beams = vr.keys().filter(|k| k.starts_with("lidar.range[")).count();
+        let Variables {
+            vr,
+            booleans,
+            beams,
+        } = Variables::of(&import);
         let refs = FmuRefs::new(&vr, beams)?;
         Ok(Self {
             import,
@@ -276,6 +302,7 @@ impl FmuBackend {
                     inst,
                     refs: &self.refs,
                     time_s: 0.0,
+                    values: Vec::new(),
                 };
                 f(&mut ctl)
             },
@@ -287,12 +314,13 @@ struct Stepper<'a> {
     inst: &'a mut InstanceCS,
     refs: &'a FmuRefs,
     time_s: f64,
+    values: Vec<f64>,
 }
 
 impl Controller for Stepper<'_> {
     fn step(&mut self, inputs: Inputs<'_>) -> Result<Control, SimError> {
-        let (odom, goal, ranges, h_s) = (inputs.odom, inputs.goal, inputs.ranges, inputs.h_s);
-        let c = fmu_step(self.inst, self.refs, self.time_s, odom, goal, ranges, h_s)?;
+        let h_s = inputs.h_s;
+        let c = fmu_step(self.inst, self.refs, self.time_s, inputs, &mut self.values)?;
         self.time_s += h_s;
         Ok(c)
     }

@@ -195,7 +195,7 @@ impl Controller for Stepper<'_> {
         )
         .map_err(err)?;
         self.time_s += inputs.h_s;
-        let mut out = vec![0.0; self.refs.outputs.len()];
+        let mut out = [0.0; crate::fmu::OUTPUTS.len()];
         inst.get_float64(&self.refs.outputs, &mut out)
             .map_err(err)?;
         let mut s = [0, 0];

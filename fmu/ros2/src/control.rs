@@ -21,7 +21,7 @@ use fmi::fmi2::import::Fmi2Import;
 use fmi::fmi2::instance::{Common, InstanceCS};
 use fmi::traits::FmiImport;
 
-use crate::msgs::{LaserScan, Odometry, PoseStamped, Twist};
+use crate::msgs::{LaserScan, Odometry, Pose, PoseStamped, Twist};
 use crate::resample::{self, Beams, Resampler};
 
 /// The status codes the node publishes: the FMU's own `status.code` while it drives, or one
@@ -173,6 +173,8 @@ pub struct FmuNavigator {
     refs: tuner::fmu::FmuRefs,
     params: Vec<(String, f64)>,
     beams: Beams,
+    /// Scratch for the inputs of a step.
+    values: Vec<f64>,
 }
 
 impl FmuNavigator {
@@ -183,15 +185,11 @@ impl FmuNavigator {
         let import: Fmi2Import =
             fmi::import::from_path(path).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
         let md = import.model_description();
-        let vr: HashMap<String, u32> = md
-            .get_model_variables()
-            .map(|v| (v.name.clone(), v.value_reference))
-            .collect();
-        let booleans = md
-            .get_model_variables()
-            .filter(|v| matches!(v.elem, fmi::fmi2::schema::ScalarVariableElement::Boolean(_)))
-            .map(|v| v.value_reference)
-            .collect();
+        let tuner::fmu::Variables {
+            vr,
+            booleans,
+            beams: count,
+        } = tuner::fmu::Variables::of(&import);
         let start = |name: &str| -> anyhow::Result<f64> {
             if let Some((_, v)) = params.iter().rev().find(|(n, _)| n == name) {
                 return Ok(*v);
@@ -204,7 +202,6 @@ impl FmuNavigator {
                 })
                 .with_context(|| format!("{}: no Real start value of `{name}`", path.display()))
         };
-        let count = vr.keys().filter(|k| k.starts_with("lidar.range[")).count();
         if count == 0 {
             anyhow::bail!(
                 "{}: no lidar.range[i] inputs: not a KobukiNavigator FMU",
@@ -230,6 +227,7 @@ impl FmuNavigator {
             refs,
             params,
             beams,
+            values: Vec::new(),
         })
     }
 }
@@ -247,7 +245,13 @@ impl Navigator for FmuNavigator {
         goal: (f64, f64, f64),
         ranges: &[f64],
     ) -> Result<Step, String> {
-        let c = tuner::fmu::fmu_step(&mut self.inst, &self.refs, t_s, odom, goal, ranges, h_s)
+        let inputs = tuner::Inputs {
+            odom,
+            goal,
+            ranges,
+            h_s,
+        };
+        let c = tuner::fmu::fmu_step(&mut self.inst, &self.refs, t_s, inputs, &mut self.values)
             .map_err(|e| e.to_string())?;
         Ok(Step {
             v_m_s: c.v_m_s,
@@ -316,6 +320,27 @@ pub struct Control<N: Navigator> {
     fresh_scan_stamp_s: Option<f64>,
 }
 
+/// The planar pose (x [m], y [m], yaw [rad]) of `p`, or why it has none: a position that is
+/// not finite, or an orientation without a planar heading. `field` names `p` in the message.
+fn planar(p: &Pose, field: &str) -> Result<(f64, f64, f64), String> {
+    for (axis, v) in [("x", p.position.x), ("y", p.position.y)] {
+        if !v.is_finite() {
+            return Err(format!(
+                "{field}.position.{axis} = {v}: valid is a finite number"
+            ));
+        }
+    }
+    let q = p.orientation;
+    let yaw = q.yaw().ok_or_else(|| {
+        format!(
+            "{field}.orientation = ({}, {}, {}, {}) has no planar heading: valid is a finite \
+             quaternion of non-zero norm",
+            q.x, q.y, q.z, q.w
+        )
+    })?;
+    Ok((p.position.x, p.position.y, yaw))
+}
+
 /// The frame without a leading slash (ROS 1 style names).
 fn frame(f: &str) -> &str {
     f.strip_prefix('/').unwrap_or(f)
@@ -380,31 +405,10 @@ impl<N: Navigator> Control<N> {
 
     /// Odometry arrived at `now_s`.
     pub fn on_odom(&mut self, odom: &Odometry, now_s: f64) {
-        let p = odom.pose.pose;
-        let bad = |field: &str, v: f64| {
-            format!("Odometry.pose.pose.{field} = {v}: valid is a finite number")
-        };
-        let checked = if !p.position.x.is_finite() {
-            Err(bad("position.x", p.position.x))
-        } else if !p.position.y.is_finite() {
-            Err(bad("position.y", p.position.y))
-        } else {
-            p.orientation.yaw().ok_or_else(|| {
-                let q = p.orientation;
-                format!(
-                    "Odometry.pose.pose.orientation = ({}, {}, {}, {}) has no planar heading: \
-                     valid is a finite quaternion of non-zero norm",
-                    q.x, q.y, q.z, q.w
-                )
-            })
-        };
-        self.odom = match checked {
-            Ok(yaw) => {
+        self.odom = match planar(&odom.pose.pose, "Odometry.pose.pose") {
+            Ok(value) => {
                 self.odom_frame = frame(&odom.header.frame_id).to_string();
-                Latest::Valid {
-                    value: (p.position.x, p.position.y, yaw),
-                    at_s: now_s,
-                }
+                Latest::Valid { value, at_s: now_s }
             }
             Err(e) => Latest::Invalid(e),
         };
@@ -412,29 +416,8 @@ impl<N: Navigator> Control<N> {
 
     /// A goal arrived at `now_s`. It replaces the current goal at once, valid or not.
     pub fn on_goal(&mut self, goal: &PoseStamped, now_s: f64) {
-        let p = goal.pose;
-        let bad = |field: &str, v: f64| {
-            format!("PoseStamped.pose.{field} = {v}: valid is a finite number")
-        };
-        let checked = if !p.position.x.is_finite() {
-            Err(bad("position.x", p.position.x))
-        } else if !p.position.y.is_finite() {
-            Err(bad("position.y", p.position.y))
-        } else {
-            p.orientation.yaw().ok_or_else(|| {
-                let q = p.orientation;
-                format!(
-                    "PoseStamped.pose.orientation = ({}, {}, {}, {}) has no planar heading: \
-                     valid is a finite quaternion of non-zero norm",
-                    q.x, q.y, q.z, q.w
-                )
-            })
-        };
-        self.goal = match checked {
-            Ok(yaw) => Latest::Valid {
-                value: (p.position.x, p.position.y, yaw),
-                at_s: now_s,
-            },
+        self.goal = match planar(&goal.pose, "PoseStamped.pose") {
+            Ok(value) => Latest::Valid { value, at_s: now_s },
             Err(e) => Latest::Invalid(e),
         };
         self.goal_frame = frame(&goal.header.frame_id).to_string();

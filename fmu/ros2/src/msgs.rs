@@ -135,6 +135,20 @@ pub struct Pose {
     pub orientation: Quaternion,
 }
 
+impl Pose {
+    /// A planar pose: at (x [m], y [m]), turned by `yaw_rad` [rad] about z.
+    pub fn planar(x_m: f64, y_m: f64, yaw_rad: f64) -> Self {
+        Self {
+            position: Point {
+                x: x_m,
+                y: y_m,
+                z: 0.0,
+            },
+            orientation: Quaternion::from_yaw(yaw_rad),
+        }
+    }
+}
+
 /// `geometry_msgs/msg/PoseStamped`: what RViz's "2D Goal Pose" tool sends.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct PoseStamped {

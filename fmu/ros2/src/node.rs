@@ -16,7 +16,7 @@ use ros2_client::{
 
 use crate::control::{Control, Navigator};
 use crate::msgs::{
-    Header, Int32, LaserScan, Odometry, Pose, PoseStamped, Quaternion, RosType, Text, Time, Twist,
+    Header, Int32, LaserScan, Odometry, Pose, PoseStamped, RosType, Text, Time, Twist,
 };
 
 /// The topic names (absolute or relative ROS names).
@@ -92,16 +92,24 @@ pub fn make_node(domain_id: u16, namespace: &str, name: &str) -> Result<(Context
     Ok((ctx, node))
 }
 
+/// The topic `topic` of `M`'s type.
+fn topic_of<M: RosType>(
+    node: &mut Node,
+    topic: &str,
+    qos: &QosProfile,
+) -> Result<ros2_client::dds::rustdds::Topic> {
+    let (pkg, ty) = M::TYPE;
+    node.create_topic(&topic_name(topic)?, MessageTypeName::new(pkg, ty), qos)
+        .map_err(|e| anyhow::anyhow!("topic {topic}: {e:?}"))
+}
+
 /// A publisher of `M` on `topic`.
 pub fn publisher<M: RosType + serde::Serialize>(
     node: &mut Node,
     topic: &str,
     qos: &QosProfile,
 ) -> Result<ros2_client::Publisher<M>> {
-    let (pkg, ty) = M::TYPE;
-    let t = node
-        .create_topic(&topic_name(topic)?, MessageTypeName::new(pkg, ty), qos)
-        .map_err(|e| anyhow::anyhow!("topic {topic}: {e:?}"))?;
+    let t = topic_of::<M>(node, topic, qos)?;
     node.create_publisher(&t, None)
         .map_err(|e| anyhow::anyhow!("publisher on {topic}: {e:?}"))
 }
@@ -112,10 +120,7 @@ pub fn subscription<M: RosType + serde::de::DeserializeOwned + 'static>(
     topic: &str,
     qos: &QosProfile,
 ) -> Result<ros2_client::Subscription<M>> {
-    let (pkg, ty) = M::TYPE;
-    let t = node
-        .create_topic(&topic_name(topic)?, MessageTypeName::new(pkg, ty), qos)
-        .map_err(|e| anyhow::anyhow!("topic {topic}: {e:?}"))?;
+    let t = topic_of::<M>(node, topic, qos)?;
     node.create_subscription(&t, None)
         .map_err(|e| anyhow::anyhow!("subscription to {topic}: {e:?}"))
 }
@@ -123,7 +128,7 @@ pub fn subscription<M: RosType + serde::de::DeserializeOwned + 'static>(
 /// Takes every message that has arrived (at most 1000 a tick); returns the newest. A
 /// message that cannot be deserialised is counted in `bad`, and the first one on each topic
 /// is logged.
-fn newest<M: 'static + serde::de::DeserializeOwned>(
+pub fn newest<M: 'static + serde::de::DeserializeOwned>(
     sub: &ros2_client::Subscription<M>,
     topic: &str,
     bad: &mut u64,
@@ -273,12 +278,7 @@ pub fn run<N: Navigator>(
             .is_ok();
         ok &= text_pub.publish(Text { data: out.text }).is_ok();
         if let Some((x, y, th)) = out.mid {
-            let mut pose = Pose {
-                orientation: Quaternion::from_yaw(th),
-                ..Pose::default()
-            };
-            pose.position.x = x;
-            pose.position.y = y;
+            let pose = Pose::planar(x, y, th);
             ok &= mid_pub
                 .publish(PoseStamped {
                     header: Header {

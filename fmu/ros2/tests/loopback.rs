@@ -134,28 +134,88 @@ fn the_goal_changes_mid_run_and_the_robot_follows_the_new_one() {
     );
 }
 
+/// What the standing robot's odometry says.
+#[derive(Clone, Copy)]
+enum Odom {
+    /// At the origin.
+    Origin,
+    /// x = NaN.
+    Nan,
+    /// Nothing.
+    Silent,
+}
+
+/// What its lidar sends.
+#[derive(Clone, Copy)]
+enum Scan {
+    /// A clear 360-beam scan.
+    Clear,
+    /// The same and four bytes under its type name, which do not decode.
+    ClearAndJunk,
+    /// 300 ranges for a 360-beam geometry.
+    Short,
+    /// Nothing.
+    Silent,
+}
+
+/// A robot standing at the origin: odometry at 50 Hz, a scan at 10 Hz and the goal 3 m
+/// ahead every 0.3 s, each when due and as asked.
+struct Standing {
+    next: [Instant; 3],
+}
+
+impl Standing {
+    fn new() -> Self {
+        Self {
+            next: [Instant::now(); 3],
+        }
+    }
+
+    fn due(&mut self, k: usize, every_ms: u64) -> bool {
+        let now = Instant::now();
+        let due = now >= self.next[k];
+        if due {
+            self.next[k] = now + Duration::from_millis(every_ms);
+        }
+        due
+    }
+
+    fn feed(&mut self, b: &Bus, odom: Odom, scan: Scan, goal: bool) {
+        if self.due(0, 20) {
+            match odom {
+                Odom::Origin => b.odom(0.0, 0.0, 0.0),
+                Odom::Nan => b.odom(f64::NAN, 0.0, 0.0),
+                Odom::Silent => {}
+            }
+        }
+        if self.due(1, 100) {
+            let clear = || scan_msg(360, -std::f64::consts::PI, CLEAR);
+            match scan {
+                Scan::Clear => b.scan(clear()),
+                Scan::ClearAndJunk => {
+                    b.scan(clear());
+                    b.not_a_scan();
+                }
+                Scan::Short => {
+                    let mut s = clear();
+                    s.ranges.truncate(300);
+                    b.scan(s);
+                }
+                Scan::Silent => {}
+            }
+        }
+        if goal && self.due(2, 300) {
+            b.goal(3.0, 0.0, 0.0, "odom");
+        }
+    }
+}
+
 #[test]
 fn stale_input_brakes_the_robot_and_says_why_once_per_episode() {
     let domain = 63;
     let mut node = NodeProcess::start(domain, "stale", &[]);
     let mut bus = Bus::new(domain, "/cmd_vel");
-    // A robot standing at the origin (odometry at 50 Hz), a clear 360-beam scan at 10 Hz,
-    // the goal 3 m ahead.
-    let ticker = |every_ms: u64| {
-        let mut next = Instant::now();
-        move || {
-            let now = Instant::now();
-            if now >= next {
-                next = now + Duration::from_millis(every_ms);
-                true
-            } else {
-                false
-            }
-        }
-    };
-    let mut odom_due = ticker(20);
-    let mut scan_due = ticker(100);
-    let mut goal_due = ticker(300);
+    let mut robot = Standing::new();
     let driving =
         |b: &Bus| b.last_status == Some(0) && b.last_cmd.is_some_and(|c| c.0.linear.x > 0.0);
     let braked = |code: i32| {
@@ -163,24 +223,14 @@ fn stale_input_brakes_the_robot_and_says_why_once_per_episode() {
             b.last_status == Some(code) && b.last_cmd.is_some_and(|c| c.0.linear.x == 0.0)
         }
     };
+    let within = Duration::from_secs(3);
 
+    // Undecodable messages beside the scans: skipped, counted, logged once.
     assert!(
         wait_for(
             &mut bus,
             Duration::from_secs(20),
-            |b| {
-                if odom_due() {
-                    b.odom(0.0, 0.0, 0.0);
-                }
-                if scan_due() {
-                    b.scan(scan_msg(360, -std::f64::consts::PI, CLEAR));
-                    // And one that does not decode: skipped, counted, logged once.
-                    b.not_a_scan();
-                }
-                if goal_due() {
-                    b.goal(3.0, 0.0, 0.0, "odom");
-                }
-            },
+            |b| robot.feed(b, Odom::Origin, Scan::ClearAndJunk, true),
             driving
         ),
         "never drove: {:?}\n{}",
@@ -192,12 +242,8 @@ fn stale_input_brakes_the_robot_and_says_why_once_per_episode() {
     let stopped = Instant::now();
     assert!(wait_for(
         &mut bus,
-        Duration::from_secs(3),
-        |b| {
-            if odom_due() {
-                b.odom(0.0, 0.0, 0.0);
-            }
-        },
+        within,
+        |b| robot.feed(b, Odom::Origin, Scan::Silent, false),
         braked(code::SCAN_STALE)
     ));
     let after = stopped.elapsed().as_secs_f64();
@@ -218,15 +264,8 @@ fn stale_input_brakes_the_robot_and_says_why_once_per_episode() {
     // Scans back: driving again.
     assert!(wait_for(
         &mut bus,
-        Duration::from_secs(3),
-        |b| {
-            if odom_due() {
-                b.odom(0.0, 0.0, 0.0);
-            }
-            if scan_due() {
-                b.scan(scan_msg(360, -std::f64::consts::PI, CLEAR));
-            }
-        },
+        within,
+        |b| robot.feed(b, Odom::Origin, Scan::Clear, false),
         driving
     ));
 
@@ -234,12 +273,8 @@ fn stale_input_brakes_the_robot_and_says_why_once_per_episode() {
     let stopped = Instant::now();
     assert!(wait_for(
         &mut bus,
-        Duration::from_secs(3),
-        |b| {
-            if scan_due() {
-                b.scan(scan_msg(360, -std::f64::consts::PI, CLEAR));
-            }
-        },
+        within,
+        |b| robot.feed(b, Odom::Silent, Scan::Clear, false),
         braked(code::ODOM_STALE)
     ));
     let after = stopped.elapsed().as_secs_f64();
@@ -251,38 +286,19 @@ fn stale_input_brakes_the_robot_and_says_why_once_per_episode() {
     // Odometry back, then NaN odometry for a second: braked at once, logged once.
     assert!(wait_for(
         &mut bus,
-        Duration::from_secs(3),
-        |b| {
-            if odom_due() {
-                b.odom(0.0, 0.0, 0.0);
-            }
-            if scan_due() {
-                b.scan(scan_msg(360, -std::f64::consts::PI, CLEAR));
-            }
-        },
+        within,
+        |b| robot.feed(b, Odom::Origin, Scan::Clear, false),
         driving
     ));
     let t0 = Instant::now();
     assert!(wait_for(
         &mut bus,
-        Duration::from_secs(3),
-        |b| {
-            if odom_due() {
-                b.odom(f64::NAN, 0.0, 0.0);
-            }
-            if scan_due() {
-                b.scan(scan_msg(360, -std::f64::consts::PI, CLEAR));
-            }
-        },
+        within,
+        |b| robot.feed(b, Odom::Nan, Scan::Clear, false),
         braked(code::INVALID_ODOM)
     ));
     while t0.elapsed() < Duration::from_secs(1) {
-        if odom_due() {
-            bus.odom(f64::NAN, 0.0, 0.0);
-        }
-        if scan_due() {
-            bus.scan(scan_msg(360, -std::f64::consts::PI, CLEAR));
-        }
+        robot.feed(&bus, Odom::Nan, Scan::Clear, false);
         std::thread::sleep(Duration::from_millis(5));
     }
     bus.poll();
@@ -291,32 +307,16 @@ fn stale_input_brakes_the_robot_and_says_why_once_per_episode() {
     // Valid odometry: driving again.
     assert!(wait_for(
         &mut bus,
-        Duration::from_secs(3),
-        |b| {
-            if odom_due() {
-                b.odom(0.0, 0.0, 0.0);
-            }
-            if scan_due() {
-                b.scan(scan_msg(360, -std::f64::consts::PI, CLEAR));
-            }
-        },
+        within,
+        |b| robot.feed(b, Odom::Origin, Scan::Clear, false),
         driving
     ));
 
-    // A malformed scan (300 ranges for a 360-beam geometry).
+    // A malformed scan.
     assert!(wait_for(
         &mut bus,
-        Duration::from_secs(3),
-        |b| {
-            if odom_due() {
-                b.odom(0.0, 0.0, 0.0);
-            }
-            if scan_due() {
-                let mut s = scan_msg(360, -std::f64::consts::PI, CLEAR);
-                s.ranges.truncate(300);
-                b.scan(s);
-            }
-        },
+        within,
+        |b| robot.feed(b, Odom::Origin, Scan::Short, false),
         braked(code::INVALID_SCAN)
     ));
     assert!(

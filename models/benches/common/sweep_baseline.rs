@@ -1,50 +1,14 @@
 //! The angular sweep as it was before the near-first culling (commit 3f5649f), kept beside
 //! the benchmark as its baseline: every circle in the order given, floor/ceil index bounds
 //! through libm, an integer remainder per interval. The benchmark measures it in the same run
-//! as [`RayCaster::scan`], which gives the same bits.
+//! as [`RayCaster::scan`], which gives the same bits (checked in `raycast`'s unit tests).
 
-#![allow(dead_code, clippy::all)]
+#![allow(clippy::all)]
 
-use models::raycast::{RayCaster, ray_circle, ray_segment};
-
-/// atan2(y, x) within 2e-5 rad (a minimax polynomial on [0, 1] and octant folding). The
-/// sweep pads every interval by a whole beam, so this error never drops a beam.
-#[inline]
-fn fast_atan2(y: f64, x: f64) -> f64 {
-    let (ax, ay) = (x.abs(), y.abs());
-    let (num, den, swap) = if ay > ax {
-        (ax, ay, true)
-    } else {
-        (ay, ax, false)
-    };
-    if den == 0.0 {
-        return 0.0;
-    }
-    let t = num / den;
-    let t2 = t * t;
-    let mut a = t
-        * (0.999_866_0
-            + t2 * (-0.330_299_5 + t2 * (0.180_141_0 + t2 * (-0.085_133_0 + t2 * 0.020_835_1))));
-    if swap {
-        a = std::f64::consts::FRAC_PI_2 - a;
-    }
-    if x < 0.0 {
-        a = std::f64::consts::PI - a;
-    }
-    if y < 0.0 { -a } else { a }
-}
-
-/// An upper bound of asin(x) for x in [0, 1], tight for small x.
-#[inline]
-fn fast_asin_upper(x: f64) -> f64 {
-    if x < 0.5 {
-        // x + x³/6 + 3x⁵/40 + 5x⁷/112 + (rest ≤ 1.2e-3 at 0.5), padded.
-        let x2 = x * x;
-        x * (1.0 + x2 * (1.0 / 6.0 + x2 * (3.0 / 40.0 + x2 * (5.0 / 112.0 + x2 * 0.1)))) + 1e-9
-    } else {
-        x.min(1.0).asin()
-    }
-}
+// The helpers the sweep still shares with the new one, from the parent module: the bench's
+// root imports them from `models::raycast`, and in `models`' own unit tests the parent is
+// `raycast` itself.
+use super::{RayCaster, fast_asin_upper, fast_atan2, ray_circle, ray_segment, segment_distance_sq};
 
 /// The beams of a scan: angles `a0 + i·inc`, i < n; `full` when they close the circle.
 struct Fan {
@@ -106,12 +70,6 @@ impl Fan {
             }
         }
     }
-}
-
-/// Squared distance from (x, y) to a segment (ax, ay, bx, by).
-fn segment_distance_sq(s: (f64, f64, f64, f64), x: f64, y: f64) -> f64 {
-    let (px, py) = models::world::segment_nearest((s.0, s.1), (s.2, s.3), x, y);
-    (x - px) * (x - px) + (y - py) * (y - py)
 }
 
 /// A whole scan by the angular sweep (module docs). Beam `i` leaves the origin along

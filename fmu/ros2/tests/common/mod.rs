@@ -10,9 +10,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, Command, ExitStatus, Stdio};
 use std::time::{Duration, Instant};
 
-use kobuki_ros2::msgs::{
-    Header, Int32, LaserScan, Odometry, Pose, PoseStamped, Quaternion, Text, Time, Twist,
-};
+use kobuki_ros2::msgs::{Header, Int32, LaserScan, Odometry, Pose, PoseStamped, Text, Time, Twist};
 use kobuki_ros2::node::{self, publisher, reliable_qos, sensor_qos, subscription};
 use models::kobuki::{Kobuki, KobukiParams};
 use models::lidar::{Lidar, LidarSpec};
@@ -159,12 +157,9 @@ pub struct Bus {
     pub last_mid: Option<PoseStamped>,
 }
 
+/// The newest message that has arrived on `s` (undecodable ones are skipped).
 fn newest<M: 'static + serde::de::DeserializeOwned>(s: &ros2_client::Subscription<M>) -> Option<M> {
-    let mut last = None;
-    while let Ok(Some((m, _))) = s.take() {
-        last = Some(m);
-    }
-    last
+    node::newest(s, "", &mut 0, &mut |_| {})
 }
 
 impl Bus {
@@ -259,13 +254,7 @@ impl Bus {
 
 /// A planar pose.
 pub fn pose(x: f64, y: f64, theta: f64) -> Pose {
-    let mut p = Pose {
-        orientation: Quaternion::from_yaw(theta),
-        ..Pose::default()
-    };
-    p.position.x = x;
-    p.position.y = y;
-    p
+    Pose::planar(x, y, theta)
 }
 
 /// A 360° scan of `n` beams from `angle_min` [rad], every range from `range(angle)`, stamped

@@ -117,6 +117,19 @@ impl Evaluation {
     pub fn success_rate(&self) -> f64 {
         rate(self.runs.iter().map(|r| r.metrics.success))
     }
+
+    /// The runs of the scenario at `index` in the set, one per seed, in seed order.
+    pub fn runs_of(&self, index: usize) -> &[Run] {
+        let start = self.runs.partition_point(|r| r.index < index);
+        let end = self.runs.partition_point(|r| r.index <= index);
+        &self.runs[start..end]
+    }
+
+    /// The mean cost of the scenario at `index` over its seeds (NaN without a run).
+    pub fn mean_cost_of(&self, index: usize) -> f64 {
+        let runs = self.runs_of(index);
+        runs.iter().map(|r| r.cost).sum::<f64>() / runs.len() as f64
+    }
 }
 
 fn rate(it: impl Iterator<Item = bool>) -> f64 {

@@ -386,6 +386,7 @@ fn tune_cmd(args: TuneArgs) -> Result<()> {
                 backend: &backend,
                 wall_s: started.elapsed().as_secs_f64(),
                 threads,
+                robot: &robot,
             },
         )
         ?;

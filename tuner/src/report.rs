@@ -5,17 +5,17 @@
 //! * `KobukiNavigator.fmu`: the packaged FMU with those gains as start values;
 //! * `gains.ssv`: the same gains as an SSP parameter set;
 //! * `report.json`: `cost_before`, `cost_after`, `evaluations`, the search, and every
-//!   scenario's metrics before and after;
-//! * `report.md` with `convergence.svg` and before/after trajectories of a few scenarios.
+//!   scenario's runs (one per seed) before and after;
+//! * `report.md` with `convergence.svg`, a row per scenario over its seeds, and
+//!   before/after trajectories of a few scenarios (the first seed's run).
 
 use std::path::Path;
 
 use models::scenario::Scenario;
 
-use crate::eval::{Backend, Evaluation, run_one, run_params};
+use crate::eval::{Backend, Evaluation, Robot, Run, run_one, run_params};
 use crate::files::{FileError, io, write_atomic};
 use crate::gains::{GainsFile, NAMES, unit};
-use crate::metrics::Metrics;
 use crate::search::{Outcome, Solver};
 use crate::sim::SimOptions;
 
@@ -89,32 +89,35 @@ pub struct Tuned<'a> {
     pub after: &'a Evaluation,
     /// The backend used.
     pub backend: &'a Backend,
+    /// The robot profile and the seeds every evaluation ran.
+    pub robot: &'a Robot,
     /// Wall time of the whole run [s].
     pub wall_s: f64,
     /// Threads of the rayon pool.
     pub threads: usize,
 }
 
-/// Scenarios drawn before and after in `report.md`: up to three, the ones whose cost
-/// changed most.
+/// Scenarios drawn before and after in `report.md`: up to three, the ones whose mean cost
+/// over the seeds changed most.
 fn showcase(t: &Tuned<'_>) -> Vec<usize> {
+    let change = |i| (t.before.mean_cost_of(i) - t.after.mean_cost_of(i)).abs();
     let mut idx: Vec<usize> = (0..t.scenarios.len()).collect();
-    idx.sort_by(|&a, &b| {
-        let da = (t.before.runs[a].cost - t.after.runs[a].cost).abs();
-        let db = (t.before.runs[b].cost - t.after.runs[b].cost).abs();
-        db.total_cmp(&da).then(a.cmp(&b))
-    });
+    idx.sort_by(|&a, &b| change(b).total_cmp(&change(a)).then(a.cmp(&b)));
     idx.truncate(3);
     idx.sort();
     idx
 }
 
-fn metrics_row(m: &Metrics, cost: f64) -> String {
+/// One scenario's runs in a `report.md` cell: how many arrived, and the mean time and cost
+/// over its seeds.
+fn runs_cell(runs: &[Run]) -> String {
+    let n = runs.len() as f64;
+    let reached = runs.iter().filter(|r| r.metrics.success).count();
+    let time_s = runs.iter().map(|r| r.metrics.time_s).sum::<f64>() / n;
+    let cost = runs.iter().map(|r| r.cost).sum::<f64>() / n;
     format!(
-        "{} {:.1} s, cost {:.3}",
-        if m.success { "reached" } else { "failed" },
-        m.time_s,
-        cost
+        "reached {reached}/{}, mean {time_s:.1} s, mean cost {cost:.3}",
+        runs.len()
     )
 }
 
@@ -159,7 +162,12 @@ pub fn write_outputs(dir: &Path, base_fmu: &Path, t: &Tuned<'_>) -> Result<(), R
     )?;
     std::fs::rename(dir.join("convergence.partial.svg"), &conv).map_err(io(&conv))?;
 
-    let opts = SimOptions::default();
+    // The pictures show the first seed's run of the robot the tune scored on.
+    let opts = SimOptions {
+        profile: t.robot.profile,
+        seed: t.robot.seeds.first().copied().unwrap_or(1),
+        ..SimOptions::default()
+    };
     let defaults = GainsFile::defaults();
     let mut pictures = Vec::new();
     for i in showcase(t) {
@@ -193,8 +201,8 @@ pub fn write_outputs(dir: &Path, base_fmu: &Path, t: &Tuned<'_>) -> Result<(), R
         .map(|(i, s)| {
             serde_json::json!({
                 "scenario": s.name,
-                "before": t.before.runs[i],
-                "after": t.after.runs[i],
+                "before": t.before.runs_of(i),
+                "after": t.after.runs_of(i),
             })
         })
         .collect();
@@ -210,6 +218,8 @@ pub fn write_outputs(dir: &Path, base_fmu: &Path, t: &Tuned<'_>) -> Result<(), R
         "backend": t.backend.name(),
         "threads": t.threads,
         "wall_s": t.wall_s,
+        "profile": t.robot.profile.name(),
+        "seeds": t.robot.seeds,
         "gains_before": defaults,
         "gains_after": g,
         "success_rate_before": t.before.success_rate(),
@@ -249,16 +259,24 @@ pub fn write_outputs(dir: &Path, base_fmu: &Path, t: &Tuned<'_>) -> Result<(), R
     for ((n, a), b) in NAMES.iter().zip(defaults.values()).zip(g.values()) {
         md.push_str(&format!("| `{n}` | {a:.4} | {b:.4} |\n"));
     }
-    md.push_str("\n![convergence](convergence.svg)\n\n## Per scenario\n\n| scenario | defaults | tuned |\n|---|---|---|\n");
+    md.push_str(&format!(
+        "\n![convergence](convergence.svg)\n\n## Per scenario\n\nThe {} robot, seeds {:?}.\n\n| scenario | defaults | tuned |\n|---|---|---|\n",
+        t.robot.profile.name(),
+        t.robot.seeds
+    ));
     for (i, s) in t.scenarios.iter().enumerate() {
         md.push_str(&format!(
             "| {} | {} | {} |\n",
             s.name,
-            metrics_row(&t.before.runs[i].metrics, t.before.runs[i].cost),
-            metrics_row(&t.after.runs[i].metrics, t.after.runs[i].cost)
+            runs_cell(t.before.runs_of(i)),
+            runs_cell(t.after.runs_of(i))
         ));
     }
-    md.push_str("\n## Before and after\n\nThe scenarios whose cost changed most.\n\n");
+    md.push_str(&format!(
+        "\n## Before and after\n\nThe scenarios whose mean cost changed most, seed {} of the {} robot.\n\n",
+        opts.seed,
+        t.robot.profile.name()
+    ));
     for (name, pair) in &pictures {
         md.push_str(&format!("### {name}\n\n"));
         for p in pair {

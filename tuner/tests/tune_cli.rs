@@ -71,12 +71,40 @@ fn tune_writes_every_output_and_they_agree() {
     );
     assert!(after <= before, "{after} > {before}");
     assert_eq!(report["gains_after"], gains);
-    assert_eq!(report["scenarios"].as_array().unwrap().len(), 3);
-    for s in report["scenarios"].as_array().unwrap() {
-        assert!(s["before"]["metrics"]["time_s"].is_number() && s["after"]["cost"].is_number());
+    // One entry per scenario, in set order, each with its own runs: one per seed of the
+    // default robot (realistic, seeds 1 to 3).
+    assert_eq!(report["profile"], "realistic");
+    assert_eq!(report["seeds"], serde_json::json!([1, 2, 3]));
+    let per = report["scenarios"].as_array().unwrap();
+    let names: Vec<&str> = per
+        .iter()
+        .map(|s| s["scenario"].as_str().unwrap())
+        .collect();
+    assert_eq!(names, ["paper-fig2", "paper-fig4", "gnron"]);
+    for (i, s) in per.iter().enumerate() {
+        for side in ["before", "after"] {
+            let runs = s[side].as_array().unwrap();
+            let seeds: Vec<u64> = runs.iter().map(|r| r["seed"].as_u64().unwrap()).collect();
+            assert_eq!(seeds, [1, 2, 3], "{side} of {}", names[i]);
+            for r in runs {
+                assert_eq!(r["index"], i, "{side} of {}", names[i]);
+                assert!(r["metrics"]["time_s"].is_number() && r["cost"].is_number());
+            }
+        }
     }
+    // Fig. 2 and Fig. 4 differ in length: their rows are their own runs, not one
+    // scenario's seeds under several names.
+    let time = |i: usize| per[i]["after"][0]["metrics"]["time_s"].as_f64().unwrap();
+    assert!(
+        (time(0) - time(1)).abs() > 1.0,
+        "{} vs {}",
+        time(0),
+        time(1)
+    );
     let md = std::fs::read_to_string(out.join("report.md")).unwrap();
     assert!(md.contains("![convergence](convergence.svg)") && md.contains("after-"));
+    assert!(md.contains("| paper-fig4 | reached "), "{md}");
+    assert!(md.contains("/3, mean "), "{md}");
 
     // The SSP parameter set and the tuned FMU's start values equal gains.json.
     let ssv = std::fs::read_to_string(out.join("gains.ssv")).unwrap();

@@ -65,8 +65,17 @@ struct Line {
 }
 
 /// The header: what must match for `--resume`.
-pub fn header(solver: Solver, seed: u64, set: &[String], backend: &str, robot: &Robot) -> String {
-    serde_json::json!({
+/// `overrides` are the `--set` parameters of every run; a header without them is the same
+/// as before they existed.
+pub fn header(
+    solver: Solver,
+    seed: u64,
+    set: &[String],
+    backend: &str,
+    robot: &Robot,
+    overrides: &[(String, f64)],
+) -> String {
+    let mut h = serde_json::json!({
         "kobuki_tuner_checkpoint": 1,
         "solver": solver.name(),
         "seed": seed,
@@ -74,8 +83,14 @@ pub fn header(solver: Solver, seed: u64, set: &[String], backend: &str, robot: &
         "profile": robot.profile.name(),
         "seeds": robot.seeds,
         "scenarios": set,
-    })
-    .to_string()
+    });
+    if !overrides.is_empty() {
+        h["set"] = overrides
+            .iter()
+            .map(|(name, v)| serde_json::json!([name, v]))
+            .collect();
+    }
+    h.to_string()
 }
 
 /// Reads a checkpoint: its evaluations by z, after checking its header. A torn last line

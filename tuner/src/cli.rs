@@ -89,6 +89,11 @@ pub struct Common {
     /// or `--backend fmu3` (default: <target>/fmu/fmi3/KobukiNavigator.fmu).
     #[arg(long, value_name = "PATH")]
     pub fmu: Option<PathBuf>,
+    /// Override a navigator parameter by its FMU name in every run, after the scenario's
+    /// own, e.g. --set apf.step_max=0.6 (not the six gains: they come from the search or
+    /// --gains). `tune` writes the overrides into the tuned FMU and SSP beside the gains.
+    #[arg(long = "set", value_name = "NAME=VALUE", value_parser = parse_set_not_gain)]
+    pub overrides: Vec<(String, f64)>,
     /// Scenario TOML files, SDF worlds (BARN protocol), folders of them, or .list files.
     #[arg(value_name = "SCENARIOS")]
     pub inputs: Vec<PathBuf>,
@@ -221,6 +226,17 @@ fn parse_set(text: &str) -> Result<(String, f64), String> {
     Params::default()
         .set_by_name(&name, v)
         .map_err(|e| e.to_string())?;
+    Ok((name, v))
+}
+
+/// `--set` of `tune` and `eval`: [`parse_set`], but not one of the six gains.
+fn parse_set_not_gain(text: &str) -> Result<(String, f64), String> {
+    let (name, v) = parse_set(text)?;
+    if navigator::params::GAINS.contains(&name.as_str()) {
+        return Err(format!(
+            "--set `{text}`: `{name}` is one of the six gains, which come from the search (tune) or --gains (eval)"
+        ));
+    }
     Ok((name, v))
 }
 

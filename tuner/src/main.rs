@@ -238,7 +238,10 @@ impl Common {
         if files.is_empty() {
             bail!("no scenarios found in {inputs:?}");
         }
-        let scenarios = tuner::files::load_all(&files)?;
+        let mut scenarios = tuner::files::load_all(&files)?;
+        for s in &mut scenarios {
+            s.params.extend(self.overrides.iter().cloned());
+        }
         Ok((files, scenarios))
     }
 
@@ -299,7 +302,14 @@ fn tune_cmd(args: TuneArgs) -> Result<()> {
     let robot = common.robot(Profile::Realistic, 1, 3);
     std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
     let names: Vec<String> = files.iter().map(|f| f.display().to_string()).collect();
-    let header = tuner::checkpoint::header(solver, seed, &names, backend.name(), &robot);
+    let header = tuner::checkpoint::header(
+        solver,
+        seed,
+        &names,
+        backend.name(),
+        &robot,
+        &common.overrides,
+    );
     let checkpoint = out.join("checkpoint.jsonl");
     if resume && !checkpoint.is_file() {
         bail!("--resume: {} does not exist", checkpoint.display());
@@ -387,6 +397,7 @@ fn tune_cmd(args: TuneArgs) -> Result<()> {
                 wall_s: started.elapsed().as_secs_f64(),
                 threads,
                 robot: &robot,
+                overrides: &common.overrides,
             },
         )
         ?;

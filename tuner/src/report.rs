@@ -55,17 +55,17 @@ pub enum ReportError {
     },
 }
 
-/// The SSP 1.0 parameter set (`.ssv`) of the gains, by their FMU names.
-pub fn ssv(g: &GainsFile) -> Result<String, fmu::package::PackageError> {
-    let rows: Vec<_> = NAMES
-        .iter()
-        .zip(g.values())
+/// The SSP 1.0 parameter set (`.ssv`) of the gains, then `overrides`, by their FMU names.
+pub fn ssv(
+    g: &GainsFile,
+    overrides: &[(String, f64)],
+) -> Result<String, fmu::package::PackageError> {
+    let named = NAMES.iter().map(|n| n.to_string()).zip(g.values());
+    let rows: Vec<_> = named
+        .chain(overrides.iter().cloned())
         .map(|(name, v)| {
-            (
-                name.to_string(),
-                v,
-                Some(unit(name)).filter(|u| !u.is_empty()),
-            )
+            let u = Some(unit(&name)).filter(|u| !u.is_empty());
+            (name, v, u)
         })
         .collect();
     fmu::ssp::parameter_set("KobukiNavigator tuned gains", &rows)
@@ -91,6 +91,8 @@ pub struct Tuned<'a> {
     pub backend: &'a Backend,
     /// The robot profile and the seeds every evaluation ran.
     pub robot: &'a Robot,
+    /// The `--set` parameters of every run: the tuned FMU and SSP carry them too.
+    pub overrides: &'a [(String, f64)],
     /// Wall time of the whole run [s].
     pub wall_s: f64,
     /// Threads of the rayon pool.
@@ -127,12 +129,11 @@ pub fn write_outputs(dir: &Path, base_fmu: &Path, t: &Tuned<'_>) -> Result<(), R
     std::fs::create_dir_all(dir).map_err(io(dir))?;
     let g = t.outcome.best.gains();
     write_atomic(&dir.join("gains.json"), g.to_json().as_bytes())?;
-    write_atomic(&dir.join("gains.ssv"), ssv(&g)?.as_bytes())?;
+    write_atomic(&dir.join("gains.ssv"), ssv(&g, t.overrides)?.as_bytes())?;
     let beams = SimOptions::default().lidar.beams;
-    let cfg = fmu::Config {
-        beams,
-        starts: g.named(),
-    };
+    let mut starts = g.named();
+    starts.extend(t.overrides.iter().cloned());
+    let cfg = fmu::Config { beams, starts };
     let tuned = fmu::package::write_configured_fmu(base_fmu, dir, fmu::Standard::Fmi2, &cfg)?;
     // Its FMI 3.0 twin, with the same gains, in `fmi3/`.
     fmu::package::write_configured_fmu(base_fmu, dir, fmu::Standard::Fmi3, &cfg)?;
@@ -143,7 +144,7 @@ pub fn write_outputs(dir: &Path, base_fmu: &Path, t: &Tuned<'_>) -> Result<(), R
         (&fmu::adapters::navigator::LAYOUT.configured(&cfg)?, &tuned),
         (&fmu::adapters::plant::description(beams), &plant_fmu),
         dir,
-        &fmu::ssp::Setup::fig4(g.named()),
+        &fmu::ssp::Setup::fig4(cfg.starts.clone()),
     )
     .map_err(|source| ReportError::PlantFmu { source })?;
 

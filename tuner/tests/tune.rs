@@ -42,6 +42,7 @@ fn tune(
         &["small".into()],
         "in-process",
         &tuner::eval::Robot::new(models::profile::Profile::Ideal, 1, 1),
+        &[],
     );
     pool.install(|| {
         search::run(
@@ -154,6 +155,7 @@ fn an_interrupted_run_resumes_without_losing_an_evaluation() {
         &["small".into()],
         "in-process",
         &tuner::eval::Robot::new(models::profile::Profile::Ideal, 1, 1),
+        &[],
     );
     let e = search::run(
         Search {

@@ -305,6 +305,21 @@ fn bad_gains_files_and_options_get_clear_errors() {
             "--threads 0 is invalid",
         ),
         (
+            vec![
+                "eval",
+                "--gains",
+                g.to_str().unwrap(),
+                "--set",
+                "k_rho=1",
+                &fig2,
+            ],
+            "`k_rho` is one of the six gains",
+        ),
+        (
+            vec!["tune", "--set", "apf.step_max=-1", &fig2],
+            "`apf.step_max` = -1 is invalid: valid range is > 0",
+        ),
+        (
             vec!["tune", "--resume", "--out", out.to_str().unwrap(), &fig2],
             "does not exist",
         ),
@@ -342,4 +357,103 @@ fn one_and_two_threads_write_identical_gains() {
         std::fs::remove_dir_all(&out).unwrap();
     }
     assert_eq!(gains[0], gains[1]);
+}
+
+/// `--set` changes every run of `eval` as `simulate --set` changes its run, and `tune`
+/// scores with it, writes it into the tuned FMU and SSP parameter set, and refuses to
+/// resume a checkpoint made without it.
+#[test]
+fn set_overrides_every_run_and_goes_into_the_tuned_outputs() {
+    let out = temp("set");
+    let fig4 = scenario("scenarios/paper-fig4.toml");
+    let g = out.join("defaults.json");
+    std::fs::write(
+        &g,
+        "{\"k_rho\": 0.5, \"k_alpha\": 1.5, \"k_beta\": -0.3, \"zeta\": 0.5, \"eta\": 0.5, \"q_star\": 1.0}\n",
+    )
+    .unwrap();
+    let eval = |extra: &[&str], name: &str| {
+        let path = out.join(name);
+        let mut args = vec![
+            "eval",
+            "--gains",
+            g.to_str().unwrap(),
+            "--json",
+            path.to_str().unwrap(),
+        ];
+        args.extend_from_slice(extra);
+        args.push(&fig4);
+        let o = tuner(&args);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        json(&path)["runs"][0]["metrics"].clone()
+    };
+    let plain = eval(&[], "plain.json");
+    let set = eval(&["--set", "apf.step_max=0.25"], "set.json");
+    let sim = out.join("sim");
+    let o = tuner(&[
+        "simulate",
+        "--set",
+        "apf.step_max=0.25",
+        "--out",
+        sim.to_str().unwrap(),
+        &fig4,
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let simulated = json(&sim.join("metrics.json"));
+    assert_eq!(set["time_s"], simulated["time_s"]);
+    assert_eq!(set["path_length_m"], simulated["path_length_m"]);
+    assert!(
+        set["time_s"].as_f64().unwrap() > plain["time_s"].as_f64().unwrap() + 1.0,
+        "shorter middle-goal steps drive slower: {set} vs {plain}"
+    );
+
+    let tuned = out.join("tuned");
+    let tune = |extra: &[&str]| {
+        let mut args = vec![
+            "tune",
+            "--evals",
+            "8",
+            "--seeds",
+            "1",
+            "--out",
+            tuned.to_str().unwrap(),
+        ];
+        args.extend_from_slice(extra);
+        args.push(&fig4);
+        tuner(&args)
+    };
+    let o = tune(&["--set", "apf.step_max=0.25", "--set", "lidar.bridge=false"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let mut zip =
+        zip::ZipArchive::new(std::fs::File::open(tuned.join("KobukiNavigator.fmu")).unwrap())
+            .unwrap();
+    let mut xml = String::new();
+    zip.by_name("modelDescription.xml")
+        .unwrap()
+        .read_to_string(&mut xml)
+        .unwrap();
+    let doc = roxmltree::Document::parse(&xml).unwrap();
+    let start = |name: &str, kind: &str| {
+        doc.descendants()
+            .find(|n| n.has_tag_name("ScalarVariable") && n.attribute("name") == Some(name))
+            .and_then(|sv| sv.children().find(|n| n.has_tag_name(kind)))
+            .and_then(|n| n.attribute("start"))
+            .map(str::to_string)
+    };
+    assert_eq!(start("apf.step_max", "Real").as_deref(), Some("0.25"));
+    assert_eq!(start("lidar.bridge", "Boolean").as_deref(), Some("false"));
+    let ssv = std::fs::read_to_string(tuned.join("gains.ssv")).unwrap();
+    assert!(ssv.contains("name=\"apf.step_max\""), "{ssv}");
+    // The checkpoint was made with the overrides: resuming without them is refused.
+    let o = tune(&["--resume"]);
+    assert!(!o.status.success());
+    let o = tune(&[
+        "--resume",
+        "--set",
+        "apf.step_max=0.25",
+        "--set",
+        "lidar.bridge=false",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    std::fs::remove_dir_all(&out).unwrap();
 }

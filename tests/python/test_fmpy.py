@@ -38,10 +38,10 @@ def test_simulate_fmu_follows_an_input_signal(fmu_path):
     t = result["time"]
     before = result[(t > 0.5) & (t < 0.95)]
     after = result[t > 1.5]
-    # Middle goal: a bounded step (apf.step_max = 0.5 m) along the force toward the goal.
-    assert np.allclose(before["mid.x"], 0.5) and np.allclose(before["mid.y"], 0.0)
-    assert np.allclose(after["mid.x"], 0.0) and np.allclose(after["mid.y"], 0.5)
-    assert np.allclose(result["polar.rho"][t > 0.1], 0.5)
+    # Middle goal: a bounded step (apf.step_max = 0.6 m) along the force toward the goal.
+    assert np.allclose(before["mid.x"], 0.6) and np.allclose(before["mid.y"], 0.0)
+    assert np.allclose(after["mid.x"], 0.0) and np.allclose(after["mid.y"], 0.6)
+    assert np.allclose(result["polar.rho"][t > 0.1], 0.6)
     # Odometry stays at the origin, so the robot turns left in place toward the new goal.
     assert np.all(after["cmd.omega"] > 0)
     assert np.all(np.abs(result["wheel.left"]) <= 20 + 1e-9) and np.all(np.abs(result["wheel.right"]) <= 20 + 1e-9)

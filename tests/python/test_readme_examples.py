@@ -29,7 +29,8 @@ def test_the_fmpy_example_sets_every_input_and_prints_no_warning(fmu_path):
     assert "missing input" not in log and "Warning" not in log, log[:2000]
     (line,) = [l for l in log.splitlines() if l.startswith("middle goal at 3 s:")]
     x, y = map(float, line.split(":")[1].split())
-    assert x == pytest.approx(0.0, abs=1e-9) and y == pytest.approx(0.5), line
+    # One bounded step (apf.step_max = 0.6 m) toward the goal on the left.
+    assert x == pytest.approx(0.0, abs=1e-9) and y == pytest.approx(0.6), line
 
 
 def test_the_libcosim_example_is_quiet(fmu_path):

@@ -111,8 +111,8 @@ fn full_lifecycle_with_defaults() {
     );
     assert!((l - r).abs() < 1e-12 && l > 0.0);
     assert!(
-        (fmu.get(&mut i, "cmd.v") - 0.25).abs() < 1e-12,
-        "v after 1 s = min(k_rho*step, accel*t)"
+        (fmu.get(&mut i, "cmd.v") - 0.3).abs() < 1e-12,
+        "v after 1 s = min(k_rho*apf.step_max, accel*t) = min(0.5*0.6, 0.5*1)"
     );
     assert_eq!(fmu.get_int(&mut i, "status.code"), 0);
     assert!(Common::terminate(&mut i).is_ok());

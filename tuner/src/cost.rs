@@ -11,10 +11,16 @@
 //! | collision | 1 on a collision (on top of the failure) | [`W_COLLISION`] = 10 |
 //! | time | t_end / t_opt, at most [`CAP`] | [`W_TIME`] = 1 |
 //! | closeness | time with less than [`CLOSE_M`] (0.1 m) between body and obstacle, / t_opt, at most [`CAP`] | [`W_CLOSENESS`] = 2 |
+//! | near miss | (N − the run's smallest body–obstacle distance) / N with N = [`NEAR_MISS_M`] (0.05 m), within [0, 1] | [`W_NEAR_MISS`] = 10 |
 //! | smoothness | mean \|dv/dt\| / `limit.accel` + mean \|dω/dt\| / `limit.alpha` (the defaults, 0.5 m/s² and 3.5 rad/s²), at most [`CAP`] | [`W_SMOOTHNESS`] = 0.5 |
 //! | pose error | final position error / tolerance + final heading error / tolerance (0.1 rad without one), each at most [`POSE_CAP`] | [`W_POSE_ERROR`] = 0.2 |
 //!
 //! A non-finite term (a diverged run) takes its cap, so the cost is always finite.
+//!
+//! The near-miss term is there because collisions are rare events: a few seeds per
+//! scenario seldom show one, so gains that graze obstacles look as good as gains that keep
+//! clear, until a seed the tuner never saw collides. Grazing costs as a failure does, and
+//! the closer the graze the more, so the search keeps a margin it can see.
 //!
 //! # Over a set
 //! J = mean(c) + 0.25·max(c): one bad scenario cannot hide behind many good ones. The sum
@@ -39,6 +45,10 @@ pub const W_COLLISION: f64 = 10.0;
 pub const W_TIME: f64 = 1.0;
 /// Weight of the close time / t_opt.
 pub const W_CLOSENESS: f64 = 2.0;
+/// The body–obstacle distance below which a run's closest approach costs [m].
+pub const NEAR_MISS_M: f64 = 0.05;
+/// Weight of the near miss (a touch costs as much as a failure).
+pub const W_NEAR_MISS: f64 = 10.0;
 /// Weight of the normalised mean accelerations.
 pub const W_SMOOTHNESS: f64 = 0.5;
 /// Weight of the normalised final pose error.
@@ -66,6 +76,8 @@ pub struct Terms {
     pub time: f64,
     /// Close time / t_opt.
     pub closeness: f64,
+    /// How far inside [`NEAR_MISS_M`] the closest approach came, in [0, 1].
+    pub near_miss: f64,
     /// Normalised mean accelerations.
     pub smoothness: f64,
     /// Normalised final pose error.
@@ -79,6 +91,7 @@ impl Terms {
             + W_COLLISION * self.collision
             + W_TIME * self.time
             + W_CLOSENESS * self.closeness
+            + W_NEAR_MISS * self.near_miss
             + W_SMOOTHNESS * self.smoothness
             + W_POSE_ERROR * self.pose_error
     }
@@ -101,6 +114,15 @@ fn capped(v: f64, cap: f64) -> f64 {
     }
 }
 
+/// The near-miss term of a run whose body came within `min_clearance_m` of an obstacle
+/// (+∞ in a world without one: no near miss; NaN, a diverged run: the cap).
+fn near_miss(min_clearance_m: f64) -> f64 {
+    if min_clearance_m == f64::INFINITY {
+        return 0.0;
+    }
+    capped((NEAR_MISS_M - min_clearance_m) / NEAR_MISS_M, 1.0)
+}
+
 /// The cost terms of one run.
 pub fn terms(s: &Scenario, traj: &Trajectory, m: &Metrics) -> Terms {
     let t_opt = optimal_time_s(s);
@@ -120,6 +142,7 @@ pub fn terms(s: &Scenario, traj: &Trajectory, m: &Metrics) -> Terms {
         collision: f64::from(u8::from(m.collision)),
         time: capped(m.time_s / t_opt, CAP),
         closeness: capped(close_s / t_opt, CAP),
+        near_miss: near_miss(m.min_clearance_m),
         smoothness: capped(
             m.mean_abs_accel_m_s2 / limits.accel_m_s2
                 + m.mean_abs_angular_accel_rad_s2 / limits.alpha_rad_s2,
@@ -158,5 +181,17 @@ mod tests {
         assert!((aggregate(&one_bad) - (2.0 + 0.25 * 21.0)).abs() < 1e-12);
         assert_eq!(aggregate(&[]), f64::INFINITY);
         assert_eq!(capped(f64::NAN, 10.0), 10.0);
+    }
+
+    #[test]
+    fn a_graze_costs_up_to_a_failure() {
+        assert_eq!(near_miss(0.2), 0.0);
+        assert_eq!(near_miss(NEAR_MISS_M), 0.0);
+        assert!((near_miss(0.5 * NEAR_MISS_M) - 0.5).abs() < 1e-12);
+        assert_eq!(near_miss(0.0), 1.0);
+        assert_eq!(near_miss(-0.01), 1.0);
+        assert_eq!(near_miss(f64::INFINITY), 0.0, "no obstacle in the world");
+        assert_eq!(near_miss(f64::NAN), 1.0, "a diverged run");
+        assert_eq!(W_NEAR_MISS, W_FAILURE);
     }
 }

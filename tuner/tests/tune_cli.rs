@@ -87,20 +87,13 @@ fn tune_writes_every_output_and_they_agree() {
             let seeds: Vec<u64> = runs.iter().map(|r| r["seed"].as_u64().unwrap()).collect();
             assert_eq!(seeds, [1, 2, 3], "{side} of {}", names[i]);
             for r in runs {
+                // Each entry holds its own scenario's runs, not another's seeds.
                 assert_eq!(r["index"], i, "{side} of {}", names[i]);
+                assert_eq!(r["metrics"]["scenario"], names[i], "{side} of {}", names[i]);
                 assert!(r["metrics"]["time_s"].is_number() && r["cost"].is_number());
             }
         }
     }
-    // Fig. 2 and Fig. 4 differ in length: their rows are their own runs, not one
-    // scenario's seeds under several names.
-    let time = |i: usize| per[i]["after"][0]["metrics"]["time_s"].as_f64().unwrap();
-    assert!(
-        (time(0) - time(1)).abs() > 1.0,
-        "{} vs {}",
-        time(0),
-        time(1)
-    );
     let md = std::fs::read_to_string(out.join("report.md")).unwrap();
     assert!(md.contains("![convergence](convergence.svg)") && md.contains("after-"));
     assert!(md.contains("| paper-fig4 | reached "), "{md}");

@@ -35,7 +35,7 @@ pub mod params;
 pub mod polar;
 pub mod scan;
 
-use geometry::{Planar, Pose2, pose2, wrap_angle};
+use geometry::{Planar, Point2, Pose2, pose2, wrap_angle};
 use kinematics::WheelSpeeds;
 pub use memory::MemoryError;
 use middle_goal::TargetKind;
@@ -229,6 +229,56 @@ pub struct Navigator {
     obstacles: Vec<Obstacle>,
     filter: filter::SafetyFilter,
     escape: escape::Escape,
+    /// The scan of the previous step and the odometry pose it was taken at: a scan held
+    /// between lidar updates is placed where it was taken, not at later poses.
+    scan_memory: ScanMemory,
+}
+
+/// The last scan and where it was taken.
+#[derive(Clone, Debug, Default, PartialEq)]
+struct ScanMemory {
+    ranges: Vec<f64>,
+    /// The odometry pose at the step the scan first arrived.
+    pose: Pose2,
+}
+
+impl ScanMemory {
+    /// Remembers `ranges` as taken at `odom` unless they are the held scan (bit for bit the
+    /// previous step's).
+    fn save(&self, w: &mut memory::Writer<'_>) {
+        w.u64(self.ranges.len() as u64);
+        for r in &self.ranges {
+            w.f64(*r);
+        }
+        // The rotation as its unit complex number, so that it reads back bit for bit.
+        let c = self.pose.rotation.complex();
+        for v in [self.pose.x(), self.pose.y(), c.re, c.im] {
+            w.f64(v);
+        }
+    }
+
+    fn load(r: &mut memory::Reader<'_>) -> Result<Self, MemoryError> {
+        let beams = r.u64()? as usize;
+        if beams > 1 << 20 {
+            return Err(MemoryError::Invalid("an implausible scan length"));
+        }
+        let ranges = (0..beams).map(|_| r.f64()).collect::<Result<Vec<_>, _>>()?;
+        let (x, y, re, im) = (r.f64()?, r.f64()?, r.f64()?, r.f64()?);
+        if !x.is_finite() || !y.is_finite() || (re * re + im * im - 1.0).abs() > 1e-9 {
+            return Err(MemoryError::Invalid("scan pose"));
+        }
+        let rotation = geometry::UnitComplex::new_unchecked(nalgebra::Complex::new(re, im));
+        let pose = geometry::Isometry2::from_parts(geometry::Vector2::new(x, y).into(), rotation);
+        Ok(Self { ranges, pose })
+    }
+
+    fn update(&mut self, ranges: &[f64], odom: Pose2) {
+        if !scan::same_scan(ranges, &self.ranges) {
+            self.ranges.clear();
+            self.ranges.extend_from_slice(ranges);
+            self.pose = odom;
+        }
+    }
 }
 
 impl Navigator {
@@ -245,6 +295,7 @@ impl Navigator {
             obstacles: Vec::with_capacity(64),
             filter: filter::SafetyFilter::default(),
             escape: escape::Escape::default(),
+            scan_memory: ScanMemory::default(),
         })
     }
 
@@ -277,6 +328,7 @@ impl Navigator {
             ..Memory::default()
         };
         self.escape.reset();
+        self.scan_memory = ScanMemory::default();
     }
 
     /// The escape's map and mode.
@@ -284,13 +336,14 @@ impl Navigator {
         &self.escape
     }
 
-    /// Appends the navigator's memory ([`Memory`] and the escape map) to `out`, for FMU
-    /// states.
+    /// Appends the navigator's memory ([`Memory`], the last scan and where it was taken,
+    /// and the escape map) to `out`, for FMU states.
     pub fn save(&self, out: &mut Vec<u8>) {
         let mut w = memory::Writer(out);
         for v in self.memory.to_array() {
             w.f64(v);
         }
+        self.scan_memory.save(&mut w);
         self.escape.save(&mut w);
     }
 
@@ -303,9 +356,11 @@ impl Navigator {
             *v = r.f64()?;
         }
         let memory = Memory::from_array(&a).ok_or(MemoryError::Invalid("status code"))?;
+        let scan_memory = ScanMemory::load(&mut r)?;
         let escape = escape::Escape::load(&mut r)?;
         r.finish()?;
         self.memory = memory;
+        self.scan_memory = scan_memory;
         self.escape = escape;
         Ok(())
     }
@@ -333,7 +388,9 @@ impl Navigator {
         // taken at `odom`; the new command acts from `pose`, where the command in flight
         // brings the robot after `robot.latency`.
         let pose = self.predicted(odom);
-        let nearest = self.scan(ranges, odom);
+        self.scan_memory.update(ranges, odom);
+        let scan_pose = self.scan_memory.pose;
+        let nearest = self.scan(ranges, scan_pose, pose);
         let field = apf::field(
             &p.gains,
             p.planner.repulsion,
@@ -343,7 +400,7 @@ impl Navigator {
             &self.obstacles,
         );
         let track = self.track(pose, goal, h_s);
-        let decision = self.escape_decision(ranges, odom, pose, goal, &track, h_s);
+        let decision = self.escape_decision(ranges, scan_pose, pose, goal, &track, h_s);
         let aim = self.aim(pose, goal, &field, nearest, decision, &track);
         let arrived = track.goal_distance_m <= p.planner.goal_tolerance_m
             && track.heading_error_rad.abs() <= p.planner.goal_heading_tolerance_rad;
@@ -387,17 +444,25 @@ impl Navigator {
         }
     }
 
-    /// Stage 1, the scan: the obstacle clusters of `ranges` seen from `pose`; returns the
-    /// distance to the nearest return [m] (`lidar.range_max` without one).
-    fn scan(&mut self, ranges: &[f64], pose: Pose2) -> f64 {
+    /// Stage 1, the scan: the obstacle clusters of `ranges` taken at `scan_pose`, each with
+    /// its return nearest to the filter's look-ahead point of `pose`, where the command
+    /// acts; returns the distance from `scan_pose` to the nearest return [m]
+    /// (`lidar.range_max` without one).
+    fn scan(&mut self, ranges: &[f64], scan_pose: Pose2, pose: Pose2) -> f64 {
         let p = &self.params;
         self.beams.update(ranges.len(), &p.lidar);
+        let l = p.filter.lookahead_m;
+        let ahead = if scan_pose == pose {
+            Point2::new(l, 0.0)
+        } else {
+            scan_pose.inverse_transform_point(&pose.transform_point(&Point2::new(l, 0.0)))
+        };
         scan::extract_obstacles(
             ranges,
             &p.lidar,
             &self.beams,
-            pose,
-            p.filter.lookahead_m,
+            scan_pose,
+            ahead,
             &mut self.obstacles,
         )
     }

@@ -134,6 +134,11 @@ impl BeamTable {
     }
 }
 
+/// True when `a` is `b` bit for bit: the lidar's scan held between its updates.
+pub fn same_scan(a: &[f64], b: &[f64]) -> bool {
+    a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
+}
+
 /// True when `r` [m] is a real return for this lidar.
 #[inline]
 pub fn is_return(r: f64, lidar: &Lidar) -> bool {
@@ -142,23 +147,24 @@ pub fn is_return(r: f64, lidar: &Lidar) -> bool {
 
 /// Clusters the scan into obstacles (see the module docs for the rule).
 ///
-/// `table` must have been updated for `ranges.len()` beams and this `lidar`. Obstacles are
-/// written to `out` (cleared first), in the world frame of `pose`; `lookahead_m` places the
-/// point each cluster's `safety_point` is nearest to. Returns the distance from the base
-/// origin to the nearest return [m], or `lidar.range_max` when there is none.
+/// `table` must have been updated for `ranges.len()` beams and this `lidar`. `pose` is where
+/// the scan was taken; obstacles are written to `out` (cleared first) in its world frame.
+/// `ahead` is the point each cluster's `safety_point` is nearest to, in the base frame of
+/// `pose` (the filter's look-ahead point, `(filter.lookahead, 0)` when the robot is still
+/// where it took the scan). Returns the distance from the base origin at `pose` to the
+/// nearest return [m], or `lidar.range_max` when there is none.
 pub fn extract_obstacles(
     ranges: &[f64],
     lidar: &Lidar,
     table: &BeamTable,
     pose: Pose2,
-    lookahead_m: f64,
+    ahead: Point2<f64>,
     out: &mut Vec<Obstacle>,
 ) -> f64 {
     debug_assert_eq!(ranges.len(), table.dirs.len());
     out.clear();
     let gap2 = lidar.cluster_gap_m * lidar.cluster_gap_m;
     let mount = lidar.mount.position();
-    let ahead = Point2::new(lookahead_m, 0.0);
     let mut current: Option<Cluster> = None;
     // The cluster that began at beam 0, kept apart so that a full circle can join it.
     let mut head: Option<Cluster> = None;
@@ -251,7 +257,7 @@ mod tests {
         let mut t = BeamTable::default();
         t.update(ranges.len(), lidar);
         let mut out = Vec::new();
-        let d = extract_obstacles(ranges, lidar, &t, pose, 0.1, &mut out);
+        let d = extract_obstacles(ranges, lidar, &t, pose, Point2::new(0.1, 0.0), &mut out);
         (out, d)
     }
 
@@ -313,7 +319,14 @@ mod tests {
         let mut t = BeamTable::default();
         t.update(720, &lidar);
         let mut out = Vec::new();
-        extract_obstacles(&ranges, &lidar, &t, Pose2::default(), 0.3, &mut out);
+        extract_obstacles(
+            &ranges,
+            &lidar,
+            &t,
+            Pose2::default(),
+            Point2::new(0.3, 0.0),
+            &mut out,
+        );
         assert_eq!(out.len(), 1, "{out:?}");
         let o = out[0];
         assert!(
@@ -383,7 +396,14 @@ mod bridge_tests {
         }
         let mut out = Vec::new();
         let count = |ranges: &[f64], lidar: &Lidar, out: &mut Vec<Obstacle>| {
-            extract_obstacles(ranges, lidar, &t, Pose2::default(), 0.3, out);
+            extract_obstacles(
+                ranges,
+                lidar,
+                &t,
+                Pose2::default(),
+                Point2::new(0.3, 0.0),
+                out,
+            );
             out.len()
         };
         assert_eq!(count(&wall, &lidar, &mut out), 1);

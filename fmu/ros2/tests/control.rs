@@ -101,7 +101,7 @@ fn stale_scans_and_odometry_brake_after_their_timeouts_and_each_episode_logs_onc
     c.on_goal(&goal(3.0, 0.0, 0.0, "odom"), 0.0);
     let o = run(&mut c, &mut t, 40, true, true);
     let v_driving = o.last().unwrap().twist.linear.x;
-    // v = k_rho·rho toward a middle goal at most apf.step_max = 0.5 m ahead.
+    // v = k_rho·rho toward a middle goal at most apf.step_max = 0.6 m ahead.
     assert!(v_driving > 0.2, "ramped up: {v_driving}");
 
     // Scans stop at t; odometry goes on. Braked once the newest scan is older than 0.5 s.
@@ -117,7 +117,9 @@ fn stale_scans_and_odometry_brake_after_their_timeouts_and_each_episode_logs_onc
     assert!(
         o[..first]
             .iter()
-            .all(|o| o.status == 0 && o.twist.linear.x > 0.0)
+            // The odometry here stands still, so after `escape.window` (2 s) without
+            // progress the FMU escapes (status 4): still driving.
+            .all(|o| (o.status == 0 || o.status == 4) && o.twist.linear.x > 0.0)
     );
     assert!(
         o[first..]

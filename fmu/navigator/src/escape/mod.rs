@@ -212,12 +212,7 @@ impl Escape {
         let Some(grid) = self.grid.as_mut() else {
             return;
         };
-        let held = ranges.len() == self.last_scan.len()
-            && ranges
-                .iter()
-                .zip(&self.last_scan)
-                .all(|(a, b)| a.to_bits() == b.to_bits());
-        if held {
+        if crate::scan::same_scan(ranges, &self.last_scan) {
             return;
         }
         self.last_scan.clear();

@@ -632,10 +632,15 @@ mod tests {
         let mut f = SafetyFilter::default();
         let (robot, limits) = (Robot::default(), Limits::default());
         let prev = Twist::new(0.5, 1.0);
+        // A strong curvature weight (the default, 10, trades some curvature for speed).
+        let fp = FilterParams {
+            weight_curvature: 100.0,
+            ..FilterParams::default()
+        };
         let r = f.filter(
             &robot,
             &limits,
-            &FilterParams::default(),
+            &fp,
             Request {
                 desired: Twist::new(2.0, 4.0),
                 previous: prev,

@@ -182,7 +182,7 @@ pub struct Planner {
 impl Default for Planner {
     fn default() -> Self {
         Self {
-            step_max_m: 0.5,
+            step_max_m: 0.6,
             ge_cui_exponent: 2.0,
             repulsion: Repulsion::Classic,
             goal_tolerance_m: 0.03,
@@ -200,6 +200,9 @@ pub struct EscapeParams {
     pub enabled: bool,
     /// A trap: no progress of `stuck.progress` toward the goal for this long [s].
     pub window_s: f64,
+    /// While escaping, a passage is closed when the robot has not moved by
+    /// `stuck.progress` for this long [s] (`escape.stall`).
+    pub stall_s: f64,
     /// Map cell side [m].
     pub cell_m: f64,
     /// The map box around start and goal is grown by this on each side [m].
@@ -222,7 +225,8 @@ impl Default for EscapeParams {
     fn default() -> Self {
         Self {
             enabled: true,
-            window_s: 4.0,
+            window_s: 2.0,
+            stall_s: 1.5,
             cell_m: 0.1,
             margin_m: 3.0,
             map_range_m: 4.0,
@@ -260,7 +264,7 @@ impl Default for FilterParams {
         Self {
             weight_v: 1.0,
             weight_omega: 0.1,
-            weight_curvature: 100.0,
+            weight_curvature: 10.0,
             cbf: true,
             cbf_gamma: 2.0,
             lookahead_m: 0.1,

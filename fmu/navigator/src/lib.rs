@@ -243,8 +243,7 @@ struct ScanMemory {
 }
 
 impl ScanMemory {
-    /// Remembers `ranges` as taken at `odom` unless they are the held scan (bit for bit the
-    /// previous step's).
+    /// Appends the scan and its pose to `w`, for FMU states.
     fn save(&self, w: &mut memory::Writer<'_>) {
         w.u64(self.ranges.len() as u64);
         for r in &self.ranges {
@@ -257,6 +256,7 @@ impl ScanMemory {
         }
     }
 
+    /// Reads what [`ScanMemory::save`] wrote.
     fn load(r: &mut memory::Reader<'_>) -> Result<Self, MemoryError> {
         let beams = r.u64()? as usize;
         if beams > 1 << 20 {
@@ -272,6 +272,8 @@ impl ScanMemory {
         Ok(Self { ranges, pose })
     }
 
+    /// Remembers `ranges` as taken at `odom` unless they are the held scan (bit for bit the
+    /// previous step's).
     fn update(&mut self, ranges: &[f64], odom: Pose2) {
         if !scan::same_scan(ranges, &self.ranges) {
             self.ranges.clear();

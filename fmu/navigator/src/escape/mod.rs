@@ -305,7 +305,7 @@ impl Escape {
                 if (q - self.anchor).norm() > progress_m {
                     self.anchor = q;
                     self.anchor_s = time_s;
-                } else if time_s - self.anchor_s >= p.window_s {
+                } else if time_s - self.anchor_s >= p.stall_s {
                     // The robot cannot pass where the route leads (the velocity filter keeps
                     // more clearance than the map): close that passage and plan again.
                     if let Some((at, _)) = grid.descend(q, grid.inflation_m()) {

@@ -226,7 +226,7 @@ impl Default for EscapeParams {
         Self {
             enabled: true,
             window_s: 2.0,
-            stall_s: 1.5,
+            stall_s: 2.0,
             cell_m: 0.1,
             margin_m: 3.0,
             map_range_m: 4.0,

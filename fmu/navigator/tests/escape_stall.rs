@@ -1,0 +1,46 @@
+//! `escape.window` and `escape.stall` are two timers: a robot that makes no progress is
+//! trapped after `escape.window`, and while escaping, one that does not move has the passage
+//! ahead closed after `escape.stall`.
+
+use navigator::escape::Mode;
+use navigator::geometry::{Pose2, pose2};
+use navigator::{Navigator, Params};
+
+/// The times [s] at which a robot whose odometry never moves (its wheels slip, say) is first
+/// escaping and first has a passage closed.
+fn trap_and_first_closure(window_s: f64, stall_s: f64) -> (f64, f64) {
+    let mut p = Params::with_beams(360);
+    p.escape.window_s = window_s;
+    p.escape.stall_s = stall_s;
+    let mut nav = Navigator::new(p).unwrap();
+    let ranges = vec![f64::INFINITY; 360];
+    let goal = pose2(5.0, 0.0, 0.0);
+    let h = 0.05;
+    let (mut trapped, mut closed) = (None, None);
+    for k in 1..=400 {
+        let t = k as f64 * h;
+        nav.step(Pose2::default(), goal, &ranges, h);
+        if trapped.is_none() && nav.escape().mode() == Mode::Escaping {
+            trapped = Some(t);
+        }
+        if closed.is_none() && nav.escape().closed() > 0 {
+            closed = Some(t);
+        }
+    }
+    (trapped.expect("trapped"), closed.expect("a passage closed"))
+}
+
+#[test]
+fn the_trap_window_and_the_stall_timer_are_separate() {
+    for (window, stall) in [(2.0, 2.0), (2.0, 0.5), (1.0, 3.0)] {
+        let (trapped, closed) = trap_and_first_closure(window, stall);
+        assert!(
+            (trapped - window).abs() <= 0.051,
+            "{window} {stall}: trapped at {trapped}"
+        );
+        assert!(
+            (closed - trapped - stall).abs() <= 0.051,
+            "{window} {stall}: closed at {closed}, trapped at {trapped}"
+        );
+    }
+}

@@ -12,7 +12,8 @@ use std::path::Path;
 use criterion::{Criterion, criterion_group, criterion_main};
 use models::lidar::{Beams, LidarSpec, scan_into};
 use models::raycast::{
-    RayCaster, fast_asin_upper, fast_atan2, ray_circle, ray_segment, segment_distance_sq,
+    RayCaster, fan_middle, fast_asin_upper, fast_atan2, near_angle, ray_circle, ray_segment,
+    segment_distance_sq,
 };
 use models::scenario::BARN_START;
 use models::world::World;

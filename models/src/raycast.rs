@@ -144,6 +144,34 @@ pub fn ray_segment(ox: f64, oy: f64, dx: f64, dy: f64, s: (f64, f64, f64, f64)) 
     }
 }
 
+/// The middle angle of the fan of `n` beams at `a0 + i·inc` [rad], wrapped into (−π, π],
+/// and the whole turns [rad] taken off to wrap it. Shape angles are taken within π of the
+/// middle, so that one conditional turn ([`near_angle`]) brings any atan2 result there; the
+/// fan's first angle is turned by the same whole turns.
+#[doc(hidden)] // shared with the benchmark's baseline sweep
+#[inline]
+pub fn fan_middle(a0: f64, inc: f64, n: usize) -> (f64, f64) {
+    let (pi, tau) = (std::f64::consts::PI, std::f64::consts::TAU);
+    let mid_raw = a0 + 0.5 * inc * (n as f64 - 1.0);
+    let turns = tau * ((mid_raw + pi) / tau).floor();
+    (mid_raw - turns, turns)
+}
+
+/// `a` [rad] turned by at most one whole turn into (reference − π, reference + π].
+#[doc(hidden)] // shared with the benchmark's baseline sweep
+#[inline]
+pub fn near_angle(a: f64, reference: f64) -> f64 {
+    let (pi, tau) = (std::f64::consts::PI, std::f64::consts::TAU);
+    let d = a - reference;
+    if d > pi {
+        a - tau
+    } else if d <= -pi {
+        a + tau
+    } else {
+        a
+    }
+}
+
 /// atan2(y, x) within 2e-5 rad (a minimax polynomial on [0, 1] and octant folding). The
 /// sweep pads every interval by 1e-4 rad, so this error never drops a beam.
 #[doc(hidden)] // shared with the benchmark's baseline sweep
@@ -371,28 +399,14 @@ impl RayCaster {
         }
         let pi = std::f64::consts::PI;
         let tau = std::f64::consts::TAU;
-        // Shape angles are taken within π of the fan's middle. The middle is wrapped into
-        // (−π, π], so that one conditional turn brings any atan2 result there, and the fan's
-        // first angle is turned by the same whole turns.
-        let mid_raw = a0 + 0.5 * inc * (n as f64 - 1.0);
-        let turns = tau * ((mid_raw + pi) / tau).floor();
-        let mid = mid_raw - turns;
+        let (mid, turns) = fan_middle(a0, inc, n);
         let fan = Fan {
             a0: a0 - turns,
             inv_inc: 1.0 / inc,
             n,
             full: inc * n as f64 >= tau - 0.5 * inc,
         };
-        let near = |a: f64, reference: f64| {
-            let d = a - reference;
-            if d > pi {
-                a - tau
-            } else if d <= -pi {
-                a + tau
-            } else {
-                a
-            }
-        };
+        let near = near_angle;
         for &s in &self.segments {
             if segment_distance_sq(s, ox, oy) > max_m * max_m {
                 continue;

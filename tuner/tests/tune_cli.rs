@@ -31,6 +31,22 @@ fn temp(name: &str) -> PathBuf {
     d
 }
 
+/// `tuner eval --gains GAINS --json OUT EXTRA... SCENARIOS...`, which must succeed; its JSON.
+fn eval_json(gains: &Path, out: &Path, extra: &[&str], scenarios: &[&str]) -> serde_json::Value {
+    let mut args = vec![
+        "eval",
+        "--gains",
+        gains.to_str().unwrap(),
+        "--json",
+        out.to_str().unwrap(),
+    ];
+    args.extend_from_slice(extra);
+    args.extend_from_slice(scenarios);
+    let o = tuner(&args);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    json(out)
+}
+
 fn json(path: &Path) -> serde_json::Value {
     serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
 }
@@ -205,19 +221,10 @@ fn eval_shards_merge_into_the_whole_batch() {
         scenario("worlds/barn/world_160.world"),
         scenario("worlds/barn/world_170.world"),
     ];
+    let set: Vec<&str> = set.iter().map(String::as_str).collect();
     let run = |extra: &[&str], name: &str| {
         let path = out.join(name);
-        let mut args = vec![
-            "eval",
-            "--gains",
-            g.to_str().unwrap(),
-            "--json",
-            path.to_str().unwrap(),
-        ];
-        args.extend_from_slice(extra);
-        args.extend(set.iter().map(String::as_str));
-        let o = tuner(&args);
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        eval_json(&g, &path, extra, &set);
         path
     };
     let whole = run(&[], "whole.json");
@@ -366,19 +373,7 @@ fn set_overrides_every_run_and_goes_into_the_tuned_outputs() {
     )
     .unwrap();
     let eval = |extra: &[&str], name: &str| {
-        let path = out.join(name);
-        let mut args = vec![
-            "eval",
-            "--gains",
-            g.to_str().unwrap(),
-            "--json",
-            path.to_str().unwrap(),
-        ];
-        args.extend_from_slice(extra);
-        args.push(&fig4);
-        let o = tuner(&args);
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-        json(&path)["runs"][0]["metrics"].clone()
+        eval_json(&g, &out.join(name), extra, &[&fig4])["runs"][0]["metrics"].clone()
     };
     let plain = eval(&[], "plain.json");
     let set = eval(&["--set", "apf.step_max=0.25"], "set.json");

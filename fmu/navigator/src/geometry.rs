@@ -15,6 +15,18 @@ pub fn pose2(x: f64, y: f64, theta: f64) -> Pose2 {
     Isometry2::new(Vector2::new(x, y), theta)
 }
 
+/// The pose at x, y [m] whose rotation is the unit complex number re + i·im, as FMU states
+/// store poses, so that they read back bit for bit; `None` when re + i·im is not of unit
+/// length (to 1e-9), NaN included.
+pub fn pose_from_complex(x: f64, y: f64, re: f64, im: f64) -> Option<Pose2> {
+    let unit = (re * re + im * im - 1.0).abs() <= 1e-9;
+    if !unit {
+        return None; // not a rotation (NaN included)
+    }
+    let rotation = UnitComplex::new_unchecked(nalgebra::Complex::new(re, im));
+    Some(Isometry2::from_parts(Vector2::new(x, y).into(), rotation))
+}
+
 /// What the navigator reads of a pose.
 pub trait Planar {
     /// x position [m].

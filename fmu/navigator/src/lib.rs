@@ -178,21 +178,13 @@ impl Memory {
             4 => Status::Escaping,
             _ => return None,
         };
-        let (re, im) = (a[7], a[10]);
-        let unit = (re * re + im * im - 1.0).abs() <= 1e-9;
-        if !unit {
-            return None; // not a rotation (NaN included)
-        }
-        let rotation = geometry::UnitComplex::new_unchecked(nalgebra::Complex::new(re, im));
+        let tracked_goal = geometry::pose_from_complex(a[5], a[6], a[7], a[10])?;
         Some(Self {
             previous: Twist::new(a[0], a[1]),
             time_s: a[2],
             best_distance_m: a[3],
             best_time_s: a[4],
-            tracked_goal: geometry::Isometry2::from_parts(
-                geometry::Vector2::new(a[5], a[6]).into(),
-                rotation,
-            ),
+            tracked_goal,
             final_rotation: a[8] != 0.0,
             status,
         })
@@ -240,11 +232,14 @@ struct ScanMemory {
     ranges: Vec<f64>,
     /// The odometry pose at the step the scan first arrived.
     pose: Pose2,
+    /// Scans seen since the start: the escape's map tells a held scan from a new one by it.
+    serial: u64,
 }
 
 impl ScanMemory {
     /// Appends the scan and its pose to `w`, for FMU states.
     fn save(&self, w: &mut memory::Writer<'_>) {
+        w.u64(self.serial);
         w.u64(self.ranges.len() as u64);
         for r in &self.ranges {
             w.f64(*r);
@@ -258,18 +253,21 @@ impl ScanMemory {
 
     /// Reads what [`ScanMemory::save`] wrote.
     fn load(r: &mut memory::Reader<'_>) -> Result<Self, MemoryError> {
+        let serial = r.u64()?;
         let beams = r.u64()? as usize;
         if beams > 1 << 20 {
             return Err(MemoryError::Invalid("an implausible scan length"));
         }
         let ranges = (0..beams).map(|_| r.f64()).collect::<Result<Vec<_>, _>>()?;
         let (x, y, re, im) = (r.f64()?, r.f64()?, r.f64()?, r.f64()?);
-        if !x.is_finite() || !y.is_finite() || (re * re + im * im - 1.0).abs() > 1e-9 {
-            return Err(MemoryError::Invalid("scan pose"));
-        }
-        let rotation = geometry::UnitComplex::new_unchecked(nalgebra::Complex::new(re, im));
-        let pose = geometry::Isometry2::from_parts(geometry::Vector2::new(x, y).into(), rotation);
-        Ok(Self { ranges, pose })
+        let pose = geometry::pose_from_complex(x, y, re, im)
+            .filter(|p| p.is_finite())
+            .ok_or(MemoryError::Invalid("scan pose"))?;
+        Ok(Self {
+            ranges,
+            pose,
+            serial,
+        })
     }
 
     /// Remembers `ranges` as taken at `odom` unless they are the held scan (bit for bit the
@@ -279,6 +277,7 @@ impl ScanMemory {
             self.ranges.clear();
             self.ranges.extend_from_slice(ranges);
             self.pose = odom;
+            self.serial += 1;
         }
     }
 }
@@ -391,8 +390,7 @@ impl Navigator {
         // brings the robot after `robot.latency`.
         let pose = self.predicted(odom);
         self.scan_memory.update(ranges, odom);
-        let scan_pose = self.scan_memory.pose;
-        let nearest = self.scan(ranges, scan_pose, pose);
+        let nearest = self.scan(ranges, pose);
         let field = apf::field(
             &p.gains,
             p.planner.repulsion,
@@ -402,7 +400,7 @@ impl Navigator {
             &self.obstacles,
         );
         let track = self.track(pose, goal, h_s);
-        let decision = self.escape_decision(ranges, scan_pose, pose, goal, &track, h_s);
+        let decision = self.escape_decision(ranges, pose, goal, &track, h_s);
         let aim = self.aim(pose, goal, &field, nearest, decision, &track);
         let arrived = track.goal_distance_m <= p.planner.goal_tolerance_m
             && track.heading_error_rad.abs() <= p.planner.goal_heading_tolerance_rad;
@@ -446,12 +444,13 @@ impl Navigator {
         }
     }
 
-    /// Stage 1, the scan: the obstacle clusters of `ranges` taken at `scan_pose`, each with
-    /// its return nearest to the filter's look-ahead point of `pose`, where the command
-    /// acts; returns the distance from `scan_pose` to the nearest return [m]
-    /// (`lidar.range_max` without one).
-    fn scan(&mut self, ranges: &[f64], scan_pose: Pose2, pose: Pose2) -> f64 {
+    /// Stage 1, the scan: the obstacle clusters of `ranges`, placed where the scan was
+    /// taken (the scan memory's pose), each with its return nearest to the filter's
+    /// look-ahead point of `pose`, where the command acts; returns the distance from where
+    /// the scan was taken to the nearest return [m] (`lidar.range_max` without one).
+    fn scan(&mut self, ranges: &[f64], pose: Pose2) -> f64 {
         let p = &self.params;
+        let scan_pose = self.scan_memory.pose;
         self.beams.update(ranges.len(), &p.lidar);
         let l = p.filter.lookahead_m;
         let ahead = if scan_pose == pose {
@@ -515,11 +514,10 @@ impl Navigator {
     }
 
     /// The escape's map and mode, and its decision for this step: the scan is mapped from
-    /// `scan_pose`, where it was taken; the robot plans from `pose`.
+    /// where it was taken (the scan memory's pose); the robot plans from `pose`.
     fn escape_decision(
         &mut self,
         ranges: &[f64],
-        scan_pose: Pose2,
         pose: Pose2,
         goal: Pose2,
         track: &Track,
@@ -534,9 +532,10 @@ impl Navigator {
             .track_goal(q, goal.position(), track.new_goal, &p.escape);
         self.escape.map_scan(
             ranges,
+            self.scan_memory.serial,
             &p.lidar,
             &self.beams,
-            scan_pose,
+            self.scan_memory.pose,
             p.escape.map_range_m,
         );
         if self.memory.final_rotation {

@@ -8,7 +8,10 @@
 // The helpers the sweep still shares with the new one, from the parent module: the bench's
 // root imports them from `models::raycast`, and in `models`' own unit tests the parent is
 // `raycast` itself.
-use super::{RayCaster, fast_asin_upper, fast_atan2, ray_circle, ray_segment, segment_distance_sq};
+use super::{
+    RayCaster, fan_middle, fast_asin_upper, fast_atan2, near_angle, ray_circle, ray_segment,
+    segment_distance_sq,
+};
 
 /// The beams of a scan: angles `a0 + i·inc`, i < n; `full` when they close the circle.
 struct Fan {
@@ -92,28 +95,14 @@ pub fn scan(
     }
     let pi = std::f64::consts::PI;
     let tau = std::f64::consts::TAU;
-    // Shape angles are taken within π of the fan's middle. The middle is wrapped into
-    // (−π, π], so that one conditional turn brings any atan2 result there, and the fan's
-    // first angle is turned by the same whole turns.
-    let mid_raw = a0 + 0.5 * inc * (n as f64 - 1.0);
-    let turns = tau * ((mid_raw + pi) / tau).floor();
-    let mid = mid_raw - turns;
+    let (mid, turns) = fan_middle(a0, inc, n);
     let fan = Fan {
         a0: a0 - turns,
         inc,
         n,
         full: inc * n as f64 >= tau - 0.5 * inc,
     };
-    let near = |a: f64, reference: f64| {
-        let d = a - reference;
-        if d > pi {
-            a - tau
-        } else if d <= -pi {
-            a + tau
-        } else {
-            a
-        }
-    };
+    let near = near_angle;
     for &c in rc.circles() {
         let (px, py) = (c.0 - ox, c.1 - oy);
         let d2 = px * px + py * py;

@@ -137,9 +137,10 @@ pub struct Escape {
     anchor_s: f64,
     /// Passages closed because the robot could not pass them.
     closed: u32,
-    /// The last scan mapped: a scan held between lidar updates is mapped once, at the pose
-    /// it was taken from, not again from later poses.
-    last_scan: Vec<f64>,
+    /// The serial number of the last scan mapped (the navigator's count of scans): a scan
+    /// held between lidar updates is mapped once, at the pose it was taken from, not again
+    /// from later poses.
+    mapped: Option<u64>,
 }
 
 impl Escape {
@@ -200,10 +201,12 @@ impl Escape {
         };
     }
 
-    /// Marks the scan's returns (module docs).
+    /// Marks the returns of scan number `serial` (module docs), taken at `pose`, unless
+    /// it is mapped already.
     pub fn map_scan(
         &mut self,
         ranges: &[f64],
+        serial: u64,
         lidar: &Lidar,
         table: &BeamTable,
         pose: Pose2,
@@ -212,11 +215,10 @@ impl Escape {
         let Some(grid) = self.grid.as_mut() else {
             return;
         };
-        if crate::scan::same_scan(ranges, &self.last_scan) {
+        if self.mapped == Some(serial) {
             return;
         }
-        self.last_scan.clear();
-        self.last_scan.extend_from_slice(ranges);
+        self.mapped = Some(serial);
         let (s, c) = pose.heading_sin_cos();
         let to_world = |p: Point2<f64>| {
             Point2::new(pose.x() + c * p.x - s * p.y, pose.y() + s * p.x + c * p.y)
@@ -367,9 +369,12 @@ impl Escape {
         w.f64(self.anchor.y);
         w.f64(self.anchor_s);
         w.u64(u64::from(self.closed));
-        w.u64(self.last_scan.len() as u64);
-        for r in &self.last_scan {
-            w.f64(*r);
+        match self.mapped {
+            Some(n) => {
+                w.u8(1);
+                w.u64(n);
+            }
+            None => w.u8(0),
         }
         match &self.grid {
             Some(g) => {
@@ -391,11 +396,11 @@ impl Escape {
         let anchor = Point2::new(r.f64()?, r.f64()?);
         let anchor_s = r.f64()?;
         let closed = r.u64_as_u32("escape closed count out of range")?;
-        let beams = r.u64()? as usize;
-        if beams > 1 << 20 {
-            return Err(MemoryError::Invalid("an implausible scan length"));
-        }
-        let last_scan = (0..beams).map(|_| r.f64()).collect::<Result<Vec<_>, _>>()?;
+        let mapped = match r.u8()? {
+            0 => None,
+            1 => Some(r.u64()?),
+            _ => return Err(MemoryError::Invalid("escape mapped-scan flag")),
+        };
         let grid = match r.u8()? {
             0 => None,
             1 => Some(Grid::load(r)?),
@@ -412,7 +417,7 @@ impl Escape {
             anchor,
             anchor_s,
             closed,
-            last_scan,
+            mapped,
         })
     }
 }

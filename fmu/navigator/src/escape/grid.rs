@@ -333,24 +333,27 @@ impl Grid {
                 1.0 / dy.abs()
             },
         );
+        let (nx, ny) = (self.nx as u64, self.ny as u64);
+        let end = end.unwrap_or(usize::MAX);
         let mut t = 0.0;
         while t <= t_end {
-            if ix >= 0 && iy >= 0 && (ix as usize) < self.nx && (iy as usize) < self.ny {
+            // A negative coordinate wraps to a huge one and fails the same test.
+            if (ix as u64) < nx && (iy as u64) < ny {
                 let c = iy as usize * self.nx + ix as usize;
-                if Some(c) != end && self.evidence[c] > 0 {
+                if self.evidence[c] > 0 && c != end {
                     self.evidence[c] = self.evidence[c].saturating_sub(MISS);
                     self.update(c);
                 }
             }
-            if tx < ty {
-                t = tx;
-                tx += ddx;
-                ix += sx;
-            } else {
-                t = ty;
-                ty += ddy;
-                iy += sy;
-            }
+            // The step to the next cell, written without a branch: which axis is crossed
+            // first is as good as random along a beam. Adding 0.0 leaves a (positive or
+            // infinite) crossing time as it is.
+            let along_x = tx < ty;
+            t = if along_x { tx } else { ty };
+            tx += if along_x { ddx } else { 0.0 };
+            ty += if along_x { 0.0 } else { ddy };
+            ix += if along_x { sx } else { 0 };
+            iy += if along_x { 0 } else { sy };
         }
     }
 
@@ -407,10 +410,14 @@ impl Grid {
     }
 
     fn stamp_clearance(&mut self, c: usize) {
-        for i in 0..self.stamp.len() {
-            let (dx, dy, d) = self.stamp[i];
-            if let Some(n) = self.offset(c, dx, dy) {
-                let slot = &mut self.clearance_mm[n];
+        // The cell's coordinates once, not a division per stamp entry.
+        let (ix, iy) = ((c % self.nx) as i64, (c / self.nx) as i64);
+        let (nx, ny) = (self.nx as u64, self.ny as u64);
+        for &(dx, dy, d) in &self.stamp {
+            let (x, y) = (ix + i64::from(dx), iy + i64::from(dy));
+            // A negative coordinate wraps to a huge one and fails the same test.
+            if (x as u64) < nx && (y as u64) < ny {
+                let slot = &mut self.clearance_mm[y as usize * self.nx + x as usize];
                 *slot = (*slot).min(d);
             }
         }
@@ -489,6 +496,8 @@ impl Grid {
         }
         // Stop once the robot's neighbourhood is settled and a margin beyond it.
         let settle_radius = self.entry_radius();
+        let (rx, ry) = (robot_cell % self.nx, robot_cell / self.nx);
+        let nx = self.nx;
         let mut stop_at = UNSET;
         let mut current: u32 = 0;
         while queued > 0 && current <= stop_at {
@@ -499,16 +508,48 @@ impl Grid {
                 if self.cost[c] != current {
                     continue; // stale entry
                 }
-                if stop_at == UNSET && self.near(c, robot_cell, settle_radius) {
+                // The cell's coordinates once; neighbours by index arithmetic.
+                let (ix, iy) = (c % nx, c / nx);
+                if stop_at == UNSET
+                    && ix.abs_diff(rx) <= settle_radius
+                    && iy.abs_diff(ry) <= settle_radius
+                {
                     stop_at = current + max_edge * (settle_radius as u32 + 10);
                 }
-                for &(dx, dy, base) in &NEIGHBOURS {
-                    let Some(n) = self.offset(c, dx, dy) else {
-                        continue;
+                // The straight neighbours (+x, −x, +y, −y, NEIGHBOURS' order) inside the
+                // grid, and which of them are passable: a diagonal move needs both of the
+                // straight cells it passes between (no corner cutting).
+                let inside = [ix + 1 < nx, ix > 0, iy + 1 < self.ny, iy > 0];
+                let straight = [
+                    c.wrapping_add(1),
+                    c.wrapping_sub(1),
+                    c + nx,
+                    c.wrapping_sub(nx),
+                ];
+                let mut open = [false; 4];
+                for k in 0..4 {
+                    open[k] = inside[k] && self.passable(straight[k]);
+                }
+                // NEIGHBOURS' order: the four straight moves, then (1, 1), (−1, 1), (1, −1),
+                // (−1, −1), each given by its x and y straight neighbours.
+                const DIAGONALS: [(usize, usize); 4] = [(0, 2), (1, 2), (0, 3), (1, 3)];
+                for k in 0..8 {
+                    let (n, base) = if k < 4 {
+                        if !open[k] {
+                            continue;
+                        }
+                        (straight[k], STRAIGHT)
+                    } else {
+                        let (a, b) = DIAGONALS[k - 4];
+                        if !(open[a] && open[b]) {
+                            continue;
+                        }
+                        let n = straight[a].wrapping_add(straight[b]).wrapping_sub(c);
+                        if !self.passable(n) {
+                            continue;
+                        }
+                        (n, DIAGONAL)
                     };
-                    if !self.passable(n) || !self.corner_free(c, dx, dy) {
-                        continue;
-                    }
                     let next = current + self.entry_cost(n, base);
                     if next < self.cost[n] {
                         self.cost[n] = next;
@@ -530,12 +571,6 @@ impl Grid {
     /// How far (in cells) from the robot's cell a reached cell may serve as its entry.
     fn entry_radius(&self) -> usize {
         (f64::from(self.inflation_mm) / 1000.0 / self.cell_m).ceil() as usize + 1
-    }
-
-    fn near(&self, a: usize, b: usize, r: usize) -> bool {
-        let (ax, ay) = (a % self.nx, a / self.nx);
-        let (bx, by) = (b % self.nx, b / self.nx);
-        ax.abs_diff(bx) <= r && ay.abs_diff(by) <= r
     }
 
     /// The cell the robot descends from: its own when reached, else the cheapest reached cell

@@ -219,6 +219,10 @@ pub struct Navigator {
     memory: Memory,
     beams: BeamTable,
     obstacles: Vec<Obstacle>,
+    /// The clusters of the scan memory's scan, and the scan serial and lidar settings they
+    /// were built for: a held scan is clustered once.
+    clusters: scan::Clusters,
+    clustered: Option<(u64, params::Lidar)>,
     filter: filter::SafetyFilter,
     escape: escape::Escape,
     /// The scan of the previous step and the odometry pose it was taken at: a scan held
@@ -294,6 +298,8 @@ impl Navigator {
             },
             beams: BeamTable::default(),
             obstacles: Vec::with_capacity(64),
+            clusters: scan::Clusters::default(),
+            clustered: None,
             filter: filter::SafetyFilter::default(),
             escape: escape::Escape::default(),
             scan_memory: ScanMemory::default(),
@@ -330,6 +336,7 @@ impl Navigator {
         };
         self.escape.reset();
         self.scan_memory = ScanMemory::default();
+        self.clustered = None;
     }
 
     /// The escape's map and mode.
@@ -362,6 +369,7 @@ impl Navigator {
         r.finish()?;
         self.memory = memory;
         self.scan_memory = scan_memory;
+        self.clustered = None;
         self.escape = escape;
         Ok(())
     }
@@ -458,14 +466,12 @@ impl Navigator {
         } else {
             scan_pose.inverse_transform_point(&pose.transform_point(&Point2::new(l, 0.0)))
         };
-        scan::extract_obstacles(
-            ranges,
-            &p.lidar,
-            &self.beams,
-            scan_pose,
-            ahead,
-            &mut self.obstacles,
-        )
+        let key = (self.scan_memory.serial, p.lidar);
+        if self.clustered != Some(key) {
+            self.clusters.build(ranges, &p.lidar, &self.beams);
+            self.clustered = Some(key);
+        }
+        self.clusters.place(scan_pose, ahead, &mut self.obstacles)
     }
 
     /// The clock, the final-rotation latch and the progress tracker, advanced by one step.

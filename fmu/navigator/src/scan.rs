@@ -47,51 +47,6 @@ impl Obstacle {
     }
 }
 
-/// The running representatives of the cluster being built (base frame, squared distances).
-#[derive(Clone, Copy)]
-struct Cluster {
-    near_d2: f64,
-    near: Point2<f64>,
-    safe_d2: f64,
-    safe: Point2<f64>,
-}
-
-impl Cluster {
-    fn new(p: Point2<f64>, d2: f64, s2: f64) -> Self {
-        Self {
-            near_d2: d2,
-            near: p,
-            safe_d2: s2,
-            safe: p,
-        }
-    }
-
-    fn add(&mut self, p: Point2<f64>, d2: f64, s2: f64) {
-        if d2 < self.near_d2 {
-            self.near_d2 = d2;
-            self.near = p;
-        }
-        if s2 < self.safe_d2 {
-            self.safe_d2 = s2;
-            self.safe = p;
-        }
-    }
-
-    fn merge(&mut self, o: &Cluster) {
-        self.add(o.near, o.near_d2, f64::INFINITY);
-        self.add(o.safe, f64::INFINITY, o.safe_d2);
-    }
-
-    fn obstacle(&self, pose: Pose2) -> Obstacle {
-        Obstacle {
-            point: pose.transform_point(&self.near),
-            distance_m: self.near_d2.sqrt(),
-            safety_point: pose.transform_point(&self.safe),
-            safety_distance_m: self.safe_d2.sqrt(),
-        }
-    }
-}
-
 /// Unit vectors of every beam in the base frame, cached for one lidar layout.
 #[derive(Clone, Debug, Default)]
 pub struct BeamTable {
@@ -153,6 +108,9 @@ pub fn is_return(r: f64, lidar: &Lidar) -> bool {
 /// `pose` (the filter's look-ahead point, `(filter.lookahead, 0)` when the robot is still
 /// where it took the scan). Returns the distance from the base origin at `pose` to the
 /// nearest return [m], or `lidar.range_max` when there is none.
+///
+/// [`Clusters::build`] then [`Clusters::place`]; a caller that sees the same scan again
+/// keeps the [`Clusters`] and only places them.
 pub fn extract_obstacles(
     ranges: &[f64],
     lidar: &Lidar,
@@ -161,89 +119,158 @@ pub fn extract_obstacles(
     ahead: Point2<f64>,
     out: &mut Vec<Obstacle>,
 ) -> f64 {
-    debug_assert_eq!(ranges.len(), table.dirs.len());
-    out.clear();
-    let gap2 = lidar.cluster_gap_m * lidar.cluster_gap_m;
-    let mount = lidar.mount.position();
-    let mut current: Option<Cluster> = None;
-    // The cluster that began at beam 0, kept apart so that a full circle can join it.
-    let mut head: Option<Cluster> = None;
-    let mut head_open = false;
-    let mut prev: Option<Point2<f64>> = None;
-    let mut nearest_d2 = f64::INFINITY;
+    let mut clusters = Clusters::default();
+    clusters.build(ranges, lidar, table);
+    clusters.place(pose, ahead, out)
+}
 
-    for (i, (&r, &dir)) in ranges.iter().zip(&table.dirs).enumerate() {
-        // `lidar.bridge`: a single beam without a return between two close returns reads
-        // their mean (checked only here, where a beam without a return follows a return).
-        let r = if lidar.bridge
-            && !is_return(r, lidar)
-            && prev.is_some()
-            && i + 1 < ranges.len()
-            && is_return(ranges[i + 1], lidar)
-            && (ranges[i - 1] - ranges[i + 1]).abs() <= lidar.cluster_gap_m
-        {
-            0.5 * (ranges[i - 1] + ranges[i + 1])
-        } else {
-            r
+/// The clusters of one scan in its base frame: what does not depend on where the
+/// look-ahead point is. A scan held between lidar updates is clustered once and placed at
+/// every step (only each cluster's safety point moves with the look-ahead point).
+#[derive(Clone, Debug, Default)]
+pub struct Clusters {
+    /// Every return of every cluster, base frame [m], cluster after cluster.
+    points: Vec<Point2<f64>>,
+    /// The clusters in output order.
+    spans: Vec<Span>,
+    /// Squared distance from the base origin to the nearest return [m²]; +∞ without one.
+    nearest_d2: f64,
+    /// `lidar.range_max` of the scan [m].
+    range_max_m: f64,
+}
+
+/// One cluster: its return nearest to the base origin, and where its returns are in
+/// [`Clusters::points`], in the order the safety point is searched (a cluster that wraps
+/// past the last beam has two runs: the end of the scan, then its start).
+#[derive(Clone, Copy, Debug)]
+struct Span {
+    near: Point2<f64>,
+    near_d2: f64,
+    runs: [(u32, u32); 2],
+}
+
+impl Clusters {
+    /// Clusters `ranges` (module docs); `table` must have been updated for `ranges.len()`
+    /// beams and this `lidar`.
+    pub fn build(&mut self, ranges: &[f64], lidar: &Lidar, table: &BeamTable) {
+        debug_assert_eq!(ranges.len(), table.dirs.len());
+        self.points.clear();
+        self.spans.clear();
+        self.range_max_m = lidar.range_max_m;
+        let gap2 = lidar.cluster_gap_m * lidar.cluster_gap_m;
+        let mount = lidar.mount.position();
+        // The cluster being built: its nearest return and where its points began.
+        let mut current: Option<(Point2<f64>, f64, u32)> = None;
+        // True while the current cluster is the one that began at beam 0, which a full
+        // circle may join to the last.
+        let mut head_open = false;
+        let mut head = false;
+        let mut prev: Option<Point2<f64>> = None;
+        let mut nearest_d2 = f64::INFINITY;
+        let close = |spans: &mut Vec<Span>, c: (Point2<f64>, f64, u32), end: usize| {
+            spans.push(Span {
+                near: c.0,
+                near_d2: c.1,
+                runs: [(c.2, end as u32), (0, 0)],
+            });
         };
-        if !is_return(r, lidar) {
-            if let Some(c) = current.take() {
-                if head_open {
-                    head = Some(c);
-                    head_open = false;
-                } else {
-                    out.push(c.obstacle(pose));
-                }
-            }
-            prev = None;
-            continue;
-        }
-        let p = mount + dir * r;
-        let d2 = p.coords.norm_squared();
-        let s2 = (p - ahead).norm_squared();
-        nearest_d2 = nearest_d2.min(d2);
-        match (prev, current.as_mut()) {
-            (Some(q), Some(c)) if (p - q).norm_squared() <= gap2 => c.add(p, d2, s2),
-            _ => {
+        for (i, (&r, &dir)) in ranges.iter().zip(&table.dirs).enumerate() {
+            // `lidar.bridge`: a single beam without a return between two close returns
+            // reads their mean (checked only here, where a beam without a return follows a
+            // return).
+            let r = if lidar.bridge
+                && !is_return(r, lidar)
+                && prev.is_some()
+                && i + 1 < ranges.len()
+                && is_return(ranges[i + 1], lidar)
+                && (ranges[i - 1] - ranges[i + 1]).abs() <= lidar.cluster_gap_m
+            {
+                0.5 * (ranges[i - 1] + ranges[i + 1])
+            } else {
+                r
+            };
+            if !is_return(r, lidar) {
                 if let Some(c) = current.take() {
-                    if head_open {
-                        head = Some(c);
-                    } else {
-                        out.push(c.obstacle(pose));
+                    head |= head_open;
+                    head_open = false;
+                    close(&mut self.spans, c, self.points.len());
+                }
+                prev = None;
+                continue;
+            }
+            let p = mount + dir * r;
+            let d2 = p.coords.norm_squared();
+            nearest_d2 = nearest_d2.min(d2);
+            match (prev, current.as_mut()) {
+                (Some(q), Some(c)) if (p - q).norm_squared() <= gap2 => {
+                    if d2 < c.1 {
+                        (c.0, c.1) = (p, d2);
                     }
                 }
-                head_open = i == 0;
-                current = Some(Cluster::new(p, d2, s2));
+                _ => {
+                    if let Some(c) = current.take() {
+                        head |= head_open;
+                        close(&mut self.spans, c, self.points.len());
+                    }
+                    head_open = i == 0;
+                    current = Some((p, d2, self.points.len() as u32));
+                }
             }
+            self.points.push(p);
+            prev = Some(p);
         }
-        prev = Some(p);
-    }
-    // The scan ended inside a cluster. On a full circle it may continue at beam 0.
-    if let Some(mut last) = current {
-        if head_open {
-            // One cluster covers every beam from 0 to the end.
-            out.push(last.obstacle(pose));
-        } else {
-            let joins = table.wraps
-                && head.is_some()
+        // The scan ended inside a cluster. On a full circle it may continue at beam 0.
+        if let Some(c) = current {
+            close(&mut self.spans, c, self.points.len());
+            let joins = !head_open
+                && table.wraps
+                && head
                 && is_return(ranges[0], lidar)
                 && prev.is_some_and(|q| {
                     (q - (mount + table.dirs[0] * ranges[0])).norm_squared() <= gap2
                 });
             if joins {
-                last.merge(head.as_ref().expect("checked"));
-                head = None;
+                let first = self.spans.remove(0);
+                let last = self.spans.last_mut().expect("the cluster just closed");
+                if first.near_d2 < last.near_d2 {
+                    (last.near, last.near_d2) = (first.near, first.near_d2);
+                }
+                last.runs[1] = first.runs[0];
             }
-            out.push(last.obstacle(pose));
         }
+        self.nearest_d2 = nearest_d2;
     }
-    if let Some(h) = head {
-        out.insert(0, h.obstacle(pose));
-    }
-    if nearest_d2.is_finite() {
-        nearest_d2.sqrt()
-    } else {
-        lidar.range_max_m
+
+    /// Writes the obstacles to `out` (cleared first) in the world frame of `pose`, where the
+    /// scan was taken, each with its return nearest to `ahead` (base frame of `pose`) as its
+    /// safety point; returns the distance from the base origin to the nearest return [m],
+    /// or `lidar.range_max` when there is none.
+    pub fn place(&self, pose: Pose2, ahead: Point2<f64>, out: &mut Vec<Obstacle>) -> f64 {
+        out.clear();
+        out.extend(self.spans.iter().map(|s| {
+            // The first return with the smallest distance wins, in the order of the runs.
+            let mut safe = self.points[s.runs[0].0 as usize];
+            let mut safe_d2 = (safe - ahead).norm_squared();
+            for &(a, b) in &s.runs {
+                for &p in &self.points[a as usize..b as usize] {
+                    let d2 = (p - ahead).norm_squared();
+                    if d2 < safe_d2 {
+                        (safe, safe_d2) = (p, d2);
+                    }
+                }
+            }
+            Obstacle {
+                point: pose.transform_point(&s.near),
+                distance_m: s.near_d2.sqrt(),
+                safety_point: pose.transform_point(&safe),
+                safety_distance_m: safe_d2.sqrt(),
+            }
+        }));
+        if self.nearest_d2.is_finite() {
+            self.nearest_d2.sqrt()
+        } else {
+            self.range_max_m
+        }
     }
 }
 

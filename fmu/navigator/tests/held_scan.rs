@@ -77,3 +77,59 @@ fn a_held_scan_stays_where_it_was_taken() {
         "{moved:?} vs {at:?}"
     );
 }
+
+/// A seeded scan of walls and posts, with a wall across beam 0 so that a cluster wraps past
+/// the last beam, single missing beams (bridged) and a few dropped ones.
+fn cluttered() -> Vec<f64> {
+    let mut r: Vec<f64> = (0..BEAMS)
+        .map(|i| {
+            let a = -std::f64::consts::PI + i as f64 * std::f64::consts::TAU / BEAMS as f64;
+            // A wall x = −1.2 m behind the robot (beam 0 looks backwards), posts at the sides.
+            if a.cos() < -0.5 {
+                -1.2 / a.cos()
+            } else if (a - 1.2).abs() < 0.08 || (a + 0.7).abs() < 0.05 {
+                0.8 + 0.3 * a.sin().abs()
+            } else {
+                f64::INFINITY
+            }
+        })
+        .collect();
+    for i in [3, 97, 150, 301, 355] {
+        r[i] = f64::INFINITY;
+    }
+    r
+}
+
+#[test]
+fn a_held_scan_is_clustered_once_and_placed_as_a_fresh_one_would_be() {
+    let goal = pose2(5.0, 0.5, 0.0);
+    let scan = cluttered();
+    let mut params = Params::with_beams(BEAMS);
+    let mut nav = Navigator::new(params).unwrap();
+    nav.step(Pose2::default(), goal, &scan, 0.05);
+    let wraps = nav.obstacles().len();
+    assert!(wraps >= 3, "walls and posts: {wraps} obstacles");
+    // Each later step sees the same scan from another pose; a navigator restored from the
+    // state before the step clusters it anew and must agree bit for bit, and so must one
+    // whose lidar settings changed between the steps.
+    for k in 1..8 {
+        let mut saved = Vec::new();
+        nav.save(&mut saved);
+        let pose = pose2(0.03 * f64::from(k), 0.01 * f64::from(k), 0.2 * f64::from(k));
+        if k == 5 {
+            params.lidar.cluster_gap_m *= 0.5;
+            nav.set_params(params).unwrap();
+        }
+        let out = nav.step(pose, goal, &scan, 0.05);
+        let mut fresh = Navigator::new(params).unwrap();
+        fresh.load(&saved).unwrap();
+        let again = fresh.step(pose, goal, &scan, 0.05);
+        assert_eq!(nav.obstacles(), fresh.obstacles(), "step {k}");
+        assert_eq!(format!("{out:?}"), format!("{again:?}"), "step {k}");
+    }
+    assert_ne!(
+        nav.obstacles().len(),
+        wraps,
+        "a smaller cluster gap splits clusters: the settings change was seen"
+    );
+}

@@ -101,6 +101,12 @@ pub struct Grid {
     stamp: Vec<(i32, i32, u32)>,
     /// Cost to the goal, in tenths of a cell; [`UNSET`] where not reached.
     pub(super) cost: Vec<u32>,
+    /// Which of each cell's straight neighbours lie in the grid: bit k for the k-th of
+    /// [`NEIGHBOURS`] (+x, −x, +y, −y).
+    edges: Vec<u8>,
+    /// The entry costs of a straight and of a diagonal move into a cell whose clearance lies
+    /// `i` mm beyond the inflation, for every `i` inside the band ([`Grid::entry_cost`]).
+    band_costs: Vec<[u32; 2]>,
     /// The inputs of the last plan: marks used, goal, robot cell. `None`: no plan.
     plan: Option<PlanInputs>,
     /// Bucket queue, scratch.
@@ -158,7 +164,16 @@ impl Grid {
             }
         }
         let n = nx * ny;
-        Self {
+        let edges = (0..n)
+            .map(|c| {
+                let (ix, iy) = (c % nx, c / nx);
+                u8::from(ix + 1 < nx)
+                    | u8::from(ix > 0) << 1
+                    | u8::from(iy + 1 < ny) << 2
+                    | u8::from(iy > 0) << 3
+            })
+            .collect();
+        let mut grid = Self {
             origin,
             cell_m,
             nx,
@@ -176,9 +191,18 @@ impl Grid {
             clearance_mm: vec![u32::MAX; n],
             stamp,
             cost: vec![UNSET; n],
+            edges,
+            band_costs: Vec::new(),
             plan: None,
             buckets: Vec::new(),
-        }
+        };
+        grid.band_costs = (0..band_mm)
+            .map(|beyond| {
+                let with = |base| grid.banded_cost(inflation_mm.saturating_add(beyond), base);
+                [with(STRAIGHT), with(DIAGONAL)]
+            })
+            .collect();
+        grid
     }
 
     /// The clearance a planned path keeps [m].
@@ -423,16 +447,27 @@ impl Grid {
         }
     }
 
-    /// The cost of entering cell `c` on a move of base cost `base`.
-    fn entry_cost(&self, c: usize, base: u32) -> u32 {
-        let clear = self.clearance_mm[c];
-        let beyond = clear.saturating_sub(self.inflation_mm);
+    /// The cost of entering a cell of clearance `clear_mm` on a move of base cost `base`.
+    fn banded_cost(&self, clear_mm: u32, base: u32) -> u32 {
+        let beyond = clear_mm.saturating_sub(self.inflation_mm);
         if self.band_mm == 0 || beyond >= self.band_mm {
             return base;
         }
         // Linear from BAND_FACTOR× at the inflation edge to 1× at the band's outer edge.
         let extra = (BAND_FACTOR - 1) * base * (self.band_mm - beyond) / self.band_mm;
         base + extra
+    }
+
+    /// The cost of entering cell `c` by a straight (`diagonal` false) or a diagonal move:
+    /// [`Grid::banded_cost`], read from the band's table.
+    #[inline]
+    fn entry_cost(&self, c: usize, diagonal: bool) -> u32 {
+        let beyond = self.clearance_mm[c].saturating_sub(self.inflation_mm);
+        match self.band_costs.get(beyond as usize) {
+            Some(costs) => costs[usize::from(diagonal)],
+            None if diagonal => DIAGONAL,
+            None => STRAIGHT,
+        }
     }
 
     /// A diagonal move from `c` by (dx, dy) must not cut a blocked corner.
@@ -467,7 +502,10 @@ impl Grid {
         let k = (seed_reach / self.cell_m).ceil() as i32;
         let max_seed =
             (f64::from(k) * std::f64::consts::SQRT_2 * f64::from(STRAIGHT)).ceil() as u32;
-        let ring = (max_edge.max(max_seed) + 1) as usize;
+        // A power of two, so that a cost's slot is a mask; more than the largest edge, so
+        // that the slots in use never wrap onto each other.
+        let ring = (max_edge.max(max_seed) as usize + 1).next_power_of_two();
+        let slot_of = |cost: u32| cost as usize & (ring - 1);
         if self.buckets.len() != ring {
             self.buckets = vec![Vec::new(); ring];
         }
@@ -488,7 +526,7 @@ impl Grid {
                     let cost = (d / self.cell_m * f64::from(STRAIGHT)).round() as u32;
                     if cost < self.cost[c] {
                         self.cost[c] = cost;
-                        self.buckets[cost as usize % ring].push(c as u32);
+                        self.buckets[slot_of(cost)].push(c as u32);
                         queued += 1;
                     }
                 }
@@ -501,44 +539,42 @@ impl Grid {
         let mut stop_at = UNSET;
         let mut current: u32 = 0;
         while queued > 0 && current <= stop_at {
-            let slot = current as usize % ring;
+            let slot = slot_of(current);
             while let Some(c) = self.buckets[slot].pop() {
                 queued -= 1;
                 let c = c as usize;
                 if self.cost[c] != current {
                     continue; // stale entry
                 }
-                // The cell's coordinates once; neighbours by index arithmetic.
-                let (ix, iy) = (c % nx, c / nx);
                 if stop_at == UNSET
-                    && ix.abs_diff(rx) <= settle_radius
-                    && iy.abs_diff(ry) <= settle_radius
+                    && (c % nx).abs_diff(rx) <= settle_radius
+                    && (c / nx).abs_diff(ry) <= settle_radius
                 {
                     stop_at = current + max_edge * (settle_radius as u32 + 10);
                 }
-                // The straight neighbours (+x, −x, +y, −y, NEIGHBOURS' order) inside the
-                // grid, and which of them are passable: a diagonal move needs both of the
-                // straight cells it passes between (no corner cutting).
-                let inside = [ix + 1 < nx, ix > 0, iy + 1 < self.ny, iy > 0];
+                // The straight neighbours (+x, −x, +y, −y, NEIGHBOURS' order) by index
+                // arithmetic, and which of them are inside the grid and passable: a diagonal
+                // move needs both of the straight cells it passes between (no corner cutting).
+                let edges = self.edges[c];
                 let straight = [
                     c.wrapping_add(1),
                     c.wrapping_sub(1),
-                    c + nx,
+                    c.wrapping_add(nx),
                     c.wrapping_sub(nx),
                 ];
                 let mut open = [false; 4];
                 for k in 0..4 {
-                    open[k] = inside[k] && self.passable(straight[k]);
+                    open[k] = edges & (1 << k) != 0 && self.passable(straight[k]);
                 }
                 // NEIGHBOURS' order: the four straight moves, then (1, 1), (−1, 1), (1, −1),
                 // (−1, −1), each given by its x and y straight neighbours.
                 const DIAGONALS: [(usize, usize); 4] = [(0, 2), (1, 2), (0, 3), (1, 3)];
                 for k in 0..8 {
-                    let (n, base) = if k < 4 {
+                    let n = if k < 4 {
                         if !open[k] {
                             continue;
                         }
-                        (straight[k], STRAIGHT)
+                        straight[k]
                     } else {
                         let (a, b) = DIAGONALS[k - 4];
                         if !(open[a] && open[b]) {
@@ -548,12 +584,12 @@ impl Grid {
                         if !self.passable(n) {
                             continue;
                         }
-                        (n, DIAGONAL)
+                        n
                     };
-                    let next = current + self.entry_cost(n, base);
+                    let next = current + self.entry_cost(n, k >= 4);
                     if next < self.cost[n] {
                         self.cost[n] = next;
-                        self.buckets[next as usize % ring].push(n as u32);
+                        self.buckets[slot_of(next)].push(n as u32);
                         queued += 1;
                     }
                 }
@@ -701,7 +737,14 @@ impl Grid {
         let ny = r.u64()? as usize;
         let inflation_mm = r.u64_as_u32("escape inflation out of range")?;
         let band_mm = r.u64_as_u32("escape band out of range")?;
-        if !((origin.x.is_finite() && origin.y.is_finite()) && cell_m.is_finite() && cell_m > 0.0)
+        // The bounds of `escape.cell`, `escape.inflation` and `escape.band`: a state cannot
+        // ask for tables larger than the parameters allow.
+        if inflation_mm > 5000 || band_mm > 5000 {
+            return Err(MemoryError::Invalid("escape inflation or band out of range"));
+        }
+        if !((origin.x.is_finite() && origin.y.is_finite())
+            && cell_m.is_finite()
+            && cell_m >= 0.02)
             || nx == 0
             || ny == 0
             || nx.saturating_mul(ny) > MAX_CELLS

@@ -9,8 +9,9 @@
 //!
 //! The circles are visited nearest first, by the rings of a uniform grid of their centres
 //! (1 m cells) around the origin. A cell whose circles could only reach beams that already
-//! hold nearer hits is skipped whole, and so is such a circle: in a dense field, most of the
-//! far ones. Since each beam keeps its nearest hit, skipping changes nothing, bit for bit;
+//! hold nearer hits is skipped whole, and a circle tests only those of its beams that do
+//! not: in a dense field, most of the far ones are skipped. Since each beam keeps its
+//! nearest hit, skipping changes nothing, bit for bit;
 //! the order only decides how much is skipped. (The benchmark measures, in the same run, the
 //! sweep as it was before (benches/common/sweep_baseline.rs, which the unit tests check bit
 //! for bit against this one), and a uniform-grid index with one cast per beam.)
@@ -440,11 +441,18 @@ impl RayCaster {
             }
             let phi = near(fast_atan2(py, px), mid);
             let w = fast_asin_upper(c.2 / d);
-            if fan.hidden(phi - w, phi + w, out, d - c.2 - 1e-9) {
-                return;
-            }
-            fan.visit(phi - w, phi + w, out, |i| {
-                ray_circle(ox, oy, dirs[i].0, dirs[i].1, c)
+            // One pass over its beams: a beam that already holds a hit no farther than the
+            // circle's nearest point cannot change, so it is not tested (the whole circle is
+            // skipped so when every beam does).
+            let limit = d - c.2 - 1e-9;
+            fan.each(phi - w, phi + w, |i| {
+                if out[i] > limit {
+                    let t = ray_circle(ox, oy, dirs[i].0, dirs[i].1, c);
+                    if t < out[i] {
+                        out[i] = t;
+                    }
+                }
+                true
             });
         };
         // The circles, nearest cells first: ring k of the grid holds the cells k cells

@@ -164,15 +164,19 @@ impl Grid {
             }
         }
         let n = nx * ny;
-        let edges = (0..n)
-            .map(|c| {
-                let (ix, iy) = (c % nx, c / nx);
-                u8::from(ix + 1 < nx)
-                    | u8::from(ix > 0) << 1
-                    | u8::from(iy + 1 < ny) << 2
-                    | u8::from(iy > 0) << 3
-            })
-            .collect();
+        // Row by row, without a division per cell: a new goal builds a new grid.
+        let mut edges = Vec::with_capacity(n);
+        for iy in 0..ny {
+            let row = u8::from(iy + 1 < ny) << 2 | u8::from(iy > 0) << 3;
+            if nx == 1 {
+                edges.push(row);
+            } else {
+                // The first cell has only a +x neighbour, the last only a −x one.
+                edges.push(row | 1);
+                edges.resize(edges.len() + nx - 2, row | 3);
+                edges.push(row | 2);
+            }
+        }
         let mut grid = Self {
             origin,
             cell_m,
@@ -196,12 +200,7 @@ impl Grid {
             plan: None,
             buckets: Vec::new(),
         };
-        grid.band_costs = (0..band_mm)
-            .map(|beyond| {
-                let with = |base| grid.banded_cost(inflation_mm.saturating_add(beyond), base);
-                [with(STRAIGHT), with(DIAGONAL)]
-            })
-            .collect();
+        grid.band_costs = band_table(band_mm);
         grid
     }
 
@@ -447,19 +446,8 @@ impl Grid {
         }
     }
 
-    /// The cost of entering a cell of clearance `clear_mm` on a move of base cost `base`.
-    fn banded_cost(&self, clear_mm: u32, base: u32) -> u32 {
-        let beyond = clear_mm.saturating_sub(self.inflation_mm);
-        if self.band_mm == 0 || beyond >= self.band_mm {
-            return base;
-        }
-        // Linear from BAND_FACTOR× at the inflation edge to 1× at the band's outer edge.
-        let extra = (BAND_FACTOR - 1) * base * (self.band_mm - beyond) / self.band_mm;
-        base + extra
-    }
-
     /// The cost of entering cell `c` by a straight (`diagonal` false) or a diagonal move:
-    /// [`Grid::banded_cost`], read from the band's table.
+    /// the base cost, more inside the band ([`band_table`]).
     #[inline]
     fn entry_cost(&self, c: usize, diagonal: bool) -> u32 {
         let beyond = self.clearance_mm[c].saturating_sub(self.inflation_mm);
@@ -740,11 +728,11 @@ impl Grid {
         // The bounds of `escape.cell`, `escape.inflation` and `escape.band`: a state cannot
         // ask for tables larger than the parameters allow.
         if inflation_mm > 5000 || band_mm > 5000 {
-            return Err(MemoryError::Invalid("escape inflation or band out of range"));
+            return Err(MemoryError::Invalid(
+                "escape inflation or band out of range",
+            ));
         }
-        if !((origin.x.is_finite() && origin.y.is_finite())
-            && cell_m.is_finite()
-            && cell_m >= 0.02)
+        if !((origin.x.is_finite() && origin.y.is_finite()) && cell_m.is_finite() && cell_m >= 0.02)
             || nx == 0
             || ny == 0
             || nx.saturating_mul(ny) > MAX_CELLS
@@ -806,6 +794,32 @@ impl Grid {
         }
         Ok(g)
     }
+}
+
+/// The entry costs of a straight and of a diagonal move into a cell whose clearance lies
+/// `beyond` mm beyond the inflation, for each `beyond` in [0, `band_mm`): linear from
+/// [`BAND_FACTOR`]× at the inflation edge to 1× at the band's outer edge, rounded down,
+/// base + ⌊(BAND_FACTOR − 1)·base·(band − beyond) / band⌋. Each quotient is carried from
+/// the previous one with its remainder, without a division per entry: a new goal builds a
+/// new grid, and the band may be 5,000 mm.
+fn band_table(band_mm: u32) -> Vec<[u32; 2]> {
+    let mut out = vec![[0; 2]; band_mm as usize];
+    for (k, base) in [STRAIGHT, DIAGONAL].into_iter().enumerate() {
+        // At beyond = 0 the numerator is (BAND_FACTOR − 1)·base·band: quotient
+        // (BAND_FACTOR − 1)·base, remainder 0. Each later entry takes (BAND_FACTOR − 1)·base
+        // from the numerator.
+        let drop = i64::from((BAND_FACTOR - 1) * base);
+        let (mut q, mut r) = (drop, 0i64);
+        for entry in &mut out {
+            entry[k] = base + q as u32;
+            r -= drop;
+            while r < 0 {
+                r += i64::from(band_mm);
+                q -= 1;
+            }
+        }
+    }
+    out
 }
 
 #[cfg(test)]
@@ -933,6 +947,39 @@ pub(super) mod tests {
         assert!(!g.occupied[g.cell_of(gate).unwrap()]);
         assert!(g.occupied[g.cell_of(wall).unwrap()], "evidence stays");
         assert!(!g.reopen(), "nothing left to reopen");
+    }
+
+    #[test]
+    fn the_band_table_is_the_formula() {
+        for band in [1, 2, 7, 55, 300, 4999, 5000] {
+            let t = band_table(band);
+            assert_eq!(t.len(), band as usize);
+            for (beyond, costs) in t.iter().enumerate() {
+                let beyond = beyond as u32;
+                for (k, base) in [STRAIGHT, DIAGONAL].into_iter().enumerate() {
+                    let want = base + (BAND_FACTOR - 1) * base * (band - beyond) / band;
+                    assert_eq!(costs[k], want, "band {band} beyond {beyond} base {base}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn each_cell_knows_which_neighbours_are_in_the_grid() {
+        for (nx, ny) in [(1, 1), (1, 4), (5, 1), (2, 2), (7, 3)] {
+            let g = Grid::with_geometry(Point2::new(0.0, 0.0), 0.1, nx, ny, 200, 300);
+            for c in 0..nx * ny {
+                let (ix, iy) = (c % nx, c / nx);
+                for (k, &(dx, dy, _)) in NEIGHBOURS[..4].iter().enumerate() {
+                    let inside = g.offset(c, dx, dy).is_some();
+                    assert_eq!(
+                        g.edges[c] & (1 << k) != 0,
+                        inside,
+                        "{nx}×{ny} ({ix}, {iy}) {k}"
+                    );
+                }
+            }
+        }
     }
 
     #[test]

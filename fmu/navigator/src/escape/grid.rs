@@ -983,6 +983,23 @@ pub(super) mod tests {
     }
 
     #[test]
+    fn a_state_cannot_ask_for_tables_beyond_the_parameters_bounds() {
+        let g = walled();
+        let mut bytes = Vec::new();
+        g.save(&mut Writer(&mut bytes));
+        assert!(Grid::load(&mut Reader::new(&bytes)).is_ok());
+        // origin x, y, cell, nx, ny (8 bytes each), then inflation and band [mm].
+        for (at, value) in [(40, 5001u64), (48, 4_000_000_000)] {
+            let mut bad = bytes.clone();
+            bad[at..at + 8].copy_from_slice(&value.to_le_bytes());
+            assert!(Grid::load(&mut Reader::new(&bad)).is_err(), "{at}: {value}");
+        }
+        let mut tiny = bytes.clone();
+        tiny[16..24].copy_from_slice(&1e-9f64.to_le_bytes());
+        assert!(Grid::load(&mut Reader::new(&tiny)).is_err(), "a 1 nm cell");
+    }
+
+    #[test]
     fn huge_boxes_get_coarser_cells() {
         let g = Grid::new(
             Point2::new(0.0, 0.0),

@@ -164,6 +164,7 @@ impl Clusters {
         // True while the current cluster is the one that began at beam 0, which a full
         // circle may join to the last.
         let mut head_open = false;
+        // True once that cluster closed: it is then `spans[0]`.
         let mut head = false;
         let mut prev: Option<Point2<f64>> = None;
         let mut nearest_d2 = f64::INFINITY;

@@ -250,16 +250,18 @@ impl Clusters {
         out.clear();
         out.extend(self.spans.iter().map(|s| {
             // The first return with the smallest distance wins, in the order of the runs.
-            let mut safe = self.points[s.runs[0].0 as usize];
-            let mut safe_d2 = (safe - ahead).norm_squared();
+            let first = s.runs[0].0 as usize;
+            let (mut safe, mut safe_d2) = (first, (self.points[first] - ahead).norm_squared());
             for &(a, b) in &s.runs {
-                for &p in &self.points[a as usize..b as usize] {
-                    let d2 = (p - ahead).norm_squared();
+                for (i, p) in self.points[a as usize..b as usize].iter().enumerate() {
+                    let (dx, dy) = (p.x - ahead.x, p.y - ahead.y);
+                    let d2 = dx * dx + dy * dy;
                     if d2 < safe_d2 {
-                        (safe, safe_d2) = (p, d2);
+                        (safe, safe_d2) = (a as usize + i, d2);
                     }
                 }
             }
+            let safe = self.points[safe];
             Obstacle {
                 point: pose.transform_point(&s.near),
                 distance_m: s.near_d2.sqrt(),

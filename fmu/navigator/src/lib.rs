@@ -39,6 +39,7 @@ use geometry::{Planar, Point2, Pose2, pose2, wrap_angle};
 use kinematics::WheelSpeeds;
 pub use memory::MemoryError;
 use middle_goal::TargetKind;
+use params::Lidar;
 pub use params::{ParamError, Params};
 use polar::{Polar, Twist};
 use scan::{BeamTable, Obstacle};
@@ -219,10 +220,6 @@ pub struct Navigator {
     memory: Memory,
     beams: BeamTable,
     obstacles: Vec<Obstacle>,
-    /// The clusters of the scan memory's scan, and the scan serial and lidar settings they
-    /// were built for: a held scan is clustered once.
-    clusters: scan::Clusters,
-    clustered: Option<(u64, params::Lidar)>,
     filter: filter::SafetyFilter,
     escape: escape::Escape,
     /// The scan of the previous step and the odometry pose it was taken at: a scan held
@@ -230,14 +227,18 @@ pub struct Navigator {
     scan_memory: ScanMemory,
 }
 
-/// The last scan and where it was taken.
-#[derive(Clone, Debug, Default, PartialEq)]
+/// The last scan, where it was taken, and its clusters.
+#[derive(Clone, Debug, Default)]
 struct ScanMemory {
     ranges: Vec<f64>,
     /// The odometry pose at the step the scan first arrived.
     pose: Pose2,
     /// Scans seen since the start: the escape's map tells a held scan from a new one by it.
     serial: u64,
+    /// The scan's clusters, derived (not saved): a held scan is clustered once.
+    clusters: scan::Clusters,
+    /// The lidar settings `clusters` were built with; `None`: not built for this scan.
+    clustered_with: Option<Lidar>,
 }
 
 impl ScanMemory {
@@ -271,6 +272,7 @@ impl ScanMemory {
             ranges,
             pose,
             serial,
+            ..Self::default()
         })
     }
 
@@ -282,7 +284,18 @@ impl ScanMemory {
             self.ranges.extend_from_slice(ranges);
             self.pose = odom;
             self.serial += 1;
+            self.clustered_with = None;
         }
+    }
+
+    /// The scan's clusters with these lidar settings, built once per scan and settings;
+    /// `table` must have been updated for the scan's beams and `lidar`.
+    fn clusters(&mut self, lidar: &Lidar, table: &BeamTable) -> &scan::Clusters {
+        if self.clustered_with != Some(*lidar) {
+            self.clusters.build(&self.ranges, lidar, table);
+            self.clustered_with = Some(*lidar);
+        }
+        &self.clusters
     }
 }
 
@@ -298,8 +311,6 @@ impl Navigator {
             },
             beams: BeamTable::default(),
             obstacles: Vec::with_capacity(64),
-            clusters: scan::Clusters::default(),
-            clustered: None,
             filter: filter::SafetyFilter::default(),
             escape: escape::Escape::default(),
             scan_memory: ScanMemory::default(),
@@ -336,7 +347,6 @@ impl Navigator {
         };
         self.escape.reset();
         self.scan_memory = ScanMemory::default();
-        self.clustered = None;
     }
 
     /// The escape's map and mode.
@@ -369,7 +379,6 @@ impl Navigator {
         r.finish()?;
         self.memory = memory;
         self.scan_memory = scan_memory;
-        self.clustered = None;
         self.escape = escape;
         Ok(())
     }
@@ -466,12 +475,11 @@ impl Navigator {
         } else {
             scan_pose.inverse_transform_point(&pose.transform_point(&Point2::new(l, 0.0)))
         };
-        let key = (self.scan_memory.serial, p.lidar);
-        if self.clustered != Some(key) {
-            self.clusters.build(ranges, &p.lidar, &self.beams);
-            self.clustered = Some(key);
-        }
-        self.clusters.place(scan_pose, ahead, &mut self.obstacles)
+        self.scan_memory.clusters(&p.lidar, &self.beams).place(
+            scan_pose,
+            ahead,
+            &mut self.obstacles,
+        )
     }
 
     /// The clock, the final-rotation latch and the progress tracker, advanced by one step.

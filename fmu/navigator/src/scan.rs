@@ -249,15 +249,20 @@ impl Clusters {
     pub fn place(&self, pose: Pose2, ahead: Point2<f64>, out: &mut Vec<Obstacle>) -> f64 {
         out.clear();
         out.extend(self.spans.iter().map(|s| {
-            // The first return with the smallest distance wins, in the order of the runs.
+            // The first return with the smallest distance wins, in the order of the runs
+            // (the first starts the search, so a NaN distance keeps it, as a running minimum
+            // would). Indices, and the squared distance written out: the loop's cost.
+            let d2 = |i: usize| {
+                let (dx, dy) = (self.points[i].x - ahead.x, self.points[i].y - ahead.y);
+                dx * dx + dy * dy
+            };
             let first = s.runs[0].0 as usize;
-            let (mut safe, mut safe_d2) = (first, (self.points[first] - ahead).norm_squared());
+            let (mut safe, mut safe_d2) = (first, d2(first));
             for &(a, b) in &s.runs {
-                for (i, p) in self.points[a as usize..b as usize].iter().enumerate() {
-                    let (dx, dy) = (p.x - ahead.x, p.y - ahead.y);
-                    let d2 = dx * dx + dy * dy;
-                    if d2 < safe_d2 {
-                        (safe, safe_d2) = (a as usize + i, d2);
+                for i in a as usize..b as usize {
+                    let d = d2(i);
+                    if d < safe_d2 {
+                        (safe, safe_d2) = (i, d);
                     }
                 }
             }

@@ -36,7 +36,8 @@
 
 use crate::geometry::{Point2, Vector2};
 use crate::memory::{MemoryError, Reader, Writer};
-use crate::params::EscapeParams;
+use crate::params::table::spec;
+use crate::params::{EscapeParams, Range, Spec};
 
 /// The largest grid, in cells (12 bytes each).
 pub const MAX_CELLS: usize = 1 << 20;
@@ -101,9 +102,6 @@ pub struct Grid {
     stamp: Vec<(i32, i32, u32)>,
     /// Cost to the goal, in tenths of a cell; [`UNSET`] where not reached.
     pub(super) cost: Vec<u32>,
-    /// Which of each cell's straight neighbours lie in the grid: bit k for the k-th of
-    /// [`NEIGHBOURS`] (+x, −x, +y, −y).
-    edges: Vec<u8>,
     /// The entry costs of a straight and of a diagonal move into a cell whose clearance lies
     /// `i` mm beyond the inflation, for every `i` inside the band ([`Grid::entry_cost`]).
     band_costs: Vec<[u32; 2]>,
@@ -164,19 +162,6 @@ impl Grid {
             }
         }
         let n = nx * ny;
-        // Row by row, without a division per cell: a new goal builds a new grid.
-        let mut edges = Vec::with_capacity(n);
-        for iy in 0..ny {
-            let row = u8::from(iy + 1 < ny) << 2 | u8::from(iy > 0) << 3;
-            if nx == 1 {
-                edges.push(row);
-            } else {
-                // The first cell has only a +x neighbour, the last only a −x one.
-                edges.push(row | 1);
-                edges.resize(edges.len() + nx - 2, row | 3);
-                edges.push(row | 2);
-            }
-        }
         let mut grid = Self {
             origin,
             cell_m,
@@ -195,7 +180,6 @@ impl Grid {
             clearance_mm: vec![u32::MAX; n],
             stamp,
             cost: vec![UNSET; n],
-            edges,
             band_costs: Vec::new(),
             plan: None,
             buckets: Vec::new(),
@@ -368,15 +352,15 @@ impl Grid {
                     self.update(c);
                 }
             }
-            // The step to the next cell, written without a branch: which axis is crossed
-            // first is as good as random along a beam. Adding 0.0 leaves a (positive or
-            // infinite) crossing time as it is.
-            let along_x = tx < ty;
-            t = if along_x { tx } else { ty };
-            tx += if along_x { ddx } else { 0.0 };
-            ty += if along_x { 0.0 } else { ddy };
-            ix += if along_x { sx } else { 0 };
-            iy += if along_x { 0 } else { sy };
+            if tx < ty {
+                t = tx;
+                tx += ddx;
+                ix += sx;
+            } else {
+                t = ty;
+                ty += ddy;
+                iy += sy;
+            }
         }
     }
 
@@ -534,16 +518,19 @@ impl Grid {
                 if self.cost[c] != current {
                     continue; // stale entry
                 }
+                // The cell's coordinates, by one division.
+                let iy = c / nx;
+                let ix = c - iy * nx;
                 if stop_at == UNSET
-                    && (c % nx).abs_diff(rx) <= settle_radius
-                    && (c / nx).abs_diff(ry) <= settle_radius
+                    && ix.abs_diff(rx) <= settle_radius
+                    && iy.abs_diff(ry) <= settle_radius
                 {
                     stop_at = current + max_edge * (settle_radius as u32 + 10);
                 }
                 // The straight neighbours (+x, −x, +y, −y, NEIGHBOURS' order) by index
                 // arithmetic, and which of them are inside the grid and passable: a diagonal
                 // move needs both of the straight cells it passes between (no corner cutting).
-                let edges = self.edges[c];
+                let inside = [ix + 1 < nx, ix > 0, iy + 1 < self.ny, iy > 0];
                 let straight = [
                     c.wrapping_add(1),
                     c.wrapping_sub(1),
@@ -552,7 +539,7 @@ impl Grid {
                 ];
                 let mut open = [false; 4];
                 for k in 0..4 {
-                    open[k] = edges & (1 << k) != 0 && self.passable(straight[k]);
+                    open[k] = inside[k] && self.passable(straight[k]);
                 }
                 // NEIGHBOURS' order: the four straight moves, then (1, 1), (−1, 1), (1, −1),
                 // (−1, −1), each given by its x and y straight neighbours.
@@ -725,14 +712,20 @@ impl Grid {
         let ny = r.u64()? as usize;
         let inflation_mm = r.u64_as_u32("escape inflation out of range")?;
         let band_mm = r.u64_as_u32("escape band out of range")?;
-        // The bounds of `escape.cell`, `escape.inflation` and `escape.band`: a state cannot
-        // ask for tables larger than the parameters allow.
-        if inflation_mm > 5000 || band_mm > 5000 {
+        // Within the parameter table's ranges of `escape.inflation`, `escape.band` and (from
+        // below: a large box coarsens its cells) `escape.cell`, so that a state cannot ask
+        // for tables larger than the parameters allow.
+        let range = |name| spec(name).and_then(Spec::range);
+        let accepts =
+            |name, mm: u32| range(name).is_some_and(|r| r.accepts(f64::from(mm) / 1000.0));
+        if !(accepts("escape.inflation", inflation_mm) && accepts("escape.band", band_mm)) {
             return Err(MemoryError::Invalid(
                 "escape inflation or band out of range",
             ));
         }
-        if !((origin.x.is_finite() && origin.y.is_finite()) && cell_m.is_finite() && cell_m >= 0.02)
+        let fine_enough =
+            matches!(range("escape.cell"), Some(Range::Closed(lo, _)) if cell_m >= lo);
+        if !((origin.x.is_finite() && origin.y.is_finite()) && cell_m.is_finite() && fine_enough)
             || nx == 0
             || ny == 0
             || nx.saturating_mul(ny) > MAX_CELLS
@@ -959,24 +952,6 @@ pub(super) mod tests {
                 for (k, base) in [STRAIGHT, DIAGONAL].into_iter().enumerate() {
                     let want = base + (BAND_FACTOR - 1) * base * (band - beyond) / band;
                     assert_eq!(costs[k], want, "band {band} beyond {beyond} base {base}");
-                }
-            }
-        }
-    }
-
-    #[test]
-    fn each_cell_knows_which_neighbours_are_in_the_grid() {
-        for (nx, ny) in [(1, 1), (1, 4), (5, 1), (2, 2), (7, 3)] {
-            let g = Grid::with_geometry(Point2::new(0.0, 0.0), 0.1, nx, ny, 200, 300);
-            for c in 0..nx * ny {
-                let (ix, iy) = (c % nx, c / nx);
-                for (k, &(dx, dy, _)) in NEIGHBOURS[..4].iter().enumerate() {
-                    let inside = g.offset(c, dx, dy).is_some();
-                    assert_eq!(
-                        g.edges[c] & (1 << k) != 0,
-                        inside,
-                        "{nx}×{ny} ({ix}, {iy}) {k}"
-                    );
                 }
             }
         }

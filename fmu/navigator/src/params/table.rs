@@ -133,6 +133,14 @@ impl Spec {
         }
     }
 
+    /// The valid values of a Real parameter.
+    pub fn range(&self) -> Option<Range> {
+        match self.access {
+            Access::Real { range, .. } => Some(range),
+            _ => None,
+        }
+    }
+
     /// The value in `p`, as a number (Booleans 0 or 1).
     pub fn value(&self, p: &Params) -> f64 {
         match self.access {

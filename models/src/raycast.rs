@@ -423,37 +423,47 @@ impl RayCaster {
                 ray_segment(ox, oy, dirs[i].0, dirs[i].1, s)
             });
         }
-        // One circle: its beams, found by its angular span; nothing when nearer hits
-        // already hide that span.
-        let one_circle = |c: (f64, f64, f64), out: &mut [f64]| {
-            let (px, py) = (c.0 - ox, c.1 - oy);
-            let d2 = px * px + py * py;
-            if d2 <= c.2 * c.2 {
-                // Inside: every beam sees the far wall.
-                fan.visit(mid - pi, mid + pi - 1e-9, out, |i| {
-                    ray_circle(ox, oy, dirs[i].0, dirs[i].1, c)
-                });
-                return;
-            }
-            let d = d2.sqrt();
-            if d - c.2 > max_m {
-                return;
-            }
-            let phi = near(fast_atan2(py, px), mid);
-            let w = fast_asin_upper(c.2 / d);
-            // One pass over its beams: a beam that already holds a hit no farther than the
-            // circle's nearest point cannot change, so it is not tested (the whole circle is
-            // skipped so when every beam does).
-            let limit = d - c.2 - 1e-9;
-            fan.each(phi - w, phi + w, |i| {
-                if out[i] > limit {
-                    let t = ray_circle(ox, oy, dirs[i].0, dirs[i].1, c);
-                    if t < out[i] {
-                        out[i] = t;
-                    }
+        // A cell's circles in two passes. First each circle's angular span and nearest
+        // distance, which do not depend on the hits so far: so the circles' square roots,
+        // divisions and polynomials overlap, instead of each waiting behind the beam loop of
+        // the circle before (which ends in a mispredicted branch). Then each circle's beams in one pass: a beam that already holds a hit no farther
+        // than the circle's nearest point cannot change, so it is not tested (the whole
+        // circle is skipped so when every beam does).
+        let circles = |cs: &[(f64, f64, f64)], out: &mut [f64]| {
+            const CHUNK: usize = 32;
+            let mut span = [(0.0, 0.0, 0.0); CHUNK];
+            for cs in cs.chunks(CHUNK) {
+                for (sp, c) in span.iter_mut().zip(cs) {
+                    let (px, py) = (c.0 - ox, c.1 - oy);
+                    let d = (px * px + py * py).sqrt();
+                    let phi = near(fast_atan2(py, px), mid);
+                    let w = fast_asin_upper(c.2 / d);
+                    *sp = (phi - w, phi + w, d - c.2);
                 }
-                true
-            });
+                for (&(lo, hi, near_m), &c) in span.iter().zip(cs) {
+                    let (px, py) = (c.0 - ox, c.1 - oy);
+                    if px * px + py * py <= c.2 * c.2 {
+                        // Inside: every beam sees the far wall.
+                        fan.visit(mid - pi, mid + pi - 1e-9, out, |i| {
+                            ray_circle(ox, oy, dirs[i].0, dirs[i].1, c)
+                        });
+                        continue;
+                    }
+                    if near_m > max_m {
+                        continue;
+                    }
+                    let limit = near_m - 1e-9;
+                    fan.each(lo, hi, |i| {
+                        if out[i] > limit {
+                            let t = ray_circle(ox, oy, dirs[i].0, dirs[i].1, c);
+                            if t < out[i] {
+                                out[i] = t;
+                            }
+                        }
+                        true
+                    });
+                }
+            }
         };
         // The circles, nearest cells first: ring k of the grid holds the cells k cells
         // away from the origin's (Chebyshev), and no circle of ring k comes nearer than
@@ -493,9 +503,7 @@ impl RayCaster {
                     }
                 }
             }
-            for &c in &g.circles[a..b] {
-                one_circle(c, out);
-            }
+            circles(&g.circles[a..b], out);
         };
         for k in k_min..=k_max {
             if (k - 1) as f64 * g.cell - g.r_max > max_m {

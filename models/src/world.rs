@@ -419,9 +419,36 @@ impl World {
 
     /// Distance from point (x, y) [m] to the nearest obstacle surface; negative inside a
     /// circle or polygon. `+inf` in an empty world.
+    ///
+    /// The simulation asks this at every step, so circles are first screened by a square
+    /// root, within a few ulps of libm's `hypot` and far cheaper. Only the shapes whose
+    /// estimate lies within a margin of the best estimate, a thousand times the estimate's
+    /// error, are then measured by [`shape_distance`]: the answer is the same bits as
+    /// measuring every shape.
     pub fn distance(&self, x: f64, y: f64) -> f64 {
+        let estimate = |s: &Shape| match s {
+            Shape::Circle { x: cx, y: cy, r } => {
+                let (dx, dy) = (x - cx, y - cy);
+                (
+                    (dx * dx + dy * dy).sqrt() - r,
+                    (dx.abs() + dy.abs() + r.abs()),
+                )
+            }
+            _ => (shape_distance(s, x, y), 0.0),
+        };
+        let (best, scale) = self
+            .shapes
+            .iter()
+            .map(estimate)
+            .fold((f64::INFINITY, 0.0f64), |(b, m), (e, s)| {
+                (b.min(e), m.max(s))
+            });
+        // |estimate − exact| ≤ 1e-15 · scale, so this margin keeps every shape that could
+        // be the nearest (and everything, when an estimate overflowed or is NaN).
+        let bound = best + 1e-12 * (1.0 + best.abs() + scale);
         self.shapes
             .iter()
+            .filter(|s| !matches!(s, Shape::Circle { .. }) || !(estimate(s).0 > bound))
             .map(|s| shape_distance(s, x, y))
             .fold(f64::INFINITY, f64::min)
     }
@@ -499,6 +526,72 @@ fn stem(path: &Path) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_screened_distance_is_every_shape_measured_bit_for_bit() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        for w in 0..200 {
+            let n = rng.gen_range(0..40);
+            let mut shapes: Vec<Shape> = (0..n)
+                .map(|_| Shape::Circle {
+                    x: rng.gen_range(-5.0..5.0),
+                    y: rng.gen_range(-5.0..5.0),
+                    r: rng.gen_range(0.0..0.5),
+                })
+                .collect();
+            // Ties: the same circle twice, and circles of one radius on a lattice.
+            if w % 3 == 0 && n > 0 {
+                shapes.push(shapes[0].clone());
+                for i in 0..5 {
+                    shapes.push(Shape::Circle {
+                        x: 0.15 * f64::from(i),
+                        y: 0.0,
+                        r: 0.075,
+                    });
+                }
+            }
+            if w % 4 == 0 {
+                shapes.push(Shape::Polygon(vec![(1.0, 1.0), (2.0, 1.0), (2.0, 2.5)]));
+                shapes.push(Shape::Segment((-3.0, 0.0), (-3.0, 4.0)));
+            }
+            let world = World {
+                name: String::new(),
+                shapes,
+            };
+            let mut points: Vec<(f64, f64)> = (0..50)
+                .map(|_| (rng.gen_range(-6.0..6.0), rng.gen_range(-6.0..6.0)))
+                .collect();
+            points.extend([(0.075, 0.0), (0.0, 0.0), (f64::NAN, 1.0), (1e300, -1e300)]);
+            for (i, (x, y)) in points.into_iter().enumerate() {
+                // Near-ties whose estimates and exact distances can order differently:
+                // circles of one radius around the point, at one distance in different
+                // directions.
+                let mut world = world.clone();
+                if i % 2 == 0 && x.abs() < 10.0 {
+                    let rho = rng.gen_range(0.3..3.0);
+                    for k in 0..12 {
+                        let a = rng.gen_range(0.0..std::f64::consts::TAU) + f64::from(k);
+                        world.shapes.push(Shape::Circle {
+                            x: x + rho * a.cos(),
+                            y: y + rho * a.sin(),
+                            r: 0.1,
+                        });
+                    }
+                }
+                let every = world
+                    .shapes
+                    .iter()
+                    .map(|s| shape_distance(s, x, y))
+                    .fold(f64::INFINITY, f64::min);
+                assert_eq!(
+                    world.distance(x, y).to_bits(),
+                    every.to_bits(),
+                    "world {w} at ({x}, {y})"
+                );
+            }
+        }
+    }
 
     #[test]
     fn toml_world_reads_every_shape() {

@@ -448,7 +448,11 @@ impl World {
         let bound = best + 1e-12 * (1.0 + best.abs() + scale);
         self.shapes
             .iter()
-            .filter(|s| !matches!(s, Shape::Circle { .. }) || !(estimate(s).0 > bound))
+            .filter(|s| {
+                // Only a circle whose estimate is beyond the bound is left out (a NaN is kept).
+                !matches!(s, Shape::Circle { .. })
+                    || estimate(s).0.partial_cmp(&bound) != Some(std::cmp::Ordering::Greater)
+            })
             .map(|s| shape_distance(s, x, y))
             .fold(f64::INFINITY, f64::min)
     }

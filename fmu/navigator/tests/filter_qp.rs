@@ -1,6 +1,9 @@
 //! The QP filter against an exact 2-variable reference written here: on seeded random
 //! instances whose rows are jointly feasible, the filter's command equals the exact
-//! minimiser, found by enumerating the active sets, to 1e-6, with and without safety rows.
+//! answer, found by enumerating the active sets, to 1e-6, with and without safety rows.
+//! The answer, from the filter's documentation: the minimiser of the objective with the
+//! curvature term under the limit rows, when it satisfies the safety rows; otherwise the
+//! minimiser of the objective without the curvature term under every row.
 
 use navigator::filter::{FilterStatus, Request, SafetyFilter};
 use navigator::geometry::{Planar, Point2, Pose2, pose2};
@@ -166,8 +169,18 @@ fn run(cbf: bool, seed: u64) -> (usize, usize) {
                 fp.weight_omega + fp.weight_curvature * n[1] * n[1],
             ],
         ];
-        let Some(exact) = reference(m, [desired.v_m_s, desired.omega_rad_s], &rs) else {
-            continue;
+        let plain = [[fp.weight_v, 0.0], [0.0, fp.weight_omega]];
+        let ud = [desired.v_m_s, desired.omega_rad_s];
+        let satisfies_all = |u: [f64; 2]| {
+            rs.iter()
+                .all(|(g, c)| g[0] * u[0] + g[1] * u[1] <= c + 1e-10 * (1.0 + c.abs()))
+        };
+        let exact = match reference(m, ud, &rs[..12]) {
+            Some(u) if satisfies_all(u) => u,
+            _ => match reference(plain, ud, &rs) {
+                Some(u) => u,
+                None => continue,
+            },
         };
         let request = Request {
             desired,

@@ -33,8 +33,17 @@
 //!
 //! **Screening.** Otherwise the QP without the safety rows (two variables, twelve rows) is
 //! solved first, exactly, by enumerating its candidate active sets; when its minimiser also
-//! satisfies the safety rows it is the full problem's minimiser. Only otherwise does
-//! Clarabel solve the full QP, with the safety rows and their slack.
+//! satisfies the safety rows it is the answer. Only otherwise does Clarabel solve the full
+//! QP, with the safety rows and their slack.
+//!
+//! **The curvature term yields to safety.** The full QP, solved when a safety row binds,
+//! minimises (u − u_des)ᵀ W (u − u_des) without the curvature term. With the term, a robot
+//! whose forward motion a safety row blocks (v near 0) was also held near ω = 0, since the
+//! term keeps ω/v on the ray through u_des: it waited in front of an obstacle, creeping,
+//! instead of turning toward its goal, which moves the look-ahead point sideways and is
+//! what the safety rows allow. (On the held-out BARN worlds the robot stood still for 5.6
+//! of its 23 s per run, mostly so.) While only the limits bind, the term keeps the path's
+//! curvature as before.
 //!
 //! **Failure.** A solver failure or a non-finite answer never reaches the wheels: the
 //! command brakes toward standstill as fast as the acceleration limits allow, inside the
@@ -264,6 +273,26 @@ const CBF_NZ: [usize; 2 * K] = {
     a
 };
 
+/// P (upper triangle of the (v, ω) block, then P_σσ) and q of the objective
+/// (u − u_des)ᵀ W (u − u_des) + w_κ (n·u)² + M_safe σ, with W = diag(w_v, w_ω) and n the
+/// unit normal of u_des (no curvature term without a direction).
+fn objective_terms(wv: f64, ww: f64, wk: f64, desired: Twist) -> ([f64; 4], [f64; NVAR]) {
+    let norm = desired.v_m_s.hypot(desired.omega_rad_s);
+    let (nx, ny) = if norm > 1e-12 {
+        (-desired.omega_rad_s / norm, desired.v_m_s / norm)
+    } else {
+        (0.0, 0.0)
+    };
+    let w00 = wv + wk * nx * nx;
+    let w01 = wk * nx * ny;
+    let w11 = ww + wk * ny * ny;
+    let p = [2.0 * w00, 2.0 * w01, 2.0 * w11, 2.0 * SLACK_CURVATURE];
+    let mut q = [M_SAFE; NVAR];
+    q[0] = -2.0 * (w00 * desired.v_m_s + w01 * desired.omega_rad_s);
+    q[1] = -2.0 * (w01 * desired.v_m_s + w11 * desired.omega_rad_s);
+    (p, q)
+}
+
 /// The outcome of a solve, when it produced a usable point.
 fn solution(s: &DefaultSolver<f64>) -> Option<&[f64]> {
     match s.solution.status {
@@ -292,21 +321,7 @@ impl SafetyFilter {
             h_s,
             pose,
         } = req;
-        let (wv, ww, wk) = (fp.weight_v, fp.weight_omega, fp.weight_curvature);
-        // Curvature term: n ⊥ u_des; without a direction, none.
-        let norm = desired.v_m_s.hypot(desired.omega_rad_s);
-        let (nx, ny) = if norm > 1e-12 {
-            (-desired.omega_rad_s / norm, desired.v_m_s / norm)
-        } else {
-            (0.0, 0.0)
-        };
-        let w00 = wv + wk * nx * nx;
-        let w01 = wk * nx * ny;
-        let w11 = ww + wk * ny * ny;
-        let p = [2.0 * w00, 2.0 * w01, 2.0 * w11, 2.0 * SLACK_CURVATURE];
-        let mut q = [M_SAFE; NVAR];
-        q[0] = -2.0 * (w00 * desired.v_m_s + w01 * desired.omega_rad_s);
-        q[1] = -2.0 * (w01 * desired.v_m_s + w11 * desired.omega_rad_s);
+        let (p, q) = objective_terms(fp.weight_v, fp.weight_omega, fp.weight_curvature, desired);
         let mut b = [0.0; NROW];
         b[..12].copy_from_slice(&limit_bounds(robot, limits, previous, h_s));
         let mut cbf = [(0.0, 0.0); K];
@@ -384,9 +399,9 @@ impl SafetyFilter {
                 slack: 0.0,
             };
         }
-        // Screening: the minimiser under the limits alone is the full problem's minimiser
-        // whenever it also satisfies the safety rows (a relaxation's optimum that is feasible
-        // for the tighter problem is optimal for it). That smaller QP is cheaper.
+        // Screening: the minimiser under the limits alone is the answer whenever it also
+        // satisfies the safety rows (a relaxation's optimum that is feasible for the tighter
+        // problem is optimal for it). That smaller QP is cheaper.
         if let Some(u) = Self::exact_limits(&pr, desired)
             && u.v_m_s.is_finite()
             && u.omega_rad_s.is_finite()
@@ -400,6 +415,9 @@ impl SafetyFilter {
                 };
             }
         }
+        // A safety row binds: the full QP, without the curvature term (module docs).
+        let (p, q) = objective_terms(fp.weight_v, fp.weight_omega, 0.0, desired);
+        let pr = Problem { p, q, ..pr };
         match self.solve(&pr) {
             Some((u, slack)) if u.v_m_s.is_finite() && u.omega_rad_s.is_finite() => {
                 let u = if slack <= SLACK_TOL {
@@ -658,6 +676,32 @@ mod tests {
             "{:?}",
             r.command
         );
+    }
+
+    #[test]
+    fn a_robot_blocked_ahead_turns_toward_its_goal() {
+        // At rest, a post 0.4 m ahead: the look-ahead point is 0.3 m = d_safe from it, so
+        // the safety row allows no approach. The polar law wants (0.5 m/s, 0.5 rad/s).
+        let (robot, limits, fp) = (Robot::default(), Limits::default(), FilterParams::default());
+        let o = Obstacle::at(Point2::new(0.4, 0.0), Pose2::default(), fp.lookahead_m);
+        let r = SafetyFilter::default().filter(
+            &robot,
+            &limits,
+            &fp,
+            Request {
+                desired: Twist::new(0.5, 0.5),
+                previous: Twist::new(0.0, 0.0),
+                h_s: 0.05,
+                pose: Pose2::default(),
+            },
+            &[o],
+        );
+        assert_eq!(r.status, FilterStatus::Solved, "{r:?}");
+        // It turns as fast as the acceleration limit allows (3.5 rad/s² · 0.05 s), without
+        // moving toward the post. With the curvature term the answer was ω = 0.0098 rad/s
+        // (it keeps ω/v near the desired ratio, and v is held at 0): the robot waited.
+        assert!(r.command.v_m_s.abs() < 1e-6, "{r:?}");
+        assert!((r.command.omega_rad_s - 0.175).abs() < 1e-9, "{r:?}");
     }
 
     #[test]

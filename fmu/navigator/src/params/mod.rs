@@ -254,8 +254,11 @@ pub struct FilterParams {
     pub cbf_gamma: f64,
     /// Look-ahead distance l of the safety point [m].
     pub lookahead_m: f64,
-    /// Safety distance from the look-ahead point to an obstacle [m]. The default, 0.28 m, is
-    /// the body radius plus the look-ahead: the body then keeps clear of every return.
+    /// Safety distance from the look-ahead point to an obstacle [m]. The default, 0.30 m, is
+    /// the body radius (0.178 m) plus the look-ahead (0.1 m) plus 2.2 cm: the body keeps at
+    /// least that from every return, in any direction, and 0.105 m from a return beside it.
+    /// (0.28 m left 2 mm, enough while the curvature term held the robot back; once a robot
+    /// blocked ahead may turn, its body swings closer, 2 cm in BARN world 180.)
     pub d_safe_m: f64,
 }
 
@@ -268,7 +271,7 @@ impl Default for FilterParams {
             cbf: true,
             cbf_gamma: 2.0,
             lookahead_m: 0.1,
-            d_safe_m: 0.28,
+            d_safe_m: 0.30,
         }
     }
 }

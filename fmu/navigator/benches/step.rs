@@ -157,6 +157,33 @@ fn bench(c: &mut Criterion) {
             black_box(r)
         })
     });
+    // A post 0.6 m ahead at 0.3 m/s: the safety row binds (v ≤ 0.32 m/s) within the
+    // acceleration limits (0.275–0.325 m/s), so the rows admit a command together.
+    let ahead = [Obstacle::at(
+        Point2::new(0.6, 0.0),
+        Pose2::default(),
+        fp.lookahead_m,
+    )];
+    g.bench_function("active_solve_safety_binding_feasible", |b| {
+        b.iter(|| {
+            k += 1;
+            let desired = Twist::new(0.6 + 1e-6 * (k % 7) as f64, 0.0);
+            let r = f.filter(
+                &robot,
+                &limits,
+                &fp,
+                Request {
+                    desired: black_box(desired),
+                    previous: Twist::new(0.3, 0.0),
+                    h_s: 0.05,
+                    pose: Pose2::default(),
+                },
+                &ahead,
+            );
+            debug_assert_eq!(r.status, FilterStatus::Solved);
+            black_box(r)
+        })
+    });
     g.bench_function("fast_path", |b| {
         b.iter(|| {
             black_box(f.filter(

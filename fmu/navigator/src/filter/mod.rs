@@ -33,8 +33,9 @@
 //!
 //! **Screening.** Otherwise the QP without the safety rows (two variables, twelve rows) is
 //! solved first, exactly, by enumerating its candidate active sets; when its minimiser also
-//! satisfies the safety rows it is the answer. Only otherwise does Clarabel solve the full
-//! QP, with the safety rows and their slack.
+//! satisfies the safety rows it is the answer. Otherwise the full QP is solved: by the same
+//! enumeration over every row when the rows admit a command together (the slack is then 0),
+//! and only when they do not by Clarabel, with the safety rows and their slack.
 //!
 //! **The curvature term yields to safety.** The full QP, solved when a safety row binds,
 //! minimises (u − u_des)ᵀ W (u − u_des) without the curvature term. With the term, a robot
@@ -418,6 +419,25 @@ impl SafetyFilter {
         // A safety row binds: the full QP, without the curvature term (module docs).
         let (p, q) = objective_terms(fp.weight_v, fp.weight_omega, 0.0, desired);
         let pr = Problem { p, q, ..pr };
+        // When the limits and the safety rows admit a command together, the full QP's
+        // minimiser has no slack: it is the exact minimiser over every row, enumerated as in
+        // the screening. Clarabel solves only when they do not, and a row must give way.
+        if let Some(u) = Self::exact_all(&pr, desired)
+            && u.v_m_s.is_finite()
+            && u.omega_rad_s.is_finite()
+        {
+            let u = Self::polish(u, robot, limits, previous, h_s);
+            let slack = Self::rows(&pr, u)[12..]
+                .iter()
+                .fold(0.0f64, |m, r| m.max(*r));
+            if slack <= SLACK_TOL {
+                return Filtered {
+                    command: u,
+                    status: FilterStatus::Solved,
+                    slack,
+                };
+            }
+        }
         match self.solve(&pr) {
             Some((u, slack)) if u.v_m_s.is_finite() && u.omega_rad_s.is_finite() => {
                 let u = if slack <= SLACK_TOL {
@@ -459,6 +479,23 @@ impl SafetyFilter {
         let g = limit_row_pairs(pr);
         let ud = [desired.v_m_s, desired.omega_rad_s];
         cheapest_candidate(objective(pr), ud, &g, &g, 1e-10).map(|(x, _)| Twist::new(x[0], x[1]))
+    }
+
+    /// The exact minimiser over the limit rows and the safety rows together, without slack,
+    /// as [`Self::exact_limits`] finds it over the limits: `None` when no candidate satisfies
+    /// every row (then the safety rows must give way, and Clarabel solves with the slack).
+    fn exact_all(pr: &Problem, desired: Twist) -> Option<Twist> {
+        let mut g: [Row; 12 + K] = [([0.0, 0.0], 0.0); 12 + K];
+        g[..12].copy_from_slice(&limit_row_pairs(pr));
+        let mut n = 12;
+        for (&(av, aw), &b) in pr.cbf.iter().zip(&pr.b[12..12 + K]) {
+            if (av, aw) != (0.0, 0.0) {
+                g[n] = ([av, aw], b);
+                n += 1;
+            }
+        }
+        let (ud, g) = ([desired.v_m_s, desired.omega_rad_s], &g[..n]);
+        cheapest_candidate(objective(pr), ud, g, g, 1e-10).map(|(x, _)| Twist::new(x[0], x[1]))
     }
 
     /// Solves the QP; `None` when the solver fails.

@@ -444,7 +444,8 @@ impl World {
                 (b.min(e), m.max(s))
             });
         // |estimate − exact| ≤ 1e-15 · scale, so this margin keeps every shape that could
-        // be the nearest (and everything, when an estimate overflowed or is NaN).
+        // be the nearest. A NaN estimate is kept; one that overflowed to +inf (a circle
+        // beyond 1e154 m) goes only when a finite estimate lies below the bound.
         let bound = best + 1e-12 * (1.0 + best.abs() + scale);
         self.shapes
             .iter()

@@ -431,18 +431,18 @@ impl RayCaster {
         // circle is skipped so when every beam does).
         let circles = |cs: &[(f64, f64, f64)], out: &mut [f64]| {
             const CHUNK: usize = 32;
-            let mut span = [(0.0, 0.0, 0.0); CHUNK];
+            let mut span = [(0.0, 0.0, 0.0, false); CHUNK];
             for cs in cs.chunks(CHUNK) {
                 for (sp, c) in span.iter_mut().zip(cs) {
                     let (px, py) = (c.0 - ox, c.1 - oy);
-                    let d = (px * px + py * py).sqrt();
+                    let d2 = px * px + py * py;
+                    let d = d2.sqrt();
                     let phi = near(fast_atan2(py, px), mid);
                     let w = fast_asin_upper(c.2 / d);
-                    *sp = (phi - w, phi + w, d - c.2);
+                    *sp = (phi - w, phi + w, d - c.2, d2 <= c.2 * c.2);
                 }
-                for (&(lo, hi, near_m), &c) in span.iter().zip(cs) {
-                    let (px, py) = (c.0 - ox, c.1 - oy);
-                    if px * px + py * py <= c.2 * c.2 {
+                for (&(lo, hi, near_m, inside), &c) in span.iter().zip(cs) {
+                    if inside {
                         // Inside: every beam sees the far wall.
                         fan.visit(mid - pi, mid + pi - 1e-9, out, |i| {
                             ray_circle(ox, oy, dirs[i].0, dirs[i].1, c)

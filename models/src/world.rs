@@ -420,42 +420,25 @@ impl World {
     /// Distance from point (x, y) [m] to the nearest obstacle surface; negative inside a
     /// circle or polygon. `+inf` in an empty world.
     ///
-    /// The simulation asks this at every step, so circles are first screened by a square
-    /// root, within a few ulps of libm's `hypot` and far cheaper. Only the shapes whose
-    /// estimate lies within a margin of the best estimate, a thousand times the estimate's
-    /// error, are then measured by [`shape_distance`]: the answer is the same bits as
-    /// measuring every shape.
+    /// The simulation asks this at every step, so a circle is first estimated by a square
+    /// root, within a few ulps of libm's `hypot` and far cheaper, and measured by
+    /// [`shape_distance`] only when the estimate, less a thousand times its error, is below
+    /// the nearest distance measured so far: a circle left out cannot be nearer, so the
+    /// answer is the same bits as measuring every shape.
     pub fn distance(&self, x: f64, y: f64) -> f64 {
-        let estimate = |s: &Shape| match s {
-            Shape::Circle { x: cx, y: cy, r } => {
+        self.shapes.iter().fold(f64::INFINITY, |best, s| {
+            if let Shape::Circle { x: cx, y: cy, r } = s {
                 let (dx, dy) = (x - cx, y - cy);
-                (
-                    (dx * dx + dy * dy).sqrt() - r,
-                    (dx.abs() + dy.abs() + r.abs()),
-                )
+                // |estimate − exact| ≤ 1e-15 · (|dx| + |dy| + |r|). A non-finite estimate
+                // (NaN, or an overflow beyond 1e154 m) is measured.
+                let estimate = (dx * dx + dy * dy).sqrt() - r;
+                let margin = 1e-12 * (1.0 + estimate.abs() + dx.abs() + dy.abs() + r.abs());
+                if estimate.is_finite() && estimate - margin > best {
+                    return best;
+                }
             }
-            _ => (shape_distance(s, x, y), 0.0),
-        };
-        let (best, scale) = self
-            .shapes
-            .iter()
-            .map(estimate)
-            .fold((f64::INFINITY, 0.0f64), |(b, m), (e, s)| {
-                (b.min(e), m.max(s))
-            });
-        // |estimate − exact| ≤ 1e-15 · scale, so this margin keeps every shape that could
-        // be the nearest. A NaN estimate is kept; one that overflowed to +inf (a circle
-        // beyond 1e154 m) goes only when a finite estimate lies below the bound.
-        let bound = best + 1e-12 * (1.0 + best.abs() + scale);
-        self.shapes
-            .iter()
-            .filter(|s| {
-                // Only a circle whose estimate is beyond the bound is left out (a NaN is kept).
-                !matches!(s, Shape::Circle { .. })
-                    || estimate(s).0.partial_cmp(&bound) != Some(std::cmp::Ordering::Greater)
-            })
-            .map(|s| shape_distance(s, x, y))
-            .fold(f64::INFINITY, f64::min)
+            best.min(shape_distance(s, x, y))
+        })
     }
 }
 

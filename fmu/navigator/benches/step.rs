@@ -108,82 +108,72 @@ fn bench(c: &mut Criterion) {
     let prev = Twist::new(0.3, 0.2);
     let mut g = c.benchmark_group("filter");
     let mut k = 0u64;
-    g.bench_function("active_solve", |b| {
-        b.iter(|| {
-            k += 1;
-            let desired = Twist::new(1.5 + 1e-6 * (k % 7) as f64, 3.0);
-            let r = f.filter(
-                &robot,
-                &limits,
-                &fp,
-                Request {
-                    desired: black_box(desired),
-                    previous: prev,
-                    h_s: 0.05,
-                    pose: Pose2::default(),
-                },
-                &obstacles,
-            );
-            debug_assert_ne!(r.status, FilterStatus::PassThrough);
-            black_box(r)
-        })
-    });
-    // A post 0.4 m straight ahead: the safety row binds, so the full QP is solved.
-    let close = [Obstacle::at(
-        Point2::new(0.4, 0.0),
-        Pose2::default(),
-        fp.lookahead_m,
-    )];
-    g.bench_function("active_solve_safety_binding", |b| {
-        b.iter(|| {
-            k += 1;
-            let desired = Twist::new(0.6 + 1e-6 * (k % 7) as f64, 0.0);
-            let r = f.filter(
-                &robot,
-                &limits,
-                &fp,
-                Request {
-                    desired: black_box(desired),
-                    previous: Twist::new(0.5, 0.0),
-                    h_s: 0.05,
-                    pose: Pose2::default(),
-                },
-                &close,
-            );
-            debug_assert!(matches!(
-                r.status,
-                FilterStatus::Solved | FilterStatus::Relaxed
-            ));
-            black_box(r)
-        })
-    });
-    // A post 0.6 m ahead at 0.3 m/s: the safety row binds (v ≤ 0.32 m/s) within the
-    // acceleration limits (0.275–0.325 m/s), so the rows admit a command together.
-    let ahead = [Obstacle::at(
-        Point2::new(0.6, 0.0),
-        Pose2::default(),
-        fp.lookahead_m,
-    )];
-    g.bench_function("active_solve_safety_binding_feasible", |b| {
-        b.iter(|| {
-            k += 1;
-            let desired = Twist::new(0.6 + 1e-6 * (k % 7) as f64, 0.0);
-            let r = f.filter(
-                &robot,
-                &limits,
-                &fp,
-                Request {
-                    desired: black_box(desired),
-                    previous: Twist::new(0.3, 0.0),
-                    h_s: 0.05,
-                    pose: Pose2::default(),
-                },
-                &ahead,
-            );
-            debug_assert_eq!(r.status, FilterStatus::Solved);
-            black_box(r)
-        })
-    });
+    let post = |x: f64| {
+        vec![Obstacle::at(
+            Point2::new(x, 0.0),
+            Pose2::default(),
+            fp.lookahead_m,
+        )]
+    };
+    // Each case: its obstacles, the previous command, the desired one (perturbed by k so
+    // that nothing is cached) and the statuses it must give.
+    // - active_solve: the desired command breaks the wheel and acceleration limits;
+    // - a post straight ahead, 0.6 m/s wanted straight on: 0.4 m ahead from 0.5 m/s the
+    //   safety row cannot hold within the acceleration limits, so it gives way (Clarabel,
+    //   with the slack); 0.6 m ahead from 0.3 m/s it binds (v ≤ 0.32 m/s) within the
+    //   acceleration limits (0.275–0.325 m/s), so the rows admit a command together (the
+    //   enumeration).
+    let any_solve = &[
+        FilterStatus::Solved,
+        FilterStatus::Relaxed,
+        FilterStatus::Fallback,
+        FilterStatus::Disabled,
+    ][..];
+    for (name, obs, previous, desired, expect) in [
+        (
+            "active_solve",
+            obstacles.clone(),
+            prev,
+            Twist::new(1.5, 3.0),
+            any_solve,
+        ),
+        (
+            "active_solve_safety_binding",
+            post(0.4),
+            Twist::new(0.5, 0.0),
+            Twist::new(0.6, 0.0),
+            &[FilterStatus::Solved, FilterStatus::Relaxed][..],
+        ),
+        (
+            "active_solve_safety_binding_feasible",
+            post(0.6),
+            Twist::new(0.3, 0.0),
+            Twist::new(0.6, 0.0),
+            &[FilterStatus::Solved][..],
+        ),
+    ] {
+        g.bench_function(name, |b| {
+            b.iter(|| {
+                k += 1;
+                let desired =
+                    Twist::new(desired.v_m_s + 1e-6 * (k % 7) as f64, desired.omega_rad_s);
+                let r = f.filter(
+                    &robot,
+                    &limits,
+                    &fp,
+                    Request {
+                        desired: black_box(desired),
+                        previous,
+                        h_s: 0.05,
+                        pose: Pose2::default(),
+                    },
+                    &obs,
+                );
+                debug_assert!(expect.contains(&r.status), "{name}: {r:?}");
+                black_box(r)
+            })
+        });
+    }
     g.bench_function("fast_path", |b| {
         b.iter(|| {
             black_box(f.filter(

@@ -56,6 +56,12 @@ fn rows(
     r
 }
 
+/// True when u satisfies every row, to 1e-10 (relative).
+fn satisfies(rows: &[([f64; 2], f64)], u: [f64; 2]) -> bool {
+    rows.iter()
+        .all(|(g, c)| g[0] * u[0] + g[1] * u[1] <= c + 1e-10 * (1.0 + c.abs()))
+}
+
 /// The exact minimiser of (u − u_d)ᵀ M (u − u_d) over the rows, by active-set enumeration;
 /// `None` when the rows admit no point.
 fn reference(m: [[f64; 2]; 2], ud: [f64; 2], rows: &[([f64; 2], f64)]) -> Option<[f64; 2]> {
@@ -68,10 +74,7 @@ fn reference(m: [[f64; 2]; 2], ud: [f64; 2], rows: &[([f64; 2], f64)]) -> Option
         let d = [u[0] - ud[0], u[1] - ud[1]];
         d[0] * (m[0][0] * d[0] + m[0][1] * d[1]) + d[1] * (m[1][0] * d[0] + m[1][1] * d[1])
     };
-    let feasible = |u: [f64; 2]| {
-        rows.iter()
-            .all(|(g, c)| g[0] * u[0] + g[1] * u[1] <= c + 1e-10 * (1.0 + c.abs()))
-    };
+    let feasible = |u: [f64; 2]| satisfies(rows, u);
     let mut cands = vec![ud];
     for (g, c) in rows {
         // Minimiser on the line g·u = c.
@@ -171,12 +174,8 @@ fn run(cbf: bool, seed: u64) -> (usize, usize) {
         ];
         let plain = [[fp.weight_v, 0.0], [0.0, fp.weight_omega]];
         let ud = [desired.v_m_s, desired.omega_rad_s];
-        let satisfies_all = |u: [f64; 2]| {
-            rs.iter()
-                .all(|(g, c)| g[0] * u[0] + g[1] * u[1] <= c + 1e-10 * (1.0 + c.abs()))
-        };
         let exact = match reference(m, ud, &rs[..12]) {
-            Some(u) if satisfies_all(u) => u,
+            Some(u) if satisfies(&rs, u) => u,
             _ => match reference(plain, ud, &rs) {
                 Some(u) => u,
                 None => continue,

@@ -403,10 +403,7 @@ impl SafetyFilter {
         // Screening: the minimiser under the limits alone is the answer whenever it also
         // satisfies the safety rows (a relaxation's optimum that is feasible for the tighter
         // problem is optimal for it). That smaller QP is cheaper.
-        if let Some(u) = Self::exact_limits(&pr, desired)
-            && u.v_m_s.is_finite()
-            && u.omega_rad_s.is_finite()
-        {
+        if let Some(u) = Self::exact(&pr, desired, &limit_row_pairs(&pr)) {
             let u = Self::polish(u, robot, limits, previous, h_s);
             if Self::rows(&pr, u)[12..].iter().all(|r| *r <= 0.0) {
                 return Filtered {
@@ -422,14 +419,10 @@ impl SafetyFilter {
         // When the limits and the safety rows admit a command together, the full QP's
         // minimiser has no slack: it is the exact minimiser over every row, enumerated as in
         // the screening. Clarabel solves only when they do not, and a row must give way.
-        if let Some(u) = Self::exact_all(&pr, desired)
-            && u.v_m_s.is_finite()
-            && u.omega_rad_s.is_finite()
-        {
+        let (all, n) = every_row(&pr);
+        if let Some(u) = Self::exact(&pr, desired, &all[..n]) {
             let u = Self::polish(u, robot, limits, previous, h_s);
-            let slack = Self::rows(&pr, u)[12..]
-                .iter()
-                .fold(0.0f64, |m, r| m.max(*r));
+            let slack = Self::violation(&pr, u);
             if slack <= SLACK_TOL {
                 return Filtered {
                     command: u,
@@ -441,15 +434,13 @@ impl SafetyFilter {
         match self.solve(&pr) {
             Some((u, slack)) if u.v_m_s.is_finite() && u.omega_rad_s.is_finite() => {
                 let u = if slack <= SLACK_TOL {
-                    Self::refine(&pr, desired, u, true)
+                    Self::refine(&pr, desired, u, &all[..n])
                 } else {
                     u
                 };
                 let u = Self::polish(u, robot, limits, previous, h_s);
                 // The slack reported is the safety rows' actual violation by the command sent.
-                let slack = Self::rows(&pr, u)[12..]
-                    .iter()
-                    .fold(0.0f64, |m, r| m.max(*r));
+                let slack = Self::violation(&pr, u);
                 let status = if slack > SLACK_TOL {
                     FilterStatus::Relaxed
                 } else {
@@ -469,33 +460,24 @@ impl SafetyFilter {
         }
     }
 
-    /// The exact minimiser of the QP without the safety rows. Two variables, twelve rows,
-    /// a strictly convex objective: the minimiser is the unconstrained one, or the
-    /// objective's minimiser on one row's line, or the intersection of two rows' lines.
-    /// All 1 + 12 + 66 candidates are formed, and the cheapest that satisfies every row
-    /// (to 1e-10, relative) wins. `None` when none does or the objective is degenerate;
-    /// then Clarabel solves the full problem.
-    fn exact_limits(pr: &Problem, desired: Twist) -> Option<Twist> {
-        let g = limit_row_pairs(pr);
+    /// The exact minimiser of the problem's objective over `rows`, without slack: the
+    /// limit rows alone (the screening), or every row ([`every_row`]). Two variables, a
+    /// strictly convex objective: the minimiser is the unconstrained one, or the objective's
+    /// minimiser on one row's line, or the intersection of two rows' lines. All candidates
+    /// are formed (1 + 12 + 66 for the limits), and the cheapest that satisfies every row
+    /// (to 1e-10, relative) wins; it is finite. `None` when none does or the objective is
+    /// degenerate.
+    fn exact(pr: &Problem, desired: Twist, rows: &[Row]) -> Option<Twist> {
         let ud = [desired.v_m_s, desired.omega_rad_s];
-        cheapest_candidate(objective(pr), ud, &g, &g, 1e-10).map(|(x, _)| Twist::new(x[0], x[1]))
+        cheapest_candidate(objective(pr), ud, rows, rows, 1e-10)
+            .map(|(x, _)| Twist::new(x[0], x[1]))
     }
 
-    /// The exact minimiser over the limit rows and the safety rows together, without slack,
-    /// as [`Self::exact_limits`] finds it over the limits: `None` when no candidate satisfies
-    /// every row (then the safety rows must give way, and Clarabel solves with the slack).
-    fn exact_all(pr: &Problem, desired: Twist) -> Option<Twist> {
-        let mut g: [Row; 12 + K] = [([0.0, 0.0], 0.0); 12 + K];
-        g[..12].copy_from_slice(&limit_row_pairs(pr));
-        let mut n = 12;
-        for (&(av, aw), &b) in pr.cbf.iter().zip(&pr.b[12..12 + K]) {
-            if (av, aw) != (0.0, 0.0) {
-                g[n] = ([av, aw], b);
-                n += 1;
-            }
-        }
-        let (ud, g) = ([desired.v_m_s, desired.omega_rad_s], &g[..n]);
-        cheapest_candidate(objective(pr), ud, g, g, 1e-10).map(|(x, _)| Twist::new(x[0], x[1]))
+    /// The safety rows' largest violation at u with zero slack (0 when every row holds).
+    fn violation(pr: &Problem, u: Twist) -> f64 {
+        Self::rows(pr, u)[12..]
+            .iter()
+            .fold(0.0f64, |m, r| m.max(*r))
     }
 
     /// Solves the QP; `None` when the solver fails.
@@ -527,17 +509,13 @@ impl SafetyFilter {
         })
     }
 
-    /// Active-set refinement of an interior-point answer without relaxed rows: the rows
+    /// Active-set refinement of an interior-point answer without relaxed rows `g`: the rows
     /// within 1e-6 of active are taken as equalities and the 2-variable problem is solved
     /// on them exactly. The result replaces the solver's when it satisfies every row and is
     /// no worse; this brings the answer from the solver's tolerance to machine precision.
-    fn refine(pr: &Problem, desired: Twist, u: Twist, safety: bool) -> Twist {
+    fn refine(pr: &Problem, desired: Twist, u: Twist, g: &[Row]) -> Twist {
         let m = objective(pr);
         let ud = [desired.v_m_s, desired.omega_rad_s];
-        let mut g: Vec<Row> = limit_row_pairs(pr).to_vec();
-        if safety {
-            g.extend((0..K).map(|k| ([pr.cbf[k].0, pr.cbf[k].1], pr.b[12 + k])));
-        }
         let x0 = [u.v_m_s, u.omega_rad_s];
         // Rows near active at the solver's answer (its error can reach ~1e-3 along weakly
         // penalised directions): every subset of at most two of the nearest eight is a
@@ -550,7 +528,7 @@ impl SafetyFilter {
             .collect();
         near.sort_by(|a, b| resid(a, x0).abs().total_cmp(&resid(b, x0).abs()));
         near.truncate(8);
-        match cheapest_candidate(m, ud, &near, &g, 1e-12) {
+        match cheapest_candidate(m, ud, &near, g, 1e-12) {
             Some((c, cost)) if cost <= quadratic(m, ud, x0) + 1e-9 => Twist::new(c[0], c[1]),
             _ => u,
         }
@@ -585,6 +563,21 @@ fn objective(pr: &Problem) -> [[f64; 2]; 2] {
         [pr.p[0] / 2.0, pr.p[1] / 2.0],
         [pr.p[1] / 2.0, pr.p[2] / 2.0],
     ]
+}
+
+/// The limit rows and the safety rows in use, as (a, b) with a·u ≤ b, and how many: the
+/// unused safety rows (0·u ≤ 1) are left out.
+fn every_row(pr: &Problem) -> ([Row; 12 + K], usize) {
+    let mut g = [([0.0, 0.0], 0.0); 12 + K];
+    g[..12].copy_from_slice(&limit_row_pairs(pr));
+    let mut n = 12;
+    for (&(av, aw), &b) in pr.cbf.iter().zip(&pr.b[12..12 + K]) {
+        if (av, aw) != (0.0, 0.0) {
+            g[n] = ([av, aw], b);
+            n += 1;
+        }
+    }
+    (g, n)
 }
 
 /// The twelve limit rows of a problem as (a, b) with a·u ≤ b ([`limit_rows`]).

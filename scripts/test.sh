@@ -4,9 +4,12 @@
 #      slurm-wlm and munge for the Slurm test, a Python venv in target/venv with fmpy,
 #      libcosimpy and pytest),
 #   2. builds the workspace and packages target/fmu/KobukiNavigator.fmu,
-#   3. runs the Rust tests (unit tests, the packaged FMU through the `fmi` crate, and the
-#      ROS 2 node as a child process over DDS on loopback),
-#   4. runs the Python tests (fmpy, libcosim) against the same packaged FMU.
+#   3. checks the documents (no dates, hashes or history in README.md, the guide or code
+#      comments) and builds the guide with mdBook (installed by cargo when missing),
+#   4. runs the Rust tests (unit tests, the packaged FMU through the `fmi` crate, the
+#      guide's generated tables, and the ROS 2 node as a child process over DDS on loopback),
+#   5. runs the Python tests (fmpy, libcosim, SSP, Slurm, the guide's examples) against the
+#      same packaged FMU.
 # Exits non-zero when anything fails, or when pytest collects no test.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -44,6 +47,14 @@ if ! "$VENV/bin/python" -c "import fmpy, libcosimpy, pytest" >/dev/null 2>&1; th
   python3 -m venv "$VENV"
   "$VENV/bin/pip" install -q --disable-pip-version-check -r tests/python/requirements.txt
 fi
+
+say "the documents: README.md and the guide (scripts/check_docs.py, mdbook build docs)"
+python3 scripts/check_docs.py
+if ! command -v mdbook >/dev/null; then
+  say "installing mdBook (cargo install mdbook --locked)"
+  cargo install -q mdbook --locked --version '^0.5' --no-default-features --features search
+fi
+mdbook build docs
 
 say "formatting and lints (cargo fmt --check, clippy -D warnings)"
 cargo fmt --all --check

@@ -385,7 +385,7 @@ pub fn write_ssp_from(
 /// The interface of `standard` as a Markdown table: name, causality, variability, type,
 /// unit, start, description. FMI 2.0 collapses an array's element rows into one
 /// (`lidar.range[1] … lidar.range[N]`); FMI 3.0 declares the array as one variable of
-/// type `Float64[N]`, and adds the independent variable `time`. The README's interface
+/// type `Float64[N]`, and adds the independent variable `time`. The guide's interface
 /// sections are these tables for 360 beams.
 pub fn interface_table(desc: &Description, standard: Standard) -> String {
     let mut s = String::from(
@@ -492,54 +492,51 @@ fn fmt_real(v: f64) -> String {
 mod tests {
     use super::*;
 
-    #[test]
-    fn readme_interface_table_matches_the_variable_table() {
-        let readme =
-            std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../README.md")).unwrap();
-        let begin = "<!-- interface-table:begin -->\n";
-        let start = readme.find(begin).expect("README has the table markers") + begin.len();
-        let end = readme.find("<!-- interface-table:end -->").unwrap();
-        assert_eq!(
-            &readme[start..end],
-            interface_table(&model::description(360), Standard::Fmi2),
-            "README's interface table is stale: regenerate it with `package --interface-table`"
-        );
+    /// The generated table between `<!-- NAME:begin -->` and `<!-- NAME:end -->` in the
+    /// guide's interfaces page.
+    fn guide_table(name: &str) -> String {
+        let page = concat!(env!("CARGO_MANIFEST_DIR"), "/../docs/src/interfaces.md");
+        let text = std::fs::read_to_string(page).unwrap();
+        let begin = format!("<!-- {name}:begin -->\n");
+        let start = text
+            .find(&begin)
+            .unwrap_or_else(|| panic!("{page} has no `{name}` markers"))
+            + begin.len();
+        let end = text.find(&format!("<!-- {name}:end -->")).unwrap();
+        text[start..end].to_string()
     }
 
     #[test]
-    fn readme_plant_interface_table_matches_the_variable_table() {
-        let readme =
-            std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../README.md")).unwrap();
-        let begin = "<!-- plant-interface-table:begin -->\n";
-        let start = readme
-            .find(begin)
-            .expect("README has the plant table markers")
-            + begin.len();
-        let end = readme.find("<!-- plant-interface-table:end -->").unwrap();
-        assert_eq!(
-            &readme[start..end],
-            interface_table(&plant::description(360), Standard::Fmi2)
-        );
-    }
-
-    #[test]
-    fn readme_fmi3_interface_table_matches_the_variable_table() {
-        let readme =
-            std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../README.md")).unwrap();
-        let begin = "<!-- fmi3-interface-table:begin -->\n";
-        let start = readme
-            .find(begin)
-            .expect("README has the FMI 3.0 table markers")
-            + begin.len();
-        let end = readme.find("<!-- fmi3-interface-table:end -->").unwrap();
-        let table = interface_table(&model::description(360), Standard::Fmi3);
-        assert_eq!(
-            &readme[start..end],
-            table,
-            "README's FMI 3.0 table is stale: regenerate it with `package --interface-table --fmi-version 3`"
-        );
-        assert!(table.contains("| `lidar.range` | input | continuous | Float64[360] | m |"));
-        assert!(!table.contains("lidar.range[2]"));
+    fn the_guides_interface_tables_match_the_variable_tables() {
+        for (name, desc, standard, flags) in [
+            (
+                "interface-table",
+                model::description(360),
+                Standard::Fmi2,
+                "--interface-table",
+            ),
+            (
+                "plant-interface-table",
+                plant::description(360),
+                Standard::Fmi2,
+                "--plant-interface-table",
+            ),
+            (
+                "fmi3-interface-table",
+                model::description(360),
+                Standard::Fmi3,
+                "--interface-table --fmi-version 3",
+            ),
+        ] {
+            assert_eq!(
+                guide_table(name),
+                interface_table(&desc, standard),
+                "docs/src/interfaces.md: the table `{name}` is stale: regenerate it with `package {flags}`"
+            );
+        }
+        let fmi3 = guide_table("fmi3-interface-table");
+        assert!(fmi3.contains("| `lidar.range` | input | continuous | Float64[360] | m |"));
+        assert!(!fmi3.contains("lidar.range[2]"));
     }
 
     #[test]

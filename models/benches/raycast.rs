@@ -1,9 +1,9 @@
 #![allow(missing_docs)]
 //! 360 beams in a BARN world: the lidar's angular-sweep scan against three baselines in the
-//! same run: the sweep before its near-first culling (common/sweep_baseline.rs), one cast
-//! per beam through a uniform-grid index (which the sweep replaced; it lives here, beside its
-//! only use), and brute force (every beam against every shape). All must give the same
-//! ranges, which the benchmark checks before it measures.
+//! same run: the sweep without its near-first culling (common/sweep_baseline.rs), one cast
+//! per beam through a uniform-grid index (it lives here, beside its only use), and brute
+//! force (every beam against every shape). All must give the same ranges, which the
+//! benchmark checks before it measures.
 
 use std::f64::consts::PI;
 use std::hint::black_box;

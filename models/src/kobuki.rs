@@ -117,7 +117,7 @@ impl Kobuki {
         let pose = DiffDrive::new(start.0, start.1, start.2);
         let mut rng = ChaCha8Rng::seed_from_u64(params.seed);
         // The per-run draws come first, and only when asked for, so that a run without
-        // them draws its slip exactly as before.
+        // them draws the same slip sequence as a plant that has no per-run draws.
         let mut draw = |std: f64| {
             if std > 0.0 {
                 std * Normal::new(0.0, 1.0).expect("unit normal").sample(&mut rng)

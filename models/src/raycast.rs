@@ -12,14 +12,14 @@
 //! hold nearer hits is skipped whole, and a circle tests only those of its beams that do
 //! not: in a dense field, most of the far ones are skipped. Since each beam keeps its
 //! nearest hit, skipping changes nothing, bit for bit;
-//! the order only decides how much is skipped. (The benchmark measures, in the same run, the
-//! sweep as it was before (benches/common/sweep_baseline.rs, which the unit tests check bit
-//! for bit against this one), and a uniform-grid index with one cast per beam.)
+//! the order only decides how much is skipped. (The benchmark measures, in the same run, a
+//! sweep without the culling (benches/common/sweep_baseline.rs, which the unit tests check
+//! bit for bit against this one), and a uniform-grid index with one cast per beam.)
 
 use crate::world::{Shape, World};
 
-/// The sweep before the near-first culling, which the unit tests compare with bit for bit
-/// (the benchmark measures it beside the new one).
+/// The sweep without the near-first culling, which the unit tests compare with bit for bit
+/// (the benchmark measures it beside this one).
 #[cfg(test)]
 #[path = "../benches/common/sweep_baseline.rs"]
 mod sweep_baseline;

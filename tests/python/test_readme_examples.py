@@ -1,5 +1,6 @@
-"""The README's Python examples run as a new user pastes them, from the repository root,
-and print no flood: no fmpy "missing input" warning, no libcosim debug log."""
+"""The Python examples of the README and the guide (docs/src/) run as a new user pastes
+them, from the repository root, and print no flood: no fmpy "missing input" warning, no
+libcosim debug log."""
 
 import re
 import subprocess
@@ -11,10 +12,12 @@ from conftest import ROOT
 
 
 def _example(name):
-    text = (ROOT / "README.md").read_text()
-    m = re.search(rf"<!-- example:{name} -->\n```python\n(.*?)```", text, re.S)
-    assert m, f"README has no example `{name}`"
-    return m.group(1)
+    pages = [ROOT / "README.md", *sorted((ROOT / "docs" / "src").glob("*.md"))]
+    found = [m.group(1) for page in pages
+             for m in re.finditer(rf"<!-- example:{name} -->\n```python\n(.*?)```",
+                                  page.read_text(), re.S)]
+    assert len(found) == 1, f"example `{name}` stands {len(found)} times in the README and guide"
+    return found[0]
 
 
 def _run(code):

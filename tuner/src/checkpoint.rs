@@ -65,8 +65,8 @@ struct Line {
 }
 
 /// The header: what must match for `--resume`.
-/// `overrides` are the `--set` parameters of every run; a header without them is the same
-/// as before they existed.
+/// `overrides` are the `--set` parameters of every run; without any, the header has no
+/// `set` field, so checkpoints written without `--set` keep matching.
 pub fn header(
     solver: Solver,
     seed: u64,

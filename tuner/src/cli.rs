@@ -76,7 +76,7 @@ pub struct Common {
     #[arg(long, value_enum, default_value = "in-process")]
     pub backend: BackendName,
     /// The robot: `ideal` (exact ranges and odometry) or `realistic` (lidar noise and
-    /// dropped beams, odometry scale error, gyro bias, latency; see the README). A
+    /// dropped beams, odometry scale error, gyro bias, latency; see docs/src/plant.md). A
     /// scenario's own `profile` wins. Default: realistic for `tune`, ideal for `eval`.
     #[arg(long, value_enum, value_name = "PROFILE")]
     pub profile: Option<ProfileName>,
@@ -107,9 +107,7 @@ pub struct TuneArgs {
     /// The argmin search.
     #[arg(long, value_name = "NAME", default_value = "nelder-mead", value_parser = parse_solver)]
     pub solver: tuner::search::Solver,
-    /// Budget: at most this many evaluations of the training set (deterministic). On the
-    /// shipped training set, Nelder–Mead's best cost after 150 is within 0.6 % of its best
-    /// after 300.
+    /// Budget: at most this many evaluations of the training set (deterministic).
     #[arg(long, value_name = "N", default_value_t = 150, value_parser = parse_evals)]
     pub evals: usize,
     /// Budget: at most this much wall time, in seconds (where it stops then depends on the

@@ -1,11 +1,11 @@
-//! The angular sweep as it was before the near-first culling (commit 3f5649f), kept beside
-//! the benchmark as its baseline: every circle in the order given, floor/ceil index bounds
+//! The angular sweep without the near-first culling, the benchmark's baseline: every circle
+//! in the order given, floor/ceil index bounds
 //! through libm, an integer remainder per interval. The benchmark measures it in the same run
 //! as [`RayCaster::scan`], which gives the same bits (checked in `raycast`'s unit tests).
 
 #![allow(clippy::all)]
 
-// The helpers the sweep still shares with the new one, from the parent module: the bench's
+// The helpers this sweep shares with the culled one, from the parent module: the bench's
 // root imports them from `models::raycast`, and in `models`' own unit tests the parent is
 // `raycast` itself.
 use super::{

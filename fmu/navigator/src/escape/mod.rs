@@ -23,7 +23,7 @@
 //! * **Budget spent** (`status.code` 2): more than `escape.budget` spent escaping for this
 //!   goal. The robot brakes to a stop.
 //!
-//! # Why it arrives, and what that now assumes
+//! # Why it arrives, and what that assumes
 //! *Escaping* is planning with the free-space assumption on a finite grid (Stentz 1994;
 //! Koenig, Tovey & Smirnov 2003). The robot follows a shortest path of the optimistic map;
 //! either it reaches the goal, or it sees an occupied cell on that path and the map changes.
@@ -31,13 +31,13 @@
 //! previous trap's best, so there can be only finitely many, and the last episode either
 //! arrives in the plain field or ends in an escape.
 //!
-//! The map is no longer a set that only grows: a cell that later beams see through loses its
-//! evidence and is cleared ([`grid`]), so that noisy returns and obstacles smeared by
+//! The map is not a set that only grows: a cell that later beams see through loses its
+//! evidence and is cleared ([`Grid`]), so that noisy returns and obstacles smeared by
 //! drifting odometry do not close passages that are open. The completeness argument of the
 //! growing map (finitely many additions, so the search ends) therefore holds under an
 //! assumption: **the evidence settles**, i.e. after some time each cell's occupancy stops
 //! changing. That is the case when odometry is consistent with the world (a static world,
-//! bounded noise, a surface hit in every scan stays above [`grid::HIT`]); with drift it
+//! bounded noise, a surface hit in every scan stays occupied); with drift it
 //! holds between the moments the drift moves an obstacle's image by a cell. Where it does
 //! not hold, `escape.budget` bounds the time spent escaping: the escape ends in arrival, an
 //! unreachable goal, or a stop when the budget is spent, never in endless motion. Cells the
@@ -46,7 +46,7 @@
 //! more, before the goal is called unreachable, which the map's evidence alone decides. With
 //! a noisy lidar a passage that blocked the robot once can let it through from another
 //! approach. Closing can therefore cycle, and `escape.budget` is what ends a cycle that
-//! never gets through. As before, the argument holds on the grid: passages narrower than
+//! never gets through. The argument holds on the grid: passages narrower than
 //! twice the inflation are closed, and the robot stays inside the grid box.
 
 mod grid;

@@ -39,12 +39,11 @@
 //!
 //! **The curvature term yields to safety.** The full QP, solved when a safety row binds,
 //! minimises (u − u_des)ᵀ W (u − u_des) without the curvature term. With the term, a robot
-//! whose forward motion a safety row blocks (v near 0) was also held near ω = 0, since the
-//! term keeps ω/v on the ray through u_des: it waited in front of an obstacle, creeping,
-//! instead of turning toward its goal, which moves the look-ahead point sideways and is
-//! what the safety rows allow. (On the held-out BARN worlds the robot stood still for 5.6
-//! of its 23 s per run, mostly so.) While only the limits bind, the term keeps the path's
-//! curvature as before.
+//! whose forward motion a safety row blocks (v near 0) would also be held near ω = 0, since
+//! the term keeps ω/v on the ray through u_des: it would wait in front of an obstacle,
+//! creeping, instead of turning toward its goal, which moves the look-ahead point sideways
+//! and is what the safety rows allow. While only the limits bind, the term keeps the path's
+//! curvature.
 //!
 //! **Failure.** A solver failure or a non-finite answer never reaches the wheels: the
 //! command brakes toward standstill as fast as the acceleration limits allow, inside the
@@ -728,8 +727,8 @@ mod tests {
         );
         assert_eq!(r.status, FilterStatus::Solved, "{r:?}");
         // It turns as fast as the acceleration limit allows (3.5 rad/s² · 0.05 s), without
-        // moving toward the post. With the curvature term the answer was ω = 0.0098 rad/s
-        // (it keeps ω/v near the desired ratio, and v is held at 0): the robot waited.
+        // moving toward the post. With the curvature term ω would stay near 0 (the term keeps
+        // ω/v near the desired ratio, and v is held at 0): the robot would wait.
         assert!(r.command.v_m_s.abs() < 1e-6, "{r:?}");
         assert!((r.command.omega_rad_s - 0.175).abs() < 1e-9, "{r:?}");
     }

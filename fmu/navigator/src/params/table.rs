@@ -4,7 +4,7 @@
 //!
 //! Everything else derives from this table: [`Params::validate`] and
 //! [`Params::set_by_name`], the FMU's variable table (and so its XML, its get/set dispatch
-//! and the README's interface table), the value references (the FMU declares the rows in
+//! and the guide's interface tables), the value references (the FMU declares the rows in
 //! this order), and the tuner's gain names ([`GAINS`]).
 //!
 //! Adding a parameter: a field with its default in [`Params`] and one row here.

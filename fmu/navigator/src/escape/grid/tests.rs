@@ -1,0 +1,171 @@
+//! Tests of the grid: the map, the navigation function and the codec.
+
+use super::plan::{BAND_FACTOR, DIAGONAL, NEIGHBOURS, STRAIGHT, UNSET, band_table};
+use super::*;
+use crate::memory::{Reader, Writer};
+
+/// The escape settings of the tests: the defaults with a 2.5 m margin.
+pub(crate) fn params() -> EscapeParams {
+    EscapeParams {
+        margin_m: 2.5,
+        ..EscapeParams::default()
+    }
+}
+
+/// A wall from (2, −1.5) to (2, 1.5) between the robot at the origin and a goal at (4, 0).
+fn walled() -> Grid {
+    let mut g = Grid::new(Point2::new(0.0, 0.0), Point2::new(4.0, 0.0), &params());
+    for i in 0..=60 {
+        g.mark(Point2::new(2.0, -1.5 + 0.05 * f64::from(i)));
+    }
+    g
+}
+
+#[test]
+fn the_field_leads_around_a_wall_without_local_minima() {
+    let mut g = walled();
+    let robot = Point2::new(0.0, 0.0);
+    let goal = Point2::new(4.0, 0.0);
+    assert!(g.plan(goal, robot).is_some());
+    // Every reached cell but the seeds has a strictly lower neighbour.
+    for c in 0..g.cost.len() {
+        if g.cost[c] == UNSET || g.is_seed(c) {
+            continue;
+        }
+        let lower = NEIGHBOURS.iter().any(|&(dx, dy, _)| {
+            g.offset(c, dx, dy)
+                .is_some_and(|n| g.cost[n] < g.cost[c] && g.corner_free(c, dx, dy))
+        });
+        assert!(lower || g.cost[c] == 0, "cell {c} is a local minimum");
+    }
+    // Following the descent reaches the goal, passing around the wall's ends.
+    let mut p = robot;
+    let mut max_abs_y: f64 = 0.0;
+    for _ in 0..200 {
+        let (t, seed) = g.descend(p, 0.5).unwrap();
+        assert!(
+            g.segment_clear(p, t, 0.1),
+            "step {p:?} → {t:?} crosses the wall"
+        );
+        p = t;
+        max_abs_y = max_abs_y.max(p.y.abs());
+        if seed {
+            break;
+        }
+    }
+    assert!((p - goal).norm() < 0.4, "ended at {p:?}");
+    assert!(max_abs_y > 1.5, "the path goes round the wall: {max_abs_y}");
+}
+
+#[test]
+fn an_enclosed_goal_is_unreachable() {
+    let mut g = Grid::new(Point2::new(0.0, 0.0), Point2::new(4.0, 0.0), &params());
+    // A closed box 1 m × 1 m around the goal.
+    for i in 0..=20 {
+        let t = -0.5 + 0.05 * f64::from(i);
+        for p in [
+            Point2::new(3.5, t),
+            Point2::new(4.5, t),
+            Point2::new(4.0 + t, -0.5),
+            Point2::new(4.0 + t, 0.5),
+        ] {
+            g.mark(p);
+        }
+    }
+    assert_eq!(g.plan(Point2::new(4.0, 0.0), Point2::new(0.0, 0.0)), None);
+    assert_eq!(g.descend(Point2::new(0.0, 0.0), 0.5), None);
+}
+
+#[test]
+fn cells_seen_through_are_cleared_and_surfaces_and_closures_stay() {
+    let mut g = Grid::new(Point2::new(0.0, 0.0), Point2::new(4.0, 0.0), &params());
+    let lidar = Point2::new(0.0, 0.0);
+    // A noisy return 1 m ahead, then a beam through it that returns at the wall, 3 m.
+    let noise = Point2::new(1.0, 0.02);
+    let wall = Point2::new(3.0, 0.02);
+    assert!(g.mark(noise));
+    let clear_before = g.clearance_m(Point2::new(1.0, 0.3)).unwrap();
+    assert!(clear_before < 0.35);
+    g.pass(lidar, wall);
+    g.mark(wall);
+    assert!(
+        !g.occupied[g.cell_of(noise).unwrap()],
+        "seen through: cleared"
+    );
+    g.refresh();
+    assert!(
+        g.clearance_m(Point2::new(1.0, 0.3)).unwrap() > clear_before,
+        "its clearance is gone with it"
+    );
+    // A surface seen in many scans outlasts a few grazing crossings.
+    for _ in 0..10 {
+        g.mark(wall);
+    }
+    for _ in 0..5 {
+        g.pass(Point2::new(2.0, -2.0), Point2::new(4.0, 2.0));
+    }
+    assert!(g.occupied[g.cell_of(wall).unwrap()]);
+    // A closed cell stays closed whatever crosses it.
+    let gate = Point2::new(2.0, 1.0);
+    g.close(gate);
+    for _ in 0..20 {
+        g.pass(Point2::new(2.0, 0.0), Point2::new(2.0, 2.0));
+    }
+    assert!(g.occupied[g.cell_of(gate).unwrap()]);
+    // The evidence survives a save and load.
+    let mut bytes = Vec::new();
+    g.save(&mut Writer(&mut bytes));
+    let back = Grid::load(&mut Reader::new(&bytes)).unwrap();
+    assert_eq!(back.occupied, g.occupied);
+    assert_eq!(back.evidence, g.evidence);
+    assert_eq!(back.clearance_mm, g.clearance_mm);
+    assert_eq!(back.occupied_count(), g.occupied_count());
+    // Reopened, the closed cell is as its evidence says: free, since beams crossed it.
+    assert!(g.reopen());
+    assert!(!g.occupied[g.cell_of(gate).unwrap()]);
+    assert!(g.occupied[g.cell_of(wall).unwrap()], "evidence stays");
+    assert!(!g.reopen(), "nothing left to reopen");
+}
+
+#[test]
+fn the_band_table_is_the_formula() {
+    for band in [1, 2, 7, 55, 300, 4999, 5000] {
+        let t = band_table(band);
+        assert_eq!(t.len(), band as usize);
+        for (beyond, costs) in t.iter().enumerate() {
+            let beyond = beyond as u32;
+            for (k, base) in [STRAIGHT, DIAGONAL].into_iter().enumerate() {
+                let want = base + (BAND_FACTOR - 1) * base * (band - beyond) / band;
+                assert_eq!(costs[k], want, "band {band} beyond {beyond} base {base}");
+            }
+        }
+    }
+}
+
+#[test]
+fn a_state_cannot_ask_for_tables_beyond_the_parameters_bounds() {
+    let g = walled();
+    let mut bytes = Vec::new();
+    g.save(&mut Writer(&mut bytes));
+    assert!(Grid::load(&mut Reader::new(&bytes)).is_ok());
+    // origin x, y, cell, nx, ny (8 bytes each), then inflation and band [mm].
+    for (at, value) in [(40, 5001u64), (48, 4_000_000_000)] {
+        let mut bad = bytes.clone();
+        bad[at..at + 8].copy_from_slice(&value.to_le_bytes());
+        assert!(Grid::load(&mut Reader::new(&bad)).is_err(), "{at}: {value}");
+    }
+    let mut tiny = bytes.clone();
+    tiny[16..24].copy_from_slice(&1e-9f64.to_le_bytes());
+    assert!(Grid::load(&mut Reader::new(&tiny)).is_err(), "a 1 nm cell");
+}
+
+#[test]
+fn huge_boxes_get_coarser_cells() {
+    let g = Grid::new(
+        Point2::new(0.0, 0.0),
+        Point2::new(1000.0, 1000.0),
+        &params(),
+    );
+    assert!(g.nx * g.ny <= MAX_CELLS);
+    assert!(g.cell_m > 0.9);
+}

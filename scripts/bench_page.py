@@ -1,0 +1,163 @@
+"""Renders docs/src/benchmarks.md from one run of scripts/bench.sh.
+
+Arguments: the criterion folder and the folder holding the custom benches' output. Every
+figure is printed beside a baseline from the same run; nothing is carried over from
+another run.
+"""
+
+import datetime
+import json
+import os
+import platform
+import re
+import subprocess
+import sys
+
+CRIT, OUT = sys.argv[1], sys.argv[2]
+
+
+def median_s(group, bench):
+    """A criterion benchmark's median, in seconds."""
+    path = os.path.join(CRIT, group, bench, "new", "estimates.json")
+    with open(path) as f:
+        return json.load(f)["median"]["point_estimate"] * 1e-9
+
+
+def us(s):
+    return f"{s * 1e6:.3f} µs" if s < 1e-5 else f"{s * 1e6:.1f} µs"
+
+
+def find(name, pattern):
+    with open(os.path.join(OUT, name)) as f:
+        text = f.read()
+    m = re.search(pattern, text)
+    return m.groups() if m else None
+
+
+def machine():
+    cpu = platform.processor() or platform.machine()
+    try:
+        with open("/proc/cpuinfo") as f:
+            names = [l.split(":", 1)[1].strip() for l in f if l.startswith("model name")]
+        if names:
+            cpu = names[0]
+    except OSError:
+        pass
+    mem = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES") / 2**30
+    return f"{os.cpu_count()} cores ({cpu}), {mem:.0f} GiB"
+
+
+def commit():
+    rev = subprocess.run(["git", "rev-parse", "--short=12", "HEAD"], capture_output=True,
+                         text=True).stdout.strip()
+    dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"],
+                           capture_output=True, text=True).stdout.strip()
+    return rev + (" with uncommitted changes" if dirty else "")
+
+
+def rustc():
+    return subprocess.run(["rustc", "--version"], capture_output=True, text=True).stdout.strip()
+
+
+rows = []
+
+
+def crit_row(what, fig, base, base_what):
+    try:
+        a, b = median_s(*fig), median_s(*base)
+    except OSError:
+        return
+    rows.append((what, us(a), base_what, us(b), f"{a / b:.2f}×"))
+
+
+crit_row("navigator step, 360 beams, 4 obstacle clusters, held scan, filter fast path",
+         ("navigator", "step_360_beams"), ("navigator", "bare_scan_loop_360_beams"),
+         "bare loop over the same 360 beams")
+crit_row("the same step, filter off", ("navigator", "step_360_beams_filter_off"),
+         ("navigator", "bare_scan_loop_360_beams"), "bare loop")
+crit_row("navigator step from rest (new escape map), the acceleration rows bind",
+         ("navigator", "step_360_beams_active_filter"), ("navigator", "step_360_beams"),
+         "the held-scan step")
+for case, what in [("active_solve", "limits bind, safety rows hold"),
+                   ("active_solve_safety_binding_feasible",
+                    "a safety row binds, the rows admit a command"),
+                   ("active_solve_safety_binding", "a safety row must give way (Clarabel)")]:
+    crit_row(f"QP filter alone: {what}", ("filter", case), ("filter", "fast_path"),
+             "filter fast path")
+crit_row("one step through the FMI shell, in-process", ("fmu", "do_step_360_beams"),
+         ("fmu", "navigator_step_360_beams"), "the navigator's step alone")
+crit_row("`fmi2DoStep` through the C ABI", ("c_layer", "fmi2DoStep"),
+         ("fmu", "navigator_step_360_beams"), "the navigator's step alone")
+crit_row("`fmi3DoStep` through the C ABI", ("c_layer", "fmi3DoStep"),
+         ("c_layer", "fmi2DoStep"), "`fmi2DoStep`")
+crit_row("`fmi3SetFloat64` of the 360-range array", ("c_layer", "fmi3SetFloat64_scan_array"),
+         ("c_layer", "fmi2SetReal_360_ranges"), "`fmi2SetReal` of 360 ranges")
+ray = [d for d in os.listdir(CRIT) if d.startswith("raycast_barn_world_10")] if os.path.isdir(CRIT) else []
+if ray:
+    g = ray[0]
+    n = g.rsplit("_", 2)[-2]
+    crit_row(f"lidar scan, 360 beams, BARN world 10 ({n} cylinders), angular sweep",
+             (g, "sweep_scan_360_beams"), (g, "brute_force_360_beams"),
+             "brute force (every beam × every cylinder)")
+    crit_row("the same sweep", (g, "sweep_scan_360_beams"), (g, "grid_cast_360_beams"),
+             "uniform grid, one cast per beam")
+    crit_row("the same sweep from 10 poses along the BARN path",
+             (g, "sweep_culled_360_beams_x10_poses_on_the_path"),
+             (g, "sweep_baseline_360_beams_x10_poses_on_the_path"),
+             "a sweep over every circle, no culling")
+crit_row("navigator step while escaping the U-trap (mean over the episode)",
+         ("escape", "step_escaping"), ("escape", "step_plain_same_inputs"),
+         "the plain step on the same inputs")
+crit_row("one full replan on the U-trap map", ("escape", "replan"),
+         ("escape", "step_plain_same_inputs"), "the plain step")
+
+b1 = find("batch.txt", r"1 thread\(s\): ([\d.]+) s wall.*?([\d.]+) simulated s per wall s")
+b2 = find("batch.txt", r"2 thread\(s\): ([\d.]+) s wall.*?([\d.]+) simulated s per wall s")
+if b1 and b2:
+    rows.append(("training set batch, default gains, 2 threads: simulated s per wall s",
+                 f"{float(b2[1]):,.0f}", "the same batch on 1 thread", f"{float(b1[1]):,.0f}",
+                 f"{float(b2[1]) / float(b1[1]):.2f}×"))
+rs = find("batch.txt", r"in-process: ([\d.]+) ms")
+py = find("batch.txt", r"Python \+ fmpy \+ scipy Nelder-Mead, Fig\. 4: ([\d.]+) ms")
+if rs and py:
+    rows.append(("one Fig. 4 simulation, in-process", f"{float(rs[0]):.2f} ms",
+                 "the same in Python: fmpy, a numpy plant and lidar", f"{float(py[0]):.1f} ms",
+                 f"{float(rs[0]) / float(py[0]):.4f}× ({float(py[0]) / float(rs[0]):.0f}× faster)"))
+fm = find("batch.txt", r"through the fmi crate: ([\d.]+) ms")
+if rs and fm:
+    rows.append(("one Fig. 4 simulation, packaged FMU through the `fmi` crate",
+                 f"{float(fm[0]):.2f} ms", "in-process", f"{float(rs[0]):.2f} ms",
+                 f"{float(fm[0]) / float(rs[0]):.2f}×"))
+lat = {}
+if os.path.exists(os.path.join(OUT, "latency.txt")):
+    with open(os.path.join(OUT, "latency.txt")) as f:
+        for line in f:
+            m = re.search(r"node at\s+([\d.]+) Hz: .*?median\s+([\d.]+) ms", line)
+            if m:
+                lat[float(m.group(1))] = float(m.group(2))
+if 20.0 in lat and 200.0 in lat:
+    rows.append(("ROS 2 node, 20 Hz: scan published → slower Twist received, median",
+                 f"{lat[20.0]:.1f} ms", "the node at 200 Hz", f"{lat[200.0]:.1f} ms",
+                 f"{lat[20.0] / lat[200.0]:.2f}×"))
+
+print("# Benchmarks\n")
+print("<!-- Generated by scripts/bench.sh; do not edit. -->\n")
+print(f"Measured on {machine()}, {datetime.date.today().isoformat()}, commit {commit()}, "
+      f"{rustc()}. Criterion medians; every baseline was measured in the same run.\n")
+print("| benchmark | median | baseline, same run | baseline median | ratio |")
+print("|---|---|---|---|---|")
+for r in rows:
+    print("| " + " | ".join(r) + " |")
+print("""
+Run them with `bash scripts/bench.sh` (`--quick` for shorter criterion runs). Each line
+comes from one bench target:
+
+- `cargo bench -p navigator --bench step`: the navigator's step and the QP filter alone;
+- `cargo bench -p fmu-adapters --bench fmu_step`: the step through the FMI shell and the C ABI;
+- `cargo bench -p models --bench raycast`: the simulated lidar in a BARN world;
+- `cargo bench -p tuner --bench escape`: the step while escaping a local minimum;
+- `cargo bench -p tuner --features fmu-backend --bench batch`: batch throughput, and the
+  same simulation done the way a user would without this project
+  (`tuner/bench/fmpy_baseline.py`: fmpy with a numpy plant and lidar, tuned by scipy's
+  Nelder–Mead);
+- `cargo bench -p kobuki-ros2 --bench latency`: the ROS 2 node over DDS on loopback.""")

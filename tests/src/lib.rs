@@ -4,7 +4,6 @@
 //! `KOBUKI_NAVIGATOR_FMU`), through the `fmi` crate's importer. The README's test command
 //! builds it first.
 
-use std::collections::HashMap;
 use std::path::PathBuf;
 use std::sync::{Mutex, Once};
 
@@ -27,12 +26,12 @@ pub fn fmu_path() -> PathBuf {
     p
 }
 
-/// The FMU, unpacked and parsed, with a name → value reference map.
+/// The FMU, unpacked and parsed, with its variables by name.
 pub struct Fmu {
     /// The importer.
     pub import: Fmi2Import,
-    /// Value references by variable name.
-    pub vr: HashMap<String, u32>,
+    /// The variables: value references by name, the Boolean ones, the beam count.
+    pub vars: fmu_importer::Variables,
 }
 
 impl Fmu {
@@ -51,24 +50,18 @@ impl Fmu {
         install_logger();
         let import: Fmi2Import =
             fmi::import::from_path(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-        let vr = tuner::fmu::Variables::of(&import).vr;
-        Self { import, vr }
+        let vars = fmu_importer::fmi2::variables(&import);
+        Self { import, vars }
     }
 
     /// The value reference of `name`; panics naming it when missing.
     pub fn r(&self, name: &str) -> u32 {
-        *self
-            .vr
-            .get(name)
-            .unwrap_or_else(|| panic!("variable {name} missing from the FMU"))
+        self.vars.get(name).unwrap_or_else(|e| panic!("{e}"))
     }
 
     /// The number of lidar beams.
     pub fn beams(&self) -> usize {
-        self.vr
-            .keys()
-            .filter(|k| k.starts_with("lidar.range["))
-            .count()
+        self.vars.beams
     }
 
     /// A new Co-Simulation instance.
@@ -195,7 +188,7 @@ pub struct FmuController<'a> {
     /// The importer the instance came from: it must outlive the instance.
     _fmu: &'a Fmu,
     inst: InstanceCS,
-    refs: tuner::fmu::FmuRefs,
+    refs: fmu_importer::fmi2::Refs,
     time_s: f64,
     values: Vec<f64>,
 }
@@ -204,7 +197,7 @@ impl<'a> FmuController<'a> {
     /// A ready instance with the given parameters (FMU names).
     pub fn new(fmu: &'a Fmu, params: &[(&str, f64)]) -> Self {
         let inst = fmu.ready("closed-loop", params);
-        let refs = tuner::fmu::FmuRefs::new(&fmu.vr, fmu.beams()).expect("every variable");
+        let refs = fmu_importer::fmi2::Refs::new(&fmu.vars).expect("every variable");
         Self {
             _fmu: fmu,
             inst,
@@ -235,13 +228,14 @@ impl FmuController<'_> {
 impl tuner::Controller for FmuController<'_> {
     fn step(&mut self, inputs: tuner::Inputs<'_>) -> Result<tuner::Control, tuner::SimError> {
         let h_s = inputs.h_s;
-        let c = tuner::fmu::fmu_step(
+        let c = fmu_importer::fmi2::step(
             &mut self.inst,
             &self.refs,
             self.time_s,
             inputs,
             &mut self.values,
-        )?;
+        )
+        .map_err(tuner::SimError::from)?;
         self.time_s += h_s;
         Ok(c)
     }

@@ -37,7 +37,7 @@ impl Controller for Recorder {
         }
         self.inputs.push((o, g, ranges.to_vec(), h_s));
         self.statuses.push(out.status);
-        Ok(Control::from(&out))
+        Ok(Control::of(&self.nav, &out))
     }
 }
 

@@ -3,182 +3,30 @@
 //!
 //! [`FmuBackend`] unpacks the FMU once. Each thread that runs a simulation gets its own
 //! instance, created on first use and reset (`fmi2Reset`) before every further run, so that
-//! instances are never shared between threads.
+//! instances are never shared between threads. The importer's side of a step is
+//! [`fmu_importer`]'s.
 
 use std::any::Any;
 use std::cell::RefCell;
-use std::collections::{HashMap, HashSet};
+use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 
 use fmi::fmi2::import::Fmi2Import;
-use fmi::fmi2::instance::{CoSimulation, Common, InstanceCS};
-use fmi::traits::FmiImport;
+use fmi::fmi2::instance::{Common, InstanceCS};
+use fmu_importer::{Variables, fmi2};
 
 use crate::sim::{Control, Controller, Inputs, SimError};
 
-/// Value references of the variables the closed loop uses.
-#[derive(Clone, Debug)]
-pub struct FmuRefs {
-    /// odom.x, odom.y, odom.theta, goal.x, goal.y, goal.theta, then every lidar.range[i].
-    pub inputs: Vec<u32>,
-    /// wheel.left, wheel.right, cmd.v, cmd.omega, mid.x, mid.y, mid.theta, apf.force.x/y.
-    pub outputs: Vec<u32>,
-    /// status.code, filter.status.
-    pub integers: [u32; 2],
-}
-
-impl FmuRefs {
-    /// The references from a name → value-reference map for `beams` beams.
-    pub fn new(vr: &HashMap<String, u32>, beams: usize) -> Result<Self, SimError> {
-        let get = |n: &str| {
-            vr.get(n)
-                .copied()
-                .ok_or_else(|| SimError::controller(format!("variable `{n}` missing from the FMU")))
-        };
-        let mut inputs = fmu::adapters::navigator::POSE_INPUTS
-            .iter()
-            .map(|n| get(n))
-            .collect::<Result<Vec<_>, _>>()?;
-        for k in 1..=beams {
-            inputs.push(get(&format!("lidar.range[{k}]"))?);
-        }
-        let outputs = OUTPUTS
-            .iter()
-            .map(|n| get(n))
-            .collect::<Result<Vec<_>, _>>()?;
-        Ok(Self {
-            inputs,
-            outputs,
-            integers: [get("status.code")?, get("filter.status")?],
-        })
-    }
-}
-
-/// The Real outputs the closed loop reads, in the order of [`control`].
-pub const OUTPUTS: [&str; 9] = [
-    "wheel.left",
-    "wheel.right",
-    "cmd.v",
-    "cmd.omega",
-    "mid.x",
-    "mid.y",
-    "mid.theta",
-    "apf.force.x",
-    "apf.force.y",
-];
-
-/// The control from the values of [`OUTPUTS`] and of `status.code`, `filter.status`.
-pub fn control(o: &[f64], s: [i32; 2]) -> Control {
-    Control {
-        wheel_left_rad_s: o[0],
-        wheel_right_rad_s: o[1],
-        v_m_s: o[2],
-        omega_rad_s: o[3],
-        mid: (o[4], o[5], o[6]),
-        force: (o[7], o[8]),
-        status: s[0],
-        filter_status: s[1],
-    }
-}
-
-/// One control period through an FMU instance: set the inputs, `fmi2DoStep` from `t_s` by
-/// `inputs.h_s`, read the outputs. `values` is scratch for the inputs, kept by the caller so
-/// that a step allocates nothing.
-pub fn fmu_step(
-    inst: &mut InstanceCS,
-    refs: &FmuRefs,
-    t_s: f64,
-    inputs: Inputs<'_>,
-    values: &mut Vec<f64>,
-) -> Result<Control, SimError> {
-    let err = SimError::controller;
-    let (o, g) = (inputs.odom, inputs.goal);
-    values.clear();
-    values.extend_from_slice(&[o.0, o.1, o.2, g.0, g.1, g.2]);
-    values.extend_from_slice(inputs.ranges);
-    inst.set_real(&refs.inputs, values).map_err(err)?;
-    inst.do_step(t_s, inputs.h_s, true).map_err(err)?;
-    let mut out = [0.0; OUTPUTS.len()];
-    inst.get_real(&refs.outputs, &mut out).map_err(err)?;
-    let mut s = [0, 0];
-    inst.get_integer(&refs.integers, &mut s).map_err(err)?;
-    Ok(control(&out, s))
-}
-
-/// An FMI 2.0 model description's variables: value references by name, the Boolean ones,
-/// and the lidar's beam count (its `lidar.range[i]` inputs).
-#[derive(Clone, Debug)]
-pub struct Variables {
-    /// Value references by variable name.
-    pub vr: HashMap<String, u32>,
-    /// The value references of the Boolean variables.
-    pub booleans: HashSet<u32>,
-    /// The number of `lidar.range[i]` inputs.
-    pub beams: usize,
-}
-
-impl Variables {
-    /// The variables of `import`'s model description.
-    pub fn of(import: &Fmi2Import) -> Self {
-        let vars = || import.model_description().get_model_variables();
-        let vr: HashMap<String, u32> = vars()
-            .map(|v| (v.name.clone(), v.value_reference))
-            .collect();
-        let booleans = vars()
-            .filter(|v| matches!(v.elem, fmi::fmi2::schema::ScalarVariableElement::Boolean(_)))
-            .map(|v| v.value_reference)
-            .collect();
-        let beams = vr.keys().filter(|k| k.starts_with("lidar.range[")).count();
-        Self {
-            vr,
-            booleans,
-            beams,
+impl From<fmu_importer::Error> for SimError {
+    fn from(e: fmu_importer::Error) -> Self {
+        match e {
+            fmu_importer::Error::Parameter { name, message } => {
+                SimError::FmuParameter { name, message }
+            }
+            e => SimError::controller(e),
         }
     }
-}
-
-/// Sets parameters by name (Booleans as 0 or 1), enters and leaves initialisation at t = 0.
-pub fn initialise(
-    inst: &mut InstanceCS,
-    vr: &HashMap<String, u32>,
-    booleans: &HashSet<u32>,
-    params: &[(String, f64)],
-) -> Result<(), SimError> {
-    let err = SimError::controller;
-    Common::setup_experiment(inst, None, 0.0, None).map_err(err)?;
-    set_parameters(vr, booleans, params, |r, v, boolean| {
-        let set = if boolean {
-            inst.set_boolean(&[r], &[i32::from(v != 0.0)])
-        } else {
-            inst.set_real(&[r], &[v])
-        };
-        set.map(|_| ()).map_err(|e| e.to_string())
-    })?;
-    Common::enter_initialization_mode(inst).map_err(err)?;
-    Common::exit_initialization_mode(inst).map_err(err)?;
-    Ok(())
-}
-
-/// Sets parameters by name through `set(value reference, value, is Boolean)`; an unknown
-/// name or a refused value is an error naming the parameter. Both FMU backends use it.
-pub(crate) fn set_parameters(
-    vr: &HashMap<String, u32>,
-    booleans: &HashSet<u32>,
-    params: &[(String, f64)],
-    mut set: impl FnMut(u32, f64, bool) -> Result<(), String>,
-) -> Result<(), SimError> {
-    for (n, v) in params {
-        let r = *vr.get(n).ok_or_else(|| SimError::FmuParameter {
-            name: n.clone(),
-            message: "no such parameter".into(),
-        })?;
-        set(r, *v, booleans.contains(&r)).map_err(|e| SimError::FmuParameter {
-            name: n.clone(),
-            message: format!("setting it to {v}: {e}"),
-        })?;
-    }
-    Ok(())
 }
 
 static NEXT_ID: AtomicU64 = AtomicU64::new(1);
@@ -227,10 +75,8 @@ pub(crate) fn with_thread_instance<I: 'static, R>(
 /// The unpacked FMU, shared by all threads; instances are per thread.
 pub struct FmuBackend {
     import: Fmi2Import,
-    vr: HashMap<String, u32>,
-    booleans: HashSet<u32>,
-    refs: FmuRefs,
-    beams: usize,
+    vars: Variables,
+    refs: fmi2::Refs,
     path: PathBuf,
     id: u64,
 }
@@ -239,7 +85,7 @@ impl std::fmt::Debug for FmuBackend {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("FmuBackend")
             .field("path", &self.path)
-            .field("beams", &self.beams)
+            .field("beams", &self.vars.beams)
             .finish()
     }
 }
@@ -254,20 +100,13 @@ unsafe impl Send for FmuBackend {}
 impl FmuBackend {
     /// Unpacks and parses the FMU at `path`.
     pub fn load(path: &Path) -> Result<Self, SimError> {
-        let import: Fmi2Import = fmi::import::from_path(path)
-            .map_err(|e| SimError::controller(format!("{}: {e}", path.display())))?;
-        let Variables {
-            vr,
-            booleans,
-            beams,
-        } = Variables::of(&import);
-        let refs = FmuRefs::new(&vr, beams)?;
+        let import = fmi2::load(path)?;
+        let vars = fmi2::variables(&import);
+        let refs = fmi2::Refs::new(&vars)?;
         Ok(Self {
             import,
-            vr,
-            booleans,
+            vars,
             refs,
-            beams,
             path: path.to_path_buf(),
             id: next_id(),
         })
@@ -275,7 +114,7 @@ impl FmuBackend {
 
     /// The FMU's lidar beam count.
     pub fn beams(&self) -> usize {
-        self.beams
+        self.vars.beams
     }
 
     /// Runs `f` with this thread's instance, reset and initialised with `params` (FMU names).
@@ -297,7 +136,7 @@ impl FmuBackend {
                     .map_err(SimError::controller)
             },
             |inst| {
-                initialise(inst, &self.vr, &self.booleans, params)?;
+                fmi2::initialise(inst, &self.vars, params)?;
                 let mut ctl = Stepper {
                     inst,
                     refs: &self.refs,
@@ -312,7 +151,7 @@ impl FmuBackend {
 
 struct Stepper<'a> {
     inst: &'a mut InstanceCS,
-    refs: &'a FmuRefs,
+    refs: &'a fmi2::Refs,
     time_s: f64,
     values: Vec<f64>,
 }
@@ -320,7 +159,7 @@ struct Stepper<'a> {
 impl Controller for Stepper<'_> {
     fn step(&mut self, inputs: Inputs<'_>) -> Result<Control, SimError> {
         let h_s = inputs.h_s;
-        let c = fmu_step(self.inst, self.refs, self.time_s, inputs, &mut self.values)?;
+        let c = fmi2::step(self.inst, self.refs, self.time_s, inputs, &mut self.values)?;
         self.time_s += h_s;
         Ok(c)
     }

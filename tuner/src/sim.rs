@@ -12,43 +12,11 @@ use models::lidar::{Lidar, LidarSpec};
 use models::profile::{CommandDelay, Profile};
 use models::raycast::RayCaster;
 use models::scenario::Scenario;
-use navigator::geometry::{Planar, pose2};
+use navigator::geometry::pose2;
 use navigator::params::UnknownParameter;
 use navigator::{Navigator, ParamError, Params};
 
-/// What the controller answers each period.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct Control {
-    /// Left wheel speed command [rad/s].
-    pub wheel_left_rad_s: f64,
-    /// Right wheel speed command [rad/s].
-    pub wheel_right_rad_s: f64,
-    /// Commanded v [m/s].
-    pub v_m_s: f64,
-    /// Commanded ω [rad/s].
-    pub omega_rad_s: f64,
-    /// The current target (x, y [m], θ [rad]).
-    pub mid: (f64, f64, f64),
-    /// The total APF force (x, y).
-    pub force: (f64, f64),
-    /// The navigator's `status.code`.
-    pub status: i32,
-    /// The velocity filter's `filter.status`.
-    pub filter_status: i32,
-}
-
-/// What the closed loop gives a navigator each control period.
-#[derive(Clone, Copy, Debug)]
-pub struct Inputs<'a> {
-    /// Odometry: x, y [m], θ [rad], world frame.
-    pub odom: (f64, f64, f64),
-    /// Goal: x, y [m], θ [rad], world frame.
-    pub goal: (f64, f64, f64),
-    /// Lidar ranges [m], beam 1 first.
-    pub ranges: &'a [f64],
-    /// The control period [s].
-    pub h_s: f64,
-}
+pub use navigator::interface::{Control, Inputs};
 
 /// A navigator the closed loop can drive: in-process, or an FMU.
 pub trait Controller {
@@ -80,24 +48,7 @@ impl Controller for InProcess {
             ranges,
             h_s,
         );
-        Ok(Control::from(&out))
-    }
-}
-
-impl From<&navigator::StepOutput> for Control {
-    /// The answer of one navigator step, as the FMU outputs it.
-    fn from(out: &navigator::StepOutput) -> Self {
-        let f = out.field.total();
-        Self {
-            wheel_left_rad_s: out.wheels.left_rad_s,
-            wheel_right_rad_s: out.wheels.right_rad_s,
-            v_m_s: out.command.v_m_s,
-            omega_rad_s: out.command.omega_rad_s,
-            mid: (out.target.x(), out.target.y(), out.target.theta()),
-            force: (f.x, f.y),
-            status: out.status.code(),
-            filter_status: out.filter_status as i32,
-        }
+        Ok(Control::of(&self.nav, &out))
     }
 }
 

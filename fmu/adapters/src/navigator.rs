@@ -1,7 +1,8 @@
 //! The navigator as an FMI model: its variable table and its step.
 //!
-//! The parameters come from the navigator's own [`navigator::params::TABLE`]; this module
-//! adds the inputs and outputs around them.
+//! The inputs and outputs come from the navigator's interface table
+//! ([`navigator::interface::PORTS`]) and the parameters from its parameter table
+//! ([`navigator::params::TABLE`]); this module binds both to the shell's store.
 
 use std::path::Path;
 
@@ -9,47 +10,37 @@ use fmi_shell::variables::{BoolRef, IntRef, RealRef, TableBuilder, Valid, Variab
 use fmi_shell::{DefaultExperiment, Description, Error, Model, Report, Store};
 
 use crate::config::{Layout, apply_starts};
-use navigator::geometry::{Planar, pose2};
-use navigator::params::table::{self, Access};
+use navigator::geometry::pose2;
+use navigator::interface::{Access, OBSTACLE_DISTANCE, PORTS, POSE_INPUTS};
+use navigator::params::table::{self, Access as ParamAccess};
 use navigator::params::{Range, Spec, TABLE};
-use navigator::{Navigator, Params, Status};
+use navigator::{Navigator, Params, Status, StepOutput};
 
 /// The FMU's `modelIdentifier`.
 pub const MODEL_IDENTIFIER: &str = "KobukiNavigator";
-/// The pose inputs, odometry then goal, in their value-reference order.
-pub const POSE_INPUTS: [&str; 6] = [
-    "odom.x",
-    "odom.y",
-    "odom.theta",
-    "goal.x",
-    "goal.y",
-    "goal.theta",
-];
 /// The configuration file the packager writes into `resources/`.
 pub const CONFIG_FILE: &str = "navigator.cfg";
 
 /// Slots of every variable in the store.
 #[derive(Clone, Debug)]
 struct Refs {
-    odom: [RealRef; 3],
-    goal: [RealRef; 3],
+    /// The pose inputs, in [`POSE_INPUTS`] order.
+    pose: [RealRef; 6],
     lidar_first: RealRef,
-    wheel: [RealRef; 2],
-    cmd: [RealRef; 2],
-    polar_cmd: [RealRef; 2],
-    polar: [RealRef; 3],
-    mid: [RealRef; 3],
-    force: [RealRef; 2],
-    attractive: [RealRef; 2],
-    repulsive: [RealRef; 2],
+    /// `obstacle.distance`, which initialisation sets to `lidar.range_max`.
     obstacle_distance: RealRef,
-    obstacle_count: IntRef,
-    status: IntRef,
-    filter_active: BoolRef,
-    filter_status: IntRef,
-    filter_slack: RealRef,
+    /// One slot per output row of the interface table, in its order.
+    outputs: Box<[Output]>,
     /// One slot per row of the navigator's parameter table, in its order.
     params: Box<[Slot]>,
+}
+
+/// Where an output lives in the store, with the interface table's accessor for it.
+#[derive(Clone, Copy, Debug)]
+enum Output {
+    Real(RealRef, fn(&Navigator, &StepOutput) -> f64),
+    Integer(IntRef, fn(&Navigator, &StepOutput) -> i32),
+    Boolean(BoolRef, fn(&Navigator, &StepOutput) -> bool),
 }
 
 /// Where a parameter lives in the store, with the table's setter for it.
@@ -68,7 +59,7 @@ fn declare(t: &mut TableBuilder, row: &Spec, base: &Params) -> Slot {
     };
     let (name, d) = (row.name, row.description);
     match row.access {
-        Access::Real {
+        ParamAccess::Real {
             unit,
             range,
             get,
@@ -77,10 +68,10 @@ fn declare(t: &mut TableBuilder, row: &Spec, base: &Params) -> Slot {
             t.real_parameter(name, unit, get(base), valid(range), var, d),
             set,
         ),
-        Access::Boolean { get, set } => {
+        ParamAccess::Boolean { get, set } => {
             Slot::Boolean(t.boolean_parameter(name, get(base), var, d), set)
         }
-        Access::Choice { max, get, set } => {
+        ParamAccess::Choice { max, get, set } => {
             Slot::Integer(t.integer_parameter(name, get(base), (0, max), var, d), set)
         }
     }
@@ -100,229 +91,54 @@ fn valid(range: Range) -> Valid {
     }
 }
 
-/// Builds the variable table for `beams` lidar beams. The order of declaration fixes the
-/// value references; names and units follow the project's interface contract.
+/// Builds the variable table for `beams` lidar beams: the interface table's rows at their
+/// value references, the parameter table's rows, in order, at every other one.
 fn table(beams: usize) -> (Vec<Variable>, Refs) {
-    use Valid::*;
     let mut t = TableBuilder::new();
-    let m = Some("m");
-    let rad = Some("rad");
-    let inp = |t: &mut TableBuilder, n: &str, u, d: &str| t.real_input(n, u, 0.0, Any, d);
-    let odom = [
-        inp(
-            &mut t,
-            "odom.x",
-            m,
-            "Odometry x position in the world frame [m]; non-finite: safe stop",
-        ),
-        inp(
-            &mut t,
-            "odom.y",
-            m,
-            "Odometry y position in the world frame [m]; non-finite: safe stop",
-        ),
-        inp(
-            &mut t,
-            "odom.theta",
-            rad,
-            "Odometry heading, counter-clockwise from world x [rad]; non-finite: safe stop",
-        ),
-    ];
-    let goal = [
-        inp(
-            &mut t,
-            "goal.x",
-            m,
-            "Goal x position in the world frame [m]; non-finite: safe stop",
-        ),
-        inp(
-            &mut t,
-            "goal.y",
-            m,
-            "Goal y position in the world frame [m]; non-finite: safe stop",
-        ),
-        inp(
-            &mut t,
-            "goal.theta",
-            rad,
-            "Goal heading [rad]; non-finite: safe stop",
-        ),
-    ];
-    let lidar_first = t.real_input_array(
-        "lidar.range",
-        beams,
-        m,
-        0.0,
-        Any,
-        "Lidar range of this beam [m]; inf, NaN, 0, or outside [range_min, range_max]: no return",
-    );
-    let out = |t: &mut TableBuilder, n: &str, u, d: &str| t.real_output(n, u, d);
-    let wheel = [
-        out(
-            &mut t,
-            "wheel.left",
-            Some("rad/s"),
-            "Left wheel angular speed command, positive forward [rad/s]",
-        ),
-        out(
-            &mut t,
-            "wheel.right",
-            Some("rad/s"),
-            "Right wheel angular speed command, positive forward [rad/s]",
-        ),
-    ];
-    let cmd = [
-        out(
-            &mut t,
-            "cmd.v",
-            Some("m/s"),
-            "Linear speed after the velocity filter [m/s]",
-        ),
-        out(
-            &mut t,
-            "cmd.omega",
-            Some("rad/s"),
-            "Angular speed after the velocity filter [rad/s]",
-        ),
-    ];
-    let polar_cmd = [
-        out(
-            &mut t,
-            "polar.v",
-            Some("m/s"),
-            "Polar law linear speed v = k_rho*rho, before the filter [m/s]",
-        ),
-        out(
-            &mut t,
-            "polar.omega",
-            Some("rad/s"),
-            "Polar law angular speed k_alpha*alpha + k_beta*beta, before the filter [rad/s]",
-        ),
-    ];
-    let polar = [
-        out(
-            &mut t,
-            "polar.rho",
-            m,
-            "Distance to the current target, eq. 1 [m]",
-        ),
-        out(
-            &mut t,
-            "polar.alpha",
-            rad,
-            "Bearing of the target relative to the heading, eq. 2 [rad]",
-        ),
-        out(
-            &mut t,
-            "polar.beta",
-            rad,
-            "Target heading minus the bearing, eq. 3 [rad]",
-        ),
-    ];
-    let mid = [
-        out(
-            &mut t,
-            "mid.x",
-            m,
-            "Current target x: a middle goal, or the goal itself [m]",
-        ),
-        out(&mut t, "mid.y", m, "Current target y [m]"),
-        out(&mut t, "mid.theta", rad, "Current target heading [rad]"),
-    ];
-    let force = [
-        out(
-            &mut t,
-            "apf.force.x",
-            Some("m"),
-            "Total force -grad(U_att + U_rep), world x [m]",
-        ),
-        out(&mut t, "apf.force.y", Some("m"), "Total force, world y [m]"),
-    ];
-    let attractive = [
-        out(
-            &mut t,
-            "apf.attractive.x",
-            Some("m"),
-            "Attractive force zeta*(q_goal - q), world x [m]",
-        ),
-        out(
-            &mut t,
-            "apf.attractive.y",
-            Some("m"),
-            "Attractive force, world y [m]",
-        ),
-    ];
-    let repulsive = [
-        out(
-            &mut t,
-            "apf.repulsive.x",
-            Some("m"),
-            "Repulsive force summed over obstacle clusters within q_star, world x [m]",
-        ),
-        out(
-            &mut t,
-            "apf.repulsive.y",
-            Some("m"),
-            "Repulsive force, world y [m]",
-        ),
-    ];
-    let obstacle_distance = out(
-        &mut t,
-        "obstacle.distance",
-        m,
-        "Distance from the base origin to the nearest valid return, or lidar.range_max without one [m]",
-    );
-    let obstacle_count = t.integer_output(
-        "obstacle.clusters",
-        "Number of obstacle clusters in the last scan",
-    );
-    let status = t.integer_output(
-        "status.code",
-        "0 driving, 1 arrived, 2 stuck or unreachable, 3 invalid input (safe stop), 4 escaping a local minimum",
-    );
-    let filter_active = t.boolean_output(
-        "filter.active",
-        "True when the velocity filter changed the command in this step",
-    );
-
-    // The parameters, in the table's order. The interface of version 0.1 declared the two
-    // filter outputs among them, after `filter.cbf`; they keep their value references.
     let base = Params::with_beams(beams);
-    let mut params = Vec::with_capacity(TABLE.len());
-    let mut filter_outputs = None;
-    for row in TABLE {
-        params.push(declare(&mut t, row, &base));
-        if row.name == "filter.cbf" {
-            filter_outputs = Some((
-                t.integer_output("filter.status", "0 passed through, 1 solved, 2 a row relaxed (safety kept over the acceleration limits), 3 solver failure: braking, 4 filter disabled"),
-                t.real_output(
-                    "filter.slack",
-                    None,
-                    "Largest slack of the QP filter's solve; non-zero: a row was relaxed",
-                ),
-            ));
+    let mut params = TABLE.iter();
+    let mut param_slots = Vec::with_capacity(TABLE.len());
+    let mut pose = [RealRef(0); 6];
+    let (mut lidar_first, mut obstacle_distance) = (None, None);
+    let mut outputs = Vec::with_capacity(PORTS.len());
+    for port in &PORTS {
+        let vr = port.vr(beams) as usize;
+        while t.len() < vr {
+            let row = params
+                .next()
+                .unwrap_or_else(|| panic!("no parameter left for the gap before `{}`", port.name));
+            param_slots.push(declare(&mut t, row, &base));
+        }
+        assert_eq!(
+            t.len(),
+            vr,
+            "`{}` claims a taken value reference",
+            port.name
+        );
+        let (name, unit, d) = (port.name, port.unit, port.description);
+        match port.access {
+            Access::Pose(i) => pose[i] = t.real_input(name, unit, 0.0, Valid::Any, d),
+            Access::Scan => {
+                lidar_first = Some(t.real_input_array(name, beams, unit, 0.0, Valid::Any, d))
+            }
+            Access::Real(get) => {
+                let r = t.real_output(name, unit, d);
+                if name == OBSTACLE_DISTANCE.name {
+                    obstacle_distance = Some(r);
+                }
+                outputs.push(Output::Real(r, get));
+            }
+            Access::Integer(get) => outputs.push(Output::Integer(t.integer_output(name, d), get)),
+            Access::Boolean(get) => outputs.push(Output::Boolean(t.boolean_output(name, d), get)),
         }
     }
-    let (filter_status, filter_slack) = filter_outputs.expect("the table has filter.cbf");
+    param_slots.extend(params.map(|row| declare(&mut t, row, &base)));
     let refs = Refs {
-        odom,
-        goal,
-        lidar_first,
-        wheel,
-        cmd,
-        polar_cmd,
-        polar,
-        mid,
-        force,
-        attractive,
-        repulsive,
-        obstacle_distance,
-        obstacle_count,
-        status,
-        filter_active,
-        filter_status,
-        filter_slack,
-        params: params.into_boxed_slice(),
+        pose,
+        lidar_first: lidar_first.expect("the interface table has the scan"),
+        obstacle_distance: obstacle_distance.expect("the interface table has obstacle.distance"),
+        outputs: outputs.into_boxed_slice(),
+        params: param_slots.into_boxed_slice(),
     };
     (t.finish(), refs)
 }
@@ -437,20 +253,19 @@ impl Model for NavigatorFmu {
     fn do_step(&mut self, store: &mut Store, _t_s: f64, h_s: f64) -> Result<Report, Error> {
         self.apply_params(store)?;
         let r = &self.refs;
-        let raw = |p: [RealRef; 3]| [store.real(p[0]), store.real(p[1]), store.real(p[2])];
-        let (o, g) = (raw(r.odom), raw(r.goal));
-        let odom = pose2(o[0], o[1], o[2]);
-        let goal = pose2(g[0], g[1], g[2]);
+        let p = r.pose.map(|x| store.real(x));
+        let odom = pose2(p[0], p[1], p[2]);
+        let goal = pose2(p[3], p[4], p[5]);
         let out = self
             .nav
             .step(odom, goal, store.real_slice(r.lidar_first, self.beams), h_s);
         let mut report = Report::ok();
         if out.status == Status::InvalidInput {
-            let values = [o[0], o[1], o[2], g[0], g[1], g[2]];
-            for (n, v) in POSE_INPUTS.iter().zip(values) {
+            for (port, v) in POSE_INPUTS.iter().zip(p) {
                 if !v.is_finite() {
                     report.warnings.push(format!(
-                        "input `{n}` = {v} is invalid: valid range is finite; safe stop (zero wheel speeds, status.code = 3)"
+                        "input `{}` = {v} is invalid: valid range is finite; safe stop (zero wheel speeds, status.code = 3)",
+                        port.name
                     ));
                 }
             }
@@ -460,36 +275,13 @@ impl Model for NavigatorFmu {
                 );
             }
         }
-        let f = out.field.total();
-        let reals = [
-            (r.wheel[0], out.wheels.left_rad_s),
-            (r.wheel[1], out.wheels.right_rad_s),
-            (r.cmd[0], out.command.v_m_s),
-            (r.cmd[1], out.command.omega_rad_s),
-            (r.polar_cmd[0], out.polar_command.v_m_s),
-            (r.polar_cmd[1], out.polar_command.omega_rad_s),
-            (r.polar[0], out.polar.rho_m),
-            (r.polar[1], out.polar.alpha_rad),
-            (r.polar[2], out.polar.beta_rad),
-            (r.mid[0], out.target.x()),
-            (r.mid[1], out.target.y()),
-            (r.mid[2], out.target.theta()),
-            (r.force[0], f.x),
-            (r.force[1], f.y),
-            (r.attractive[0], out.field.attractive.x),
-            (r.attractive[1], out.field.attractive.y),
-            (r.repulsive[0], out.field.repulsive.x),
-            (r.repulsive[1], out.field.repulsive.y),
-            (r.obstacle_distance, out.obstacle_distance_m),
-            (r.filter_slack, out.filter_slack),
-        ];
-        for (x, v) in reals {
-            store.set_real(x, v);
+        for output in &r.outputs {
+            match *output {
+                Output::Real(x, get) => store.set_real(x, get(&self.nav, &out)),
+                Output::Integer(x, get) => store.set_integer(x, get(&self.nav, &out)),
+                Output::Boolean(x, get) => store.set_boolean(x, get(&self.nav, &out)),
+            }
         }
-        store.set_integer(r.obstacle_count, self.nav.obstacles().len() as i32);
-        store.set_integer(r.status, out.status.code());
-        store.set_boolean(r.filter_active, out.filter_active);
-        store.set_integer(r.filter_status, out.filter_status as i32);
         if out.filter_status == navigator::filter::FilterStatus::Fallback {
             report.warnings.push("filter: the QP solver failed; braking within the acceleration limits (filter.status = 3)".into());
         }

@@ -28,6 +28,7 @@ pub mod apf;
 pub mod escape;
 pub mod filter;
 pub mod geometry;
+pub mod interface;
 pub mod kinematics;
 pub mod memory;
 pub mod middle_goal;

@@ -13,13 +13,13 @@
 //! initialised again, so that its velocity filter starts from rest, as the braked robot does
 //! (the FMU's acceleration limits act on its own last command).
 
-use std::collections::{HashMap, HashSet};
 use std::path::Path;
 use std::time::Instant;
 
 use fmi::fmi2::import::Fmi2Import;
 use fmi::fmi2::instance::{Common, InstanceCS};
 use fmi::traits::FmiImport;
+use fmu_importer::{Variables, fmi2};
 
 use crate::msgs::{LaserScan, Odometry, Pose, PoseStamped, Twist};
 use crate::resample::{self, Beams, Resampler};
@@ -168,9 +168,8 @@ pub struct FmuNavigator {
     // library.
     inst: InstanceCS,
     _import: Fmi2Import,
-    vr: HashMap<String, u32>,
-    booleans: HashSet<u32>,
-    refs: tuner::fmu::FmuRefs,
+    vars: Variables,
+    refs: fmi2::Refs,
     params: Vec<(String, f64)>,
     beams: Beams,
     /// Scratch for the inputs of a step.
@@ -182,14 +181,10 @@ impl FmuNavigator {
     /// or 1) and initialises it. Every refused parameter is an error naming it.
     pub fn load(path: &Path, instance: &str, params: Vec<(String, f64)>) -> anyhow::Result<Self> {
         use anyhow::Context as _;
-        let import: Fmi2Import =
-            fmi::import::from_path(path).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+        let import = fmi2::load(path)?;
         let md = import.model_description();
-        let tuner::fmu::Variables {
-            vr,
-            booleans,
-            beams: count,
-        } = tuner::fmu::Variables::of(&import);
+        let vars = fmi2::variables(&import);
+        let count = vars.beams;
         let start = |name: &str| -> anyhow::Result<f64> {
             if let Some((_, v)) = params.iter().rev().find(|(n, _)| n == name) {
                 return Ok(*v);
@@ -213,17 +208,16 @@ impl FmuNavigator {
             angle_min_rad: start("lidar.angle_min")?,
             angle_increment_rad: start("lidar.angle_increment")?,
         };
-        let refs = tuner::fmu::FmuRefs::new(&vr, count).map_err(|e| anyhow::anyhow!("{e}"))?;
+        let refs = fmi2::Refs::new(&vars)?;
         let mut inst = import
             .instantiate_cs(instance, false, true)
             .map_err(|e| anyhow::anyhow!("{}: instantiating: {e}", path.display()))?;
-        tuner::fmu::initialise(&mut inst, &vr, &booleans, &params)
+        fmi2::initialise(&mut inst, &vars, &params)
             .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
         Ok(Self {
             inst,
             _import: import,
-            vr,
-            booleans,
+            vars,
             refs,
             params,
             beams,
@@ -245,13 +239,13 @@ impl Navigator for FmuNavigator {
         goal: (f64, f64, f64),
         ranges: &[f64],
     ) -> Result<Step, String> {
-        let inputs = tuner::Inputs {
+        let inputs = fmu_importer::Inputs {
             odom,
             goal,
             ranges,
             h_s,
         };
-        let c = tuner::fmu::fmu_step(&mut self.inst, &self.refs, t_s, inputs, &mut self.values)
+        let c = fmi2::step(&mut self.inst, &self.refs, t_s, inputs, &mut self.values)
             .map_err(|e| e.to_string())?;
         Ok(Step {
             v_m_s: c.v_m_s,
@@ -264,8 +258,7 @@ impl Navigator for FmuNavigator {
 
     fn reset(&mut self) -> Result<(), String> {
         Common::reset(&mut self.inst).map_err(|e| format!("fmi2Reset: {e}"))?;
-        tuner::fmu::initialise(&mut self.inst, &self.vr, &self.booleans, &self.params)
-            .map_err(|e| e.to_string())
+        fmi2::initialise(&mut self.inst, &self.vars, &self.params).map_err(|e| e.to_string())
     }
 }
 

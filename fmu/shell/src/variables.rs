@@ -569,6 +569,16 @@ impl TableBuilder {
         StrRef(slot)
     }
 
+    /// The number of variables declared so far: the next value reference.
+    pub fn len(&self) -> usize {
+        self.vars.len()
+    }
+
+    /// True before the first declaration.
+    pub fn is_empty(&self) -> bool {
+        self.vars.is_empty()
+    }
+
     /// The finished list of variables.
     pub fn finish(self) -> Vec<Variable> {
         self.vars

@@ -7,7 +7,7 @@
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 
-use anyhow::{Result, bail};
+use anyhow::{Context as _, Result, bail};
 use clap::Parser;
 
 use kobuki_ros2::control::{Config, Control, FmuNavigator};
@@ -65,6 +65,36 @@ struct Args {
     /// The node's name.
     #[arg(long, value_name = "NAME", default_value = "kobuki_navigator")]
     name: String,
+}
+
+/// The six gains of a `gains.json`, as `tuner tune` writes it: an object of the gains by
+/// their FMU names. The FMU checks their values when they are set.
+fn read_gains(path: &Path) -> Result<Vec<(String, f64)>> {
+    let text = std::fs::read_to_string(path).with_context(|| path.display().to_string())?;
+    let gains: std::collections::BTreeMap<String, f64> =
+        serde_json::from_str(&text).with_context(|| {
+            format!(
+                "{}: expected an object of numbers by gain name",
+                path.display()
+            )
+        })?;
+    if let Some(k) = gains
+        .keys()
+        .find(|k| !fmu_importer::GAINS.contains(&k.as_str()))
+    {
+        bail!(
+            "{}: field `{k}` is invalid: valid fields are {}",
+            path.display(),
+            fmu_importer::GAINS.join(", ")
+        );
+    }
+    fmu_importer::GAINS
+        .iter()
+        .map(|n| match gains.get(*n) {
+            Some(v) => Ok((n.to_string(), *v)),
+            None => bail!("{}: field `{n}` is missing", path.display()),
+        })
+        .collect()
 }
 
 fn parse_param(s: &str) -> Result<(String, f64), String> {
@@ -168,7 +198,7 @@ fn run() -> Result<()> {
     }
     let mut params = Vec::new();
     if let Some(g) = &args.gains {
-        params.extend(tuner::gains::GainsFile::load(g)?.named());
+        params.extend(read_gains(g)?);
     }
     params.extend(args.params.iter().cloned());
     let nav = FmuNavigator::load(&fmu, INSTANCE, params)?;

@@ -1,0 +1,538 @@
+//! The interface table: every input and output of the navigator FMU once, with its name,
+//! value reference, unit, description and accessor, as [`crate::params::table`] is for the
+//! parameters.
+//!
+//! Everything else derives from it: the FMU's variables (and so the XML of both standards,
+//! the binary's get/set dispatch and the guide's interface tables), and the names and
+//! references that importers use ([`POSE_INPUTS`], [`LIDAR_RANGE`] and the row constants).
+//!
+//! **Value references** are explicit. Rows before the scan have a fixed reference; the scan
+//! `lidar.range` takes `beams` consecutive references from [`SCAN_FIRST`]; rows after it
+//! count from the end of the scan ([`Ref::AfterScan`]). The parameters take, in their
+//! table's order, every reference that no row here claims.
+//!
+//! Adding an output: one row here with the first free reference after every other row (so
+//! that no reference moves), and the value it reads from the step.
+
+use crate::geometry::Planar;
+use crate::{Navigator, StepOutput};
+
+/// The value reference of the scan's first element (`lidar.range[1]`); in FMI 3.0 the
+/// reference of the whole `lidar.range` array.
+pub const SCAN_FIRST: u32 = 6;
+
+/// A value reference, for a navigator with `beams` lidar beams.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Ref {
+    /// A reference before the scan's elements.
+    At(u32),
+    /// The `k`-th reference after the scan's elements: `SCAN_FIRST + beams + k`.
+    AfterScan(u32),
+}
+
+impl Ref {
+    /// The FMI 2.0 value reference.
+    pub const fn resolve(self, beams: usize) -> u32 {
+        match self {
+            Ref::At(vr) => vr,
+            Ref::AfterScan(k) => SCAN_FIRST + beams as u32 + k,
+        }
+    }
+}
+
+/// The type of a row and how the FMU reads or writes it.
+#[derive(Clone, Copy, Debug)]
+pub enum Access {
+    /// A pose input: its index in (odom.x, odom.y, odom.theta, goal.x, goal.y, goal.theta).
+    Pose(usize),
+    /// The lidar scan: `beams` Real inputs, one per beam.
+    Scan,
+    /// A continuous Real output.
+    Real(fn(&Navigator, &StepOutput) -> f64),
+    /// A discrete Integer output.
+    Integer(fn(&Navigator, &StepOutput) -> i32),
+    /// A discrete Boolean output.
+    Boolean(fn(&Navigator, &StepOutput) -> bool),
+}
+
+/// One input or output of the navigator FMU.
+#[derive(Clone, Copy, Debug)]
+pub struct Port {
+    /// The FMU variable's name.
+    pub name: &'static str,
+    /// Its value reference (the scan's: its first element's).
+    pub vr: Ref,
+    /// Its unit, declared in the XML; `None` for a number without one.
+    pub unit: Option<&'static str>,
+    /// Its description in the XML and the docs.
+    pub description: &'static str,
+    /// Its type, causality and accessor.
+    pub access: Access,
+}
+
+impl Port {
+    /// True for an input (the pose inputs and the scan), false for an output.
+    pub const fn is_input(&self) -> bool {
+        matches!(self.access, Access::Pose(_) | Access::Scan)
+    }
+
+    /// The FMI 2.0 value reference for `beams` beams.
+    pub const fn vr(&self, beams: usize) -> u32 {
+        self.vr.resolve(beams)
+    }
+}
+
+const M: Option<&str> = Some("m");
+const RAD: Option<&str> = Some("rad");
+const RAD_S: Option<&str> = Some("rad/s");
+const M_S: Option<&str> = Some("m/s");
+
+const fn pose(name: &'static str, i: usize, unit: Option<&'static str>, d: &'static str) -> Port {
+    Port {
+        name,
+        vr: Ref::At(i as u32),
+        unit,
+        description: d,
+        access: Access::Pose(i),
+    }
+}
+
+const fn real(
+    name: &'static str,
+    k: u32,
+    unit: Option<&'static str>,
+    description: &'static str,
+    get: fn(&Navigator, &StepOutput) -> f64,
+) -> Port {
+    Port {
+        name,
+        vr: Ref::AfterScan(k),
+        unit,
+        description,
+        access: Access::Real(get),
+    }
+}
+
+const fn integer(
+    name: &'static str,
+    k: u32,
+    description: &'static str,
+    get: fn(&Navigator, &StepOutput) -> i32,
+) -> Port {
+    Port {
+        name,
+        vr: Ref::AfterScan(k),
+        unit: None,
+        description,
+        access: Access::Integer(get),
+    }
+}
+
+/// `odom.x` [m].
+pub const ODOM_X: Port = pose(
+    "odom.x",
+    0,
+    M,
+    "Odometry x position in the world frame [m]; non-finite: safe stop",
+);
+/// `odom.y` [m].
+pub const ODOM_Y: Port = pose(
+    "odom.y",
+    1,
+    M,
+    "Odometry y position in the world frame [m]; non-finite: safe stop",
+);
+/// `odom.theta` [rad].
+pub const ODOM_THETA: Port = pose(
+    "odom.theta",
+    2,
+    RAD,
+    "Odometry heading, counter-clockwise from world x [rad]; non-finite: safe stop",
+);
+/// `goal.x` [m].
+pub const GOAL_X: Port = pose(
+    "goal.x",
+    3,
+    M,
+    "Goal x position in the world frame [m]; non-finite: safe stop",
+);
+/// `goal.y` [m].
+pub const GOAL_Y: Port = pose(
+    "goal.y",
+    4,
+    M,
+    "Goal y position in the world frame [m]; non-finite: safe stop",
+);
+/// `goal.theta` [rad].
+pub const GOAL_THETA: Port = pose(
+    "goal.theta",
+    5,
+    RAD,
+    "Goal heading [rad]; non-finite: safe stop",
+);
+/// `lidar.range`, one Real per beam [m] (`lidar.range[1]` … in FMI 2.0).
+pub const LIDAR_RANGE: Port = Port {
+    name: "lidar.range",
+    vr: Ref::At(SCAN_FIRST),
+    unit: M,
+    description: "Lidar range of this beam [m]; inf, NaN, 0, or outside [range_min, range_max]: no return",
+    access: Access::Scan,
+};
+/// `wheel.left` [rad/s].
+pub const WHEEL_LEFT: Port = real(
+    "wheel.left",
+    0,
+    RAD_S,
+    "Left wheel angular speed command, positive forward [rad/s]",
+    |_, o| o.wheels.left_rad_s,
+);
+/// `wheel.right` [rad/s].
+pub const WHEEL_RIGHT: Port = real(
+    "wheel.right",
+    1,
+    RAD_S,
+    "Right wheel angular speed command, positive forward [rad/s]",
+    |_, o| o.wheels.right_rad_s,
+);
+/// `cmd.v` [m/s].
+pub const CMD_V: Port = real(
+    "cmd.v",
+    2,
+    M_S,
+    "Linear speed after the velocity filter [m/s]",
+    |_, o| o.command.v_m_s,
+);
+/// `cmd.omega` [rad/s].
+pub const CMD_OMEGA: Port = real(
+    "cmd.omega",
+    3,
+    RAD_S,
+    "Angular speed after the velocity filter [rad/s]",
+    |_, o| o.command.omega_rad_s,
+);
+/// `polar.v` [m/s].
+pub const POLAR_V: Port = real(
+    "polar.v",
+    4,
+    M_S,
+    "Polar law linear speed v = k_rho*rho, before the filter [m/s]",
+    |_, o| o.polar_command.v_m_s,
+);
+/// `polar.omega` [rad/s].
+pub const POLAR_OMEGA: Port = real(
+    "polar.omega",
+    5,
+    RAD_S,
+    "Polar law angular speed k_alpha*alpha + k_beta*beta, before the filter [rad/s]",
+    |_, o| o.polar_command.omega_rad_s,
+);
+/// `polar.rho` [m].
+pub const POLAR_RHO: Port = real(
+    "polar.rho",
+    6,
+    M,
+    "Distance to the current target, eq. 1 [m]",
+    |_, o| o.polar.rho_m,
+);
+/// `polar.alpha` [rad].
+pub const POLAR_ALPHA: Port = real(
+    "polar.alpha",
+    7,
+    RAD,
+    "Bearing of the target relative to the heading, eq. 2 [rad]",
+    |_, o| o.polar.alpha_rad,
+);
+/// `polar.beta` [rad].
+pub const POLAR_BETA: Port = real(
+    "polar.beta",
+    8,
+    RAD,
+    "Target heading minus the bearing, eq. 3 [rad]",
+    |_, o| o.polar.beta_rad,
+);
+/// `mid.x` [m].
+pub const MID_X: Port = real(
+    "mid.x",
+    9,
+    M,
+    "Current target x: a middle goal, or the goal itself [m]",
+    |_, o| o.target.x(),
+);
+/// `mid.y` [m].
+pub const MID_Y: Port = real("mid.y", 10, M, "Current target y [m]", |_, o| o.target.y());
+/// `mid.theta` [rad].
+pub const MID_THETA: Port = real(
+    "mid.theta",
+    11,
+    RAD,
+    "Current target heading [rad]",
+    |_, o| o.target.theta(),
+);
+/// `apf.force.x`, the total force.
+pub const APF_FORCE_X: Port = real(
+    "apf.force.x",
+    12,
+    M,
+    "Total force -grad(U_att + U_rep), world x [m]",
+    |_, o| o.field.total().x,
+);
+/// `apf.force.y`.
+pub const APF_FORCE_Y: Port = real("apf.force.y", 13, M, "Total force, world y [m]", |_, o| {
+    o.field.total().y
+});
+/// `apf.attractive.x`.
+pub const APF_ATTRACTIVE_X: Port = real(
+    "apf.attractive.x",
+    14,
+    M,
+    "Attractive force zeta*(q_goal - q), world x [m]",
+    |_, o| o.field.attractive.x,
+);
+/// `apf.attractive.y`.
+pub const APF_ATTRACTIVE_Y: Port = real(
+    "apf.attractive.y",
+    15,
+    M,
+    "Attractive force, world y [m]",
+    |_, o| o.field.attractive.y,
+);
+/// `apf.repulsive.x`.
+pub const APF_REPULSIVE_X: Port = real(
+    "apf.repulsive.x",
+    16,
+    M,
+    "Repulsive force summed over obstacle clusters within q_star, world x [m]",
+    |_, o| o.field.repulsive.x,
+);
+/// `apf.repulsive.y`.
+pub const APF_REPULSIVE_Y: Port = real(
+    "apf.repulsive.y",
+    17,
+    M,
+    "Repulsive force, world y [m]",
+    |_, o| o.field.repulsive.y,
+);
+/// `obstacle.distance` [m]; `lidar.range_max` before the first step.
+pub const OBSTACLE_DISTANCE: Port = real(
+    "obstacle.distance",
+    18,
+    M,
+    "Distance from the base origin to the nearest valid return, or lidar.range_max without one [m]",
+    |_, o| o.obstacle_distance_m,
+);
+/// `obstacle.clusters`.
+pub const OBSTACLE_CLUSTERS: Port = integer(
+    "obstacle.clusters",
+    19,
+    "Number of obstacle clusters in the last scan",
+    |n, _| n.obstacles().len() as i32,
+);
+/// `status.code`.
+pub const STATUS_CODE: Port = integer(
+    "status.code",
+    20,
+    "0 driving, 1 arrived, 2 stuck or unreachable, 3 invalid input (safe stop), 4 escaping a local minimum",
+    |_, o| o.status.code(),
+);
+/// `filter.active`.
+pub const FILTER_ACTIVE: Port = Port {
+    name: "filter.active",
+    vr: Ref::AfterScan(21),
+    unit: None,
+    description: "True when the velocity filter changed the command in this step",
+    access: Access::Boolean(|_, o| o.filter_active),
+};
+/// `filter.status`. Its reference lies among the parameters', after `filter.cbf`.
+pub const FILTER_STATUS: Port = integer(
+    "filter.status",
+    59,
+    "0 passed through, 1 solved, 2 a row relaxed (safety kept over the acceleration limits), 3 solver failure: braking, 4 filter disabled",
+    |_, o| o.filter_status as i32,
+);
+/// `filter.slack`, beside `filter.status`.
+pub const FILTER_SLACK: Port = real(
+    "filter.slack",
+    60,
+    None,
+    "Largest slack of the QP filter's solve; non-zero: a row was relaxed",
+    |_, o| o.filter_slack,
+);
+
+/// The pose inputs, odometry then goal, in their value-reference order.
+pub const POSE_INPUTS: [Port; 6] = [ODOM_X, ODOM_Y, ODOM_THETA, GOAL_X, GOAL_Y, GOAL_THETA];
+
+/// Every input and output, in value-reference order.
+pub const PORTS: [Port; 31] = [
+    ODOM_X,
+    ODOM_Y,
+    ODOM_THETA,
+    GOAL_X,
+    GOAL_Y,
+    GOAL_THETA,
+    LIDAR_RANGE,
+    WHEEL_LEFT,
+    WHEEL_RIGHT,
+    CMD_V,
+    CMD_OMEGA,
+    POLAR_V,
+    POLAR_OMEGA,
+    POLAR_RHO,
+    POLAR_ALPHA,
+    POLAR_BETA,
+    MID_X,
+    MID_Y,
+    MID_THETA,
+    APF_FORCE_X,
+    APF_FORCE_Y,
+    APF_ATTRACTIVE_X,
+    APF_ATTRACTIVE_Y,
+    APF_REPULSIVE_X,
+    APF_REPULSIVE_Y,
+    OBSTACLE_DISTANCE,
+    OBSTACLE_CLUSTERS,
+    STATUS_CODE,
+    FILTER_ACTIVE,
+    FILTER_STATUS,
+    FILTER_SLACK,
+];
+
+/// What a closed loop sets each step: the navigator FMU's inputs.
+#[derive(Clone, Copy, Debug)]
+pub struct Inputs<'a> {
+    /// Odometry: x, y [m], θ [rad], world frame.
+    pub odom: (f64, f64, f64),
+    /// Goal: x, y [m], θ [rad], world frame.
+    pub goal: (f64, f64, f64),
+    /// Lidar ranges [m], beam 1 first.
+    pub ranges: &'a [f64],
+    /// The communication step [s].
+    pub h_s: f64,
+}
+
+impl Inputs<'_> {
+    /// The pose inputs' values, in [`POSE_INPUTS`] order.
+    pub fn poses(&self) -> [f64; 6] {
+        let (o, g) = (self.odom, self.goal);
+        [o.0, o.1, o.2, g.0, g.1, g.2]
+    }
+}
+
+/// What a closed loop reads back each step: the wheel speeds it applies and the command,
+/// target, force and statuses it records. In-process and through an FMU it comes from the
+/// same rows ([`CONTROL_REALS`], [`CONTROL_INTEGERS`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Control {
+    /// Left wheel speed command [rad/s].
+    pub wheel_left_rad_s: f64,
+    /// Right wheel speed command [rad/s].
+    pub wheel_right_rad_s: f64,
+    /// Commanded v [m/s].
+    pub v_m_s: f64,
+    /// Commanded ω [rad/s].
+    pub omega_rad_s: f64,
+    /// The current target (x, y [m], θ [rad]).
+    pub mid: (f64, f64, f64),
+    /// The total APF force (x, y).
+    pub force: (f64, f64),
+    /// The navigator's `status.code`.
+    pub status: i32,
+    /// The velocity filter's `filter.status`.
+    pub filter_status: i32,
+}
+
+/// The Real outputs a [`Control`] is read from, in the order of [`Control::from_values`].
+pub const CONTROL_REALS: [Port; 9] = [
+    WHEEL_LEFT,
+    WHEEL_RIGHT,
+    CMD_V,
+    CMD_OMEGA,
+    MID_X,
+    MID_Y,
+    MID_THETA,
+    APF_FORCE_X,
+    APF_FORCE_Y,
+];
+
+/// The Integer outputs a [`Control`] is read from.
+pub const CONTROL_INTEGERS: [Port; 2] = [STATUS_CODE, FILTER_STATUS];
+
+impl Control {
+    /// The control from the values of [`CONTROL_REALS`] and [`CONTROL_INTEGERS`].
+    pub fn from_values(r: &[f64; 9], i: [i32; 2]) -> Self {
+        Self {
+            wheel_left_rad_s: r[0],
+            wheel_right_rad_s: r[1],
+            v_m_s: r[2],
+            omega_rad_s: r[3],
+            mid: (r[4], r[5], r[6]),
+            force: (r[7], r[8]),
+            status: i[0],
+            filter_status: i[1],
+        }
+    }
+
+    /// The control of one in-process step, read through the same rows as an FMU's.
+    pub fn of(nav: &Navigator, out: &StepOutput) -> Self {
+        let real = |p: &Port| match p.access {
+            Access::Real(get) => get(nav, out),
+            _ => unreachable!("CONTROL_REALS holds Real outputs"),
+        };
+        let integer = |p: &Port| match p.access {
+            Access::Integer(get) => get(nav, out),
+            _ => unreachable!("CONTROL_INTEGERS holds Integer outputs"),
+        };
+        Self::from_values(
+            &CONTROL_REALS.map(|p| real(&p)),
+            CONTROL_INTEGERS.map(|p| integer(&p)),
+        )
+    }
+}
+
+/// The FMI 2.0 name of beam `i` (1-based): `lidar.range[i]`.
+pub fn beam_name(i: usize) -> String {
+    format!("{}[{i}]", LIDAR_RANGE.name)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::params::TABLE;
+
+    #[test]
+    fn rows_are_in_reference_order_and_leave_the_parameters_a_gap_free_remainder() {
+        for beams in [1, 360, 720] {
+            let mut last = None;
+            for p in &PORTS {
+                let vr = p.vr(beams);
+                assert!(last.is_none_or(|l| vr > l), "{} out of order", p.name);
+                last = Some(if matches!(p.access, Access::Scan) {
+                    vr + beams as u32 - 1
+                } else {
+                    vr
+                });
+            }
+            // Every reference up to the last row's is a row's or a parameter's.
+            let claimed = PORTS.len() - 1 + beams;
+            assert!(
+                (last.unwrap() as usize) < claimed + TABLE.len(),
+                "{beams} beams: the rows leave a gap past the parameters"
+            );
+        }
+    }
+
+    #[test]
+    fn names_are_unique_and_the_pose_inputs_come_first() {
+        for (i, a) in PORTS.iter().enumerate() {
+            assert!(
+                PORTS[i + 1..].iter().all(|b| b.name != a.name),
+                "{}",
+                a.name
+            );
+        }
+        for (i, p) in POSE_INPUTS.iter().enumerate() {
+            assert!(matches!(p.access, Access::Pose(k) if k == i));
+            assert_eq!(p.vr(360), i as u32);
+        }
+        assert_eq!(beam_name(3), "lidar.range[3]");
+    }
+}

@@ -33,8 +33,13 @@ use crate::sim::SimError;
 #[derive(Debug, thiserror::Error)]
 pub enum SearchError {
     /// An unknown solver name.
-    #[error("--solver `{0}` is invalid: valid values are nelder-mead, particle-swarm, multi-start")]
-    UnknownSolver(String),
+    #[error("--solver `{name}` is invalid: valid values are {valid}")]
+    UnknownSolver {
+        /// The name given.
+        name: String,
+        /// The valid names.
+        valid: String,
+    },
     /// Fewer evaluations than the solver needs to start.
     #[error(
         "the budget of {evaluations} evaluations is too small for {solver}: valid range is >= {least}"
@@ -43,7 +48,7 @@ pub enum SearchError {
         /// The budget given.
         evaluations: usize,
         /// The solver's name.
-        solver: &'static str,
+        solver: String,
         /// What it needs.
         least: usize,
     },
@@ -58,13 +63,14 @@ pub enum SearchError {
     Failed(String),
 }
 
-/// Which search.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+/// Which search; its command-line name is clap's kebab-case of the variant.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, clap::ValueEnum)]
 #[serde(rename_all = "kebab-case")]
 pub enum Solver {
     /// Nelder–Mead from the defaults (initial simplex: steps of 1 in each coordinate).
     NelderMead,
     /// Particle swarm over z ∈ [−4, 4]⁶, 12 particles, seeded.
+    #[value(alias = "pso")]
     ParticleSwarm,
     /// Nelder–Mead from 4 starts (the defaults, then 3 seeded random points in [−2.5, 2.5]⁶),
     /// a quarter of the budget each.
@@ -72,22 +78,37 @@ pub enum Solver {
 }
 
 impl Solver {
-    /// From the command-line name.
+    /// From the command-line name (or an alias).
     pub fn from_name(s: &str) -> Result<Self, SearchError> {
-        match s {
-            "nelder-mead" => Ok(Self::NelderMead),
-            "particle-swarm" | "pso" => Ok(Self::ParticleSwarm),
-            "multi-start" => Ok(Self::MultiStart),
-            other => Err(SearchError::UnknownSolver(other.to_string())),
-        }
+        <Self as clap::ValueEnum>::from_str(s, false).map_err(|_| SearchError::UnknownSolver {
+            name: s.to_string(),
+            valid: Self::names().join(", "),
+        })
     }
 
     /// The command-line name.
-    pub fn name(self) -> &'static str {
+    pub fn name(self) -> String {
+        clap::ValueEnum::to_possible_value(&self)
+            .expect("no variant is skipped")
+            .get_name()
+            .to_owned()
+    }
+
+    /// Every command-line name, in declaration order.
+    pub fn names() -> Vec<String> {
+        <Self as clap::ValueEnum>::value_variants()
+            .iter()
+            .map(|s| s.name())
+            .collect()
+    }
+
+    /// The fewest evaluations the search needs to start: Nelder–Mead evaluates its whole
+    /// initial simplex before its first step.
+    fn least_evaluations(self) -> usize {
         match self {
-            Self::NelderMead => "nelder-mead",
-            Self::ParticleSwarm => "particle-swarm",
-            Self::MultiStart => "multi-start",
+            Solver::NelderMead => SIMPLEX,
+            Solver::ParticleSwarm => 1,
+            Solver::MultiStart => 4 * SIMPLEX,
         }
     }
 }
@@ -287,12 +308,7 @@ pub fn run(search: Search<'_>, eval: &Eval<'_>) -> Result<Outcome, SearchError> 
         resume,
         on_record,
     } = search;
-    // Nelder–Mead evaluates its whole initial simplex (7 points) before its first step.
-    let least = match solver {
-        Solver::NelderMead => SIMPLEX,
-        Solver::ParticleSwarm => 1,
-        Solver::MultiStart => 4 * SIMPLEX,
-    };
+    let least = solver.least_evaluations();
     if budget.evaluations < least {
         return Err(SearchError::BudgetTooSmall {
             evaluations: budget.evaluations,
@@ -430,5 +446,31 @@ fn stop_reason(
             Some(eval) => Err(SearchError::Eval(eval)),
             None => Err(SearchError::Failed(e.to_string())),
         },
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn solver_names_round_trip_and_unknown_names_list_the_valid_ones() {
+        assert_eq!(
+            Solver::names(),
+            ["nelder-mead", "particle-swarm", "multi-start"]
+        );
+        for s in [
+            Solver::NelderMead,
+            Solver::ParticleSwarm,
+            Solver::MultiStart,
+        ] {
+            assert_eq!(Solver::from_name(&s.name()).unwrap(), s);
+        }
+        assert_eq!(Solver::from_name("pso").unwrap(), Solver::ParticleSwarm);
+        let e = Solver::from_name("genetic").unwrap_err().to_string();
+        assert_eq!(
+            e,
+            "--solver `genetic` is invalid: valid values are nelder-mead, particle-swarm, multi-start"
+        );
     }
 }

@@ -122,7 +122,7 @@ impl Default for SimOptions {
     fn default() -> Self {
         Self {
             plant: KobukiParams::default(),
-            lidar: LidarSpec::rplidar_a2(360),
+            lidar: LidarSpec::rplidar_a2(navigator::params::DEFAULT_BEAMS),
             profile: Profile::Ideal,
             seed: 1,
         }

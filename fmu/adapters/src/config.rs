@@ -16,8 +16,7 @@ use std::path::Path;
 use fmi_shell::Description;
 use fmi_shell::variables::{Causality, Kind, Variable};
 
-/// The default number of lidar beams.
-pub const DEFAULT_BEAMS: usize = 360;
+pub use navigator::params::DEFAULT_BEAMS;
 /// The largest supported number of lidar beams.
 pub const MAX_BEAMS: usize = 8192;
 

@@ -145,7 +145,7 @@ impl Lidar {
 
 impl Default for Lidar {
     fn default() -> Self {
-        Self::with_beams(360)
+        Self::with_beams(DEFAULT_BEAMS)
     }
 }
 
@@ -256,9 +256,8 @@ pub struct FilterParams {
     pub lookahead_m: f64,
     /// Safety distance from the look-ahead point to an obstacle [m]. The default, 0.30 m, is
     /// the body radius (0.178 m) plus the look-ahead (0.1 m) plus 2.2 cm: the body keeps at
-    /// least that from every return, in any direction, and 0.105 m from a return beside it.
-    /// (0.28 m left 2 mm, enough while the curvature term held the robot back; once a robot
-    /// blocked ahead may turn, its body swings closer, 2 cm in BARN world 180.)
+    /// least that from every return, in any direction, and 0.105 m from a return beside it,
+    /// also while a robot blocked ahead turns and its body swings toward an obstacle.
     pub d_safe_m: f64,
 }
 
@@ -276,8 +275,13 @@ impl Default for FilterParams {
     }
 }
 
-/// Everything the navigator is configured with.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+/// The beam count of the navigator's default lidar layout: the FMU's `lidar.range[1]` …
+/// `lidar.range[360]`, one beam per degree from −π.
+pub const DEFAULT_BEAMS: usize = 360;
+
+/// Everything the navigator is configured with. The default is [`Params::with_beams`] of
+/// [`DEFAULT_BEAMS`].
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Params {
     /// The six gains.
     pub gains: Gains,
@@ -297,13 +301,25 @@ pub struct Params {
     pub escape: EscapeParams,
 }
 
+impl Default for Params {
+    fn default() -> Self {
+        Self::with_beams(DEFAULT_BEAMS)
+    }
+}
+
 impl Params {
-    /// The defaults for a lidar with `beams` beams.
+    /// The defaults for a lidar with `beams` beams: the velocity filter on, every other
+    /// part at its own default.
     pub fn with_beams(beams: usize) -> Self {
         Self {
+            gains: Gains::default(),
+            robot: Robot::default(),
+            limits: Limits::default(),
             lidar: Lidar::with_beams(beams),
+            planner: Planner::default(),
             filter_enabled: true,
-            ..Self::default()
+            filter: FilterParams::default(),
+            escape: EscapeParams::default(),
         }
     }
 
@@ -377,6 +393,13 @@ fn check(name: &'static str, value: f64, range: &str, ok: bool) -> Result<(), Pa
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_default_is_the_default_beam_count_with_the_filter_on() {
+        assert_eq!(Params::default(), Params::with_beams(DEFAULT_BEAMS));
+        assert!(Params::default().filter_enabled);
+        assert_eq!(Lidar::default(), Lidar::with_beams(DEFAULT_BEAMS));
+    }
 
     #[test]
     fn defaults_are_valid_and_strongly_stable() {

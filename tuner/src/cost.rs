@@ -66,21 +66,28 @@ pub fn optimal_speed_m_s() -> f64 {
 }
 
 /// The terms of one run's cost (module docs), before weighting.
-#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Terms {
     /// 1 on failure.
+    #[serde(deserialize_with = "crate::batch::nan_if_null")]
     pub failure: f64,
     /// 1 on collision.
+    #[serde(deserialize_with = "crate::batch::nan_if_null")]
     pub collision: f64,
     /// t_end / t_opt.
+    #[serde(deserialize_with = "crate::batch::nan_if_null")]
     pub time: f64,
     /// Close time / t_opt.
+    #[serde(deserialize_with = "crate::batch::nan_if_null")]
     pub closeness: f64,
     /// How far inside [`NEAR_MISS_M`] the closest approach came, in [0, 1].
+    #[serde(deserialize_with = "crate::batch::nan_if_null")]
     pub near_miss: f64,
     /// Normalised mean accelerations.
+    #[serde(deserialize_with = "crate::batch::nan_if_null")]
     pub smoothness: f64,
     /// Normalised final pose error.
+    #[serde(deserialize_with = "crate::batch::nan_if_null")]
     pub pose_error: f64,
 }
 

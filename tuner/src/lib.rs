@@ -4,6 +4,7 @@
 //! in-process navigator or the packaged FMU ([`eval`], [`fmu`]), the argmin searches
 //! ([`search`]), and the outputs of a tuning run ([`report`]).
 
+pub mod batch;
 pub mod checkpoint;
 pub mod cost;
 pub mod eval;

@@ -19,6 +19,7 @@ use models::profile::Profile;
 use models::scenario::Scenario;
 use navigator::Params;
 use rayon::prelude::*;
+use tuner::batch::{EvalReport, RunRecord, Summary};
 use tuner::metrics::{Metrics, trajectory_csv};
 use tuner::sim::SimOptions;
 use tuner::{InProcess, plot, simulate};
@@ -411,49 +412,6 @@ fn tune_cmd(args: TuneArgs) -> Result<()> {
     })
 }
 
-/// The summary figures of a list of runs (JSON values as `eval` writes them).
-fn summary(runs: &[serde_json::Value]) -> serde_json::Value {
-    let n = runs.len();
-    let ok = runs
-        .iter()
-        .filter(|r| r["metrics"]["success"].as_bool() == Some(true))
-        .count();
-    let barn: Vec<f64> = runs
-        .iter()
-        .filter_map(|r| r["metrics"]["barn_score"].as_f64())
-        .collect();
-    let clearance = runs
-        .iter()
-        .filter_map(|r| r["metrics"]["min_clearance_m"].as_f64())
-        .fold(f64::INFINITY, f64::min);
-    let costs: Vec<f64> = runs.iter().filter_map(|r| r["cost"].as_f64()).collect();
-    serde_json::json!({
-        "scenarios": n,
-        "success_rate": if n == 0 { 0.0 } else { ok as f64 / n as f64 },
-        "barn_runs": barn.len(),
-        "barn_score_mean": if barn.is_empty() { None } else { Some(barn.iter().sum::<f64>() / barn.len() as f64) },
-        "min_clearance_m": if clearance.is_finite() { Some(clearance) } else { None },
-        "cost": tuner::cost::aggregate(&costs),
-    })
-}
-
-fn print_summary(s: &serde_json::Value) {
-    println!(
-        "success rate {:.3} over {} scenarios; mean BARN score {}; min clearance {}; cost J {:.4}",
-        s["success_rate"].as_f64().unwrap_or(0.0),
-        s["scenarios"],
-        s["barn_score_mean"]
-            .as_f64()
-            .map(|b| format!("{b:.4} ({} BARN runs)", s["barn_runs"]))
-            .unwrap_or_else(|| "n/a".into()),
-        s["min_clearance_m"]
-            .as_f64()
-            .map(|c| format!("{c:.3} m"))
-            .unwrap_or_else(|| "n/a".into()),
-        s["cost"].as_f64().unwrap_or(f64::NAN)
-    );
-}
-
 fn eval_cmd(args: EvalArgs) -> Result<()> {
     let EvalArgs {
         gains: gains_file,
@@ -472,16 +430,10 @@ fn eval_cmd(args: EvalArgs) -> Result<()> {
     let ev = common
         .pool()?
         .install(|| tuner::eval::evaluate_on(&mine, &gains, &backend, &opts, &robot))?;
-    let runs: Vec<serde_json::Value> = ev
+    let runs: Vec<RunRecord> = ev
         .runs
         .iter()
-        .map(|r| {
-            let i = picked[r.index];
-            let mut v = serde_json::to_value(r).expect("plain values");
-            v["index"] = i.into();
-            v["file"] = files[i].display().to_string().into();
-            v
-        })
+        .map(|r| RunRecord::new(r, picked[r.index], &files[picked[r.index]]))
         .collect();
     for r in &ev.runs {
         let m = &r.metrics;
@@ -502,19 +454,19 @@ fn eval_cmd(args: EvalArgs) -> Result<()> {
                 .unwrap_or_default()
         );
     }
-    let sum = summary(&runs);
-    print_summary(&sum);
+    let summary = Summary::of(&runs);
+    println!("{summary}");
     if let Some(path) = json {
-        let doc = serde_json::json!({
-            "gains": gains,
-            "backend": backend.name(),
-            "profile": robot.profile.name(),
-            "seeds": robot.seeds,
-            "shard": format!("{}/{}", shard.0, shard.1),
-            "scenarios_total": total,
-            "summary": sum,
-            "runs": runs,
-        });
+        let doc = EvalReport {
+            gains,
+            backend: Some(backend.name().to_string()),
+            profile: Some(robot.profile.name().to_string()),
+            seeds: Some(robot.seeds.clone()),
+            shard: format!("{}/{}", shard.0, shard.1),
+            scenarios_total: total,
+            summary,
+            runs,
+        };
         write_atomic(&path, serde_json::to_string_pretty(&doc)?.as_bytes())?;
         println!("wrote {}", path.display());
     }
@@ -523,58 +475,17 @@ fn eval_cmd(args: EvalArgs) -> Result<()> {
 
 fn merge_cmd(args: MergeArgs) -> Result<()> {
     let MergeArgs { json, inputs } = args;
-    let mut runs: Vec<serde_json::Value> = Vec::new();
-    let mut total = None;
-    let mut gains = None;
+    let mut shards = Vec::new();
     for p in &inputs {
         let text =
             std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?;
-        let doc: serde_json::Value = serde_json::from_str(&text)
+        let doc: EvalReport = serde_json::from_str(&text)
             .map_err(|e| anyhow::anyhow!("{}:{}:{}: {e}", p.display(), e.line(), e.column()))?;
-        let t = doc["scenarios_total"]
-            .as_u64()
-            .with_context(|| format!("{}: field `scenarios_total` missing", p.display()))?;
-        if *total.get_or_insert(t) != t {
-            bail!(
-                "{}: field `scenarios_total` = {t} differs from the other shards' {}",
-                p.display(),
-                total.unwrap_or(0)
-            );
-        }
-        if *gains.get_or_insert(doc["gains"].clone()) != doc["gains"] {
-            bail!(
-                "{}: field `gains` differs from the other shards'",
-                p.display()
-            );
-        }
-        let r = doc["runs"]
-            .as_array()
-            .with_context(|| format!("{}: field `runs` missing", p.display()))?;
-        runs.extend(r.iter().cloned());
+        shards.push((p.display().to_string(), doc));
     }
-    runs.sort_by_key(|r| r["index"].as_u64().unwrap_or(u64::MAX));
-    let total = total.unwrap_or(0) as usize;
-    let indices: Vec<u64> = runs
-        .iter()
-        .map(|r| r["index"].as_u64().unwrap_or(u64::MAX))
-        .collect();
-    if indices != (0..total as u64).collect::<Vec<_>>() {
-        let missing: Vec<u64> = (0..total as u64).filter(|i| !indices.contains(i)).collect();
-        bail!(
-            "the shards do not cover scenarios 0..{total} exactly once (missing {missing:?}, found {} runs)",
-            runs.len()
-        );
-    }
-    let sum = summary(&runs);
-    print_summary(&sum);
-    let doc = serde_json::json!({
-        "gains": gains,
-        "shard": "merged",
-        "scenarios_total": total,
-        "summary": sum,
-        "runs": runs,
-    });
-    write_atomic(&json, serde_json::to_string_pretty(&doc)?.as_bytes())?;
+    let merged = EvalReport::merge(shards)?;
+    println!("{}", merged.summary);
+    write_atomic(&json, serde_json::to_string_pretty(&merged)?.as_bytes())?;
     println!("wrote {}", json.display());
     Ok(())
 }

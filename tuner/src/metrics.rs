@@ -1,12 +1,12 @@
 //! What a run achieved, as numbers users compare.
 
 use models::scenario::{Scenario, wrap};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::sim::{End, Trajectory};
 
 /// The metrics of one run (all in SI units, named with them).
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Metrics {
     /// Scenario name.
     pub scenario: String,
@@ -17,20 +17,28 @@ pub struct Metrics {
     /// How the run ended.
     pub end: End,
     /// Time of the end of the run [s].
+    #[serde(deserialize_with = "crate::batch::nan_if_null")]
     pub time_s: f64,
     /// Length of the true path [m].
+    #[serde(deserialize_with = "crate::batch::nan_if_null")]
     pub path_length_m: f64,
     /// Smallest distance from the robot's edge to an obstacle [m] (inf without obstacles).
+    #[serde(deserialize_with = "crate::batch::nan_if_null")]
     pub min_clearance_m: f64,
     /// Final distance to the goal position [m].
+    #[serde(deserialize_with = "crate::batch::nan_if_null")]
     pub final_position_error_m: f64,
     /// Final |heading error| [rad].
+    #[serde(deserialize_with = "crate::batch::nan_if_null")]
     pub final_heading_error_rad: f64,
     /// Mean |Δv|/Δt over the run [m/s²].
+    #[serde(deserialize_with = "crate::batch::nan_if_null")]
     pub mean_abs_accel_m_s2: f64,
     /// Mean |Δω|/Δt over the run [rad/s²].
+    #[serde(deserialize_with = "crate::batch::nan_if_null")]
     pub mean_abs_angular_accel_rad_s2: f64,
     /// Time with status 2 (stuck) [s].
+    #[serde(deserialize_with = "crate::batch::nan_if_null")]
     pub stuck_time_s: f64,
     /// The navigator's last status code.
     pub final_status: i32,

@@ -22,14 +22,8 @@ fn in_process_and_fmu_backends_score_identically() {
     .iter()
     .map(|p| Scenario::load(&root.join(p)).unwrap())
     .collect();
-    let gains = GainsFile {
-        k_rho: 0.7,
-        k_alpha: 1.9,
-        k_beta: -0.4,
-        zeta: 0.6,
-        eta: 0.4,
-        q_star: 1.2,
-    };
+    // k_rho, k_alpha, k_beta, zeta, eta, q_star.
+    let gains = GainsFile::from_values([0.7, 1.9, -0.4, 0.6, 0.4, 1.2]);
     let fmu = Backend::Fmu(Box::new(
         tuner::fmu::FmuBackend::load(&fmu_tests::fmu_path()).unwrap(),
     ));

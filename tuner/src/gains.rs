@@ -21,24 +21,15 @@ use std::path::Path;
 
 use navigator::Params;
 use navigator::params::Gains;
+use navigator::params::table::spec;
+use serde::de::{self, MapAccess, Visitor};
+use serde::ser::SerializeMap;
 
-/// The six gains by their FMU parameter names, as `gains.json` holds them.
-#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct GainsFile {
-    /// kρ [1/s].
-    pub k_rho: f64,
-    /// kα [1/s].
-    pub k_alpha: f64,
-    /// kβ [1/s].
-    pub k_beta: f64,
-    /// ζ [1].
-    pub zeta: f64,
-    /// η [m³].
-    pub eta: f64,
-    /// Q* [m].
-    pub q_star: f64,
-}
+/// The six gains, read and written as `gains.json` holds them: an object of the gains by
+/// their FMU parameter names ([`NAMES`]), in that order. Names, values and checks come
+/// from the navigator's parameter table.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GainsFile(pub Gains);
 
 /// A gains file that cannot be read or holds bad gains. Each names the file and the line.
 #[derive(Debug, thiserror::Error)]
@@ -81,58 +72,61 @@ pub fn unit(name: &str) -> &'static str {
         .unwrap_or("")
 }
 
-/// Intervals of the transformed coordinates (module docs).
-pub const BOUNDS: [(f64, f64); 6] = [
-    (0.1, 1.5),
-    (0.05, 4.0),
-    (-1.5, -0.02),
-    (0.05, 3.0),
-    (0.01, 3.0),
-    (0.3, 2.5),
-];
-
-impl From<Gains> for GainsFile {
-    fn from(g: Gains) -> Self {
-        Self {
-            k_rho: g.k_rho,
-            k_alpha: g.k_alpha,
-            k_beta: g.k_beta,
-            zeta: g.zeta,
-            eta: g.eta,
-            q_star: g.q_star_m,
-        }
-    }
+/// One coordinate of the search space: the gain it sets and its interval. `margin`: the
+/// coordinate is the gain's margin above kρ (kα − kρ), which keeps kα > kρ.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Coordinate {
+    /// The gain's FMU parameter name.
+    pub name: &'static str,
+    /// The interval's lower end, in the gain's unit.
+    pub lo: f64,
+    /// The interval's upper end.
+    pub hi: f64,
+    /// Searched as the margin above kρ.
+    pub margin: bool,
 }
 
-impl From<GainsFile> for Gains {
-    fn from(g: GainsFile) -> Self {
-        Self {
-            k_rho: g.k_rho,
-            k_alpha: g.k_alpha,
-            k_beta: g.k_beta,
-            zeta: g.zeta,
-            eta: g.eta,
-            q_star_m: g.q_star,
+/// The coordinates of z, in [`NAMES`] order (module docs).
+pub const COORDINATES: [Coordinate; 6] = {
+    const fn c(name: &'static str, lo: f64, hi: f64, margin: bool) -> Coordinate {
+        Coordinate {
+            name,
+            lo,
+            hi,
+            margin,
         }
     }
-}
+    [
+        c(NAMES[0], 0.1, 1.5, false),
+        c(NAMES[1], 0.05, 4.0, true),
+        c(NAMES[2], -1.5, -0.02, false),
+        c(NAMES[3], 0.05, 3.0, false),
+        c(NAMES[4], 0.01, 3.0, false),
+        c(NAMES[5], 0.3, 2.5, false),
+    ]
+};
 
 impl GainsFile {
     /// The navigator's defaults.
     pub fn defaults() -> Self {
-        Gains::default().into()
+        Self(Gains::default())
     }
 
-    /// The values in [`NAMES`] order.
+    /// The values in [`NAMES`] order, read through the parameter table.
     pub fn values(&self) -> [f64; 6] {
-        [
-            self.k_rho,
-            self.k_alpha,
-            self.k_beta,
-            self.zeta,
-            self.eta,
-            self.q_star,
-        ]
+        let p = self.apply(Params::default());
+        NAMES.map(|n| spec(n).expect("every gain is a parameter").value(&p))
+    }
+
+    /// The gains with these values in [`NAMES`] order, set through the parameter table.
+    pub fn from_values(values: [f64; 6]) -> Self {
+        let mut p = Params::default();
+        for (n, v) in NAMES.iter().zip(values) {
+            spec(n)
+                .expect("every gain is a parameter")
+                .set_value(&mut p, v);
+        }
+        Self(p.gains)
     }
 
     /// (name, value) pairs in [`NAMES`] order.
@@ -147,7 +141,7 @@ impl GainsFile {
     /// `base` with these gains.
     pub fn apply(&self, base: Params) -> Params {
         Params {
-            gains: (*self).into(),
+            gains: self.0,
             ..base
         }
     }
@@ -167,7 +161,7 @@ impl GainsFile {
             path: path.to_path_buf(),
             source,
         })?;
-        let p = g.apply(Params::with_beams(360));
+        let p = g.apply(Params::default());
         p.validate().map_err(|source| GainsError::Invalid {
             path: path.to_path_buf(),
             line: field_line(text, source.name).unwrap_or(1),
@@ -185,18 +179,11 @@ impl GainsFile {
 
     /// The point of the search space that maps to these gains (clamped into the bounds).
     pub fn to_z(&self) -> [f64; 6] {
-        let x = [
-            self.k_rho,
-            self.k_alpha - self.k_rho,
-            self.k_beta,
-            self.zeta,
-            self.eta,
-            self.q_star,
-        ];
+        let v = self.values();
         let mut z = [0.0; 6];
-        for i in 0..6 {
-            let (lo, hi) = BOUNDS[i];
-            let u = ((x[i] - lo) / (hi - lo)).clamp(1e-6, 1.0 - 1e-6);
+        for (i, c) in COORDINATES.iter().enumerate() {
+            let x = if c.margin { v[i] - v[0] } else { v[i] };
+            let u = ((x - c.lo) / (c.hi - c.lo)).clamp(1e-6, 1.0 - 1e-6);
             z[i] = (u / (1.0 - u)).ln();
         }
         z
@@ -204,20 +191,61 @@ impl GainsFile {
 
     /// The gains at point `z` of the search space (module docs).
     pub fn from_z(z: &[f64]) -> Self {
-        let x: Vec<f64> = (0..6)
-            .map(|i| {
-                let (lo, hi) = BOUNDS[i];
-                lo + (hi - lo) / (1.0 + (-z[i]).exp())
-            })
-            .collect();
-        Self {
-            k_rho: x[0],
-            k_alpha: x[0] + x[1],
-            k_beta: x[2],
-            zeta: x[3],
-            eta: x[4],
-            q_star: x[5],
+        let x = COORDINATES
+            .iter()
+            .zip(z)
+            .map(|(c, z)| c.lo + (c.hi - c.lo) / (1.0 + (-z).exp()));
+        let mut v = [0.0; 6];
+        for ((i, c), x) in COORDINATES.iter().enumerate().zip(x) {
+            v[i] = if c.margin { v[0] + x } else { x };
         }
+        Self::from_values(v)
+    }
+}
+
+impl serde::Serialize for GainsFile {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        let mut m = s.serialize_map(Some(NAMES.len()))?;
+        for (n, v) in NAMES.iter().zip(self.values()) {
+            m.serialize_entry(n, &v)?;
+        }
+        m.end()
+    }
+}
+
+impl<'de> serde::Deserialize<'de> for GainsFile {
+    /// Every gain by its name, once; no other field.
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct Fields;
+        impl<'de> Visitor<'de> for Fields {
+            type Value = GainsFile;
+            fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                write!(
+                    f,
+                    "an object of the six gains by name: {}",
+                    NAMES.join(", ")
+                )
+            }
+            fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<GainsFile, A::Error> {
+                let mut values = [None; 6];
+                while let Some(key) = map.next_key::<String>()? {
+                    let i = NAMES
+                        .iter()
+                        .position(|n| *n == key)
+                        .ok_or_else(|| de::Error::unknown_field(&key, &NAMES))?;
+                    if values[i].is_some() {
+                        return Err(de::Error::duplicate_field(NAMES[i]));
+                    }
+                    values[i] = Some(map.next_value::<f64>()?);
+                }
+                let mut out = [0.0; 6];
+                for (i, v) in values.into_iter().enumerate() {
+                    out[i] = v.ok_or_else(|| de::Error::missing_field(NAMES[i]))?;
+                }
+                Ok(GainsFile::from_values(out))
+            }
+        }
+        d.deserialize_map(Fields)
     }
 }
 
@@ -232,6 +260,19 @@ mod tests {
     use super::*;
 
     #[test]
+    fn the_coordinates_are_the_gains_and_only_k_alpha_is_a_margin_over_k_rho() {
+        assert_eq!(COORDINATES.map(|c| c.name), NAMES);
+        assert_eq!(
+            NAMES[0], "k_rho",
+            "the margin is taken over the first coordinate"
+        );
+        for c in COORDINATES {
+            assert_eq!(c.margin, c.name == "k_alpha", "{}", c.name);
+            assert!(c.lo < c.hi, "{}", c.name);
+        }
+    }
+
+    #[test]
     fn every_point_of_the_search_space_is_a_stable_gain_set() {
         for k in -40..=40 {
             let z = [
@@ -243,7 +284,8 @@ mod tests {
                 f64::from(k),
             ];
             let g = GainsFile::from_z(&z);
-            g.apply(Params::with_beams(360)).validate().unwrap();
+            g.apply(Params::default()).validate().unwrap();
+            let g = g.0;
             assert!(g.k_rho > 0.0 && g.k_beta < 0.0 && g.k_alpha > g.k_rho);
         }
         let d = GainsFile::defaults();

@@ -18,6 +18,8 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 
+use ::kobuki::base;
+
 use crate::DiffDrive;
 
 /// Plant settings; every field carries its unit.
@@ -62,16 +64,16 @@ pub struct KobukiParams {
 impl Default for KobukiParams {
     fn default() -> Self {
         Self {
-            wheel_radius_m: crate::WHEEL_RADIUS_M,
-            wheel_separation_m: crate::WHEEL_SEPARATION_M,
-            radius_m: crate::ROBOT_RADIUS_M,
+            wheel_radius_m: base::WHEEL_RADIUS_M,
+            wheel_separation_m: base::WHEEL_SEPARATION_M,
+            radius_m: base::BODY_RADIUS_M,
             motor_time_constant_s: 0.03,
-            wheel_max_rad_s: 20.0,
-            accel_m_s2: 0.5,
-            alpha_rad_s2: 3.5,
-            ticks_per_turn: 2578.33,
+            wheel_max_rad_s: base::WHEEL_MAX_RAD_S,
+            accel_m_s2: base::ACCEL_M_S2,
+            alpha_rad_s2: base::ALPHA_RAD_S2,
+            ticks_per_turn: base::TICKS_PER_TURN,
             quantize_encoders: true,
-            feedback_period_s: 0.02,
+            feedback_period_s: base::FEEDBACK_PERIOD_S,
             slip_std: 0.0,
             odom_scale_std: 0.0,
             gyro_heading: false,

@@ -25,13 +25,6 @@ pub const PAPER_FIG4_WORLD: &str = include_str!("../worlds/paper-fig4.toml");
 /// built-in demonstration.
 pub const PAPER_FIG2_SCENARIO: &str = include_str!("../scenarios/paper-fig2.toml");
 
-/// Kobuki wheel radius [m].
-pub const WHEEL_RADIUS_M: f64 = 0.035;
-/// Kobuki wheel separation [m].
-pub const WHEEL_SEPARATION_M: f64 = 0.230;
-/// Kobuki body radius [m].
-pub const ROBOT_RADIUS_M: f64 = 0.178;
-
 /// A differential-drive robot's true pose: `x`, `y` [m] and `theta` [rad], world frame.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct DiffDrive {
@@ -52,6 +45,7 @@ impl DiffDrive {
     /// Moves for `dt_s` [s] with constant wheel speeds `left`, `right` [rad/s] on the Kobuki
     /// geometry. The motion is integrated exactly: an arc of a circle, or a straight line.
     pub fn advance(&mut self, left_rad_s: f64, right_rad_s: f64, dt_s: f64) {
+        use ::kobuki::base::{WHEEL_RADIUS_M, WHEEL_SEPARATION_M};
         let v = 0.5 * WHEEL_RADIUS_M * (left_rad_s + right_rad_s);
         let w = WHEEL_RADIUS_M * (right_rad_s - left_rad_s) / WHEEL_SEPARATION_M;
         self.advance_twist(v, w, dt_s);

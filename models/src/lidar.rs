@@ -43,13 +43,13 @@ impl LidarSpec {
             beams,
             angle_min_rad: -std::f64::consts::PI,
             angle_increment_rad: 2.0 * std::f64::consts::PI / beams as f64,
-            range_min_m: 0.15,
-            range_max_m: 12.0,
+            range_min_m: ::kobuki::lidar::RANGE_MIN_M,
+            range_max_m: ::kobuki::lidar::RANGE_MAX_M,
             noise_std_m: 0.0,
             noise_rel: 0.0,
             dropout: 0.0,
             mount: (0.0, 0.0, 0.0),
-            scan_period_s: 0.1,
+            scan_period_s: ::kobuki::lidar::SCAN_PERIOD_S,
             seed: 0,
         }
     }

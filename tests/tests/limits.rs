@@ -31,7 +31,8 @@ fn shipped() -> Vec<PathBuf> {
 #[test]
 fn limits_hold_and_nothing_collides_on_every_shipped_scenario() {
     let fmu = Fmu::load();
-    let (wheel_max, accel, alpha) = (20.0, 0.5, 3.5);
+    let l = navigator::Params::default().limits;
+    let (wheel_max, accel, alpha) = (l.wheel_max_rad_s, l.accel_m_s2, l.alpha_rad_s2);
     let files = shipped();
     assert!(files.len() >= 38, "{} scenarios", files.len());
     let mut relaxed = 0;

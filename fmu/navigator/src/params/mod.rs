@@ -7,6 +7,8 @@
 
 use std::f64::consts::PI;
 
+use kobuki::{base, lidar};
+
 use crate::geometry::Pose2;
 
 pub mod table;
@@ -72,9 +74,9 @@ pub struct Robot {
 impl Default for Robot {
     fn default() -> Self {
         Self {
-            wheel_radius_m: 0.035,
-            wheel_separation_m: 0.230,
-            radius_m: 0.178,
+            wheel_radius_m: base::WHEEL_RADIUS_M,
+            wheel_separation_m: base::WHEEL_SEPARATION_M,
+            radius_m: base::BODY_RADIUS_M,
             latency_s: 0.0,
         }
     }
@@ -98,11 +100,11 @@ pub struct Limits {
 impl Default for Limits {
     fn default() -> Self {
         Self {
-            v_max_m_s: 0.7,
-            omega_max_rad_s: PI,
-            wheel_max_rad_s: 20.0,
-            accel_m_s2: 0.5,
-            alpha_rad_s2: 3.5,
+            v_max_m_s: base::V_MAX_M_S,
+            omega_max_rad_s: base::OMEGA_MAX_RAD_S,
+            wheel_max_rad_s: base::WHEEL_MAX_RAD_S,
+            accel_m_s2: base::ACCEL_M_S2,
+            alpha_rad_s2: base::ALPHA_RAD_S2,
         }
     }
 }
@@ -134,8 +136,8 @@ impl Lidar {
         Self {
             angle_min_rad: -PI,
             angle_increment_rad: 2.0 * PI / beams.max(1) as f64,
-            range_min_m: 0.15,
-            range_max_m: 12.0,
+            range_min_m: lidar::RANGE_MIN_M,
+            range_max_m: lidar::RANGE_MAX_M,
             mount: Pose2::default(),
             cluster_gap_m: 0.2,
             bridge: true,

@@ -20,6 +20,7 @@ use models::lidar::{Lidar, LidarSpec};
 use models::profile::{CommandDelay, Profile};
 use models::raycast::RayCaster;
 use models::world::World;
+use state_codec::{Reader, Writer};
 
 use crate::config::{Layout, apply_starts};
 
@@ -542,23 +543,23 @@ impl Model for PlantFmu {
         let a = self.robot.save();
         let b = self.lidar.save();
         let c = self.delay.save();
-        out.extend_from_slice(&(a.len() as u32).to_le_bytes());
-        out.extend_from_slice(&(b.len() as u32).to_le_bytes());
+        let mut w = Writer(out);
+        w.u32(a.len() as u32);
+        w.u32(b.len() as u32);
         for v in a.iter().chain(&b).chain(&c) {
-            out.extend_from_slice(&v.to_bits().to_le_bytes());
+            w.f64(*v);
         }
     }
 
     fn load(&mut self, bytes: &[u8]) -> Result<(), Error> {
         let bad = |m: &str| Error::model(format!("plant memory: {m}"));
-        if bytes.len() < 8 || !(bytes.len() - 8).is_multiple_of(8) {
-            return Err(bad("wrong length"));
-        }
-        let na = u32::from_le_bytes(bytes[..4].try_into().expect("4 bytes")) as usize;
-        let nb = u32::from_le_bytes(bytes[4..8].try_into().expect("4 bytes")) as usize;
-        let vals: Vec<f64> = bytes[8..]
-            .chunks_exact(8)
-            .map(|c| f64::from_bits(u64::from_le_bytes(c.try_into().expect("8 bytes"))))
+        let mut r = Reader::new(bytes);
+        let (na, nb) = match (r.u32(), r.u32()) {
+            (Ok(a), Ok(b)) if r.remaining().is_multiple_of(8) => (a as usize, b as usize),
+            _ => return Err(bad("wrong length")),
+        };
+        let vals: Vec<f64> = (0..r.remaining() / 8)
+            .map(|_| r.f64().expect("a whole number of values"))
             .collect();
         if na + nb > vals.len()
             || !self.robot.load(&vals[..na])

@@ -377,7 +377,7 @@ impl Navigator {
         let memory = Memory::from_array(&a).ok_or(MemoryError::Invalid("status code"))?;
         let scan_memory = ScanMemory::load(&mut r)?;
         let escape = escape::Escape::load(&mut r)?;
-        r.finish()?;
+        memory::ReadExt::finish(r)?;
         self.memory = memory;
         self.scan_memory = scan_memory;
         self.escape = escape;

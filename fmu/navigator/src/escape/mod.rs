@@ -54,7 +54,7 @@ mod grid;
 pub use grid::{Grid, MAX_CELLS};
 
 use crate::geometry::{Planar, Point2, Pose2, direction, pose2};
-use crate::memory::{MemoryError, Reader, Writer};
+use crate::memory::{MemoryError, ReadExt, Reader, Writer};
 use crate::params::{EscapeParams, Lidar, Params};
 use crate::scan::{BeamTable, is_return};
 

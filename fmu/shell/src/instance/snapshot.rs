@@ -100,8 +100,8 @@ impl<M: Model> Instance<M> {
         let function = self.f("fmi2SerializeFMUstate", "fmi3SerializeFMUState");
         self.check(function, mask::FMU_STATE)?;
         Self::check_snapshot(s, function)?;
-        let mut w = Writer::default();
-        w.buf.extend_from_slice(serial::MAGIC);
+        let mut buf = serial::MAGIC.to_vec();
+        let mut w = Writer(&mut buf);
         w.u32(serial::FORMAT_VERSION);
         w.bytes(self.desc.guid.as_bytes());
         w.u8(s.phase as u8);
@@ -120,9 +120,9 @@ impl<M: Model> Instance<M> {
         let mut blob = Vec::new();
         s.model.save(&mut blob);
         w.bytes(&blob);
-        let sum = serial::checksum(&w.buf);
+        let sum = serial::checksum(w.0);
         w.u64(sum);
-        Ok(w.buf)
+        Ok(buf)
     }
 
     /// `fmi2DeSerializeFMUstate`: checks magic, version, checksum, GUID and sizes.

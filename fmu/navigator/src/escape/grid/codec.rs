@@ -5,7 +5,7 @@
 use super::plan::{PlanInputs, UNSET};
 use super::{EVIDENCE_FULL, Grid, MAX_CELLS};
 use crate::geometry::Point2;
-use crate::memory::{MemoryError, Reader, Writer};
+use crate::memory::{MemoryError, ReadExt, Reader, Writer};
 use crate::params::table::spec;
 use crate::params::{Range, Spec};
 

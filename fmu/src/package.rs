@@ -11,6 +11,7 @@ use fmi_shell::{Description, Standard, xml};
 
 use fmu_adapters::config::{Config, ConfigError};
 use fmu_adapters::{MAX_BEAMS, navigator as model, plant};
+use navigator::interface::{GOAL_THETA, GOAL_X, GOAL_Y, Port};
 
 /// What can go wrong while packaging.
 #[derive(Debug, thiserror::Error)]
@@ -270,6 +271,9 @@ pub fn write_plant_fmu(
     Ok(target)
 }
 
+/// The goal inputs, which the system sets as initial values.
+const GOAL_INPUTS: [Port; 3] = [GOAL_X, GOAL_Y, GOAL_THETA];
+
 /// The OSP system structure connecting plant and navigator name to name, set up for the
 /// paper's Fig. 4 (start (0, 0, 0), goal (4, 0, 0)).
 pub fn osp_system_structure(beams: usize) -> String {
@@ -306,7 +310,7 @@ pub fn osp_system_structure(beams: usize) -> String {
   </Simulators>
   <Connections>
 "#,
-        initial(["goal.x", "goal.y", "goal.theta"], fig4.goal),
+        initial(GOAL_INPUTS.map(|p| p.name), fig4.goal),
         initial(["start.x", "start.y", "start.theta"], fig4.start),
     );
     let mut connect = |from: &str, to: &str, name: &str| {

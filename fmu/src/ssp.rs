@@ -22,6 +22,7 @@ use std::path::{Path, PathBuf};
 
 use fmi_shell::variables::{Causality, Kind};
 use fmi_shell::{Description, xml::escape};
+use navigator::interface::{GOAL_THETA, GOAL_X, GOAL_Y};
 
 use crate::package::{Entry, PackageError, write_archive};
 
@@ -198,8 +199,8 @@ pub fn system_structure(
         nav.push_str(&connector(navigator, name, "parameter")?);
     }
     // The plant's truth, for results: not connected.
-    for name in ["pose.x", "pose.y", "pose.theta", "collision", "clearance"] {
-        pl.push_str(&connector(plant, name, "output")?);
+    for p in fmu_adapters::plant::PORTS.iter().filter(|p| p.is_truth()) {
+        pl.push_str(&connector(plant, p.name, "output")?);
     }
     for name in ["start.x", "start.y", "start.theta"] {
         pl.push_str(&connector(plant, name, "parameter")?);
@@ -255,7 +256,8 @@ pub fn parameter_values(
     setup: &Setup,
 ) -> Result<String, PackageError> {
     let mut rows: Vec<(String, f64, Option<&'static str>)> = Vec::new();
-    for (k, name) in ["goal.x", "goal.y", "goal.theta"].iter().enumerate() {
+    let goal = [GOAL_X, GOAL_Y, GOAL_THETA].map(|p| p.name);
+    for (k, name) in goal.iter().enumerate() {
         rows.push((
             format!("{NAVIGATOR}.{name}"),
             setup.goal[k],

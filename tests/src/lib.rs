@@ -113,7 +113,7 @@ impl Fmu {
     /// Sets all lidar ranges.
     pub fn set_scan(&self, i: &mut InstanceCS, ranges: &[f64]) {
         let vrs: Vec<u32> = (1..=ranges.len())
-            .map(|k| self.r(&format!("lidar.range[{k}]")))
+            .map(|k| self.r(&navigator::interface::beam_name(k)))
             .collect();
         i.set_real(&vrs, ranges).unwrap();
     }

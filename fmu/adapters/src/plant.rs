@@ -31,6 +31,114 @@ pub const CONFIG_FILE: &str = "plant.cfg";
 /// The world the packager puts into `resources/`.
 pub const WORLD_FILE: &str = "world.toml";
 
+/// What an input or output of the plant carries.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Access {
+    /// A wheel speed command: 0 left, 1 right.
+    Wheel(usize),
+    /// An odometry output: 0 x, 1 y, 2 θ.
+    Odom(usize),
+    /// The lidar scan, one Real output per beam.
+    Scan,
+    /// A true-pose output: 0 x, 1 y, 2 θ.
+    Pose(usize),
+    /// True while the body overlaps an obstacle.
+    Collision,
+    /// The distance from the body's edge to the nearest obstacle.
+    Clearance,
+}
+
+/// One input or output of the plant FMU. Its value reference is its position, counting
+/// the scan's elements; the parameters follow.
+#[derive(Clone, Copy, Debug)]
+pub struct Port {
+    /// The FMU variable's name.
+    pub name: &'static str,
+    /// Its unit; `None` for a Boolean.
+    pub unit: Option<&'static str>,
+    /// Its description in the XML and the docs.
+    pub description: &'static str,
+    /// What it carries.
+    pub access: Access,
+}
+
+impl Port {
+    /// True for the true pose, `collision` and `clearance`: the plant's truth, which no
+    /// other model reads.
+    pub const fn is_truth(&self) -> bool {
+        matches!(
+            self.access,
+            Access::Pose(_) | Access::Collision | Access::Clearance
+        )
+    }
+}
+
+const fn port(
+    name: &'static str,
+    unit: Option<&'static str>,
+    description: &'static str,
+    access: Access,
+) -> Port {
+    Port {
+        name,
+        unit,
+        description,
+        access,
+    }
+}
+
+/// Every input and output of the plant, in value-reference order: the navigator's names in
+/// the other direction (wheel speeds in; odometry and the scan out), then the true pose,
+/// `collision` and `clearance`.
+pub const PORTS: [Port; 11] = {
+    const M: Option<&str> = Some("m");
+    const RAD: Option<&str> = Some("rad");
+    const RAD_S: Option<&str> = Some("rad/s");
+    [
+        port(
+            "wheel.left",
+            RAD_S,
+            "Left wheel speed command, positive forward [rad/s]; non-finite: 0",
+            Access::Wheel(0),
+        ),
+        port(
+            "wheel.right",
+            RAD_S,
+            "Right wheel speed command, positive forward [rad/s]; non-finite: 0",
+            Access::Wheel(1),
+        ),
+        port(
+            "odom.x",
+            M,
+            "Odometry x from the wheel encoders [m]",
+            Access::Odom(0),
+        ),
+        port("odom.y", M, "Odometry y [m]", Access::Odom(1)),
+        port("odom.theta", RAD, "Odometry heading [rad]", Access::Odom(2)),
+        port(
+            "lidar.range",
+            M,
+            "Lidar range of this beam [m]; lidar.no_return (default 0): no return",
+            Access::Scan,
+        ),
+        port("pose.x", M, "True x position [m]", Access::Pose(0)),
+        port("pose.y", M, "True y position [m]", Access::Pose(1)),
+        port("pose.theta", RAD, "True heading [rad]", Access::Pose(2)),
+        port(
+            "collision",
+            None,
+            "True while the robot's body overlaps an obstacle",
+            Access::Collision,
+        ),
+        port(
+            "clearance",
+            M,
+            "Distance from the robot's edge to the nearest obstacle; negative: overlap [m]",
+            Access::Clearance,
+        ),
+    ]
+};
+
 #[derive(Clone, Copy, Debug)]
 struct Refs {
     wheel: [RealRef; 2],
@@ -56,47 +164,19 @@ fn table(beams: usize) -> (Vec<Variable>, Refs) {
     let mut t = TableBuilder::new();
     let m = Some("m");
     let rad = Some("rad");
-    let wheel = [
-        t.real_input(
-            "wheel.left",
-            Some("rad/s"),
-            0.0,
-            Any,
-            "Left wheel speed command, positive forward [rad/s]; non-finite: 0",
-        ),
-        t.real_input(
-            "wheel.right",
-            Some("rad/s"),
-            0.0,
-            Any,
-            "Right wheel speed command, positive forward [rad/s]; non-finite: 0",
-        ),
-    ];
-    let odom = [
-        t.real_output("odom.x", m, "Odometry x from the wheel encoders [m]"),
-        t.real_output("odom.y", m, "Odometry y [m]"),
-        t.real_output("odom.theta", rad, "Odometry heading [rad]"),
-    ];
-    let lidar_first = t.real_output_array(
-        "lidar.range",
-        beams,
-        m,
-        "Lidar range of this beam [m]; lidar.no_return (default 0): no return",
-    );
-    let pose = [
-        t.real_output("pose.x", m, "True x position [m]"),
-        t.real_output("pose.y", m, "True y position [m]"),
-        t.real_output("pose.theta", rad, "True heading [rad]"),
-    ];
-    let collision = t.boolean_output(
-        "collision",
-        "True while the robot's body overlaps an obstacle",
-    );
-    let clearance = t.real_output(
-        "clearance",
-        m,
-        "Distance from the robot's edge to the nearest obstacle; negative: overlap [m]",
-    );
+    let (mut wheel, mut odom, mut pose) = ([RealRef(0); 2], [RealRef(0); 3], [RealRef(0); 3]);
+    let (mut lidar_first, mut collision, mut clearance) = (RealRef(0), BoolRef(0), RealRef(0));
+    for p in &PORTS {
+        let (n, u, d) = (p.name, p.unit, p.description);
+        match p.access {
+            Access::Wheel(i) => wheel[i] = t.real_input(n, u, 0.0, Any, d),
+            Access::Odom(i) => odom[i] = t.real_output(n, u, d),
+            Access::Scan => lidar_first = t.real_output_array(n, beams, u, d),
+            Access::Pose(i) => pose[i] = t.real_output(n, u, d),
+            Access::Collision => collision = t.boolean_output(n, d),
+            Access::Clearance => clearance = t.real_output(n, u, d),
+        }
+    }
     let par = |t: &mut TableBuilder, n: &str, u, s: f64, v: Valid, d: &str| {
         t.real_parameter(n, u, s, v, Fixed, d)
     };

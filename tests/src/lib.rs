@@ -50,7 +50,8 @@ impl Fmu {
         install_logger();
         let import: Fmi2Import =
             fmi::import::from_path(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-        let vars = fmu_importer::fmi2::variables(&import);
+        let vars = <fmu_importer::Fmi2 as fmu_importer::Standard>::variables(&import)
+            .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
         Self { import, vars }
     }
 
@@ -188,7 +189,7 @@ pub struct FmuController<'a> {
     /// The importer the instance came from: it must outlive the instance.
     _fmu: &'a Fmu,
     inst: InstanceCS,
-    refs: fmu_importer::fmi2::Refs,
+    refs: fmu_importer::Refs,
     time_s: f64,
     values: Vec<f64>,
 }
@@ -197,7 +198,8 @@ impl<'a> FmuController<'a> {
     /// A ready instance with the given parameters (FMU names).
     pub fn new(fmu: &'a Fmu, params: &[(&str, f64)]) -> Self {
         let inst = fmu.ready("closed-loop", params);
-        let refs = fmu_importer::fmi2::Refs::new(&fmu.vars).expect("every variable");
+        let refs =
+            fmu_importer::Refs::new::<fmu_importer::Fmi2>(&fmu.vars).expect("every variable");
         Self {
             _fmu: fmu,
             inst,
@@ -228,7 +230,7 @@ impl FmuController<'_> {
 impl tuner::Controller for FmuController<'_> {
     fn step(&mut self, inputs: tuner::Inputs<'_>) -> Result<tuner::Control, tuner::SimError> {
         let h_s = inputs.h_s;
-        let c = fmu_importer::fmi2::step(
+        let c = fmu_importer::step::<fmu_importer::Fmi2>(
             &mut self.inst,
             &self.refs,
             self.time_s,

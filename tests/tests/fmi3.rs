@@ -93,7 +93,7 @@ fn fmi3_and_fmi2_navigators_give_bit_identical_trajectories() {
         tuner::fmu::FmuBackend::load(&fmu_tests::fmu_path()).unwrap(),
     ));
     let fmi3 = Backend::Fmu3(Box::new(
-        tuner::fmu3::Fmu3Backend::load(&fmi3_dir().join("KobukiNavigator.fmu")).unwrap(),
+        tuner::fmu::Fmu3Backend::load(&fmi3_dir().join("KobukiNavigator.fmu")).unwrap(),
     ));
     let opts = SimOptions::default();
     let gains = GainsFile::defaults();

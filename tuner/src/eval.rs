@@ -9,9 +9,7 @@ use rayon::prelude::*;
 
 use crate::cost::{self, Terms};
 #[cfg(feature = "fmu-backend")]
-use crate::fmu::FmuBackend;
-#[cfg(feature = "fmu-backend")]
-use crate::fmu3::Fmu3Backend;
+use crate::fmu::{Fmu3Backend, FmuBackend};
 use crate::gains::GainsFile;
 use crate::metrics::Metrics;
 use crate::sim::{End, InProcess, SimError, SimOptions, Trajectory, scenario_params, simulate};

@@ -1,10 +1,10 @@
 //! The packaged `KobukiNavigator.fmu` as a closed-loop controller, through the `fmi` crate's
-//! importer, exactly as an importing tool drives it.
+//! importer, exactly as an importing tool drives it: the FMI 2.0 FMU ([`FmuBackend`]) or its
+//! FMI 3.0 twin in `fmi3/` ([`Fmu3Backend`], the scan as one array variable).
 //!
-//! [`FmuBackend`] unpacks the FMU once. Each thread that runs a simulation gets its own
-//! instance, created on first use and reset (`fmi2Reset`) before every further run, so that
-//! instances are never shared between threads. The importer's side of a step is
-//! [`fmu_importer`]'s.
+//! A backend unpacks the FMU once. Each thread that runs a simulation gets its own instance,
+//! created on first use and reset before every further run, so that instances are never
+//! shared between threads. The importer's side of a step is [`fmu_importer`]'s.
 
 use std::any::Any;
 use std::cell::RefCell;
@@ -12,9 +12,7 @@ use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 
-use fmi::fmi2::import::Fmi2Import;
-use fmi::fmi2::instance::{Common, InstanceCS};
-use fmu_importer::{Variables, fmi2};
+use fmu_importer::{Fmi2, Fmi3, Refs, Standard, Variables};
 
 use crate::sim::{Control, Controller, Inputs, SimError};
 
@@ -32,7 +30,7 @@ impl From<fmu_importer::Error> for SimError {
 static NEXT_ID: AtomicU64 = AtomicU64::new(1);
 
 /// A new backend's id, which keys its instances in every thread.
-pub(crate) fn next_id() -> u64 {
+fn next_id() -> u64 {
     NEXT_ID.fetch_add(1, Ordering::Relaxed)
 }
 
@@ -44,7 +42,7 @@ thread_local! {
 /// Runs `f` with this thread's instance of the backend `id`: made by `make` (given an
 /// instance name) on the thread's first run, reset by `reset` before every later one.
 /// Instances never leave the thread that made them.
-pub(crate) fn with_thread_instance<I: 'static, R>(
+fn with_thread_instance<I: 'static, R>(
     id: u64,
     make: impl FnOnce(&str) -> Result<I, SimError>,
     reset: impl FnOnce(&mut I) -> Result<(), SimError>,
@@ -72,18 +70,23 @@ pub(crate) fn with_thread_instance<I: 'static, R>(
     })
 }
 
-/// The unpacked FMU, shared by all threads; instances are per thread.
-pub struct FmuBackend {
-    import: Fmi2Import,
+/// The unpacked FMU of standard `S`, shared by all threads; instances are per thread.
+pub struct ImportBackend<S: Standard> {
+    import: S::Import,
     vars: Variables,
-    refs: fmi2::Refs,
+    refs: Refs,
     path: PathBuf,
     id: u64,
 }
 
-impl std::fmt::Debug for FmuBackend {
+/// The FMI 2.0 FMU.
+pub type FmuBackend = ImportBackend<Fmi2>;
+/// The FMI 3.0 FMU.
+pub type Fmu3Backend = ImportBackend<Fmi3>;
+
+impl<S: Standard> std::fmt::Debug for ImportBackend<S> {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("FmuBackend")
+        f.debug_struct("ImportBackend")
             .field("path", &self.path)
             .field("beams", &self.vars.beams)
             .finish()
@@ -91,18 +94,21 @@ impl std::fmt::Debug for FmuBackend {
 }
 
 // SAFETY: the importer holds the parsed model description and the unpacked folder; it is
-// only read after construction. Instances, which hold the raw FMI component pointers, never
+// only read after construction. Instances, which hold the raw FMI instance pointers, never
 // leave the thread that created them (they live in a thread-local map).
-unsafe impl Sync for FmuBackend {}
+unsafe impl<S: Standard> Sync for ImportBackend<S> {}
 // SAFETY: as above; moving the importer between threads moves no instance.
-unsafe impl Send for FmuBackend {}
+unsafe impl<S: Standard> Send for ImportBackend<S> {}
 
-impl FmuBackend {
+impl<S: Standard> ImportBackend<S>
+where
+    S::Instance: 'static,
+{
     /// Unpacks and parses the FMU at `path`.
     pub fn load(path: &Path) -> Result<Self, SimError> {
-        let import = fmi2::load(path)?;
-        let vars = fmi2::variables(&import);
-        let refs = fmi2::Refs::new(&vars)?;
+        let import = S::load(path)?;
+        let vars = S::variables(&import)?;
+        let refs = Refs::new::<S>(&vars)?;
         Ok(Self {
             import,
             vars,
@@ -125,19 +131,11 @@ impl FmuBackend {
     ) -> Result<R, SimError> {
         with_thread_instance(
             self.id,
-            |name| {
-                self.import
-                    .instantiate_cs(name, false, false)
-                    .map_err(SimError::controller)
-            },
-            |inst: &mut InstanceCS| {
-                Common::reset(inst)
-                    .map(|_| ())
-                    .map_err(SimError::controller)
-            },
+            |name| Ok(S::instantiate(&self.import, name, false)?),
+            |inst: &mut S::Instance| Ok(S::reset(inst)?),
             |inst| {
-                fmi2::initialise(inst, &self.vars, params)?;
-                let mut ctl = Stepper {
+                fmu_importer::initialise::<S>(inst, &self.vars, params)?;
+                let mut ctl = Stepper::<S> {
                     inst,
                     refs: &self.refs,
                     time_s: 0.0,
@@ -149,17 +147,18 @@ impl FmuBackend {
     }
 }
 
-struct Stepper<'a> {
-    inst: &'a mut InstanceCS,
-    refs: &'a fmi2::Refs,
+struct Stepper<'a, S: Standard> {
+    inst: &'a mut S::Instance,
+    refs: &'a Refs,
     time_s: f64,
     values: Vec<f64>,
 }
 
-impl Controller for Stepper<'_> {
+impl<S: Standard> Controller for Stepper<'_, S> {
     fn step(&mut self, inputs: Inputs<'_>) -> Result<Control, SimError> {
         let h_s = inputs.h_s;
-        let c = fmi2::step(self.inst, self.refs, self.time_s, inputs, &mut self.values)?;
+        let c =
+            fmu_importer::step::<S>(self.inst, self.refs, self.time_s, inputs, &mut self.values)?;
         self.time_s += h_s;
         Ok(c)
     }

@@ -11,8 +11,6 @@ pub mod eval;
 pub mod files;
 #[cfg(feature = "fmu-backend")]
 pub mod fmu;
-#[cfg(feature = "fmu-backend")]
-pub mod fmu3;
 pub mod gains;
 pub mod metrics;
 pub mod plot;

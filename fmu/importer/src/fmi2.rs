@@ -6,103 +6,89 @@ use std::path::Path;
 use fmi::fmi2::import::Fmi2Import;
 use fmi::fmi2::instance::{CoSimulation, Common, InstanceCS};
 use fmi::traits::FmiImport;
-use navigator::interface::{LIDAR_RANGE, POSE_INPUTS, beam_name};
+use navigator::interface::{LIDAR_RANGE, beam_name};
 
-use crate::{Control, Error, Inputs, Reads, Variables, set_parameters};
+use crate::{Error, Standard, Variables, load_import};
 
-/// Unpacks and parses the FMI 2.0 FMU at `path`.
-pub fn load(path: &Path) -> Result<Fmi2Import, Error> {
-    fmi::import::from_path(path).map_err(|e| Error::Load {
-        path: path.display().to_string(),
-        message: e.to_string(),
-    })
-}
+/// FMI 2.0 Co-Simulation.
+#[derive(Clone, Copy, Debug)]
+pub struct Fmi2;
 
-/// The variables of an FMI 2.0 model description; the beam count is the number of
-/// `lidar.range[i]` inputs.
-pub fn variables(import: &Fmi2Import) -> Variables {
-    let vars = || import.model_description().get_model_variables();
-    let vr: std::collections::HashMap<String, u32> = vars()
-        .map(|v| (v.name.clone(), v.value_reference))
-        .collect();
-    let booleans = vars()
-        .filter(|v| matches!(v.elem, fmi::fmi2::schema::ScalarVariableElement::Boolean(_)))
-        .map(|v| v.value_reference)
-        .collect();
-    let prefix = format!("{}[", LIDAR_RANGE.name);
-    let beams = vr.keys().filter(|k| k.starts_with(&prefix)).count();
-    Variables {
-        vr,
-        booleans,
-        beams,
+impl Standard for Fmi2 {
+    type Import = Fmi2Import;
+    type Instance = InstanceCS;
+
+    fn load(path: &Path) -> Result<Fmi2Import, Error> {
+        load_import(path)
     }
-}
 
-/// The value references one step sets and reads.
-#[derive(Clone, Debug)]
-pub struct Refs {
-    /// The pose inputs, then every `lidar.range[i]`.
-    inputs: Vec<u32>,
-    reads: Reads,
-}
-
-impl Refs {
-    /// The references of `vars`, or an error naming the first one missing.
-    pub fn new(vars: &Variables) -> Result<Self, Error> {
-        let mut inputs = POSE_INPUTS
-            .iter()
-            .map(|p| vars.get(p.name))
-            .collect::<Result<Vec<_>, _>>()?;
-        for k in 1..=vars.beams {
-            inputs.push(vars.get(&beam_name(k))?);
-        }
-        Ok(Self {
-            inputs,
-            reads: Reads::of(vars)?,
+    /// The beam count is the number of `lidar.range[i]` inputs.
+    fn variables(import: &Fmi2Import) -> Result<Variables, Error> {
+        let vars = || import.model_description().get_model_variables();
+        let vr: std::collections::HashMap<String, u32> = vars()
+            .map(|v| (v.name.clone(), v.value_reference))
+            .collect();
+        let booleans = vars()
+            .filter(|v| matches!(v.elem, fmi::fmi2::schema::ScalarVariableElement::Boolean(_)))
+            .map(|v| v.value_reference)
+            .collect();
+        let prefix = format!("{}[", LIDAR_RANGE.name);
+        let beams = vr.keys().filter(|k| k.starts_with(&prefix)).count();
+        Ok(Variables {
+            vr,
+            booleans,
+            beams,
         })
     }
-}
 
-/// Sets parameters by name (Booleans as 0 or 1), enters and leaves initialisation at t = 0.
-pub fn initialise(
-    inst: &mut InstanceCS,
-    vars: &Variables,
-    params: &[(String, f64)],
-) -> Result<(), Error> {
-    Common::setup_experiment(inst, None, 0.0, None).map_err(Error::fmi)?;
-    set_parameters(vars, params, |r, v, boolean| {
+    fn scan_refs(vars: &Variables) -> Result<Vec<u32>, Error> {
+        (1..=vars.beams).map(|k| vars.get(&beam_name(k))).collect()
+    }
+
+    fn instantiate(import: &Fmi2Import, name: &str, logging: bool) -> Result<InstanceCS, Error> {
+        import
+            .instantiate_cs(name, false, logging)
+            .map_err(Error::fmi)
+    }
+
+    fn reset(inst: &mut InstanceCS) -> Result<(), Error> {
+        Common::reset(inst).map(|_| ()).map_err(Error::fmi)
+    }
+
+    fn before_parameters(inst: &mut InstanceCS) -> Result<(), Error> {
+        Common::setup_experiment(inst, None, 0.0, None)
+            .map(|_| ())
+            .map_err(Error::fmi)
+    }
+
+    fn set_parameter(inst: &mut InstanceCS, vr: u32, v: f64, boolean: bool) -> Result<(), String> {
         let set = if boolean {
-            inst.set_boolean(&[r], &[i32::from(v != 0.0)])
+            inst.set_boolean(&[vr], &[i32::from(v != 0.0)])
         } else {
-            inst.set_real(&[r], &[v])
+            inst.set_real(&[vr], &[v])
         };
         set.map(|_| ()).map_err(|e| e.to_string())
-    })?;
-    Common::enter_initialization_mode(inst).map_err(Error::fmi)?;
-    Common::exit_initialization_mode(inst).map_err(Error::fmi)?;
-    Ok(())
-}
+    }
 
-/// One communication step: set the inputs, `fmi2DoStep` from `t_s` by `inputs.h_s`, read
-/// the outputs. `values` is the caller's scratch for the inputs, so that a step allocates
-/// nothing.
-pub fn step(
-    inst: &mut InstanceCS,
-    refs: &Refs,
-    t_s: f64,
-    inputs: Inputs<'_>,
-    values: &mut Vec<f64>,
-) -> Result<Control, Error> {
-    values.clear();
-    values.extend_from_slice(&inputs.poses());
-    values.extend_from_slice(inputs.ranges);
-    inst.set_real(&refs.inputs, values).map_err(Error::fmi)?;
-    inst.do_step(t_s, inputs.h_s, true).map_err(Error::fmi)?;
-    let mut reals = [0.0; 9];
-    inst.get_real(&refs.reads.reals, &mut reals)
-        .map_err(Error::fmi)?;
-    let mut integers = [0; 2];
-    inst.get_integer(&refs.reads.integers, &mut integers)
-        .map_err(Error::fmi)?;
-    Ok(Control::from_values(&reals, integers))
+    fn initialisation(inst: &mut InstanceCS) -> Result<(), Error> {
+        Common::enter_initialization_mode(inst).map_err(Error::fmi)?;
+        Common::exit_initialization_mode(inst).map_err(Error::fmi)?;
+        Ok(())
+    }
+
+    fn set_reals(inst: &mut InstanceCS, vrs: &[u32], values: &[f64]) -> Result<(), Error> {
+        inst.set_real(vrs, values).map(|_| ()).map_err(Error::fmi)
+    }
+
+    fn do_step(inst: &mut InstanceCS, t_s: f64, h_s: f64) -> Result<(), Error> {
+        inst.do_step(t_s, h_s, true).map(|_| ()).map_err(Error::fmi)
+    }
+
+    fn get_reals(inst: &mut InstanceCS, vrs: &[u32], out: &mut [f64]) -> Result<(), Error> {
+        inst.get_real(vrs, out).map(|_| ()).map_err(Error::fmi)
+    }
+
+    fn get_integers(inst: &mut InstanceCS, vrs: &[u32], out: &mut [i32]) -> Result<(), Error> {
+        inst.get_integer(vrs, out).map(|_| ()).map_err(Error::fmi)
+    }
 }

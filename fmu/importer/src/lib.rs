@@ -1,7 +1,7 @@
 //! The importer's side of `KobukiNavigator.fmu`, through the `fmi` crate, as a tool that
 //! loads the FMU uses it: the variables by name ([`Variables`]), parameters set by name
-//! ([`set_parameters`]), and one closed-loop step with reusable buffers, in FMI 2.0
-//! ([`fmi2`]) and FMI 3.0 ([`fmi3`]).
+//! ([`set_parameters`]), and one closed-loop step with reusable buffers ([`step`]), in FMI
+//! 2.0 ([`Fmi2`]) and FMI 3.0 ([`Fmi3`]).
 //!
 //! The names and the order of what a step sets and reads come from the navigator's
 //! interface table ([`navigator::interface`]), the same table the FMU is built from.
@@ -11,7 +11,13 @@
 pub mod fmi2;
 pub mod fmi3;
 
+pub use fmi2::Fmi2;
+pub use fmi3::Fmi3;
+
 use std::collections::{HashMap, HashSet};
+use std::path::Path;
+
+use navigator::interface::POSE_INPUTS;
 
 pub use navigator::interface::{Control, Inputs};
 /// The six gains' FMU parameter names, as `gains.json` holds them.
@@ -92,6 +98,116 @@ pub fn set_parameters(
         })?;
     }
     Ok(())
+}
+
+/// One FMI standard's calls, as a closed-loop step needs them: [`fmi2::Fmi2`] and
+/// [`fmi3::Fmi3`].
+pub trait Standard {
+    /// The unpacked and parsed FMU.
+    type Import;
+    /// One Co-Simulation instance.
+    type Instance;
+
+    /// Unpacks and parses the FMU at `path`.
+    fn load(path: &Path) -> Result<Self::Import, Error>;
+    /// The FMU's variables.
+    fn variables(import: &Self::Import) -> Result<Variables, Error>;
+    /// The value references that set the scan, in beam order.
+    fn scan_refs(vars: &Variables) -> Result<Vec<u32>, Error>;
+    /// A Co-Simulation instance named `name`, the importer's logging on or off.
+    fn instantiate(
+        import: &Self::Import,
+        name: &str,
+        logging: bool,
+    ) -> Result<Self::Instance, Error>;
+    /// Back to the state after instantiation.
+    fn reset(inst: &mut Self::Instance) -> Result<(), Error>;
+    /// What comes before the parameters are set (FMI 2.0: the experiment from t = 0).
+    fn before_parameters(inst: &mut Self::Instance) -> Result<(), Error>;
+    /// Sets one Real (`boolean` false) or Boolean (0 is false) parameter.
+    fn set_parameter(
+        inst: &mut Self::Instance,
+        vr: u32,
+        v: f64,
+        boolean: bool,
+    ) -> Result<(), String>;
+    /// Enters and leaves initialisation at t = 0.
+    fn initialisation(inst: &mut Self::Instance) -> Result<(), Error>;
+    /// Sets Real inputs.
+    fn set_reals(inst: &mut Self::Instance, vrs: &[u32], values: &[f64]) -> Result<(), Error>;
+    /// One communication step from `t_s` by `h_s`.
+    fn do_step(inst: &mut Self::Instance, t_s: f64, h_s: f64) -> Result<(), Error>;
+    /// Reads Real outputs.
+    fn get_reals(inst: &mut Self::Instance, vrs: &[u32], out: &mut [f64]) -> Result<(), Error>;
+    /// Reads Integer outputs.
+    fn get_integers(inst: &mut Self::Instance, vrs: &[u32], out: &mut [i32]) -> Result<(), Error>;
+}
+
+/// Unpacks and parses an FMU of either standard.
+fn load_import<I: fmi::traits::FmiImport>(path: &Path) -> Result<I, Error> {
+    fmi::import::from_path(path).map_err(|e| Error::Load {
+        path: path.display().to_string(),
+        message: e.to_string(),
+    })
+}
+
+/// The value references one step sets and reads.
+#[derive(Clone, Debug)]
+pub struct Refs {
+    /// The pose inputs, then the scan's.
+    inputs: Vec<u32>,
+    reads: Reads,
+}
+
+impl Refs {
+    /// The references of `vars` in standard `S`, or an error naming the first one missing.
+    pub fn new<S: Standard>(vars: &Variables) -> Result<Self, Error> {
+        let mut inputs = POSE_INPUTS
+            .iter()
+            .map(|p| vars.get(p.name))
+            .collect::<Result<Vec<_>, _>>()?;
+        inputs.extend(S::scan_refs(vars)?);
+        Ok(Self {
+            inputs,
+            reads: Reads::of(vars)?,
+        })
+    }
+}
+
+/// Sets parameters by name (Booleans as 0 or 1), then enters and leaves initialisation at
+/// t = 0.
+pub fn initialise<S: Standard>(
+    inst: &mut S::Instance,
+    vars: &Variables,
+    params: &[(String, f64)],
+) -> Result<(), Error> {
+    S::before_parameters(inst)?;
+    set_parameters(vars, params, |r, v, boolean| {
+        S::set_parameter(inst, r, v, boolean)
+    })?;
+    S::initialisation(inst)
+}
+
+/// One communication step: set the inputs, step from `t_s` by `inputs.h_s`, read the
+/// outputs. `values` is the caller's scratch for the inputs, so that a step allocates
+/// nothing.
+pub fn step<S: Standard>(
+    inst: &mut S::Instance,
+    refs: &Refs,
+    t_s: f64,
+    inputs: Inputs<'_>,
+    values: &mut Vec<f64>,
+) -> Result<Control, Error> {
+    values.clear();
+    values.extend_from_slice(&inputs.poses());
+    values.extend_from_slice(inputs.ranges);
+    S::set_reals(inst, &refs.inputs, values)?;
+    S::do_step(inst, t_s, inputs.h_s)?;
+    let mut reals = [0.0; 9];
+    S::get_reals(inst, &refs.reads.reals, &mut reals)?;
+    let mut integers = [0; 2];
+    S::get_integers(inst, &refs.reads.integers, &mut integers)?;
+    Ok(Control::from_values(&reals, integers))
 }
 
 /// The value references a closed-loop step reads: [`navigator::interface::CONTROL_REALS`]

@@ -128,273 +128,109 @@ const fn integer(
     }
 }
 
-/// `odom.x` [m].
-pub const ODOM_X: Port = pose(
-    "odom.x",
-    0,
-    M,
-    "Odometry x position in the world frame [m]; non-finite: safe stop",
-);
-/// `odom.y` [m].
-pub const ODOM_Y: Port = pose(
-    "odom.y",
-    1,
-    M,
-    "Odometry y position in the world frame [m]; non-finite: safe stop",
-);
-/// `odom.theta` [rad].
-pub const ODOM_THETA: Port = pose(
-    "odom.theta",
-    2,
-    RAD,
-    "Odometry heading, counter-clockwise from world x [rad]; non-finite: safe stop",
-);
-/// `goal.x` [m].
-pub const GOAL_X: Port = pose(
-    "goal.x",
-    3,
-    M,
-    "Goal x position in the world frame [m]; non-finite: safe stop",
-);
-/// `goal.y` [m].
-pub const GOAL_Y: Port = pose(
-    "goal.y",
-    4,
-    M,
-    "Goal y position in the world frame [m]; non-finite: safe stop",
-);
-/// `goal.theta` [rad].
-pub const GOAL_THETA: Port = pose(
-    "goal.theta",
-    5,
-    RAD,
-    "Goal heading [rad]; non-finite: safe stop",
-);
-/// `lidar.range`, one Real per beam [m] (`lidar.range[1]` … in FMI 2.0).
-pub const LIDAR_RANGE: Port = Port {
-    name: "lidar.range",
-    vr: Ref::At(SCAN_FIRST),
-    unit: M,
-    description: "Lidar range of this beam [m]; inf, NaN, 0, or outside [range_min, range_max]: no return",
-    access: Access::Scan,
-};
-/// `wheel.left` [rad/s].
-pub const WHEEL_LEFT: Port = real(
-    "wheel.left",
-    0,
-    RAD_S,
-    "Left wheel angular speed command, positive forward [rad/s]",
-    |_, o| o.wheels.left_rad_s,
-);
-/// `wheel.right` [rad/s].
-pub const WHEEL_RIGHT: Port = real(
-    "wheel.right",
-    1,
-    RAD_S,
-    "Right wheel angular speed command, positive forward [rad/s]",
-    |_, o| o.wheels.right_rad_s,
-);
-/// `cmd.v` [m/s].
-pub const CMD_V: Port = real(
-    "cmd.v",
-    2,
-    M_S,
-    "Linear speed after the velocity filter [m/s]",
-    |_, o| o.command.v_m_s,
-);
-/// `cmd.omega` [rad/s].
-pub const CMD_OMEGA: Port = real(
-    "cmd.omega",
-    3,
-    RAD_S,
-    "Angular speed after the velocity filter [rad/s]",
-    |_, o| o.command.omega_rad_s,
-);
-/// `polar.v` [m/s].
-pub const POLAR_V: Port = real(
-    "polar.v",
-    4,
-    M_S,
-    "Polar law linear speed v = k_rho*rho, before the filter [m/s]",
-    |_, o| o.polar_command.v_m_s,
-);
-/// `polar.omega` [rad/s].
-pub const POLAR_OMEGA: Port = real(
-    "polar.omega",
-    5,
-    RAD_S,
-    "Polar law angular speed k_alpha*alpha + k_beta*beta, before the filter [rad/s]",
-    |_, o| o.polar_command.omega_rad_s,
-);
-/// `polar.rho` [m].
-pub const POLAR_RHO: Port = real(
-    "polar.rho",
-    6,
-    M,
-    "Distance to the current target, eq. 1 [m]",
-    |_, o| o.polar.rho_m,
-);
-/// `polar.alpha` [rad].
-pub const POLAR_ALPHA: Port = real(
-    "polar.alpha",
-    7,
-    RAD,
-    "Bearing of the target relative to the heading, eq. 2 [rad]",
-    |_, o| o.polar.alpha_rad,
-);
-/// `polar.beta` [rad].
-pub const POLAR_BETA: Port = real(
-    "polar.beta",
-    8,
-    RAD,
-    "Target heading minus the bearing, eq. 3 [rad]",
-    |_, o| o.polar.beta_rad,
-);
-/// `mid.x` [m].
-pub const MID_X: Port = real(
-    "mid.x",
-    9,
-    M,
-    "Current target x: a middle goal, or the goal itself [m]",
-    |_, o| o.target.x(),
-);
-/// `mid.y` [m].
-pub const MID_Y: Port = real("mid.y", 10, M, "Current target y [m]", |_, o| o.target.y());
-/// `mid.theta` [rad].
-pub const MID_THETA: Port = real(
-    "mid.theta",
-    11,
-    RAD,
-    "Current target heading [rad]",
-    |_, o| o.target.theta(),
-);
-/// `apf.force.x`, the total force.
-pub const APF_FORCE_X: Port = real(
-    "apf.force.x",
-    12,
-    M,
-    "Total force -grad(U_att + U_rep), world x [m]",
-    |_, o| o.field.total().x,
-);
-/// `apf.force.y`.
-pub const APF_FORCE_Y: Port = real("apf.force.y", 13, M, "Total force, world y [m]", |_, o| {
-    o.field.total().y
-});
-/// `apf.attractive.x`.
-pub const APF_ATTRACTIVE_X: Port = real(
-    "apf.attractive.x",
-    14,
-    M,
-    "Attractive force zeta*(q_goal - q), world x [m]",
-    |_, o| o.field.attractive.x,
-);
-/// `apf.attractive.y`.
-pub const APF_ATTRACTIVE_Y: Port = real(
-    "apf.attractive.y",
-    15,
-    M,
-    "Attractive force, world y [m]",
-    |_, o| o.field.attractive.y,
-);
-/// `apf.repulsive.x`.
-pub const APF_REPULSIVE_X: Port = real(
-    "apf.repulsive.x",
-    16,
-    M,
-    "Repulsive force summed over obstacle clusters within q_star, world x [m]",
-    |_, o| o.field.repulsive.x,
-);
-/// `apf.repulsive.y`.
-pub const APF_REPULSIVE_Y: Port = real(
-    "apf.repulsive.y",
-    17,
-    M,
-    "Repulsive force, world y [m]",
-    |_, o| o.field.repulsive.y,
-);
-/// `obstacle.distance` [m]; `lidar.range_max` before the first step.
-pub const OBSTACLE_DISTANCE: Port = real(
-    "obstacle.distance",
-    18,
-    M,
-    "Distance from the base origin to the nearest valid return, or lidar.range_max without one [m]",
-    |_, o| o.obstacle_distance_m,
-);
-/// `obstacle.clusters`.
-pub const OBSTACLE_CLUSTERS: Port = integer(
-    "obstacle.clusters",
-    19,
-    "Number of obstacle clusters in the last scan",
-    |n, _| n.obstacles().len() as i32,
-);
-/// `status.code`.
-pub const STATUS_CODE: Port = integer(
-    "status.code",
-    20,
-    "0 driving, 1 arrived, 2 stuck or unreachable, 3 invalid input (safe stop), 4 escaping a local minimum",
-    |_, o| o.status.code(),
-);
-/// `filter.active`.
-pub const FILTER_ACTIVE: Port = Port {
-    name: "filter.active",
-    vr: Ref::AfterScan(21),
-    unit: None,
-    description: "True when the velocity filter changed the command in this step",
-    access: Access::Boolean(|_, o| o.filter_active),
-};
-/// `filter.status`. Its reference lies among the parameters', after `filter.cbf`.
-pub const FILTER_STATUS: Port = integer(
-    "filter.status",
-    59,
-    "0 passed through, 1 solved, 2 a row relaxed (safety kept over the acceleration limits), 3 solver failure: braking, 4 filter disabled",
-    |_, o| o.filter_status as i32,
-);
-/// `filter.slack`, beside `filter.status`.
-pub const FILTER_SLACK: Port = real(
-    "filter.slack",
-    60,
-    None,
-    "Largest slack of the QP filter's solve; non-zero: a row was relaxed",
-    |_, o| o.filter_slack,
-);
+const fn scan(name: &'static str, unit: Option<&'static str>, description: &'static str) -> Port {
+    Port {
+        name,
+        vr: Ref::At(SCAN_FIRST),
+        unit,
+        description,
+        access: Access::Scan,
+    }
+}
+
+const fn boolean(
+    name: &'static str,
+    k: u32,
+    description: &'static str,
+    get: fn(&Navigator, &StepOutput) -> bool,
+) -> Port {
+    Port {
+        name,
+        vr: Ref::AfterScan(k),
+        unit: None,
+        description,
+        access: Access::Boolean(get),
+    }
+}
+
+/// Declares each row as a named constant, and [`PORTS`] with every row in declaration
+/// order.
+macro_rules! ports {
+    ($($(#[$doc:meta])* $name:ident = $row:expr;)*) => {
+        $($(#[$doc])* pub const $name: Port = $row;)*
+        /// Every input and output, in value-reference order.
+        pub const PORTS: [Port; [$(stringify!($name)),*].len()] = [$($name),*];
+    };
+}
+
+#[rustfmt::skip]
+ports! {
+    /// `odom.x` [m].
+    ODOM_X = pose("odom.x", 0, M, "Odometry x position in the world frame [m]; non-finite: safe stop");
+    /// `odom.y` [m].
+    ODOM_Y = pose("odom.y", 1, M, "Odometry y position in the world frame [m]; non-finite: safe stop");
+    /// `odom.theta` [rad].
+    ODOM_THETA = pose("odom.theta", 2, RAD, "Odometry heading, counter-clockwise from world x [rad]; non-finite: safe stop");
+    /// `goal.x` [m].
+    GOAL_X = pose("goal.x", 3, M, "Goal x position in the world frame [m]; non-finite: safe stop");
+    /// `goal.y` [m].
+    GOAL_Y = pose("goal.y", 4, M, "Goal y position in the world frame [m]; non-finite: safe stop");
+    /// `goal.theta` [rad].
+    GOAL_THETA = pose("goal.theta", 5, RAD, "Goal heading [rad]; non-finite: safe stop");
+    /// `lidar.range`, one Real per beam [m] (`lidar.range[1]` … in FMI 2.0).
+    LIDAR_RANGE = scan("lidar.range", M, "Lidar range of this beam [m]; inf, NaN, 0, or outside [range_min, range_max]: no return");
+    /// `wheel.left` [rad/s].
+    WHEEL_LEFT = real("wheel.left", 0, RAD_S, "Left wheel angular speed command, positive forward [rad/s]", |_, o| o.wheels.left_rad_s);
+    /// `wheel.right` [rad/s].
+    WHEEL_RIGHT = real("wheel.right", 1, RAD_S, "Right wheel angular speed command, positive forward [rad/s]", |_, o| o.wheels.right_rad_s);
+    /// `cmd.v` [m/s].
+    CMD_V = real("cmd.v", 2, M_S, "Linear speed after the velocity filter [m/s]", |_, o| o.command.v_m_s);
+    /// `cmd.omega` [rad/s].
+    CMD_OMEGA = real("cmd.omega", 3, RAD_S, "Angular speed after the velocity filter [rad/s]", |_, o| o.command.omega_rad_s);
+    /// `polar.v` [m/s].
+    POLAR_V = real("polar.v", 4, M_S, "Polar law linear speed v = k_rho*rho, before the filter [m/s]", |_, o| o.polar_command.v_m_s);
+    /// `polar.omega` [rad/s].
+    POLAR_OMEGA = real("polar.omega", 5, RAD_S, "Polar law angular speed k_alpha*alpha + k_beta*beta, before the filter [rad/s]", |_, o| o.polar_command.omega_rad_s);
+    /// `polar.rho` [m].
+    POLAR_RHO = real("polar.rho", 6, M, "Distance to the current target, eq. 1 [m]", |_, o| o.polar.rho_m);
+    /// `polar.alpha` [rad].
+    POLAR_ALPHA = real("polar.alpha", 7, RAD, "Bearing of the target relative to the heading, eq. 2 [rad]", |_, o| o.polar.alpha_rad);
+    /// `polar.beta` [rad].
+    POLAR_BETA = real("polar.beta", 8, RAD, "Target heading minus the bearing, eq. 3 [rad]", |_, o| o.polar.beta_rad);
+    /// `mid.x` [m].
+    MID_X = real("mid.x", 9, M, "Current target x: a middle goal, or the goal itself [m]", |_, o| o.target.x());
+    /// `mid.y` [m].
+    MID_Y = real("mid.y", 10, M, "Current target y [m]", |_, o| o.target.y());
+    /// `mid.theta` [rad].
+    MID_THETA = real("mid.theta", 11, RAD, "Current target heading [rad]", |_, o| o.target.theta());
+    /// `apf.force.x`, the total force.
+    APF_FORCE_X = real("apf.force.x", 12, M, "Total force -grad(U_att + U_rep), world x [m]", |_, o| o.field.total().x);
+    /// `apf.force.y`.
+    APF_FORCE_Y = real("apf.force.y", 13, M, "Total force, world y [m]", |_, o| { o.field.total().y });
+    /// `apf.attractive.x`.
+    APF_ATTRACTIVE_X = real("apf.attractive.x", 14, M, "Attractive force zeta*(q_goal - q), world x [m]", |_, o| o.field.attractive.x);
+    /// `apf.attractive.y`.
+    APF_ATTRACTIVE_Y = real("apf.attractive.y", 15, M, "Attractive force, world y [m]", |_, o| o.field.attractive.y);
+    /// `apf.repulsive.x`.
+    APF_REPULSIVE_X = real("apf.repulsive.x", 16, M, "Repulsive force summed over obstacle clusters within q_star, world x [m]", |_, o| o.field.repulsive.x);
+    /// `apf.repulsive.y`.
+    APF_REPULSIVE_Y = real("apf.repulsive.y", 17, M, "Repulsive force, world y [m]", |_, o| o.field.repulsive.y);
+    /// `obstacle.distance` [m]; `lidar.range_max` before the first step.
+    OBSTACLE_DISTANCE = real("obstacle.distance", 18, M, "Distance from the base origin to the nearest valid return, or lidar.range_max without one [m]", |_, o| o.obstacle_distance_m);
+    /// `obstacle.clusters`.
+    OBSTACLE_CLUSTERS = integer("obstacle.clusters", 19, "Number of obstacle clusters in the last scan", |n, _| n.obstacles().len() as i32);
+    /// `status.code`.
+    STATUS_CODE = integer("status.code", 20, "0 driving, 1 arrived, 2 stuck or unreachable, 3 invalid input (safe stop), 4 escaping a local minimum", |_, o| o.status.code());
+    /// `filter.active`.
+    FILTER_ACTIVE = boolean("filter.active", 21, "True when the velocity filter changed the command in this step", |_, o| o.filter_active);
+    /// `filter.status`. Its reference lies among the parameters', after `filter.cbf`.
+    FILTER_STATUS = integer("filter.status", 59, "0 passed through, 1 solved, 2 a row relaxed (safety kept over the acceleration limits), 3 solver failure: braking, 4 filter disabled", |_, o| o.filter_status as i32);
+    /// `filter.slack`, beside `filter.status`.
+    FILTER_SLACK = real("filter.slack", 60, None, "Largest slack of the QP filter's solve; non-zero: a row was relaxed", |_, o| o.filter_slack);
+}
 
 /// The pose inputs, odometry then goal, in their value-reference order.
 pub const POSE_INPUTS: [Port; 6] = [ODOM_X, ODOM_Y, ODOM_THETA, GOAL_X, GOAL_Y, GOAL_THETA];
-
-/// Every input and output, in value-reference order.
-pub const PORTS: [Port; 31] = [
-    ODOM_X,
-    ODOM_Y,
-    ODOM_THETA,
-    GOAL_X,
-    GOAL_Y,
-    GOAL_THETA,
-    LIDAR_RANGE,
-    WHEEL_LEFT,
-    WHEEL_RIGHT,
-    CMD_V,
-    CMD_OMEGA,
-    POLAR_V,
-    POLAR_OMEGA,
-    POLAR_RHO,
-    POLAR_ALPHA,
-    POLAR_BETA,
-    MID_X,
-    MID_Y,
-    MID_THETA,
-    APF_FORCE_X,
-    APF_FORCE_Y,
-    APF_ATTRACTIVE_X,
-    APF_ATTRACTIVE_Y,
-    APF_REPULSIVE_X,
-    APF_REPULSIVE_Y,
-    OBSTACLE_DISTANCE,
-    OBSTACLE_CLUSTERS,
-    STATUS_CODE,
-    FILTER_ACTIVE,
-    FILTER_STATUS,
-    FILTER_SLACK,
-];
 
 /// What a closed loop sets each step: the navigator FMU's inputs.
 #[derive(Clone, Copy, Debug)]

@@ -19,7 +19,7 @@ use std::time::Instant;
 use fmi::fmi2::import::Fmi2Import;
 use fmi::fmi2::instance::{Common, InstanceCS};
 use fmi::traits::FmiImport;
-use fmu_importer::{Variables, fmi2};
+use fmu_importer::{Fmi2, Refs, Standard as _, Variables};
 
 use crate::msgs::{LaserScan, Odometry, Pose, PoseStamped, Twist};
 use crate::resample::{self, Beams, Resampler};
@@ -169,7 +169,7 @@ pub struct FmuNavigator {
     inst: InstanceCS,
     _import: Fmi2Import,
     vars: Variables,
-    refs: fmi2::Refs,
+    refs: Refs,
     params: Vec<(String, f64)>,
     beams: Beams,
     /// Scratch for the inputs of a step.
@@ -181,9 +181,9 @@ impl FmuNavigator {
     /// or 1) and initialises it. Every refused parameter is an error naming it.
     pub fn load(path: &Path, instance: &str, params: Vec<(String, f64)>) -> anyhow::Result<Self> {
         use anyhow::Context as _;
-        let import = fmi2::load(path)?;
+        let import = Fmi2::load(path)?;
         let md = import.model_description();
-        let vars = fmi2::variables(&import);
+        let vars = Fmi2::variables(&import)?;
         let count = vars.beams;
         let start = |name: &str| -> anyhow::Result<f64> {
             if let Some((_, v)) = params.iter().rev().find(|(n, _)| n == name) {
@@ -208,11 +208,10 @@ impl FmuNavigator {
             angle_min_rad: start("lidar.angle_min")?,
             angle_increment_rad: start("lidar.angle_increment")?,
         };
-        let refs = fmi2::Refs::new(&vars)?;
-        let mut inst = import
-            .instantiate_cs(instance, false, true)
+        let refs = Refs::new::<Fmi2>(&vars)?;
+        let mut inst = Fmi2::instantiate(&import, instance, true)
             .map_err(|e| anyhow::anyhow!("{}: instantiating: {e}", path.display()))?;
-        fmi2::initialise(&mut inst, &vars, &params)
+        fmu_importer::initialise::<Fmi2>(&mut inst, &vars, &params)
             .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
         Ok(Self {
             inst,
@@ -245,8 +244,9 @@ impl Navigator for FmuNavigator {
             ranges,
             h_s,
         };
-        let c = fmi2::step(&mut self.inst, &self.refs, t_s, inputs, &mut self.values)
-            .map_err(|e| e.to_string())?;
+        let c =
+            fmu_importer::step::<Fmi2>(&mut self.inst, &self.refs, t_s, inputs, &mut self.values)
+                .map_err(|e| e.to_string())?;
         Ok(Step {
             v_m_s: c.v_m_s,
             omega_rad_s: c.omega_rad_s,
@@ -258,7 +258,8 @@ impl Navigator for FmuNavigator {
 
     fn reset(&mut self) -> Result<(), String> {
         Common::reset(&mut self.inst).map_err(|e| format!("fmi2Reset: {e}"))?;
-        fmi2::initialise(&mut self.inst, &self.vars, &self.params).map_err(|e| e.to_string())
+        fmu_importer::initialise::<Fmi2>(&mut self.inst, &self.vars, &self.params)
+            .map_err(|e| e.to_string())
     }
 }
 

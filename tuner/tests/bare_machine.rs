@@ -1,6 +1,10 @@
-//! The main job needs nothing but a Rust toolchain: the default dependency trees of its
-//! binaries (`fmu`'s packager, `tuner`) hold no crate that needs a system package. `fmi-sys`
-//! runs bindgen, which needs libclang; it belongs to the `fmu-backend` feature only.
+//! What each binary links, from its dependency tree:
+//!
+//! - the main job needs nothing but a Rust toolchain: the default trees of its binaries
+//!   (`fmu`'s packager, `tuner`) hold no crate that needs a system package. `fmi-sys` runs
+//!   bindgen, which needs libclang; it belongs to the `fmu-backend` feature only;
+//! - the ROS 2 node runs on a robot: it links the navigator FMU's importer and ROS 2, and
+//!   nothing of the tuner.
 
 use std::process::Command;
 
@@ -84,6 +88,23 @@ fn the_fmu_backend_feature_does_pull_the_importer() {
             tree.lines()
                 .any(|l| l.split_whitespace().next() == Some(name)),
             "{name} not in the fmu-backend tree"
+        );
+    }
+}
+
+#[test]
+fn the_node_links_the_importer_and_ros_2_and_nothing_of_the_tuner() {
+    let tree = default_tree("kobuki-ros2");
+    for needed in ["kobuki-ros2", "fmu-importer", "fmi", "ros2-client", "clap"] {
+        assert!(
+            tree.iter().any(|c| c == needed),
+            "the node's tree lacks {needed}: {tree:?}"
+        );
+    }
+    for banned in ["tuner", "argmin", "plotters", "rayon", "indicatif"] {
+        assert!(
+            !tree.iter().any(|c| c == banned),
+            "the node's tree holds {banned}: a robot's binary links what it runs"
         );
     }
 }

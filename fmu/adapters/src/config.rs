@@ -197,23 +197,48 @@ impl Config {
 }
 
 /// How a model's description follows from its build settings: its configuration file, its
-/// variable table for a beam count, and the description around the table.
+/// variable table for a beam count, and the model's own facts around the table.
 #[derive(Clone, Copy, Debug)]
 pub struct Layout {
+    /// The FMU's `modelIdentifier`, which is its model name too.
+    pub model_identifier: &'static str,
+    /// The model's description in the XML.
+    pub description: &'static str,
+    /// The default experiment's stop time [s]; it starts at 0 with steps of 0.05 s.
+    pub stop_time_s: f64,
     /// The file in `resources/`, e.g. `navigator.cfg`.
     pub file: &'static str,
     /// The variable table for a beam count.
     pub table: fn(usize) -> Vec<Variable>,
-    /// The description around a table.
-    pub describe: fn(Vec<Variable>) -> Description,
 }
 
 impl Layout {
+    /// The description around a variable table: what the XML and the binary both use.
+    pub fn describe(&self, vars: Vec<Variable>) -> Description {
+        Description::new(
+            self.model_identifier,
+            self.model_identifier,
+            self.description,
+            env!("CARGO_PKG_VERSION"),
+            Some(fmi_shell::DefaultExperiment {
+                start_time_s: 0.0,
+                stop_time_s: self.stop_time_s,
+                step_size_s: 0.05,
+            }),
+            vars,
+        )
+    }
+
+    /// The description for `beams` beams with the table's own start values.
+    pub fn description(&self, beams: usize) -> Description {
+        self.describe((self.table)(beams))
+    }
+
     /// The description with `cfg`'s beams and start values.
     pub fn configured(&self, cfg: &Config) -> Result<Description, ConfigError> {
         let mut vars = (self.table)(cfg.beams);
         apply_starts(&mut vars, &cfg.starts)?;
-        Ok((self.describe)(vars))
+        Ok(self.describe(vars))
     }
 
     /// Reads `<resources>/<file>`, with its start values checked against the variable

@@ -7,7 +7,7 @@
 use std::path::Path;
 
 use fmi_shell::variables::{BoolRef, IntRef, RealRef, TableBuilder, Valid, Variability, Variable};
-use fmi_shell::{DefaultExperiment, Description, Error, Model, Report, Store};
+use fmi_shell::{Description, Error, Model, Report, Store};
 
 use crate::config::{Layout, apply_starts};
 use navigator::geometry::pose2;
@@ -145,30 +145,16 @@ fn table(beams: usize) -> (Vec<Variable>, Refs) {
 
 /// The FMU's description for `beams` lidar beams (what the packager writes as XML).
 pub fn description(beams: usize) -> Description {
-    describe(table(beams).0)
-}
-
-/// The description around a variable table: what the XML and the binary both use.
-fn describe(vars: Vec<Variable>) -> Description {
-    Description::new(
-        MODEL_IDENTIFIER,
-        MODEL_IDENTIFIER,
-        "Kobuki navigator: artificial potential field middle goals followed by a polar-coordinate feedback law, from lidar and odometry to wheel speeds",
-        env!("CARGO_PKG_VERSION"),
-        Some(DefaultExperiment {
-            start_time_s: 0.0,
-            stop_time_s: 30.0,
-            step_size_s: 0.05,
-        }),
-        vars,
-    )
+    LAYOUT.description(beams)
 }
 
 /// How the description follows from `resources/navigator.cfg`.
 pub const LAYOUT: Layout = Layout {
+    model_identifier: MODEL_IDENTIFIER,
+    description: "Kobuki navigator: artificial potential field middle goals followed by a polar-coordinate feedback law, from lidar and odometry to wheel speeds",
+    stop_time_s: 30.0,
     file: CONFIG_FILE,
     table: |beams| table(beams).0,
-    describe,
 };
 
 /// The navigator bound to the FMI shell.
@@ -229,7 +215,7 @@ impl Model for NavigatorFmu {
         let beams = cfg.beams;
         let (mut vars, refs) = table(beams);
         apply_starts(&mut vars, &cfg.starts).map_err(Error::model)?;
-        let desc = describe(vars);
+        let desc = LAYOUT.describe(vars);
         let nav = Navigator::new(Params::with_beams(beams)).map_err(Error::model)?;
         Ok((
             Self {

@@ -13,7 +13,7 @@ use std::sync::Arc;
 use fmi_shell::variables::{
     BoolRef, IntRef, RealRef, StrRef, TableBuilder, Valid, Variability, Variable,
 };
-use fmi_shell::{DefaultExperiment, Description, Error, Model, Report, Store};
+use fmi_shell::{Description, Error, Model, Report, Store};
 
 use models::kobuki::{Kobuki, KobukiParams};
 use models::lidar::{Lidar, LidarSpec};
@@ -374,30 +374,16 @@ fn table(beams: usize) -> (Vec<Variable>, Refs) {
 
 /// The plant FMU's description for `beams` lidar beams.
 pub fn description(beams: usize) -> Description {
-    describe(table(beams).0)
-}
-
-/// The description around a variable table: what the XML and the binary both use.
-fn describe(vars: Vec<Variable>) -> Description {
-    Description::new(
-        MODEL_IDENTIFIER,
-        MODEL_IDENTIFIER,
-        "Kobuki base (motor lag, speed and acceleration limits, encoder odometry) with a simulated RPLidar A2 in a static world",
-        env!("CARGO_PKG_VERSION"),
-        Some(DefaultExperiment {
-            start_time_s: 0.0,
-            stop_time_s: 60.0,
-            step_size_s: 0.05,
-        }),
-        vars,
-    )
+    LAYOUT.description(beams)
 }
 
 /// How the description follows from `resources/plant.cfg`.
 pub const LAYOUT: Layout = Layout {
+    model_identifier: MODEL_IDENTIFIER,
+    description: "Kobuki base (motor lag, speed and acceleration limits, encoder odometry) with a simulated RPLidar A2 in a static world",
+    stop_time_s: 60.0,
     file: CONFIG_FILE,
     table: |beams| table(beams).0,
-    describe,
 };
 
 /// The plant bound to the FMI shell.
@@ -537,7 +523,7 @@ impl Model for PlantFmu {
         let beams = cfg.beams;
         let (mut vars, refs) = table(beams);
         apply_starts(&mut vars, &cfg.starts).map_err(Error::model)?;
-        let desc = describe(vars);
+        let desc = LAYOUT.describe(vars);
         let world = Arc::new(World::default());
         let caster = Arc::new(RayCaster::new(&world));
         let spec = LidarSpec::rplidar_a2(beams);

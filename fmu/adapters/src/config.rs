@@ -197,9 +197,10 @@ impl Config {
 }
 
 /// How a model's description follows from its build settings: its configuration file, its
-/// variable table for a beam count, and the model's own facts around the table.
+/// variable table for a beam count (with the model's slots `R` in it), and the model's own
+/// facts around the table.
 #[derive(Clone, Copy, Debug)]
-pub struct Layout {
+pub struct Layout<R> {
     /// The FMU's `modelIdentifier`, which is its model name too.
     pub model_identifier: &'static str,
     /// The model's description in the XML.
@@ -208,11 +209,11 @@ pub struct Layout {
     pub stop_time_s: f64,
     /// The file in `resources/`, e.g. `navigator.cfg`.
     pub file: &'static str,
-    /// The variable table for a beam count.
-    pub table: fn(usize) -> Vec<Variable>,
+    /// The variable table for a beam count, and where the model finds each variable in it.
+    pub table: fn(usize) -> (Vec<Variable>, R),
 }
 
-impl Layout {
+impl<R> Layout<R> {
     /// The description around a variable table: what the XML and the binary both use.
     pub fn describe(&self, vars: Vec<Variable>) -> Description {
         Description::new(
@@ -231,12 +232,24 @@ impl Layout {
 
     /// The description for `beams` beams with the table's own start values.
     pub fn description(&self, beams: usize) -> Description {
-        self.describe((self.table)(beams))
+        self.describe((self.table)(beams).0)
+    }
+
+    /// What `fmi2Instantiate` needs: the configuration in `resources` read and checked, the
+    /// beam count, the model's slots, and the description with the configured start values.
+    pub fn instantiate(
+        &self,
+        resources: Option<&Path>,
+    ) -> Result<(usize, R, Description), ConfigError> {
+        let cfg = self.read(resources)?;
+        let (mut vars, refs) = (self.table)(cfg.beams);
+        apply_starts(&mut vars, &cfg.starts)?;
+        Ok((cfg.beams, refs, self.describe(vars)))
     }
 
     /// The description with `cfg`'s beams and start values.
     pub fn configured(&self, cfg: &Config) -> Result<Description, ConfigError> {
-        let mut vars = (self.table)(cfg.beams);
+        let mut vars = (self.table)(cfg.beams).0;
         apply_starts(&mut vars, &cfg.starts)?;
         Ok(self.describe(vars))
     }

@@ -9,7 +9,7 @@ use std::path::Path;
 use fmi_shell::variables::{BoolRef, IntRef, RealRef, TableBuilder, Valid, Variability, Variable};
 use fmi_shell::{Description, Error, Model, Report, Store};
 
-use crate::config::{Layout, apply_starts};
+use crate::config::Layout;
 use navigator::geometry::pose2;
 use navigator::interface::{Access, OBSTACLE_DISTANCE, PORTS, POSE_INPUTS};
 use navigator::params::table::{self, Access as ParamAccess};
@@ -21,9 +21,10 @@ pub const MODEL_IDENTIFIER: &str = "KobukiNavigator";
 /// The configuration file the packager writes into `resources/`.
 pub const CONFIG_FILE: &str = "navigator.cfg";
 
-/// Slots of every variable in the store.
+/// Slots of every variable in the store (what the model reads and writes; opaque to
+/// other crates).
 #[derive(Clone, Debug)]
-struct Refs {
+pub struct Refs {
     /// The pose inputs, in [`POSE_INPUTS`] order.
     pose: [RealRef; 6],
     lidar_first: RealRef,
@@ -149,12 +150,12 @@ pub fn description(beams: usize) -> Description {
 }
 
 /// How the description follows from `resources/navigator.cfg`.
-pub const LAYOUT: Layout = Layout {
+pub const LAYOUT: Layout<Refs> = Layout {
     model_identifier: MODEL_IDENTIFIER,
     description: "Kobuki navigator: artificial potential field middle goals followed by a polar-coordinate feedback law, from lidar and odometry to wheel speeds",
     stop_time_s: 30.0,
     file: CONFIG_FILE,
-    table: |beams| table(beams).0,
+    table,
 };
 
 /// The navigator bound to the FMI shell.
@@ -211,11 +212,7 @@ impl Model for NavigatorFmu {
     const MODEL_IDENTIFIER: &'static str = MODEL_IDENTIFIER;
 
     fn instantiate(resources: Option<&Path>) -> Result<(Self, Description), Error> {
-        let cfg = LAYOUT.read(resources).map_err(Error::model)?;
-        let beams = cfg.beams;
-        let (mut vars, refs) = table(beams);
-        apply_starts(&mut vars, &cfg.starts).map_err(Error::model)?;
-        let desc = LAYOUT.describe(vars);
+        let (beams, refs, desc) = LAYOUT.instantiate(resources).map_err(Error::model)?;
         let nav = Navigator::new(Params::with_beams(beams)).map_err(Error::model)?;
         Ok((
             Self {

@@ -22,7 +22,7 @@ use models::raycast::RayCaster;
 use models::world::World;
 use state_codec::{Reader, Writer};
 
-use crate::config::{Layout, apply_starts};
+use crate::config::Layout;
 
 /// The plant FMU's `modelIdentifier`.
 pub const MODEL_IDENTIFIER: &str = "KobukiPlant";
@@ -139,8 +139,10 @@ pub const PORTS: [Port; 11] = {
     ]
 };
 
+/// Slots of every variable in the store (what the model reads and writes; opaque to
+/// other crates).
 #[derive(Clone, Copy, Debug)]
-struct Refs {
+pub struct Refs {
     wheel: [RealRef; 2],
     odom: [RealRef; 3],
     lidar_first: RealRef,
@@ -378,12 +380,12 @@ pub fn description(beams: usize) -> Description {
 }
 
 /// How the description follows from `resources/plant.cfg`.
-pub const LAYOUT: Layout = Layout {
+pub const LAYOUT: Layout<Refs> = Layout {
     model_identifier: MODEL_IDENTIFIER,
     description: "Kobuki base (motor lag, speed and acceleration limits, encoder odometry) with a simulated RPLidar A2 in a static world",
     stop_time_s: 60.0,
     file: CONFIG_FILE,
-    table: |beams| table(beams).0,
+    table,
 };
 
 /// The plant bound to the FMI shell.
@@ -519,11 +521,7 @@ impl Model for PlantFmu {
     const MODEL_IDENTIFIER: &'static str = MODEL_IDENTIFIER;
 
     fn instantiate(resources: Option<&Path>) -> Result<(Self, Description), Error> {
-        let cfg = LAYOUT.read(resources).map_err(Error::model)?;
-        let beams = cfg.beams;
-        let (mut vars, refs) = table(beams);
-        apply_starts(&mut vars, &cfg.starts).map_err(Error::model)?;
-        let desc = LAYOUT.describe(vars);
+        let (beams, refs, desc) = LAYOUT.instantiate(resources).map_err(Error::model)?;
         let world = Arc::new(World::default());
         let caster = Arc::new(RayCaster::new(&world));
         let spec = LidarSpec::rplidar_a2(beams);

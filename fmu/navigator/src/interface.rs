@@ -14,6 +14,9 @@
 //! Adding an output: one row here with the first free reference after every other row (so
 //! that no reference moves), and the value it reads from the step.
 
+use Access::{Boolean, Integer, Pose, Real, Scan};
+use Ref::{AfterScan, At};
+
 use crate::geometry::Planar;
 use crate::{Navigator, StepOutput};
 
@@ -87,69 +90,20 @@ const RAD: Option<&str> = Some("rad");
 const RAD_S: Option<&str> = Some("rad/s");
 const M_S: Option<&str> = Some("m/s");
 
-const fn pose(name: &'static str, i: usize, unit: Option<&'static str>, d: &'static str) -> Port {
-    Port {
-        name,
-        vr: Ref::At(i as u32),
-        unit,
-        description: d,
-        access: Access::Pose(i),
-    }
-}
-
-const fn real(
+/// One row of the table.
+const fn row(
     name: &'static str,
-    k: u32,
+    vr: Ref,
     unit: Option<&'static str>,
     description: &'static str,
-    get: fn(&Navigator, &StepOutput) -> f64,
+    access: Access,
 ) -> Port {
     Port {
         name,
-        vr: Ref::AfterScan(k),
+        vr,
         unit,
         description,
-        access: Access::Real(get),
-    }
-}
-
-const fn integer(
-    name: &'static str,
-    k: u32,
-    description: &'static str,
-    get: fn(&Navigator, &StepOutput) -> i32,
-) -> Port {
-    Port {
-        name,
-        vr: Ref::AfterScan(k),
-        unit: None,
-        description,
-        access: Access::Integer(get),
-    }
-}
-
-const fn scan(name: &'static str, unit: Option<&'static str>, description: &'static str) -> Port {
-    Port {
-        name,
-        vr: Ref::At(SCAN_FIRST),
-        unit,
-        description,
-        access: Access::Scan,
-    }
-}
-
-const fn boolean(
-    name: &'static str,
-    k: u32,
-    description: &'static str,
-    get: fn(&Navigator, &StepOutput) -> bool,
-) -> Port {
-    Port {
-        name,
-        vr: Ref::AfterScan(k),
-        unit: None,
-        description,
-        access: Access::Boolean(get),
+        access,
     }
 }
 
@@ -166,67 +120,67 @@ macro_rules! ports {
 #[rustfmt::skip]
 ports! {
     /// `odom.x` [m].
-    ODOM_X = pose("odom.x", 0, M, "Odometry x position in the world frame [m]; non-finite: safe stop");
+    ODOM_X = row("odom.x", At(0), M, "Odometry x position in the world frame [m]; non-finite: safe stop", Pose(0));
     /// `odom.y` [m].
-    ODOM_Y = pose("odom.y", 1, M, "Odometry y position in the world frame [m]; non-finite: safe stop");
+    ODOM_Y = row("odom.y", At(1), M, "Odometry y position in the world frame [m]; non-finite: safe stop", Pose(1));
     /// `odom.theta` [rad].
-    ODOM_THETA = pose("odom.theta", 2, RAD, "Odometry heading, counter-clockwise from world x [rad]; non-finite: safe stop");
+    ODOM_THETA = row("odom.theta", At(2), RAD, "Odometry heading, counter-clockwise from world x [rad]; non-finite: safe stop", Pose(2));
     /// `goal.x` [m].
-    GOAL_X = pose("goal.x", 3, M, "Goal x position in the world frame [m]; non-finite: safe stop");
+    GOAL_X = row("goal.x", At(3), M, "Goal x position in the world frame [m]; non-finite: safe stop", Pose(3));
     /// `goal.y` [m].
-    GOAL_Y = pose("goal.y", 4, M, "Goal y position in the world frame [m]; non-finite: safe stop");
+    GOAL_Y = row("goal.y", At(4), M, "Goal y position in the world frame [m]; non-finite: safe stop", Pose(4));
     /// `goal.theta` [rad].
-    GOAL_THETA = pose("goal.theta", 5, RAD, "Goal heading [rad]; non-finite: safe stop");
+    GOAL_THETA = row("goal.theta", At(5), RAD, "Goal heading [rad]; non-finite: safe stop", Pose(5));
     /// `lidar.range`, one Real per beam [m] (`lidar.range[1]` … in FMI 2.0).
-    LIDAR_RANGE = scan("lidar.range", M, "Lidar range of this beam [m]; inf, NaN, 0, or outside [range_min, range_max]: no return");
+    LIDAR_RANGE = row("lidar.range", At(SCAN_FIRST), M, "Lidar range of this beam [m]; inf, NaN, 0, or outside [range_min, range_max]: no return", Scan);
     /// `wheel.left` [rad/s].
-    WHEEL_LEFT = real("wheel.left", 0, RAD_S, "Left wheel angular speed command, positive forward [rad/s]", |_, o| o.wheels.left_rad_s);
+    WHEEL_LEFT = row("wheel.left", AfterScan(0), RAD_S, "Left wheel angular speed command, positive forward [rad/s]", Real(|_, o| o.wheels.left_rad_s));
     /// `wheel.right` [rad/s].
-    WHEEL_RIGHT = real("wheel.right", 1, RAD_S, "Right wheel angular speed command, positive forward [rad/s]", |_, o| o.wheels.right_rad_s);
+    WHEEL_RIGHT = row("wheel.right", AfterScan(1), RAD_S, "Right wheel angular speed command, positive forward [rad/s]", Real(|_, o| o.wheels.right_rad_s));
     /// `cmd.v` [m/s].
-    CMD_V = real("cmd.v", 2, M_S, "Linear speed after the velocity filter [m/s]", |_, o| o.command.v_m_s);
+    CMD_V = row("cmd.v", AfterScan(2), M_S, "Linear speed after the velocity filter [m/s]", Real(|_, o| o.command.v_m_s));
     /// `cmd.omega` [rad/s].
-    CMD_OMEGA = real("cmd.omega", 3, RAD_S, "Angular speed after the velocity filter [rad/s]", |_, o| o.command.omega_rad_s);
+    CMD_OMEGA = row("cmd.omega", AfterScan(3), RAD_S, "Angular speed after the velocity filter [rad/s]", Real(|_, o| o.command.omega_rad_s));
     /// `polar.v` [m/s].
-    POLAR_V = real("polar.v", 4, M_S, "Polar law linear speed v = k_rho*rho, before the filter [m/s]", |_, o| o.polar_command.v_m_s);
+    POLAR_V = row("polar.v", AfterScan(4), M_S, "Polar law linear speed v = k_rho*rho, before the filter [m/s]", Real(|_, o| o.polar_command.v_m_s));
     /// `polar.omega` [rad/s].
-    POLAR_OMEGA = real("polar.omega", 5, RAD_S, "Polar law angular speed k_alpha*alpha + k_beta*beta, before the filter [rad/s]", |_, o| o.polar_command.omega_rad_s);
+    POLAR_OMEGA = row("polar.omega", AfterScan(5), RAD_S, "Polar law angular speed k_alpha*alpha + k_beta*beta, before the filter [rad/s]", Real(|_, o| o.polar_command.omega_rad_s));
     /// `polar.rho` [m].
-    POLAR_RHO = real("polar.rho", 6, M, "Distance to the current target, eq. 1 [m]", |_, o| o.polar.rho_m);
+    POLAR_RHO = row("polar.rho", AfterScan(6), M, "Distance to the current target, eq. 1 [m]", Real(|_, o| o.polar.rho_m));
     /// `polar.alpha` [rad].
-    POLAR_ALPHA = real("polar.alpha", 7, RAD, "Bearing of the target relative to the heading, eq. 2 [rad]", |_, o| o.polar.alpha_rad);
+    POLAR_ALPHA = row("polar.alpha", AfterScan(7), RAD, "Bearing of the target relative to the heading, eq. 2 [rad]", Real(|_, o| o.polar.alpha_rad));
     /// `polar.beta` [rad].
-    POLAR_BETA = real("polar.beta", 8, RAD, "Target heading minus the bearing, eq. 3 [rad]", |_, o| o.polar.beta_rad);
+    POLAR_BETA = row("polar.beta", AfterScan(8), RAD, "Target heading minus the bearing, eq. 3 [rad]", Real(|_, o| o.polar.beta_rad));
     /// `mid.x` [m].
-    MID_X = real("mid.x", 9, M, "Current target x: a middle goal, or the goal itself [m]", |_, o| o.target.x());
+    MID_X = row("mid.x", AfterScan(9), M, "Current target x: a middle goal, or the goal itself [m]", Real(|_, o| o.target.x()));
     /// `mid.y` [m].
-    MID_Y = real("mid.y", 10, M, "Current target y [m]", |_, o| o.target.y());
+    MID_Y = row("mid.y", AfterScan(10), M, "Current target y [m]", Real(|_, o| o.target.y()));
     /// `mid.theta` [rad].
-    MID_THETA = real("mid.theta", 11, RAD, "Current target heading [rad]", |_, o| o.target.theta());
+    MID_THETA = row("mid.theta", AfterScan(11), RAD, "Current target heading [rad]", Real(|_, o| o.target.theta()));
     /// `apf.force.x`, the total force.
-    APF_FORCE_X = real("apf.force.x", 12, M, "Total force -grad(U_att + U_rep), world x [m]", |_, o| o.field.total().x);
+    APF_FORCE_X = row("apf.force.x", AfterScan(12), M, "Total force -grad(U_att + U_rep), world x [m]", Real(|_, o| o.field.total().x));
     /// `apf.force.y`.
-    APF_FORCE_Y = real("apf.force.y", 13, M, "Total force, world y [m]", |_, o| { o.field.total().y });
+    APF_FORCE_Y = row("apf.force.y", AfterScan(13), M, "Total force, world y [m]", Real(|_, o| { o.field.total().y }));
     /// `apf.attractive.x`.
-    APF_ATTRACTIVE_X = real("apf.attractive.x", 14, M, "Attractive force zeta*(q_goal - q), world x [m]", |_, o| o.field.attractive.x);
+    APF_ATTRACTIVE_X = row("apf.attractive.x", AfterScan(14), M, "Attractive force zeta*(q_goal - q), world x [m]", Real(|_, o| o.field.attractive.x));
     /// `apf.attractive.y`.
-    APF_ATTRACTIVE_Y = real("apf.attractive.y", 15, M, "Attractive force, world y [m]", |_, o| o.field.attractive.y);
+    APF_ATTRACTIVE_Y = row("apf.attractive.y", AfterScan(15), M, "Attractive force, world y [m]", Real(|_, o| o.field.attractive.y));
     /// `apf.repulsive.x`.
-    APF_REPULSIVE_X = real("apf.repulsive.x", 16, M, "Repulsive force summed over obstacle clusters within q_star, world x [m]", |_, o| o.field.repulsive.x);
+    APF_REPULSIVE_X = row("apf.repulsive.x", AfterScan(16), M, "Repulsive force summed over obstacle clusters within q_star, world x [m]", Real(|_, o| o.field.repulsive.x));
     /// `apf.repulsive.y`.
-    APF_REPULSIVE_Y = real("apf.repulsive.y", 17, M, "Repulsive force, world y [m]", |_, o| o.field.repulsive.y);
+    APF_REPULSIVE_Y = row("apf.repulsive.y", AfterScan(17), M, "Repulsive force, world y [m]", Real(|_, o| o.field.repulsive.y));
     /// `obstacle.distance` [m]; `lidar.range_max` before the first step.
-    OBSTACLE_DISTANCE = real("obstacle.distance", 18, M, "Distance from the base origin to the nearest valid return, or lidar.range_max without one [m]", |_, o| o.obstacle_distance_m);
+    OBSTACLE_DISTANCE = row("obstacle.distance", AfterScan(18), M, "Distance from the base origin to the nearest valid return, or lidar.range_max without one [m]", Real(|_, o| o.obstacle_distance_m));
     /// `obstacle.clusters`.
-    OBSTACLE_CLUSTERS = integer("obstacle.clusters", 19, "Number of obstacle clusters in the last scan", |n, _| n.obstacles().len() as i32);
+    OBSTACLE_CLUSTERS = row("obstacle.clusters", AfterScan(19), None, "Number of obstacle clusters in the last scan", Integer(|n, _| n.obstacles().len() as i32));
     /// `status.code`.
-    STATUS_CODE = integer("status.code", 20, "0 driving, 1 arrived, 2 stuck or unreachable, 3 invalid input (safe stop), 4 escaping a local minimum", |_, o| o.status.code());
+    STATUS_CODE = row("status.code", AfterScan(20), None, "0 driving, 1 arrived, 2 stuck or unreachable, 3 invalid input (safe stop), 4 escaping a local minimum", Integer(|_, o| o.status.code()));
     /// `filter.active`.
-    FILTER_ACTIVE = boolean("filter.active", 21, "True when the velocity filter changed the command in this step", |_, o| o.filter_active);
+    FILTER_ACTIVE = row("filter.active", AfterScan(21), None, "True when the velocity filter changed the command in this step", Boolean(|_, o| o.filter_active));
     /// `filter.status`. Its reference lies among the parameters', after `filter.cbf`.
-    FILTER_STATUS = integer("filter.status", 59, "0 passed through, 1 solved, 2 a row relaxed (safety kept over the acceleration limits), 3 solver failure: braking, 4 filter disabled", |_, o| o.filter_status as i32);
+    FILTER_STATUS = row("filter.status", AfterScan(59), None, "0 passed through, 1 solved, 2 a row relaxed (safety kept over the acceleration limits), 3 solver failure: braking, 4 filter disabled", Integer(|_, o| o.filter_status as i32));
     /// `filter.slack`, beside `filter.status`.
-    FILTER_SLACK = real("filter.slack", 60, None, "Largest slack of the QP filter's solve; non-zero: a row was relaxed", |_, o| o.filter_slack);
+    FILTER_SLACK = row("filter.slack", AfterScan(60), None, "Largest slack of the QP filter's solve; non-zero: a row was relaxed", Real(|_, o| o.filter_slack));
 }
 
 /// The pose inputs, odometry then goal, in their value-reference order.

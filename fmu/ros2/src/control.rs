@@ -129,35 +129,15 @@ impl Brake {
     }
 }
 
-/// What the FMU computed in one step.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Step {
-    /// `cmd.v` [m/s].
-    pub v_m_s: f64,
-    /// `cmd.omega` [rad/s].
-    pub omega_rad_s: f64,
-    /// `mid.x`, `mid.y` [m], `mid.theta` [rad].
-    pub mid: (f64, f64, f64),
-    /// `status.code`.
-    pub status: i32,
-    /// `filter.status`.
-    pub filter_status: i32,
-}
+/// What one FMU step answers: the navigator interface's [`fmu_importer::Control`].
+pub use fmu_importer::Control as Step;
 
 /// The navigator the node steps: the FMU, or anything with its step and reset.
 pub trait Navigator {
     /// The FMU's beam geometry.
     fn beams(&self) -> Beams;
-    /// One `fmi2DoStep` from `t_s` by `h_s` [s] with the pose and goal (x [m], y [m],
-    /// θ [rad]) and the ranges [m].
-    fn step(
-        &mut self,
-        t_s: f64,
-        h_s: f64,
-        odom: (f64, f64, f64),
-        goal: (f64, f64, f64),
-        ranges: &[f64],
-    ) -> Result<Step, String>;
+    /// One `fmi2DoStep` from `t_s` [s] by `inputs.h_s`.
+    fn step(&mut self, t_s: f64, inputs: fmu_importer::Inputs<'_>) -> Result<Step, String>;
     /// Back to the state after initialisation, parameters kept.
     fn reset(&mut self) -> Result<(), String>;
 }
@@ -230,30 +210,9 @@ impl Navigator for FmuNavigator {
         self.beams
     }
 
-    fn step(
-        &mut self,
-        t_s: f64,
-        h_s: f64,
-        odom: (f64, f64, f64),
-        goal: (f64, f64, f64),
-        ranges: &[f64],
-    ) -> Result<Step, String> {
-        let inputs = fmu_importer::Inputs {
-            odom,
-            goal,
-            ranges,
-            h_s,
-        };
-        let c =
-            fmu_importer::step::<Fmi2>(&mut self.inst, &self.refs, t_s, inputs, &mut self.values)
-                .map_err(|e| e.to_string())?;
-        Ok(Step {
-            v_m_s: c.v_m_s,
-            omega_rad_s: c.omega_rad_s,
-            mid: c.mid,
-            status: c.status,
-            filter_status: c.filter_status,
-        })
+    fn step(&mut self, t_s: f64, inputs: fmu_importer::Inputs<'_>) -> Result<Step, String> {
+        fmu_importer::step::<Fmi2>(&mut self.inst, &self.refs, t_s, inputs, &mut self.values)
+            .map_err(|e| e.to_string())
     }
 
     fn reset(&mut self) -> Result<(), String> {
@@ -495,9 +454,13 @@ impl<N: Navigator> Control<N> {
                 unreachable!("input_brake checked both")
             };
             let t0 = Instant::now();
-            let r = self
-                .nav
-                .step(self.fmu_time_s, h_s, *odom, *goal, &self.ranges);
+            let inputs = fmu_importer::Inputs {
+                odom: *odom,
+                goal: *goal,
+                ranges: &self.ranges,
+                h_s,
+            };
+            let r = self.nav.step(self.fmu_time_s, inputs);
             step_s = Some(t0.elapsed().as_secs_f64());
             match r {
                 Ok(s) if s.v_m_s.is_finite() && s.omega_rad_s.is_finite() => {

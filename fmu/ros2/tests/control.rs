@@ -250,20 +250,13 @@ impl Navigator for Failing {
     fn beams(&self) -> Beams {
         self.fmu.beams()
     }
-    fn step(
-        &mut self,
-        t_s: f64,
-        h_s: f64,
-        odom: (f64, f64, f64),
-        goal: (f64, f64, f64),
-        ranges: &[f64],
-    ) -> Result<Step, String> {
+    fn step(&mut self, t_s: f64, inputs: fmu_importer::Inputs<'_>) -> Result<Step, String> {
         let k = self.calls;
         self.calls += 1;
         if self.fail.contains(&k) {
             return Err("fmi2DoStep returned fmi2Error".into());
         }
-        self.fmu.step(t_s, h_s, odom, goal, ranges)
+        self.fmu.step(t_s, inputs)
     }
     fn reset(&mut self) -> Result<(), String> {
         self.resets += 1;

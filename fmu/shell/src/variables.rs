@@ -250,37 +250,33 @@ pub struct Store {
     pub strings: Vec<String>,
 }
 
+/// A get and a set of one type's column of the [`Store`], by its slot type.
+macro_rules! column_access {
+    ($($get:ident, $set:ident, $slot:ty, $t:ty, $column:ident;)*) => {
+        impl Store {
+            $(
+                #[doc = concat!("The value in `", stringify!($column), "` at `r`.")]
+                #[inline]
+                pub fn $get(&self, r: $slot) -> $t {
+                    self.$column[r.0]
+                }
+                #[doc = concat!("Sets the value in `", stringify!($column), "` at `r`.")]
+                #[inline]
+                pub fn $set(&mut self, r: $slot, v: $t) {
+                    self.$column[r.0] = v;
+                }
+            )*
+        }
+    };
+}
+
+column_access! {
+    real, set_real, RealRef, f64, reals;
+    integer, set_integer, IntRef, i32, integers;
+    boolean, set_boolean, BoolRef, bool, booleans;
+}
+
 impl Store {
-    /// A Real value.
-    #[inline]
-    pub fn real(&self, r: RealRef) -> f64 {
-        self.reals[r.0]
-    }
-    /// Sets a Real value.
-    #[inline]
-    pub fn set_real(&mut self, r: RealRef, v: f64) {
-        self.reals[r.0] = v;
-    }
-    /// An Integer value.
-    #[inline]
-    pub fn integer(&self, r: IntRef) -> i32 {
-        self.integers[r.0]
-    }
-    /// Sets an Integer value.
-    #[inline]
-    pub fn set_integer(&mut self, r: IntRef, v: i32) {
-        self.integers[r.0] = v;
-    }
-    /// A Boolean value.
-    #[inline]
-    pub fn boolean(&self, r: BoolRef) -> bool {
-        self.booleans[r.0]
-    }
-    /// Sets a Boolean value.
-    #[inline]
-    pub fn set_boolean(&mut self, r: BoolRef, v: bool) {
-        self.booleans[r.0] = v;
-    }
     /// A String value.
     pub fn string(&self, r: StrRef) -> &str {
         &self.strings[r.0]

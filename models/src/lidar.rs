@@ -203,18 +203,11 @@ pub fn scan_into(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::world::{Shape, World};
+    use crate::world::World;
 
     #[test]
     fn scans_are_held_between_periods_and_follow_the_mount() {
-        let w = World {
-            name: "w".into(),
-            shapes: vec![Shape::Circle {
-                x: 2.0,
-                y: 0.0,
-                r: 0.5,
-            }],
-        };
+        let w = World::of_circles("w", &[(2.0, 0.0, 0.5)]);
         let rc = RayCaster::new(&w);
         let mut spec = LidarSpec::rplidar_a2(360);
         spec.mount = (0.5, 0.0, 0.0);

@@ -724,14 +724,7 @@ mod tests {
 
     #[test]
     fn axis_aligned_rays_and_empty_worlds() {
-        let w = World {
-            name: "w".into(),
-            shapes: vec![Shape::Circle {
-                x: 2.0,
-                y: 0.0,
-                r: 0.5,
-            }],
-        };
+        let w = World::of_circles("w", &[(2.0, 0.0, 0.5)]);
         // Four beams from the origin: +x, +y, −x, −y.
         let scan = |rc: &RayCaster, max_m: f64| {
             let inc = std::f64::consts::FRAC_PI_2;

@@ -26,7 +26,7 @@ use std::path::{Path, PathBuf};
 use serde::Deserialize;
 
 use crate::profile::Profile;
-use crate::world::{World, WorldError, line_of, toml_error};
+use crate::world::{FileError, World, WorldError, line_of, toml_error};
 
 /// When a run counts as a success: the true pose within these tolerances, no collision,
 /// within the time limit.
@@ -77,31 +77,8 @@ pub struct Scenario {
     pub profile: Option<Profile>,
 }
 
-/// What can be wrong with a scenario file.
-#[derive(Debug, thiserror::Error)]
-pub enum ScenarioError {
-    /// The file could not be read.
-    #[error("{path}: {source}")]
-    Io {
-        /// The file.
-        path: PathBuf,
-        /// The cause.
-        source: std::io::Error,
-    },
-    /// A malformed scenario; the message names the line and the field.
-    #[error("{path}:{line}: {message}")]
-    Parse {
-        /// The file.
-        path: PathBuf,
-        /// 1-based line.
-        line: usize,
-        /// What is wrong.
-        message: String,
-    },
-    /// The world it names is bad.
-    #[error(transparent)]
-    World(#[from] WorldError),
-}
+/// What can be wrong with a scenario file, or with the world file it names.
+pub type ScenarioError = FileError;
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -204,7 +181,7 @@ impl Scenario {
                     key_line("world"),
                     format!("field `world`: cannot read {}: {source}", p.display()),
                 ),
-                other => ScenarioError::World(other),
+                other => other,
             })?,
             None => World::default(),
         };

@@ -57,9 +57,9 @@ pub struct World {
     pub shapes: Vec<Shape>,
 }
 
-/// What can be wrong with a world file.
+/// What can be wrong with a world or scenario file: it cannot be read, or it is malformed.
 #[derive(Debug, thiserror::Error)]
-pub enum WorldError {
+pub enum FileError {
     /// The file could not be read.
     #[error("{path}: {source}")]
     Io {
@@ -79,6 +79,9 @@ pub enum WorldError {
         message: String,
     },
 }
+
+/// What can be wrong with a world file.
+pub type WorldError = FileError;
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -165,6 +168,17 @@ pub fn box_corners(x: f64, y: f64, yaw: f64, sx: f64, sy: f64) -> Vec<(f64, f64)
 }
 
 impl World {
+    /// A world of circles, each (x, y, r) [m].
+    pub fn of_circles(name: &str, circles: &[(f64, f64, f64)]) -> World {
+        World {
+            name: name.into(),
+            shapes: circles
+                .iter()
+                .map(|&(x, y, r)| Shape::Circle { x, y, r })
+                .collect(),
+        }
+    }
+
     /// Reads a world from a `.toml` file, or a Gazebo SDF `.world`/`.sdf` file.
     pub fn load(path: &Path) -> Result<World, WorldError> {
         let text = std::fs::read_to_string(path).map_err(|source| WorldError::Io {

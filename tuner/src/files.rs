@@ -10,14 +10,9 @@ use models::scenario::{Scenario, ScenarioError};
 /// that named it.
 #[derive(Debug, thiserror::Error)]
 pub enum FileError {
-    /// Reading or writing failed.
-    #[error("{path}: {source}")]
-    Io {
-        /// The file or folder.
-        path: PathBuf,
-        /// The cause.
-        source: std::io::Error,
-    },
+    /// Reading or writing failed, or a scenario or world file does not load.
+    #[error(transparent)]
+    File(#[from] ScenarioError),
     /// A path that does not exist.
     #[error("{0}: no such file or folder")]
     Missing(PathBuf),
@@ -31,16 +26,15 @@ pub enum FileError {
         /// The path as written.
         entry: String,
     },
-    /// A scenario or world file that does not load.
-    #[error(transparent)]
-    Scenario(#[from] ScenarioError),
 }
 
-/// The [`FileError::Io`] of `path`.
+/// The error of reading or writing `path`.
 pub fn io(path: &Path) -> impl FnOnce(std::io::Error) -> FileError + '_ {
-    move |source| FileError::Io {
-        path: path.to_path_buf(),
-        source,
+    move |source| {
+        FileError::File(ScenarioError::Io {
+            path: path.to_path_buf(),
+            source,
+        })
     }
 }
 

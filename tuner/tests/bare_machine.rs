@@ -108,3 +108,46 @@ fn the_node_links_the_importer_and_ros_2_and_nothing_of_the_tuner() {
         );
     }
 }
+
+/// The workspace's layers, bottom first (docs/src/architecture.md).
+const LAYERS: [&[&str]; 6] = [
+    &["kobuki", "state-codec"],
+    &["navigator", "models", "fmi-shell"],
+    &["fmu-adapters", "fmu-importer"],
+    &["fmu"],
+    &["tuner", "kobuki-ros2"],
+    &["fmu-tests"],
+];
+
+#[test]
+fn every_crate_depends_only_on_crates_of_lower_layers() {
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    let out = Command::new(cargo)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .args(["metadata", "--locked", "--format-version", "1", "--no-deps"])
+        .output()
+        .expect("cargo runs");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let meta: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let layer = |name: &str| LAYERS.iter().position(|l| l.contains(&name));
+    let packages = meta["packages"].as_array().unwrap();
+    assert_eq!(
+        packages.len(),
+        LAYERS.iter().map(|l| l.len()).sum::<usize>()
+    );
+    for p in packages {
+        let name = p["name"].as_str().unwrap();
+        let own = layer(name).unwrap_or_else(|| panic!("{name} is in no layer"));
+        for d in p["dependencies"].as_array().unwrap() {
+            let dep = d["name"].as_str().unwrap();
+            let dev = d["kind"].as_str() == Some("dev");
+            if let (Some(l), false) = (layer(dep), dev) {
+                assert!(l < own, "{name} (layer {own}) depends on {dep} (layer {l})");
+            }
+        }
+    }
+}

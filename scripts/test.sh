@@ -50,11 +50,12 @@ fi
 
 say "the documents: README.md and the guide (scripts/check_docs.py, mdbook build docs)"
 python3 scripts/check_docs.py
-if ! command -v mdbook >/dev/null; then
+mdbook=$(command -v mdbook || echo "${CARGO_HOME:-$HOME/.cargo}/bin/mdbook")
+if [ ! -x "$mdbook" ]; then
   say "installing mdBook (cargo install mdbook --locked)"
   cargo install -q mdbook --locked --version '^0.5' --no-default-features --features search
 fi
-mdbook build docs
+"$mdbook" build docs
 
 say "formatting and lints (cargo fmt --check, clippy -D warnings)"
 cargo fmt --all --check

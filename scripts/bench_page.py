@@ -50,7 +50,8 @@ def machine():
 def commit():
     rev = subprocess.run(["git", "rev-parse", "--short=12", "HEAD"], capture_output=True,
                          text=True).stdout.strip()
-    dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"],
+    dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no", "--",
+                            ".", ":(exclude)docs/src/benchmarks.md"],
                            capture_output=True, text=True).stdout.strip()
     return rev + (" with uncommitted changes" if dirty else "")
 

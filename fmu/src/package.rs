@@ -290,6 +290,7 @@ pub fn osp_system_structure(beams: usize) -> String {
             .collect::<String>()
     };
     let step = fig4.step_size_s;
+    let (nav_id, plant_id) = (model::MODEL_IDENTIFIER, plant::MODEL_IDENTIFIER);
     let mut x = format!(
         r#"<?xml version="1.0" encoding="utf-8"?>
 <!-- KobukiNavigation: the navigator drives the plant; the plant's odometry and lidar feed the
@@ -299,11 +300,11 @@ pub fn osp_system_structure(beams: usize) -> String {
   <BaseStepSize>{step:?}</BaseStepSize>
   <Algorithm>fixedStep</Algorithm>
   <Simulators>
-    <Simulator name="navigator" source="KobukiNavigator.fmu" stepSize="{step:?}">
+    <Simulator name="navigator" source="{nav_id}.fmu" stepSize="{step:?}">
       <InitialValues>
 {}      </InitialValues>
     </Simulator>
-    <Simulator name="plant" source="KobukiPlant.fmu" stepSize="{step:?}">
+    <Simulator name="plant" source="{plant_id}.fmu" stepSize="{step:?}">
       <InitialValues>
 {}      </InitialValues>
     </Simulator>

@@ -217,7 +217,8 @@ fn default_fmu() -> PathBuf {
         .ok()
         .and_then(|e| e.parent()?.parent().map(Path::to_path_buf))
         .unwrap_or_else(|| PathBuf::from("target"))
-        .join("fmu/KobukiNavigator.fmu")
+        .join("fmu")
+        .join(format!("{}.fmu", navigator::interface::MODEL_IDENTIFIER))
 }
 
 impl Common {

@@ -16,8 +16,7 @@ use navigator::params::table::{self, Access as ParamAccess};
 use navigator::params::{Range, Spec, TABLE};
 use navigator::{Navigator, Params, Status, StepOutput};
 
-/// The FMU's `modelIdentifier`.
-pub const MODEL_IDENTIFIER: &str = "KobukiNavigator";
+pub use navigator::interface::MODEL_IDENTIFIER;
 /// The configuration file the packager writes into `resources/`.
 pub const CONFIG_FILE: &str = "navigator.cfg";
 

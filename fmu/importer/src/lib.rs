@@ -19,6 +19,7 @@ use std::path::Path;
 
 use navigator::interface::POSE_INPUTS;
 
+pub use navigator::interface::MODEL_IDENTIFIER;
 pub use navigator::interface::{Control, Inputs};
 /// The six gains' FMU parameter names, as `gains.json` holds them.
 pub use navigator::params::GAINS;

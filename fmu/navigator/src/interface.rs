@@ -20,6 +20,9 @@ use Ref::{AfterScan, At};
 use crate::geometry::Planar;
 use crate::{Navigator, StepOutput};
 
+/// The navigator FMU's `modelIdentifier`: its binary's name and, with `.fmu`, its file's.
+pub const MODEL_IDENTIFIER: &str = "KobukiNavigator";
+
 /// The value reference of the scan's first element (`lidar.range[1]`); in FMI 3.0 the
 /// reference of the whole `lidar.range` array.
 pub const SCAN_FIRST: u32 = 6;

@@ -130,11 +130,12 @@ fn default_fmu() -> PathBuf {
         .ok()
         .and_then(|e| e.parent()?.parent().map(Path::to_path_buf))
         .unwrap_or_else(|| PathBuf::from("target"));
-    let tuned = target.join("tuned/KobukiNavigator.fmu");
+    let file = format!("{}.fmu", fmu_importer::MODEL_IDENTIFIER);
+    let tuned = target.join("tuned").join(&file);
     if tuned.is_file() {
         tuned
     } else {
-        target.join("fmu/KobukiNavigator.fmu")
+        target.join("fmu").join(file)
     }
 }
 

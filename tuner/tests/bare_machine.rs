@@ -11,24 +11,40 @@ use std::process::Command;
 /// Crates that need a system package to build (libclang for bindgen).
 const NEEDS_A_SYSTEM_PACKAGE: [&str; 3] = ["fmi-sys", "bindgen", "clang-sys"];
 
-/// The crate names in `cargo tree -p PACKAGE -e normal,build`, with default features.
-fn default_tree(package: &str) -> Vec<String> {
+/// The standard output of `cargo ARGS` in this workspace; panics with cargo's error.
+fn cargo(args: &[&str]) -> String {
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
     let out = Command::new(cargo)
         .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .args(["tree", "--locked", "-p", package, "-e", "normal,build"])
-        .args(["--prefix", "none", "--format", "{p}"])
+        .args(args)
         .output()
         .expect("cargo runs");
     assert!(
         out.status.success(),
-        "cargo tree -p {package}: {}",
+        "cargo {}: {}",
+        args.join(" "),
         String::from_utf8_lossy(&out.stderr)
     );
-    String::from_utf8_lossy(&out.stdout)
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
+/// The crate names in `cargo tree -p PACKAGE -e normal,build`, with a feature or the
+/// defaults.
+fn tree(package: &str, feature: Option<&str>) -> Vec<String> {
+    let mut args = vec!["tree", "--locked", "-p", package, "-e", "normal,build"];
+    args.extend(["--prefix", "none", "--format", "{p}"]);
+    if let Some(f) = feature {
+        args.extend(["--features", f]);
+    }
+    cargo(&args)
         .lines()
         .filter_map(|l| l.split_whitespace().next().map(str::to_string))
         .collect()
+}
+
+/// The default tree.
+fn default_tree(package: &str) -> Vec<String> {
+    tree(package, None)
 }
 
 #[test]
@@ -68,25 +84,10 @@ fn the_fmus_shared_library_links_no_packaging_code() {
 fn the_fmu_backend_feature_does_pull_the_importer() {
     // The guard above would pass vacuously if the names were wrong: with the feature on,
     // the same query finds the importer's bindgen.
-    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
-    let out = Command::new(cargo)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .args(["tree", "--locked", "-p", "tuner", "-e", "normal,build"])
-        .args([
-            "--features",
-            "fmu-backend",
-            "--prefix",
-            "none",
-            "--format",
-            "{p}",
-        ])
-        .output()
-        .expect("cargo runs");
-    let tree = String::from_utf8_lossy(&out.stdout);
+    let tree = tree("tuner", Some("fmu-backend"));
     for name in NEEDS_A_SYSTEM_PACKAGE {
         assert!(
-            tree.lines()
-                .any(|l| l.split_whitespace().next() == Some(name)),
+            tree.iter().any(|c| c == name),
             "{name} not in the fmu-backend tree"
         );
     }
@@ -121,18 +122,8 @@ const LAYERS: [&[&str]; 6] = [
 
 #[test]
 fn every_crate_depends_only_on_crates_of_lower_layers() {
-    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
-    let out = Command::new(cargo)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .args(["metadata", "--locked", "--format-version", "1", "--no-deps"])
-        .output()
-        .expect("cargo runs");
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let meta: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let meta = cargo(&["metadata", "--locked", "--format-version", "1", "--no-deps"]);
+    let meta: serde_json::Value = serde_json::from_str(&meta).unwrap();
     let layer = |name: &str| LAYERS.iter().position(|l| l.contains(&name));
     let packages = meta["packages"].as_array().unwrap();
     assert_eq!(

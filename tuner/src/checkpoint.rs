@@ -7,6 +7,7 @@ use std::io::{BufRead, Write};
 use std::path::{Path, PathBuf};
 
 use crate::eval::Robot;
+use crate::gains::Space;
 use crate::search::Solver;
 
 /// Evaluations by the bits of z: the cost's bits.
@@ -65,8 +66,9 @@ struct Line {
 }
 
 /// The header: what must match for `--resume`.
-/// `overrides` are the `--set` parameters of every run; without any, the header has no
-/// `set` field, so checkpoints written without `--set` keep matching.
+/// `overrides` are the `--set` parameters of every run and `space` the searched box; without
+/// overrides or with the default box the header has no `set` or `bounds` field, so
+/// checkpoints written without `--set` or `--bounds` keep matching.
 pub fn header(
     solver: Solver,
     seed: u64,
@@ -74,6 +76,7 @@ pub fn header(
     backend: &str,
     robot: &Robot,
     overrides: &[(String, f64)],
+    space: &Space,
 ) -> String {
     let mut h = serde_json::json!({
         "kobuki_tuner_checkpoint": 1,
@@ -88,6 +91,13 @@ pub fn header(
         h["set"] = overrides
             .iter()
             .map(|(name, v)| serde_json::json!([name, v]))
+            .collect();
+    }
+    if !space.is_default() {
+        h["bounds"] = space
+            .0
+            .iter()
+            .map(|c| serde_json::json!([c.name, c.lo, c.hi]))
             .collect();
     }
     h.to_string()

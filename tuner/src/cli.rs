@@ -117,6 +117,10 @@ pub struct TuneArgs {
     /// Continue from DIR/checkpoint.jsonl (same solver, seed, backend and scenarios).
     #[arg(long)]
     pub resume: bool,
+    /// Search a gain on [LO, HI] instead of its default interval (for k_alpha: the margin
+    /// k_alpha - k_rho). Repeatable. `tune` names the gains that end within 1 % of a bound.
+    #[arg(long = "bounds", value_name = "NAME=LO:HI", value_parser = parse_bounds)]
+    pub bounds: Vec<(String, f64, f64)>,
     #[command(flatten)]
     pub common: Common,
 }
@@ -204,6 +208,17 @@ fn parse_time(v: &str) -> Result<f64, String> {
 }
 
 /// `--solver`: a search by its name.
+/// `NAME=LO:HI` of `--bounds`.
+fn parse_bounds(text: &str) -> Result<(String, f64, f64), String> {
+    let bad = || format!("--bounds `{text}` is invalid: expected NAME=LO:HI, e.g. k_rho=0.2:2.5");
+    let (name, range) = text.split_once('=').ok_or_else(bad)?;
+    let (lo, hi) = range.split_once(':').ok_or_else(bad)?;
+    let num = |v: &str| v.trim().parse::<f64>().map_err(|_| bad());
+    let (lo, hi) = (num(lo)?, num(hi)?);
+    tuner::gains::Space::default().with_bound(name.trim(), lo, hi)?;
+    Ok((name.trim().to_string(), lo, hi))
+}
+
 fn parse_solver(v: &str) -> Result<tuner::search::Solver, tuner::search::SearchError> {
     tuner::search::Solver::from_name(v)
 }

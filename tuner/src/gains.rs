@@ -16,6 +16,9 @@
 //!
 //! The polar law's stability conditions (kρ > 0, kβ < 0, kα > kρ) therefore hold at every
 //! point, by the transform, not by a penalty: kα is searched as the margin kα − kρ.
+//!
+//! These are the default intervals ([`COORDINATES`]); a [`Space`] may set others, which
+//! must keep every point valid ([`Space::with_bound`]).
 
 use std::path::Path;
 
@@ -176,12 +179,55 @@ impl GainsFile {
         s.push('\n');
         s
     }
+}
 
-    /// The point of the search space that maps to these gains (clamped into the bounds).
-    pub fn to_z(&self) -> [f64; 6] {
-        let v = self.values();
+/// The search space: the interval of each coordinate of z (module docs). The default is
+/// [`COORDINATES`]; `tune --bounds` narrows or widens an interval.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Space(pub [Coordinate; 6]);
+
+impl Default for Space {
+    fn default() -> Self {
+        Space(COORDINATES)
+    }
+}
+
+impl Space {
+    /// This space with the coordinate of gain `name` on [`lo`, `hi`] (for `k_alpha`: the
+    /// margin kα − kρ). Every point of the new interval must be a valid gain: kρ, the margin,
+    /// ζ, η and Q* above 0, kβ below 0.
+    pub fn with_bound(mut self, name: &str, lo: f64, hi: f64) -> Result<Self, String> {
+        let c =
+            self.0.iter_mut().find(|c| c.name == name).ok_or_else(|| {
+                format!("--bounds `{name}`: valid names are {}", NAMES.join(", "))
+            })?;
+        let what = if c.margin { "k_alpha - k_rho" } else { name };
+        let valid = if name == "k_beta" {
+            lo.is_finite() && hi < 0.0
+        } else {
+            lo > 0.0 && hi.is_finite()
+        };
+        let ordered = lo < hi; // false for NaN too
+        if !ordered || !valid {
+            let range = if name == "k_beta" { "< 0" } else { "> 0" };
+            return Err(format!(
+                "--bounds {name}={lo}:{hi} is invalid: valid is LO < HI, both finite and {what} {range}"
+            ));
+        }
+        (c.lo, c.hi) = (lo, hi);
+        Ok(self)
+    }
+
+    /// True when this is the default space.
+    pub fn is_default(&self) -> bool {
+        *self == Space::default()
+    }
+
+    /// The point of the search space that maps to `g` (clamped into the bounds).
+    pub fn to_z(&self, g: &GainsFile) -> [f64; 6] {
+        let v = g.values();
         let mut z = [0.0; 6];
-        for (i, c) in COORDINATES.iter().enumerate() {
+        for (i, c) in self.0.iter().enumerate() {
             let x = if c.margin { v[i] - v[0] } else { v[i] };
             let u = ((x - c.lo) / (c.hi - c.lo)).clamp(1e-6, 1.0 - 1e-6);
             z[i] = (u / (1.0 - u)).ln();
@@ -190,16 +236,50 @@ impl GainsFile {
     }
 
     /// The gains at point `z` of the search space (module docs).
-    pub fn from_z(z: &[f64]) -> Self {
-        let x = COORDINATES
+    pub fn from_z(&self, z: &[f64]) -> GainsFile {
+        let x = self
+            .0
             .iter()
             .zip(z)
             .map(|(c, z)| c.lo + (c.hi - c.lo) / (1.0 + (-z).exp()));
         let mut v = [0.0; 6];
-        for ((i, c), x) in COORDINATES.iter().enumerate().zip(x) {
+        for ((i, c), x) in self.0.iter().enumerate().zip(x) {
             v[i] = if c.margin { v[0] + x } else { x };
         }
-        Self::from_values(v)
+        GainsFile::from_values(v)
+    }
+
+    /// The coordinates of `g` within `share` of the interval's width from one of its ends:
+    /// (the coordinate, its value, the end it is near). A tuned gain there says that the
+    /// optimum may lie beyond the box.
+    pub fn near_bounds(&self, g: &GainsFile, share: f64) -> Vec<(Coordinate, f64, f64)> {
+        let v = g.values();
+        self.0
+            .iter()
+            .enumerate()
+            .filter_map(|(i, c)| {
+                let x = if c.margin { v[i] - v[0] } else { v[i] };
+                let near = share * (c.hi - c.lo);
+                if x - c.lo <= near {
+                    Some((*c, x, c.lo))
+                } else if c.hi - x <= near {
+                    Some((*c, x, c.hi))
+                } else {
+                    None
+                }
+            })
+            .collect()
+    }
+}
+
+impl Coordinate {
+    /// The coordinate's name in words: the gain's, or `k_alpha - k_rho` for the margin.
+    pub fn label(&self) -> String {
+        if self.margin {
+            format!("{} - {}", self.name, NAMES[0])
+        } else {
+            self.name.to_string()
+        }
     }
 }
 
@@ -283,13 +363,13 @@ mod tests {
                 0.0,
                 f64::from(k),
             ];
-            let g = GainsFile::from_z(&z);
+            let g = Space::default().from_z(&z);
             g.apply(Params::default()).validate().unwrap();
             let g = g.0;
             assert!(g.k_rho > 0.0 && g.k_beta < 0.0 && g.k_alpha > g.k_rho);
         }
         let d = GainsFile::defaults();
-        let back = GainsFile::from_z(&d.to_z());
+        let back = Space::default().from_z(&Space::default().to_z(&d));
         for (a, b) in d.values().iter().zip(back.values()) {
             assert!((a - b).abs() < 1e-9, "{a} vs {b}");
         }

@@ -286,9 +286,16 @@ fn tune_cmd(args: TuneArgs) -> Result<()> {
         evals: evaluations,
         time: wall_s,
         resume,
+        bounds,
         common,
     } = args;
     let seed = common.seed.unwrap_or(1);
+    let mut space = tuner::gains::Space::default();
+    for (name, lo, hi) in &bounds {
+        space = space
+            .with_bound(name, *lo, *hi)
+            .map_err(anyhow::Error::msg)?;
+    }
     let (files, scenarios) = common.scenarios("train.list")?;
     let backend = common.backend()?;
     let base_fmu = common.fmu_path();
@@ -311,6 +318,7 @@ fn tune_cmd(args: TuneArgs) -> Result<()> {
         backend.name(),
         &robot,
         &common.overrides,
+        &space,
     );
     let checkpoint = out.join("checkpoint.jsonl");
     if resume && !checkpoint.is_file() {
@@ -358,6 +366,7 @@ fn tune_cmd(args: TuneArgs) -> Result<()> {
                 seed,
                 checkpoint: Some((checkpoint.clone(), header)),
                 resume,
+                space,
                 on_record: Box::new(move |_, best| {
                     bar2.inc(1);
                     bar2.set_message(format!("best J = {:.4}", best.cost));
@@ -368,7 +377,7 @@ fn tune_cmd(args: TuneArgs) -> Result<()> {
         ?;
         bar.finish_and_clear();
         let after =
-            tuner::eval::evaluate_on(&scenarios, &outcome.best.gains(), &backend, &opts, &robot)?;
+            tuner::eval::evaluate_on(&scenarios, &outcome.gains(), &backend, &opts, &robot)?;
         if after.cost.to_bits() != outcome.best.cost.to_bits() {
             bail!(
                 "internal error: the best gains re-evaluate to J = {} instead of {}",
@@ -384,6 +393,15 @@ fn tune_cmd(args: TuneArgs) -> Result<()> {
             outcome.replayed,
             outcome.stop
         );
+        for (c, x, bound) in outcome.space.near_bounds(&outcome.gains(), 0.01) {
+            println!(
+                "at a bound: {} = {x:.4} is within 1 % of the search box's end {bound} ([{}, {}]); widen it with --bounds {}=LO:HI",
+                c.label(),
+                c.lo,
+                c.hi,
+                c.name
+            );
+        }
         tuner::report::write_outputs(
             &out,
             &base_fmu,
@@ -403,7 +421,7 @@ fn tune_cmd(args: TuneArgs) -> Result<()> {
             },
         )
         ?;
-        println!("{}", outcome.best.gains().to_json().trim_end());
+        println!("{}", outcome.gains().to_json().trim_end());
         println!(
             "wrote gains.json, KobukiNavigator.fmu, KobukiNavigation.ssp, gains.ssv, report.json, report.md in {} ({:.0} s)",
             out.display(),

@@ -127,7 +127,7 @@ fn runs_cell(runs: &[Run]) -> String {
 /// tuned FMU reuses.
 pub fn write_outputs(dir: &Path, base_fmu: &Path, t: &Tuned<'_>) -> Result<(), ReportError> {
     std::fs::create_dir_all(dir).map_err(io(dir))?;
-    let g = t.outcome.best.gains();
+    let g = t.outcome.gains();
     write_atomic(&dir.join("gains.json"), g.to_json().as_bytes())?;
     write_atomic(&dir.join("gains.ssv"), ssv(&g, t.overrides)?.as_bytes())?;
     let beams = SimOptions::default().lidar.beams;
@@ -259,6 +259,29 @@ pub fn write_outputs(dir: &Path, base_fmu: &Path, t: &Tuned<'_>) -> Result<(), R
     md.push_str("| gain | default | tuned |\n|---|---|---|\n");
     for ((n, a), b) in NAMES.iter().zip(defaults.values()).zip(g.values()) {
         md.push_str(&format!("| `{n}` | {a:.4} | {b:.4} |\n"));
+    }
+    md.push_str("\n## The search box\n\n| coordinate | interval | tuned | at a bound |\n|---|---|---|---|\n");
+    let near = t.outcome.space.near_bounds(&g, 0.01);
+    let values = g.values();
+    for (i, c) in t.outcome.space.0.iter().enumerate() {
+        let x = if c.margin {
+            values[i] - values[0]
+        } else {
+            values[i]
+        };
+        let at = near
+            .iter()
+            .find(|(n, _, _)| n.name == c.name)
+            .map_or(String::new(), |(_, _, b)| format!("within 1 % of {b}"));
+        md.push_str(&format!(
+            "| `{}` | [{}, {}] | {x:.4} | {at} |\n",
+            c.label(),
+            c.lo,
+            c.hi
+        ));
+    }
+    if !near.is_empty() {
+        md.push_str("\nA tuned gain at a bound of the box says that the optimum may lie beyond it: widen the interval with `tune --bounds NAME=LO:HI`.\n");
     }
     md.push_str(&format!(
         "\n![convergence](convergence.svg)\n\n## Per scenario\n\nThe {} robot, seeds {:?}.\n\n| scenario | defaults | tuned |\n|---|---|---|\n",

@@ -26,7 +26,7 @@ use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
 use crate::checkpoint::{self, CheckpointError, Known};
-use crate::gains::GainsFile;
+use crate::gains::{GainsFile, Space};
 use crate::sim::SimError;
 
 /// Why a search could not run or finish.
@@ -133,13 +133,6 @@ pub struct Record {
     pub cost: f64,
 }
 
-impl Record {
-    /// The gains at `z`.
-    pub fn gains(&self) -> GainsFile {
-        GainsFile::from_z(&self.z)
-    }
-}
-
 /// What a search found.
 #[derive(Clone, Debug)]
 pub struct Outcome {
@@ -151,6 +144,15 @@ pub struct Outcome {
     pub replayed: usize,
     /// Why the search stopped.
     pub stop: String,
+    /// The space searched.
+    pub space: Space,
+}
+
+impl Outcome {
+    /// The best gains.
+    pub fn gains(&self) -> GainsFile {
+        self.space.from_z(&self.best.z)
+    }
 }
 
 /// Points in a Nelder–Mead simplex over six coordinates.
@@ -181,6 +183,7 @@ struct Ledger<'a> {
 /// The argmin problem: z ↦ J(gains(z)).
 struct Objective<'a, 'b> {
     eval: &'a Eval<'a>,
+    space: Space,
     ledger: &'a Mutex<Ledger<'b>>,
     wall_s: Option<f64>,
 }
@@ -217,7 +220,7 @@ impl Objective<'_, '_> {
             .zip(&known)
             .map(|(z, k)| match k {
                 Some(c) => Ok(*c),
-                None => (self.eval)(&GainsFile::from_z(z)),
+                None => (self.eval)(&self.space.from_z(z)),
             })
             .collect::<Result<_, SimError>>()
             .map_err(|e| {
@@ -296,6 +299,8 @@ pub struct Search<'a> {
     pub resume: bool,
     /// Called after every evaluation with it and the best so far.
     pub on_record: OnRecord<'a>,
+    /// The space to search.
+    pub space: Space,
 }
 
 /// Runs the search with `eval` as the cost of a gain set.
@@ -307,6 +312,7 @@ pub fn run(search: Search<'_>, eval: &Eval<'_>) -> Result<Outcome, SearchError> 
         checkpoint,
         resume,
         on_record,
+        space,
     } = search;
     let least = solver.least_evaluations();
     if budget.evaluations < least {
@@ -338,10 +344,11 @@ pub fn run(search: Search<'_>, eval: &Eval<'_>) -> Result<Outcome, SearchError> 
     });
     let objective = || Objective {
         eval,
+        space,
         ledger: &ledger,
         wall_s: budget.wall_s,
     };
-    let z0 = GainsFile::defaults().to_z().to_vec();
+    let z0 = space.to_z(&GainsFile::defaults()).to_vec();
     let mut stops = Vec::new();
     match solver {
         Solver::NelderMead => stops.push(nelder_mead(objective(), &z0)?),
@@ -391,6 +398,7 @@ pub fn run(search: Search<'_>, eval: &Eval<'_>) -> Result<Outcome, SearchError> 
         best,
         replayed: l.replayed,
         stop: stops.join("; "),
+        space,
     })
 }
 

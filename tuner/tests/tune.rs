@@ -43,6 +43,7 @@ fn tune(
         "in-process",
         &tuner::eval::Robot::new(models::profile::Profile::Ideal, 1, 1),
         &[],
+        &tuner::gains::Space::default(),
     );
     pool.install(|| {
         search::run(
@@ -56,6 +57,7 @@ fn tune(
                 checkpoint: checkpoint.map(|(p, _)| (p.to_path_buf(), header.clone())),
                 resume: checkpoint.is_some_and(|(_, r)| r),
                 on_record: Box::new(|_, _| {}),
+                space: tuner::gains::Space::default(),
             },
             &eval,
         )
@@ -82,11 +84,7 @@ fn one_and_two_threads_give_identical_searches() {
         let b = tune(&set, solver, evals, 2, None);
         assert_eq!(a.history.len(), evals, "{solver:?}");
         assert_eq!(bits(&a), bits(&b), "{solver:?}: histories differ");
-        assert_eq!(
-            a.best.gains().to_json(),
-            b.best.gains().to_json(),
-            "{solver:?}"
-        );
+        assert_eq!(a.gains().to_json(), b.gains().to_json(), "{solver:?}");
     }
 }
 
@@ -102,8 +100,9 @@ fn the_tuned_cost_is_below_the_defaults() {
     .unwrap();
     let o = tune(&set, Solver::NelderMead, 20, 2, None);
     // The search starts at the defaults (to rounding through the transform).
-    for (a, b) in o.history[0]
-        .gains()
+    for (a, b) in o
+        .space
+        .from_z(&o.history[0].z)
         .values()
         .iter()
         .zip(GainsFile::defaults().values())
@@ -118,7 +117,7 @@ fn the_tuned_cost_is_below_the_defaults() {
     );
     let after = evaluate(
         &set,
-        &o.best.gains(),
+        &o.gains(),
         &Backend::InProcess,
         &SimOptions::default(),
     )
@@ -156,6 +155,7 @@ fn an_interrupted_run_resumes_without_losing_an_evaluation() {
         "in-process",
         &tuner::eval::Robot::new(models::profile::Profile::Ideal, 1, 1),
         &[],
+        &tuner::gains::Space::default(),
     );
     let e = search::run(
         Search {
@@ -168,6 +168,7 @@ fn an_interrupted_run_resumes_without_losing_an_evaluation() {
             checkpoint: Some((ck.clone(), other)),
             resume: true,
             on_record: Box::new(|_, _| {}),
+            space: tuner::gains::Space::default(),
         },
         &|_| Ok(0.0),
     )

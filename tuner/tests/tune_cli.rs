@@ -445,3 +445,64 @@ fn set_overrides_every_run_and_goes_into_the_tuned_outputs() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     std::fs::remove_dir_all(&out).unwrap();
 }
+
+#[test]
+fn bounds_narrow_the_search_and_the_gains_at_a_bound_are_named() {
+    let out = temp("bounds");
+    let fig2 = scenario("scenarios/paper-fig2.toml");
+    let run = |bounds: &[&str], extra: &[&str]| {
+        let mut args = vec![
+            "tune",
+            "--evals",
+            "8",
+            "--profile",
+            "ideal",
+            "--seeds",
+            "1",
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        for b in bounds {
+            args.extend(["--bounds", b]);
+        }
+        args.extend(extra);
+        args.push(&fig2);
+        tuner(&args)
+    };
+    let o = run(&["k_rho=0.2:0.21", "q_star=0.5:0.6"], &[]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let g = json(&out.join("gains.json"));
+    let k_rho = g["k_rho"].as_f64().unwrap();
+    let q_star = g["q_star"].as_f64().unwrap();
+    assert!((0.2..=0.21).contains(&k_rho), "k_rho {k_rho}");
+    assert!((0.5..=0.6).contains(&q_star), "q_star {q_star}");
+    // Fig. 2 wants speed: k_rho ends at the top of its narrow box, and tune says so.
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        stdout.contains("at a bound: k_rho = ") && stdout.contains("--bounds k_rho=LO:HI"),
+        "{stdout}"
+    );
+    let md = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(md.contains("| `k_rho` | [0.2, 0.21] |"), "{md}");
+    assert!(md.contains("| `k_alpha - k_rho` | [0.05, 4] |"), "{md}");
+    // The box is part of the checkpoint's header: resuming with another box is refused.
+    let o = run(&["k_rho=0.2:0.3"], &["--resume"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success() && err.contains("another run"), "{err}");
+    // A box that holds invalid gains, or a name that is no gain, is refused naming it.
+    for (bad, want) in [
+        ("k_beta=-0.5:0.1", "--bounds k_beta=-0.5:0.1 is invalid"),
+        ("k_rho=0.5:0.4", "--bounds k_rho=0.5:0.4 is invalid"),
+        ("eta=0:1", "--bounds eta=0:1 is invalid"),
+        ("speed=1:2", "--bounds `speed`: valid names are k_rho"),
+        (
+            "k_rho=1",
+            "--bounds `k_rho=1` is invalid: expected NAME=LO:HI",
+        ),
+    ] {
+        let o = run(&[bad], &[]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success() && err.contains(want), "{bad}: {err}");
+    }
+    std::fs::remove_dir_all(&out).unwrap();
+}

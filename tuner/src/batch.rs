@@ -69,6 +69,10 @@ pub struct Summary {
     pub barn_score_mean: Option<f64>,
     /// The smallest body–obstacle distance of any run [m]; `None` without an obstacle.
     pub min_clearance_m: Option<f64>,
+    /// Runs whose smallest body–obstacle distance fell below [`crate::cost::NEAR_MISS_M`],
+    /// collisions included: near collisions, which the cost's near-miss term charges.
+    #[serde(default)]
+    pub near_collisions: usize,
     /// The set's cost J of the runs' costs ([`crate::cost::aggregate`]).
     #[serde(deserialize_with = "nan_if_null")]
     pub cost: f64,
@@ -92,6 +96,10 @@ impl Summary {
             barn_score_mean: (!barn.is_empty())
                 .then(|| barn.iter().sum::<f64>() / barn.len() as f64),
             min_clearance_m: clearance.is_finite().then_some(clearance),
+            near_collisions: runs
+                .iter()
+                .filter(|r| r.metrics.min_clearance_m < crate::cost::NEAR_MISS_M)
+                .count(),
             cost: crate::cost::aggregate(&costs),
         }
     }
@@ -101,7 +109,7 @@ impl std::fmt::Display for Summary {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(
             f,
-            "success rate {:.3} over {} scenarios; mean BARN score {}; min clearance {}; cost J {:.4}",
+            "success rate {:.3} over {} scenarios; mean BARN score {}; min clearance {}; {} near collisions (below {} m); cost J {:.4}",
             self.success_rate,
             self.scenarios,
             self.barn_score_mean
@@ -110,6 +118,8 @@ impl std::fmt::Display for Summary {
             self.min_clearance_m
                 .map(|c| format!("{c:.3} m"))
                 .unwrap_or_else(|| "n/a".into()),
+            self.near_collisions,
+            crate::cost::NEAR_MISS_M,
             self.cost
         )
     }
@@ -285,6 +295,15 @@ mod tests {
             merged.summary.min_clearance_m,
             Some(0.1),
             "null is no obstacle"
+        );
+        assert_eq!(merged.summary.near_collisions, 0);
+        let mut close = whole.clone();
+        close[2].metrics.min_clearance_m = 0.04;
+        close[3].metrics.min_clearance_m = -0.01;
+        assert_eq!(
+            Summary::of(&close).near_collisions,
+            2,
+            "below 0.05 m, a touch too"
         );
         // Through JSON text and back, the merge is the same.
         let text = serde_json::to_string(&merged).unwrap();

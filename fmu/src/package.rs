@@ -11,7 +11,7 @@ use fmi_shell::{Description, Standard, xml};
 
 use fmu_adapters::config::{Config, ConfigError};
 use fmu_adapters::{MAX_BEAMS, navigator as model, plant};
-use navigator::interface::{GOAL_THETA, GOAL_X, GOAL_Y, Port};
+use navigator::interface::GOAL_INPUTS;
 
 /// What can go wrong while packaging.
 #[derive(Debug, thiserror::Error)]
@@ -270,9 +270,6 @@ pub fn write_plant_fmu(
     )?;
     Ok(target)
 }
-
-/// The goal inputs, which the system sets as initial values.
-const GOAL_INPUTS: [Port; 3] = [GOAL_X, GOAL_Y, GOAL_THETA];
 
 /// The OSP system structure connecting plant and navigator name to name, set up for the
 /// paper's Fig. 4 (start (0, 0, 0), goal (4, 0, 0)).

@@ -22,7 +22,7 @@ use std::path::{Path, PathBuf};
 
 use fmi_shell::variables::{Causality, Kind};
 use fmi_shell::{Description, xml::escape};
-use navigator::interface::{GOAL_THETA, GOAL_X, GOAL_Y};
+use navigator::interface::GOAL_INPUTS;
 
 use crate::package::{Entry, PackageError, write_archive};
 
@@ -256,8 +256,7 @@ pub fn parameter_values(
     setup: &Setup,
 ) -> Result<String, PackageError> {
     let mut rows: Vec<(String, f64, Option<&'static str>)> = Vec::new();
-    let goal = [GOAL_X, GOAL_Y, GOAL_THETA].map(|p| p.name);
-    for (k, name) in goal.iter().enumerate() {
+    for (k, name) in GOAL_INPUTS.map(|p| p.name).iter().enumerate() {
         rows.push((
             format!("{NAVIGATOR}.{name}"),
             setup.goal[k],

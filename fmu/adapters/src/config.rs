@@ -241,28 +241,39 @@ impl<R> Layout<R> {
         &self,
         resources: Option<&Path>,
     ) -> Result<(usize, R, Description), ConfigError> {
-        let cfg = self.read(resources)?;
-        let (mut vars, refs) = (self.table)(cfg.beams);
-        apply_starts(&mut vars, &cfg.starts)?;
+        let (cfg, vars, refs) = self.read_table(resources)?;
         Ok((cfg.beams, refs, self.describe(vars)))
     }
 
     /// The description with `cfg`'s beams and start values.
     pub fn configured(&self, cfg: &Config) -> Result<Description, ConfigError> {
-        let mut vars = (self.table)(cfg.beams).0;
-        apply_starts(&mut vars, &cfg.starts)?;
-        Ok(self.describe(vars))
+        Ok(self.describe(self.table_of(cfg)?.0))
     }
 
     /// Reads `<resources>/<file>`, with its start values checked against the variable
     /// table; the default configuration without one.
     pub fn read(&self, resources: Option<&Path>) -> Result<Config, ConfigError> {
+        Ok(self.read_table(resources)?.0)
+    }
+
+    /// The variable table for `cfg`, with its start values.
+    fn table_of(&self, cfg: &Config) -> Result<(Vec<Variable>, R), ConfigError> {
+        let (mut vars, refs) = (self.table)(cfg.beams);
+        apply_starts(&mut vars, &cfg.starts)?;
+        Ok((vars, refs))
+    }
+
+    /// [`Layout::read`] with the table it checked the start values against.
+    fn read_table(
+        &self,
+        resources: Option<&Path>,
+    ) -> Result<(Config, Vec<Variable>, R), ConfigError> {
         let (cfg, origin) = Config::read(resources, self.file)?;
-        self.configured(&cfg).map_err(|e| ConfigError::In {
+        let (vars, refs) = self.table_of(&cfg).map_err(|e| ConfigError::In {
             origin,
             source: Box::new(e),
         })?;
-        Ok(cfg)
+        Ok((cfg, vars, refs))
     }
 }
 

@@ -123,7 +123,7 @@ fn table(beams: usize) -> (Vec<Variable>, Refs) {
             }
             Access::Real(get) => {
                 let r = t.real_output(name, unit, d);
-                if name == OBSTACLE_DISTANCE.name {
+                if port.vr == OBSTACLE_DISTANCE.vr {
                     obstacle_distance = Some(r);
                 }
                 outputs.push(Output::Real(r, get));

@@ -189,6 +189,9 @@ ports! {
 /// The pose inputs, odometry then goal, in their value-reference order.
 pub const POSE_INPUTS: [Port; 6] = [ODOM_X, ODOM_Y, ODOM_THETA, GOAL_X, GOAL_Y, GOAL_THETA];
 
+/// The goal inputs, which a system sets once (an initial value or a parameter binding).
+pub const GOAL_INPUTS: [Port; 3] = [GOAL_X, GOAL_Y, GOAL_THETA];
+
 /// What a closed loop sets each step: the navigator FMU's inputs.
 #[derive(Clone, Copy, Debug)]
 pub struct Inputs<'a> {

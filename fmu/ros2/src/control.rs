@@ -22,7 +22,9 @@ use fmi::traits::FmiImport;
 use fmu_importer::{Fmi2, Refs, Standard as _, Variables};
 
 use crate::msgs::{LaserScan, Odometry, Pose, PoseStamped, Twist};
+use crate::params::{Kind, Owner, Param};
 use crate::resample::{self, Beams, Resampler};
+use crate::rosargs::Value;
 
 /// The status codes the node publishes: the FMU's own `status.code` while it drives, or one
 /// of these while the node brakes.
@@ -140,6 +142,15 @@ pub trait Navigator {
     fn step(&mut self, t_s: f64, inputs: fmu_importer::Inputs<'_>) -> Result<Step, String>;
     /// Back to the state after initialisation, parameters kept.
     fn reset(&mut self) -> Result<(), String>;
+    /// Sets the parameter `name` to `value` (Booleans: 0 or 1) on the running navigator,
+    /// for the next step and after a reset; the navigator keeps its value when it refuses,
+    /// with the reason.
+    fn set_parameter(&mut self, name: &str, value: f64) -> Result<(), String> {
+        let _ = value;
+        Err(format!(
+            "parameter `{name}` cannot be set on this navigator"
+        ))
+    }
 }
 
 /// The packaged FMU through the `fmi` crate's importer, as the tests load it.
@@ -156,7 +167,73 @@ pub struct FmuNavigator {
     values: Vec<f64>,
 }
 
+/// The parameters of an FMI 2.0 `modelDescription.xml` as ROS parameters: name, type,
+/// range from `min` and `max` (unbounded without them), description with the unit, the
+/// start value, and the `fixed` ones read-only.
+pub fn fmu_parameters(xml: &str) -> Result<Vec<Param>, String> {
+    let doc = roxmltree::Document::parse(xml).map_err(|e| format!("modelDescription.xml: {e}"))?;
+    let mut out = Vec::new();
+    for v in doc
+        .descendants()
+        .filter(|n| n.has_tag_name("ScalarVariable"))
+    {
+        if v.attribute("causality") != Some("parameter") {
+            continue;
+        }
+        let name = v.attribute("name").unwrap_or_default().to_string();
+        let Some(ty) = v.children().find(|c| c.is_element()) else {
+            continue;
+        };
+        let num = |a: &str| ty.attribute(a).and_then(|s| s.parse::<f64>().ok());
+        let (kind, value) = match ty.tag_name().name() {
+            "Real" => (
+                Kind::Double {
+                    min: num("min").unwrap_or(-f64::MAX),
+                    max: num("max").unwrap_or(f64::MAX),
+                },
+                Value::Double(num("start").unwrap_or(0.0)),
+            ),
+            "Integer" => (
+                Kind::Integer {
+                    min: num("min").map_or(i64::from(i32::MIN), |m| m as i64),
+                    max: num("max").map_or(i64::from(i32::MAX), |m| m as i64),
+                },
+                Value::Integer(num("start").unwrap_or(0.0) as i64),
+            ),
+            "Boolean" => (
+                Kind::Bool,
+                Value::Bool(matches!(ty.attribute("start"), Some("true" | "1"))),
+            ),
+            _ => continue,
+        };
+        let mut description = v.attribute("description").unwrap_or_default().to_string();
+        if let Some(u) = ty.attribute("unit")
+            && !description.contains(&format!("[{u}]"))
+        {
+            description = format!("{description} [{u}]");
+        }
+        out.push(Param {
+            name,
+            kind,
+            description,
+            read_only: v.attribute("variability") == Some("fixed"),
+            value,
+            owner: Owner::Fmu,
+        });
+    }
+    Ok(out)
+}
+
 impl FmuNavigator {
+    /// The parameters of the FMU at `path` ([`fmu_parameters`]), without instantiating it.
+    pub fn describe(path: &Path) -> anyhow::Result<Vec<Param>> {
+        let import = Fmi2::load(path)?;
+        let xml = import.archive_path().join("modelDescription.xml");
+        let text =
+            std::fs::read_to_string(&xml).map_err(|e| anyhow::anyhow!("{}: {e}", xml.display()))?;
+        fmu_parameters(&text).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))
+    }
+
     /// Loads `path`, instantiates it as `instance`, sets `params` (FMU names; Booleans as 0
     /// or 1) and initialises it. Every refused parameter is an error naming it.
     pub fn load(path: &Path, instance: &str, params: Vec<(String, f64)>) -> anyhow::Result<Self> {
@@ -219,6 +296,18 @@ impl Navigator for FmuNavigator {
         Common::reset(&mut self.inst).map_err(|e| format!("fmi2Reset: {e}"))?;
         fmu_importer::initialise::<Fmi2>(&mut self.inst, &self.vars, &self.params)
             .map_err(|e| e.to_string())
+    }
+
+    fn set_parameter(&mut self, name: &str, value: f64) -> Result<(), String> {
+        let vr = self.vars.get(name).map_err(|e| e.to_string())?;
+        let boolean = self.vars.booleans.contains(&vr);
+        crate::logging::take_fmu_error();
+        Fmi2::set_parameter(&mut self.inst, vr, value, boolean).map_err(|e| {
+            crate::logging::take_fmu_error().unwrap_or_else(|| format!("`{name}` = {value}: {e}"))
+        })?;
+        self.params.retain(|(n, _)| n != name);
+        self.params.push((name.to_string(), value));
+        Ok(())
     }
 }
 
@@ -327,9 +416,19 @@ impl<N: Navigator> Control<N> {
         &self.cfg
     }
 
+    /// The configuration, to change between ticks.
+    pub fn config_mut(&mut self) -> &mut Config {
+        &mut self.cfg
+    }
+
     /// The navigator.
     pub fn navigator(&self) -> &N {
         &self.nav
+    }
+
+    /// The navigator, to set its parameters between ticks.
+    pub fn navigator_mut(&mut self) -> &mut N {
+        &mut self.nav
     }
 
     /// The ranges [m] the FMU gets (after resampling the newest valid scan).

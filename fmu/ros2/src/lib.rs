@@ -6,9 +6,15 @@
 //! - [`resample`]: any `LaserScan` onto the FMU's beams, by angle.
 //! - [`control`]: one control tick without DDS: the latest inputs, their freshness, the FMU
 //!   step, and the brake with its reason.
+//! - [`rosargs`]: the `--ros-args` command line: remaps, parameters, parameter files.
+//! - [`params`]: the ROS parameters and their services.
+//! - [`logging`]: the node's logger, which keeps the FMU's last error for a refused set.
 //! - [`node`]: the topics, the timer and the signals around it.
 
 pub mod control;
+pub mod logging;
 pub mod msgs;
 pub mod node;
+pub mod params;
 pub mod resample;
+pub mod rosargs;

@@ -299,7 +299,15 @@ pub struct Text {
     pub data: String,
 }
 
+/// `rosgraph_msgs/msg/Clock`: simulated time, as a simulator publishes it on `/clock`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Clock {
+    /// The simulated time now.
+    pub clock: Time,
+}
+
 impl ros2_client::Message for Time {}
+impl ros2_client::Message for Clock {}
 impl ros2_client::Message for PoseStamped {}
 impl ros2_client::Message for Twist {}
 impl ros2_client::Message for Odometry {}
@@ -327,6 +335,9 @@ impl RosType for Twist {
 }
 impl RosType for Int32 {
     const TYPE: (&'static str, &'static str) = ("std_msgs", "Int32");
+}
+impl RosType for Clock {
+    const TYPE: (&'static str, &'static str) = ("rosgraph_msgs", "Clock");
 }
 impl RosType for Text {
     const TYPE: (&'static str, &'static str) = ("std_msgs", "String");

@@ -3,7 +3,8 @@
 //! Each tick takes every message that has arrived since the last one (the newest of each kind
 //! wins), runs [`Control::tick`], and publishes the command, the status, the filter status,
 //! the status text and the middle goal. Ticks are scheduled at fixed instants
-//! `start + k / rate`; a tick that comes late is not made up for.
+//! `start + k / rate`, on the system clock or on `/clock`; a tick that comes late is not
+//! made up for. Between ticks the node answers its parameter services.
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
@@ -14,10 +15,12 @@ use ros2_client::{
     qos::{Durability, History, WhenFull},
 };
 
-use crate::control::{Control, Navigator};
+use crate::control::{Config, Control, Navigator};
 use crate::msgs::{
-    Header, Int32, LaserScan, Odometry, Pose, PoseStamped, RosType, Text, Time, Twist,
+    Clock, Header, Int32, LaserScan, Odometry, Pose, PoseStamped, RosType, Text, Time, Twist,
 };
+use crate::params::{Kind, Owner, Param, Services, Table};
+use crate::rosargs::Value;
 
 /// The topic names (absolute or relative ROS names).
 #[derive(Clone, Debug)]
@@ -101,6 +104,20 @@ fn topic_of<M: RosType>(
     let (pkg, ty) = M::TYPE;
     node.create_topic(&topic_name(topic)?, MessageTypeName::new(pkg, ty), qos)
         .map_err(|e| anyhow::anyhow!("topic {topic}: {e:?}"))
+}
+
+/// A publisher of `M` on `topic`, of the ROS type `(package, name)`.
+pub fn publisher_typed<M: serde::Serialize>(
+    node: &mut Node,
+    topic: &str,
+    (pkg, ty): (&str, &str),
+    qos: &QosProfile,
+) -> Result<ros2_client::Publisher<M>> {
+    let t = node
+        .create_topic(&topic_name(topic)?, MessageTypeName::new(pkg, ty), qos)
+        .map_err(|e| anyhow::anyhow!("topic {topic}: {e:?}"))?;
+    node.create_publisher(&t, None)
+        .map_err(|e| anyhow::anyhow!("publisher on {topic}: {e:?}"))
 }
 
 /// A publisher of `M` on `topic`.
@@ -212,13 +229,119 @@ impl std::fmt::Display for Stats {
     }
 }
 
-/// Runs the node until `stop` is set: subscribes, ticks at the control rate, publishes. On
-/// the way out it publishes one zero Twist, so the robot stops now and not at its driver's
-/// command timeout. `log` gets every line to log.
+/// The node's own ROS parameters, from `cfg`, the resolved `topics` and `use_sim_time`:
+/// the control rate and timeouts (changeable while it runs), the topics and the clock (set
+/// at start).
+pub fn node_parameters(cfg: &Config, topics: &Topics, use_sim_time: bool) -> Vec<Param> {
+    let double = |name: &str, min, max, v, description: &str| Param {
+        name: name.into(),
+        kind: Kind::Double { min, max },
+        description: description.into(),
+        read_only: false,
+        value: Value::Double(v),
+        owner: Owner::Node,
+    };
+    let topic = |name: &str, v: &str, description: &str| Param {
+        name: name.into(),
+        kind: Kind::Text,
+        description: description.into(),
+        read_only: true,
+        value: Value::Text(v.into()),
+        owner: Owner::Node,
+    };
+    vec![
+        double(
+            "rate",
+            0.5,
+            1000.0,
+            cfg.rate_hz,
+            "Control rate: one FMU step per tick [Hz]",
+        ),
+        double(
+            "scan_timeout",
+            1e-3,
+            60.0,
+            cfg.scan_timeout_s,
+            "Brake when no scan came for this long [s]",
+        ),
+        double(
+            "odom_timeout",
+            1e-3,
+            60.0,
+            cfg.odom_timeout_s,
+            "Brake when no odometry came for this long [s]",
+        ),
+        Param {
+            name: "any_goal_frame".into(),
+            kind: Kind::Bool,
+            description: "Accept goals in any frame (the node has no transforms)".into(),
+            read_only: false,
+            value: Value::Bool(cfg.any_goal_frame),
+            owner: Owner::Node,
+        },
+        Param {
+            name: "use_sim_time".into(),
+            kind: Kind::Bool,
+            description: "Run on /clock (rosgraph_msgs/msg/Clock) instead of the system clock"
+                .into(),
+            read_only: true,
+            value: Value::Bool(use_sim_time),
+            owner: Owner::Node,
+        },
+        topic("scan_topic", &topics.scan, "sensor_msgs/msg/LaserScan in"),
+        topic("odom_topic", &topics.odom, "nav_msgs/msg/Odometry in"),
+        topic(
+            "goal_topic",
+            &topics.goal,
+            "geometry_msgs/msg/PoseStamped in",
+        ),
+        topic(
+            "cmd_vel_topic",
+            &topics.cmd_vel,
+            "geometry_msgs/msg/Twist out",
+        ),
+    ]
+}
+
+/// Sets the node's own parameter `name` (checked by its [`Param`]) on `cfg`.
+pub fn apply_node_parameter(cfg: &mut Config, name: &str, v: &Value) {
+    match (name, v) {
+        ("rate", Value::Double(d)) => cfg.rate_hz = *d,
+        ("scan_timeout", Value::Double(d)) => cfg.scan_timeout_s = *d,
+        ("odom_timeout", Value::Double(d)) => cfg.odom_timeout_s = *d,
+        ("any_goal_frame", Value::Bool(b)) => cfg.any_goal_frame = *b,
+        _ => {}
+    }
+}
+
+/// How the node runs besides its topics.
+pub struct Options {
+    /// Its ROS parameters, served while it runs.
+    pub params: Table,
+    /// Its fully qualified name, e.g. `/kobuki_navigator`.
+    pub fqn: String,
+    /// Tick on `/clock` instead of the system clock.
+    pub use_sim_time: bool,
+}
+
+/// Best effort, newest only: a subscription that matches every `/clock` publisher.
+fn clock_qos() -> QosProfile {
+    QosProfile::subscription_default()
+        .durability(Durability::Volatile)
+        .history(History::KeepLast { depth: 1 })
+}
+
+/// Runs the node until `stop` is set: subscribes, ticks at the control rate, publishes, and
+/// answers the parameter services between ticks. With `use_sim_time` the ticks run on
+/// `/clock`: none until the first clock message, then one per period of simulated time,
+/// with every age and stamp in simulated time. On the way out it publishes one zero Twist,
+/// so the robot stops now and not at its driver's command timeout. `log` gets every line to
+/// log.
 pub fn run<N: Navigator>(
     node: &mut Node,
     topics: &Topics,
     mut control: Control<N>,
+    mut opts: Options,
     stop: &AtomicBool,
     mut log: impl FnMut(&str),
 ) -> Result<Stats> {
@@ -227,33 +350,84 @@ pub fn run<N: Navigator>(
     let scan_sub = subscription::<LaserScan>(node, &topics.scan, &sensor)?;
     let odom_sub = subscription::<Odometry>(node, &topics.odom, &sensor)?;
     let goal_sub = subscription::<PoseStamped>(node, &topics.goal, &reliable)?;
+    let clock_sub = if opts.use_sim_time {
+        Some(subscription::<Clock>(node, "/clock", &clock_qos())?)
+    } else {
+        None
+    };
     let cmd_pub = publisher::<Twist>(node, &topics.cmd_vel, &reliable)?;
     let status_pub = publisher::<Int32>(node, &topics.status, &reliable)?;
     let filter_pub = publisher::<Int32>(node, &topics.filter_status, &reliable)?;
     let text_pub = publisher::<Text>(node, &topics.status_text, &reliable)?;
     let mid_pub = publisher::<PoseStamped>(node, &topics.middle_goal, &reliable)?;
+    let services = Services::new(node, &opts.fqn)?;
 
-    let period = Duration::from_secs_f64(1.0 / control.config().rate_hz);
-    let start = Instant::now();
-    let mut next = start;
+    let wall = Instant::now();
+    let mut sim_now: Option<f64> = None;
+    let mut next: Option<f64> = None;
     let mut stats = Stats::default();
-    let clock = |t: Instant| t.duration_since(start).as_secs_f64();
     let mut publish_failures = 0u64;
-    // Undecodable messages on the scan, odometry and goal topics.
-    let mut bad = [0u64; 3];
+    // Undecodable messages on the scan, odometry, goal and clock topics.
+    let mut bad = [0u64; 4];
+    let mut waiting_logged = false;
     while !stop.load(Ordering::Relaxed) {
-        let now = Instant::now();
-        if now < next {
-            std::thread::sleep((next - now).min(Duration::from_millis(20)));
+        let stamp_now = |sim: Option<f64>| sim.map_or_else(Time::now, Time::from_secs_f64);
+        services.poll(
+            &mut opts.params,
+            stamp_now(sim_now),
+            &mut |p, v| match p.owner {
+                Owner::Fmu => control
+                    .navigator_mut()
+                    .set_parameter(&p.name, v.as_f64().unwrap_or(f64::NAN)),
+                Owner::Node => {
+                    apply_node_parameter(control.config_mut(), &p.name, v);
+                    Ok(())
+                }
+            },
+        );
+        let now = match &clock_sub {
+            None => wall.elapsed().as_secs_f64(),
+            Some(sub) => {
+                if let Some(c) = newest(sub, "/clock", &mut bad[3], &mut log) {
+                    sim_now = Some(c.clock.as_secs_f64());
+                }
+                match sim_now {
+                    Some(t) => t,
+                    None => {
+                        if !waiting_logged {
+                            log("use_sim_time: waiting for the first message on /clock");
+                            waiting_logged = true;
+                        }
+                        std::thread::sleep(Duration::from_millis(2));
+                        continue;
+                    }
+                }
+            }
+        };
+        let period = 1.0 / control.config().rate_hz;
+        let due = *next.get_or_insert(now);
+        if now < due - 2.0 * period {
+            // The clock went back (a simulation restarted): start the schedule again.
+            next = Some(now);
             continue;
         }
-        if now - next > period {
-            stats.late_ticks += 1;
-            next = now;
+        if now < due {
+            let wait = if sim_now.is_some() {
+                Duration::from_millis(1)
+            } else {
+                Duration::from_secs_f64(due - now).min(Duration::from_millis(10))
+            };
+            std::thread::sleep(wait);
+            continue;
         }
-        next += period;
+        let mut due = due;
+        if now - due > period {
+            stats.late_ticks += 1;
+            due = now;
+        }
+        next = Some(due + period);
         let woke = Instant::now();
-        let t = clock(woke);
+        let t = now;
         if let Some(m) = newest(&scan_sub, &topics.scan, &mut bad[0], &mut log) {
             control.on_scan(&m, t);
         }
@@ -268,7 +442,7 @@ pub fn run<N: Navigator>(
         for line in &out.log {
             log(line);
         }
-        let stamp = Time::now();
+        let stamp = stamp_now(sim_now);
         let mut ok = cmd_pub.publish(out.twist).is_ok();
         ok &= status_pub.publish(Int32 { data: out.status }).is_ok();
         ok &= filter_pub
@@ -297,7 +471,7 @@ pub fn run<N: Navigator>(
         }
         let done = Instant::now();
         if let Some(scan_stamp) = control.take_fresh_scan_stamp() {
-            let age = Time::now().as_secs_f64() - scan_stamp;
+            let age = stamp_now(sim_now).as_secs_f64() - scan_stamp;
             if (0.0..10.0).contains(&age) {
                 record(&mut stats.scan_to_twist_s, age);
             }

@@ -3,6 +3,9 @@
 //! It subscribes to `/scan`, `/odom` and `/goal_pose`, steps the FMU at the control rate and
 //! publishes `/cmd_vel`, the status, the filter status, a status text and the middle goal.
 //! SIGINT or SIGTERM stop it: it publishes a zero Twist, prints its statistics and exits 0.
+//!
+//! It takes the ROS 2 command line after `--ros-args` (`-r`, `-p`, `--params-file`), and
+//! serves every FMU parameter and its own settings as ROS parameters.
 
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -11,12 +14,17 @@ use anyhow::{Context as _, Result, bail};
 use clap::Parser;
 
 use kobuki_ros2::control::{Config, Control, FmuNavigator};
+use kobuki_ros2::logging;
 use kobuki_ros2::node::{self, Topics};
+use kobuki_ros2::params::{Kind, Owner, Param, Table};
+use kobuki_ros2::rosargs::{self, Names, Value};
 
 /// Runs the navigator FMU on a robot: /scan, /odom and /goal_pose in, /cmd_vel out.
 ///
 /// No ROS installation is needed: the node speaks DDS itself (ros2-client). It joins the
-/// domain in ROS_DOMAIN_ID (default 0).
+/// domain in ROS_DOMAIN_ID (default 0). After `--ros-args` it takes ROS 2's arguments:
+/// `-r FROM:=TO` (also `__node:=NAME`, `__ns:=/NS`), `-p NAME:=VALUE` and `--params-file
+/// FILE`, which override the flags.
 #[derive(Parser, Debug)]
 #[command(name = "kobuki-navigator-node", version, about, long_about)]
 struct Args {
@@ -45,22 +53,23 @@ struct Args {
     /// must be empty or the odometry's).
     #[arg(long)]
     any_goal_frame: bool,
-    /// The scan topic (sensor_msgs/msg/LaserScan).
-    #[arg(long, value_name = "TOPIC", default_value = "/scan")]
+    /// The scan topic (sensor_msgs/msg/LaserScan). Topic names resolve as ROS names: a
+    /// relative one is under the node's namespace (`-r __ns:=/robot1`: /robot1/scan).
+    #[arg(long, value_name = "TOPIC", default_value = "scan")]
     scan_topic: String,
     /// The odometry topic (nav_msgs/msg/Odometry).
-    #[arg(long, value_name = "TOPIC", default_value = "/odom")]
+    #[arg(long, value_name = "TOPIC", default_value = "odom")]
     odom_topic: String,
     /// The goal topic (geometry_msgs/msg/PoseStamped, as RViz's 2D Goal Pose sends it).
-    #[arg(long, value_name = "TOPIC", default_value = "/goal_pose")]
+    #[arg(long, value_name = "TOPIC", default_value = "goal_pose")]
     goal_topic: String,
     /// The command topic (geometry_msgs/msg/Twist); the Kobuki driver listens on
     /// /commands/velocity.
-    #[arg(long, value_name = "TOPIC", default_value = "/cmd_vel")]
+    #[arg(long, value_name = "TOPIC", default_value = "cmd_vel")]
     cmd_vel_topic: String,
     /// The namespace of the status topics: <NS>/status, <NS>/filter_status,
     /// <NS>/status_text, <NS>/middle_goal.
-    #[arg(long, value_name = "NS", default_value = "/navigator")]
+    #[arg(long, value_name = "NS", default_value = "navigator")]
     status_namespace: String,
     /// The node's name.
     #[arg(long, value_name = "NAME", default_value = "kobuki_navigator")]
@@ -146,26 +155,6 @@ extern "C" fn on_signal(_: libc::c_int) {
     STOP.store(true, Ordering::Relaxed);
 }
 
-/// Logs to stderr: this node's lines and the FMU's messages (whose target is the instance
-/// name) from Info up, everything else (DDS) from Warn up.
-struct StderrLog;
-
-const INSTANCE: &str = "kobuki_navigator";
-
-impl log::Log for StderrLog {
-    fn enabled(&self, m: &log::Metadata<'_>) -> bool {
-        m.level() <= log::Level::Warn
-            || (m.level() <= log::Level::Info
-                && (m.target() == INSTANCE || m.target().starts_with("kobuki")))
-    }
-    fn log(&self, r: &log::Record<'_>) {
-        if self.enabled(r.metadata()) {
-            eprintln!("[{} {}] {}", r.level(), r.target(), r.args());
-        }
-    }
-    fn flush(&self) {}
-}
-
 fn main() {
     if let Err(e) = run() {
         eprintln!("kobuki-navigator-node: error: {e:#}");
@@ -173,9 +162,20 @@ fn main() {
     }
 }
 
+/// A number from `--gains` or `--param` as the value of the parameter `p` (Booleans: 0 is
+/// false; Integers: truncated), which the FMU then checks.
+fn typed(p: &Param, v: f64) -> Value {
+    match p.kind {
+        Kind::Bool => Value::Bool(v != 0.0),
+        Kind::Integer { .. } => Value::Integer(v as i64),
+        _ => Value::Double(v),
+    }
+}
+
 fn run() -> Result<()> {
-    let args = Args::parse();
-    let _ = log::set_logger(&StderrLog).map(|()| log::set_max_level(log::LevelFilter::Info));
+    let (own, ros) = rosargs::split(std::env::args())?;
+    let args = Args::parse_from(own);
+    logging::install();
     // SAFETY: installing a handler that only stores to an atomic.
     unsafe {
         libc::signal(libc::SIGINT, on_signal as *const () as libc::sighandler_t);
@@ -197,21 +197,10 @@ fn run() -> Result<()> {
             fmu.display()
         );
     }
-    let mut params = Vec::new();
-    if let Some(g) = &args.gains {
-        params.extend(read_gains(g)?);
-    }
-    params.extend(args.params.iter().cloned());
-    let nav = FmuNavigator::load(&fmu, INSTANCE, params)?;
-    let beams = kobuki_ros2::control::Navigator::beams(&nav);
-    let cfg = Config {
-        rate_hz: args.rate,
-        scan_timeout_s: args.scan_timeout,
-        odom_timeout_s: args.odom_timeout,
-        any_goal_frame: args.any_goal_frame,
-    };
+    let names = Names::new(&args.name, "/", &ros);
+    let fqn = names.fqn();
     let ns = args.status_namespace.trim_end_matches('/');
-    let topics = Topics {
+    let flags = Topics {
         scan: args.scan_topic.clone(),
         odom: args.odom_topic.clone(),
         goal: args.goal_topic.clone(),
@@ -221,22 +210,98 @@ fn run() -> Result<()> {
         status_text: format!("{ns}/status_text"),
         middle_goal: format!("{ns}/middle_goal"),
     };
-    let (_ctx, mut ros) = node::make_node(domain, "/", &args.name)?;
+    let flag_cfg = Config {
+        rate_hz: args.rate,
+        scan_timeout_s: args.scan_timeout,
+        odom_timeout_s: args.odom_timeout,
+        any_goal_frame: args.any_goal_frame,
+    };
+    let mut table = Table::new(
+        FmuNavigator::describe(&fmu)?
+            .into_iter()
+            .chain(node::node_parameters(&flag_cfg, &flags, false)),
+    );
+
+    // The FMU's parameters: --gains, then --param, then the ROS arguments in their order.
+    let mut params = Vec::new();
+    if let Some(g) = &args.gains {
+        params.extend(read_gains(g)?);
+    }
+    params.extend(args.params.iter().cloned());
+    for (n, v) in &params {
+        let p = table.get(n).cloned().with_context(|| {
+            format!(
+                "--param {n}={v}: the FMU {} has no parameter `{n}`",
+                fmu.display()
+            )
+        })?;
+        table.store(n, typed(&p, *v));
+    }
+    for (n, v) in ros.parameters(&fqn)? {
+        let v = table
+            .check(&n, &v, false)
+            .map_err(|e| anyhow::anyhow!("--ros-args: {e}"))?;
+        let p = table.get(&n).cloned().expect("checked");
+        if p.owner == Owner::Fmu {
+            params.push((n.clone(), v.as_f64().unwrap_or(f64::NAN)));
+        }
+        table.store(&n, v);
+    }
+    let mut cfg = Config::default();
+    let mut use_sim_time = false;
+    let text = |t: &Table, n: &str| match t.get(n).map(|p| &p.value) {
+        Some(Value::Text(s)) => names.resolve(s),
+        _ => unreachable!("the node declares `{n}` as a string"),
+    };
+    let topics = Topics {
+        scan: text(&table, "scan_topic"),
+        odom: text(&table, "odom_topic"),
+        goal: text(&table, "goal_topic"),
+        cmd_vel: text(&table, "cmd_vel_topic"),
+        status: names.resolve(&flags.status),
+        filter_status: names.resolve(&flags.filter_status),
+        status_text: names.resolve(&flags.status_text),
+        middle_goal: names.resolve(&flags.middle_goal),
+    };
+    for p in table.iter().filter(|p| p.owner == Owner::Node) {
+        node::apply_node_parameter(&mut cfg, &p.name, &p.value);
+        if p.name == "use_sim_time" {
+            use_sim_time = p.value == Value::Bool(true);
+        }
+    }
+    for (n, v) in [
+        ("scan_topic", &topics.scan),
+        ("odom_topic", &topics.odom),
+        ("goal_topic", &topics.goal),
+        ("cmd_vel_topic", &topics.cmd_vel),
+    ] {
+        table.store(n, Value::Text(v.clone()));
+    }
+
+    let nav = FmuNavigator::load(&fmu, logging::INSTANCE, params)?;
+    let beams = kobuki_ros2::control::Navigator::beams(&nav);
+    let (_ctx, mut ros_node) = node::make_node(domain, &names.namespace, &names.node)?;
     eprintln!(
-        "kobuki-navigator-node: {} ({} beams from {:.4} rad by {:.6} rad), {} Hz, domain {domain}; \
-         {} {} {} -> {}",
+        "kobuki-navigator-node: {fqn}: {} ({} beams from {:.4} rad by {:.6} rad), {} Hz{}, \
+         domain {domain}; {} {} {} -> {}",
         fmu.display(),
         beams.count,
         beams.angle_min_rad,
         beams.angle_increment_rad,
         cfg.rate_hz,
+        if use_sim_time { " on /clock" } else { "" },
         topics.scan,
         topics.odom,
         topics.goal,
         topics.cmd_vel
     );
     let control = Control::new(nav, cfg);
-    let stats = node::run(&mut ros, &topics, control, &STOP, |line| {
+    let opts = node::Options {
+        params: table,
+        fqn,
+        use_sim_time,
+    };
+    let stats = node::run(&mut ros_node, &topics, control, opts, &STOP, |line| {
         eprintln!("kobuki-navigator-node: {line}")
     })?;
     eprintln!("kobuki-navigator-node: stopped: {stats}");

@@ -2,13 +2,14 @@
 # The project's whole test suite, as the README states it and CI runs it:
 #   1. installs what the tests need when it is missing (libclang-dev for fmi-sys's bindgen,
 #      slurm-wlm and munge for the Slurm test, a Python venv in target/venv with fmpy,
-#      libcosimpy and pytest),
+#      libcosimpy, pytest and the ROS 2 wheels: rclpy over Fast DDS and the message packages),
 #   2. builds the workspace and packages target/fmu/KobukiNavigator.fmu,
 #   3. checks the documents (no dates, hashes or history in README.md, the guide or code
 #      comments) and builds the guide with mdBook (installed by cargo when missing),
 #   4. runs the Rust tests (unit tests, the packaged FMU through the `fmi` crate, the
 #      guide's generated tables, and the ROS 2 node as a child process over DDS on loopback),
-#   5. runs the Python tests (fmpy, libcosim, SSP, Slurm, the guide's examples) against the
+#   5. runs the Python tests (fmpy, libcosim, SSP, Slurm, rclpy against the node, the
+#      guide's examples) against the
 #      same packaged FMU.
 # Exits non-zero when anything fails, or when pytest collects no test.
 set -euo pipefail
@@ -42,8 +43,8 @@ if [ "${#need[@]}" -gt 0 ]; then
 fi
 
 VENV=${KOBUKI_VENV:-target/venv}
-if ! "$VENV/bin/python" -c "import fmpy, libcosimpy, pytest" >/dev/null 2>&1; then
-  say "creating the Python venv $VENV"
+if ! "$VENV/bin/python" -c "import fmpy, libcosimpy, pytest, rclpy, visualization_msgs.msg" >/dev/null 2>&1; then
+  say "creating the Python venv $VENV (fmpy, libcosimpy, pytest, the ROS 2 wheels)"
   python3 -m venv "$VENV"
   "$VENV/bin/pip" install -q --disable-pip-version-check -r tests/python/requirements.txt
 fi
@@ -74,7 +75,7 @@ say "Rust tests"
 cargo test --release --workspace --all-targets
 cargo test --release --workspace --doc
 
-say "Python tests (fmpy, libcosim, SSP, Slurm)"
+say "Python tests (fmpy, libcosim, SSP, Slurm, rclpy over Fast DDS)"
 set +e
 "$VENV/bin/python" -m pytest tests/python -q -rs -p no:cacheprovider
 rc=$?

@@ -423,7 +423,7 @@ fn tune_cmd(args: TuneArgs) -> Result<()> {
         ?;
         println!("{}", outcome.gains().to_json().trim_end());
         println!(
-            "wrote gains.json, KobukiNavigator.fmu, KobukiNavigation.ssp, gains.ssv, report.json, report.md in {} ({:.0} s)",
+            "wrote gains.json, ros2_params.yaml, KobukiNavigator.fmu, KobukiNavigation.ssp, gains.ssv, report.json, report.md in {} ({:.0} s)",
             out.display(),
             started.elapsed().as_secs_f64()
         );

@@ -4,6 +4,8 @@
 //! * `gains.json`: the six gains by their FMU parameter names;
 //! * `KobukiNavigator.fmu`: the packaged FMU with those gains as start values;
 //! * `gains.ssv`: the same gains as an SSP parameter set;
+//! * `ros2_params.yaml`: the same gains as a ROS 2 parameter file for the node
+//!   (`kobuki-navigator-node --ros-args --params-file ros2_params.yaml`);
 //! * `report.json`: `cost_before`, `cost_after`, `evaluations`, the search, and every
 //!   scenario's runs (one per seed) before and after;
 //! * `report.md` with `convergence.svg`, a row per scenario over its seeds, and
@@ -71,6 +73,38 @@ pub fn ssv(
     fmu::ssp::parameter_set("KobukiNavigator tuned gains", &rows)
 }
 
+/// The node's name in `ros2_params.yaml`: the ROS 2 node's default name.
+pub const ROS2_NODE_NAME: &str = "kobuki_navigator";
+
+/// A ROS 2 parameter file (`node: ros__parameters: {name: value}`) of `params` by their FMU
+/// names for the node [`ROS2_NODE_NAME`]: Reals as doubles (written to round-trip), Booleans
+/// as `true`/`false`, choices as integers. Names with dots stay dotted keys, which ROS reads
+/// as the same names.
+pub fn ros2_params(params: &[(String, f64)]) -> String {
+    use navigator::params::table::{Access, spec};
+    let mut out = format!(
+        "# The tuned navigator's parameters for kobuki-navigator-node:\n\
+         #   kobuki-navigator-node --ros-args --params-file ros2_params.yaml\n\
+         # A node renamed with `-r __node:=NAME` needs NAME as the key below.\n\
+         {ROS2_NODE_NAME}:\n  ros__parameters:\n"
+    );
+    for (name, v) in params {
+        let value = match spec(name).map(|s| s.access) {
+            Some(Access::Boolean { .. }) => (*v != 0.0).to_string(),
+            Some(Access::Choice { .. }) => format!("{}", *v as i64),
+            _ => format!("{v:?}"),
+        };
+        let unit = unit(name);
+        let comment = if unit.is_empty() {
+            String::new()
+        } else {
+            format!("  # [{unit}]")
+        };
+        out.push_str(&format!("    {name}: {value}{comment}\n"));
+    }
+    out
+}
+
 /// Everything a tuning run produced.
 pub struct Tuned<'a> {
     /// The training scenarios.
@@ -133,6 +167,10 @@ pub fn write_outputs(dir: &Path, base_fmu: &Path, t: &Tuned<'_>) -> Result<(), R
     let beams = SimOptions::default().lidar.beams;
     let mut starts = g.named();
     starts.extend(t.overrides.iter().cloned());
+    write_atomic(
+        &dir.join("ros2_params.yaml"),
+        ros2_params(&starts).as_bytes(),
+    )?;
     let cfg = fmu::Config { beams, starts };
     let tuned = fmu::package::write_configured_fmu(base_fmu, dir, fmu::Standard::Fmi2, &cfg)?;
     // Its FMI 3.0 twin, with the same gains, in `fmi3/`.
@@ -309,4 +347,30 @@ pub fn write_outputs(dir: &Path, base_fmu: &Path, t: &Tuned<'_>) -> Result<(), R
         md.push('\n');
     }
     Ok(write_atomic(&dir.join("report.md"), md.as_bytes())?)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ros2_params_types_each_value_by_the_parameter_table_and_round_trips_reals() {
+        let params = [
+            ("k_rho".to_string(), 0.1 + 0.2),
+            ("q_star".to_string(), 1.0),
+            ("filter.enabled".to_string(), 0.0),
+            ("apf.repulsion".to_string(), 1.0),
+        ];
+        let text = ros2_params(&params);
+        let lines: Vec<&str> = text.lines().filter(|l| !l.starts_with('#')).collect();
+        assert_eq!(lines[..2], ["kobuki_navigator:", "  ros__parameters:"]);
+        assert_eq!(lines[2], "    k_rho: 0.30000000000000004  # [1/s]");
+        assert!(
+            lines[3].starts_with("    q_star: 1.0  # [m]"),
+            "{}",
+            lines[3]
+        );
+        assert_eq!(lines[4], "    filter.enabled: false");
+        assert_eq!(lines[5], "    apf.repulsion: 1");
+    }
 }

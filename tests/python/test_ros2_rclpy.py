@@ -1,0 +1,262 @@
+"""The ROS 2 node against the ROS 2 stack itself: rclpy 9 over Fast DDS (the default
+middleware), from the PyPI wheels, on loopback. rclpy nodes play the Kobuki and its lidar
+(rosbot.py); the node is the binary a user runs, with the packaged FMU. Each test has its own
+DDS domain, and stops the node by its pid."""
+
+import itertools
+import json
+import math
+import subprocess
+import time
+
+import pytest
+from rclpy.parameter import Parameter
+from rclpy.parameter_client import AsyncParameterClient
+
+from conftest import GAINS, ROOT
+from rosbot import NodeProcess, Robot, Ros
+
+WORLDS = ROOT / "models" / "worlds"
+# The node's status codes while it brakes (fmu/ros2/src/control.rs).
+NO_GOAL, SCAN_STALE, ODOM_STALE = 10, 12, 14
+_domains = itertools.count(140)
+
+
+@pytest.fixture(scope="module")
+def plant720(tmp_path_factory):
+    """KobukiPlant.fmu packaged with 720 beams from -pi: the RPLidar A2 driver's scan."""
+    out = tmp_path_factory.mktemp("fmu720")
+    subprocess.run([str(ROOT / "target" / "release" / "package"), "--beams", "720", "--out", str(out)],
+                   check=True, capture_output=True)
+    return out / "KobukiPlant.fmu"
+
+
+@pytest.fixture
+def ros():
+    r = Ros(next(_domains))
+    yield r
+    r.close()
+
+
+@pytest.fixture
+def start_node(ros, tmp_path):
+    """Starts the node on the test's domain; every node started is stopped after the test."""
+    started = []
+
+    def start(*args):
+        n = NodeProcess(ros.domain, tmp_path, args)
+        started.append(n)
+        return n
+
+    yield start
+    for n in started:
+        n.stop()
+
+
+def goal_until_taken(goal, resend_s=0.3):
+    """An `every` for Robot.drive: resends the goal until the node has it (discovery takes a
+    moment)."""
+    last = [-math.inf]
+
+    def every(robot):
+        if robot.status in (None, NO_GOAL) and time.monotonic() - last[0] > resend_s:
+            robot.send_goal(*goal)
+            last[0] = time.monotonic()
+
+    return every
+
+
+def call(ros, future, timeout=5.0):
+    assert ros.spin_until(future.done, timeout), "no answer from the node's parameter service"
+    return future.result()
+
+
+def test_fig4_closed_loop_arrives_with_rplidar_scans_on_the_system_clock(ros, start_node, plant720):
+    node = start_node()
+    robot = Robot(ros, plant720, WORLDS / "paper-fig4.toml")
+    goal = (4.0, 0.0, 0.0)
+    arrived = robot.drive(lambda r: r.status == 1, timeout_s=90, every=goal_until_taken(goal))
+    code, log = node.stop()
+    x, y, _ = robot.pose()
+    assert arrived, f"not arrived: pose {robot.pose()}, status {robot.status} ({robot.text})\n{log}"
+    assert math.hypot(x - goal[0], y - goal[1]) <= 0.1, robot.pose()
+    assert not robot.collided and robot.min_clearance > 0.0, robot.min_clearance
+    assert code == 0, log
+    # The status topics decode in rclpy with their types and values.
+    assert robot.text == "arrived"
+    assert robot.filter_status in range(0, 5)
+    assert robot.mid.header.frame_id == "odom"
+    print(f"\nfig4 with rclpy: {robot.t:.1f} s simulated, least clearance {robot.min_clearance:.3f} m\n"
+          f"{log.splitlines()[-1]}")
+    robot.close()
+
+
+def test_a_barn_world_is_driven_through_on_sim_time_faster_than_real_time(ros, start_node, plant720):
+    """use_sim_time: the node ticks on /clock, which the robot runs at four times real time;
+    its stamps are simulated time."""
+    node = start_node("--ros-args", "-p", "use_sim_time:=true")
+    robot = Robot(ros, plant720, WORLDS / "barn" / "world_0.world", start=(-2.25, 3.0, math.pi / 2), clock=True)
+    goal = (-2.25, 13.0, math.pi / 2)
+    t0 = time.monotonic()
+    arrived = robot.drive(lambda r: r.status == 1, timeout_s=100, speed=4.0, every=goal_until_taken(goal))
+    wall = time.monotonic() - t0
+    code, log = node.stop()
+    assert arrived, f"not arrived: pose {robot.pose()}, status {robot.status} ({robot.text})\n{log}"
+    x, y, _ = robot.pose()
+    assert math.hypot(x - goal[0], y - goal[1]) <= 1.0, robot.pose()  # the BARN protocol
+    assert not robot.collided and robot.min_clearance > 0.0, robot.min_clearance
+    assert robot.t > 1.5 * wall, f"{robot.t:.1f} s simulated in {wall:.1f} s"
+    stamp = robot.mid.header.stamp.sec + robot.mid.header.stamp.nanosec * 1e-9
+    assert 0.0 < stamp <= robot.t + 1e-9, f"the middle goal is stamped {stamp} s, on the clock"
+    assert "on /clock" in log and code == 0, log
+    robot.close()
+
+
+def test_stale_scans_and_odometry_brake_and_driving_resumes(ros, start_node, plant720):
+    node = start_node()
+    robot = Robot(ros, plant720, WORLDS / "paper-fig4.toml")
+    goal = (4.0, 0.0, 0.0)
+    assert robot.drive(lambda r: r.status in (0, 4) and r.cmd[0] > 0.05, timeout_s=20,
+                       every=goal_until_taken(goal)), f"not driving: {robot.status} {robot.text}"
+    # No scan: brake after the scan timeout (0.5 s).
+    assert robot.drive(lambda r: r.status == SCAN_STALE, timeout_s=3, scans=False), robot.status
+    robot.ros.spin_for(0.2)
+    assert robot.cmd == (0.0, 0.0) and robot.text.startswith("braking: no scan"), robot.text
+    assert robot.drive(lambda r: r.status in (0, 4), timeout_s=3), robot.status
+    # No odometry: brake after the odometry timeout (0.2 s).
+    assert robot.drive(lambda r: r.status == ODOM_STALE, timeout_s=3, odom=False), robot.status
+    robot.ros.spin_for(0.2)
+    assert robot.cmd == (0.0, 0.0) and robot.text.startswith("braking: no odometry"), robot.text
+    assert robot.drive(lambda r: r.status in (0, 4), timeout_s=3), robot.status
+    _, log = node.stop()
+    assert log.count("braking: no scan for") == 1 and log.count("braking: no odometry for") == 1, log
+    robot.close()
+
+
+def test_a_goal_from_rclpy_takes_over_mid_run(ros, start_node, plant720):
+    node = start_node()
+    robot = Robot(ros, plant720, WORLDS / "paper-fig4.toml")
+    first, second = (4.0, 0.0, 0.0), (0.5, -1.5, -math.pi / 2)
+    assert robot.drive(lambda r: r.pose()[0] > 0.6, timeout_s=20, every=goal_until_taken(first))
+    robot.send_goal(*second)
+    assert robot.drive(lambda r: r.mid is not None and r.mid.pose.position.y < -0.1, timeout_s=5)
+    arrived = robot.drive(lambda r: r.status == 1, timeout_s=60)
+    _, log = node.stop()
+    x, y, _ = robot.pose()
+    assert arrived and math.hypot(x - second[0], y - second[1]) <= 0.1, (robot.pose(), robot.text, log)
+    assert not robot.collided
+    robot.close()
+
+
+def wait_for_node(ros, probe, name, ns, timeout=10.0):
+    assert ros.spin_until(lambda: (name, ns) in probe.get_node_names_and_namespaces(), timeout), \
+        probe.get_node_names_and_namespaces()
+
+
+def test_rclpys_graph_lists_the_node_with_every_topic_and_its_type(ros, start_node):
+    start_node()
+    probe = ros.node("probe")
+    wait_for_node(ros, probe, "kobuki_navigator", "/")
+    expected_pubs = {
+        "/cmd_vel": ["geometry_msgs/msg/Twist"],
+        "/navigator/status": ["std_msgs/msg/Int32"],
+        "/navigator/filter_status": ["std_msgs/msg/Int32"],
+        "/navigator/status_text": ["std_msgs/msg/String"],
+        "/navigator/middle_goal": ["geometry_msgs/msg/PoseStamped"],
+        "/parameter_events": ["rcl_interfaces/msg/ParameterEvent"],
+    }
+    expected_subs = {
+        "/scan": ["sensor_msgs/msg/LaserScan"],
+        "/odom": ["nav_msgs/msg/Odometry"],
+        "/goal_pose": ["geometry_msgs/msg/PoseStamped"],
+    }
+
+    def listed():
+        pubs = dict(probe.get_publisher_names_and_types_by_node("kobuki_navigator", "/"))
+        subs = dict(probe.get_subscriber_names_and_types_by_node("kobuki_navigator", "/"))
+        return all(pubs.get(k) == v for k, v in expected_pubs.items()) and \
+            all(subs.get(k) == v for k, v in expected_subs.items())
+
+    assert ros.spin_until(listed, 10.0), (
+        probe.get_publisher_names_and_types_by_node("kobuki_navigator", "/"),
+        probe.get_subscriber_names_and_types_by_node("kobuki_navigator", "/"))
+    expected_services = {f"/kobuki_navigator/{s}": [f"rcl_interfaces/srv/{t}"] for s, t in [
+        ("get_parameters", "GetParameters"), ("get_parameter_types", "GetParameterTypes"),
+        ("set_parameters", "SetParameters"), ("set_parameters_atomically", "SetParametersAtomically"),
+        ("describe_parameters", "DescribeParameters"), ("list_parameters", "ListParameters")]}
+
+    def services():
+        return dict(probe.get_service_names_and_types_by_node("kobuki_navigator", "/"))
+
+    assert ros.spin_until(lambda: services() == expected_services, 10.0), services()
+    # The lidar's sensor-data QoS (best effort) matches the node's subscription.
+    scan_subs = probe.get_subscriptions_info_by_topic("/scan")
+    assert [i.node_name for i in scan_subs] == ["kobuki_navigator"], scan_subs
+
+
+def test_remapping_renaming_and_namespacing_work_as_in_rclcpp(ros, start_node, plant720):
+    start_node("--ros-args", "-r", "__node:=nav1", "-r", "__ns:=/robot1", "-r", "cmd_vel:=/commands/velocity")
+    probe = ros.node("probe")
+    wait_for_node(ros, probe, "nav1", "/robot1")
+
+    def topics():
+        pubs = dict(probe.get_publisher_names_and_types_by_node("nav1", "/robot1"))
+        subs = dict(probe.get_subscriber_names_and_types_by_node("nav1", "/robot1"))
+        return pubs, subs
+
+    assert ros.spin_until(lambda: "/commands/velocity" in topics()[0] and "/robot1/scan" in topics()[1], 10.0), \
+        topics()
+    pubs, subs = topics()
+    assert {"/robot1/navigator/status", "/robot1/navigator/middle_goal"} <= set(pubs), pubs
+    assert {"/robot1/scan", "/robot1/odom", "/robot1/goal_pose"} <= set(subs), subs
+    assert "/robot1/cmd_vel" not in pubs
+    # The remapped command topic carries the node's Twist, and its parameters live under
+    # its new name.
+    robot = Robot(ros, plant720, WORLDS / "paper-fig4.toml", cmd_vel="/commands/velocity",
+                  status_ns="/robot1/navigator")
+    assert robot.drive(lambda r: r.twists > 0, timeout_s=10)
+    client = AsyncParameterClient(probe, "/robot1/nav1")
+    assert client.wait_for_services(timeout_sec=10.0)
+    assert call(ros, client.get_parameters(["cmd_vel_topic"])).values[0].string_value == "/commands/velocity"
+    robot.close()
+
+
+def test_ros2_param_set_changes_k_rho_in_the_running_node_and_refuses_a_bad_value(ros, start_node):
+    node = start_node("--ros-args", "-p", "k_rho:=0.7", "-p", "robot.latency:=0.02")
+    probe = ros.node("probe")
+    client = AsyncParameterClient(probe, "/kobuki_navigator")
+    assert client.wait_for_services(timeout_sec=10.0)
+
+    def get(*names):
+        vals = call(ros, client.get_parameters(list(names))).values
+        return [v.double_value for v in vals]
+
+    assert get("k_rho", "robot.latency") == [0.7, 0.02]
+    r = call(ros, client.set_parameters([Parameter("k_rho", value=-1.0)])).results[0]
+    assert not r.successful and r.reason == "variable `k_rho` = -1 is invalid: valid range is > 0", r.reason
+    assert get("k_rho") == [0.7], "the running FMU keeps its value"
+    r = call(ros, client.set_parameters([Parameter("k_rho", value=1.2)])).results[0]
+    assert r.successful, r.reason
+    assert get("k_rho") == [1.2]
+    r = call(ros, client.set_parameters([Parameter("lidar.mount.yaw", value=1.0)])).results[0]
+    assert not r.successful and "read-only" in r.reason, r.reason
+    r = call(ros, client.set_parameters([Parameter("rate", value=5000.0)])).results[0]
+    assert not r.successful and "[0.5, 1000]" in r.reason, r.reason
+    d = call(ros, client.describe_parameters(["k_rho", "lidar.mount.yaw", "apf.repulsion"])).descriptors
+    assert d[0].floating_point_range[0].from_value == 0.0 and "k_rho" in d[0].description
+    assert d[1].read_only
+    assert (d[2].integer_range[0].from_value, d[2].integer_range[0].to_value) == (0, 1)
+    names = call(ros, client.list_parameters([], 0)).result.names
+    assert set(GAINS) | {"rate", "use_sim_time", "lidar.mount.yaw", "robot.latency"} <= set(names)
+    _, log = node.stop()
+    assert "variable `k_rho` = -1 is invalid" in log
+
+
+def test_the_tuners_ros2_params_file_starts_the_node_with_the_tuned_gains(ros, start_node, tuned):
+    gains = json.loads((tuned / "gains.json").read_text())
+    start_node("--ros-args", "--params-file", str(tuned / "ros2_params.yaml"))
+    probe = ros.node("probe")
+    client = AsyncParameterClient(probe, "/kobuki_navigator")
+    assert client.wait_for_services(timeout_sec=10.0)
+    values = call(ros, client.get_parameters(GAINS)).values
+    assert dict(zip(GAINS, (v.double_value for v in values))) == gains

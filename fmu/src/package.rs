@@ -386,8 +386,8 @@ pub fn write_ssp_from(
 
 /// The interface of `standard` as a Markdown table: name, causality, variability, type,
 /// unit, start, description. FMI 2.0 collapses an array's element rows into one
-/// (`lidar.range[1] … lidar.range[N]`); FMI 3.0 declares the array as one variable of
-/// type `Float64[N]`, and adds the independent variable `time`. The guide's interface
+/// (`lidar.range[1] … lidar.range[360]`); FMI 3.0 declares the array as one variable of
+/// type `Float64[360]`, and adds the independent variable `time`. The guide's interface
 /// sections are these tables for 360 beams.
 pub fn interface_table(desc: &Description, standard: Standard) -> String {
     let mut s = String::from(
@@ -426,9 +426,10 @@ pub fn interface_table(desc: &Description, standard: Standard) -> String {
         };
         let (name, ty) = match (v.element, standard) {
             (None, _) => (v.name.clone(), ty.to_string()),
-            (Some(_), Standard::Fmi2) => {
-                (format!("{0}[1] … {0}[N]", v.array_name()), ty.to_string())
-            }
+            (Some(e), Standard::Fmi2) => (
+                format!("{0}[1] … {0}[{1}]", v.array_name(), e.len),
+                ty.to_string(),
+            ),
             (Some(e), Standard::Fmi3) => (v.array_name().to_string(), format!("{ty}[{}]", e.len)),
         };
         let causality = match v.causality {

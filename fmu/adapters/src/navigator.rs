@@ -41,6 +41,7 @@ enum Output {
     Real(RealRef, fn(&Navigator, &StepOutput) -> f64),
     Integer(IntRef, fn(&Navigator, &StepOutput) -> i32),
     Boolean(BoolRef, fn(&Navigator, &StepOutput) -> bool),
+    RealArray(RealRef, usize, fn(&Navigator, &StepOutput, &mut [f64])),
 }
 
 /// Where a parameter lives in the store, with the table's setter for it.
@@ -130,6 +131,10 @@ fn table(beams: usize) -> (Vec<Variable>, Refs) {
             }
             Access::Integer(get) => outputs.push(Output::Integer(t.integer_output(name, d), get)),
             Access::Boolean(get) => outputs.push(Output::Boolean(t.boolean_output(name, d), get)),
+            Access::RealArray(len, fill) => {
+                let first = t.real_output_array(name, len, unit, d);
+                outputs.push(Output::RealArray(first, len, fill));
+            }
         }
     }
     param_slots.extend(params.map(|row| declare(&mut t, row, &base)));
@@ -262,6 +267,9 @@ impl Model for NavigatorFmu {
                 Output::Real(x, get) => store.set_real(x, get(&self.nav, &out)),
                 Output::Integer(x, get) => store.set_integer(x, get(&self.nav, &out)),
                 Output::Boolean(x, get) => store.set_boolean(x, get(&self.nav, &out)),
+                Output::RealArray(first, len, fill) => {
+                    fill(&self.nav, &out, &mut store.reals[first.0..first.0 + len]);
+                }
             }
         }
         if out.filter_status == navigator::filter::FilterStatus::Fallback {

@@ -14,11 +14,11 @@
 //! Adding an output: one row here with the first free reference after every other row (so
 //! that no reference moves), and the value it reads from the step.
 
-use Access::{Boolean, Integer, Pose, Real, Scan};
+use Access::{Boolean, Integer, Pose, Real, RealArray, Scan};
 use Ref::{AfterScan, At};
 
-use crate::geometry::Planar;
-use crate::{Navigator, StepOutput};
+use crate::geometry::{Planar, Point2};
+use crate::{Navigator, Status, StepOutput};
 
 /// The navigator FMU's `modelIdentifier`: its binary's name and, with `.fmu`, its file's.
 pub const MODEL_IDENTIFIER: &str = "KobukiNavigator";
@@ -59,6 +59,9 @@ pub enum Access {
     Integer(fn(&Navigator, &StepOutput) -> i32),
     /// A discrete Boolean output.
     Boolean(fn(&Navigator, &StepOutput) -> bool),
+    /// A continuous Real output array of this many elements, `name[1]`…, filled by the
+    /// function (every element written, finite).
+    RealArray(usize, fn(&Navigator, &StepOutput, &mut [f64])),
 }
 
 /// One input or output of the navigator FMU.
@@ -85,6 +88,16 @@ impl Port {
     /// The FMI 2.0 value reference for `beams` beams.
     pub const fn vr(&self, beams: usize) -> u32 {
         self.vr.resolve(beams)
+    }
+
+    /// The number of value references it takes: the beams for the scan, the length of an
+    /// array, else one.
+    pub const fn len(&self, beams: usize) -> usize {
+        match self.access {
+            Access::Scan => beams,
+            Access::RealArray(n, _) => n,
+            _ => 1,
+        }
     }
 }
 
@@ -184,6 +197,62 @@ ports! {
     FILTER_STATUS = row("filter.status", AfterScan(59), None, "0 passed through, 1 solved, 2 a row relaxed (safety kept over the acceleration limits), 3 solver failure: braking, 4 filter disabled", Integer(|_, o| o.filter_status as i32));
     /// `filter.slack`, beside `filter.status`.
     FILTER_SLACK = row("filter.slack", AfterScan(60), None, "Largest slack of the QP filter's solve; non-zero: a row was relaxed", Real(|_, o| o.filter_slack));
+    /// `obstacle.x[k]` [m].
+    OBSTACLE_X = row("obstacle.x", AfterScan(74), M, "World x of the obstacle points of the APF (of each cluster the return nearest to the base), nearest first, for the first min(obstacle.clusters, 16); 0 past them [m]", RealArray(OBSTACLES_OUT, |n, _, v| obstacle_coordinates(n, 0, v)));
+    /// `obstacle.y[k]` [m].
+    OBSTACLE_Y = row("obstacle.y", AfterScan(74 + OBSTACLES_OUT as u32), M, "World y of the APF's obstacle points, as obstacle.x [m]", RealArray(OBSTACLES_OUT, |n, _, v| obstacle_coordinates(n, 1, v)));
+    /// `plan.x[k]` [m].
+    PLAN_X = row("plan.x", AfterScan(74 + 2 * OBSTACLES_OUT as u32), M, "While escaping: world x of the planned path, the middle goal then the descent of the navigation function to the goal, one point per 0.25 m, for the first plan.points; 0 past them [m]", RealArray(PLAN_OUT, |n, o, v| plan_coordinates(n, o, 0, v)));
+    /// `plan.y[k]` [m].
+    PLAN_Y = row("plan.y", AfterScan(74 + 2 * OBSTACLES_OUT as u32 + PLAN_OUT as u32), M, "While escaping: world y of the planned path, as plan.x [m]", RealArray(PLAN_OUT, |n, o, v| plan_coordinates(n, o, 1, v)));
+    /// `plan.points`.
+    PLAN_POINTS = row("plan.points", AfterScan(74 + 2 * OBSTACLES_OUT as u32 + 2 * PLAN_OUT as u32), None, "Points of the planned path in plan.x and plan.y: 0 unless escaping (status.code 4)", Integer(|n, o| plan_points(n, o, &mut [Point2::origin(); PLAN_OUT]) as i32));
+}
+
+/// The obstacle points `obstacle.x`/`obstacle.y` hold: the nearest clusters.
+pub const OBSTACLES_OUT: usize = 16;
+/// The points `plan.x`/`plan.y` hold.
+pub const PLAN_OUT: usize = 32;
+/// The spacing of the planned path's points [m].
+pub const PLAN_SPACING_M: f64 = 0.25;
+
+/// Coordinate `axis` (0 x, 1 y) of the nearest [`OBSTACLES_OUT`] obstacle points, nearest
+/// first, into `v`; 0 past them.
+fn obstacle_coordinates(nav: &Navigator, axis: usize, v: &mut [f64]) {
+    // The indices of the nearest clusters, by insertion into a fixed array: no allocation.
+    let mut nearest = [(f64::INFINITY, usize::MAX); OBSTACLES_OUT];
+    for (i, o) in nav.obstacles().iter().enumerate() {
+        let mut k = OBSTACLES_OUT;
+        while k > 0 && o.distance_m < nearest[k - 1].0 {
+            k -= 1;
+        }
+        if k < OBSTACLES_OUT {
+            nearest.copy_within(k..OBSTACLES_OUT - 1, k + 1);
+            nearest[k] = (o.distance_m, i);
+        }
+    }
+    for (slot, (_, i)) in v.iter_mut().zip(nearest) {
+        *slot = nav.obstacles().get(i).map_or(0.0, |o| o.point[axis]);
+    }
+}
+
+/// The planned path while escaping (see [`crate::escape::Escape::path`]), from the middle
+/// goal; the number of points.
+fn plan_points(nav: &Navigator, out: &StepOutput, pts: &mut [Point2<f64>; PLAN_OUT]) -> usize {
+    if out.status != Status::Escaping {
+        return 0;
+    }
+    let from = Point2::new(out.target.x(), out.target.y());
+    nav.escape().path(from, PLAN_SPACING_M, pts)
+}
+
+/// Coordinate `axis` (0 x, 1 y) of the planned path into `v`; 0 past its points.
+fn plan_coordinates(nav: &Navigator, out: &StepOutput, axis: usize, v: &mut [f64]) {
+    let mut pts = [Point2::origin(); PLAN_OUT];
+    let n = plan_points(nav, out, &mut pts);
+    for (i, slot) in v.iter_mut().enumerate() {
+        *slot = if i < n { pts[i][axis] } else { 0.0 };
+    }
 }
 
 /// The pose inputs, odometry then goal, in their value-reference order.
@@ -301,14 +370,10 @@ mod tests {
             for p in &PORTS {
                 let vr = p.vr(beams);
                 assert!(last.is_none_or(|l| vr > l), "{} out of order", p.name);
-                last = Some(if matches!(p.access, Access::Scan) {
-                    vr + beams as u32 - 1
-                } else {
-                    vr
-                });
+                last = Some(vr + p.len(beams) as u32 - 1);
             }
             // Every reference up to the last row's is a row's or a parameter's.
-            let claimed = PORTS.len() - 1 + beams;
+            let claimed: usize = PORTS.iter().map(|p| p.len(beams)).sum();
             assert!(
                 (last.unwrap() as usize) < claimed + TABLE.len(),
                 "{beams} beams: the rows leave a gap past the parameters"

@@ -154,6 +154,38 @@ impl Escape {
         self.grid.as_ref()
     }
 
+    /// The planned path while escaping: `from` (e.g. the current middle goal), then the
+    /// navigation function's steepest descent from it in steps of up to `spacing_m` [m],
+    /// into `out` until the goal's cells are reached or `out` is full. Returns the number of
+    /// points written: 0 unless the mode is [`Mode::Escaping`].
+    pub fn path(&self, from: Point2<f64>, spacing_m: f64, out: &mut [Point2<f64>]) -> usize {
+        let Some(grid) = self.grid.as_ref() else {
+            return 0;
+        };
+        if self.mode != Mode::Escaping || out.is_empty() {
+            return 0;
+        }
+        let mut n = 0;
+        let mut p = from;
+        out[n] = p;
+        n += 1;
+        while n < out.len() {
+            let Some((q, reached)) = grid.descend(p, spacing_m) else {
+                break;
+            };
+            if q == p {
+                break;
+            }
+            out[n] = q;
+            n += 1;
+            p = q;
+            if reached {
+                break;
+            }
+        }
+        n
+    }
+
     /// Escape episodes for the current goal.
     pub fn episodes(&self) -> u32 {
         self.episodes

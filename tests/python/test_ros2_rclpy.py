@@ -14,6 +14,7 @@ from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
 
 from conftest import GAINS, ROOT
+from geometry_msgs.msg import PoseStamped
 from rosbot import NodeProcess, Robot, Ros
 
 WORLDS = ROOT / "models" / "worlds"
@@ -260,3 +261,80 @@ def test_the_tuners_ros2_params_file_starts_the_node_with_the_tuned_gains(ros, s
     assert client.wait_for_services(timeout_sec=10.0)
     values = call(ros, client.get_parameters(GAINS)).values
     assert dict(zip(GAINS, (v.double_value for v in values))) == gains
+
+
+def segment_distance(p, a, b):
+    (px, py), (ax, ay), (bx, by) = p, a, b
+    dx, dy = bx - ax, by - ay
+    t = max(0.0, min(1.0, ((px - ax) * dx + (py - ay) * dy) / (dx * dx + dy * dy)))
+    return math.hypot(px - ax - t * dx, py - ay - t * dy)
+
+
+# The walls of models/worlds/u-trap.toml.
+U_TRAP = [((2.5, -1.2), (2.5, 1.2)), ((1.2, 1.2), (2.5, 1.2)), ((1.2, -1.2), (2.5, -1.2))]
+
+
+def test_rviz_markers_and_the_escape_path_decode_and_match_the_fmus_outputs(ros, start_node, plant720):
+    """In the U-trap, on sim time: the markers come at their rate, the middle goal marker is
+    the middle goal the node published at that tick, the total force is the sum of the two
+    others, every obstacle point lies on a wall the lidar saw, and while escaping the plan
+    leaves from the robot along free space. `markers:=false` switches them off."""
+    from nav_msgs.msg import Path
+    from visualization_msgs.msg import Marker, MarkerArray
+
+    start_node("--ros-args", "-p", "use_sim_time:=true", "-p", "markers_rate:=4.0")
+    robot = Robot(ros, plant720, WORLDS / "u-trap.toml", clock=True)
+    arrays, paths, mids = [], [], {}
+    key = lambda h: (h.stamp.sec, h.stamp.nanosec)  # noqa: E731
+    robot.node.create_subscription(MarkerArray, "/kobuki_navigator/markers", arrays.append, 50)
+    robot.node.create_subscription(Path, "/kobuki_navigator/plan", paths.append, 50)
+    robot.node.create_subscription(PoseStamped, "/navigator/middle_goal", lambda m: mids.__setitem__(key(m.header), m), 200)
+    goal = (4.5, 0.0, 0.0)
+    arrived = robot.drive(lambda r: r.status == 1, timeout_s=100, speed=4.0, every=goal_until_taken(goal))
+    assert arrived, f"not arrived: {robot.pose()} {robot.text}"
+    assert not robot.collided
+    assert arrays, "no MarkerArray"
+    secs = lambda h: h.stamp.sec + h.stamp.nanosec * 1e-9  # noqa: E731
+    span = secs(arrays[-1].markers[0].header) - secs(arrays[0].markers[0].header)
+    rate = (len(arrays) - 1) / span
+    assert 3.5 <= rate <= 4.0 + 1e-9, f"{len(arrays)} arrays in {span:.2f} s simulated"
+    matched = 0
+    for a in arrays:
+        by_ns = {}
+        for m in a.markers:
+            by_ns.setdefault(m.ns, []).append(m)
+            assert m.header.frame_id == "odom"
+        assert set(by_ns) == {"obstacles", "forces", "middle_goal", "plan"}, set(by_ns)
+        mid = by_ns["middle_goal"][0]
+        published = mids.get(key(mid.header))
+        if published is not None:
+            matched += 1
+            assert mid.pose == published.pose, "the middle goal of the same tick"
+        att, rep, tot = sorted(by_ns["forces"], key=lambda m: m.id)
+        assert att.type == rep.type == tot.type == Marker.ARROW
+        assert att.points[0] == rep.points[0] == tot.points[0], "every arrow starts at the robot"
+        o = att.points[0]
+        for axis in ("x", "y"):
+            f = lambda m: getattr(m.points[1], axis) - getattr(o, axis)  # noqa: E731
+            assert math.isclose(f(tot), f(att) + f(rep), abs_tol=1e-9), "total = attractive + repulsive"
+        # On a wall, within what the robot moves while the lidar's scan is held (its scan
+        # period, 0.1 s, at up to 0.7 m/s).
+        for p in by_ns["obstacles"][0].points:
+            assert min(segment_distance((p.x, p.y), *w) for w in U_TRAP) < 0.08, (p.x, p.y)
+    assert matched >= len(arrays) // 2, f"{matched} of {len(arrays)} arrays matched a middle goal by stamp"
+    escaping = [p for p in paths if len(p.poses) >= 2]
+    assert escaping, "no plan published while escaping (the U-trap needs the escape)"
+    for p in escaping:
+        pts = [(q.pose.position.x, q.pose.position.y) for q in p.poses]
+        assert all(min(segment_distance(q, *w) for w in U_TRAP) > 0.1 for q in pts[1:]), pts
+    assert any(len(m.points) >= 2 for a in arrays for m in a.markers if m.ns == "plan" and m.action == Marker.ADD)
+    assert len(paths[-1].poses) == 0, "the path is cleared when the escape ends"
+    # Switched off at run time: no more arrays.
+    client = AsyncParameterClient(robot.node, "/kobuki_navigator")
+    assert client.wait_for_services(timeout_sec=10.0)
+    assert call(ros, client.set_parameters([Parameter("markers", value=False)])).results[0].successful
+    ros.spin_for(0.3)
+    n = len(arrays)
+    robot.drive(lambda r: False, timeout_s=1.0, speed=4.0)
+    assert len(arrays) == n, "markers:=false stops them"
+    robot.close()

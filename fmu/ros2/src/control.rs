@@ -57,6 +57,10 @@ pub struct Config {
     /// Accept goals in any frame. Off: a goal's `frame_id` must be empty or the odometry's,
     /// because the node has no transforms and the FMU plans in the odometry frame.
     pub any_goal_frame: bool,
+    /// Publish the RViz markers and the escape path.
+    pub markers: bool,
+    /// Their rate [Hz].
+    pub markers_rate_hz: f64,
 }
 
 impl Default for Config {
@@ -66,6 +70,8 @@ impl Default for Config {
             scan_timeout_s: 0.5,
             odom_timeout_s: 0.2,
             any_goal_frame: false,
+            markers: true,
+            markers_rate_hz: 5.0,
         }
     }
 }
@@ -134,6 +140,24 @@ impl Brake {
 /// What one FMU step answers: the navigator interface's [`fmu_importer::Control`].
 pub use fmu_importer::Control as Step;
 
+/// What the navigator shows of its last step, for RViz: the forces of its potential field,
+/// the obstacle points it used and, while escaping, the planned path. Positions in the
+/// odometry frame [m]; forces as the FMU gives them ([m]: ζ times a distance, and the
+/// repulsive sum).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct View {
+    /// `apf.attractive.x`, `.y`.
+    pub attractive: (f64, f64),
+    /// `apf.repulsive.x`, `.y`.
+    pub repulsive: (f64, f64),
+    /// `apf.force.x`, `.y`: the total.
+    pub total: (f64, f64),
+    /// `obstacle.x[k]`, `obstacle.y[k]` for the first min(`obstacle.clusters`, 16).
+    pub obstacles: Vec<(f64, f64)>,
+    /// `plan.x[k]`, `plan.y[k]` for the first `plan.points`.
+    pub plan: Vec<(f64, f64)>,
+}
+
 /// The navigator the node steps: the FMU, or anything with its step and reset.
 pub trait Navigator {
     /// The FMU's beam geometry.
@@ -151,6 +175,50 @@ pub trait Navigator {
             "parameter `{name}` cannot be set on this navigator"
         ))
     }
+    /// What the last step shows ([`View`]); `None` when the navigator has nothing to show.
+    fn view(&mut self) -> Result<Option<View>, String> {
+        Ok(None)
+    }
+}
+
+/// The value references a [`View`] is read from.
+#[derive(Clone, Debug)]
+struct ViewRefs {
+    /// attractive x, y, repulsive x, y, total x, y.
+    forces: [u32; 6],
+    /// `obstacle.clusters`, `plan.points`.
+    counts: [u32; 2],
+    obstacle_x: Vec<u32>,
+    obstacle_y: Vec<u32>,
+    plan_x: Vec<u32>,
+    plan_y: Vec<u32>,
+}
+
+impl ViewRefs {
+    fn of(vars: &Variables) -> Result<Self, fmu_importer::Error> {
+        use navigator::interface as i;
+        let one = |p: &i::Port| vars.get(p.name);
+        let array = |p: &i::Port, n: usize| {
+            (1..=n)
+                .map(|k| vars.get(&format!("{}[{k}]", p.name)))
+                .collect::<Result<Vec<_>, _>>()
+        };
+        Ok(Self {
+            forces: [
+                one(&i::APF_ATTRACTIVE_X)?,
+                one(&i::APF_ATTRACTIVE_Y)?,
+                one(&i::APF_REPULSIVE_X)?,
+                one(&i::APF_REPULSIVE_Y)?,
+                one(&i::APF_FORCE_X)?,
+                one(&i::APF_FORCE_Y)?,
+            ],
+            counts: [one(&i::OBSTACLE_CLUSTERS)?, one(&i::PLAN_POINTS)?],
+            obstacle_x: array(&i::OBSTACLE_X, i::OBSTACLES_OUT)?,
+            obstacle_y: array(&i::OBSTACLE_Y, i::OBSTACLES_OUT)?,
+            plan_x: array(&i::PLAN_X, i::PLAN_OUT)?,
+            plan_y: array(&i::PLAN_Y, i::PLAN_OUT)?,
+        })
+    }
 }
 
 /// The packaged FMU through the `fmi` crate's importer, as the tests load it.
@@ -161,6 +229,8 @@ pub struct FmuNavigator {
     _import: Fmi2Import,
     vars: Variables,
     refs: Refs,
+    /// `None` for an FMU without the view's outputs (an older interface).
+    view_refs: Option<ViewRefs>,
     params: Vec<(String, f64)>,
     beams: Beams,
     /// Scratch for the inputs of a step.
@@ -273,6 +343,7 @@ impl FmuNavigator {
         Ok(Self {
             inst,
             _import: import,
+            view_refs: ViewRefs::of(&vars).ok(),
             vars,
             refs,
             params,
@@ -308,6 +379,33 @@ impl Navigator for FmuNavigator {
         self.params.retain(|(n, _)| n != name);
         self.params.push((name.to_string(), value));
         Ok(())
+    }
+
+    fn view(&mut self) -> Result<Option<View>, String> {
+        let Some(r) = &self.view_refs else {
+            return Ok(None);
+        };
+        let e = |e: fmu_importer::Error| e.to_string();
+        let mut f = [0.0; 6];
+        Fmi2::get_reals(&mut self.inst, &r.forces, &mut f).map_err(e)?;
+        let mut counts = [0; 2];
+        Fmi2::get_integers(&mut self.inst, &r.counts, &mut counts).map_err(e)?;
+        let mut points = |xs: &[u32], ys: &[u32], n: i32| -> Result<Vec<(f64, f64)>, String> {
+            let n = (n.max(0) as usize).min(xs.len());
+            let (mut x, mut y) = (vec![0.0; n], vec![0.0; n]);
+            Fmi2::get_reals(&mut self.inst, &xs[..n], &mut x).map_err(e)?;
+            Fmi2::get_reals(&mut self.inst, &ys[..n], &mut y).map_err(e)?;
+            Ok(x.into_iter().zip(y).collect())
+        };
+        let obstacles = points(&r.obstacle_x, &r.obstacle_y, counts[0])?;
+        let plan = points(&r.plan_x, &r.plan_y, counts[1])?;
+        Ok(Some(View {
+            attractive: (f[0], f[1]),
+            repulsive: (f[2], f[3]),
+            total: (f[4], f[5]),
+            obstacles,
+            plan,
+        }))
     }
 }
 
@@ -615,6 +713,14 @@ impl<N: Navigator> Control<N> {
                 step_s,
             },
             (None, None) => unreachable!("no brake means a step"),
+        }
+    }
+
+    /// The newest valid odometry pose (x [m], y [m], yaw [rad]).
+    pub fn odom(&self) -> Option<(f64, f64, f64)> {
+        match self.odom {
+            Latest::Valid { value, .. } => Some(value),
+            _ => None,
         }
     }
 

@@ -8,11 +8,13 @@
 //!   step, and the brake with its reason.
 //! - [`rosargs`]: the `--ros-args` command line: remaps, parameters, parameter files.
 //! - [`params`]: the ROS parameters and their services.
+//! - [`markers`]: what RViz shows: the forces, obstacle points, middle goal and plan.
 //! - [`logging`]: the node's logger, which keeps the FMU's last error for a refused set.
 //! - [`node`]: the topics, the timer and the signals around it.
 
 pub mod control;
 pub mod logging;
+pub mod markers;
 pub mod msgs;
 pub mod node;
 pub mod params;

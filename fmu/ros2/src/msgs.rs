@@ -306,7 +306,133 @@ pub struct Clock {
     pub clock: Time,
 }
 
+/// `builtin_interfaces/msg/Duration`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Duration {
+    /// Whole seconds [s].
+    pub sec: i32,
+    /// Nanoseconds past `sec` [ns], below 10⁹.
+    pub nanosec: u32,
+}
+
+/// `std_msgs/msg/ColorRGBA`: each channel in [0, 1].
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct ColorRgba {
+    /// Red.
+    pub r: f32,
+    /// Green.
+    pub g: f32,
+    /// Blue.
+    pub b: f32,
+    /// Opacity.
+    pub a: f32,
+}
+
+/// `visualization_msgs/msg/UVCoordinate`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct UvCoordinate {
+    /// u.
+    pub u: f32,
+    /// v.
+    pub v: f32,
+}
+
+/// `sensor_msgs/msg/CompressedImage`.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct CompressedImage {
+    /// Stamp and frame.
+    pub header: Header,
+    /// The image format, e.g. `png`.
+    pub format: String,
+    /// The compressed image.
+    pub data: Vec<u8>,
+}
+
+/// `visualization_msgs/msg/MeshFile`.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct MeshFile {
+    /// The file's name.
+    pub filename: String,
+    /// Its contents.
+    pub data: Vec<u8>,
+}
+
+/// `visualization_msgs/msg/Marker`, in the layout of ROS 2 Iron and later (Jazzy, Kilted):
+/// with the texture, UV and mesh-file fields.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Marker {
+    /// Stamp and frame.
+    pub header: Header,
+    /// The namespace: with `id`, what the marker replaces.
+    pub ns: String,
+    /// Its id in `ns`.
+    pub id: i32,
+    /// [`Marker::ARROW`], [`Marker::SPHERE_LIST`], [`Marker::LINE_STRIP`], …
+    pub r#type: i32,
+    /// [`Marker::ADD`] or [`Marker::DELETE`].
+    pub action: i32,
+    /// Its pose in `header.frame_id`.
+    pub pose: Pose,
+    /// Its size [m] (an arrow from points: shaft diameter, head diameter, head length).
+    pub scale: Vector3,
+    /// Its colour.
+    pub color: ColorRgba,
+    /// How long it stays without a new one; zero: until replaced.
+    pub lifetime: Duration,
+    /// Re-transformed into its frame each frame.
+    pub frame_locked: bool,
+    /// The points of a list, strip or arrow [m].
+    pub points: Vec<Point>,
+    /// Per-point colours.
+    pub colors: Vec<ColorRgba>,
+    /// Texture resource.
+    pub texture_resource: String,
+    /// Texture.
+    pub texture: CompressedImage,
+    /// Texture coordinates.
+    pub uv_coordinates: Vec<UvCoordinate>,
+    /// Text of a text marker.
+    pub text: String,
+    /// Mesh resource.
+    pub mesh_resource: String,
+    /// Mesh file.
+    pub mesh_file: MeshFile,
+    /// Use the mesh's own materials.
+    pub mesh_use_embedded_materials: bool,
+}
+
+impl Marker {
+    /// An arrow.
+    pub const ARROW: i32 = 0;
+    /// A sphere per point.
+    pub const SPHERE_LIST: i32 = 7;
+    /// A line through the points.
+    pub const LINE_STRIP: i32 = 4;
+    /// Add or replace.
+    pub const ADD: i32 = 0;
+    /// Remove the marker of this `ns` and `id`.
+    pub const DELETE: i32 = 2;
+}
+
+/// `visualization_msgs/msg/MarkerArray`.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct MarkerArray {
+    /// The markers.
+    pub markers: Vec<Marker>,
+}
+
+/// `nav_msgs/msg/Path`.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Path {
+    /// Stamp and frame.
+    pub header: Header,
+    /// The poses along it.
+    pub poses: Vec<PoseStamped>,
+}
+
 impl ros2_client::Message for Time {}
+impl ros2_client::Message for MarkerArray {}
+impl ros2_client::Message for Path {}
 impl ros2_client::Message for Clock {}
 impl ros2_client::Message for PoseStamped {}
 impl ros2_client::Message for Twist {}
@@ -335,6 +461,12 @@ impl RosType for Twist {
 }
 impl RosType for Int32 {
     const TYPE: (&'static str, &'static str) = ("std_msgs", "Int32");
+}
+impl RosType for MarkerArray {
+    const TYPE: (&'static str, &'static str) = ("visualization_msgs", "MarkerArray");
+}
+impl RosType for Path {
+    const TYPE: (&'static str, &'static str) = ("nav_msgs", "Path");
 }
 impl RosType for Clock {
     const TYPE: (&'static str, &'static str) = ("rosgraph_msgs", "Clock");

@@ -16,8 +16,10 @@ use ros2_client::{
 };
 
 use crate::control::{Config, Control, Navigator};
+use crate::markers;
 use crate::msgs::{
-    Clock, Header, Int32, LaserScan, Odometry, Pose, PoseStamped, RosType, Text, Time, Twist,
+    Clock, Header, Int32, LaserScan, MarkerArray, Odometry, Path, Pose, PoseStamped, RosType, Text,
+    Time, Twist,
 };
 use crate::params::{Kind, Owner, Param, Services, Table};
 use crate::rosargs::Value;
@@ -41,6 +43,10 @@ pub struct Topics {
     pub status_text: String,
     /// `geometry_msgs/msg/PoseStamped` out: the current middle goal, for RViz.
     pub middle_goal: String,
+    /// `visualization_msgs/msg/MarkerArray` out: what the navigator sees ([`crate::markers`]).
+    pub markers: String,
+    /// `nav_msgs/msg/Path` out: the planned path while escaping.
+    pub plan: String,
 }
 
 impl Default for Topics {
@@ -54,6 +60,8 @@ impl Default for Topics {
             filter_status: "/navigator/filter_status".into(),
             status_text: "/navigator/status_text".into(),
             middle_goal: "/navigator/middle_goal".into(),
+            markers: "/kobuki_navigator/markers".into(),
+            plan: "/kobuki_navigator/plan".into(),
         }
     }
 }
@@ -280,6 +288,21 @@ pub fn node_parameters(cfg: &Config, topics: &Topics, use_sim_time: bool) -> Vec
             owner: Owner::Node,
         },
         Param {
+            name: "markers".into(),
+            kind: Kind::Bool,
+            description: "Publish the RViz markers (~/markers) and the escape path (~/plan)".into(),
+            read_only: false,
+            value: Value::Bool(cfg.markers),
+            owner: Owner::Node,
+        },
+        double(
+            "markers_rate",
+            0.1,
+            50.0,
+            cfg.markers_rate_hz,
+            "Rate of the markers and the escape path [Hz]",
+        ),
+        Param {
             name: "use_sim_time".into(),
             kind: Kind::Bool,
             description: "Run on /clock (rosgraph_msgs/msg/Clock) instead of the system clock"
@@ -310,6 +333,8 @@ pub fn apply_node_parameter(cfg: &mut Config, name: &str, v: &Value) {
         ("scan_timeout", Value::Double(d)) => cfg.scan_timeout_s = *d,
         ("odom_timeout", Value::Double(d)) => cfg.odom_timeout_s = *d,
         ("any_goal_frame", Value::Bool(b)) => cfg.any_goal_frame = *b,
+        ("markers", Value::Bool(b)) => cfg.markers = *b,
+        ("markers_rate", Value::Double(d)) => cfg.markers_rate_hz = *d,
         _ => {}
     }
 }
@@ -360,6 +385,10 @@ pub fn run<N: Navigator>(
     let filter_pub = publisher::<Int32>(node, &topics.filter_status, &reliable)?;
     let text_pub = publisher::<Text>(node, &topics.status_text, &reliable)?;
     let mid_pub = publisher::<PoseStamped>(node, &topics.middle_goal, &reliable)?;
+    let markers_pub = publisher::<MarkerArray>(node, &topics.markers, &reliable)?;
+    let plan_pub = publisher::<Path>(node, &topics.plan, &reliable)?;
+    let mut next_markers = f64::NEG_INFINITY;
+    let mut plan_shown = false;
     let services = Services::new(node, &opts.fqn)?;
 
     let wall = Instant::now();
@@ -462,6 +491,31 @@ pub fn run<N: Navigator>(
                     pose,
                 })
                 .is_ok();
+        }
+        if let (true, Some(mid), Some(robot)) = (control.config().markers, out.mid, control.odom())
+            && t >= next_markers
+        {
+            next_markers = t + 1.0 / control.config().markers_rate_hz;
+            match control.navigator_mut().view() {
+                Ok(Some(view)) => {
+                    let header = Header {
+                        stamp,
+                        frame_id: control.odom_frame().to_string(),
+                    };
+                    // Three periods: a node that stops leaves no markers behind for long.
+                    let lifetime = 3.0 / control.config().markers_rate_hz;
+                    let array = markers::marker_array(&view, robot, mid, &header, lifetime);
+                    ok &= markers_pub.publish(array).is_ok();
+                    if !view.plan.is_empty() || plan_shown {
+                        ok &= plan_pub
+                            .publish(markers::plan_path(&view, robot, &header))
+                            .is_ok();
+                        plan_shown = !view.plan.is_empty();
+                    }
+                }
+                Ok(None) => {}
+                Err(e) => log(&format!("reading the markers' outputs failed: {e}")),
+            }
         }
         if !ok {
             publish_failures += 1;

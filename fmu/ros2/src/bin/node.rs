@@ -209,12 +209,15 @@ fn run() -> Result<()> {
         filter_status: format!("{ns}/filter_status"),
         status_text: format!("{ns}/status_text"),
         middle_goal: format!("{ns}/middle_goal"),
+        markers: "~/markers".into(),
+        plan: "~/plan".into(),
     };
     let flag_cfg = Config {
         rate_hz: args.rate,
         scan_timeout_s: args.scan_timeout,
         odom_timeout_s: args.odom_timeout,
         any_goal_frame: args.any_goal_frame,
+        ..Config::default()
     };
     let mut table = Table::new(
         FmuNavigator::describe(&fmu)?
@@ -262,6 +265,8 @@ fn run() -> Result<()> {
         filter_status: names.resolve(&flags.filter_status),
         status_text: names.resolve(&flags.status_text),
         middle_goal: names.resolve(&flags.middle_goal),
+        markers: names.resolve(&flags.markers),
+        plan: names.resolve(&flags.plan),
     };
     for p in table.iter().filter(|p| p.owner == Owner::Node) {
         node::apply_node_parameter(&mut cfg, &p.name, &p.value);

@@ -34,6 +34,10 @@ echo "==> cargo bench -p tuner --features fmu-backend --bench batch" >&2
 cargo bench -q -p tuner --features fmu-backend --bench batch >"$out/batch.txt" 2>&1
 echo "==> cargo bench -p kobuki-ros2 --bench latency" >&2
 cargo bench -q -p kobuki-ros2 --bench latency >"$out/latency.txt" 2>&1
+if [ -x target/venv/bin/python ] && target/venv/bin/python -c "import rclpy" 2>/dev/null; then
+  echo "==> fmu/ros2/benches/latency_rclpy.py (rclpy over Fast DDS as the robot)" >&2
+  target/venv/bin/python fmu/ros2/benches/latency_rclpy.py >"$out/latency_rclpy.txt" 2>&1
+fi
 
 python3 scripts/bench_page.py target/criterion "$out" >docs/src/benchmarks.md
 echo "wrote docs/src/benchmarks.md" >&2

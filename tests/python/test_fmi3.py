@@ -58,8 +58,16 @@ def test_the_interface_is_the_fmi2_one_with_the_scan_as_one_array(fmi3, fmi2):
     assert scan.type == "Float64" and [d.start for d in scan.dimensions] == [360]
     assert scan.valueReference == v2["lidar.range[1]"].valueReference
     assert v3["time"].causality == "independent"
-    scalars = {n for n in v2 if not n.startswith("lidar.range[")}
-    assert set(v3) == scalars | {"lidar.range", "time"}
+    # Each FMI 2.0 array `name[1]` … `name[n]` is one FMI 3.0 variable `name` of n elements.
+    scalars = {n for n in v2 if "[" not in n}
+    arrays = {}
+    for n in v2:
+        if "[" in n:
+            arrays.setdefault(n.split("[")[0], []).append(n)
+    assert set(v3) == scalars | set(arrays) | {"time"}
+    for name, elements in arrays.items():
+        assert [d.start for d in v3[name].dimensions] == [len(elements)], name
+        assert v3[name].valueReference == v2[f"{name}[1]"].valueReference, name
     for n in scalars:
         a, b = v3[n], v2[n]
         unit3 = a.unit or (a.declaredType.unit if a.declaredType else None)

@@ -247,10 +247,23 @@ def test_ros2_param_set_changes_k_rho_in_the_running_node_and_refuses_a_bad_valu
     assert d[0].floating_point_range[0].from_value == 0.0 and "k_rho" in d[0].description
     assert d[1].read_only
     assert (d[2].integer_range[0].from_value, d[2].integer_range[0].to_value) == (0, 1)
-    names = call(ros, client.list_parameters([], 0)).result.names
-    assert set(GAINS) | {"rate", "use_sim_time", "lidar.mount.yaw", "robot.latency"} <= set(names)
+    listed = call(ros, client.list_parameters(["lidar"], 0)).result
+    assert {"lidar.mount.yaw", "lidar.range_max"} <= set(listed.names) and "lidar.mount" in listed.prefixes
     _, log = node.stop()
     assert "variable `k_rho` = -1 is invalid" in log
+
+
+@pytest.mark.xfail(strict=True, reason="a service reply that ros2-client (RustDDS) fragments, above "
+                   "about 1.2 kB, does not reach a Fast DDS client; topics of any size do")
+def test_a_service_reply_larger_than_one_datagram_reaches_rclpy(ros, start_node):
+    """`ros2 param list` without a prefix, and a get of every parameter (`ros2 param dump`):
+    replies of over 1.2 kB."""
+    start_node()
+    probe = ros.node("probe")
+    client = AsyncParameterClient(probe, "/kobuki_navigator")
+    assert client.wait_for_services(timeout_sec=10.0)
+    names = call(ros, client.list_parameters([], 0)).result.names
+    assert set(GAINS) | {"rate", "use_sim_time", "lidar.mount.yaw", "robot.latency"} <= set(names)
 
 
 def test_the_tuners_ros2_params_file_starts_the_node_with_the_tuned_gains(ros, start_node, tuned):

@@ -69,18 +69,25 @@ pub struct Summary {
     pub barn_score_mean: Option<f64>,
     /// The smallest body–obstacle distance of any run [m]; `None` without an obstacle.
     pub min_clearance_m: Option<f64>,
-    /// Runs whose smallest body–obstacle distance fell below [`crate::cost::NEAR_MISS_M`],
+    /// Runs whose smallest body–obstacle distance fell below `clearance_floor_m`,
     /// collisions included: near collisions, which the cost's near-miss term charges.
     #[serde(default)]
     pub near_collisions: usize,
+    /// The clearance floor the runs were scored with [m].
+    #[serde(default = "default_floor")]
+    pub clearance_floor_m: f64,
     /// The set's cost J of the runs' costs ([`crate::cost::aggregate`]).
     #[serde(deserialize_with = "nan_if_null")]
     pub cost: f64,
 }
 
+fn default_floor() -> f64 {
+    crate::cost::CLEARANCE_FLOOR_M
+}
+
 impl Summary {
-    /// The summary of `runs`.
-    pub fn of(runs: &[RunRecord]) -> Self {
+    /// The summary of `runs`, scored with the clearance floor `floor_m` [m].
+    pub fn of(runs: &[RunRecord], floor_m: f64) -> Self {
         let n = runs.len();
         let ok = runs.iter().filter(|r| r.metrics.success).count();
         let barn: Vec<f64> = runs.iter().filter_map(|r| r.metrics.barn_score).collect();
@@ -98,8 +105,9 @@ impl Summary {
             min_clearance_m: clearance.is_finite().then_some(clearance),
             near_collisions: runs
                 .iter()
-                .filter(|r| r.metrics.min_clearance_m < crate::cost::NEAR_MISS_M)
+                .filter(|r| r.metrics.min_clearance_m < floor_m)
                 .count(),
+            clearance_floor_m: floor_m,
             cost: crate::cost::aggregate(&costs),
         }
     }
@@ -119,7 +127,7 @@ impl std::fmt::Display for Summary {
                 .map(|c| format!("{c:.3} m"))
                 .unwrap_or_else(|| "n/a".into()),
             self.near_collisions,
-            crate::cost::NEAR_MISS_M,
+            self.clearance_floor_m,
             self.cost
         )
     }
@@ -171,6 +179,18 @@ pub enum MergeError {
         /// The shard file.
         path: String,
     },
+    /// Shards scored with different clearance floors.
+    #[error(
+        "{path}: field `summary.clearance_floor_m` = {found} differs from the other shards' {expected}"
+    )]
+    Floor {
+        /// The shard file.
+        path: String,
+        /// Its floor [m].
+        found: f64,
+        /// The first shard's [m].
+        expected: f64,
+    },
     /// Scenarios missing or repeated.
     #[error(
         "the shards do not cover scenarios 0..{total} exactly once (missing {missing:?}, found {found} runs)"
@@ -193,6 +213,7 @@ impl EvalReport {
         let mut shards = shards.into_iter();
         let (_, first) = shards.next().ok_or(MergeError::Empty)?;
         let (gains, total) = (first.gains, first.scenarios_total);
+        let floor = first.summary.clearance_floor_m;
         let mut runs = first.runs;
         for (path, s) in shards {
             if s.scenarios_total != total {
@@ -204,6 +225,13 @@ impl EvalReport {
             }
             if s.gains != gains {
                 return Err(MergeError::Gains { path });
+            }
+            if s.summary.clearance_floor_m != floor {
+                return Err(MergeError::Floor {
+                    path,
+                    found: s.summary.clearance_floor_m,
+                    expected: floor,
+                });
             }
             runs.extend(s.runs);
         }
@@ -227,7 +255,7 @@ impl EvalReport {
             seeds: None,
             shard: "merged".into(),
             scenarios_total: total,
-            summary: Summary::of(&runs),
+            summary: Summary::of(&runs, floor),
             runs,
         })
     }
@@ -266,7 +294,7 @@ mod tests {
             seeds: Some(vec![1, 2]),
             shard: shard.into(),
             scenarios_total: 2,
-            summary: Summary::of(&runs),
+            summary: Summary::of(&runs, crate::cost::CLEARANCE_FLOOR_M),
             runs,
         };
         (format!("{}.json", shard.replace('/', "-")), doc)
@@ -289,7 +317,10 @@ mod tests {
             json(&whole),
             "NaN is no number: compare the text"
         );
-        assert_eq!(merged.summary, Summary::of(&whole));
+        assert_eq!(
+            merged.summary,
+            Summary::of(&whole, crate::cost::CLEARANCE_FLOOR_M)
+        );
         assert_eq!(merged.summary.success_rate, 0.75);
         assert_eq!(
             merged.summary.min_clearance_m,
@@ -301,10 +332,22 @@ mod tests {
         close[2].metrics.min_clearance_m = 0.04;
         close[3].metrics.min_clearance_m = -0.01;
         assert_eq!(
-            Summary::of(&close).near_collisions,
+            Summary::of(&close, crate::cost::CLEARANCE_FLOOR_M).near_collisions,
             2,
             "below 0.05 m, a touch too"
         );
+        assert_eq!(
+            Summary::of(&close, 0.03).near_collisions,
+            1,
+            "a floor of 0.03 m"
+        );
+        // Shards scored with other floors do not merge.
+        let mut other = b.clone();
+        other.1.summary.clearance_floor_m = 0.1;
+        let e = EvalReport::merge(vec![a.clone(), other])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("clearance_floor_m` = 0.1"), "{e}");
         // Through JSON text and back, the merge is the same.
         let text = serde_json::to_string(&merged).unwrap();
         let back: EvalReport = serde_json::from_str(&text).unwrap();

@@ -67,8 +67,9 @@ struct Line {
 
 /// The header: what must match for `--resume`.
 /// `overrides` are the `--set` parameters of every run and `space` the searched box; without
-/// overrides or with the default box the header has no `set` or `bounds` field, so
-/// checkpoints written without `--set` or `--bounds` keep matching.
+/// overrides, with the default box and the default clearance floor the header has no `set`,
+/// `bounds` or `clearance_floor_m` field, so checkpoints written without `--set`,
+/// `--bounds` or `--clearance-floor` keep matching.
 pub fn header(
     solver: Solver,
     seed: u64,
@@ -92,6 +93,9 @@ pub fn header(
             .iter()
             .map(|(name, v)| serde_json::json!([name, v]))
             .collect();
+    }
+    if robot.clearance_floor_m != crate::cost::CLEARANCE_FLOOR_M {
+        h["clearance_floor_m"] = robot.clearance_floor_m.into();
     }
     if !space.is_default() {
         h["bounds"] = space

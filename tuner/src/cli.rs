@@ -85,6 +85,11 @@ pub struct Common {
     /// `eval`.
     #[arg(long, value_name = "K", value_parser = parse_seeds)]
     pub seeds: Option<usize>,
+    /// The clearance floor [m]: a run whose body comes closer to an obstacle is a near
+    /// collision, counted by `eval` and charged by the cost's near-miss term (as a failure
+    /// at a touch). Default 0.05.
+    #[arg(long, value_name = "M", value_parser = parse_floor)]
+    pub clearance_floor: Option<f64>,
     /// The navigator FMU for `--backend fmu` (default: <target>/fmu/KobukiNavigator.fmu)
     /// or `--backend fmu3` (default: <target>/fmu/fmi3/KobukiNavigator.fmu).
     #[arg(long, value_name = "PATH")]
@@ -197,6 +202,14 @@ fn parse_seeds(v: &str) -> Result<usize, String> {
         .ok()
         .filter(|n| (1..=1000).contains(n))
         .ok_or_else(|| format!("--seeds {v} is invalid: valid range is [1, 1000]"))
+}
+
+/// `--clearance-floor`: a distance in (0, 1] m.
+fn parse_floor(v: &str) -> Result<f64, String> {
+    v.parse::<f64>()
+        .ok()
+        .filter(|m| m.is_finite() && *m > 0.0 && *m <= 1.0)
+        .ok_or_else(|| format!("--clearance-floor {v} is invalid: valid range is (0, 1] m"))
 }
 
 /// `--time`: a positive, finite number of seconds.

@@ -11,7 +11,7 @@
 //! | collision | 1 on a collision (on top of the failure) | [`W_COLLISION`] = 10 |
 //! | time | t_end / t_opt, at most [`CAP`] | [`W_TIME`] = 1 |
 //! | closeness | time with less than [`CLOSE_M`] (0.1 m) between body and obstacle, / t_opt, at most [`CAP`] | [`W_CLOSENESS`] = 2 |
-//! | near miss | (N − the run's smallest body–obstacle distance) / N with N = [`NEAR_MISS_M`] (0.05 m), within [0, 1] | [`W_NEAR_MISS`] = 10 |
+//! | near miss | (F − the run's smallest body–obstacle distance) / F with F the clearance floor (`--clearance-floor`, default [`CLEARANCE_FLOOR_M`], 0.05 m), within [0, 1] | [`W_NEAR_MISS`] = 10 |
 //! | smoothness | mean \|dv/dt\| / `limit.accel` + mean \|dω/dt\| / `limit.alpha` (the defaults, 0.5 m/s² and 3.5 rad/s²), at most [`CAP`] | [`W_SMOOTHNESS`] = 0.5 |
 //! | pose error | final position error / tolerance + final heading error / tolerance (0.1 rad without one), each at most [`POSE_CAP`] | [`W_POSE_ERROR`] = 0.2 |
 //!
@@ -45,8 +45,9 @@ pub const W_COLLISION: f64 = 10.0;
 pub const W_TIME: f64 = 1.0;
 /// Weight of the close time / t_opt.
 pub const W_CLOSENESS: f64 = 2.0;
-/// The body–obstacle distance below which a run's closest approach costs [m].
-pub const NEAR_MISS_M: f64 = 0.05;
+/// The default clearance floor: the body–obstacle distance below which a run's closest
+/// approach costs, and the run counts as a near collision [m].
+pub const CLEARANCE_FLOOR_M: f64 = 0.05;
 /// Weight of the near miss (a touch costs as much as a failure).
 pub const W_NEAR_MISS: f64 = 10.0;
 /// Weight of the normalised mean accelerations.
@@ -80,7 +81,7 @@ pub struct Terms {
     /// Close time / t_opt.
     #[serde(deserialize_with = "crate::batch::nan_if_null")]
     pub closeness: f64,
-    /// How far inside [`NEAR_MISS_M`] the closest approach came, in [0, 1].
+    /// How far inside the clearance floor the closest approach came, in [0, 1].
     #[serde(deserialize_with = "crate::batch::nan_if_null")]
     pub near_miss: f64,
     /// Normalised mean accelerations.
@@ -122,16 +123,17 @@ fn capped(v: f64, cap: f64) -> f64 {
 }
 
 /// The near-miss term of a run whose body came within `min_clearance_m` of an obstacle
-/// (+∞ in a world without one: no near miss; NaN, a diverged run: the cap).
-fn near_miss(min_clearance_m: f64) -> f64 {
+/// (+∞ in a world without one: no near miss; NaN, a diverged run: the cap), for the
+/// clearance floor `floor_m` (> 0).
+fn near_miss(min_clearance_m: f64, floor_m: f64) -> f64 {
     if min_clearance_m == f64::INFINITY {
         return 0.0;
     }
-    capped((NEAR_MISS_M - min_clearance_m) / NEAR_MISS_M, 1.0)
+    capped((floor_m - min_clearance_m) / floor_m, 1.0)
 }
 
-/// The cost terms of one run.
-pub fn terms(s: &Scenario, traj: &Trajectory, m: &Metrics) -> Terms {
+/// The cost terms of one run, with the clearance floor `floor_m` [m] (> 0).
+pub fn terms(s: &Scenario, traj: &Trajectory, m: &Metrics, floor_m: f64) -> Terms {
     let t_opt = optimal_time_s(s);
     let close_s = traj
         .samples
@@ -149,7 +151,7 @@ pub fn terms(s: &Scenario, traj: &Trajectory, m: &Metrics) -> Terms {
         collision: f64::from(u8::from(m.collision)),
         time: capped(m.time_s / t_opt, CAP),
         closeness: capped(close_s / t_opt, CAP),
-        near_miss: near_miss(m.min_clearance_m),
+        near_miss: near_miss(m.min_clearance_m, floor_m),
         smoothness: capped(
             m.mean_abs_accel_m_s2 / limits.accel_m_s2
                 + m.mean_abs_angular_accel_rad_s2 / limits.alpha_rad_s2,
@@ -192,13 +194,17 @@ mod tests {
 
     #[test]
     fn a_graze_costs_up_to_a_failure() {
-        assert_eq!(near_miss(0.2), 0.0);
-        assert_eq!(near_miss(NEAR_MISS_M), 0.0);
-        assert!((near_miss(0.5 * NEAR_MISS_M) - 0.5).abs() < 1e-12);
-        assert_eq!(near_miss(0.0), 1.0);
-        assert_eq!(near_miss(-0.01), 1.0);
-        assert_eq!(near_miss(f64::INFINITY), 0.0, "no obstacle in the world");
-        assert_eq!(near_miss(f64::NAN), 1.0, "a diverged run");
+        let f = CLEARANCE_FLOOR_M;
+        assert_eq!(near_miss(0.2, f), 0.0);
+        assert_eq!(near_miss(f, f), 0.0);
+        assert!((near_miss(0.5 * f, f) - 0.5).abs() < 1e-12);
+        assert_eq!(near_miss(0.0, f), 1.0);
+        assert_eq!(near_miss(-0.01, f), 1.0);
+        assert_eq!(near_miss(f64::INFINITY, f), 0.0, "no obstacle in the world");
+        // A higher floor charges a clearance the default lets pass.
+        assert_eq!(near_miss(0.08, f), 0.0);
+        assert!((near_miss(0.08, 0.1) - 0.2).abs() < 1e-12);
+        assert_eq!(near_miss(f64::NAN, f), 1.0, "a diverged run");
         assert_eq!(W_NEAR_MISS, W_FAILURE);
     }
 }

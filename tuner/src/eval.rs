@@ -65,20 +65,32 @@ impl Backend {
 
 /// The robot an evaluation scores on: the profile of scenarios that name none, and the
 /// run seeds (one run per scenario and seed).
-#[derive(Clone, Debug, PartialEq, Eq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct Robot {
     /// The profile.
     pub profile: models::profile::Profile,
     /// The run seeds.
     pub seeds: Vec<u64>,
+    /// The clearance floor of the cost's near-miss term and of the near-collision count [m].
+    pub clearance_floor_m: f64,
 }
 
 impl Robot {
-    /// `profile` with the seeds `first`, `first + 1`, … (`count` of them).
+    /// `profile` with the seeds `first`, `first + 1`, … (`count` of them), scored with the
+    /// default clearance floor ([`cost::CLEARANCE_FLOOR_M`]).
     pub fn new(profile: models::profile::Profile, first: u64, count: usize) -> Self {
         Self {
             profile,
             seeds: (0..count as u64).map(|k| first + k).collect(),
+            clearance_floor_m: cost::CLEARANCE_FLOOR_M,
+        }
+    }
+
+    /// The same, scored with the clearance floor `floor_m` [m] (> 0).
+    pub fn with_clearance_floor(self, floor_m: f64) -> Self {
+        Self {
+            clearance_floor_m: floor_m,
+            ..self
         }
     }
 }
@@ -216,10 +228,7 @@ pub fn evaluate(
     backend: &Backend,
     opts: &SimOptions,
 ) -> Result<Evaluation, SimError> {
-    let robot = Robot {
-        profile: opts.profile,
-        seeds: vec![opts.seed],
-    };
+    let robot = Robot::new(opts.profile, opts.seed, 1);
     evaluate_on(scenarios, gains, backend, opts, &robot)
 }
 
@@ -256,7 +265,7 @@ pub fn evaluate_on(
                 ..*opts
             };
             let (t, metrics, error) = run_one(s, gains, backend, &opts)?;
-            let terms = cost::terms(s, &t, &metrics);
+            let terms = cost::terms(s, &t, &metrics, robot.clearance_floor_m);
             let run = Run {
                 index,
                 seed: seeds[k],

@@ -263,6 +263,10 @@ impl Common {
             first,
             self.seeds.unwrap_or(seeds),
         )
+        .with_clearance_floor(
+            self.clearance_floor
+                .unwrap_or(tuner::cost::CLEARANCE_FLOOR_M),
+        )
     }
 
     /// `--fmu`, or where the packager put the navigator FMU of the backend's FMI version.
@@ -473,7 +477,7 @@ fn eval_cmd(args: EvalArgs) -> Result<()> {
                 .unwrap_or_default()
         );
     }
-    let summary = Summary::of(&runs);
+    let summary = Summary::of(&runs, robot.clearance_floor_m);
     println!("{summary}");
     if let Some(path) = json {
         let doc = EvalReport {

@@ -506,3 +506,59 @@ fn bounds_narrow_the_search_and_the_gains_at_a_bound_are_named() {
     }
     std::fs::remove_dir_all(&out).unwrap();
 }
+
+/// `--clearance-floor` moves the line of a near collision: the Fig. 4 run, which keeps
+/// 0.37 m, is none at the default 0.05 m and one at 0.5 m, and the cost charges it; the
+/// JSON records the floor; a floor outside (0, 1] m is refused.
+#[test]
+fn the_clearance_floor_counts_and_charges_the_runs_that_come_closer() {
+    let out = temp("floor");
+    let fig4 = scenario("scenarios/paper-fig4.toml");
+    let g = out.join("defaults.json");
+    std::fs::write(
+        &g,
+        "{\"k_rho\": 0.5, \"k_alpha\": 1.5, \"k_beta\": -0.3, \"zeta\": 0.5, \"eta\": 0.5, \"q_star\": 1.0}\n",
+    )
+    .unwrap();
+    let plain = eval_json(&g, &out.join("plain.json"), &[], &[&fig4]);
+    let high = eval_json(
+        &g,
+        &out.join("high.json"),
+        &["--clearance-floor", "0.5"],
+        &[&fig4],
+    );
+    let clearance = plain["runs"][0]["metrics"]["min_clearance_m"]
+        .as_f64()
+        .unwrap();
+    assert!((0.05..0.5).contains(&clearance), "{clearance}");
+    assert_eq!(plain["summary"]["near_collisions"], 0);
+    assert_eq!(plain["summary"]["clearance_floor_m"], 0.05);
+    assert_eq!(high["summary"]["near_collisions"], 1);
+    assert_eq!(high["summary"]["clearance_floor_m"], 0.5);
+    let near_miss = high["runs"][0]["terms"]["near_miss"].as_f64().unwrap();
+    assert!(
+        (near_miss - (0.5 - clearance) / 0.5).abs() < 1e-12,
+        "{near_miss}"
+    );
+    let cost = |j: &serde_json::Value| j["runs"][0]["cost"].as_f64().unwrap();
+    assert!((cost(&high) - cost(&plain) - 10.0 * near_miss).abs() < 1e-9);
+    for bad in ["0", "1.5", "nan"] {
+        let o = tuner(&[
+            "eval",
+            "--gains",
+            g.to_str().unwrap(),
+            "--clearance-floor",
+            bad,
+            &fig4,
+        ]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(
+            !o.status.success()
+                && err.contains(&format!(
+                    "--clearance-floor {bad} is invalid: valid range is (0, 1] m"
+                )),
+            "{bad}: {err}"
+        );
+    }
+    let _ = std::fs::remove_dir_all(&out);
+}

@@ -21,10 +21,11 @@ use fmi::fmi2::instance::{Common, InstanceCS};
 use fmi::traits::FmiImport;
 use fmu_importer::{Fmi2, Refs, Standard as _, Variables};
 
-use crate::msgs::{LaserScan, Odometry, Pose, PoseStamped, Twist};
 use crate::params::{Kind, Owner, Param};
 use crate::resample::{self, Beams, Resampler};
 use crate::rosargs::Value;
+pub use ros2_msgs::markers::View;
+use ros2_msgs::msgs::{LaserScan, Odometry, Pose, PoseStamped, Twist};
 
 /// The status codes the node publishes: the FMU's own `status.code` while it drives, or one
 /// of these while the node brakes.
@@ -139,24 +140,6 @@ impl Brake {
 
 /// What one FMU step answers: the navigator interface's [`fmu_importer::Control`].
 pub use fmu_importer::Control as Step;
-
-/// What the navigator shows of its last step, for RViz: the forces of its potential field,
-/// the obstacle points it used and, while escaping, the planned path. Positions in the
-/// odometry frame [m]; forces as the FMU gives them ([m]: ζ times a distance, and the
-/// repulsive sum).
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct View {
-    /// `apf.attractive.x`, `.y`.
-    pub attractive: (f64, f64),
-    /// `apf.repulsive.x`, `.y`.
-    pub repulsive: (f64, f64),
-    /// `apf.force.x`, `.y`: the total.
-    pub total: (f64, f64),
-    /// `obstacle.x[k]`, `obstacle.y[k]` for the first min(`obstacle.clusters`, 16).
-    pub obstacles: Vec<(f64, f64)>,
-    /// `plan.x[k]`, `plan.y[k]` for the first `plan.points`.
-    pub plan: Vec<(f64, f64)>,
-}
 
 /// The navigator the node steps: the FMU, or anything with its step and reset.
 pub trait Navigator {

@@ -2,20 +2,22 @@
 //! and `/goal_pose` in, `/cmd_vel` out, over DDS with the pure-Rust `ros2-client`, so that
 //! neither building nor running it needs a ROS installation.
 //!
-//! - [`msgs`]: the ROS 2 messages, field by field as their IDL declares them.
+//! - [`msgs`]: the ROS 2 messages, field by field as their IDL declares them (the
+//!   `ros2-msgs` crate's).
 //! - [`resample`]: any `LaserScan` onto the FMU's beams, by angle.
 //! - [`control`]: one control tick without DDS: the latest inputs, their freshness, the FMU
 //!   step, and the brake with its reason.
 //! - [`rosargs`]: the `--ros-args` command line: remaps, parameters, parameter files.
 //! - [`params`]: the ROS parameters and their services.
-//! - [`markers`]: what RViz shows: the forces, obstacle points, middle goal and plan.
+//! - [`markers`]: what RViz shows: the forces, obstacle points, middle goal and plan (the
+//!   `ros2-msgs` crate's).
 //! - [`logging`]: the node's logger, which keeps the FMU's last error for a refused set.
 //! - [`node`]: the topics, the timer and the signals around it.
 
 pub mod control;
 pub mod logging;
-pub mod markers;
-pub mod msgs;
+pub use ros2_msgs::markers;
+pub use ros2_msgs::msgs;
 pub mod node;
 pub mod params;
 pub mod resample;

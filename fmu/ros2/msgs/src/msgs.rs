@@ -430,17 +430,6 @@ pub struct Path {
     pub poses: Vec<PoseStamped>,
 }
 
-impl ros2_client::Message for Time {}
-impl ros2_client::Message for MarkerArray {}
-impl ros2_client::Message for Path {}
-impl ros2_client::Message for Clock {}
-impl ros2_client::Message for PoseStamped {}
-impl ros2_client::Message for Twist {}
-impl ros2_client::Message for Odometry {}
-impl ros2_client::Message for LaserScan {}
-impl ros2_client::Message for Int32 {}
-impl ros2_client::Message for Text {}
-
 /// The ROS type (package, name) of each message, as `MessageTypeName::new` takes it.
 pub trait RosType {
     /// Package and type name, e.g. `("sensor_msgs", "LaserScan")`.

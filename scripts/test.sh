@@ -43,7 +43,7 @@ if [ "${#need[@]}" -gt 0 ]; then
 fi
 
 VENV=${KOBUKI_VENV:-target/venv}
-if ! "$VENV/bin/python" -c "import fmpy, libcosimpy, pytest, rclpy, visualization_msgs.msg" >/dev/null 2>&1; then
+if ! "$VENV/bin/python" -c "import fmpy, libcosimpy, pytest, rclpy, visualization_msgs.msg, mcap_ros2, rosbags" >/dev/null 2>&1; then
   say "creating the Python venv $VENV (fmpy, libcosimpy, pytest, the ROS 2 wheels)"
   python3 -m venv "$VENV"
   "$VENV/bin/pip" install -q --disable-pip-version-check -r tests/python/requirements.txt

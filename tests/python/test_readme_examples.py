@@ -59,3 +59,14 @@ def test_the_fmi3_example_sets_the_scan_as_one_array_and_veers_away():
     x, y = map(float, mid.split(":")[1].split())
     assert x > 0 and y < 0, mid
     assert len(log.splitlines()) == 2, log[:2000]
+
+
+def test_the_mcap_example_prints_the_final_true_pose():
+    tuner = ROOT / "target" / "release" / "tuner"
+    subprocess.run([str(tuner), "simulate", "--out", "target/simulate/u-trap", "--mcap", "target/u-trap.mcap",
+                    "models/scenarios/hard/u-trap.toml"], cwd=ROOT, check=True, capture_output=True)
+    log = _run(_example("mcap"))
+    (line,) = [l for l in log.splitlines() if l.startswith("final true pose at")]
+    t, rest = line.removeprefix("final true pose at ").split(" s:")
+    x, y = map(float, rest.split())
+    assert float(t) > 10.0 and abs(x - 4.5) < 0.15 and abs(y) < 0.15, line

@@ -172,6 +172,11 @@ pub struct SimulateArgs {
     /// The seed of the profile's draws.
     #[arg(long, value_name = "S", default_value_t = 1, value_parser = parse_seed)]
     pub seed: u64,
+    /// Also write the run as an MCAP recording with ROS 2 channels (/scan, /odom,
+    /// /ground_truth, /goal_pose, /cmd_vel, /navigator/status, /navigator/markers), which
+    /// Foxglove and ros2 bag open. One scenario only.
+    #[arg(long, value_name = "FILE")]
+    pub mcap: Option<PathBuf>,
 }
 
 /// `--threads`: 1 to 1024.

@@ -14,6 +14,7 @@ pub mod fmu;
 pub mod gains;
 pub mod metrics;
 pub mod plot;
+pub mod recording;
 pub mod report;
 pub mod search;
 pub mod sim;

@@ -33,7 +33,7 @@ const FIG2: &str = models::PAPER_FIG2_SCENARIO;
 
 fn main_job() -> Result<()> {
     let scenario = Scenario::from_toml(FIG2, Path::new("paper-fig2.toml"))?;
-    let (traj, m, _) = run(&scenario, &[], &SimOptions::default())?;
+    let (traj, m, _) = run(&scenario, &[], &SimOptions::default(), None)?;
     println!("scenario: {} — {}", scenario.name, scenario.description);
     println!("  t [s]     x [m]     y [m]   theta [deg]   v [m/s]   omega [rad/s]  status");
     let every = (1.0 / scenario.control_period_s).round() as usize;
@@ -75,6 +75,7 @@ fn run(
     scenario: &Scenario,
     overrides: &[(String, f64)],
     opts: &SimOptions,
+    mcap: Option<&Path>,
 ) -> Result<(tuner::Trajectory, Metrics, Params)> {
     let defaults = tuner::gains::GainsFile::defaults();
     let mut params = tuner::eval::run_params(scenario, &defaults, opts, opts.lidar.beams)?;
@@ -83,7 +84,24 @@ fn run(
     }
     params.validate().context("with the --set values")?;
     let mut ctl = InProcess::new(params)?;
-    let traj = simulate(scenario, &mut ctl, opts)?;
+    let traj = match mcap {
+        None => simulate(scenario, &mut ctl, opts)?,
+        Some(path) => {
+            let spec = opts.for_run(scenario).lidar;
+            let mut rec = tuner::recording::Recorder::create(path, scenario, spec)?;
+            let traj = tuner::sim::simulate_observed(
+                scenario,
+                &mut ctl,
+                opts,
+                &mut |sample, ranges, c| {
+                    rec.step(sample, ranges, c.view().as_ref())
+                        .map_err(|e| tuner::SimError::Observer(Box::new(e)))
+                },
+            )?;
+            rec.finish()?;
+            traj
+        }
+    };
     let m = Metrics::of(scenario, &traj);
     Ok((traj, m, params))
 }
@@ -103,6 +121,7 @@ fn simulate_cmd(args: SimulateArgs) -> Result<()> {
         overrides,
         profile,
         seed,
+        mcap,
     } = args;
     let opts = SimOptions {
         profile: profile.profile(),
@@ -112,6 +131,12 @@ fn simulate_cmd(args: SimulateArgs) -> Result<()> {
     let files = expand(&inputs)?;
     let scenarios = tuner::files::load_all(&files)?;
     let single = scenarios.len() == 1;
+    if mcap.is_some() && !single {
+        bail!(
+            "--mcap FILE records one scenario; {} were given: simulate each on its own",
+            scenarios.len()
+        );
+    }
     // One output folder per scenario: a repeated name gets a numbered suffix.
     let mut seen = std::collections::HashMap::new();
     let folders: Vec<String> = scenarios
@@ -146,7 +171,7 @@ fn simulate_cmd(args: SimulateArgs) -> Result<()> {
             let r = (|| -> Result<Metrics> {
                 std::fs::create_dir_all(&dir)
                     .with_context(|| format!("creating {}", dir.display()))?;
-                let (traj, m, params) = run(s, &overrides, &opts)?;
+                let (traj, m, params) = run(s, &overrides, &opts, mcap.as_deref())?;
                 write_atomic(
                     &dir.join("trajectory.csv"),
                     trajectory_csv(&traj).as_bytes(),

@@ -16,18 +16,70 @@ use navigator::geometry::pose2;
 use navigator::params::UnknownParameter;
 use navigator::{Navigator, ParamError, Params};
 
+use navigator::interface;
 pub use navigator::interface::{Control, Inputs};
+pub use ros2_msgs::markers::View;
 
 /// A navigator the closed loop can drive: in-process, or an FMU.
 pub trait Controller {
     /// One control period from the inputs.
     fn step(&mut self, inputs: Inputs<'_>) -> Result<Control, SimError>;
+    /// What the last step showed (forces, obstacle points, escape path), for a recording;
+    /// `None` when the controller does not tell.
+    fn view(&self) -> Option<View> {
+        None
+    }
 }
 
 /// The navigator library, in-process.
 #[derive(Clone, Debug)]
 pub struct InProcess {
     nav: Navigator,
+    last: Option<navigator::StepOutput>,
+}
+
+/// The values of an array row of the navigator's interface after a step.
+fn array_row(nav: &Navigator, out: &navigator::StepOutput, port: &interface::Port) -> Vec<f64> {
+    match port.access {
+        interface::Access::RealArray(n, fill) => {
+            let mut v = vec![0.0; n];
+            fill(nav, out, &mut v);
+            v
+        }
+        _ => unreachable!("{} is an array row", port.name),
+    }
+}
+
+/// The value of an Integer row of the navigator's interface after a step.
+fn integer_row(nav: &Navigator, out: &navigator::StepOutput, port: &interface::Port) -> i32 {
+    match port.access {
+        interface::Access::Integer(get) => get(nav, out),
+        _ => unreachable!("{} is an Integer row", port.name),
+    }
+}
+
+/// The view of a step through the FMU's own output rows, so that a recording shows what the
+/// FMU would output.
+fn view_of(nav: &Navigator, out: &navigator::StepOutput) -> View {
+    let points = |xs: &interface::Port, ys: &interface::Port, count: usize| {
+        let (x, y) = (array_row(nav, out, xs), array_row(nav, out, ys));
+        x.into_iter().zip(y).take(count).collect()
+    };
+    let clusters = integer_row(nav, out, &interface::OBSTACLE_CLUSTERS).max(0) as usize;
+    let plan = integer_row(nav, out, &interface::PLAN_POINTS).max(0) as usize;
+    let (a, r) = (out.field.attractive, out.field.repulsive);
+    let total = out.field.total();
+    View {
+        attractive: (a.x, a.y),
+        repulsive: (r.x, r.y),
+        total: (total.x, total.y),
+        obstacles: points(
+            &interface::OBSTACLE_X,
+            &interface::OBSTACLE_Y,
+            clusters.min(interface::OBSTACLES_OUT),
+        ),
+        plan: points(&interface::PLAN_X, &interface::PLAN_Y, plan),
+    }
 }
 
 impl InProcess {
@@ -35,6 +87,7 @@ impl InProcess {
     pub fn new(params: Params) -> Result<Self, SimError> {
         Ok(Self {
             nav: Navigator::new(params)?,
+            last: None,
         })
     }
 }
@@ -48,7 +101,13 @@ impl Controller for InProcess {
             ranges,
             h_s,
         );
-        Ok(Control::of(&self.nav, &out))
+        let control = Control::of(&self.nav, &out);
+        self.last = Some(out);
+        Ok(control)
+    }
+
+    fn view(&self) -> Option<View> {
+        self.last.as_ref().map(|out| view_of(&self.nav, out))
     }
 }
 
@@ -88,6 +147,9 @@ pub enum SimError {
     /// The controller failed (e.g. an FMU call returned an error).
     #[error("controller: {0}")]
     Controller(Box<dyn std::error::Error + Send + Sync>),
+    /// What observed the run failed (e.g. writing its recording).
+    #[error("{0}")]
+    Observer(Box<dyn std::error::Error + Send + Sync>),
 }
 
 impl SimError {
@@ -223,6 +285,22 @@ pub fn simulate(
     controller: &mut dyn Controller,
     opts: &SimOptions,
 ) -> Result<Trajectory, SimError> {
+    simulate_observed(scenario, controller, opts, &mut |_, _, _| Ok(()))
+}
+
+/// What [`simulate_observed`] calls after each control period: its sample, the ranges the
+/// controller got [m], and the controller.
+pub type Observer<'a> =
+    dyn FnMut(&Sample, &[f64], &dyn Controller) -> Result<(), SimError> + 'a;
+
+/// [`simulate`], calling `observe` after each control period with its sample, the ranges the
+/// controller got [m] and the controller; an error from it stops the run.
+pub fn simulate_observed(
+    scenario: &Scenario,
+    controller: &mut dyn Controller,
+    opts: &SimOptions,
+    observe: &mut Observer<'_>,
+) -> Result<Trajectory, SimError> {
     let opts = &opts.for_run(scenario);
     let caster = RayCaster::new(&scenario.world);
     let mut lidar = Lidar::new(opts.lidar);
@@ -252,6 +330,7 @@ pub fn simulate(
             control,
             clearance_m,
         });
+        observe(&samples[samples.len() - 1], lidar.ranges(), &*controller)?;
         if !(pose.0.is_finite()
             && pose.1.is_finite()
             && control.wheel_left_rad_s.is_finite()

@@ -430,36 +430,150 @@ pub struct Path {
     pub poses: Vec<PoseStamped>,
 }
 
-/// The ROS type (package, name) of each message, as `MessageTypeName::new` takes it.
+/// The ROS type (package, name) of each message, as `MessageTypeName::new` takes it, and
+/// its `ros2msg` definition, as `ros2 bag record` writes it into an MCAP schema: the type's
+/// own fields, then each type it uses once, after a line of `=` and `MSG: package/Type`.
 pub trait RosType {
     /// Package and type name, e.g. `("sensor_msgs", "LaserScan")`.
     const TYPE: (&'static str, &'static str);
+    /// The `ros2msg` definition.
+    const DEFINITION: &'static str;
+}
+
+/// The full name `package/msg/Type` of `M`, as MCAP schemas and rosbag2 name it.
+pub fn type_name<M: RosType>() -> String {
+    format!("{}/msg/{}", M::TYPE.0, M::TYPE.1)
+}
+
+/// The fields of each type, as its `.msg` file declares them.
+macro_rules! fields {
+    (Time) => { "int32 sec\nuint32 nanosec\n" };
+    (Duration) => { "int32 sec\nuint32 nanosec\n" };
+    (Header) => { "builtin_interfaces/Time stamp\nstring frame_id\n" };
+    (Point) => { "float64 x\nfloat64 y\nfloat64 z\n" };
+    (Vector3) => { "float64 x\nfloat64 y\nfloat64 z\n" };
+    (Quaternion) => { "float64 x 0\nfloat64 y 0\nfloat64 z 0\nfloat64 w 1\n" };
+    (Pose) => { "geometry_msgs/Point position\ngeometry_msgs/Quaternion orientation\n" };
+    (PoseStamped) => { "std_msgs/Header header\ngeometry_msgs/Pose pose\n" };
+    (PoseWithCovariance) => { "geometry_msgs/Pose pose\nfloat64[36] covariance\n" };
+    (Twist) => { "geometry_msgs/Vector3 linear\ngeometry_msgs/Vector3 angular\n" };
+    (TwistWithCovariance) => { "geometry_msgs/Twist twist\nfloat64[36] covariance\n" };
+    (Odometry) => {
+        "std_msgs/Header header\nstring child_frame_id\ngeometry_msgs/PoseWithCovariance pose\n\
+         geometry_msgs/TwistWithCovariance twist\n"
+    };
+    (LaserScan) => {
+        "std_msgs/Header header\nfloat32 angle_min\nfloat32 angle_max\nfloat32 angle_increment\n\
+         float32 time_increment\nfloat32 scan_time\nfloat32 range_min\nfloat32 range_max\n\
+         float32[] ranges\nfloat32[] intensities\n"
+    };
+    (Int32) => { "int32 data\n" };
+    (String) => { "string data\n" };
+    (Clock) => { "builtin_interfaces/Time clock\n" };
+    (ColorRGBA) => { "float32 r\nfloat32 g\nfloat32 b\nfloat32 a\n" };
+    (UVCoordinate) => { "float32 u\nfloat32 v\n" };
+    (CompressedImage) => { "std_msgs/Header header\nstring format\nuint8[] data\n" };
+    (MeshFile) => { "string filename\nuint8[] data\n" };
+    (Marker) => {
+        "std_msgs/Header header\nstring ns\nint32 id\nint32 type\nint32 action\n\
+         geometry_msgs/Pose pose\ngeometry_msgs/Vector3 scale\nstd_msgs/ColorRGBA color\n\
+         builtin_interfaces/Duration lifetime\nbool frame_locked\ngeometry_msgs/Point[] points\n\
+         std_msgs/ColorRGBA[] colors\nstring texture_resource\nsensor_msgs/CompressedImage texture\n\
+         visualization_msgs/UVCoordinate[] uv_coordinates\nstring text\nstring mesh_resource\n\
+         visualization_msgs/MeshFile mesh_file\nbool mesh_use_embedded_materials\n"
+    };
+    (MarkerArray) => { "visualization_msgs/Marker[] markers\n" };
+    (Path) => { "std_msgs/Header header\ngeometry_msgs/PoseStamped[] poses\n" };
+}
+
+/// A type's definition: its fields, then each dependency `package/Type` with its fields.
+macro_rules! definition {
+    ($own:ident $(, $pkg:literal $dep:ident)*) => {
+        concat!(
+            fields!($own)
+            $(, "================================================================================\nMSG: ",
+               $pkg, "/", stringify!($dep), "\n", fields!($dep))*
+        )
+    };
 }
 
 impl RosType for LaserScan {
     const TYPE: (&'static str, &'static str) = ("sensor_msgs", "LaserScan");
+    const DEFINITION: &'static str = definition!(
+        LaserScan,
+        "std_msgs" Header,
+        "builtin_interfaces" Time
+    );
 }
 impl RosType for Odometry {
     const TYPE: (&'static str, &'static str) = ("nav_msgs", "Odometry");
+    const DEFINITION: &'static str = definition!(
+        Odometry,
+        "std_msgs" Header,
+        "builtin_interfaces" Time,
+        "geometry_msgs" PoseWithCovariance,
+        "geometry_msgs" Pose,
+        "geometry_msgs" Point,
+        "geometry_msgs" Quaternion,
+        "geometry_msgs" TwistWithCovariance,
+        "geometry_msgs" Twist,
+        "geometry_msgs" Vector3
+    );
 }
 impl RosType for PoseStamped {
     const TYPE: (&'static str, &'static str) = ("geometry_msgs", "PoseStamped");
+    const DEFINITION: &'static str = definition!(
+        PoseStamped,
+        "std_msgs" Header,
+        "builtin_interfaces" Time,
+        "geometry_msgs" Pose,
+        "geometry_msgs" Point,
+        "geometry_msgs" Quaternion
+    );
 }
 impl RosType for Twist {
     const TYPE: (&'static str, &'static str) = ("geometry_msgs", "Twist");
+    const DEFINITION: &'static str = definition!(Twist, "geometry_msgs" Vector3);
 }
 impl RosType for Int32 {
     const TYPE: (&'static str, &'static str) = ("std_msgs", "Int32");
+    const DEFINITION: &'static str = definition!(Int32);
 }
 impl RosType for MarkerArray {
     const TYPE: (&'static str, &'static str) = ("visualization_msgs", "MarkerArray");
+    const DEFINITION: &'static str = definition!(
+        MarkerArray,
+        "visualization_msgs" Marker,
+        "std_msgs" Header,
+        "builtin_interfaces" Time,
+        "geometry_msgs" Pose,
+        "geometry_msgs" Point,
+        "geometry_msgs" Quaternion,
+        "geometry_msgs" Vector3,
+        "std_msgs" ColorRGBA,
+        "builtin_interfaces" Duration,
+        "sensor_msgs" CompressedImage,
+        "visualization_msgs" UVCoordinate,
+        "visualization_msgs" MeshFile
+    );
 }
 impl RosType for Path {
     const TYPE: (&'static str, &'static str) = ("nav_msgs", "Path");
+    const DEFINITION: &'static str = definition!(
+        Path,
+        "std_msgs" Header,
+        "builtin_interfaces" Time,
+        "geometry_msgs" PoseStamped,
+        "geometry_msgs" Pose,
+        "geometry_msgs" Point,
+        "geometry_msgs" Quaternion
+    );
 }
 impl RosType for Clock {
     const TYPE: (&'static str, &'static str) = ("rosgraph_msgs", "Clock");
+    const DEFINITION: &'static str = definition!(Clock, "builtin_interfaces" Time);
 }
 impl RosType for Text {
     const TYPE: (&'static str, &'static str) = ("std_msgs", "String");
+    const DEFINITION: &'static str = definition!(String);
 }

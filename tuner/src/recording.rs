@@ -15,20 +15,18 @@
 //! Every pose is in the frame `odom`, which is the world frame of the scenario: the
 //! odometry starts at the start pose.
 
-use std::collections::BTreeMap;
 use std::f64::consts::PI;
-use std::fs::File;
-use std::io::BufWriter;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
-use byteorder::LittleEndian;
 use models::lidar::LidarSpec;
 use models::scenario::Scenario;
 use models::world::Shape;
+pub use ros2_bag::BagError as RecordingError;
+use ros2_bag::BagWriter;
 use ros2_msgs::markers::{View, marker_array};
 use ros2_msgs::msgs::{
     ColorRgba, Covariance, Header, Int32, LaserScan, Marker, MarkerArray, Odometry, Point, Pose,
-    PoseStamped, PoseWithCovariance, RosType, Time, Twist, TwistWithCovariance, Vector3, type_name,
+    PoseStamped, PoseWithCovariance, Time, Twist, TwistWithCovariance, Vector3,
 };
 
 use crate::sim::Sample;
@@ -37,16 +35,8 @@ use crate::sim::Sample;
 pub const MARKERS_HZ: f64 = 5.0;
 /// The frame of every pose.
 pub const FRAME: &str = "odom";
-
-/// Why a recording could not be written; names the file.
-#[derive(Debug, thiserror::Error)]
-#[error("{path}: {message}")]
-pub struct RecordingError {
-    /// The file.
-    pub path: PathBuf,
-    /// Why.
-    pub message: String,
-}
+/// The recording's chunk size [bytes].
+const CHUNK_BYTES: u64 = 1 << 20;
 
 /// The channels, in the order they are added.
 #[derive(Clone, Copy)]
@@ -72,10 +62,9 @@ const TOPICS: [(Topic, &str); 7] = [
 
 /// A run being written.
 pub struct Recorder {
-    path: PathBuf,
-    writer: mcap::Writer<BufWriter<File>>,
+    writer: BagWriter,
     channels: [u16; 7],
-    sequence: u32,
+    first: bool,
     lidar: LidarSpec,
     goal: (f64, f64, f64),
     world: Marker,
@@ -174,40 +163,26 @@ impl Recorder {
         scenario: &Scenario,
         lidar: LidarSpec,
     ) -> Result<Self, RecordingError> {
-        let err = |m: String| RecordingError {
-            path: path.to_path_buf(),
-            message: m,
-        };
-        let file = File::create(path).map_err(|e| err(e.to_string()))?;
-        let opts = mcap::WriteOptions::new()
-            .profile("ros2")
-            .library(concat!("kobuki tuner ", env!("CARGO_PKG_VERSION")))
-            .compression(None);
-        let mut writer = opts
-            .create(BufWriter::new(file))
-            .map_err(|e| err(e.to_string()))?;
+        let mut writer = BagWriter::create(
+            path,
+            concat!("kobuki tuner ", env!("CARGO_PKG_VERSION")),
+            CHUNK_BYTES,
+        )?;
         let mut channels = [0u16; 7];
         for (i, (topic, name)) in TOPICS.iter().enumerate() {
-            let (ty, def) = match topic {
-                Topic::Scan => (type_name::<LaserScan>(), LaserScan::DEFINITION),
-                Topic::Odom | Topic::GroundTruth => (type_name::<Odometry>(), Odometry::DEFINITION),
-                Topic::Goal => (type_name::<PoseStamped>(), PoseStamped::DEFINITION),
-                Topic::CmdVel => (type_name::<Twist>(), Twist::DEFINITION),
-                Topic::Status => (type_name::<Int32>(), Int32::DEFINITION),
-                Topic::Markers => (type_name::<MarkerArray>(), MarkerArray::DEFINITION),
+            channels[i] = match topic {
+                Topic::Scan => writer.channel::<LaserScan>(name)?,
+                Topic::Odom | Topic::GroundTruth => writer.channel::<Odometry>(name)?,
+                Topic::Goal => writer.channel::<PoseStamped>(name)?,
+                Topic::CmdVel => writer.channel::<Twist>(name)?,
+                Topic::Status => writer.channel::<Int32>(name)?,
+                Topic::Markers => writer.channel::<MarkerArray>(name)?,
             };
-            let schema = writer
-                .add_schema(&ty, "ros2msg", def.as_bytes())
-                .map_err(|e| err(e.to_string()))?;
-            channels[i] = writer
-                .add_channel(schema, name, "cdr", &BTreeMap::new())
-                .map_err(|e| err(e.to_string()))?;
         }
         Ok(Self {
-            path: path.to_path_buf(),
             writer,
             channels,
-            sequence: 0,
+            first: true,
             lidar,
             goal: scenario.goal,
             world: world_marker(scenario),
@@ -221,24 +196,9 @@ impl Recorder {
         t_s: f64,
         m: &M,
     ) -> Result<(), RecordingError> {
-        let err = |m: String| RecordingError {
-            path: self.path.clone(),
-            message: m,
-        };
-        // The CDR encapsulation header (little endian), then the message.
-        let mut data = vec![0x00, 0x01, 0x00, 0x00];
-        data.extend(cdr_encoding::to_vec::<M, LittleEndian>(m).map_err(|e| err(e.to_string()))?);
         let time_ns = (t_s * 1e9).round() as u64;
-        self.sequence += 1;
-        let header = mcap::records::MessageHeader {
-            channel_id: self.channels[topic as usize],
-            sequence: self.sequence,
-            log_time: time_ns,
-            publish_time: time_ns,
-        };
         self.writer
-            .write_to_known_channel(&header, &data)
-            .map_err(|e| err(e.to_string()))
+            .message(self.channels[topic as usize], time_ns, m)
     }
 
     /// Records one control period: what the navigator got (`sample`'s odometry and
@@ -251,7 +211,8 @@ impl Recorder {
     ) -> Result<(), RecordingError> {
         let t = sample.t_s;
         let c = &sample.control;
-        if self.sequence == 0 {
+        if self.first {
+            self.first = false;
             let goal = PoseStamped {
                 header: header(t, FRAME),
                 pose: Pose::planar(self.goal.0, self.goal.1, self.goal.2),
@@ -291,7 +252,7 @@ impl Recorder {
         if let Some(v) = view
             && t + 1e-9 >= self.next_markers_s
         {
-            let first = self.next_markers_s == 0.0;
+            let first = t == 0.0;
             self.next_markers_s = t + 1.0 / MARKERS_HZ;
             let mut array = marker_array(v, sample.odom, c.mid, &header(t, FRAME), 0.0);
             if first {
@@ -303,15 +264,8 @@ impl Recorder {
     }
 
     /// Writes the summary and the index, and closes the file.
-    pub fn finish(mut self) -> Result<(), RecordingError> {
-        let path = self.path.clone();
-        self.writer
-            .finish()
-            .map(|_| ())
-            .map_err(|e| RecordingError {
-                path,
-                message: e.to_string(),
-            })
+    pub fn finish(self) -> Result<(), RecordingError> {
+        self.writer.finish()
     }
 }
 

@@ -290,8 +290,7 @@ pub fn simulate(
 
 /// What [`simulate_observed`] calls after each control period: its sample, the ranges the
 /// controller got [m], and the controller.
-pub type Observer<'a> =
-    dyn FnMut(&Sample, &[f64], &dyn Controller) -> Result<(), SimError> + 'a;
+pub type Observer<'a> = dyn FnMut(&Sample, &[f64], &dyn Controller) -> Result<(), SimError> + 'a;
 
 /// [`simulate`], calling `observe` after each control period with its sample, the ranges the
 /// controller got [m] and the controller; an error from it stops the run.

@@ -113,7 +113,7 @@ fn the_node_links_the_importer_and_ros_2_and_nothing_of_the_tuner() {
 /// The workspace's layers, bottom first (docs/src/architecture.md).
 const LAYERS: [&[&str]; 6] = [
     &["kobuki", "state-codec", "ros2-msgs"],
-    &["navigator", "models", "fmi-shell"],
+    &["navigator", "models", "fmi-shell", "ros2-bag"],
     &["fmu-adapters", "fmu-importer"],
     &["fmu"],
     &["tuner", "kobuki-ros2"],

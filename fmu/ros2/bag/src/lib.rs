@@ -1,0 +1,274 @@
+//! MCAP recordings with ROS 2 channels, in the form `ros2 bag record` writes them: the
+//! profile `ros2`, one schema per message type in `ros2msg` (its definition with those it
+//! uses), messages in CDR with their encapsulation header. Foxglove, rosbag2's MCAP storage,
+//! and the Python `mcap` and `rosbags` readers open them.
+//!
+//! [`BagWriter`] writes on the calling thread; [`Background`] moves it to a thread of its
+//! own, so that whoever records (a control loop) never waits for the disk. The file is
+//! written without a user-space buffer: each chunk reaches the operating system when it is
+//! complete, so a process killed while recording leaves a file that is readable up to its
+//! last complete chunk. [`BagWriter::finish`] writes the summary and the index.
+
+use std::collections::{BTreeMap, HashMap};
+use std::fs::File;
+use std::path::{Path, PathBuf};
+use std::sync::mpsc;
+use std::thread::JoinHandle;
+
+use byteorder::LittleEndian;
+use ros2_msgs::msgs::{RosType, type_name};
+
+/// Why a recording could not be written; names the file.
+#[derive(Debug, thiserror::Error)]
+#[error("{path}: {message}")]
+pub struct BagError {
+    /// The file.
+    pub path: PathBuf,
+    /// Why.
+    pub message: String,
+}
+
+/// `m` in CDR, little endian, after the 4-byte encapsulation header.
+pub fn encode<M: serde::Serialize>(m: &M) -> Result<Vec<u8>, String> {
+    let mut data = vec![0x00, 0x01, 0x00, 0x00];
+    data.extend(cdr_encoding::to_vec::<M, LittleEndian>(m).map_err(|e| e.to_string())?);
+    Ok(data)
+}
+
+/// A recording being written.
+pub struct BagWriter {
+    path: PathBuf,
+    writer: mcap::Writer<File>,
+    schemas: HashMap<String, u16>,
+    sequence: u32,
+}
+
+impl BagWriter {
+    /// A new recording at `path`, by `library`, in chunks of `chunk_bytes`.
+    pub fn create(path: &Path, library: &str, chunk_bytes: u64) -> Result<Self, BagError> {
+        let err = |m: String| BagError {
+            path: path.to_path_buf(),
+            message: m,
+        };
+        let file = File::create(path).map_err(|e| err(e.to_string()))?;
+        let writer = mcap::WriteOptions::new()
+            .profile("ros2")
+            .library(library)
+            .compression(None)
+            .chunk_size(Some(chunk_bytes))
+            .create(file)
+            .map_err(|e| err(e.to_string()))?;
+        Ok(Self {
+            path: path.to_path_buf(),
+            writer,
+            schemas: HashMap::new(),
+            sequence: 0,
+        })
+    }
+
+    fn err(&self, e: impl std::fmt::Display) -> BagError {
+        BagError {
+            path: self.path.clone(),
+            message: e.to_string(),
+        }
+    }
+
+    /// A channel on `topic` of `M`'s type; its id for [`BagWriter::write`].
+    pub fn channel<M: RosType>(&mut self, topic: &str) -> Result<u16, BagError> {
+        let ty = type_name::<M>();
+        let schema = match self.schemas.get(&ty) {
+            Some(&id) => id,
+            None => {
+                let id = self
+                    .writer
+                    .add_schema(&ty, "ros2msg", M::DEFINITION.as_bytes())
+                    .map_err(|e| self.err(e))?;
+                self.schemas.insert(ty, id);
+                id
+            }
+        };
+        self.writer
+            .add_channel(schema, topic, "cdr", &BTreeMap::new())
+            .map_err(|e| self.err(e))
+    }
+
+    /// One message of `channel`: `cdr` ([`encode`]) logged at `log_ns` and published at
+    /// `publish_ns` [ns].
+    pub fn write(
+        &mut self,
+        channel: u16,
+        log_ns: u64,
+        publish_ns: u64,
+        cdr: &[u8],
+    ) -> Result<(), BagError> {
+        self.sequence += 1;
+        let header = mcap::records::MessageHeader {
+            channel_id: channel,
+            sequence: self.sequence,
+            log_time: log_ns,
+            publish_time: publish_ns,
+        };
+        self.writer
+            .write_to_known_channel(&header, cdr)
+            .map_err(|e| self.err(e))
+    }
+
+    /// [`encode`] and [`BagWriter::write`] with the same time for both.
+    pub fn message<M: serde::Serialize>(
+        &mut self,
+        channel: u16,
+        time_ns: u64,
+        m: &M,
+    ) -> Result<(), BagError> {
+        let data = encode(m).map_err(|e| self.err(e))?;
+        self.write(channel, time_ns, time_ns, &data)
+    }
+
+    /// A metadata record `name` of `entries`.
+    pub fn metadata(
+        &mut self,
+        name: &str,
+        entries: BTreeMap<String, String>,
+    ) -> Result<(), BagError> {
+        let m = mcap::records::Metadata {
+            name: name.into(),
+            metadata: entries,
+        };
+        self.writer.write_metadata(&m).map_err(|e| self.err(e))
+    }
+
+    /// Writes the last chunk, the summary and the index, and closes the file.
+    pub fn finish(mut self) -> Result<(), BagError> {
+        self.writer.finish().map(|_| ()).map_err(|e| self.err(e))
+    }
+}
+
+/// What a [`Background`] writer is sent.
+enum Job {
+    Message {
+        channel: u16,
+        log_ns: u64,
+        publish_ns: u64,
+        cdr: Vec<u8>,
+    },
+    Metadata(String, BTreeMap<String, String>),
+}
+
+/// A [`BagWriter`] on a thread of its own: [`Background::send`] queues a message and returns
+/// at once. The first write error stops the writing; [`Background::finish`] returns it.
+pub struct Background {
+    tx: Option<mpsc::Sender<Job>>,
+    thread: Option<JoinHandle<Result<(), BagError>>>,
+}
+
+impl Background {
+    /// Moves `writer` (its channels added) to a new thread.
+    pub fn start(mut writer: BagWriter) -> Self {
+        let (tx, rx) = mpsc::channel::<Job>();
+        let thread = std::thread::Builder::new()
+            .name("recording".into())
+            .spawn(move || {
+                for job in rx {
+                    match job {
+                        Job::Message {
+                            channel,
+                            log_ns,
+                            publish_ns,
+                            cdr,
+                        } => writer.write(channel, log_ns, publish_ns, &cdr)?,
+                        Job::Metadata(name, entries) => writer.metadata(&name, entries)?,
+                    }
+                }
+                writer.finish()
+            })
+            .expect("spawning the recording thread");
+        Self {
+            tx: Some(tx),
+            thread: Some(thread),
+        }
+    }
+
+    /// Queues one message ([`encode`]); false when the writer has stopped on an error.
+    pub fn send(&self, channel: u16, log_ns: u64, publish_ns: u64, cdr: Vec<u8>) -> bool {
+        self.tx.as_ref().is_some_and(|tx| {
+            tx.send(Job::Message {
+                channel,
+                log_ns,
+                publish_ns,
+                cdr,
+            })
+            .is_ok()
+        })
+    }
+
+    /// Queues a metadata record.
+    pub fn metadata(&self, name: &str, entries: BTreeMap<String, String>) -> bool {
+        self.tx
+            .as_ref()
+            .is_some_and(|tx| tx.send(Job::Metadata(name.into(), entries)).is_ok())
+    }
+
+    /// Writes what is queued, then the summary and the index; the first error, if any.
+    pub fn finish(mut self) -> Result<(), BagError> {
+        drop(self.tx.take());
+        match self.thread.take().map(JoinHandle::join) {
+            Some(Ok(r)) => r,
+            Some(Err(_)) => Err(BagError {
+                path: PathBuf::new(),
+                message: "the recording thread panicked".into(),
+            }),
+            None => Ok(()),
+        }
+    }
+}
+
+impl Drop for Background {
+    fn drop(&mut self) {
+        drop(self.tx.take());
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use ros2_msgs::msgs::{Int32, Twist};
+
+    #[test]
+    fn a_background_recording_holds_every_message_in_order_with_its_schema_once() {
+        let dir = std::env::temp_dir().join(format!("ros2-bag-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("t.mcap");
+        let mut w = BagWriter::create(&path, "test", 4096).unwrap();
+        let a = w.channel::<Twist>("/cmd_vel").unwrap();
+        let b = w.channel::<Twist>("/other").unwrap();
+        let c = w.channel::<Int32>("/status").unwrap();
+        let bg = Background::start(w);
+        for k in 0..100u64 {
+            assert!(bg.send(a, k, k, encode(&Twist::planar(k as f64, 0.0)).unwrap()));
+            assert!(bg.send(c, k, k, encode(&Int32 { data: k as i32 }).unwrap()));
+        }
+        assert!(bg.send(b, 100, 100, encode(&Twist::default()).unwrap()));
+        assert!(bg.metadata("params", BTreeMap::from([("k".into(), "1".into())])));
+        bg.finish().unwrap();
+        let bytes = std::fs::read(&path).unwrap();
+        let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
+        assert_eq!(summary.schemas.len(), 2, "Twist once, Int32 once");
+        assert_eq!(summary.channels.len(), 3);
+        let msgs: Vec<_> = mcap::MessageStream::new(&bytes)
+            .unwrap()
+            .map(|m| m.unwrap())
+            .collect();
+        assert_eq!(msgs.len(), 201);
+        let twists: Vec<u64> = msgs
+            .iter()
+            .filter(|m| m.channel.topic == "/cmd_vel")
+            .map(|m| m.log_time)
+            .collect();
+        assert_eq!(twists, (0..100).collect::<Vec<_>>());
+        assert_eq!(&msgs[0].data[..4], &[0, 1, 0, 0], "CDR little endian");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}

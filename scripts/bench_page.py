@@ -147,6 +147,18 @@ if os.path.exists(os.path.join(OUT, "latency_rclpy.txt")):
             m = re.search(r"node at\s+([\d.]+) Hz, rclpy robot: .*?median\s+([\d.]+) ms", line)
             if m:
                 rclpy_lat[float(m.group(1))] = float(m.group(2))
+tick = {}
+if os.path.exists(os.path.join(OUT, "latency_rclpy.txt")):
+    with open(os.path.join(OUT, "latency_rclpy.txt")) as f:
+        text = f.read()
+    for key, pattern in (("plain", r"node at\s+20\.0 Hz, rclpy robot: .*?\n\s+node's own figures: .*?tick cost: mean [\d.]+ us, median ([\d.]+) us"),
+                         ("record", r"node's own figures, --record: .*?tick cost: mean [\d.]+ us, median ([\d.]+) us")):
+        m = re.search(pattern, text, re.S)
+        if m:
+            tick[key] = float(m.group(1))
+if "plain" in tick and "record" in tick:
+    rows.append(("ROS 2 node tick at 20 Hz with `--record`, median", f"{tick['record']:.0f} µs",
+                 "the same without recording", f"{tick['plain']:.0f} µs", f"{tick['record'] / tick['plain']:.2f}×"))
 for rate in (20.0, 200.0):
     if rate in rclpy_lat and rate in lat:
         rows.append((f"ROS 2 node, {rate:.0f} Hz, rclpy (Fast DDS) as the robot, median",

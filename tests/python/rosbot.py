@@ -53,6 +53,12 @@ class NodeProcess:
     def stderr(self):
         return self.log.read_text(errors="replace")
 
+    def kill(self):
+        """SIGKILL to its pid: no chance to close anything."""
+        if self.proc.poll() is None:
+            os.kill(self.proc.pid, signal.SIGKILL)
+            self.proc.wait()
+
     def stop(self, within=5.0):
         """The exit code (None if it had to be killed) and the stderr."""
         if self.proc.poll() is None:
@@ -131,6 +137,8 @@ class Robot:
         self.clock = clock
         self.cmd = (0.0, 0.0)
         self.twists = 0
+        self.twist_log = []
+        self.scans = 0
         self.status = None
         self.filter_status = None
         self.text = None
@@ -152,6 +160,7 @@ class Robot:
     def _on_twist(self, m):
         self.cmd = (m.linear.x, m.angular.z)
         self.twists += 1
+        self.twist_log.append(self.cmd)
 
     def stamp(self):
         if self.clock:
@@ -193,6 +202,7 @@ class Robot:
         # The plant writes 0 for no return, as the RPLidar SDK; the driver publishes inf.
         s.ranges = [r if r > 0 else math.inf for r in self.fmu.getReal(self.scan_refs)]
         self.scan_pub.publish(s)
+        self.scans += 1
 
     def publish_odom(self):
         x, y, th = self.fmu.getReal([self.vr[k] for k in ("odom.x", "odom.y", "odom.theta")])

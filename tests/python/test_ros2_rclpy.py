@@ -351,3 +351,74 @@ def test_rviz_markers_and_the_escape_path_decode_and_match_the_fmus_outputs(ros,
     robot.drive(lambda r: False, timeout_s=1.0, speed=4.0)
     assert len(arrays) == n, "markers:=false stops them"
     robot.close()
+
+
+def read_recording(path):
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+
+    with open(path, "rb") as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        summary = reader.get_summary()
+        metadata = {m.name: m.metadata for m in reader.iter_metadata()}
+        topics = {}
+        for schema, channel, message, msg in reader.iter_decoded_messages():
+            topics.setdefault(channel.topic, []).append((message.log_time, message.publish_time, schema.name, msg))
+    return summary, metadata, topics
+
+
+def test_record_writes_what_the_node_received_and_sent_and_sigterm_closes_it(ros, start_node, plant720, tmp_path):
+    rec = tmp_path / "node.mcap"
+    node = start_node("--record", str(rec), "--ros-args", "-p", "k_rho:=0.7")
+    robot = Robot(ros, plant720, WORLDS / "paper-fig4.toml")
+    goal = (4.0, 0.0, 0.0)
+    assert robot.drive(lambda r: r.pose()[0] > 1.0, timeout_s=30, every=goal_until_taken(goal))
+    code, log = node.stop()
+    assert code == 0, log
+    ros.spin_for(0.3)
+    summary, metadata, topics = read_recording(rec)
+    types = {c.topic: summary.schemas[c.schema_id].name for c in summary.channels.values()}
+    assert types == {
+        "/scan": "sensor_msgs/msg/LaserScan", "/odom": "nav_msgs/msg/Odometry",
+        "/goal_pose": "geometry_msgs/msg/PoseStamped", "/cmd_vel": "geometry_msgs/msg/Twist",
+        "/navigator/status": "std_msgs/msg/Int32", "/navigator/filter_status": "std_msgs/msg/Int32",
+        "/navigator/status_text": "std_msgs/msg/String", "/navigator/middle_goal": "geometry_msgs/msg/PoseStamped",
+        "/kobuki_navigator/markers": "visualization_msgs/msg/MarkerArray"}, types
+    ticks = int(log.split("stopped: ")[1].split(" ticks")[0])
+    assert len(topics["/cmd_vel"]) == ticks + 1, "every tick's Twist and the last zero one"
+    assert topics["/cmd_vel"][-1][3].linear.x == 0.0
+    # The Twists the robot received are the recorded ones, in order.
+    got = robot.twist_log[-50:]
+    recorded = [(m.linear.x, m.angular.z) for _, _, _, m in topics["/cmd_vel"]]
+    assert got == recorded[len(recorded) - len(got):], "the last 50 Twists"
+    # Every scan as it arrived: its header stamp is the publish time.
+    scans = topics["/scan"]
+    assert 0.9 * robot.scans <= len(scans) <= robot.scans
+    for log_time, publish_time, _, m in scans:
+        assert publish_time == m.header.stamp.sec * 10**9 + m.header.stamp.nanosec
+        assert log_time >= publish_time and len(m.ranges) == 720
+    assert topics["/goal_pose"][-1][3].pose.position.x == 4.0
+    assert metadata["kobuki_navigator.parameters"]["k_rho"] == "0.7"
+    assert metadata["kobuki_navigator.parameters"]["use_sim_time"] == "false"
+    robot.close()
+
+
+def test_a_recording_of_a_killed_node_reads_up_to_its_last_complete_chunk(ros, start_node, plant720, tmp_path):
+    from mcap.stream_reader import StreamReader
+    from mcap.records import Message
+
+    rec = tmp_path / "killed.mcap"
+    node = start_node("--record", str(rec))
+    robot = Robot(ros, plant720, WORLDS / "paper-fig4.toml")
+    goal = (4.0, 0.0, 0.0)
+    assert robot.drive(lambda r: r.pose()[0] > 0.5, timeout_s=30, every=goal_until_taken(goal))
+    node.kill()
+    messages = 0
+    with open(rec, "rb") as f:
+        try:
+            for record in StreamReader(f).records:
+                messages += isinstance(record, Message)
+        except Exception:  # the torn end: the last, incomplete chunk
+            pass
+    assert messages > 100, f"{messages} messages before the tear"
+    robot.close()

@@ -7,7 +7,8 @@ ros2-client), so that the two robots' figures stand side by side.
 The robot: a unicycle driven by the node's Twist, odometry at 50 Hz, a clear 360-beam scan at
 10 Hz, the goal far ahead. Once the command is steady it publishes one scan with a wall 0.45 m
 ahead, and measures from that publication to the first Twist slower by more than 1 mm/s, its
-phase against the node's timer walked over the period. The node runs at 20 Hz and at 200 Hz.
+phase against the node's timer walked over the period. The node runs at 20 Hz and at 200 Hz,
+and at 20 Hz once more with `--record`, for the recording's cost in its tick.
 """
 
 import argparse
@@ -104,7 +105,7 @@ def stats(xs):
             f"p95 {q(0.95) * 1e3:6.2f} ms  max {q(1.0) * 1e3:6.2f} ms")
 
 
-def run(rate, domain, trials, log_dir):
+def run(rate, domain, trials, log_dir, extra=()):
     ctx = rclpy.Context()
     rclpy.init(context=ctx, domain_id=domain)
     ex = SingleThreadedExecutor(context=ctx)
@@ -114,7 +115,7 @@ def run(rate, domain, trials, log_dir):
     log = pathlib.Path(log_dir) / f"node-{domain}.log"
     env = dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_DISTRO="jazzy")
     with open(log, "wb") as err:
-        proc = subprocess.Popen([str(NODE), "--fmu", str(FMU), "--rate", str(rate)], env=env,
+        proc = subprocess.Popen([str(NODE), "--fmu", str(FMU), "--rate", str(rate), *extra], env=env,
                                 stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=err)
     try:
         def wait_for(cond, timeout, goal=False, feed=True):
@@ -176,6 +177,11 @@ def main():
             lat, ticks = run(rate, domain, args.trials, d)
             print(f"scan published -> slower Twist received, node at {rate:5} Hz, rclpy robot: {lat}")
             print(f"    node's own figures: {ticks}")
+        # The same 20 Hz run with --record: the recording's cost in the node's tick.
+        rec = pathlib.Path(d) / "latency.mcap"
+        lat, ticks = run(20.0, 75, args.trials, d, ("--record", str(rec)))
+        print(f"scan published -> slower Twist received, node at  20.0 Hz, rclpy robot, --record: {lat}")
+        print(f"    node's own figures, --record: {ticks}")
 
 
 if __name__ == "__main__":

@@ -12,6 +12,7 @@
 //! - [`markers`]: what RViz shows: the forces, obstacle points, middle goal and plan (the
 //!   `ros2-msgs` crate's).
 //! - [`logging`]: the node's logger, which keeps the FMU's last error for a refused set.
+//! - [`record`]: `--record`: what the node received and sent, as an MCAP recording.
 //! - [`node`]: the topics, the timer and the signals around it.
 
 pub mod control;
@@ -20,5 +21,6 @@ pub use ros2_msgs::markers;
 pub use ros2_msgs::msgs;
 pub mod node;
 pub mod params;
+pub mod record;
 pub mod resample;
 pub mod rosargs;

@@ -22,6 +22,7 @@ use crate::msgs::{
     Time, Twist,
 };
 use crate::params::{Kind, Owner, Param, Services, Table};
+use crate::record::{Channel, Recorder};
 use crate::rosargs::Value;
 
 /// The topic names (absolute or relative ROS names).
@@ -159,10 +160,24 @@ pub fn newest<M: 'static + serde::de::DeserializeOwned>(
     bad: &mut u64,
     log: &mut impl FnMut(&str),
 ) -> Option<M> {
+    newest_each(sub, topic, bad, log, &mut |_| {})
+}
+
+/// [`newest`], calling `each` with every message taken, in order.
+pub fn newest_each<M: 'static + serde::de::DeserializeOwned>(
+    sub: &ros2_client::Subscription<M>,
+    topic: &str,
+    bad: &mut u64,
+    log: &mut impl FnMut(&str),
+    each: &mut dyn FnMut(&M),
+) -> Option<M> {
     let mut last = None;
     for _ in 0..1000 {
         match sub.take() {
-            Ok(Some((m, _info))) => last = Some(m),
+            Ok(Some((m, _info))) => {
+                each(&m);
+                last = Some(m);
+            }
             Ok(None) => break,
             Err(e) => {
                 *bad += 1;
@@ -339,6 +354,11 @@ pub fn apply_node_parameter(cfg: &mut Config, name: &str, v: &Value) {
     }
 }
 
+/// The node's clock now: simulated time when there is one, else the system clock.
+fn stamp_now(sim: Option<f64>) -> Time {
+    sim.map_or_else(Time::now, Time::from_secs_f64)
+}
+
 /// How the node runs besides its topics.
 pub struct Options {
     /// Its ROS parameters, served while it runs.
@@ -347,6 +367,8 @@ pub struct Options {
     pub fqn: String,
     /// Tick on `/clock` instead of the system clock.
     pub use_sim_time: bool,
+    /// Record what the node receives and sends into this MCAP file.
+    pub record: Option<std::path::PathBuf>,
 }
 
 /// Best effort, newest only: a subscription that matches every `/clock` publisher.
@@ -390,6 +412,11 @@ pub fn run<N: Navigator>(
     let mut next_markers = f64::NEG_INFINITY;
     let mut plan_shown = false;
     let services = Services::new(node, &opts.fqn)?;
+    let recorder = match &opts.record {
+        Some(path) => Some(Recorder::start(path, topics, &opts.params)?),
+        None => None,
+    };
+    let mut record_failed = false;
 
     let wall = Instant::now();
     let mut sim_now: Option<f64> = None;
@@ -400,7 +427,6 @@ pub fn run<N: Navigator>(
     let mut bad = [0u64; 4];
     let mut waiting_logged = false;
     while !stop.load(Ordering::Relaxed) {
-        let stamp_now = |sim: Option<f64>| sim.map_or_else(Time::now, Time::from_secs_f64);
         services.poll(
             &mut opts.params,
             stamp_now(sim_now),
@@ -457,13 +483,27 @@ pub fn run<N: Navigator>(
         next = Some(due + period);
         let woke = Instant::now();
         let t = now;
-        if let Some(m) = newest(&scan_sub, &topics.scan, &mut bad[0], &mut log) {
+        let taken = stamp_now(sim_now);
+        let mut rec_ok = true;
+        if let Some(m) = newest_each(&scan_sub, &topics.scan, &mut bad[0], &mut log, &mut |m| {
+            if let Some(r) = &recorder {
+                rec_ok &= r.record(Channel::Scan, taken, m.header.stamp, m);
+            }
+        }) {
             control.on_scan(&m, t);
         }
-        if let Some(m) = newest(&odom_sub, &topics.odom, &mut bad[1], &mut log) {
+        if let Some(m) = newest_each(&odom_sub, &topics.odom, &mut bad[1], &mut log, &mut |m| {
+            if let Some(r) = &recorder {
+                rec_ok &= r.record(Channel::Odom, taken, m.header.stamp, m);
+            }
+        }) {
             control.on_odom(&m, t);
         }
-        if let Some(m) = newest(&goal_sub, &topics.goal, &mut bad[2], &mut log) {
+        if let Some(m) = newest_each(&goal_sub, &topics.goal, &mut bad[2], &mut log, &mut |m| {
+            if let Some(r) = &recorder {
+                rec_ok &= r.record(Channel::Goal, taken, m.header.stamp, m);
+            }
+        }) {
             control.on_goal(&m, t);
         }
         stats.bad_messages = bad.iter().sum();
@@ -472,25 +512,33 @@ pub fn run<N: Navigator>(
             log(line);
         }
         let stamp = stamp_now(sim_now);
+        let status = Int32 { data: out.status };
+        let filter_status = Int32 {
+            data: out.filter_status,
+        };
+        let text = Text { data: out.text };
+        if let Some(r) = &recorder {
+            rec_ok &= r.record(Channel::CmdVel, stamp, stamp, &out.twist);
+            rec_ok &= r.record(Channel::Status, stamp, stamp, &status);
+            rec_ok &= r.record(Channel::FilterStatus, stamp, stamp, &filter_status);
+            rec_ok &= r.record(Channel::StatusText, stamp, stamp, &text);
+        }
         let mut ok = cmd_pub.publish(out.twist).is_ok();
-        ok &= status_pub.publish(Int32 { data: out.status }).is_ok();
-        ok &= filter_pub
-            .publish(Int32 {
-                data: out.filter_status,
-            })
-            .is_ok();
-        ok &= text_pub.publish(Text { data: out.text }).is_ok();
+        ok &= status_pub.publish(status).is_ok();
+        ok &= filter_pub.publish(filter_status).is_ok();
+        ok &= text_pub.publish(text).is_ok();
         if let Some((x, y, th)) = out.mid {
-            let pose = Pose::planar(x, y, th);
-            ok &= mid_pub
-                .publish(PoseStamped {
-                    header: Header {
-                        stamp,
-                        frame_id: control.odom_frame().to_string(),
-                    },
-                    pose,
-                })
-                .is_ok();
+            let mid = PoseStamped {
+                header: Header {
+                    stamp,
+                    frame_id: control.odom_frame().to_string(),
+                },
+                pose: Pose::planar(x, y, th),
+            };
+            if let Some(r) = &recorder {
+                rec_ok &= r.record(Channel::MiddleGoal, stamp, stamp, &mid);
+            }
+            ok &= mid_pub.publish(mid).is_ok();
         }
         if let (true, Some(mid), Some(robot)) = (control.config().markers, out.mid, control.odom())
             && t >= next_markers
@@ -505,6 +553,9 @@ pub fn run<N: Navigator>(
                     // Three periods: a node that stops leaves no markers behind for long.
                     let lifetime = 3.0 / control.config().markers_rate_hz;
                     let array = markers::marker_array(&view, robot, mid, &header, lifetime);
+                    if let Some(r) = &recorder {
+                        rec_ok &= r.record(Channel::Markers, stamp, stamp, &array);
+                    }
                     ok &= markers_pub.publish(array).is_ok();
                     if !view.plan.is_empty() || plan_shown {
                         ok &= plan_pub
@@ -516,6 +567,12 @@ pub fn run<N: Navigator>(
                 Ok(None) => {}
                 Err(e) => log(&format!("reading the markers' outputs failed: {e}")),
             }
+        }
+        if !rec_ok && !record_failed {
+            record_failed = true;
+            log(
+                "recording stopped on a write error; the node drives on (the error follows at the end)",
+            );
         }
         if !ok {
             publish_failures += 1;
@@ -539,6 +596,11 @@ pub fn run<N: Navigator>(
     cmd_pub
         .publish(Twist::default())
         .context("publishing the last zero Twist")?;
+    if let Some(r) = recorder {
+        let stamp = stamp_now(sim_now);
+        r.record(Channel::CmdVel, stamp, stamp, &Twist::default());
+        r.finish().context("closing the recording")?;
+    }
     // Give reliable delivery of the last Twist a moment before the writer goes away.
     std::thread::sleep(Duration::from_millis(100));
     Ok(stats)

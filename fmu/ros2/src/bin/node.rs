@@ -74,6 +74,10 @@ struct Args {
     /// The node's name.
     #[arg(long, value_name = "NAME", default_value = "kobuki_navigator")]
     name: String,
+    /// Record what the node receives and sends (and its parameters) into this MCAP file, on
+    /// a background thread; SIGINT and SIGTERM close it with its index.
+    #[arg(long, value_name = "FILE")]
+    record: Option<PathBuf>,
 }
 
 /// The six gains of a `gains.json`, as `tuner tune` writes it: an object of the gains by
@@ -305,6 +309,7 @@ fn run() -> Result<()> {
         params: table,
         fqn,
         use_sim_time,
+        record: args.record.clone(),
     };
     let stats = node::run(&mut ros_node, &topics, control, opts, &STOP, |line| {
         eprintln!("kobuki-navigator-node: {line}")

@@ -132,6 +132,7 @@ pub struct NotAScan(pub i32);
 
 impl kobuki_ros2::msgs::RosType for NotAScan {
     const TYPE: (&'static str, &'static str) = LaserScan::TYPE;
+    const DEFINITION: &'static str = "int32 data\n";
 }
 
 /// The test's own participant: publishes what the robot's drivers would, listens to the

@@ -1,0 +1,115 @@
+//! `--record FILE`: what the node received and sent, as an MCAP recording with ROS 2
+//! channels (see the `ros2-bag` crate), written on a background thread so that a tick never
+//! waits for the disk.
+//!
+//! Every scan, odometry and goal is recorded as it was taken from its subscription: its log
+//! time the node's clock then (the system clock, or `/clock` with `use_sim_time`), its
+//! publish time its header stamp. Every Twist, status, filter status, status text, middle
+//! goal and marker array is recorded as published, at its stamp. The parameters the node
+//! started with are a metadata record, `kobuki_navigator.parameters`. SIGINT and SIGTERM
+//! close the file with its summary and index; a node killed otherwise leaves a file that is
+//! readable up to its last complete chunk (64 KiB, about a second).
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use anyhow::Result;
+use ros2_bag::{Background, BagWriter, encode};
+use ros2_msgs::msgs::{
+    Int32, LaserScan, MarkerArray, Odometry, PoseStamped, RosType, Text, Time, Twist,
+};
+
+use crate::node::Topics;
+use crate::params::Table;
+
+/// The chunk size [bytes]: what a killed node can lose at most.
+const CHUNK_BYTES: u64 = 64 * 1024;
+/// The metadata record of the parameters.
+pub const PARAMETERS: &str = "kobuki_navigator.parameters";
+
+/// The recorded channels.
+#[derive(Clone, Copy, Debug)]
+pub enum Channel {
+    /// The scans received.
+    Scan,
+    /// The odometry received.
+    Odom,
+    /// The goals received.
+    Goal,
+    /// The Twists published.
+    CmdVel,
+    /// The status published.
+    Status,
+    /// The filter status published.
+    FilterStatus,
+    /// The status text published.
+    StatusText,
+    /// The middle goals published.
+    MiddleGoal,
+    /// The marker arrays published.
+    Markers,
+}
+
+fn ns(t: Time) -> u64 {
+    u64::try_from(t.sec).map_or(0, |s| s * 1_000_000_000 + u64::from(t.nanosec))
+}
+
+/// A recording in progress.
+pub struct Recorder {
+    bg: Background,
+    ids: [u16; 9],
+}
+
+impl Recorder {
+    /// Starts recording into `path`, with the node's resolved `topics`, its parameters
+    /// `params` as metadata.
+    pub fn start(path: &Path, topics: &Topics, params: &Table) -> Result<Self> {
+        let mut w = BagWriter::create(
+            path,
+            concat!("kobuki-navigator-node ", env!("CARGO_PKG_VERSION")),
+            CHUNK_BYTES,
+        )?;
+        let ids = [
+            w.channel::<LaserScan>(&topics.scan)?,
+            w.channel::<Odometry>(&topics.odom)?,
+            w.channel::<PoseStamped>(&topics.goal)?,
+            w.channel::<Twist>(&topics.cmd_vel)?,
+            w.channel::<Int32>(&topics.status)?,
+            w.channel::<Int32>(&topics.filter_status)?,
+            w.channel::<Text>(&topics.status_text)?,
+            w.channel::<PoseStamped>(&topics.middle_goal)?,
+            w.channel::<MarkerArray>(&topics.markers)?,
+        ];
+        let entries: BTreeMap<String, String> = params
+            .iter()
+            .map(|p| (p.name.clone(), p.value.show()))
+            .collect();
+        w.metadata(PARAMETERS, entries)?;
+        Ok(Self {
+            bg: Background::start(w),
+            ids,
+        })
+    }
+
+    /// Queues `m` on `channel`, logged at `log` and published at `stamp`. False when the
+    /// writer has stopped on an error (which [`Recorder::finish`] returns).
+    pub fn record<M: serde::Serialize + RosType>(
+        &self,
+        channel: Channel,
+        log: Time,
+        stamp: Time,
+        m: &M,
+    ) -> bool {
+        match encode(m) {
+            Ok(cdr) => self
+                .bg
+                .send(self.ids[channel as usize], ns(log), ns(stamp), cdr),
+            Err(_) => false,
+        }
+    }
+
+    /// Writes what is queued, the summary and the index.
+    pub fn finish(self) -> Result<()> {
+        Ok(self.bg.finish()?)
+    }
+}

@@ -34,6 +34,18 @@ def find(name, pattern):
     return m.groups() if m else None
 
 
+def medians_by_rate(name, label):
+    """The median latency [ms] of each node rate in `name`'s lines `node at R Hz<label>: …`."""
+    out = {}
+    if os.path.exists(os.path.join(OUT, name)):
+        with open(os.path.join(OUT, name)) as f:
+            for line in f:
+                m = re.search(r"node at\s+([\d.]+) Hz" + label + r": .*?median\s+([\d.]+) ms", line)
+                if m:
+                    out[float(m.group(1))] = float(m.group(2))
+    return out
+
+
 def machine():
     cpu = platform.processor() or platform.machine()
     try:
@@ -129,24 +141,12 @@ if rs and fm:
     rows.append(("one Fig. 4 simulation, packaged FMU through the `fmi` crate",
                  f"{float(fm[0]):.2f} ms", "in-process", f"{float(rs[0]):.2f} ms",
                  f"{float(fm[0]) / float(rs[0]):.2f}×"))
-lat = {}
-if os.path.exists(os.path.join(OUT, "latency.txt")):
-    with open(os.path.join(OUT, "latency.txt")) as f:
-        for line in f:
-            m = re.search(r"node at\s+([\d.]+) Hz: .*?median\s+([\d.]+) ms", line)
-            if m:
-                lat[float(m.group(1))] = float(m.group(2))
+lat = medians_by_rate("latency.txt", "")
 if 20.0 in lat and 200.0 in lat:
     rows.append(("ROS 2 node, 20 Hz: scan published → slower Twist received, median",
                  f"{lat[20.0]:.1f} ms", "the node at 200 Hz", f"{lat[200.0]:.1f} ms",
                  f"{lat[20.0] / lat[200.0]:.2f}×"))
-rclpy_lat = {}
-if os.path.exists(os.path.join(OUT, "latency_rclpy.txt")):
-    with open(os.path.join(OUT, "latency_rclpy.txt")) as f:
-        for line in f:
-            m = re.search(r"node at\s+([\d.]+) Hz, rclpy robot: .*?median\s+([\d.]+) ms", line)
-            if m:
-                rclpy_lat[float(m.group(1))] = float(m.group(2))
+rclpy_lat = medians_by_rate("latency_rclpy.txt", ", rclpy robot")
 tick = {}
 if os.path.exists(os.path.join(OUT, "latency_rclpy.txt")):
     with open(os.path.join(OUT, "latency_rclpy.txt")) as f:

@@ -47,6 +47,17 @@ fn eval_json(gains: &Path, out: &Path, extra: &[&str], scenarios: &[&str]) -> se
     json(out)
 }
 
+/// The navigator's default gains as a gains.json in `dir`.
+fn defaults_json(dir: &Path) -> PathBuf {
+    let g = dir.join("defaults.json");
+    std::fs::write(
+        &g,
+        "{\"k_rho\": 0.5, \"k_alpha\": 1.5, \"k_beta\": -0.3, \"zeta\": 0.5, \"eta\": 0.5, \"q_star\": 1.0}\n",
+    )
+    .unwrap();
+    g
+}
+
 fn json(path: &Path) -> serde_json::Value {
     serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
 }
@@ -366,12 +377,7 @@ fn one_and_two_threads_write_identical_gains() {
 fn set_overrides_every_run_and_goes_into_the_tuned_outputs() {
     let out = temp("set");
     let fig4 = scenario("scenarios/paper-fig4.toml");
-    let g = out.join("defaults.json");
-    std::fs::write(
-        &g,
-        "{\"k_rho\": 0.5, \"k_alpha\": 1.5, \"k_beta\": -0.3, \"zeta\": 0.5, \"eta\": 0.5, \"q_star\": 1.0}\n",
-    )
-    .unwrap();
+    let g = defaults_json(&out);
     let eval = |extra: &[&str], name: &str| {
         eval_json(&g, &out.join(name), extra, &[&fig4])["runs"][0]["metrics"].clone()
     };
@@ -514,12 +520,7 @@ fn bounds_narrow_the_search_and_the_gains_at_a_bound_are_named() {
 fn the_clearance_floor_counts_and_charges_the_runs_that_come_closer() {
     let out = temp("floor");
     let fig4 = scenario("scenarios/paper-fig4.toml");
-    let g = out.join("defaults.json");
-    std::fs::write(
-        &g,
-        "{\"k_rho\": 0.5, \"k_alpha\": 1.5, \"k_beta\": -0.3, \"zeta\": 0.5, \"eta\": 0.5, \"q_star\": 1.0}\n",
-    )
-    .unwrap();
+    let g = defaults_json(&out);
     let plain = eval_json(&g, &out.join("plain.json"), &[], &[&fig4]);
     let high = eval_json(
         &g,

@@ -112,10 +112,6 @@ def quaternion(yaw):
     return 0.0, 0.0, math.sin(yaw / 2), math.cos(yaw / 2)
 
 
-def yaw_of(q):
-    return math.atan2(2 * (q.w * q.z + q.x * q.y), 1 - 2 * (q.y * q.y + q.z * q.z))
-
-
 class Robot:
     """A Kobuki in `world` (a file the plant reads) from `start`, whose lidar has the plant
     FMU's beams (`plant`: an FMU packaged with 720 for the RPLidar A2 driver's scan)."""

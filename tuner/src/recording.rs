@@ -71,13 +71,9 @@ pub struct Recorder {
     next_markers_s: f64,
 }
 
-fn stamp(t_s: f64) -> Time {
-    Time::from_secs_f64(t_s)
-}
-
 fn header(t_s: f64, frame: &str) -> Header {
     Header {
-        stamp: stamp(t_s),
+        stamp: Time::from_secs_f64(t_s),
         frame_id: frame.into(),
     }
 }

@@ -206,7 +206,7 @@ ports! {
     /// `plan.y[k]` [m].
     PLAN_Y = row("plan.y", AfterScan(74 + 2 * OBSTACLES_OUT as u32 + PLAN_OUT as u32), M, "While escaping: world y of the planned path, as plan.x [m]", RealArray(PLAN_OUT, |n, o, v| plan_coordinates(n, o, 1, v)));
     /// `plan.points`.
-    PLAN_POINTS = row("plan.points", AfterScan(74 + 2 * OBSTACLES_OUT as u32 + 2 * PLAN_OUT as u32), None, "Points of the planned path in plan.x and plan.y: 0 unless escaping (status.code 4)", Integer(|n, o| plan_points(n, o, &mut [Point2::origin(); PLAN_OUT]) as i32));
+    PLAN_POINTS = row("plan.points", AfterScan(74 + 2 * OBSTACLES_OUT as u32 + 2 * PLAN_OUT as u32), None, "Points of the planned path in plan.x and plan.y: 0 unless escaping (status.code 4)", Integer(|n, o| plan_count(n, o) as i32));
 }
 
 /// The obstacle points `obstacle.x`/`obstacle.y` hold: the nearest clusters.
@@ -237,17 +237,27 @@ fn obstacle_coordinates(nav: &Navigator, axis: usize, v: &mut [f64]) {
 }
 
 /// The planned path while escaping (see [`crate::escape::Escape::path`]), from the middle
-/// goal; the number of points.
+/// goal; the number of points. Only called while escaping.
 fn plan_points(nav: &Navigator, out: &StepOutput, pts: &mut [Point2<f64>; PLAN_OUT]) -> usize {
-    if out.status != Status::Escaping {
-        return 0;
-    }
     let from = Point2::new(out.target.x(), out.target.y());
     nav.escape().path(from, PLAN_SPACING_M, pts)
 }
 
-/// Coordinate `axis` (0 x, 1 y) of the planned path into `v`; 0 past its points.
+/// The number of points of the planned path: 0 unless escaping.
+fn plan_count(nav: &Navigator, out: &StepOutput) -> usize {
+    if out.status != Status::Escaping {
+        return 0;
+    }
+    plan_points(nav, out, &mut [Point2::origin(); PLAN_OUT])
+}
+
+/// Coordinate `axis` (0 x, 1 y) of the planned path into `v`; 0 past its points. Not
+/// escaping (most steps), it only clears `v`.
 fn plan_coordinates(nav: &Navigator, out: &StepOutput, axis: usize, v: &mut [f64]) {
+    if out.status != Status::Escaping {
+        v.fill(0.0);
+        return;
+    }
     let mut pts = [Point2::origin(); PLAN_OUT];
     let n = plan_points(nav, out, &mut pts);
     for (i, slot) in v.iter_mut().enumerate() {

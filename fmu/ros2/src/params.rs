@@ -362,8 +362,8 @@ impl Services {
         apply: &mut dyn FnMut(&Param, &Value) -> Result<(), String>,
     ) -> Vec<String> {
         let mut changed = Vec::new();
-        while let Ok(Some((id, req))) = self.get.receive_request() {
-            let values = req
+        serve(&self.get, |req| srv::GetParametersResponse {
+            values: req
                 .names
                 .iter()
                 .map(|n| match table.get(n) {
@@ -373,13 +373,10 @@ impl Services {
                         ..to_raw(&Value::Bool(false))
                     },
                 })
-                .collect();
-            let _ = self
-                .get
-                .send_response(id, srv::GetParametersResponse { values });
-        }
-        while let Ok(Some((id, req))) = self.types.receive_request() {
-            let values = req
+                .collect(),
+        });
+        serve(&self.types, |req| srv::GetParameterTypesResponse {
+            values: req
                 .names
                 .iter()
                 .map(|n| {
@@ -387,19 +384,13 @@ impl Services {
                         .get(n)
                         .map_or(raw::ParameterType::NOT_SET, |p| type_code(p.kind))
                 })
-                .collect();
-            let _ = self
-                .types
-                .send_response(id, srv::GetParameterTypesResponse { values });
-        }
-        while let Ok(Some((id, req))) = self.list.receive_request() {
-            let result = table.list(&req.prefixes, req.depth);
-            let _ = self
-                .list
-                .send_response(id, srv::ListParametersResponse { result });
-        }
-        while let Ok(Some((id, req))) = self.describe.receive_request() {
-            let values = req
+                .collect(),
+        });
+        serve(&self.list, |req| srv::ListParametersResponse {
+            result: table.list(&req.prefixes, req.depth),
+        });
+        serve(&self.describe, |req| srv::DescribeParametersResponse {
+            values: req
                 .names
                 .iter()
                 .map(|n| match table.get(n) {
@@ -415,25 +406,23 @@ impl Services {
                         integer_range: vec![],
                     },
                 })
-                .collect();
-            let _ = self
-                .describe
-                .send_response(id, srv::DescribeParametersResponse { values });
-        }
-        while let Ok(Some((id, req))) = self.set.receive_request() {
+                .collect(),
+        });
+        serve(&self.set, |req| {
             let mut results = Vec::new();
             for p in &req.parameter {
-                let r = set_one(table, &p.name, &p.value, apply);
+                let r = from_raw(&p.value)
+                    .map_err(|e| format!("parameter `{}`: {e}", p.name))
+                    .and_then(|v| table.check(&p.name, &v, true))
+                    .and_then(|v| apply_checked(table, &p.name, v, apply));
                 if r.is_ok() {
                     changed.push(p.name.clone());
                 }
                 results.push(result(r));
             }
-            let _ = self
-                .set
-                .send_response(id, srv::SetParametersResponse { results });
-        }
-        while let Ok(Some((id, req))) = self.set_atomically.receive_request() {
+            srv::SetParametersResponse { results }
+        });
+        serve(&self.set_atomically, |req| {
             // All are checked before any is applied; the FMU's own check comes with the
             // apply, so a refusal there leaves the ones before it applied.
             let checked: Result<Vec<_>, String> = req
@@ -446,18 +435,13 @@ impl Services {
                 .collect();
             let r = checked.and_then(|all| {
                 for (n, v) in all {
-                    let p = table.get(&n).cloned().expect("checked");
-                    apply(&p, &v)?;
-                    table.store(&n, v);
+                    apply_checked(table, &n, v, apply)?;
                     changed.push(n);
                 }
                 Ok(())
             });
-            let _ = self.set_atomically.send_response(
-                id,
-                srv::SetParametersAtomicallyResponse { result: result(r) },
-            );
-        }
+            srv::SetParametersAtomicallyResponse { result: result(r) }
+        });
         if !changed.is_empty() {
             let changed_parameters = changed
                 .iter()
@@ -479,14 +463,24 @@ impl Services {
     }
 }
 
-fn set_one(
+/// Answers every request that has arrived at `server` with `answer`.
+fn serve<Q, P>(server: &Server<Q, P>, mut answer: impl FnMut(Q) -> P)
+where
+    Q: ros2_client::Message + Clone + 'static,
+    P: ros2_client::Message + 'static,
+{
+    while let Ok(Some((id, req))) = server.receive_request() {
+        let _ = server.send_response(id, answer(req));
+    }
+}
+
+/// Applies the checked value `v` of `name` with `apply`, then stores it.
+fn apply_checked(
     table: &mut Table,
     name: &str,
-    raw_value: &raw::ParameterValue,
+    v: Value,
     apply: &mut dyn FnMut(&Param, &Value) -> Result<(), String>,
 ) -> Result<(), String> {
-    let v = from_raw(raw_value).map_err(|e| format!("parameter `{name}`: {e}"))?;
-    let v = table.check(name, &v, true)?;
     let p = table.get(name).cloned().expect("checked");
     apply(&p, &v)?;
     table.store(name, v);

@@ -486,94 +486,91 @@ macro_rules! fields {
     (Path) => { "std_msgs/Header header\ngeometry_msgs/PoseStamped[] poses\n" };
 }
 
-/// A type's definition: its fields, then each dependency `package/Type` with its fields.
-macro_rules! definition {
-    ($own:ident $(, $pkg:literal $dep:ident)*) => {
+/// One type a definition uses: a separator line, `MSG: package/Type`, its fields.
+macro_rules! dep {
+    ($pkg:literal $ty:ident) => {
         concat!(
-            fields!($own)
-            $(, "================================================================================\nMSG: ",
-               $pkg, "/", stringify!($dep), "\n", fields!($dep))*
+            "================================================================================\nMSG: ",
+            $pkg,
+            "/",
+            stringify!($ty),
+            "\n",
+            fields!($ty)
+        )
+    };
+}
+
+/// The types a `std_msgs/Header` or a `geometry_msgs/Pose` field brings along.
+macro_rules! deps {
+    (Header) => {
+        concat!(dep!("std_msgs" Header), dep!("builtin_interfaces" Time))
+    };
+    (Pose) => {
+        concat!(
+            dep!("geometry_msgs" Pose),
+            dep!("geometry_msgs" Point),
+            dep!("geometry_msgs" Quaternion)
         )
     };
 }
 
 impl RosType for LaserScan {
     const TYPE: (&'static str, &'static str) = ("sensor_msgs", "LaserScan");
-    const DEFINITION: &'static str = definition!(
-        LaserScan,
-        "std_msgs" Header,
-        "builtin_interfaces" Time
-    );
+    const DEFINITION: &'static str = concat!(fields!(LaserScan), deps!(Header));
 }
 impl RosType for Odometry {
     const TYPE: (&'static str, &'static str) = ("nav_msgs", "Odometry");
-    const DEFINITION: &'static str = definition!(
-        Odometry,
-        "std_msgs" Header,
-        "builtin_interfaces" Time,
-        "geometry_msgs" PoseWithCovariance,
-        "geometry_msgs" Pose,
-        "geometry_msgs" Point,
-        "geometry_msgs" Quaternion,
-        "geometry_msgs" TwistWithCovariance,
-        "geometry_msgs" Twist,
-        "geometry_msgs" Vector3
+    const DEFINITION: &'static str = concat!(
+        fields!(Odometry),
+        deps!(Header),
+        dep!("geometry_msgs" PoseWithCovariance),
+        deps!(Pose),
+        dep!("geometry_msgs" TwistWithCovariance),
+        dep!("geometry_msgs" Twist),
+        dep!("geometry_msgs" Vector3)
     );
 }
 impl RosType for PoseStamped {
     const TYPE: (&'static str, &'static str) = ("geometry_msgs", "PoseStamped");
-    const DEFINITION: &'static str = definition!(
-        PoseStamped,
-        "std_msgs" Header,
-        "builtin_interfaces" Time,
-        "geometry_msgs" Pose,
-        "geometry_msgs" Point,
-        "geometry_msgs" Quaternion
-    );
+    const DEFINITION: &'static str = concat!(fields!(PoseStamped), deps!(Header), deps!(Pose));
 }
 impl RosType for Twist {
     const TYPE: (&'static str, &'static str) = ("geometry_msgs", "Twist");
-    const DEFINITION: &'static str = definition!(Twist, "geometry_msgs" Vector3);
+    const DEFINITION: &'static str = concat!(fields!(Twist), dep!("geometry_msgs" Vector3));
 }
 impl RosType for Int32 {
     const TYPE: (&'static str, &'static str) = ("std_msgs", "Int32");
-    const DEFINITION: &'static str = definition!(Int32);
+    const DEFINITION: &'static str = fields!(Int32);
 }
 impl RosType for MarkerArray {
     const TYPE: (&'static str, &'static str) = ("visualization_msgs", "MarkerArray");
-    const DEFINITION: &'static str = definition!(
-        MarkerArray,
-        "visualization_msgs" Marker,
-        "std_msgs" Header,
-        "builtin_interfaces" Time,
-        "geometry_msgs" Pose,
-        "geometry_msgs" Point,
-        "geometry_msgs" Quaternion,
-        "geometry_msgs" Vector3,
-        "std_msgs" ColorRGBA,
-        "builtin_interfaces" Duration,
-        "sensor_msgs" CompressedImage,
-        "visualization_msgs" UVCoordinate,
-        "visualization_msgs" MeshFile
+    const DEFINITION: &'static str = concat!(
+        fields!(MarkerArray),
+        dep!("visualization_msgs" Marker),
+        deps!(Header),
+        deps!(Pose),
+        dep!("geometry_msgs" Vector3),
+        dep!("std_msgs" ColorRGBA),
+        dep!("builtin_interfaces" Duration),
+        dep!("sensor_msgs" CompressedImage),
+        dep!("visualization_msgs" UVCoordinate),
+        dep!("visualization_msgs" MeshFile)
     );
 }
 impl RosType for Path {
     const TYPE: (&'static str, &'static str) = ("nav_msgs", "Path");
-    const DEFINITION: &'static str = definition!(
-        Path,
-        "std_msgs" Header,
-        "builtin_interfaces" Time,
-        "geometry_msgs" PoseStamped,
-        "geometry_msgs" Pose,
-        "geometry_msgs" Point,
-        "geometry_msgs" Quaternion
+    const DEFINITION: &'static str = concat!(
+        fields!(Path),
+        deps!(Header),
+        dep!("geometry_msgs" PoseStamped),
+        deps!(Pose)
     );
 }
 impl RosType for Clock {
     const TYPE: (&'static str, &'static str) = ("rosgraph_msgs", "Clock");
-    const DEFINITION: &'static str = definition!(Clock, "builtin_interfaces" Time);
+    const DEFINITION: &'static str = concat!(fields!(Clock), dep!("builtin_interfaces" Time));
 }
 impl RosType for Text {
     const TYPE: (&'static str, &'static str) = ("std_msgs", "String");
-    const DEFINITION: &'static str = definition!(String);
+    const DEFINITION: &'static str = fields!(String);
 }

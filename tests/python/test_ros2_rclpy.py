@@ -18,6 +18,7 @@ from geometry_msgs.msg import PoseStamped
 from rosbot import NodeProcess, Robot, Ros
 
 WORLDS = ROOT / "models" / "worlds"
+TUNER = ROOT / "target" / "release" / "tuner"
 # The node's status codes while it brakes (fmu/ros2/src/control.rs).
 NO_GOAL, SCAN_STALE, ODOM_STALE = 10, 12, 14
 _domains = itertools.count(140)
@@ -247,6 +248,10 @@ def test_ros2_param_set_changes_k_rho_in_the_running_node_and_refuses_a_bad_valu
     assert d[0].floating_point_range[0].from_value == 0.0 and "k_rho" in d[0].description
     assert d[1].read_only
     assert (d[2].integer_range[0].from_value, d[2].integer_range[0].to_value) == (0, 1)
+    # An Integer parameter of the FMU is set as one (fmi2SetInteger).
+    r = call(ros, client.set_parameters([Parameter("apf.repulsion", value=1)])).results[0]
+    assert r.successful, r.reason
+    assert call(ros, client.get_parameters(["apf.repulsion"])).values[0].integer_value == 1
     listed = call(ros, client.list_parameters(["lidar"], 0)).result
     assert {"lidar.mount.yaw", "lidar.range_max"} <= set(listed.names) and "lidar.mount" in listed.prefixes
     _, log = node.stop()
@@ -367,12 +372,24 @@ def read_recording(path):
     return summary, metadata, topics
 
 
-def test_record_writes_what_the_node_received_and_sent_and_sigterm_closes_it(ros, start_node, plant720, tmp_path):
+def replay(rec, *args):
+    """`tuner replay` of `rec`: its exit status and its report."""
+    out = subprocess.run([str(TUNER), "replay", str(rec), *args], capture_output=True, text=True, timeout=120)
+    return out.returncode, out.stdout + out.stderr
+
+
+def test_record_writes_what_the_node_received_and_sent_and_sigterm_closes_it(ros, start_node, plant720, fmu_path,
+                                                                            tmp_path):
     rec = tmp_path / "node.mcap"
     node = start_node("--record", str(rec), "--ros-args", "-p", "k_rho:=0.7")
     robot = Robot(ros, plant720, WORLDS / "paper-fig4.toml")
     goal = (4.0, 0.0, 0.0)
-    assert robot.drive(lambda r: r.pose()[0] > 1.0, timeout_s=30, every=goal_until_taken(goal))
+    assert robot.drive(lambda r: r.pose()[0] > 0.5, timeout_s=30, every=goal_until_taken(goal))
+    # A parameter set while the node drives is recorded on /parameter_events.
+    client = AsyncParameterClient(robot.node, "/kobuki_navigator")
+    assert client.wait_for_services(timeout_sec=10.0)
+    assert call(ros, client.set_parameters([Parameter("k_rho", value=0.9)])).results[0].successful
+    assert robot.drive(lambda r: r.pose()[0] > 1.0, timeout_s=30)
     code, log = node.stop()
     assert code == 0, log
     ros.spin_for(0.3)
@@ -383,9 +400,12 @@ def test_record_writes_what_the_node_received_and_sent_and_sigterm_closes_it(ros
         "/goal_pose": "geometry_msgs/msg/PoseStamped", "/cmd_vel": "geometry_msgs/msg/Twist",
         "/navigator/status": "std_msgs/msg/Int32", "/navigator/filter_status": "std_msgs/msg/Int32",
         "/navigator/status_text": "std_msgs/msg/String", "/navigator/middle_goal": "geometry_msgs/msg/PoseStamped",
-        "/kobuki_navigator/markers": "visualization_msgs/msg/MarkerArray"}, types
+        "/kobuki_navigator/markers": "visualization_msgs/msg/MarkerArray",
+        "/kobuki_navigator/tick": "std_msgs/msg/Float64",
+        "/parameter_events": "rcl_interfaces/msg/ParameterEvent"}, types
     ticks = int(log.split("stopped: ")[1].split(" ticks")[0])
     assert len(topics["/cmd_vel"]) == ticks + 1, "every tick's Twist and the last zero one"
+    assert len(topics["/kobuki_navigator/tick"]) == ticks
     assert topics["/cmd_vel"][-1][3].linear.x == 0.0
     # The Twists the robot received are the recorded ones, in order.
     got = robot.twist_log[-50:]
@@ -400,7 +420,22 @@ def test_record_writes_what_the_node_received_and_sent_and_sigterm_closes_it(ros
     assert topics["/goal_pose"][-1][3].pose.position.x == 4.0
     assert metadata["kobuki_navigator.parameters"]["k_rho"] == "0.7"
     assert metadata["kobuki_navigator.parameters"]["use_sim_time"] == "false"
+    [(_, _, _, event)] = topics["/parameter_events"]
+    assert [(p.name, p.value.double_value) for p in event.changed_parameters] == [("k_rho", 0.9)]
     robot.close()
+
+    # Replayed through the FMU it was made with, and in-process: the same bits.
+    for backend in (["--backend", "fmu", "--fmu", fmu_path], ["--backend", "in-process"]):
+        code, report = replay(rec, *backend, "--check", "--out", str(tmp_path / "replay.mcap"))
+        assert code == 0, report
+        assert f"commands identical to the recording: {ticks} of {ticks} ticks, bit for bit" in report, report
+        assert "1 parameter sets from /parameter_events" in report, report
+    _, _, replayed = read_recording(tmp_path / "replay.mcap")
+    assert [(m.linear.x, m.angular.z) for _, _, _, m in replayed["/cmd_vel"]] == recorded[:-1]
+    # A what-if: other gains on the same inputs command otherwise, and --check says so.
+    code, report = replay(rec, "--set", "k_rho=0.3", "--check")
+    assert code == 1 and "commands differ in" in report and "overridden by --gains/--set" in report, report
+    assert (tmp_path / "node.replay.mcap").is_file(), "the default output is beside the recording"
 
 
 def test_a_recording_of_a_killed_node_reads_up_to_its_last_complete_chunk(ros, start_node, plant720, tmp_path):
@@ -422,3 +457,7 @@ def test_a_recording_of_a_killed_node_reads_up_to_its_last_complete_chunk(ros, s
             pass
     assert messages > 100, f"{messages} messages before the tear"
     robot.close()
+    code, report = replay(rec, "--backend", "in-process")
+    assert code == 0, report
+    assert report.startswith("truncated recording: "), report
+    assert "commands identical to the recording" in report, report

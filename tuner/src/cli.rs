@@ -28,6 +28,9 @@ pub enum Cmd {
     Merge(MergeArgs),
     /// Closed-loop runs that write trajectory.csv, metrics.json and plot.svg per scenario.
     Simulate(SimulateArgs),
+    /// Feed a recording's scans, odometry and goals back through the navigator at the
+    /// recorded ticks; report where the commands differ from the recorded ones.
+    Replay(ReplayArgs),
 }
 
 /// Which navigator drives the plant.
@@ -177,6 +180,50 @@ pub struct SimulateArgs {
     /// Foxglove and ros2 bag open. One scenario only.
     #[arg(long, value_name = "FILE")]
     pub mcap: Option<PathBuf>,
+}
+
+#[derive(clap::Args, Debug)]
+pub struct ReplayArgs {
+    /// The MCAP recording (kobuki-navigator-node --record, or tuner simulate --mcap).
+    #[arg(value_name = "FILE")]
+    pub input: PathBuf,
+    /// Which navigator replays it: in-process, or the FMU (fmu: FMI 2.0 only).
+    #[arg(long, value_enum, default_value = "in-process")]
+    pub backend: BackendName,
+    /// The navigator FMU for `--backend fmu` (default: <target>/fmu/KobukiNavigator.fmu).
+    #[arg(long, value_name = "PATH")]
+    pub fmu: Option<PathBuf>,
+    /// Replay with these six gains instead of the recorded ones (a what-if).
+    #[arg(long, value_name = "FILE")]
+    pub gains: Option<PathBuf>,
+    /// Replay with a navigator parameter or node setting by name instead of the recorded
+    /// one, e.g. --set escape.enabled=false or --set rate=10 (a what-if).
+    #[arg(long = "set", value_name = "NAME=VALUE", value_parser = parse_set_replay)]
+    pub overrides: Vec<(String, f64)>,
+    /// Where to write the replayed commands (default: FILE with `.replay.mcap` for its
+    /// extension, beside it).
+    #[arg(long, value_name = "OUT")]
+    pub out: Option<PathBuf>,
+    /// Exit with status 1 when a replayed command differs from the recorded one.
+    #[arg(long)]
+    pub check: bool,
+}
+
+/// `--set` of `replay`: a navigator parameter ([`parse_set`]) or one of the node's settings.
+fn parse_set_replay(text: &str) -> Result<(String, f64), String> {
+    let (name, v) = text
+        .split_once('=')
+        .ok_or_else(|| format!("--set `{text}`: expected NAME=VALUE"))?;
+    let name = name.trim();
+    if !kobuki_control::control::Config::default().set(name, 1.0) {
+        return parse_set(text);
+    }
+    match v.trim().parse::<f64>() {
+        Ok(x) if x.is_finite() && x >= 0.0 => Ok((name.to_string(), x)),
+        _ => Err(format!(
+            "--set `{text}`: the node setting `{name}` = `{v}` is invalid: valid range is a finite number >= 0 (Booleans: 0 or 1)"
+        )),
+    }
 }
 
 /// `--threads`: 1 to 1024.

@@ -15,6 +15,7 @@ pub mod gains;
 pub mod metrics;
 pub mod plot;
 pub mod recording;
+pub mod replay;
 pub mod report;
 pub mod search;
 pub mod sim;

@@ -26,7 +26,7 @@ use tuner::{InProcess, plot, simulate};
 
 mod cli;
 
-use cli::{BackendName, Cli, Cmd, Common, EvalArgs, MergeArgs, SimulateArgs, TuneArgs};
+use cli::{BackendName, Cli, Cmd, Common, EvalArgs, MergeArgs, ReplayArgs, SimulateArgs, TuneArgs};
 
 /// The Fig. 2 scenario, built in, so that the main job needs no file.
 const FIG2: &str = models::PAPER_FIG2_SCENARIO;
@@ -88,7 +88,7 @@ fn run(
         None => simulate(scenario, &mut ctl, opts)?,
         Some(path) => {
             let spec = opts.for_run(scenario).lidar;
-            let mut rec = tuner::recording::Recorder::create(path, scenario, spec)?;
+            let mut rec = tuner::recording::Recorder::create(path, scenario, spec, &params)?;
             let traj = tuner::sim::simulate_observed(
                 scenario,
                 &mut ctl,
@@ -545,7 +545,60 @@ fn run_cli(cli: Cli) -> Result<()> {
         Some(Cmd::Tune(a)) => tune_cmd(a),
         Some(Cmd::Eval(a)) => eval_cmd(a),
         Some(Cmd::Merge(a)) => merge_cmd(a),
+        Some(Cmd::Replay(a)) => replay_cmd(a),
     }
+}
+
+/// `tuner replay`: the report on stdout; with `--check`, an error when a command differs.
+fn replay_cmd(args: ReplayArgs) -> Result<()> {
+    let rec = ros2_bag::read(&args.input)?;
+    let mut overrides = Vec::new();
+    if let Some(g) = &args.gains {
+        overrides.extend(tuner::gains::GainsFile::load(g)?.named());
+    }
+    overrides.extend(args.overrides.iter().cloned());
+    let out = args.out.clone().unwrap_or_else(|| {
+        let stem = args
+            .input
+            .file_stem()
+            .map_or_else(|| "recording".into(), |s| s.to_string_lossy().into_owned());
+        args.input.with_file_name(format!("{stem}.replay.mcap"))
+    });
+    if out == args.input {
+        bail!("--out {} is the recording itself", out.display());
+    }
+    let report = match args.backend {
+        BackendName::InProcess => tuner::replay::replay(
+            &rec,
+            kobuki_control::inprocess::InProcess::new,
+            &overrides,
+            Some(&out),
+        )?,
+        #[cfg(feature = "fmu-backend")]
+        BackendName::Fmu => {
+            let fmu = args.fmu.clone().unwrap_or_else(default_fmu);
+            tuner::replay::replay(
+                &rec,
+                |p| {
+                    kobuki_control::fmu::FmuNavigator::load(&fmu, "replay", p.to_vec())
+                        .map_err(|e| format!("{e:#}"))
+                },
+                &overrides,
+                Some(&out),
+            )?
+        }
+        #[cfg(not(feature = "fmu-backend"))]
+        BackendName::Fmu => return Err(tuner::sim::SimError::FmuBackendMissing.into()),
+        BackendName::Fmu3 => bail!(
+            "--backend fmu3: replay steps the FMI 2.0 FMU (--backend fmu) or the navigator in-process"
+        ),
+    };
+    println!("{report}");
+    println!("replayed commands in {}", out.display());
+    if args.check && report.first.is_some() {
+        bail!("--check: the replayed commands differ from the recorded ones");
+    }
+    Ok(())
 }
 
 fn main() -> ExitCode {

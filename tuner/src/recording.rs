@@ -13,7 +13,8 @@
 //! | `/navigator/markers` | `visualization_msgs/msg/MarkerArray` | the world's obstacles (once), and at [`MARKERS_HZ`] the obstacle points, forces, middle goal and escape path |
 //!
 //! Every pose is in the frame `odom`, which is the world frame of the scenario: the
-//! odometry starts at the start pose.
+//! odometry starts at the start pose. The navigator's parameters, every one by its FMU name,
+//! are the metadata record `kobuki_navigator.parameters`, as in a node's recording.
 
 use std::f64::consts::PI;
 use std::path::Path;
@@ -158,6 +159,7 @@ impl Recorder {
         path: &Path,
         scenario: &Scenario,
         lidar: LidarSpec,
+        params: &navigator::Params,
     ) -> Result<Self, RecordingError> {
         let mut writer = BagWriter::create(
             path,
@@ -175,6 +177,11 @@ impl Recorder {
                 Topic::Markers => writer.channel::<MarkerArray>(name)?,
             };
         }
+        let entries = navigator::params::TABLE
+            .iter()
+            .map(|row| (row.name.to_string(), format!("{:?}", row.value(params))))
+            .collect();
+        writer.metadata(kobuki_control::recording::PARAMETERS, entries)?;
         Ok(Self {
             writer,
             channels,
@@ -245,9 +252,7 @@ impl Recorder {
         self.write(Topic::GroundTruth, t, &odometry(t, sample.pose, twist))?;
         self.write(Topic::CmdVel, t, &Twist::planar(c.v_m_s, c.omega_rad_s))?;
         self.write(Topic::Status, t, &Int32 { data: c.status })?;
-        if let Some(v) = view
-            && t + 1e-9 >= self.next_markers_s
-        {
+        if let Some(v) = view.filter(|_| t + 1e-9 >= self.next_markers_s) {
             let first = t == 0.0;
             self.next_markers_s = t + 1.0 / MARKERS_HZ;
             let mut array = marker_array(v, sample.odom, c.mid, &header(t, FRAME), 0.0);

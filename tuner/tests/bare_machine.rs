@@ -115,7 +115,7 @@ const LAYERS: [&[&str]; 6] = [
     &["kobuki", "state-codec", "ros2-msgs"],
     &["navigator", "models", "fmi-shell", "ros2-bag"],
     &["fmu-adapters", "fmu-importer"],
-    &["fmu"],
+    &["fmu", "kobuki-control"],
     &["tuner", "kobuki-ros2"],
     &["fmu-tests"],
 ];

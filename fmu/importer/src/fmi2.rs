@@ -8,7 +8,7 @@ use fmi::fmi2::instance::{CoSimulation, Common, InstanceCS};
 use fmi::traits::FmiImport;
 use navigator::interface::{LIDAR_RANGE, beam_name};
 
-use crate::{Error, Standard, Variables, load_import};
+use crate::{Error, Kind, Standard, Variables, load_import, whole};
 
 /// FMI 2.0 Co-Simulation.
 #[derive(Clone, Copy, Debug)]
@@ -32,11 +32,16 @@ impl Standard for Fmi2 {
             .filter(|v| matches!(v.elem, fmi::fmi2::schema::ScalarVariableElement::Boolean(_)))
             .map(|v| v.value_reference)
             .collect();
+        let integers = vars()
+            .filter(|v| matches!(v.elem, fmi::fmi2::schema::ScalarVariableElement::Integer(_)))
+            .map(|v| v.value_reference)
+            .collect();
         let prefix = format!("{}[", LIDAR_RANGE.name);
         let beams = vr.keys().filter(|k| k.starts_with(&prefix)).count();
         Ok(Variables {
             vr,
             booleans,
+            integers,
             beams,
         })
     }
@@ -61,11 +66,11 @@ impl Standard for Fmi2 {
             .map_err(Error::fmi)
     }
 
-    fn set_parameter(inst: &mut InstanceCS, vr: u32, v: f64, boolean: bool) -> Result<(), String> {
-        let set = if boolean {
-            inst.set_boolean(&[vr], &[i32::from(v != 0.0)])
-        } else {
-            inst.set_real(&[vr], &[v])
+    fn set_parameter(inst: &mut InstanceCS, vr: u32, v: f64, kind: Kind) -> Result<(), String> {
+        let set = match kind {
+            Kind::Boolean => inst.set_boolean(&[vr], &[i32::from(v != 0.0)]),
+            Kind::Integer => inst.set_integer(&[vr], &[whole(v)?]),
+            Kind::Real => inst.set_real(&[vr], &[v]),
         };
         set.map(|_| ()).map_err(|e| e.to_string())
     }

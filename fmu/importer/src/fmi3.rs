@@ -10,7 +10,7 @@ use fmi::fmi3::{CoSimulation, Common, GetSet};
 use fmi::traits::FmiImport;
 use navigator::interface::LIDAR_RANGE;
 
-use crate::{Error, Standard, Variables, load_import};
+use crate::{Error, Kind, Standard, Variables, load_import, whole};
 
 /// FMI 3.0 Co-Simulation.
 #[derive(Clone, Copy, Debug)]
@@ -32,6 +32,7 @@ impl Standard for Fmi3 {
             .map(|v| (v.name().to_string(), v.value_reference()))
             .collect();
         let booleans = vars.boolean().iter().map(|v| v.value_reference()).collect();
+        let integers = vars.int32().iter().map(|v| v.value_reference()).collect();
         let scan = vars
             .float64()
             .into_iter()
@@ -46,6 +47,7 @@ impl Standard for Fmi3 {
         Ok(Variables {
             vr,
             booleans,
+            integers,
             beams,
         })
     }
@@ -67,11 +69,11 @@ impl Standard for Fmi3 {
         Ok(())
     }
 
-    fn set_parameter(inst: &mut InstanceCS, vr: u32, v: f64, boolean: bool) -> Result<(), String> {
-        let set = if boolean {
-            inst.set_boolean(&[vr], &[v != 0.0])
-        } else {
-            inst.set_float64(&[vr], &[v])
+    fn set_parameter(inst: &mut InstanceCS, vr: u32, v: f64, kind: Kind) -> Result<(), String> {
+        let set = match kind {
+            Kind::Boolean => inst.set_boolean(&[vr], &[v != 0.0]),
+            Kind::Integer => inst.set_int32(&[vr], &[whole(v)?]),
+            Kind::Real => inst.set_float64(&[vr], &[v]),
         };
         set.map(|_| ()).map_err(|e| e.to_string())
     }

@@ -59,14 +59,16 @@ impl Error {
     }
 }
 
-/// An FMU's variables: value references by name, the Boolean ones, and the lidar's beam
-/// count.
+/// An FMU's variables: value references by name, the Boolean and Integer ones, and the
+/// lidar's beam count.
 #[derive(Clone, Debug, Default)]
 pub struct Variables {
     /// Value references by variable name.
     pub vr: HashMap<String, u32>,
     /// The value references of the Boolean variables.
     pub booleans: HashSet<u32>,
+    /// The value references of the Integer (FMI 3.0: Int32) variables.
+    pub integers: HashSet<u32>,
     /// The number of lidar beams.
     pub beams: usize,
 }
@@ -79,21 +81,56 @@ impl Variables {
             .copied()
             .ok_or_else(|| Error::Missing(name.to_string()))
     }
+
+    /// The type of the variable `vr`.
+    pub fn kind(&self, vr: u32) -> Kind {
+        if self.booleans.contains(&vr) {
+            Kind::Boolean
+        } else if self.integers.contains(&vr) {
+            Kind::Integer
+        } else {
+            Kind::Real
+        }
+    }
 }
 
-/// Sets parameters by name through `set(value reference, value, is Boolean)`; an unknown
-/// name or a refused value is an error naming the parameter.
+/// The type of a parameter, as the FMU declares it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Kind {
+    /// Real (FMI 3.0: Float64).
+    Real,
+    /// Integer (FMI 3.0: Int32): the value must be a whole number in the i32 range.
+    Integer,
+    /// Boolean: 0 is false, anything else true.
+    Boolean,
+}
+
+/// `v` as an Integer parameter's value, or why it is none.
+pub fn whole(v: f64) -> Result<i32, String> {
+    if v.fract() == 0.0 && v >= f64::from(i32::MIN) && v <= f64::from(i32::MAX) {
+        Ok(v as i32)
+    } else {
+        Err(format!(
+            "{v} is no Integer: valid is a whole number in [{}, {}]",
+            i32::MIN,
+            i32::MAX
+        ))
+    }
+}
+
+/// Sets parameters by name through `set(value reference, value, type)`; an unknown name or
+/// a refused value is an error naming the parameter.
 pub fn set_parameters(
     vars: &Variables,
     params: &[(String, f64)],
-    mut set: impl FnMut(u32, f64, bool) -> Result<(), String>,
+    mut set: impl FnMut(u32, f64, Kind) -> Result<(), String>,
 ) -> Result<(), Error> {
     for (n, v) in params {
         let r = *vars.vr.get(n).ok_or_else(|| Error::Parameter {
             name: n.clone(),
             message: "no such parameter".into(),
         })?;
-        set(r, *v, vars.booleans.contains(&r)).map_err(|e| Error::Parameter {
+        set(r, *v, vars.kind(r)).map_err(|e| Error::Parameter {
             name: n.clone(),
             message: format!("setting it to {v}: {e}"),
         })?;
@@ -125,13 +162,8 @@ pub trait Standard {
     fn reset(inst: &mut Self::Instance) -> Result<(), Error>;
     /// What comes before the parameters are set (FMI 2.0: the experiment from t = 0).
     fn before_parameters(inst: &mut Self::Instance) -> Result<(), Error>;
-    /// Sets one Real (`boolean` false) or Boolean (0 is false) parameter.
-    fn set_parameter(
-        inst: &mut Self::Instance,
-        vr: u32,
-        v: f64,
-        boolean: bool,
-    ) -> Result<(), String>;
+    /// Sets one parameter of type `kind` ([`Kind`]: Booleans 0 is false).
+    fn set_parameter(inst: &mut Self::Instance, vr: u32, v: f64, kind: Kind) -> Result<(), String>;
     /// Enters and leaves initialisation at t = 0.
     fn initialisation(inst: &mut Self::Instance) -> Result<(), Error>;
     /// Sets Real inputs.
@@ -183,8 +215,8 @@ pub fn initialise<S: Standard>(
     params: &[(String, f64)],
 ) -> Result<(), Error> {
     S::before_parameters(inst)?;
-    set_parameters(vars, params, |r, v, boolean| {
-        S::set_parameter(inst, r, v, boolean)
+    set_parameters(vars, params, |r, v, kind| {
+        S::set_parameter(inst, r, v, kind)
     })?;
     S::initialisation(inst)
 }

@@ -4,9 +4,8 @@
 //!
 //! - [`msgs`]: the ROS 2 messages, field by field as their IDL declares them (the
 //!   `ros2-msgs` crate's).
-//! - [`resample`]: any `LaserScan` onto the FMU's beams, by angle.
-//! - [`control`]: one control tick without DDS: the latest inputs, their freshness, the FMU
-//!   step, and the brake with its reason.
+//! - [`resample`], [`control`]: one control tick without DDS (the `kobuki-control` crate's):
+//!   the latest inputs, their freshness, the FMU step, and the brake with its reason.
 //! - [`rosargs`]: the `--ros-args` command line: remaps, parameters, parameter files.
 //! - [`params`]: the ROS parameters and their services.
 //! - [`markers`]: what RViz shows: the forces, obstacle points, middle goal and plan (the
@@ -15,12 +14,11 @@
 //! - [`record`]: `--record`: what the node received and sent, as an MCAP recording.
 //! - [`node`]: the topics, the timer and the signals around it.
 
-pub mod control;
+pub use kobuki_control::{control, resample};
 pub mod logging;
 pub use ros2_msgs::markers;
 pub use ros2_msgs::msgs;
 pub mod node;
 pub mod params;
 pub mod record;
-pub mod resample;
 pub mod rosargs;

@@ -1,18 +1,13 @@
 //! The node's logger: its own lines and the FMU's messages to stderr, and the FMU's last
-//! error on the calling thread kept, so that a refused parameter is answered with the
-//! FMU's own words.
-
-use std::cell::RefCell;
+//! error on the calling thread kept (`kobuki_control::fmu::take_fmu_error`), so that a
+//! refused parameter is answered with the FMU's own words.
 
 /// The FMU instance's name; the `fmi` crate logs the FMU's messages under it as the target.
 pub const INSTANCE: &str = "kobuki_navigator";
 
-thread_local! {
-    static LAST_FMU_ERROR: RefCell<Option<String>> = const { RefCell::new(None) };
-}
-
 /// Logs to stderr: this node's lines and the FMU's messages from Info up, everything else
-/// (DDS) from Warn up. An FMU error is also kept for [`take_fmu_error`].
+/// (DDS) from Warn up. An FMU error is also kept for
+/// `kobuki_control::fmu::take_fmu_error`.
 pub struct NodeLog;
 
 impl log::Log for NodeLog {
@@ -24,8 +19,7 @@ impl log::Log for NodeLog {
 
     fn log(&self, r: &log::Record<'_>) {
         if r.target() == INSTANCE && r.level() == log::Level::Error {
-            let text = r.args().to_string();
-            LAST_FMU_ERROR.with(|e| *e.borrow_mut() = Some(text));
+            kobuki_control::fmu::keep_fmu_error(r.args().to_string());
         }
         if self.enabled(r.metadata()) {
             eprintln!("[{} {}] {}", r.level(), r.target(), r.args());
@@ -41,10 +35,4 @@ pub fn install() {
     if log::set_logger(&LOG).is_ok() {
         log::set_max_level(log::LevelFilter::Info);
     }
-}
-
-/// The FMU's newest error message on this thread since the last call, if [`NodeLog`] is
-/// the logger.
-pub fn take_fmu_error() -> Option<String> {
-    LAST_FMU_ERROR.with(|e| e.borrow_mut().take())
 }

@@ -18,8 +18,8 @@ use ros2_client::{
 use crate::control::{Config, Control, Navigator};
 use crate::markers;
 use crate::msgs::{
-    Clock, Header, Int32, LaserScan, MarkerArray, Odometry, Path, Pose, PoseStamped, RosType, Text,
-    Time, Twist,
+    Clock, Float64, Header, Int32, LaserScan, MarkerArray, Odometry, Path, Pose, PoseStamped,
+    RosType, Text, Time, Twist,
 };
 use crate::params::{Kind, Owner, Param, Services, Table};
 use crate::record::{Channel, Recorder};
@@ -113,20 +113,6 @@ fn topic_of<M: RosType>(
     let (pkg, ty) = M::TYPE;
     node.create_topic(&topic_name(topic)?, MessageTypeName::new(pkg, ty), qos)
         .map_err(|e| anyhow::anyhow!("topic {topic}: {e:?}"))
-}
-
-/// A publisher of `M` on `topic`, of the ROS type `(package, name)`.
-pub fn publisher_typed<M: serde::Serialize>(
-    node: &mut Node,
-    topic: &str,
-    (pkg, ty): (&str, &str),
-    qos: &QosProfile,
-) -> Result<ros2_client::Publisher<M>> {
-    let t = node
-        .create_topic(&topic_name(topic)?, MessageTypeName::new(pkg, ty), qos)
-        .map_err(|e| anyhow::anyhow!("topic {topic}: {e:?}"))?;
-    node.create_publisher(&t, None)
-        .map_err(|e| anyhow::anyhow!("publisher on {topic}: {e:?}"))
 }
 
 /// A publisher of `M` on `topic`.
@@ -343,14 +329,8 @@ pub fn node_parameters(cfg: &Config, topics: &Topics, use_sim_time: bool) -> Vec
 
 /// Sets the node's own parameter `name` (checked by its [`Param`]) on `cfg`.
 pub fn apply_node_parameter(cfg: &mut Config, name: &str, v: &Value) {
-    match (name, v) {
-        ("rate", Value::Double(d)) => cfg.rate_hz = *d,
-        ("scan_timeout", Value::Double(d)) => cfg.scan_timeout_s = *d,
-        ("odom_timeout", Value::Double(d)) => cfg.odom_timeout_s = *d,
-        ("any_goal_frame", Value::Bool(b)) => cfg.any_goal_frame = *b,
-        ("markers", Value::Bool(b)) => cfg.markers = *b,
-        ("markers_rate", Value::Double(d)) => cfg.markers_rate_hz = *d,
-        _ => {}
+    if let Some(x) = v.as_f64() {
+        cfg.set(name, x);
     }
 }
 
@@ -413,10 +393,12 @@ pub fn run<N: Navigator>(
     let mut plan_shown = false;
     let services = Services::new(node, &opts.fqn)?;
     let recorder = match &opts.record {
-        Some(path) => Some(Recorder::start(path, topics, &opts.params)?),
+        Some(path) => Some(Recorder::start(path, topics, &opts.fqn, &opts.params)?),
         None => None,
     };
     let mut record_failed = false;
+    // A write to the recording failed between ticks.
+    let mut record_failed_now = false;
 
     let wall = Instant::now();
     let mut sim_now: Option<f64> = None;
@@ -427,7 +409,7 @@ pub fn run<N: Navigator>(
     let mut bad = [0u64; 4];
     let mut waiting_logged = false;
     while !stop.load(Ordering::Relaxed) {
-        services.poll(
+        let event = services.poll(
             &mut opts.params,
             stamp_now(sim_now),
             &mut |p, v| match p.owner {
@@ -440,6 +422,12 @@ pub fn run<N: Navigator>(
                 }
             },
         );
+        if let (Some(r), Some(e)) = (&recorder, &event) {
+            let stamp = stamp_now(sim_now);
+            if !r.record(Channel::ParameterEvents, stamp, e.stamp, e) {
+                record_failed_now = true;
+            }
+        }
         let now = match &clock_sub {
             None => wall.elapsed().as_secs_f64(),
             Some(sub) => {
@@ -507,6 +495,9 @@ pub fn run<N: Navigator>(
             control.on_goal(&m, t);
         }
         stats.bad_messages = bad.iter().sum();
+        if let Some(r) = &recorder {
+            rec_ok &= r.record(Channel::Tick, taken, taken, &Float64 { data: t });
+        }
         let out = control.tick(t);
         for line in &out.log {
             log(line);
@@ -568,6 +559,7 @@ pub fn run<N: Navigator>(
                 Err(e) => log(&format!("reading the markers' outputs failed: {e}")),
             }
         }
+        rec_ok &= !std::mem::take(&mut record_failed_now);
         if !rec_ok && !record_failed {
             record_failed = true;
             log(

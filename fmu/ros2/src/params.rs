@@ -300,7 +300,7 @@ pub struct Services {
     set_atomically: Server<srv::SetParametersRequest, srv::SetParametersAtomicallyResponse>,
     list: Server<srv::ListParametersRequest, srv::ListParametersResponse>,
     describe: Server<srv::DescribeParametersRequest, srv::DescribeParametersResponse>,
-    events: ros2_client::Publisher<raw::ParameterEvent>,
+    events: ros2_client::Publisher<crate::msgs::ParameterEvent>,
     fqn: String,
 }
 
@@ -329,10 +329,9 @@ impl Services {
             )
             .map_err(|e| anyhow::anyhow!("service {fqn}/{service}: {e:?}"))
         }
-        let events = crate::node::publisher_typed::<raw::ParameterEvent>(
+        let events = crate::node::publisher::<crate::msgs::ParameterEvent>(
             node,
-            "/parameter_events",
-            ("rcl_interfaces", "ParameterEvent"),
+            kobuki_control::recording::PARAMETER_EVENTS,
             &crate::node::reliable_qos(),
         )?;
         Ok(Self {
@@ -354,13 +353,14 @@ impl Services {
 
     /// Answers every request that has arrived. A set is checked by `table`, then applied by
     /// `apply` (which may refuse it, e.g. the FMU), then stored and announced on
-    /// `/parameter_events`. `stamp` stamps the events. Returns the names set.
+    /// `/parameter_events`. `stamp` stamps the events. Returns the event announced, if any
+    /// parameter was set.
     pub fn poll(
         &self,
         table: &mut Table,
         stamp: crate::msgs::Time,
         apply: &mut dyn FnMut(&Param, &Value) -> Result<(), String>,
-    ) -> Vec<String> {
+    ) -> Option<crate::msgs::ParameterEvent> {
         let mut changed = Vec::new();
         serve(&self.get, |req| srv::GetParametersResponse {
             values: req
@@ -442,24 +442,38 @@ impl Services {
             });
             srv::SetParametersAtomicallyResponse { result: result(r) }
         });
-        if !changed.is_empty() {
-            let changed_parameters = changed
+        if changed.is_empty() {
+            return None;
+        }
+        let event = crate::msgs::ParameterEvent {
+            stamp,
+            node: self.fqn.clone(),
+            new_parameters: vec![],
+            changed_parameters: changed
                 .iter()
                 .filter_map(|n| table.get(n))
-                .map(|p| raw::Parameter {
+                .map(|p| crate::msgs::Parameter {
                     name: p.name.clone(),
-                    value: to_raw(&p.value),
+                    value: event_value(&p.value),
                 })
-                .collect();
-            let _ = self.events.publish(raw::ParameterEvent {
-                stamp: ros2_client::builtin_interfaces::Time::new(stamp.sec, stamp.nanosec),
-                node: self.fqn.clone(),
-                new_parameters: vec![],
-                changed_parameters,
-                deleted_parameters: vec![],
-            });
-        }
-        changed
+                .collect(),
+            deleted_parameters: vec![],
+        };
+        let _ = self.events.publish(event.clone());
+        Some(event)
+    }
+}
+
+/// `v` in a `/parameter_events` message.
+pub fn event_value(v: &Value) -> crate::msgs::ParameterValue {
+    let r = to_raw(v);
+    crate::msgs::ParameterValue {
+        type_: r.ptype,
+        bool_value: r.boolean_value,
+        integer_value: r.int_value,
+        double_value: r.double_value,
+        string_value: r.string_value,
+        ..Default::default()
     }
 }
 
@@ -498,6 +512,74 @@ fn result(r: Result<(), String>) -> raw::SetParametersResult {
             reason,
         },
     }
+}
+
+/// The parameters of an FMI 2.0 `modelDescription.xml` as ROS parameters: name, type,
+/// range from `min` and `max` (unbounded without them), description with the unit, the
+/// start value, and the `fixed` ones read-only.
+pub fn fmu_parameters(xml: &str) -> Result<Vec<Param>, String> {
+    let doc = roxmltree::Document::parse(xml).map_err(|e| format!("modelDescription.xml: {e}"))?;
+    let mut out = Vec::new();
+    for v in doc
+        .descendants()
+        .filter(|n| n.has_tag_name("ScalarVariable"))
+    {
+        if v.attribute("causality") != Some("parameter") {
+            continue;
+        }
+        let name = v.attribute("name").unwrap_or_default().to_string();
+        let Some(ty) = v.children().find(|c| c.is_element()) else {
+            continue;
+        };
+        let num = |a: &str| ty.attribute(a).and_then(|s| s.parse::<f64>().ok());
+        let (kind, value) = match ty.tag_name().name() {
+            "Real" => (
+                Kind::Double {
+                    min: num("min").unwrap_or(-f64::MAX),
+                    max: num("max").unwrap_or(f64::MAX),
+                },
+                Value::Double(num("start").unwrap_or(0.0)),
+            ),
+            "Integer" => (
+                Kind::Integer {
+                    min: num("min").map_or(i64::from(i32::MIN), |m| m as i64),
+                    max: num("max").map_or(i64::from(i32::MAX), |m| m as i64),
+                },
+                Value::Integer(num("start").unwrap_or(0.0) as i64),
+            ),
+            "Boolean" => (
+                Kind::Bool,
+                Value::Bool(matches!(ty.attribute("start"), Some("true" | "1"))),
+            ),
+            _ => continue,
+        };
+        let mut description = v.attribute("description").unwrap_or_default().to_string();
+        if let Some(u) = ty.attribute("unit")
+            && !description.contains(&format!("[{u}]"))
+        {
+            description = format!("{description} [{u}]");
+        }
+        out.push(Param {
+            name,
+            kind,
+            description,
+            read_only: v.attribute("variability") == Some("fixed"),
+            value,
+            owner: Owner::Fmu,
+        });
+    }
+    Ok(out)
+}
+
+/// The parameters of the FMU at `path` ([`fmu_parameters`]), without instantiating it.
+pub fn fmu_parameters_of(path: &std::path::Path) -> Result<Vec<Param>> {
+    use fmi::traits::FmiImport as _;
+    use fmu_importer::Standard as _;
+    let import = fmu_importer::Fmi2::load(path)?;
+    let xml = import.archive_path().join("modelDescription.xml");
+    let text =
+        std::fs::read_to_string(&xml).map_err(|e| anyhow::anyhow!("{}: {e}", xml.display()))?;
+    fmu_parameters(&text).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))
 }
 
 #[cfg(test)]

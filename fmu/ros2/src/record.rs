@@ -6,7 +6,9 @@
 //! time the node's clock then (the system clock, or `/clock` with `use_sim_time`), its
 //! publish time its header stamp. Every Twist, status, filter status, status text, middle
 //! goal and marker array is recorded as published, at its stamp. The parameters the node
-//! started with are a metadata record, `kobuki_navigator.parameters`. SIGINT and SIGTERM
+//! started with are a metadata record, `kobuki_navigator.parameters`; those set while it ran
+//! are on `/parameter_events`. Each tick's control clock is on `<node>/tick`, between the
+//! tick's inputs and its outputs, which is what a replay needs to step the same way. SIGINT and SIGTERM
 //! close the file with its summary and index; a node killed otherwise leaves a file that is
 //! readable up to its last complete chunk (64 KiB, about a second).
 
@@ -14,9 +16,11 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 use anyhow::Result;
+use kobuki_control::recording;
 use ros2_bag::{Background, BagWriter, encode};
 use ros2_msgs::msgs::{
-    Int32, LaserScan, MarkerArray, Odometry, PoseStamped, RosType, Text, Time, Twist,
+    Float64, Int32, LaserScan, MarkerArray, Odometry, ParameterEvent, PoseStamped, RosType, Text,
+    Time, Twist,
 };
 
 use crate::node::Topics;
@@ -24,8 +28,7 @@ use crate::params::Table;
 
 /// The chunk size [bytes]: what a killed node can lose at most.
 const CHUNK_BYTES: u64 = 64 * 1024;
-/// The metadata record of the parameters.
-pub const PARAMETERS: &str = "kobuki_navigator.parameters";
+pub use kobuki_control::recording::PARAMETERS;
 
 /// The recorded channels.
 #[derive(Clone, Copy, Debug)]
@@ -48,6 +51,12 @@ pub enum Channel {
     MiddleGoal,
     /// The marker arrays published.
     Markers,
+    /// The control clock of each tick [s] (`std_msgs/msg/Float64` on `<node>/tick`), written
+    /// after the tick's inputs and before its outputs, so that a replay steps at the same
+    /// instants with the same inputs.
+    Tick,
+    /// The parameters set while the node ran, as announced on `/parameter_events`.
+    ParameterEvents,
 }
 
 fn ns(t: Time) -> u64 {
@@ -57,13 +66,13 @@ fn ns(t: Time) -> u64 {
 /// A recording in progress.
 pub struct Recorder {
     bg: Background,
-    ids: [u16; 9],
+    ids: [u16; 11],
 }
 
 impl Recorder {
-    /// Starts recording into `path`, with the node's resolved `topics`, its parameters
-    /// `params` as metadata.
-    pub fn start(path: &Path, topics: &Topics, params: &Table) -> Result<Self> {
+    /// Starts recording into `path`, with the node's resolved `topics`, its fully qualified
+    /// name `fqn`, its parameters `params` as metadata.
+    pub fn start(path: &Path, topics: &Topics, fqn: &str, params: &Table) -> Result<Self> {
         let mut w = BagWriter::create(
             path,
             concat!("kobuki-navigator-node ", env!("CARGO_PKG_VERSION")),
@@ -79,6 +88,8 @@ impl Recorder {
             w.channel::<Text>(&topics.status_text)?,
             w.channel::<PoseStamped>(&topics.middle_goal)?,
             w.channel::<MarkerArray>(&topics.markers)?,
+            w.channel::<Float64>(&recording::tick_topic(fqn))?,
+            w.channel::<ParameterEvent>(recording::PARAMETER_EVENTS)?,
         ];
         let entries: BTreeMap<String, String> = params
             .iter()

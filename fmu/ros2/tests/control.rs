@@ -4,7 +4,8 @@
 
 mod common;
 
-use kobuki_ros2::control::{Config, Control, FmuNavigator, Navigator, Output, Step, code};
+use kobuki_control::fmu::FmuNavigator;
+use kobuki_ros2::control::{Config, Control, Navigator, Output, Step, code};
 use kobuki_ros2::msgs::{Header, LaserScan, Odometry, PoseStamped, Time};
 use kobuki_ros2::resample::Beams;
 

@@ -231,6 +231,131 @@ impl Drop for Background {
     }
 }
 
+/// One message of a recording.
+#[derive(Clone, Debug)]
+pub struct Recorded {
+    /// Its channel's topic.
+    pub topic: String,
+    /// Its ROS type, e.g. `sensor_msgs/msg/LaserScan` (the schema's name).
+    pub type_name: String,
+    /// When it was logged [ns].
+    pub log_ns: u64,
+    /// When it was published [ns].
+    pub publish_ns: u64,
+    /// CDR with the encapsulation header.
+    pub cdr: Vec<u8>,
+}
+
+impl Recorded {
+    /// The message as `M`, or why it is none: another type, or CDR that does not decode.
+    pub fn decode<M: RosType + serde::de::DeserializeOwned>(&self) -> Result<M, String> {
+        let want = type_name::<M>();
+        if self.type_name != want {
+            return Err(format!(
+                "{}: the message is a {}, not a {want}",
+                self.topic, self.type_name
+            ));
+        }
+        decode(&self.cdr).map_err(|e| format!("{}: {e}", self.topic))
+    }
+}
+
+/// `M` from CDR with its encapsulation header (little or big endian).
+pub fn decode<M: serde::de::DeserializeOwned>(cdr: &[u8]) -> Result<M, String> {
+    let (header, body) = cdr
+        .split_at_checked(4)
+        .ok_or("CDR shorter than its 4-byte header")?;
+    let r = match header[1] {
+        0x01 => cdr_encoding::from_bytes::<M, LittleEndian>(body),
+        0x00 => cdr_encoding::from_bytes::<M, byteorder::BigEndian>(body),
+        k => {
+            return Err(format!(
+                "CDR encapsulation {k:#04x}: valid are 0x00 and 0x01"
+            ));
+        }
+    };
+    r.map(|(m, _)| m).map_err(|e| e.to_string())
+}
+
+/// A recording read back: its messages in the order they were written, its metadata, and
+/// whether it ended before its summary.
+#[derive(Clone, Debug, Default)]
+pub struct Recording {
+    /// Every message, in file order.
+    pub messages: Vec<Recorded>,
+    /// The metadata records by name.
+    pub metadata: BTreeMap<String, BTreeMap<String, String>>,
+    /// Why the file ends early, when it does: a writer that did not finish (killed), or a
+    /// damaged record. Everything before it is in `messages`.
+    pub truncated: Option<String>,
+}
+
+/// Reads the MCAP file at `path`: every message up to the end, or up to where a file that
+/// was not finished stops (then [`Recording::truncated`] says so).
+pub fn read(path: &Path) -> Result<Recording, BagError> {
+    let err = |m: String| BagError {
+        path: path.to_path_buf(),
+        message: m,
+    };
+    let bytes = std::fs::read(path).map_err(|e| err(e.to_string()))?;
+    if !bytes.starts_with(mcap::MAGIC) {
+        return Err(err("not an MCAP file (no magic at its start)".into()));
+    }
+    let mut schemas: HashMap<u16, String> = HashMap::new();
+    let mut channels: HashMap<u16, (String, String)> = HashMap::new();
+    let mut out = Recording::default();
+    let mut ended = false;
+    let records = mcap::read::ChunkFlattener::new_with_options(
+        &bytes,
+        mcap::read::Options::IgnoreEndMagic.into(),
+    )
+    .map_err(|e| err(e.to_string()))?;
+    for r in records {
+        let r = match r {
+            Ok(r) => r,
+            Err(e) => {
+                out.truncated = Some(format!("the file ends early ({e})"));
+                break;
+            }
+        };
+        use mcap::records::Record;
+        match r {
+            Record::Schema { header, .. } => {
+                schemas.insert(header.id, header.name);
+            }
+            Record::Channel(c) => {
+                let ty = schemas.get(&c.schema_id).cloned().unwrap_or_default();
+                channels.insert(c.id, (c.topic, ty));
+            }
+            Record::Message { header, data } => {
+                let (topic, type_name) =
+                    channels.get(&header.channel_id).cloned().ok_or_else(|| {
+                        err(format!(
+                            "message on channel {} before its channel",
+                            header.channel_id
+                        ))
+                    })?;
+                out.messages.push(Recorded {
+                    topic,
+                    type_name,
+                    log_ns: header.log_time,
+                    publish_ns: header.publish_time,
+                    cdr: data.into_owned(),
+                });
+            }
+            Record::Metadata(m) => {
+                out.metadata.insert(m.name, m.metadata);
+            }
+            Record::DataEnd(_) | Record::Footer(_) => ended = true,
+            _ => {}
+        }
+    }
+    if out.truncated.is_none() && !ended {
+        out.truncated = Some("the file ends before its data-end record".into());
+    }
+    Ok(out)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -269,6 +394,51 @@ mod tests {
             .collect();
         assert_eq!(twists, (0..100).collect::<Vec<_>>());
         assert_eq!(&msgs[0].data[..4], &[0, 1, 0, 0], "CDR little endian");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn read_gives_messages_metadata_and_types_back_and_names_a_torn_end() {
+        let dir = std::env::temp_dir().join(format!("ros2-bag-read-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("t.mcap");
+        let mut w = BagWriter::create(&path, "test", 1024).unwrap();
+        let a = w.channel::<Twist>("/cmd_vel").unwrap();
+        let c = w.channel::<Int32>("/status").unwrap();
+        w.metadata("params", BTreeMap::from([("k".into(), "1.5".into())]))
+            .unwrap();
+        for k in 0..200u64 {
+            w.message(a, k, &Twist::planar(k as f64, -1.0)).unwrap();
+            w.message(c, k, &Int32 { data: k as i32 }).unwrap();
+        }
+        w.finish().unwrap();
+        let rec = read(&path).unwrap();
+        assert_eq!(rec.truncated, None);
+        assert_eq!(rec.messages.len(), 400);
+        assert_eq!(rec.metadata["params"]["k"], "1.5");
+        let m = &rec.messages[2];
+        assert_eq!((m.topic.as_str(), m.log_ns), ("/cmd_vel", 1));
+        assert_eq!(m.decode::<Twist>().unwrap(), Twist::planar(1.0, -1.0));
+        assert!(
+            m.decode::<Int32>()
+                .unwrap_err()
+                .contains("not a std_msgs/msg/Int32")
+        );
+        // Cut in the middle of the file, as a killed writer leaves it.
+        let bytes = std::fs::read(&path).unwrap();
+        let torn = dir.join("torn.mcap");
+        std::fs::write(&torn, &bytes[..bytes.len() / 2]).unwrap();
+        let rec = read(&torn).unwrap();
+        assert!(rec.truncated.is_some());
+        let n = rec.messages.len();
+        assert!((100..400).contains(&n), "{n} messages before the tear");
+        for (k, m) in rec.messages.iter().enumerate() {
+            assert_eq!(
+                m.log_ns,
+                k as u64 / 2,
+                "in order, none lost before the tear"
+            );
+        }
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

@@ -292,6 +292,64 @@ pub struct Int32 {
     pub data: i32,
 }
 
+/// `std_msgs/msg/Float64`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Float64 {
+    /// The value.
+    pub data: f64,
+}
+
+/// `rcl_interfaces/msg/ParameterValue`: one of nine types, named by `type_` (the
+/// `rcl_interfaces/msg/ParameterType` constants: 1 bool, 2 integer, 3 double, 4 string).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct ParameterValue {
+    /// Which field holds the value (0: not set).
+    pub type_: u8,
+    /// The value of a bool.
+    pub bool_value: bool,
+    /// The value of an integer.
+    pub integer_value: i64,
+    /// The value of a double.
+    pub double_value: f64,
+    /// The value of a string.
+    pub string_value: String,
+    /// The value of a byte array.
+    pub byte_array_value: Vec<u8>,
+    /// The value of a bool array.
+    pub bool_array_value: Vec<bool>,
+    /// The value of an integer array.
+    pub integer_array_value: Vec<i64>,
+    /// The value of a double array.
+    pub double_array_value: Vec<f64>,
+    /// The value of a string array.
+    pub string_array_value: Vec<String>,
+}
+
+/// `rcl_interfaces/msg/Parameter`.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Parameter {
+    /// Its name.
+    pub name: String,
+    /// Its value.
+    pub value: ParameterValue,
+}
+
+/// `rcl_interfaces/msg/ParameterEvent`: what a node's parameters became, on
+/// `/parameter_events`.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct ParameterEvent {
+    /// When.
+    pub stamp: Time,
+    /// The node's fully qualified name.
+    pub node: String,
+    /// Parameters declared.
+    pub new_parameters: Vec<Parameter>,
+    /// Parameters set.
+    pub changed_parameters: Vec<Parameter>,
+    /// Parameters undeclared.
+    pub deleted_parameters: Vec<Parameter>,
+}
+
 /// `std_msgs/msg/String`.
 #[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Text {
@@ -468,6 +526,17 @@ macro_rules! fields {
          float32[] ranges\nfloat32[] intensities\n"
     };
     (Int32) => { "int32 data\n" };
+    (Float64) => { "float64 data\n" };
+    (ParameterValue) => {
+        "uint8 type\nbool bool_value\nint64 integer_value\nfloat64 double_value\n\
+         string string_value\nbyte[] byte_array_value\nbool[] bool_array_value\n\
+         int64[] integer_array_value\nfloat64[] double_array_value\nstring[] string_array_value\n"
+    };
+    (Parameter) => { "string name\nrcl_interfaces/ParameterValue value\n" };
+    (ParameterEvent) => {
+        "builtin_interfaces/Time stamp\nstring node\nrcl_interfaces/Parameter[] new_parameters\n\
+         rcl_interfaces/Parameter[] changed_parameters\nrcl_interfaces/Parameter[] deleted_parameters\n"
+    };
     (String) => { "string data\n" };
     (Clock) => { "builtin_interfaces/Time clock\n" };
     (ColorRGBA) => { "float32 r\nfloat32 g\nfloat32 b\nfloat32 a\n" };
@@ -569,6 +638,19 @@ impl RosType for Path {
 impl RosType for Clock {
     const TYPE: (&'static str, &'static str) = ("rosgraph_msgs", "Clock");
     const DEFINITION: &'static str = concat!(fields!(Clock), dep!("builtin_interfaces" Time));
+}
+impl RosType for Float64 {
+    const TYPE: (&'static str, &'static str) = ("std_msgs", "Float64");
+    const DEFINITION: &'static str = fields!(Float64);
+}
+impl RosType for ParameterEvent {
+    const TYPE: (&'static str, &'static str) = ("rcl_interfaces", "ParameterEvent");
+    const DEFINITION: &'static str = concat!(
+        fields!(ParameterEvent),
+        dep!("builtin_interfaces" Time),
+        dep!("rcl_interfaces" Parameter),
+        dep!("rcl_interfaces" ParameterValue)
+    );
 }
 impl RosType for Text {
     const TYPE: (&'static str, &'static str) = ("std_msgs", "String");

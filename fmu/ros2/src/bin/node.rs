@@ -13,7 +13,8 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use anyhow::{Context as _, Result, bail};
 use clap::Parser;
 
-use kobuki_ros2::control::{Config, Control, FmuNavigator};
+use kobuki_control::fmu::FmuNavigator;
+use kobuki_ros2::control::{Config, Control};
 use kobuki_ros2::logging;
 use kobuki_ros2::node::{self, Topics};
 use kobuki_ros2::params::{Kind, Owner, Param, Table};
@@ -224,7 +225,7 @@ fn run() -> Result<()> {
         ..Config::default()
     };
     let mut table = Table::new(
-        FmuNavigator::describe(&fmu)?
+        kobuki_ros2::params::fmu_parameters_of(&fmu)?
             .into_iter()
             .chain(node::node_parameters(&flag_cfg, &flags, false)),
     );

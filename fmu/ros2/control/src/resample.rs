@@ -14,7 +14,7 @@
 
 use std::f64::consts::TAU;
 
-use crate::msgs::LaserScan;
+use ros2_msgs::msgs::LaserScan;
 
 /// The FMU's beam geometry (its `lidar.*` parameters).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -204,9 +204,7 @@ impl Resampler {
                     .filter(|&k| k < n as f64)
                     .map(|k| (k as usize, angle_between(a0 + k * inc, centre)))
                     .min_by(|a, b| a.1.total_cmp(&b.1));
-                if let Some((k, d)) = nearest
-                    && d <= inc.abs()
-                {
+                if let Some((k, _)) = nearest.filter(|&(_, d)| d <= inc.abs()) {
                     fill.push((j, k));
                 }
             }
@@ -243,9 +241,7 @@ impl Resampler {
             if b == NO_BIN {
                 continue;
             }
-            if let Some(r) = valid(r)
-                && r < out[b]
-            {
+            if let Some(r) = valid(r).filter(|&r| r < out[b]) {
                 out[b] = r;
             }
         }

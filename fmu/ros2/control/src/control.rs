@@ -13,17 +13,9 @@
 //! initialised again, so that its velocity filter starts from rest, as the braked robot does
 //! (the FMU's acceleration limits act on its own last command).
 
-use std::path::Path;
 use std::time::Instant;
 
-use fmi::fmi2::import::Fmi2Import;
-use fmi::fmi2::instance::{Common, InstanceCS};
-use fmi::traits::FmiImport;
-use fmu_importer::{Fmi2, Refs, Standard as _, Variables};
-
-use crate::params::{Kind, Owner, Param};
 use crate::resample::{self, Beams, Resampler};
-use crate::rosargs::Value;
 pub use ros2_msgs::markers::View;
 use ros2_msgs::msgs::{LaserScan, Odometry, Pose, PoseStamped, Twist};
 
@@ -74,6 +66,24 @@ impl Default for Config {
             markers: true,
             markers_rate_hz: 5.0,
         }
+    }
+}
+
+impl Config {
+    /// Sets the setting named `name` as the node's ROS parameter of that name (`rate`,
+    /// `scan_timeout`, `odom_timeout`, `any_goal_frame`, `markers`, `markers_rate`;
+    /// Booleans as 0 or 1) to `v`, unchecked. False when `name` is none of them.
+    pub fn set(&mut self, name: &str, v: f64) -> bool {
+        match name {
+            "rate" => self.rate_hz = v,
+            "scan_timeout" => self.scan_timeout_s = v,
+            "odom_timeout" => self.odom_timeout_s = v,
+            "any_goal_frame" => self.any_goal_frame = v != 0.0,
+            "markers" => self.markers = v != 0.0,
+            "markers_rate" => self.markers_rate_hz = v,
+            _ => return false,
+        }
+        true
     }
 }
 
@@ -139,14 +149,14 @@ impl Brake {
 }
 
 /// What one FMU step answers: the navigator interface's [`fmu_importer::Control`].
-pub use fmu_importer::Control as Step;
+pub use navigator::interface::Control as Step;
 
 /// The navigator the node steps: the FMU, or anything with its step and reset.
 pub trait Navigator {
     /// The FMU's beam geometry.
     fn beams(&self) -> Beams;
     /// One `fmi2DoStep` from `t_s` [s] by `inputs.h_s`.
-    fn step(&mut self, t_s: f64, inputs: fmu_importer::Inputs<'_>) -> Result<Step, String>;
+    fn step(&mut self, t_s: f64, inputs: navigator::interface::Inputs<'_>) -> Result<Step, String>;
     /// Back to the state after initialisation, parameters kept.
     fn reset(&mut self) -> Result<(), String>;
     /// Sets the parameter `name` to `value` (Booleans: 0 or 1) on the running navigator,
@@ -161,234 +171,6 @@ pub trait Navigator {
     /// What the last step shows ([`View`]); `None` when the navigator has nothing to show.
     fn view(&mut self) -> Result<Option<View>, String> {
         Ok(None)
-    }
-}
-
-/// The value references a [`View`] is read from.
-#[derive(Clone, Debug)]
-struct ViewRefs {
-    /// attractive x, y, repulsive x, y, total x, y.
-    forces: [u32; 6],
-    /// `obstacle.clusters`, `plan.points`.
-    counts: [u32; 2],
-    obstacle_x: Vec<u32>,
-    obstacle_y: Vec<u32>,
-    plan_x: Vec<u32>,
-    plan_y: Vec<u32>,
-}
-
-impl ViewRefs {
-    fn of(vars: &Variables) -> Result<Self, fmu_importer::Error> {
-        use navigator::interface as i;
-        let one = |p: &i::Port| vars.get(p.name);
-        let array = |p: &i::Port, n: usize| {
-            (1..=n)
-                .map(|k| vars.get(&format!("{}[{k}]", p.name)))
-                .collect::<Result<Vec<_>, _>>()
-        };
-        Ok(Self {
-            forces: [
-                one(&i::APF_ATTRACTIVE_X)?,
-                one(&i::APF_ATTRACTIVE_Y)?,
-                one(&i::APF_REPULSIVE_X)?,
-                one(&i::APF_REPULSIVE_Y)?,
-                one(&i::APF_FORCE_X)?,
-                one(&i::APF_FORCE_Y)?,
-            ],
-            counts: [one(&i::OBSTACLE_CLUSTERS)?, one(&i::PLAN_POINTS)?],
-            obstacle_x: array(&i::OBSTACLE_X, i::OBSTACLES_OUT)?,
-            obstacle_y: array(&i::OBSTACLE_Y, i::OBSTACLES_OUT)?,
-            plan_x: array(&i::PLAN_X, i::PLAN_OUT)?,
-            plan_y: array(&i::PLAN_Y, i::PLAN_OUT)?,
-        })
-    }
-}
-
-/// The packaged FMU through the `fmi` crate's importer, as the tests load it.
-pub struct FmuNavigator {
-    // Field order: the instance is dropped (fmi2FreeInstance) before the import unloads the
-    // library.
-    inst: InstanceCS,
-    _import: Fmi2Import,
-    vars: Variables,
-    refs: Refs,
-    /// `None` for an FMU without the view's outputs (an older interface).
-    view_refs: Option<ViewRefs>,
-    params: Vec<(String, f64)>,
-    beams: Beams,
-    /// Scratch for the inputs of a step.
-    values: Vec<f64>,
-}
-
-/// The parameters of an FMI 2.0 `modelDescription.xml` as ROS parameters: name, type,
-/// range from `min` and `max` (unbounded without them), description with the unit, the
-/// start value, and the `fixed` ones read-only.
-pub fn fmu_parameters(xml: &str) -> Result<Vec<Param>, String> {
-    let doc = roxmltree::Document::parse(xml).map_err(|e| format!("modelDescription.xml: {e}"))?;
-    let mut out = Vec::new();
-    for v in doc
-        .descendants()
-        .filter(|n| n.has_tag_name("ScalarVariable"))
-    {
-        if v.attribute("causality") != Some("parameter") {
-            continue;
-        }
-        let name = v.attribute("name").unwrap_or_default().to_string();
-        let Some(ty) = v.children().find(|c| c.is_element()) else {
-            continue;
-        };
-        let num = |a: &str| ty.attribute(a).and_then(|s| s.parse::<f64>().ok());
-        let (kind, value) = match ty.tag_name().name() {
-            "Real" => (
-                Kind::Double {
-                    min: num("min").unwrap_or(-f64::MAX),
-                    max: num("max").unwrap_or(f64::MAX),
-                },
-                Value::Double(num("start").unwrap_or(0.0)),
-            ),
-            "Integer" => (
-                Kind::Integer {
-                    min: num("min").map_or(i64::from(i32::MIN), |m| m as i64),
-                    max: num("max").map_or(i64::from(i32::MAX), |m| m as i64),
-                },
-                Value::Integer(num("start").unwrap_or(0.0) as i64),
-            ),
-            "Boolean" => (
-                Kind::Bool,
-                Value::Bool(matches!(ty.attribute("start"), Some("true" | "1"))),
-            ),
-            _ => continue,
-        };
-        let mut description = v.attribute("description").unwrap_or_default().to_string();
-        if let Some(u) = ty.attribute("unit")
-            && !description.contains(&format!("[{u}]"))
-        {
-            description = format!("{description} [{u}]");
-        }
-        out.push(Param {
-            name,
-            kind,
-            description,
-            read_only: v.attribute("variability") == Some("fixed"),
-            value,
-            owner: Owner::Fmu,
-        });
-    }
-    Ok(out)
-}
-
-impl FmuNavigator {
-    /// The parameters of the FMU at `path` ([`fmu_parameters`]), without instantiating it.
-    pub fn describe(path: &Path) -> anyhow::Result<Vec<Param>> {
-        let import = Fmi2::load(path)?;
-        let xml = import.archive_path().join("modelDescription.xml");
-        let text =
-            std::fs::read_to_string(&xml).map_err(|e| anyhow::anyhow!("{}: {e}", xml.display()))?;
-        fmu_parameters(&text).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))
-    }
-
-    /// Loads `path`, instantiates it as `instance`, sets `params` (FMU names; Booleans as 0
-    /// or 1) and initialises it. Every refused parameter is an error naming it.
-    pub fn load(path: &Path, instance: &str, params: Vec<(String, f64)>) -> anyhow::Result<Self> {
-        use anyhow::Context as _;
-        let import = Fmi2::load(path)?;
-        let md = import.model_description();
-        let vars = Fmi2::variables(&import)?;
-        let count = vars.beams;
-        let start = |name: &str| -> anyhow::Result<f64> {
-            if let Some((_, v)) = params.iter().rev().find(|(n, _)| n == name) {
-                return Ok(*v);
-            }
-            md.get_model_variables()
-                .find(|v| v.name == name)
-                .and_then(|v| match &v.elem {
-                    fmi::fmi2::schema::ScalarVariableElement::Real(r) => r.start,
-                    _ => None,
-                })
-                .with_context(|| format!("{}: no Real start value of `{name}`", path.display()))
-        };
-        if count == 0 {
-            anyhow::bail!(
-                "{}: no lidar.range[i] inputs: not a KobukiNavigator FMU",
-                path.display()
-            );
-        }
-        let beams = Beams {
-            count,
-            angle_min_rad: start("lidar.angle_min")?,
-            angle_increment_rad: start("lidar.angle_increment")?,
-        };
-        let refs = Refs::new::<Fmi2>(&vars)?;
-        let mut inst = Fmi2::instantiate(&import, instance, true)
-            .map_err(|e| anyhow::anyhow!("{}: instantiating: {e}", path.display()))?;
-        fmu_importer::initialise::<Fmi2>(&mut inst, &vars, &params)
-            .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
-        Ok(Self {
-            inst,
-            _import: import,
-            view_refs: ViewRefs::of(&vars).ok(),
-            vars,
-            refs,
-            params,
-            beams,
-            values: Vec::new(),
-        })
-    }
-}
-
-impl Navigator for FmuNavigator {
-    fn beams(&self) -> Beams {
-        self.beams
-    }
-
-    fn step(&mut self, t_s: f64, inputs: fmu_importer::Inputs<'_>) -> Result<Step, String> {
-        fmu_importer::step::<Fmi2>(&mut self.inst, &self.refs, t_s, inputs, &mut self.values)
-            .map_err(|e| e.to_string())
-    }
-
-    fn reset(&mut self) -> Result<(), String> {
-        Common::reset(&mut self.inst).map_err(|e| format!("fmi2Reset: {e}"))?;
-        fmu_importer::initialise::<Fmi2>(&mut self.inst, &self.vars, &self.params)
-            .map_err(|e| e.to_string())
-    }
-
-    fn set_parameter(&mut self, name: &str, value: f64) -> Result<(), String> {
-        let vr = self.vars.get(name).map_err(|e| e.to_string())?;
-        let boolean = self.vars.booleans.contains(&vr);
-        crate::logging::take_fmu_error();
-        Fmi2::set_parameter(&mut self.inst, vr, value, boolean).map_err(|e| {
-            crate::logging::take_fmu_error().unwrap_or_else(|| format!("`{name}` = {value}: {e}"))
-        })?;
-        self.params.retain(|(n, _)| n != name);
-        self.params.push((name.to_string(), value));
-        Ok(())
-    }
-
-    fn view(&mut self) -> Result<Option<View>, String> {
-        let Some(r) = &self.view_refs else {
-            return Ok(None);
-        };
-        let e = |e: fmu_importer::Error| e.to_string();
-        let mut f = [0.0; 6];
-        Fmi2::get_reals(&mut self.inst, &r.forces, &mut f).map_err(e)?;
-        let mut counts = [0; 2];
-        Fmi2::get_integers(&mut self.inst, &r.counts, &mut counts).map_err(e)?;
-        let mut points = |xs: &[u32], ys: &[u32], n: i32| -> Result<Vec<(f64, f64)>, String> {
-            let n = (n.max(0) as usize).min(xs.len());
-            let (mut x, mut y) = (vec![0.0; n], vec![0.0; n]);
-            Fmi2::get_reals(&mut self.inst, &xs[..n], &mut x).map_err(e)?;
-            Fmi2::get_reals(&mut self.inst, &ys[..n], &mut y).map_err(e)?;
-            Ok(x.into_iter().zip(y).collect())
-        };
-        let obstacles = points(&r.obstacle_x, &r.obstacle_y, counts[0])?;
-        let plan = points(&r.plan_x, &r.plan_y, counts[1])?;
-        Ok(Some(View {
-            attractive: (f[0], f[1]),
-            repulsive: (f[2], f[3]),
-            total: (f[4], f[5]),
-            obstacles,
-            plan,
-        }))
     }
 }
 
@@ -634,7 +416,7 @@ impl<N: Navigator> Control<N> {
                 unreachable!("input_brake checked both")
             };
             let t0 = Instant::now();
-            let inputs = fmu_importer::Inputs {
+            let inputs = navigator::interface::Inputs {
                 odom: *odom,
                 goal: *goal,
                 ranges: &self.ranges,

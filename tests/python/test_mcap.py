@@ -3,6 +3,7 @@ independent readers, Foxglove's `mcap` with `mcap-ros2-support` and `rosbags` (a
 MCAP), and checked against the trajectory.csv of the same run."""
 
 import csv
+import json
 import math
 import subprocess
 
@@ -63,8 +64,13 @@ def test_every_channel_decodes_as_its_ros_type_with_the_runs_values(u_trap):
     assert {c.topic: (summary.schemas[c.schema_id].name, summary.schemas[c.schema_id].encoding, c.message_encoding)
             for c in summary.channels.values()} == {t: (ty, "ros2msg", "cdr") for t, ty in TYPES.items()}
     n = len(rows)
-    for t in ("/scan", "/odom", "/ground_truth", "/cmd_vel", "/navigator/status"):
+    for t in ("/odom", "/ground_truth", "/cmd_vel", "/navigator/status"):
         assert len(topics[t]) == n, t
+    # Each scan once, when the 10 Hz lidar took it, stamped with that time.
+    scans = topics["/scan"]
+    assert len(scans) == math.ceil(n / 2)
+    for k, (log_time, _, m) in enumerate(scans):
+        assert log_time == round(k * 0.1 * 1e9) == m.header.stamp.sec * 10**9 + m.header.stamp.nanosec
     # Simulated time, in nanoseconds, equal to the header stamps.
     for (log_time, _, m), r in zip(topics["/ground_truth"], rows):
         assert log_time == round(r["t_s"] * 1e9)
@@ -133,3 +139,24 @@ def test_mcap_takes_one_scenario(tmp_path):
                           str(scenarios / "paper-fig2.toml"), str(scenarios / "paper-fig4.toml")],
                          capture_output=True, text=True)
     assert out.returncode != 0 and "--mcap FILE records one scenario; 2 were given" in out.stderr, out.stderr
+
+
+def test_a_world_from_a_recorded_barn_world_is_driven_through_by_tuned_gains(tuned, tmp_path):
+    """Record BARN world 10 on the realistic robot, make a scenario of it with `world-from`,
+    and score the tuned gains on it: the place the robot drove, as the tuner sees it."""
+    world = ROOT / "models" / "worlds" / "barn" / "world_10.world"
+    rec = tmp_path / "barn10.mcap"
+    subprocess.run([str(TUNER), "simulate", "--profile", "realistic", "--out", str(tmp_path), "--mcap", str(rec),
+                    str(world)], check=True, capture_output=True)
+    made = tmp_path / "made" / "barn10.toml"
+    out = subprocess.run([str(TUNER), "world-from", str(rec), "--out", str(made)], check=True, capture_output=True,
+                         text=True).stdout
+    assert "obstacle circles of radius 0.025 m" in out, out
+    text = (tmp_path / "made" / "barn10-world.toml").read_text()
+    assert text.count("[[circle]]") > 500
+    assert "start = [-2.25, 3.0," in made.read_text() and "goal = [-2.25, 13.0," in made.read_text()
+    scores = tmp_path / "eval.json"
+    subprocess.run([str(TUNER), "eval", "--gains", str(tuned / "gains.json"), "--profile", "realistic",
+                    "--seeds", "3", "--json", str(scores), str(made)], check=True, capture_output=True)
+    summary = json.loads(scores.read_text())["summary"]
+    assert summary["success_rate"] == 1.0 and summary["near_collisions"] == 0, summary

@@ -31,6 +31,9 @@ pub enum Cmd {
     /// Feed a recording's scans, odometry and goals back through the navigator at the
     /// recorded ticks; report where the commands differ from the recorded ones.
     Replay(ReplayArgs),
+    /// Make a scenario from a recording: its scans, placed by its odometry, as obstacle
+    /// circles on a grid, with the recording's start and goal.
+    WorldFrom(WorldFromArgs),
 }
 
 /// Which navigator drives the plant.
@@ -207,6 +210,61 @@ pub struct ReplayArgs {
     /// Exit with status 1 when a replayed command differs from the recorded one.
     #[arg(long)]
     pub check: bool,
+}
+
+#[derive(clap::Args, Debug)]
+pub struct WorldFromArgs {
+    /// The MCAP recording (kobuki-navigator-node --record, or tuner simulate --mcap).
+    #[arg(value_name = "FILE")]
+    pub input: PathBuf,
+    /// The scenario to write; its world goes beside it as <stem>-world.toml (default:
+    /// FILE's stem with -scenario.toml, beside it).
+    #[arg(long, value_name = "SCENARIO.toml")]
+    pub out: Option<PathBuf>,
+    /// The grid's cell size; each obstacle circle has half this radius.
+    #[arg(long, value_name = "M", default_value_t = 0.05, value_parser = parse_resolution)]
+    pub resolution: f64,
+    /// The returns a cell needs to be an obstacle (more ignores stray returns).
+    #[arg(long, value_name = "N", default_value_t = 2, value_parser = parse_min_hits)]
+    pub min_hits: usize,
+    /// The scenario's position tolerance.
+    #[arg(long, value_name = "M", default_value_t = 0.1, value_parser = parse_tolerance)]
+    pub tolerance: f64,
+    /// The scenario's time limit (default: twice the recording's duration, at least 60 s).
+    #[arg(long, value_name = "S", value_parser = parse_time_limit)]
+    pub time_limit: Option<f64>,
+}
+
+/// `--resolution`: (0, 1] m.
+fn parse_resolution(v: &str) -> Result<f64, String> {
+    v.parse::<f64>()
+        .ok()
+        .filter(|m| m.is_finite() && *m > 0.0 && *m <= 1.0)
+        .ok_or_else(|| format!("--resolution {v} is invalid: valid range is (0, 1] m"))
+}
+
+/// `--min-hits`: 1 to 1000.
+fn parse_min_hits(v: &str) -> Result<usize, String> {
+    v.parse()
+        .ok()
+        .filter(|n| (1..=1000).contains(n))
+        .ok_or_else(|| format!("--min-hits {v} is invalid: valid range is [1, 1000]"))
+}
+
+/// `--tolerance`: (0, 10] m.
+fn parse_tolerance(v: &str) -> Result<f64, String> {
+    v.parse::<f64>()
+        .ok()
+        .filter(|m| m.is_finite() && *m > 0.0 && *m <= 10.0)
+        .ok_or_else(|| format!("--tolerance {v} is invalid: valid range is (0, 10] m"))
+}
+
+/// `--time-limit`: (0, 1e6] s.
+fn parse_time_limit(v: &str) -> Result<f64, String> {
+    v.parse::<f64>()
+        .ok()
+        .filter(|t| t.is_finite() && *t > 0.0 && *t <= 1e6)
+        .ok_or_else(|| format!("--time-limit {v} is invalid: valid range is (0, 1e6] s"))
 }
 
 /// `--set` of `replay`: a navigator parameter ([`parse_set`]) or one of the node's settings.

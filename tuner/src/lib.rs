@@ -19,6 +19,7 @@ pub mod replay;
 pub mod report;
 pub mod search;
 pub mod sim;
+pub mod world_from;
 
 pub use metrics::Metrics;
 pub use sim::{Control, Controller, InProcess, Inputs, SimError, SimOptions, Trajectory, simulate};

@@ -26,7 +26,10 @@ use tuner::{InProcess, plot, simulate};
 
 mod cli;
 
-use cli::{BackendName, Cli, Cmd, Common, EvalArgs, MergeArgs, ReplayArgs, SimulateArgs, TuneArgs};
+use cli::{
+    BackendName, Cli, Cmd, Common, EvalArgs, MergeArgs, ReplayArgs, SimulateArgs, TuneArgs,
+    WorldFromArgs,
+};
 
 /// The Fig. 2 scenario, built in, so that the main job needs no file.
 const FIG2: &str = models::PAPER_FIG2_SCENARIO;
@@ -93,8 +96,8 @@ fn run(
                 scenario,
                 &mut ctl,
                 opts,
-                &mut |sample, ranges, c| {
-                    rec.step(sample, ranges, c.view().as_ref())
+                &mut |sample, ranges, scanned, c| {
+                    rec.step(sample, ranges, scanned, c.view().as_ref())
                         .map_err(|e| tuner::SimError::Observer(Box::new(e)))
                 },
             )?;
@@ -546,6 +549,7 @@ fn run_cli(cli: Cli) -> Result<()> {
         Some(Cmd::Eval(a)) => eval_cmd(a),
         Some(Cmd::Merge(a)) => merge_cmd(a),
         Some(Cmd::Replay(a)) => replay_cmd(a),
+        Some(Cmd::WorldFrom(a)) => world_from_cmd(a),
     }
 }
 
@@ -598,6 +602,48 @@ fn replay_cmd(args: ReplayArgs) -> Result<()> {
     if args.check && report.first.is_some() {
         bail!("--check: the replayed commands differ from the recorded ones");
     }
+    Ok(())
+}
+
+/// `tuner world-from`: writes the scenario and its world, and says what went in.
+fn world_from_cmd(args: WorldFromArgs) -> Result<()> {
+    let rec = ros2_bag::read(&args.input)?;
+    if let Some(why) = &rec.truncated {
+        println!("truncated recording: {why}; using what is there");
+    }
+    let options = tuner::world_from::Options {
+        resolution_m: args.resolution,
+        min_hits: args.min_hits,
+        position_tolerance_m: args.tolerance,
+        time_limit_s: args.time_limit,
+        ..Default::default()
+    };
+    let made = tuner::world_from::world_from(&rec, &options)?;
+    let out = args.out.clone().unwrap_or_else(|| {
+        let stem = args
+            .input
+            .file_stem()
+            .map_or_else(|| "recording".into(), |s| s.to_string_lossy().into_owned());
+        args.input.with_file_name(format!("{stem}-scenario.toml"))
+    });
+    let source = args.input.file_name().map_or_else(
+        || "a recording".into(),
+        |n| n.to_string_lossy().into_owned(),
+    );
+    made.write(&out, &source)?;
+    println!(
+        "{} scans, {} returns: {} obstacle circles of radius {} m ({} cells under the body's path left free); start ({:.3}, {:.3}), goal ({:.3}, {:.3})",
+        made.scans,
+        made.points,
+        made.circles.len(),
+        args.resolution / 2.0,
+        made.carved,
+        made.start.0,
+        made.start.1,
+        made.goal.0,
+        made.goal.1
+    );
+    println!("scenario in {}", out.display());
     Ok(())
 }
 

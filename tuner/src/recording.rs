@@ -4,7 +4,7 @@
 //!
 //! | topic | type | what |
 //! |---|---|---|
-//! | `/scan` | `sensor_msgs/msg/LaserScan` | the lidar model's scan, as the navigator got it (no return: +∞) |
+//! | `/scan` | `sensor_msgs/msg/LaserScan` | each scan the lidar model took, at its time (no return: +∞) |
 //! | `/odom` | `nav_msgs/msg/Odometry` | the odometry the navigator got, so drift shows against the truth |
 //! | `/ground_truth` | `nav_msgs/msg/Odometry` | the plant's true pose |
 //! | `/goal_pose` | `geometry_msgs/msg/PoseStamped` | the goal, at the start |
@@ -204,12 +204,15 @@ impl Recorder {
             .message(self.channels[topic as usize], time_ns, m)
     }
 
-    /// Records one control period: what the navigator got (`sample`'s odometry and
-    /// `ranges`) and answered, the true pose, and at [`MARKERS_HZ`] what it saw (`view`).
+    /// Records one control period: what the navigator got (`sample`'s odometry, and
+    /// `ranges` when `scanned` says the lidar took them in this period, as a driver publishes
+    /// each scan once) and answered, the true pose, and at [`MARKERS_HZ`] what it saw
+    /// (`view`).
     pub fn step(
         &mut self,
         sample: &Sample,
         ranges: &[f64],
+        scanned: bool,
         view: Option<&View>,
     ) -> Result<(), RecordingError> {
         let t = sample.t_s;
@@ -222,31 +225,33 @@ impl Recorder {
             };
             self.write(Topic::Goal, t, &goal)?;
         }
-        let spec = self.lidar;
-        let scan = LaserScan {
-            header: header(t, "laser"),
-            angle_min: spec.angle_min_rad as f32,
-            angle_max: (spec.angle_min_rad
-                + (ranges.len().max(1) - 1) as f64 * spec.angle_increment_rad)
-                as f32,
-            angle_increment: spec.angle_increment_rad as f32,
-            time_increment: 0.0,
-            scan_time: spec.scan_period_s as f32,
-            range_min: spec.range_min_m as f32,
-            range_max: spec.range_max_m as f32,
-            ranges: ranges
-                .iter()
-                .map(|&r| {
-                    if r.is_finite() && r >= spec.range_min_m && r <= spec.range_max_m {
-                        r as f32
-                    } else {
-                        f32::INFINITY
-                    }
-                })
-                .collect(),
-            intensities: Vec::new(),
-        };
-        self.write(Topic::Scan, t, &scan)?;
+        if scanned {
+            let spec = self.lidar;
+            let scan = LaserScan {
+                header: header(t, "laser"),
+                angle_min: spec.angle_min_rad as f32,
+                angle_max: (spec.angle_min_rad
+                    + (ranges.len().max(1) - 1) as f64 * spec.angle_increment_rad)
+                    as f32,
+                angle_increment: spec.angle_increment_rad as f32,
+                time_increment: 0.0,
+                scan_time: spec.scan_period_s as f32,
+                range_min: spec.range_min_m as f32,
+                range_max: spec.range_max_m as f32,
+                ranges: ranges
+                    .iter()
+                    .map(|&r| {
+                        if r.is_finite() && r >= spec.range_min_m && r <= spec.range_max_m {
+                            r as f32
+                        } else {
+                            f32::INFINITY
+                        }
+                    })
+                    .collect(),
+                intensities: Vec::new(),
+            };
+            self.write(Topic::Scan, t, &scan)?;
+        }
         let twist = (c.v_m_s, c.omega_rad_s);
         self.write(Topic::Odom, t, &odometry(t, sample.odom, twist))?;
         self.write(Topic::GroundTruth, t, &odometry(t, sample.pose, twist))?;
@@ -267,6 +272,52 @@ impl Recorder {
     /// Writes the summary and the index, and closes the file.
     pub fn finish(self) -> Result<(), RecordingError> {
         self.writer.finish()
+    }
+}
+
+/// For the tests of what reads recordings back.
+#[cfg(test)]
+pub(crate) mod testing {
+    use std::path::{Path, PathBuf};
+
+    use models::scenario::Scenario;
+
+    use super::Recorder;
+    use crate::gains::GainsFile;
+    use crate::sim::{InProcess, SimOptions, Trajectory, simulate_observed};
+
+    /// The scenario file `name` of the shipped ones (`models/scenarios/…`).
+    pub fn scenario(name: &str) -> Scenario {
+        let file = Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../models/scenarios")
+            .join(name);
+        Scenario::load(&file).unwrap()
+    }
+
+    /// A fresh folder for one test.
+    pub fn dir(test: &str) -> PathBuf {
+        let d = std::env::temp_dir().join(format!("tuner-{test}-{}", std::process::id()));
+        std::fs::create_dir_all(&d).unwrap();
+        d
+    }
+
+    /// `scenario` simulated in-process with the default gains on the ideal robot, and
+    /// recorded into `path`.
+    pub fn record(scenario: &Scenario, path: &Path) -> Trajectory {
+        let opts = SimOptions::default();
+        let params =
+            crate::eval::run_params(scenario, &GainsFile::defaults(), &opts, opts.lidar.beams)
+                .unwrap();
+        let mut ctl = InProcess::new(params).unwrap();
+        let mut rec =
+            Recorder::create(path, scenario, opts.for_run(scenario).lidar, &params).unwrap();
+        let traj = simulate_observed(scenario, &mut ctl, &opts, &mut |s, ranges, scanned, c| {
+            rec.step(s, ranges, scanned, c.view().as_ref())
+                .map_err(|e| crate::SimError::Observer(Box::new(e)))
+        })
+        .unwrap();
+        rec.finish().unwrap();
+        traj
     }
 }
 

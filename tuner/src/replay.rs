@@ -132,14 +132,59 @@ impl std::fmt::Display for Report {
     }
 }
 
-/// The channels a replay reads, by topic.
-struct Channels {
-    scan: String,
-    odom: String,
-    goal: String,
-    cmd_vel: String,
-    status: Option<String>,
-    tick: Option<String>,
+/// The channels of a recording that a replay reads, by topic.
+#[derive(Clone, Debug)]
+pub struct Channels {
+    /// The scans (`sensor_msgs/msg/LaserScan`).
+    pub scan: String,
+    /// The odometry (`nav_msgs/msg/Odometry`).
+    pub odom: String,
+    /// The goals (`geometry_msgs/msg/PoseStamped`).
+    pub goal: String,
+    /// The commands (`geometry_msgs/msg/Twist`).
+    pub cmd_vel: String,
+    /// The status (`std_msgs/msg/Int32`), when recorded.
+    pub status: Option<String>,
+    /// The control clock, in a node's recording.
+    pub tick: Option<String>,
+}
+
+impl Channels {
+    /// The channels of `rec`: the node's topics as its parameters name them, or the ones
+    /// `tuner simulate --mcap` writes. An error names the channel missing, and says when
+    /// the file is truncated.
+    pub fn of(rec: &Recording) -> Result<Self, ReplayError> {
+        let table = rec.metadata.get(recording::PARAMETERS);
+        let topic = |key: &str, default: &str| {
+            table
+                .and_then(|t| t.get(key))
+                .map(|t| t.trim_matches('\'').to_string())
+                .unwrap_or_else(|| default.to_string())
+        };
+        let tick_topics: Vec<String> = topics_of(rec, &type_name::<Float64>())
+            .into_iter()
+            .filter(|t| t.rsplit('/').next() == Some(recording::TICK))
+            .collect();
+        if tick_topics.len() > 1 {
+            return Err(ReplayError::Recording(format!(
+                "several tick channels: {tick_topics:?}"
+            )));
+        }
+        let torn = |e: ReplayError| match (&rec.truncated, e) {
+            (Some(why), ReplayError::Recording(m)) => {
+                ReplayError::Recording(format!("{m}; the recording is truncated: {why}"))
+            }
+            (_, e) => e,
+        };
+        Ok(Self {
+            scan: channel::<LaserScan>(rec, &topic("scan_topic", "/scan")).map_err(torn)?,
+            odom: channel::<Odometry>(rec, &topic("odom_topic", "/odom")).map_err(torn)?,
+            goal: channel::<PoseStamped>(rec, &topic("goal_topic", "/goal_pose")).map_err(torn)?,
+            cmd_vel: channel::<Twist>(rec, &topic("cmd_vel_topic", "/cmd_vel")).map_err(torn)?,
+            status: channel::<Int32>(rec, "navigator/status").ok(),
+            tick: tick_topics.into_iter().next(),
+        })
+    }
 }
 
 /// The topics of `rec` of the ROS type `ty`.
@@ -182,7 +227,7 @@ fn channel<M: ros2_msgs::msgs::RosType>(
 
 /// A recorded value of the node's parameter table, as [`Config::set`] and the navigator
 /// take it: Booleans as 0 or 1; `None` for text.
-fn parse_value(text: &str) -> Option<f64> {
+pub fn parse_value(text: &str) -> Option<f64> {
     match text {
         "true" => Some(1.0),
         "false" => Some(0.0),
@@ -191,7 +236,7 @@ fn parse_value(text: &str) -> Option<f64> {
 }
 
 /// The node settings and navigator parameters a recording started with.
-fn start_parameters(rec: &Recording) -> (Config, Vec<(String, f64)>, BTreeMap<String, String>) {
+fn start_parameters(rec: &Recording) -> (Config, Vec<(String, f64)>) {
     let mut cfg = Config::default();
     let mut nav = Vec::new();
     let table = rec
@@ -208,7 +253,15 @@ fn start_parameters(rec: &Recording) -> (Config, Vec<(String, f64)>, BTreeMap<St
         }
         nav.push((name.clone(), v));
     }
-    (cfg, nav, table)
+    (cfg, nav)
+}
+
+/// The value a recording's parameters record gives `name` ([`parse_value`]), if it has one.
+pub fn recorded_parameter(rec: &Recording, name: &str) -> Option<f64> {
+    rec.metadata
+        .get(recording::PARAMETERS)?
+        .get(name)
+        .and_then(|t| parse_value(t))
 }
 
 /// The value of a `/parameter_events` parameter as a number (Booleans as 0 or 1).
@@ -319,36 +372,8 @@ pub fn replay<N: Navigator>(
     overrides: &[(String, f64)],
     out: Option<&Path>,
 ) -> Result<Report, ReplayError> {
-    let (mut cfg, mut params, table) = start_parameters(rec);
-    let topic = |key: &str, default: &str| {
-        table
-            .get(key)
-            .map(|t| t.trim_matches('\'').to_string())
-            .unwrap_or_else(|| default.to_string())
-    };
-    let tick_topics: Vec<String> = topics_of(rec, &type_name::<Float64>())
-        .into_iter()
-        .filter(|t| t.rsplit('/').next() == Some(recording::TICK))
-        .collect();
-    if tick_topics.len() > 1 {
-        return Err(ReplayError::Recording(format!(
-            "several tick channels: {tick_topics:?}"
-        )));
-    }
-    let torn = |e: ReplayError| match (&rec.truncated, e) {
-        (Some(why), ReplayError::Recording(m)) => {
-            ReplayError::Recording(format!("{m}; the recording is truncated: {why}"))
-        }
-        (_, e) => e,
-    };
-    let channels = Channels {
-        scan: channel::<LaserScan>(rec, &topic("scan_topic", "/scan")).map_err(torn)?,
-        odom: channel::<Odometry>(rec, &topic("odom_topic", "/odom")).map_err(torn)?,
-        goal: channel::<PoseStamped>(rec, &topic("goal_topic", "/goal_pose")).map_err(torn)?,
-        cmd_vel: channel::<Twist>(rec, &topic("cmd_vel_topic", "/cmd_vel")).map_err(torn)?,
-        status: channel::<Int32>(rec, "navigator/status").ok(),
-        tick: tick_topics.into_iter().next(),
-    };
+    let (mut cfg, mut params) = start_parameters(rec);
+    let channels = Channels::of(rec)?;
     for (name, v) in overrides {
         if !cfg.set(name, *v) {
             params.retain(|(n, _)| n != name);
@@ -460,42 +485,19 @@ pub const REPLAY_PARAMETERS: &str = "kobuki_navigator.replay_parameters";
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::gains::GainsFile;
-    use crate::recording::Recorder;
-    use crate::sim::{Controller as _, InProcess, SimOptions, simulate_observed};
+    use crate::recording::testing;
     use kobuki_control::inprocess::InProcess as Replayed;
-    use models::scenario::Scenario;
-
-    /// The paper's Fig. 4 run, simulated in-process and recorded into `path`.
-    fn record_fig4(path: &Path) -> Vec<(f64, f64)> {
-        let file =
-            Path::new(env!("CARGO_MANIFEST_DIR")).join("../models/scenarios/paper-fig4.toml");
-        let scenario = Scenario::load(&file).unwrap();
-        let opts = SimOptions::default();
-        let params =
-            crate::eval::run_params(&scenario, &GainsFile::defaults(), &opts, opts.lidar.beams)
-                .unwrap();
-        let mut ctl = InProcess::new(params).unwrap();
-        let mut rec =
-            Recorder::create(path, &scenario, opts.for_run(&scenario).lidar, &params).unwrap();
-        let traj = simulate_observed(&scenario, &mut ctl, &opts, &mut |s, ranges, c| {
-            rec.step(s, ranges, c.view().as_ref())
-                .map_err(|e| crate::SimError::Observer(Box::new(e)))
-        })
-        .unwrap();
-        rec.finish().unwrap();
-        traj.samples
-            .iter()
-            .map(|s| (s.control.v_m_s, s.control.omega_rad_s))
-            .collect()
-    }
 
     #[test]
     fn a_simulated_run_replays_within_rounding_and_other_gains_command_otherwise() {
-        let dir = std::env::temp_dir().join(format!("tuner-replay-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
+        let dir = testing::dir("replay");
         let path = dir.join("fig4.mcap");
-        let commands = record_fig4(&path);
+        let traj = testing::record(&testing::scenario("paper-fig4.toml"), &path);
+        let commands: Vec<(f64, f64)> = traj
+            .samples
+            .iter()
+            .map(|s| (s.control.v_m_s, s.control.omega_rad_s))
+            .collect();
         let rec = ros2_bag::read(&path).unwrap();
         let out = dir.join("fig4.replay.mcap");
         let same = replay(&rec, Replayed::new, &[], Some(&out)).unwrap();

@@ -285,15 +285,18 @@ pub fn simulate(
     controller: &mut dyn Controller,
     opts: &SimOptions,
 ) -> Result<Trajectory, SimError> {
-    simulate_observed(scenario, controller, opts, &mut |_, _, _| Ok(()))
+    simulate_observed(scenario, controller, opts, &mut |_, _, _, _| Ok(()))
 }
 
 /// What [`simulate_observed`] calls after each control period: its sample, the ranges the
-/// controller got [m], and the controller.
-pub type Observer<'a> = dyn FnMut(&Sample, &[f64], &dyn Controller) -> Result<(), SimError> + 'a;
+/// controller got [m], whether the lidar took them in this period (else they are held from
+/// an earlier one), and the controller.
+pub type Observer<'a> =
+    dyn FnMut(&Sample, &[f64], bool, &dyn Controller) -> Result<(), SimError> + 'a;
 
 /// [`simulate`], calling `observe` after each control period with its sample, the ranges the
-/// controller got [m] and the controller; an error from it stops the run.
+/// controller got [m], whether they are a new scan, and the controller; an error from it
+/// stops the run.
 pub fn simulate_observed(
     scenario: &Scenario,
     controller: &mut dyn Controller,
@@ -314,7 +317,7 @@ pub fn simulate_observed(
         let t = n as f64 * h;
         let pose = (robot.pose.x, robot.pose.y, robot.pose.theta);
         let odom = (robot.odom.x, robot.odom.y, robot.odom.theta);
-        lidar.update(&caster, pose, t);
+        let scanned = lidar.update(&caster, pose, t);
         let control = controller.step(Inputs {
             odom,
             goal: scenario.goal,
@@ -329,7 +332,12 @@ pub fn simulate_observed(
             control,
             clearance_m,
         });
-        observe(&samples[samples.len() - 1], lidar.ranges(), &*controller)?;
+        observe(
+            &samples[samples.len() - 1],
+            lidar.ranges(),
+            scanned,
+            &*controller,
+        )?;
         if !(pose.0.is_finite()
             && pose.1.is_finite()
             && control.wheel_left_rad_s.is_finite()

@@ -152,13 +152,19 @@ if os.path.exists(os.path.join(OUT, "latency_rclpy.txt")):
     with open(os.path.join(OUT, "latency_rclpy.txt")) as f:
         text = f.read()
     for key, pattern in (("plain", r"node at\s+20\.0 Hz, rclpy robot: .*?\n\s+node's own figures: .*?tick cost: mean [\d.]+ us, median ([\d.]+) us"),
-                         ("record", r"node's own figures, --record: .*?tick cost: mean [\d.]+ us, median ([\d.]+) us")):
+                         ("record", r"node's own figures, --record: .*?tick cost: mean [\d.]+ us, median ([\d.]+) us"),
+                         ("record_mean", r"node's own figures, --record: .*?tick cost: mean ([\d.]+) us"),
+                         ("recording", r"node's own figures, --record: .*?recording in the tick: mean ([\d.]+) us")):
         m = re.search(pattern, text, re.S)
         if m:
             tick[key] = float(m.group(1))
 if "plain" in tick and "record" in tick:
     rows.append(("ROS 2 node tick at 20 Hz with `--record`, median", f"{tick['record']:.0f} µs",
                  "the same without recording", f"{tick['plain']:.0f} µs", f"{tick['record'] / tick['plain']:.2f}×"))
+if "record_mean" in tick and "recording" in tick:
+    rows.append(("ROS 2 node tick at 20 Hz with `--record`: its recording (encode, queue), mean",
+                 f"{tick['recording']:.1f} µs", "the whole tick, mean", f"{tick['record_mean']:.0f} µs",
+                 f"{tick['recording'] / tick['record_mean']:.3f}×"))
 for rate in (20.0, 200.0):
     if rate in rclpy_lat and rate in lat:
         rows.append((f"ROS 2 node, {rate:.0f} Hz, rclpy (Fast DDS) as the robot, median",

@@ -197,6 +197,9 @@ pub struct Stats {
     pub tick_s: Vec<f64>,
     /// Each `fmi2DoStep` call's cost (set inputs, step, get outputs) [s].
     pub step_s: Vec<f64>,
+    /// With `--record`: each tick's cost of recording (encoding and queueing its messages),
+    /// part of its tick cost [s].
+    pub record_s: Vec<f64>,
     /// For each tick that used a new scan: its publication minus the scan's header stamp
     /// [s] (both on the system clock, so meaningful when the scan's producer shares it).
     pub scan_to_twist_s: Vec<f64>,
@@ -234,7 +237,15 @@ impl std::fmt::Display for Stats {
             summary(&self.tick_s, 1e6, "us"),
             summary(&self.step_s, 1e6, "us"),
             summary(&self.scan_to_twist_s, 1e3, "ms"),
-        )
+        )?;
+        if !self.record_s.is_empty() {
+            write!(
+                f,
+                "; recording in the tick: {}",
+                summary(&self.record_s, 1e6, "us")
+            )?;
+        }
+        Ok(())
     }
 }
 
@@ -470,6 +481,7 @@ pub fn run<N: Navigator>(
         }
         next = Some(due + period);
         let woke = Instant::now();
+        let recorded_before = recorder.as_ref().map(Recorder::spent);
         let t = now;
         let taken = stamp_now(sim_now);
         let mut rec_ok = true;
@@ -581,6 +593,9 @@ pub fn run<N: Navigator>(
         }
         stats.ticks += 1;
         record(&mut stats.tick_s, (done - woke).as_secs_f64());
+        if let (Some(r), Some(before)) = (&recorder, recorded_before) {
+            record(&mut stats.record_s, (r.spent() - before).as_secs_f64());
+        }
         if let Some(s) = out.step_s {
             record(&mut stats.step_s, s);
         }

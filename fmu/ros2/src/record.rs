@@ -67,6 +67,8 @@ fn ns(t: Time) -> u64 {
 pub struct Recorder {
     bg: Background,
     ids: [u16; 11],
+    /// Time spent in [`Recorder::record`] so far (encoding and queueing).
+    spent: std::cell::Cell<std::time::Duration>,
 }
 
 impl Recorder {
@@ -99,6 +101,7 @@ impl Recorder {
         Ok(Self {
             bg: Background::start(w),
             ids,
+            spent: std::cell::Cell::new(std::time::Duration::ZERO),
         })
     }
 
@@ -111,12 +114,20 @@ impl Recorder {
         stamp: Time,
         m: &M,
     ) -> bool {
-        match encode(m) {
+        let t0 = std::time::Instant::now();
+        let ok = match encode(m) {
             Ok(cdr) => self
                 .bg
                 .send(self.ids[channel as usize], ns(log), ns(stamp), cdr),
             Err(_) => false,
-        }
+        };
+        self.spent.set(self.spent.get() + t0.elapsed());
+        ok
+    }
+
+    /// The time spent in [`Recorder::record`] so far, on the calling thread's clock.
+    pub fn spent(&self) -> std::time::Duration {
+        self.spent.get()
     }
 
     /// Writes what is queued, the summary and the index.

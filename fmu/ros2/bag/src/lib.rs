@@ -12,7 +12,8 @@
 use std::collections::{BTreeMap, HashMap};
 use std::fs::File;
 use std::path::{Path, PathBuf};
-use std::sync::mpsc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
 
 use byteorder::LittleEndian;
@@ -154,63 +155,107 @@ enum Job {
     Metadata(String, BTreeMap<String, String>),
 }
 
+/// The queue between the recording's caller and its writer thread.
+#[derive(Default)]
+struct Queue {
+    jobs: Mutex<Vec<Job>>,
+    /// Set by [`Background::finish`]: write what is queued, then the summary.
+    finish: AtomicBool,
+    /// Set by the writer on its first error: nothing more is taken.
+    failed: AtomicBool,
+}
+
+/// How often the writer thread takes what is queued.
+const DRAIN_PERIOD: std::time::Duration = std::time::Duration::from_millis(10);
+
 /// A [`BagWriter`] on a thread of its own: [`Background::send`] queues a message and returns
-/// at once. The first write error stops the writing; [`Background::finish`] returns it.
+/// at once, without a system call, so that a control loop neither waits for the disk nor
+/// wakes the writer; the writer takes what is queued every [`DRAIN_PERIOD`]. The first write
+/// error stops the writing; [`Background::finish`] returns it.
 pub struct Background {
-    tx: Option<mpsc::Sender<Job>>,
+    queue: Arc<Queue>,
     thread: Option<JoinHandle<Result<(), BagError>>>,
+}
+
+fn run_jobs(writer: &mut BagWriter, jobs: Vec<Job>) -> Result<(), BagError> {
+    for job in jobs {
+        match job {
+            Job::Message {
+                channel,
+                log_ns,
+                publish_ns,
+                cdr,
+            } => writer.write(channel, log_ns, publish_ns, &cdr)?,
+            Job::Metadata(name, entries) => writer.metadata(&name, entries)?,
+        }
+    }
+    Ok(())
 }
 
 impl Background {
     /// Moves `writer` (its channels added) to a new thread.
     pub fn start(mut writer: BagWriter) -> Self {
-        let (tx, rx) = mpsc::channel::<Job>();
+        let queue = Arc::new(Queue::default());
+        let shared = Arc::clone(&queue);
         let thread = std::thread::Builder::new()
             .name("recording".into())
             .spawn(move || {
-                for job in rx {
-                    match job {
-                        Job::Message {
-                            channel,
-                            log_ns,
-                            publish_ns,
-                            cdr,
-                        } => writer.write(channel, log_ns, publish_ns, &cdr)?,
-                        Job::Metadata(name, entries) => writer.metadata(&name, entries)?,
+                let take =
+                    || std::mem::take(&mut *shared.jobs.lock().unwrap_or_else(|e| e.into_inner()));
+                loop {
+                    let last = shared.finish.load(Ordering::Acquire);
+                    if let Err(e) = run_jobs(&mut writer, take()) {
+                        shared.failed.store(true, Ordering::Release);
+                        drop(take());
+                        return Err(e);
                     }
+                    if last {
+                        return writer.finish();
+                    }
+                    std::thread::sleep(DRAIN_PERIOD);
                 }
-                writer.finish()
             })
             .expect("spawning the recording thread");
         Self {
-            tx: Some(tx),
+            queue,
             thread: Some(thread),
         }
     }
 
+    fn push(&self, job: Job) -> bool {
+        if self.queue.failed.load(Ordering::Acquire) || self.thread.is_none() {
+            return false;
+        }
+        self.queue
+            .jobs
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .push(job);
+        true
+    }
+
     /// Queues one message ([`encode`]); false when the writer has stopped on an error.
     pub fn send(&self, channel: u16, log_ns: u64, publish_ns: u64, cdr: Vec<u8>) -> bool {
-        self.tx.as_ref().is_some_and(|tx| {
-            tx.send(Job::Message {
-                channel,
-                log_ns,
-                publish_ns,
-                cdr,
-            })
-            .is_ok()
+        self.push(Job::Message {
+            channel,
+            log_ns,
+            publish_ns,
+            cdr,
         })
     }
 
     /// Queues a metadata record.
     pub fn metadata(&self, name: &str, entries: BTreeMap<String, String>) -> bool {
-        self.tx
-            .as_ref()
-            .is_some_and(|tx| tx.send(Job::Metadata(name.into(), entries)).is_ok())
+        self.push(Job::Metadata(name.into(), entries))
     }
 
     /// Writes what is queued, then the summary and the index; the first error, if any.
     pub fn finish(mut self) -> Result<(), BagError> {
-        drop(self.tx.take());
+        self.stop()
+    }
+
+    fn stop(&mut self) -> Result<(), BagError> {
+        self.queue.finish.store(true, Ordering::Release);
         match self.thread.take().map(JoinHandle::join) {
             Some(Ok(r)) => r,
             Some(Err(_)) => Err(BagError {
@@ -224,10 +269,7 @@ impl Background {
 
 impl Drop for Background {
     fn drop(&mut self) {
-        drop(self.tx.take());
-        if let Some(t) = self.thread.take() {
-            let _ = t.join();
-        }
+        let _ = self.stop();
     }
 }
 

@@ -218,9 +218,12 @@ fn stale_input_brakes_the_robot_and_says_why_once_per_episode() {
     let mut robot = Standing::new();
     let driving =
         |b: &Bus| b.last_status == Some(0) && b.last_cmd.is_some_and(|c| c.0.linear.x > 0.0);
+    // The status, the Twist and the text come on three topics: wait for all three.
     let braked = |code: i32| {
         move |b: &Bus| {
-            b.last_status == Some(code) && b.last_cmd.is_some_and(|c| c.0.linear.x == 0.0)
+            b.last_status == Some(code)
+                && b.last_cmd.is_some_and(|c| c.0.linear.x == 0.0)
+                && b.last_text.as_deref().is_some_and(|t| t.starts_with("braking"))
         }
     };
     let within = Duration::from_secs(3);

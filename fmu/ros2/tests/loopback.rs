@@ -223,7 +223,9 @@ fn stale_input_brakes_the_robot_and_says_why_once_per_episode() {
         move |b: &Bus| {
             b.last_status == Some(code)
                 && b.last_cmd.is_some_and(|c| c.0.linear.x == 0.0)
-                && b.last_text.as_deref().is_some_and(|t| t.starts_with("braking"))
+                && b.last_text
+                    .as_deref()
+                    .is_some_and(|t| t.starts_with("braking"))
         }
     };
     let within = Duration::from_secs(3);

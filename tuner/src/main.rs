@@ -553,6 +553,14 @@ fn run_cli(cli: Cli) -> Result<()> {
     }
 }
 
+/// The file beside `input` named by its stem and `suffix`.
+fn beside(input: &Path, suffix: &str) -> PathBuf {
+    let stem = input
+        .file_stem()
+        .map_or_else(|| "recording".into(), |s| s.to_string_lossy().into_owned());
+    input.with_file_name(format!("{stem}{suffix}"))
+}
+
 /// `tuner replay`: the report on stdout; with `--check`, an error when a command differs.
 fn replay_cmd(args: ReplayArgs) -> Result<()> {
     let rec = ros2_bag::read(&args.input)?;
@@ -561,13 +569,10 @@ fn replay_cmd(args: ReplayArgs) -> Result<()> {
         overrides.extend(tuner::gains::GainsFile::load(g)?.named());
     }
     overrides.extend(args.overrides.iter().cloned());
-    let out = args.out.clone().unwrap_or_else(|| {
-        let stem = args
-            .input
-            .file_stem()
-            .map_or_else(|| "recording".into(), |s| s.to_string_lossy().into_owned());
-        args.input.with_file_name(format!("{stem}.replay.mcap"))
-    });
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| beside(&args.input, ".replay.mcap"));
     if out == args.input {
         bail!("--out {} is the recording itself", out.display());
     }
@@ -619,13 +624,10 @@ fn world_from_cmd(args: WorldFromArgs) -> Result<()> {
         ..Default::default()
     };
     let made = tuner::world_from::world_from(&rec, &options)?;
-    let out = args.out.clone().unwrap_or_else(|| {
-        let stem = args
-            .input
-            .file_stem()
-            .map_or_else(|| "recording".into(), |s| s.to_string_lossy().into_owned());
-        args.input.with_file_name(format!("{stem}-scenario.toml"))
-    });
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| beside(&args.input, "-scenario.toml"));
     let source = args.input.file_name().map_or_else(
         || "a recording".into(),
         |n| n.to_string_lossy().into_owned(),

@@ -5,20 +5,21 @@
 //! The searches work on z ∈ ℝ⁶, unbounded. Each coordinate maps onto its interval by the
 //! logistic function σ(z) = 1/(1 + e^(−z)):
 //!
-//! | z | gain | interval |
+//! | z | gain | interval (the Kobuki's defaults) |
 //! |---|---|---|
-//! | z₀ | kρ [1/s] | [0.1, 1.5] |
+//! | z₀ | kρ [1/s] | [0.1, v_max / goal.tolerance] = [0.1, 23.3] |
 //! | z₁ | kα − kρ [1/s] | [0.05, 4] |
-//! | z₂ | kβ [1/s] | [−1.5, −0.02] |
+//! | z₂ | kβ [1/s] | [−1.5, −0.001] |
 //! | z₃ | ζ [1] | [0.05, 3] |
-//! | z₄ | η [m³] | [0.01, 3] |
-//! | z₅ | Q* [m] | [0.3, 2.5] |
+//! | z₄ | η [m³] | [0.0001, 3] |
+//! | z₅ | Q* [m] | [robot.radius + filter.d_safe, 2.5] = [0.478, 2.5] |
 //!
 //! The polar law's stability conditions (kρ > 0, kβ < 0, kα > kρ) therefore hold at every
 //! point, by the transform, not by a penalty: kα is searched as the margin kα − kρ.
 //!
-//! These are the default intervals ([`COORDINATES`]); a [`Space`] may set others, which
-//! must keep every point valid ([`Space::with_bound`]).
+//! These are the default intervals ([`coordinates`], which says why each end is where it
+//! is); a [`Space`] may set others, which must keep every point valid
+//! ([`Space::with_bound`]).
 
 use std::path::Path;
 
@@ -89,25 +90,44 @@ pub struct Coordinate {
     pub margin: bool,
 }
 
-/// The coordinates of z, in [`NAMES`] order (module docs).
-pub const COORDINATES: [Coordinate; 6] = {
-    const fn c(name: &'static str, lo: f64, hi: f64, margin: bool) -> Coordinate {
-        Coordinate {
-            name,
-            lo,
-            hi,
-            margin,
-        }
-    }
+/// The smallest η of the default box [m³]: the repulsive field may be all but off, never
+/// off (η > 0).
+pub const ETA_MIN: f64 = 1e-4;
+/// The kβ nearest 0 of the default box [1/s]: the final-heading term may be all but off,
+/// never off or reversed (kβ < 0).
+pub const K_BETA_MAX: f64 = -1e-3;
+
+/// The coordinates of z, in [`NAMES`] order (module docs), for a robot with parameters `p`:
+///
+/// - kρ up to v_max / `goal.tolerance`: beyond it, v = kρρ is at v_max for every target the
+///   robot still drives to, so a larger kρ changes nothing;
+/// - Q* from `robot.radius` + `filter.d_safe`: the field reaches past the distance the
+///   velocity filter keeps, so that it acts before the filter must;
+/// - η from [`ETA_MIN`] and kβ up to [`K_BETA_MAX`]: their signs are the physics, how small
+///   they may get is the search's to find;
+/// - kα − kρ in [0.05, 4] 1/s, kβ from −1.5 1/s, ζ in [0.05, 3], η and Q* up to 3 m³ and
+///   2.5 m: the reach of the search.
+pub fn coordinates(p: &Params) -> [Coordinate; 6] {
+    let c = |name: &'static str, lo: f64, hi: f64, margin: bool| Coordinate {
+        name,
+        lo,
+        hi,
+        margin,
+    };
     [
-        c(NAMES[0], 0.1, 1.5, false),
+        c(
+            NAMES[0],
+            0.1,
+            p.limits.v_max_m_s / p.planner.goal_tolerance_m,
+            false,
+        ),
         c(NAMES[1], 0.05, 4.0, true),
-        c(NAMES[2], -1.5, -0.02, false),
+        c(NAMES[2], -1.5, K_BETA_MAX, false),
         c(NAMES[3], 0.05, 3.0, false),
-        c(NAMES[4], 0.01, 3.0, false),
-        c(NAMES[5], 0.3, 2.5, false),
+        c(NAMES[4], ETA_MIN, 3.0, false),
+        c(NAMES[5], p.robot.radius_m + p.filter.d_safe_m, 2.5, false),
     ]
-};
+}
 
 impl GainsFile {
     /// The navigator's defaults.
@@ -182,13 +202,13 @@ impl GainsFile {
 }
 
 /// The search space: the interval of each coordinate of z (module docs). The default is
-/// [`COORDINATES`]; `tune --bounds` narrows or widens an interval.
+/// [`coordinates`] of the default robot; `tune --bounds` narrows or widens an interval.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Space(pub [Coordinate; 6]);
 
 impl Default for Space {
     fn default() -> Self {
-        Space(COORDINATES)
+        Space(coordinates(&Params::default()))
     }
 }
 
@@ -341,12 +361,13 @@ mod tests {
 
     #[test]
     fn the_coordinates_are_the_gains_and_only_k_alpha_is_a_margin_over_k_rho() {
-        assert_eq!(COORDINATES.map(|c| c.name), NAMES);
+        let coordinates = coordinates(&Params::default());
+        assert_eq!(coordinates.map(|c| c.name), NAMES);
         assert_eq!(
             NAMES[0], "k_rho",
             "the margin is taken over the first coordinate"
         );
-        for c in COORDINATES {
+        for c in coordinates {
             assert_eq!(c.margin, c.name == "k_alpha", "{}", c.name);
             assert!(c.lo < c.hi, "{}", c.name);
         }

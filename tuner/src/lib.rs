@@ -2,7 +2,9 @@
 //! ([`metrics`]) and pictures ([`plot`]); and the batch tuner: the gains and their search
 //! space ([`gains`]), the cost ([`cost`]), parallel scoring on a scenario set with the
 //! in-process navigator or the packaged FMU ([`eval`], [`fmu`]), the argmin searches
-//! ([`search`]), and the outputs of a tuning run ([`report`]).
+//! ([`search`]), and the outputs of a tuning run ([`report`]); and recordings: a run as an
+//! MCAP file with ROS 2 channels ([`recording`]), a recording fed back through the navigator
+//! ([`replay`]), and the place it was made as a scenario ([`world_from`]).
 
 pub mod batch;
 pub mod checkpoint;

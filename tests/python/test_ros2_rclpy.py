@@ -73,6 +73,12 @@ def call(ros, future, timeout=5.0):
     return future.result()
 
 
+def replay(rec, *args):
+    """`tuner replay` of `rec`: its exit status and its report."""
+    out = subprocess.run([str(TUNER), "replay", str(rec), *args], capture_output=True, text=True, timeout=120)
+    return out.returncode, out.stdout + out.stderr
+
+
 def test_fig4_closed_loop_arrives_with_rplidar_scans_on_the_system_clock(ros, start_node, plant720):
     node = start_node()
     robot = Robot(ros, plant720, WORLDS / "paper-fig4.toml")
@@ -93,10 +99,12 @@ def test_fig4_closed_loop_arrives_with_rplidar_scans_on_the_system_clock(ros, st
     robot.close()
 
 
-def test_a_barn_world_is_driven_through_on_sim_time_faster_than_real_time(ros, start_node, plant720):
+def test_a_barn_world_is_driven_through_on_sim_time_faster_than_real_time(ros, start_node, plant720, tmp_path):
     """use_sim_time: the node ticks on /clock, which the robot runs at four times real time;
-    its stamps are simulated time."""
-    node = start_node("--ros-args", "-p", "use_sim_time:=true")
+    its stamps are simulated time. Its recording replays bit for bit, and becomes a world that
+    the tuner's simulation drives through."""
+    rec = tmp_path / "barn0.mcap"
+    node = start_node("--record", str(rec), "--ros-args", "-p", "use_sim_time:=true")
     robot = Robot(ros, plant720, WORLDS / "barn" / "world_0.world", start=(-2.25, 3.0, math.pi / 2), clock=True)
     goal = (-2.25, 13.0, math.pi / 2)
     t0 = time.monotonic()
@@ -112,6 +120,13 @@ def test_a_barn_world_is_driven_through_on_sim_time_faster_than_real_time(ros, s
     assert 0.0 < stamp <= robot.t + 1e-9, f"the middle goal is stamped {stamp} s, on the clock"
     assert "on /clock" in log and code == 0, log
     robot.close()
+    code, report = replay(rec, "--check")
+    assert code == 0 and "bit for bit" in report, report
+    made = tmp_path / "made" / "barn0.toml"
+    subprocess.run([str(TUNER), "world-from", str(rec), "--out", str(made)], check=True, capture_output=True)
+    run = subprocess.run([str(TUNER), "simulate", "--out", str(tmp_path / "sim"), str(made)], check=True,
+                         capture_output=True, text=True).stdout
+    assert " reached " in run, run
 
 
 def test_stale_scans_and_odometry_brake_and_driving_resumes(ros, start_node, plant720):
@@ -370,12 +385,6 @@ def read_recording(path):
         for schema, channel, message, msg in reader.iter_decoded_messages():
             topics.setdefault(channel.topic, []).append((message.log_time, message.publish_time, schema.name, msg))
     return summary, metadata, topics
-
-
-def replay(rec, *args):
-    """`tuner replay` of `rec`: its exit status and its report."""
-    out = subprocess.run([str(TUNER), "replay", str(rec), *args], capture_output=True, text=True, timeout=120)
-    return out.returncode, out.stdout + out.stderr
 
 
 def test_record_writes_what_the_node_received_and_sent_and_sigterm_closes_it(ros, start_node, plant720, fmu_path,

@@ -90,19 +90,7 @@ fn run(
     let traj = match mcap {
         None => simulate(scenario, &mut ctl, opts)?,
         Some(path) => {
-            let spec = opts.for_run(scenario).lidar;
-            let mut rec = tuner::recording::Recorder::create(path, scenario, spec, &params)?;
-            let traj = tuner::sim::simulate_observed(
-                scenario,
-                &mut ctl,
-                opts,
-                &mut |sample, ranges, scanned, c| {
-                    rec.step(sample, ranges, scanned, c.view().as_ref())
-                        .map_err(|e| tuner::SimError::Observer(Box::new(e)))
-                },
-            )?;
-            rec.finish()?;
-            traj
+            tuner::recording::simulate_recorded(path, scenario, &mut ctl, opts, &params)?
         }
     };
     let m = Metrics::of(scenario, &traj);

@@ -275,6 +275,25 @@ impl Recorder {
     }
 }
 
+/// Simulates `scenario` with `controller` (as [`crate::sim::simulate`]) and records the run
+/// into `path`; `params` are the navigator's, written as the recording's metadata.
+pub fn simulate_recorded(
+    path: &Path,
+    scenario: &Scenario,
+    controller: &mut dyn crate::sim::Controller,
+    opts: &crate::sim::SimOptions,
+    params: &navigator::Params,
+) -> Result<crate::sim::Trajectory, crate::SimError> {
+    let observer = |e: RecordingError| crate::SimError::Observer(Box::new(e));
+    let mut rec = Recorder::create(path, scenario, opts.for_run(scenario).lidar, params)
+        .map_err(observer)?;
+    let traj = crate::sim::simulate_observed(scenario, controller, opts, &mut |s, r, new, c| {
+        rec.step(s, r, new, c.view().as_ref()).map_err(observer)
+    })?;
+    rec.finish().map_err(observer)?;
+    Ok(traj)
+}
+
 /// For the tests of what reads recordings back.
 #[cfg(test)]
 pub(crate) mod testing {
@@ -282,9 +301,8 @@ pub(crate) mod testing {
 
     use models::scenario::Scenario;
 
-    use super::Recorder;
     use crate::gains::GainsFile;
-    use crate::sim::{InProcess, SimOptions, Trajectory, simulate_observed};
+    use crate::sim::{InProcess, SimOptions, Trajectory};
 
     /// The scenario file `name` of the shipped ones (`models/scenarios/…`).
     pub fn scenario(name: &str) -> Scenario {
@@ -309,15 +327,7 @@ pub(crate) mod testing {
             crate::eval::run_params(scenario, &GainsFile::defaults(), &opts, opts.lidar.beams)
                 .unwrap();
         let mut ctl = InProcess::new(params).unwrap();
-        let mut rec =
-            Recorder::create(path, scenario, opts.for_run(scenario).lidar, &params).unwrap();
-        let traj = simulate_observed(scenario, &mut ctl, &opts, &mut |s, ranges, scanned, c| {
-            rec.step(s, ranges, scanned, c.view().as_ref())
-                .map_err(|e| crate::SimError::Observer(Box::new(e)))
-        })
-        .unwrap();
-        rec.finish().unwrap();
-        traj
+        super::simulate_recorded(path, scenario, &mut ctl, &opts, &params).unwrap()
     }
 }
 

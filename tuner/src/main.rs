@@ -89,9 +89,7 @@ fn run(
     let mut ctl = InProcess::new(params)?;
     let traj = match mcap {
         None => simulate(scenario, &mut ctl, opts)?,
-        Some(path) => {
-            tuner::recording::simulate_recorded(path, scenario, &mut ctl, opts, &params)?
-        }
+        Some(path) => tuner::recording::simulate_recorded(path, scenario, &mut ctl, opts, &params)?,
     };
     let m = Metrics::of(scenario, &traj);
     Ok((traj, m, params))

@@ -39,16 +39,30 @@ pub const FRAME: &str = "odom";
 /// The recording's chunk size [bytes].
 const CHUNK_BYTES: u64 = 1 << 20;
 
-/// The channels, in the order they are added.
-#[derive(Clone, Copy)]
-enum Topic {
+/// The channels, in the order they are added (the module docs' table).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Topic {
+    /// `/scan`.
     Scan,
+    /// `/odom`.
     Odom,
+    /// `/ground_truth`.
     GroundTruth,
+    /// `/goal_pose`.
     Goal,
+    /// `/cmd_vel`.
     CmdVel,
+    /// `/navigator/status`.
     Status,
+    /// `/navigator/markers`.
     Markers,
+}
+
+impl Topic {
+    /// The channel's topic.
+    pub fn name(self) -> &'static str {
+        TOPICS[self as usize].1
+    }
 }
 
 const TOPICS: [(Topic, &str); 7] = [
@@ -285,8 +299,8 @@ pub fn simulate_recorded(
     params: &navigator::Params,
 ) -> Result<crate::sim::Trajectory, crate::SimError> {
     let observer = |e: RecordingError| crate::SimError::Observer(Box::new(e));
-    let mut rec = Recorder::create(path, scenario, opts.for_run(scenario).lidar, params)
-        .map_err(observer)?;
+    let mut rec =
+        Recorder::create(path, scenario, opts.for_run(scenario).lidar, params).map_err(observer)?;
     let traj = crate::sim::simulate_observed(scenario, controller, opts, &mut |s, r, new, c| {
         rec.step(s, r, new, c.view().as_ref()).map_err(observer)
     })?;

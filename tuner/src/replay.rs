@@ -21,6 +21,7 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
+use crate::recording::Topic;
 use kobuki_control::control::{Config, Control, Navigator, Output};
 use kobuki_control::recording;
 use ros2_bag::{BagError, BagWriter, Recorded, Recording};
@@ -155,11 +156,12 @@ impl Channels {
     /// the file is truncated.
     pub fn of(rec: &Recording) -> Result<Self, ReplayError> {
         let table = rec.metadata.get(recording::PARAMETERS);
-        let topic = |key: &str, default: &str| {
+        // The node's topic parameter, or the channel `tuner simulate --mcap` writes.
+        let topic = |key: &str, default: Topic| {
             table
                 .and_then(|t| t.get(key))
                 .map(|t| t.trim_matches('\'').to_string())
-                .unwrap_or_else(|| default.to_string())
+                .unwrap_or_else(|| default.name().to_string())
         };
         let tick_topics: Vec<String> = topics_of(rec, &type_name::<Float64>())
             .into_iter()
@@ -177,11 +179,12 @@ impl Channels {
             (_, e) => e,
         };
         Ok(Self {
-            scan: channel::<LaserScan>(rec, &topic("scan_topic", "/scan")).map_err(torn)?,
-            odom: channel::<Odometry>(rec, &topic("odom_topic", "/odom")).map_err(torn)?,
-            goal: channel::<PoseStamped>(rec, &topic("goal_topic", "/goal_pose")).map_err(torn)?,
-            cmd_vel: channel::<Twist>(rec, &topic("cmd_vel_topic", "/cmd_vel")).map_err(torn)?,
-            status: channel::<Int32>(rec, "navigator/status").ok(),
+            scan: channel::<LaserScan>(rec, &topic("scan_topic", Topic::Scan)).map_err(torn)?,
+            odom: channel::<Odometry>(rec, &topic("odom_topic", Topic::Odom)).map_err(torn)?,
+            goal: channel::<PoseStamped>(rec, &topic("goal_topic", Topic::Goal)).map_err(torn)?,
+            cmd_vel: channel::<Twist>(rec, &topic("cmd_vel_topic", Topic::CmdVel)).map_err(torn)?,
+            // Relative: the node's status under any namespace.
+            status: channel::<Int32>(rec, Topic::Status.name().trim_start_matches('/')).ok(),
             tick: tick_topics.into_iter().next(),
         })
     }
@@ -397,7 +400,7 @@ pub fn replay<N: Navigator>(
             )?;
             let cmd = w.channel::<Twist>(&channels.cmd_vel)?;
             let status =
-                w.channel::<Int32>(channels.status.as_deref().unwrap_or("/navigator/status"))?;
+                w.channel::<Int32>(channels.status.as_deref().unwrap_or(Topic::Status.name()))?;
             let entries: BTreeMap<String, String> = params
                 .iter()
                 .map(|(n, v)| (n.clone(), format!("{v:?}")))
@@ -513,7 +516,7 @@ mod tests {
         let twists: Vec<Twist> = written
             .messages
             .iter()
-            .filter(|m| m.topic == "/cmd_vel")
+            .filter(|m| m.topic == Topic::CmdVel.name())
             .map(|m| m.decode().unwrap())
             .collect();
         assert_eq!(twists.len(), commands.len());

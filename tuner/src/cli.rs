@@ -273,7 +273,7 @@ fn parse_set_replay(text: &str) -> Result<(String, f64), String> {
         .split_once('=')
         .ok_or_else(|| format!("--set `{text}`: expected NAME=VALUE"))?;
     let name = name.trim();
-    if !kobuki_control::control::Config::default().set(name, 1.0) {
+    if !kobuki_control::control::setting::ALL.contains(&name) {
         return parse_set(text);
     }
     match v.trim().parse::<f64>() {

@@ -15,7 +15,7 @@ use ros2_client::{
     qos::{Durability, History, WhenFull},
 };
 
-use crate::control::{Config, Control, Navigator};
+use crate::control::{Config, Control, Navigator, setting};
 use crate::markers;
 use crate::msgs::{
     Clock, Float64, Header, Int32, LaserScan, MarkerArray, Odometry, Path, Pose, PoseStamped,
@@ -271,28 +271,28 @@ pub fn node_parameters(cfg: &Config, topics: &Topics, use_sim_time: bool) -> Vec
     };
     vec![
         double(
-            "rate",
+            setting::RATE,
             0.5,
             1000.0,
             cfg.rate_hz,
             "Control rate: one FMU step per tick [Hz]",
         ),
         double(
-            "scan_timeout",
+            setting::SCAN_TIMEOUT,
             1e-3,
             60.0,
             cfg.scan_timeout_s,
             "Brake when no scan came for this long [s]",
         ),
         double(
-            "odom_timeout",
+            setting::ODOM_TIMEOUT,
             1e-3,
             60.0,
             cfg.odom_timeout_s,
             "Brake when no odometry came for this long [s]",
         ),
         Param {
-            name: "any_goal_frame".into(),
+            name: setting::ANY_GOAL_FRAME.into(),
             kind: Kind::Bool,
             description: "Accept goals in any frame (the node has no transforms)".into(),
             read_only: false,
@@ -300,7 +300,7 @@ pub fn node_parameters(cfg: &Config, topics: &Topics, use_sim_time: bool) -> Vec
             owner: Owner::Node,
         },
         Param {
-            name: "markers".into(),
+            name: setting::MARKERS.into(),
             kind: Kind::Bool,
             description: "Publish the RViz markers (~/markers) and the escape path (~/plan)".into(),
             read_only: false,
@@ -308,7 +308,7 @@ pub fn node_parameters(cfg: &Config, topics: &Topics, use_sim_time: bool) -> Vec
             owner: Owner::Node,
         },
         double(
-            "markers_rate",
+            setting::MARKERS_RATE,
             0.1,
             50.0,
             cfg.markers_rate_hz,

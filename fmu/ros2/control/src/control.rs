@@ -69,18 +69,42 @@ impl Default for Config {
     }
 }
 
+/// The names of the [`Config`] settings, as the node's ROS parameters name them.
+pub mod setting {
+    /// [`super::Config::rate_hz`].
+    pub const RATE: &str = "rate";
+    /// [`super::Config::scan_timeout_s`].
+    pub const SCAN_TIMEOUT: &str = "scan_timeout";
+    /// [`super::Config::odom_timeout_s`].
+    pub const ODOM_TIMEOUT: &str = "odom_timeout";
+    /// [`super::Config::any_goal_frame`].
+    pub const ANY_GOAL_FRAME: &str = "any_goal_frame";
+    /// [`super::Config::markers`].
+    pub const MARKERS: &str = "markers";
+    /// [`super::Config::markers_rate_hz`].
+    pub const MARKERS_RATE: &str = "markers_rate";
+    /// All of them.
+    pub const ALL: [&str; 6] = [
+        RATE,
+        SCAN_TIMEOUT,
+        ODOM_TIMEOUT,
+        ANY_GOAL_FRAME,
+        MARKERS,
+        MARKERS_RATE,
+    ];
+}
+
 impl Config {
-    /// Sets the setting named `name` as the node's ROS parameter of that name (`rate`,
-    /// `scan_timeout`, `odom_timeout`, `any_goal_frame`, `markers`, `markers_rate`;
-    /// Booleans as 0 or 1) to `v`, unchecked. False when `name` is none of them.
+    /// Sets the setting `name` ([`setting`]; Booleans as 0 or 1) to `v`, unchecked. False
+    /// when `name` is none of them.
     pub fn set(&mut self, name: &str, v: f64) -> bool {
         match name {
-            "rate" => self.rate_hz = v,
-            "scan_timeout" => self.scan_timeout_s = v,
-            "odom_timeout" => self.odom_timeout_s = v,
-            "any_goal_frame" => self.any_goal_frame = v != 0.0,
-            "markers" => self.markers = v != 0.0,
-            "markers_rate" => self.markers_rate_hz = v,
+            setting::RATE => self.rate_hz = v,
+            setting::SCAN_TIMEOUT => self.scan_timeout_s = v,
+            setting::ODOM_TIMEOUT => self.odom_timeout_s = v,
+            setting::ANY_GOAL_FRAME => self.any_goal_frame = v != 0.0,
+            setting::MARKERS => self.markers = v != 0.0,
+            setting::MARKERS_RATE => self.markers_rate_hz = v,
             _ => return false,
         }
         true

@@ -237,34 +237,22 @@ pub struct WorldFromArgs {
 
 /// `--resolution`: (0, 1] m.
 fn parse_resolution(v: &str) -> Result<f64, String> {
-    v.parse::<f64>()
-        .ok()
-        .filter(|m| m.is_finite() && *m > 0.0 && *m <= 1.0)
-        .ok_or_else(|| format!("--resolution {v} is invalid: valid range is (0, 1] m"))
+    positive_up_to(v, "--resolution", 1.0, "(0, 1] m")
 }
 
 /// `--min-hits`: 1 to 1000.
 fn parse_min_hits(v: &str) -> Result<usize, String> {
-    v.parse()
-        .ok()
-        .filter(|n| (1..=1000).contains(n))
-        .ok_or_else(|| format!("--min-hits {v} is invalid: valid range is [1, 1000]"))
+    whole_in(v, "--min-hits", 1, 1000)
 }
 
 /// `--tolerance`: (0, 10] m.
 fn parse_tolerance(v: &str) -> Result<f64, String> {
-    v.parse::<f64>()
-        .ok()
-        .filter(|m| m.is_finite() && *m > 0.0 && *m <= 10.0)
-        .ok_or_else(|| format!("--tolerance {v} is invalid: valid range is (0, 10] m"))
+    positive_up_to(v, "--tolerance", 10.0, "(0, 10] m")
 }
 
 /// `--time-limit`: (0, 1e6] s.
 fn parse_time_limit(v: &str) -> Result<f64, String> {
-    v.parse::<f64>()
-        .ok()
-        .filter(|t| t.is_finite() && *t > 0.0 && *t <= 1e6)
-        .ok_or_else(|| format!("--time-limit {v} is invalid: valid range is (0, 1e6] s"))
+    positive_up_to(v, "--time-limit", 1e6, "(0, 1e6] s")
 }
 
 /// `--set` of `replay`: a navigator parameter ([`parse_set`]) or one of the node's settings.
@@ -286,10 +274,7 @@ fn parse_set_replay(text: &str) -> Result<(String, f64), String> {
 
 /// `--threads`: 1 to 1024.
 fn parse_threads(v: &str) -> Result<usize, String> {
-    v.parse()
-        .ok()
-        .filter(|n| (1..=1024).contains(n))
-        .ok_or_else(|| format!("--threads {v} is invalid: valid range is [1, 1024]"))
+    whole_in(v, "--threads", 1, 1024)
 }
 
 /// `--seed`: any u64.
@@ -308,18 +293,29 @@ fn parse_evals(v: &str) -> Result<usize, String> {
 
 /// `--seeds`: a whole number in [1, 1000].
 fn parse_seeds(v: &str) -> Result<usize, String> {
-    v.parse()
-        .ok()
-        .filter(|n| (1..=1000).contains(n))
-        .ok_or_else(|| format!("--seeds {v} is invalid: valid range is [1, 1000]"))
+    whole_in(v, "--seeds", 1, 1000)
 }
 
 /// `--clearance-floor`: a distance in (0, 1] m.
 fn parse_floor(v: &str) -> Result<f64, String> {
+    positive_up_to(v, "--clearance-floor", 1.0, "(0, 1] m")
+}
+
+/// `v` as a number in (0, `max`] for `option`, or the error naming the option, the value
+/// and `range`, the interval as the error shows it.
+fn positive_up_to(v: &str, option: &str, max: f64, range: &str) -> Result<f64, String> {
     v.parse::<f64>()
         .ok()
-        .filter(|m| m.is_finite() && *m > 0.0 && *m <= 1.0)
-        .ok_or_else(|| format!("--clearance-floor {v} is invalid: valid range is (0, 1] m"))
+        .filter(|x| x.is_finite() && *x > 0.0 && *x <= max)
+        .ok_or_else(|| format!("{option} {v} is invalid: valid range is {range}"))
+}
+
+/// `v` as a whole number in [`lo`, `hi`] for `option`, or the error naming them.
+fn whole_in(v: &str, option: &str, lo: usize, hi: usize) -> Result<usize, String> {
+    v.parse()
+        .ok()
+        .filter(|n| (lo..=hi).contains(n))
+        .ok_or_else(|| format!("{option} {v} is invalid: valid range is [{lo}, {hi}]"))
 }
 
 /// `--time`: a positive, finite number of seconds.
@@ -330,7 +326,6 @@ fn parse_time(v: &str) -> Result<f64, String> {
         .ok_or_else(|| format!("--time {v} is invalid: valid range is > 0 s"))
 }
 
-/// `--solver`: a search by its name.
 /// `NAME=LO:HI` of `--bounds`.
 fn parse_bounds(text: &str) -> Result<(String, f64, f64), String> {
     let bad = || format!("--bounds `{text}` is invalid: expected NAME=LO:HI, e.g. k_rho=0.2:2.5");
@@ -342,6 +337,7 @@ fn parse_bounds(text: &str) -> Result<(String, f64, f64), String> {
     Ok((name.trim().to_string(), lo, hi))
 }
 
+/// `--solver`: a search by its name.
 fn parse_solver(v: &str) -> Result<tuner::search::Solver, tuner::search::SearchError> {
     tuner::search::Solver::from_name(v)
 }

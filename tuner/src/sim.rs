@@ -12,7 +12,6 @@ use models::lidar::{Lidar, LidarSpec};
 use models::profile::{CommandDelay, Profile};
 use models::raycast::RayCaster;
 use models::scenario::Scenario;
-use navigator::geometry::pose2;
 use navigator::params::UnknownParameter;
 use navigator::{Navigator, ParamError, Params};
 
@@ -94,13 +93,7 @@ impl InProcess {
 
 impl Controller for InProcess {
     fn step(&mut self, inputs: Inputs<'_>) -> Result<Control, SimError> {
-        let (odom, goal, ranges, h_s) = (inputs.odom, inputs.goal, inputs.ranges, inputs.h_s);
-        let out = self.nav.step(
-            pose2(odom.0, odom.1, odom.2),
-            pose2(goal.0, goal.1, goal.2),
-            ranges,
-            h_s,
-        );
+        let out = inputs.step(&mut self.nav);
         let control = Control::of(&self.nav, &out);
         self.last = Some(out);
         Ok(control)

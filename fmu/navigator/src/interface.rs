@@ -17,7 +17,7 @@
 use Access::{Boolean, Integer, Pose, Real, RealArray, Scan};
 use Ref::{AfterScan, At};
 
-use crate::geometry::{Planar, Point2};
+use crate::geometry::{Planar, Point2, pose2};
 use crate::{Navigator, Status, StepOutput};
 
 /// The navigator FMU's `modelIdentifier`: its binary's name and, with `.fmu`, its file's.
@@ -289,6 +289,17 @@ impl Inputs<'_> {
     pub fn poses(&self) -> [f64; 6] {
         let (o, g) = (self.odom, self.goal);
         [o.0, o.1, o.2, g.0, g.1, g.2]
+    }
+
+    /// One step of `nav` in-process on these inputs, as the FMU makes it.
+    pub fn step(&self, nav: &mut Navigator) -> StepOutput {
+        let (o, g) = (self.odom, self.goal);
+        nav.step(
+            pose2(o.0, o.1, o.2),
+            pose2(g.0, g.1, g.2),
+            self.ranges,
+            self.h_s,
+        )
     }
 }
 

@@ -3,7 +3,6 @@
 
 use std::f64::consts::TAU;
 
-use navigator::geometry::pose2;
 use navigator::interface::Inputs;
 use navigator::{Navigator as Library, Params};
 
@@ -54,13 +53,7 @@ impl Navigator for InProcess {
     }
 
     fn step(&mut self, _t_s: f64, inputs: Inputs<'_>) -> Result<Step, String> {
-        let (o, g) = (inputs.odom, inputs.goal);
-        let out = self.nav.step(
-            pose2(o.0, o.1, o.2),
-            pose2(g.0, g.1, g.2),
-            inputs.ranges,
-            inputs.h_s,
-        );
+        let out = inputs.step(&mut self.nav);
         Ok(Step::of(&self.nav, &out))
     }
 

@@ -48,7 +48,8 @@ def test_libcosim_runs_the_system_to_the_fig4_goal(fmu_path):
         assert execution.step()
         x, y, clearance = observer.last_real_values(plant, [pv["pose.x"], pv["pose.y"], pv["clearance"]])
         assert not observer.last_boolean_values(plant, [pv["collision"]])[0], (x, y)
-        assert observer.last_integer_values(nav, [nv["status.code"]])[0] in (0, 1)
+        # Driving, arrived, or escaping (the planner takes the detours round the boxes).
+        assert observer.last_integer_values(nav, [nv["status.code"]])[0] in (0, 1, 4)
         min_clearance = min(min_clearance, clearance)
         if math.hypot(x - 4.0, y) < 0.1:
             reached = True

@@ -1,6 +1,6 @@
 //! The escape on the shipped hard scenarios: traps are left and goals reached, an enclosed
 //! goal ends in status 2, the Ge–Cui variant reaches a goal beside a post, and where no trap
-//! exists the trajectory is the paper method's, bit for bit.
+//! is declared the trajectory is the paper method's, bit for bit.
 
 use std::path::Path;
 
@@ -88,16 +88,41 @@ fn ge_cui_reaches_a_goal_beside_a_post_where_the_classic_field_stalls() {
 
 #[test]
 fn without_a_trap_the_paper_trajectory_is_unchanged_bit_for_bit() {
-    for rel in ["paper-fig2.toml", "paper-fig4.toml"] {
+    // Fig. 2 has no obstacle, so no return is ever in the trap's reach; on Fig. 4 the plain
+    // field never goes 2 s without progress.
+    for (rel, window_s) in [("paper-fig2.toml", None), ("paper-fig4.toml", Some(2.0))] {
         let s = load(rel);
-        let (on, m) = run_with(&s, |p| p.escape.enabled = true);
-        let (off, _) = run_with(&s, |p| p.escape.enabled = false);
+        let window = |p: &mut Params| {
+            if let Some(w) = window_s {
+                p.escape.window_s = w;
+            }
+        };
+        let (on, m) = run_with(&s, |p| {
+            window(p);
+            p.escape.enabled = true;
+        });
+        let (off, _) = run_with(&s, |p| {
+            window(p);
+            p.escape.enabled = false;
+        });
         assert!(m.success, "{rel}: {m:?}");
         assert_eq!(on.samples.len(), off.samples.len(), "{rel}");
         for (a, b) in on.samples.iter().zip(&off.samples) {
             assert_eq!(a, b, "{rel}: trajectories differ at t = {} s", a.t_s);
         }
     }
+}
+
+#[test]
+fn on_fig_4_the_default_window_takes_the_detours_sooner() {
+    // Going round the boxes the goal distance stalls for longer than `escape.window`, so the
+    // planner takes over there: the goal is reached, without touching, and sooner.
+    let s = load("paper-fig4.toml");
+    let (t, on) = run_with(&s, |_| {});
+    let (_, off) = run_with(&s, |p| p.escape.enabled = false);
+    assert!(on.success && !on.collision && off.success, "{on:?} {off:?}");
+    assert!(t.samples.iter().any(|x| x.control.status == 4));
+    assert!(on.time_s < off.time_s, "{on:?} {off:?}");
 }
 
 #[test]

@@ -418,7 +418,7 @@ impl Navigator {
             &self.obstacles,
         );
         let track = self.track(pose, goal, h_s);
-        let decision = self.escape_decision(ranges, pose, goal, &track, h_s);
+        let decision = self.escape_decision(ranges, pose, goal, &track, nearest, h_s);
         let aim = self.aim(pose, goal, &field, nearest, decision, &track);
         let arrived = track.goal_distance_m <= p.planner.goal_tolerance_m
             && track.heading_error_rad.abs() <= p.planner.goal_heading_tolerance_rad;
@@ -536,6 +536,7 @@ impl Navigator {
         pose: Pose2,
         goal: Pose2,
         track: &Track,
+        nearest_m: f64,
         h_s: f64,
     ) -> escape::Decision {
         let p = &self.params;
@@ -561,6 +562,7 @@ impl Navigator {
             goal_distance_m: track.goal_distance_m,
             best_distance_m: self.memory.best_distance_m,
             since_progress_s: track.since_progress_s,
+            nearest_obstacle_m: nearest_m,
         };
         let clock = escape::Clock {
             time_s: self.memory.time_s,
@@ -681,7 +683,7 @@ impl Navigator {
 
     /// The plain method's status: stuck after `stuck.window` without progress.
     fn plain_status(&self, since_progress_s: f64) -> Status {
-        if since_progress_s >= self.params.planner.stuck_window_s {
+        if since_progress_s >= self.params.planner.stuck_window_s - escape::CLOCK_TOLERANCE_S {
             Status::Stuck
         } else {
             Status::Driving

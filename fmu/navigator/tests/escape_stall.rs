@@ -6,14 +6,18 @@ use navigator::escape::Mode;
 use navigator::geometry::{Pose2, pose2};
 use navigator::{Navigator, Params};
 
-/// The times [s] at which a robot whose odometry never moves (its wheels slip, say) is first
-/// escaping and first has a passage closed.
+/// The times [s] at which a robot whose odometry never moves (its wheels slip, say) beside
+/// a wall behind it, within Q*, is first escaping and first has a passage closed.
 fn trap_and_first_closure(window_s: f64, stall_s: f64) -> (f64, f64) {
     let mut p = Params::with_beams(360);
     p.escape.window_s = window_s;
     p.escape.stall_s = stall_s;
     let mut nav = Navigator::new(p).unwrap();
-    let ranges = vec![f64::INFINITY; 360];
+    // Beam i points at −π + i°: returns 0.8 m away behind the robot.
+    let mut ranges = vec![f64::INFINITY; 360];
+    for i in (0..20).chain(340..360) {
+        ranges[i] = 0.8;
+    }
     let goal = pose2(5.0, 0.0, 0.0);
     let h = 0.05;
     let (mut trapped, mut closed) = (None, None);
@@ -28,6 +32,21 @@ fn trap_and_first_closure(window_s: f64, stall_s: f64) -> (f64, f64) {
         }
     }
     (trapped.expect("trapped"), closed.expect("a passage closed"))
+}
+
+#[test]
+fn no_progress_with_no_return_within_reach_is_no_trap() {
+    // Turning from rest or a slow final approach in the open: the plain field has no
+    // minimum but the goal there, so the escape leaves it in charge.
+    let p = Params::with_beams(360);
+    assert_eq!(navigator::escape::trap_reach_m(&p), p.gains.q_star_m);
+    let mut nav = Navigator::new(p).unwrap();
+    let mut ranges = vec![f64::INFINITY; 360];
+    ranges[0] = p.gains.q_star_m + 0.05;
+    for _ in 0..400 {
+        nav.step(Pose2::default(), pose2(5.0, 0.0, 0.0), &ranges, 0.05);
+        assert_eq!(nav.escape().mode(), Mode::Plain);
+    }
 }
 
 #[test]

@@ -118,8 +118,8 @@ fn stale_scans_and_odometry_brake_after_their_timeouts_and_each_episode_logs_onc
     assert!(
         o[..first]
             .iter()
-            // The odometry here stands still, so after `escape.window` (2 s) without
-            // progress the FMU escapes (status 4): still driving.
+            // The odometry here stands still, so after `escape.window` without progress
+            // the FMU may escape (status 4): still driving.
             .all(|o| (o.status == 0 || o.status == 4) && o.twist.linear.x > 0.0)
     );
     assert!(

@@ -12,7 +12,8 @@
 //! # Trap detection and the modes
 //! * **Plain:** the paper's method. A trap is declared when the best goal distance has not
 //!   shrunk by `stuck.progress` for `escape.window` (the progress tracker restarts with a new
-//!   goal and in the final rotation).
+//!   goal and in the final rotation) while a return lies within [`trap_reach_m`]: where no
+//!   obstacle acts on the field or the filter, slow progress is no trap.
 //! * **Escaping** (`status.code` 4): middle goals from the navigation function. Control
 //!   returns to the plain field when the goal distance is `escape.leave` below the best one
 //!   at the trap *and* the straight segment to the goal is free on the map (every sample has
@@ -58,6 +59,25 @@ use crate::memory::{MemoryError, ReadExt, Reader, Writer};
 use crate::params::{EscapeParams, Lidar, Params};
 use crate::scan::{BeamTable, is_return};
 
+/// The timers' tolerance [s]: a timer that is due within it is due. The clock sums step
+/// sizes that hosts derive from times in whole nanoseconds (ROS time, FMI communication
+/// points), so the same run reaches a timer's end a rounding error early or late, and a
+/// decision must not hang on that.
+pub const CLOCK_TOLERANCE_S: f64 = 1e-9;
+
+/// How near the nearest return must be for a lack of progress to be a trap [m]: within
+/// Q*, where the repulsive field acts, or where the velocity filter can hold the robot back
+/// (`filter.d_safe` from the look-ahead point, measured from the lidar). Farther out the
+/// plain field is the attractive one alone, whose only minimum is the goal, and the filter
+/// leaves the robot free, so slow progress there (turning from rest, a slow final approach)
+/// is no trap.
+pub fn trap_reach_m(params: &Params) -> f64 {
+    let filter_m = params.filter.d_safe_m
+        + params.filter.lookahead_m
+        + params.lidar.mount.position().coords.norm();
+    params.gains.q_star_m.max(filter_m)
+}
+
 /// Which behaviour is in charge.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 #[repr(u8)]
@@ -94,6 +114,9 @@ pub struct Progress {
     pub best_distance_m: f64,
     /// Time since the best goal distance last shrank by `stuck.progress` [s].
     pub since_progress_s: f64,
+    /// Distance from where the scan was taken to its nearest return [m]
+    /// (`lidar.range_max` without one).
+    pub nearest_obstacle_m: f64,
 }
 
 /// The navigator's clock at this step.
@@ -295,6 +318,7 @@ impl Escape {
             goal_distance_m: goal_m,
             best_distance_m: best_m,
             since_progress_s,
+            nearest_obstacle_m,
         } = progress;
         let Clock { time_s, h_s } = clock;
         let p = &params.escape;
@@ -308,7 +332,10 @@ impl Escape {
         match self.mode {
             Mode::Unreachable | Mode::BudgetSpent => return Decision::Stop,
             Mode::Plain => {
-                if since_progress_s < p.window_s || grid.cell_of(q).is_none() {
+                if since_progress_s < p.window_s - CLOCK_TOLERANCE_S
+                    || nearest_obstacle_m > trap_reach_m(params)
+                    || grid.cell_of(q).is_none()
+                {
                     return Decision::Plain;
                 }
                 self.mode = Mode::Escaping;
@@ -339,7 +366,7 @@ impl Escape {
                 if (q - self.anchor).norm() > progress_m {
                     self.anchor = q;
                     self.anchor_s = time_s;
-                } else if time_s - self.anchor_s >= p.stall_s {
+                } else if time_s - self.anchor_s >= p.stall_s - CLOCK_TOLERANCE_S {
                     // The robot cannot pass where the route leads (the velocity filter keeps
                     // more clearance than the map): close that passage and plan again.
                     if let Some((at, _)) = grid.descend(q, grid.inflation_m()) {
@@ -351,7 +378,7 @@ impl Escape {
                 }
             }
         }
-        let due = time_s - self.planned_at_s >= p.replan_s;
+        let due = time_s - self.planned_at_s >= p.replan_s - CLOCK_TOLERANCE_S;
         if !grid.has_plan() || grid.entry_at(q).is_none() || (!grid.fresh() && due) {
             grid.plan(goal.position(), q);
             self.planned_at_s = time_s;

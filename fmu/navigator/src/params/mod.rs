@@ -227,7 +227,7 @@ impl Default for EscapeParams {
     fn default() -> Self {
         Self {
             enabled: true,
-            window_s: 2.0,
+            window_s: 0.5,
             stall_s: 2.0,
             cell_m: 0.1,
             margin_m: 3.0,

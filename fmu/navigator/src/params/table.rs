@@ -263,7 +263,7 @@ pub const TABLE: &[Spec] = &[
     real!("filter.d_safe", filter.d_safe_m, M, Positive, Tunable, "Safety rows: distance the safety point keeps from every obstacle return [m]"),
     boolean!("filter.cbf", filter.cbf, Tunable, "Safety rows (control barrier function) in the QP filter"),
     boolean!("escape.enabled", escape.enabled, Tunable, "Local-minimum escape on (a navigation function on a map of the scans takes over when the field is trapped); off: the paper's plain method"),
-    real!("escape.window", escape.window_s, S, Positive, Tunable, "A trap: the goal distance has not shrunk by stuck.progress for this long [s]"),
+    real!("escape.window", escape.window_s, S, Positive, Tunable, "A trap: the goal distance has not shrunk by stuck.progress for this long, with a return within Q* or the filter's reach [s]"),
     real!("escape.cell", escape.cell_m, M, Closed(0.02, 1.0), Tunable, "Map cell side; a new goal starts a new map [m]"),
     real!("escape.margin", escape.margin_m, M, Closed(0.0, 100.0), Tunable, "The map covers the box around start and goal grown by this on each side [m]"),
     real!("escape.map_range", escape.map_range_m, M, Positive, Tunable, "Returns farther than this are not mapped [m]"),

@@ -91,7 +91,21 @@ impl BeamTable {
 
 /// True when `a` is `b` bit for bit: the lidar's scan held between its updates.
 pub fn same_scan(a: &[f64], b: &[f64]) -> bool {
-    a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
+    // Eight beams at a time, their bit differences or'ed without a branch, so that the
+    // comparison runs in vector registers; a new scan usually differs in the first eight.
+    const LANES: usize = 8;
+    let differ = |x: &[f64], y: &[f64]| {
+        x.iter()
+            .zip(y)
+            .fold(0u64, |acc, (p, q)| acc | (p.to_bits() ^ q.to_bits()))
+            != 0
+    };
+    if a.len() != b.len() {
+        return false;
+    }
+    let (a8, b8) = (a.chunks_exact(LANES), b.chunks_exact(LANES));
+    let (ra, rb) = (a8.remainder(), b8.remainder());
+    !a8.zip(b8).any(|(x, y)| differ(x, y)) && !differ(ra, rb)
 }
 
 /// True when `r` [m] is a real return for this lidar.
@@ -287,6 +301,25 @@ mod tests {
     use super::*;
     use crate::geometry::pose2;
     use std::f64::consts::PI;
+
+    #[test]
+    fn a_held_scan_is_the_same_bit_for_bit_and_any_changed_beam_is_not() {
+        let a: Vec<f64> = (0..363).map(|i| 0.5 + 0.01 * i as f64).collect();
+        assert!(same_scan(&a, &a.clone()));
+        for i in [0, 7, 8, 200, 359, 360, 362] {
+            for v in [a[i] + 1e-12, -a[i], f64::NAN, f64::INFINITY] {
+                let mut b = a.clone();
+                b[i] = v;
+                assert!(!same_scan(&a, &b), "beam {i} = {v}");
+            }
+        }
+        let (zero, minus_zero) = (vec![0.0; 9], vec![-0.0; 9]);
+        assert!(!same_scan(&zero, &minus_zero));
+        let nan = vec![f64::NAN; 9];
+        assert!(same_scan(&nan, &nan.clone()));
+        assert!(!same_scan(&a, &a[..362]));
+        assert!(same_scan(&[], &[]));
+    }
 
     fn run(ranges: &[f64], lidar: &Lidar, pose: Pose2) -> (Vec<Obstacle>, f64) {
         let mut t = BeamTable::default();

@@ -30,7 +30,10 @@
 //! either it reaches the goal, or it sees an occupied cell on that path and the map changes.
 //! Each return to the plain field happens at a goal distance `escape.leave` below the
 //! previous trap's best, so there can be only finitely many, and the last episode either
-//! arrives in the plain field or ends in an escape.
+//! arrives in the plain field or ends in an escape. In the plain field a stall with a
+//! return within the trap's reach is a trap. Out of every return's reach the field is the
+//! attractive one alone and the filter's safety rows cannot hold the robot, so the polar
+//! law's convergence (the paper's) brings it toward the goal, and no stall lasts there.
 //!
 //! The map is not a set that only grows: a cell that later beams see through loses its
 //! evidence and is cleared ([`Grid`]), so that noisy returns and obstacles smeared by

@@ -3,7 +3,7 @@
 //! - this module: the grid's geometry (cells, their centres and neighbours) and its state;
 //! - [`evidence`]: the map, each cell's evidence from the scans;
 //! - [`clearance`]: each cell's distance to the nearest occupied cell;
-//! - [`plan`]: the navigation function (Dijkstra with a bucket queue) and its descent;
+//! - [`plan`]: the navigation function (A* toward the robot, a bucket queue), its descent;
 //! - [`codec`]: the grid in the navigator's memory bytes.
 //!
 //! For each goal, a grid of `escape.cell` squares covers the box around the start position
@@ -67,6 +67,8 @@ pub struct Grid {
     plan: Option<PlanInputs>,
     /// Bucket queue, scratch.
     buckets: Vec<Vec<u32>>,
+    /// The search's seed cells and their keys (buffer).
+    seeds: Vec<(u32, u32)>,
 }
 
 impl Grid {
@@ -132,6 +134,7 @@ impl Grid {
             band_costs: Vec::new(),
             plan: None,
             buckets: Vec::new(),
+            seeds: Vec::new(),
         };
         grid.band_costs = band_table(band_mm);
         grid

@@ -1,6 +1,6 @@
 //! The navigation function.
 //! A cell is *passable* when its clearance is at least `escape.inflation`. Unknown cells are
-//! free (the free-space assumption). The cost to the goal is computed by Dijkstra's algorithm
+//! free (the free-space assumption). The cost to the goal is computed by a best-first search
 //! with integer edge costs (10 straight, 14 diagonal, no corner cutting) and a bucket queue,
 //! from the passable cells within `escape.inflation` of the goal. Entering a cell whose
 //! clearance lies within `escape.band` beyond the inflation costs up to 5× more, so that the
@@ -10,8 +10,12 @@
 //! the segment to it; a descent that reaches a seed cell targets the goal pose itself.
 //!
 //! The field is recomputed when new cells were marked, at most once per `escape.replan`,
-//! and right away when the robot's cell has no cost. The search stops once the robot's cell
-//! and a margin around it are settled.
+//! and right away when the robot's cell has no cost. The search is A* from the goal toward
+//! the robot's cell (the octile distance to it is the heuristic, which no move beats), and
+//! it stops once the robot's neighbourhood is reached, with a margin: it settles the cells
+//! around the cheapest routes to the robot, not the whole grid. A cell it reached but did
+//! not settle keeps a cost that a neighbour's settled one gave it, so the field still has
+//! no local minima.
 
 use super::Grid;
 use crate::geometry::Point2;
@@ -92,22 +96,21 @@ impl Grid {
     pub(super) fn search(&mut self, goal: Point2<f64>, robot_cell: usize) {
         self.cost.fill(UNSET);
         let max_edge = DIAGONAL * BAND_FACTOR;
+        let nx = self.nx;
+        let (rx, ry) = (robot_cell % nx, robot_cell / nx);
+        // A* toward the robot: a cell is queued by its cost plus the octile distance to the
+        // robot's cell, a lower bound of the rest that no move can beat (every entry costs
+        // at least its base), so each popped cell's cost is final.
+        let octile = |ix: usize, iy: usize| {
+            let (dx, dy) = (ix.abs_diff(rx), iy.abs_diff(ry));
+            let (lo, hi) = (dx.min(dy) as u32, dx.max(dy) as u32);
+            DIAGONAL * lo + STRAIGHT * (hi - lo)
+        };
+        let to_robot = |c: usize| octile(c % nx, c / nx);
         // Seeds: passable cells within the inflation of the goal, at their straight-line cost.
         let seed_reach = self.seed_reach_m();
         let k = (seed_reach / self.cell_m).ceil() as i32;
-        let max_seed =
-            (f64::from(k) * std::f64::consts::SQRT_2 * f64::from(STRAIGHT)).ceil() as u32;
-        // A power of two, so that a cost's slot is a mask; more than the largest edge, so
-        // that the slots in use never wrap onto each other.
-        let ring = (max_edge.max(max_seed) as usize + 1).next_power_of_two();
-        let slot_of = |cost: u32| cost as usize & (ring - 1);
-        if self.buckets.len() != ring {
-            self.buckets = vec![Vec::new(); ring];
-        }
-        for b in &mut self.buckets {
-            b.clear();
-        }
-        let mut queued = 0usize;
+        self.seeds.clear();
         if let Some(g) = self.cell_of(goal) {
             for dy in -k..=k {
                 for dx in -k..=k {
@@ -121,34 +124,60 @@ impl Grid {
                     let cost = (d / self.cell_m * f64::from(STRAIGHT)).round() as u32;
                     if cost < self.cost[c] {
                         self.cost[c] = cost;
-                        self.buckets[slot_of(cost)].push(c as u32);
-                        queued += 1;
+                        self.seeds.push((c as u32, cost + to_robot(c)));
                     }
                 }
             }
         }
-        // Stop once the robot's neighbourhood is settled and a margin beyond it.
+        let Some(first) = self.seeds.iter().map(|&(_, key)| key).min() else {
+            return;
+        };
+        let spread = self
+            .seeds
+            .iter()
+            .map(|&(_, key)| key - first)
+            .max()
+            .unwrap_or(0);
+        // A power of two, so that a key's slot is a mask; more than a key can rise in one
+        // move (an entry plus a straight move's change of the distance) and than the seeds'
+        // spread, so that the slots in use never wrap onto each other.
+        let ring = ((max_edge + DIAGONAL).max(spread) as usize + 1).next_power_of_two();
+        let slot_of = |key: u32| key as usize & (ring - 1);
+        if self.buckets.len() != ring {
+            self.buckets = vec![Vec::new(); ring];
+        }
+        for b in &mut self.buckets {
+            b.clear();
+        }
+        let mut queued = 0usize;
+        for i in 0..self.seeds.len() {
+            let (c, key) = self.seeds[i];
+            if self.cost[c as usize] + to_robot(c as usize) == key {
+                self.buckets[slot_of(key)].push(c);
+                queued += 1;
+            }
+        }
+        // Stop once the robot's neighbourhood is reached, with a margin for its cells.
         let settle_radius = self.entry_radius();
-        let (rx, ry) = (robot_cell % self.nx, robot_cell / self.nx);
-        let nx = self.nx;
         let mut stop_at = UNSET;
-        let mut current: u32 = 0;
+        let mut current = first;
         while queued > 0 && current <= stop_at {
             let slot = slot_of(current);
             while let Some(c) = self.buckets[slot].pop() {
                 queued -= 1;
                 let c = c as usize;
-                if self.cost[c] != current {
-                    continue; // stale entry
-                }
                 // The cell's coordinates, by one division.
                 let iy = c / nx;
                 let ix = c - iy * nx;
+                let here = self.cost[c];
+                if here + octile(ix, iy) != current {
+                    continue; // stale entry
+                }
                 if stop_at == UNSET
                     && ix.abs_diff(rx) <= settle_radius
                     && iy.abs_diff(ry) <= settle_radius
                 {
-                    stop_at = current + max_edge * (settle_radius as u32 + 10);
+                    stop_at = current + max_edge * settle_radius as u32;
                 }
                 // The straight neighbours (+x, −x, +y, −y, NEIGHBOURS' order) by index
                 // arithmetic, and which of them are inside the grid and passable: a diagonal
@@ -184,10 +213,12 @@ impl Grid {
                         }
                         n
                     };
-                    let next = current + self.entry_cost(n, k >= 4);
+                    let next = here + self.entry_cost(n, k >= 4);
                     if next < self.cost[n] {
                         self.cost[n] = next;
-                        self.buckets[slot_of(next)].push(n as u32);
+                        let (dx, dy) = (NEIGHBOURS[k].0 as isize, NEIGHBOURS[k].1 as isize);
+                        let h = octile(ix.wrapping_add_signed(dx), iy.wrapping_add_signed(dy));
+                        self.buckets[slot_of(next + h)].push(n as u32);
                         queued += 1;
                     }
                 }

@@ -139,7 +139,7 @@ impl Grid {
             .max()
             .unwrap_or(0);
         // A power of two, so that a key's slot is a mask; more than a key can rise in one
-        // move (an entry plus a straight move's change of the distance) and than the seeds'
+        // move (an entry plus the move's change of the distance) and than the seeds'
         // spread, so that the slots in use never wrap onto each other.
         let ring = ((max_edge + DIAGONAL).max(spread) as usize + 1).next_power_of_two();
         let slot_of = |key: u32| key as usize & (ring - 1);

@@ -683,12 +683,23 @@ impl Navigator {
 
     /// The plain method's status: stuck after `stuck.window` without progress.
     fn plain_status(&self, since_progress_s: f64) -> Status {
-        if since_progress_s >= self.params.planner.stuck_window_s - escape::CLOCK_TOLERANCE_S {
+        if due(since_progress_s, self.params.planner.stuck_window_s) {
             Status::Stuck
         } else {
             Status::Driving
         }
     }
+}
+
+/// The timers' tolerance [s]: a timer that is due within it is due.
+const CLOCK_TOLERANCE_S: f64 = 1e-9;
+
+/// True when `elapsed_s` [s] has reached a timer's `period_s` [s], within
+/// [`CLOCK_TOLERANCE_S`]. The clock sums step sizes that hosts derive from times in whole
+/// nanoseconds (ROS time, FMI communication points), so the same run reaches a timer's end
+/// a rounding error early or late, and a decision must not hang on that.
+pub(crate) fn due(elapsed_s: f64, period_s: f64) -> bool {
+    elapsed_s >= period_s - CLOCK_TOLERANCE_S
 }
 
 /// Helper for callers that hold a goal and a robot pose: the straight-line distance [m].

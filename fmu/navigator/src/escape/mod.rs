@@ -57,16 +57,11 @@ mod grid;
 
 pub use grid::{Grid, MAX_CELLS};
 
+use crate::due;
 use crate::geometry::{Planar, Point2, Pose2, direction, pose2};
 use crate::memory::{MemoryError, ReadExt, Reader, Writer};
 use crate::params::{EscapeParams, Lidar, Params};
 use crate::scan::{BeamTable, is_return};
-
-/// The timers' tolerance [s]: a timer that is due within it is due. The clock sums step
-/// sizes that hosts derive from times in whole nanoseconds (ROS time, FMI communication
-/// points), so the same run reaches a timer's end a rounding error early or late, and a
-/// decision must not hang on that.
-pub const CLOCK_TOLERANCE_S: f64 = 1e-9;
 
 /// How near the nearest return must be for a lack of progress to be a trap [m]: within
 /// Q*, where the repulsive field acts, or where the velocity filter can hold the robot back
@@ -335,7 +330,7 @@ impl Escape {
         match self.mode {
             Mode::Unreachable | Mode::BudgetSpent => return Decision::Stop,
             Mode::Plain => {
-                if since_progress_s < p.window_s - CLOCK_TOLERANCE_S
+                if !due(since_progress_s, p.window_s)
                     || nearest_obstacle_m > trap_reach_m(params)
                     || grid.cell_of(q).is_none()
                 {
@@ -369,7 +364,7 @@ impl Escape {
                 if (q - self.anchor).norm() > progress_m {
                     self.anchor = q;
                     self.anchor_s = time_s;
-                } else if time_s - self.anchor_s >= p.stall_s - CLOCK_TOLERANCE_S {
+                } else if due(time_s - self.anchor_s, p.stall_s) {
                     // The robot cannot pass where the route leads (the velocity filter keeps
                     // more clearance than the map): close that passage and plan again.
                     if let Some((at, _)) = grid.descend(q, grid.inflation_m()) {
@@ -381,8 +376,8 @@ impl Escape {
                 }
             }
         }
-        let due = time_s - self.planned_at_s >= p.replan_s - CLOCK_TOLERANCE_S;
-        if !grid.has_plan() || grid.entry_at(q).is_none() || (!grid.fresh() && due) {
+        let replan_due = due(time_s - self.planned_at_s, p.replan_s);
+        if !grid.has_plan() || grid.entry_at(q).is_none() || (!grid.fresh() && replan_due) {
             grid.plan(goal.position(), q);
             self.planned_at_s = time_s;
         }

@@ -67,8 +67,6 @@ pub struct Grid {
     plan: Option<PlanInputs>,
     /// Bucket queue, scratch.
     buckets: Vec<Vec<u32>>,
-    /// The search's seed cells and their keys (buffer).
-    seeds: Vec<(u32, u32)>,
 }
 
 impl Grid {
@@ -134,7 +132,6 @@ impl Grid {
             band_costs: Vec::new(),
             plan: None,
             buckets: Vec::new(),
-            seeds: Vec::new(),
         };
         grid.band_costs = band_table(band_mm);
         grid

@@ -106,11 +106,26 @@ impl Grid {
             let (lo, hi) = (dx.min(dy) as u32, dx.max(dy) as u32);
             DIAGONAL * lo + STRAIGHT * (hi - lo)
         };
-        let to_robot = |c: usize| octile(c % nx, c / nx);
         // Seeds: passable cells within the inflation of the goal, at their straight-line cost.
         let seed_reach = self.seed_reach_m();
         let k = (seed_reach / self.cell_m).ceil() as i32;
-        self.seeds.clear();
+        let max_seed =
+            (f64::from(k) * std::f64::consts::SQRT_2 * f64::from(STRAIGHT)).ceil() as u32;
+        // A power of two, so that a key's slot is a mask; more than a key can rise in one
+        // move (an entry plus the move's change of the distance) and than the seeds' keys
+        // can differ (their costs, and distances to the robot of cells within k of the
+        // goal's), so that the slots in use never wrap onto each other.
+        let seed_spread = max_seed + DIAGONAL * 2 * k as u32;
+        let ring = ((max_edge + DIAGONAL).max(seed_spread) as usize + 1).next_power_of_two();
+        let slot_of = |key: u32| key as usize & (ring - 1);
+        if self.buckets.len() != ring {
+            self.buckets = vec![Vec::new(); ring];
+        }
+        for b in &mut self.buckets {
+            b.clear();
+        }
+        let mut queued = 0usize;
+        let mut first = UNSET;
         if let Some(g) = self.cell_of(goal) {
             for dy in -k..=k {
                 for dx in -k..=k {
@@ -122,39 +137,12 @@ impl Grid {
                         continue;
                     }
                     let cost = (d / self.cell_m * f64::from(STRAIGHT)).round() as u32;
-                    if cost < self.cost[c] {
-                        self.cost[c] = cost;
-                        self.seeds.push((c as u32, cost + to_robot(c)));
-                    }
+                    let key = cost + octile(c % nx, c / nx);
+                    self.cost[c] = cost;
+                    self.buckets[slot_of(key)].push(c as u32);
+                    queued += 1;
+                    first = first.min(key);
                 }
-            }
-        }
-        let Some(first) = self.seeds.iter().map(|&(_, key)| key).min() else {
-            return;
-        };
-        let spread = self
-            .seeds
-            .iter()
-            .map(|&(_, key)| key - first)
-            .max()
-            .unwrap_or(0);
-        // A power of two, so that a key's slot is a mask; more than a key can rise in one
-        // move (an entry plus the move's change of the distance) and than the seeds'
-        // spread, so that the slots in use never wrap onto each other.
-        let ring = ((max_edge + DIAGONAL).max(spread) as usize + 1).next_power_of_two();
-        let slot_of = |key: u32| key as usize & (ring - 1);
-        if self.buckets.len() != ring {
-            self.buckets = vec![Vec::new(); ring];
-        }
-        for b in &mut self.buckets {
-            b.clear();
-        }
-        let mut queued = 0usize;
-        for i in 0..self.seeds.len() {
-            let (c, key) = self.seeds[i];
-            if self.cost[c as usize] + to_robot(c as usize) == key {
-                self.buckets[slot_of(key)].push(c);
-                queued += 1;
             }
         }
         // Stop once the robot's neighbourhood is reached, with a margin for its cells.

@@ -160,45 +160,44 @@ pub fn fan_middle(a0: f64, inc: f64, n: usize) -> (f64, f64) {
 
 /// `a` [rad] turned by at most one whole turn into (reference − π, reference + π].
 #[doc(hidden)] // shared with the benchmark's baseline sweep
-#[inline]
+#[inline(always)]
 pub fn near_angle(a: f64, reference: f64) -> f64 {
     let (pi, tau) = (std::f64::consts::PI, std::f64::consts::TAU);
     let d = a - reference;
-    if d > pi {
-        a - tau
-    } else if d <= -pi {
-        a + tau
-    } else {
-        a
-    }
+    let down = if d > pi { a - tau } else { a };
+    if d <= -pi { a + tau } else { down }
 }
 
 /// atan2(y, x) within 2e-5 rad (a minimax polynomial on [0, 1] and octant folding). The
-/// sweep pads every interval by 1e-4 rad, so this error never drops a beam.
+/// sweep pads every interval by 1e-4 rad, so this error never drops a beam. Selects, not
+/// branches, so that a loop over many points vectorises.
 #[doc(hidden)] // shared with the benchmark's baseline sweep
-#[inline]
+#[inline(always)]
 pub fn fast_atan2(y: f64, x: f64) -> f64 {
     let (ax, ay) = (x.abs(), y.abs());
-    let (num, den, swap) = if ay > ax {
-        (ax, ay, true)
-    } else {
-        (ay, ax, false)
-    };
-    if den == 0.0 {
-        return 0.0;
-    }
+    let swap = ay > ax;
+    let (num, den) = (if swap { ax } else { ay }, if swap { ay } else { ax });
     let t = num / den;
     let t2 = t * t;
-    let mut a = t
+    let a = t
         * (0.999_866_0
             + t2 * (-0.330_299_5 + t2 * (0.180_141_0 + t2 * (-0.085_133_0 + t2 * 0.020_835_1))));
-    if swap {
-        a = std::f64::consts::FRAC_PI_2 - a;
-    }
-    if x < 0.0 {
-        a = std::f64::consts::PI - a;
-    }
-    if y < 0.0 { -a } else { a }
+    let a = if swap {
+        std::f64::consts::FRAC_PI_2 - a
+    } else {
+        a
+    };
+    let a = if x < 0.0 { std::f64::consts::PI - a } else { a };
+    let a = if y < 0.0 { -a } else { a };
+    if den == 0.0 { 0.0 } else { a }
+}
+
+/// [`fast_asin_upper`] for x < 0.5: a polynomial, which vectorises.
+#[inline(always)]
+fn asin_upper_small(x: f64) -> f64 {
+    // x + x³/6 + 3x⁵/40 + 5x⁷/112 + (rest ≤ 1.2e-3 at 0.5), padded.
+    let x2 = x * x;
+    x * (1.0 + x2 * (1.0 / 6.0 + x2 * (3.0 / 40.0 + x2 * (5.0 / 112.0 + x2 * 0.1)))) + 1e-9
 }
 
 /// An upper bound of asin(x) for x in [0, 1], tight for small x.
@@ -206,9 +205,7 @@ pub fn fast_atan2(y: f64, x: f64) -> f64 {
 #[inline]
 pub fn fast_asin_upper(x: f64) -> f64 {
     if x < 0.5 {
-        // x + x³/6 + 3x⁵/40 + 5x⁷/112 + (rest ≤ 1.2e-3 at 0.5), padded.
-        let x2 = x * x;
-        x * (1.0 + x2 * (1.0 / 6.0 + x2 * (3.0 / 40.0 + x2 * (5.0 / 112.0 + x2 * 0.1)))) + 1e-9
+        asin_upper_small(x)
     } else {
         x.min(1.0).asin()
     }
@@ -227,6 +224,35 @@ fn floor_i64(x: f64) -> i64 {
 fn ceil_i64(x: f64) -> i64 {
     let t = x as i64;
     t + i64::from((t as f64) < x)
+}
+
+/// How many circles [`RayCaster::scan`] takes at a time: their spans first, then their beams.
+const SPAN_CHUNK: usize = 32;
+
+/// The spans of up to [`SPAN_CHUNK`] circles, by circle.
+struct Spans {
+    /// The angle of the direction to the centre [rad], near the fan's middle.
+    phi: [f64; SPAN_CHUNK],
+    /// r / d: the sine of the half-width of the span.
+    sin_half: [f64; SPAN_CHUNK],
+    /// The half-width [rad], an upper bound, valid for `sin_half` < 0.5.
+    half: [f64; SPAN_CHUNK],
+    /// The distance from the origin to the nearest point [m].
+    near_m: [f64; SPAN_CHUNK],
+    /// The origin is inside the circle.
+    inside: [bool; SPAN_CHUNK],
+}
+
+impl Default for Spans {
+    fn default() -> Self {
+        Self {
+            phi: [0.0; SPAN_CHUNK],
+            sin_half: [0.0; SPAN_CHUNK],
+            half: [0.0; SPAN_CHUNK],
+            near_m: [0.0; SPAN_CHUNK],
+            inside: [false; SPAN_CHUNK],
+        }
+    }
 }
 
 /// The beams of a scan: angles `a0 + i·inc`, i < n; `full` when they close the circle.
@@ -424,25 +450,27 @@ impl RayCaster {
             });
         }
         // A cell's circles in two passes. First each circle's angular span and nearest
-        // distance, which do not depend on the hits so far: so the circles' square roots,
-        // divisions and polynomials overlap, instead of each waiting behind the beam loop of
-        // the circle before (which ends in a mispredicted branch). Then each circle's beams in one pass: a beam that already holds a hit no farther
-        // than the circle's nearest point cannot change, so it is not tested (the whole
-        // circle is skipped so when every beam does).
-        let circles = |cs: &[(f64, f64, f64)], out: &mut [f64]| {
-            const CHUNK: usize = 32;
-            let mut span = [(0.0, 0.0, 0.0, false); CHUNK];
-            for cs in cs.chunks(CHUNK) {
-                for (sp, c) in span.iter_mut().zip(cs) {
+        // distance, which do not depend on the hits so far: branch-free, so that the
+        // circles' square roots, divisions and polynomials vectorise and overlap, instead of
+        // each waiting behind the beam loop of the circle before. Then each circle's beams
+        // in one pass: a beam that already holds a hit no farther than the circle's nearest
+        // point cannot change, so it is not tested. One `Spans` serves every cell of the
+        // scan.
+        let circles = |cs: &[(f64, f64, f64)], out: &mut [f64], sp: &mut Spans| {
+            for cs in cs.chunks(SPAN_CHUNK) {
+                for (j, c) in cs.iter().enumerate() {
                     let (px, py) = (c.0 - ox, c.1 - oy);
                     let d2 = px * px + py * py;
                     let d = d2.sqrt();
-                    let phi = near(fast_atan2(py, px), mid);
-                    let w = fast_asin_upper(c.2 / d);
-                    *sp = (phi - w, phi + w, d - c.2, d2 <= c.2 * c.2);
+                    sp.phi[j] = near(fast_atan2(py, px), mid);
+                    sp.sin_half[j] = c.2 / d;
+                    sp.half[j] = asin_upper_small(sp.sin_half[j]);
+                    sp.near_m[j] = d - c.2;
+                    sp.inside[j] = d2 <= c.2 * c.2;
                 }
-                for (&(lo, hi, near_m, inside), &c) in span.iter().zip(cs) {
-                    if inside {
+                for (j, &c) in cs.iter().enumerate() {
+                    let near_m = sp.near_m[j];
+                    if sp.inside[j] {
                         // Inside: every beam sees the far wall.
                         fan.visit(mid - pi, mid + pi - 1e-9, out, |i| {
                             ray_circle(ox, oy, dirs[i].0, dirs[i].1, c)
@@ -452,6 +480,12 @@ impl RayCaster {
                     if near_m > max_m {
                         continue;
                     }
+                    let w = if sp.sin_half[j] < 0.5 {
+                        sp.half[j]
+                    } else {
+                        fast_asin_upper(sp.sin_half[j])
+                    };
+                    let (lo, hi) = (sp.phi[j] - w, sp.phi[j] + w);
                     let limit = near_m - 1e-9;
                     fan.each(lo, hi, |i| {
                         if out[i] > limit {
@@ -483,7 +517,8 @@ impl RayCaster {
         // Half the diagonal of a cell, grown by the largest radius: every point of a cell's
         // circles lies within this of the cell's centre.
         let reach = g.cell * std::f64::consts::FRAC_1_SQRT_2 + g.r_max;
-        let cell_visit = |ix: i64, iy: i64, out: &mut [f64]| {
+        let mut spans = Spans::default();
+        let mut cell_visit = |ix: i64, iy: i64, out: &mut [f64]| {
             let c = iy as usize * g.nx + ix as usize;
             let (a, b) = (g.start[c] as usize, g.start[c + 1] as usize);
             if a == b {
@@ -503,7 +538,7 @@ impl RayCaster {
                     }
                 }
             }
-            circles(&g.circles[a..b], out);
+            circles(&g.circles[a..b], out, &mut spans);
         };
         for k in k_min..=k_max {
             if (k - 1) as f64 * g.cell - g.r_max > max_m {

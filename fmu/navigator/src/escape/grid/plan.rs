@@ -11,11 +11,13 @@
 //!
 //! The field is recomputed when new cells were marked, at most once per `escape.replan`,
 //! and right away when the robot's cell has no cost. The search is A* from the goal toward
-//! the robot's cell (the octile distance to it is the heuristic, which no move beats), and
-//! it stops once the robot's neighbourhood is reached, with a margin: it settles the cells
-//! around the cheapest routes to the robot, not the whole grid. A cell it reached but did
-//! not settle keeps a cost that a neighbour's settled one gave it, so the field still has
-//! no local minima.
+//! the robot's cell (the octile distance to it is the heuristic, which no move beats). It
+//! stops once the robot's cell is settled: a descent starts there and only enters cells of
+//! lower cost. When the robot's cell is not passable (the robot stands inside the
+//! inflation), the descent starts from the cheapest reached cell near it, so the search
+//! goes on until the robot's neighbourhood is reached, with a margin that settles its
+//! cells. A cell it reached but did not settle keeps a cost that a neighbour's settled one
+//! gave it, so the field still has no local minima.
 
 use super::Grid;
 use crate::geometry::Point2;
@@ -145,7 +147,8 @@ impl Grid {
                 }
             }
         }
-        // Stop once the robot's neighbourhood is reached, with a margin for its cells.
+        // Stop once the robot's cell is settled, or else once its neighbourhood is reached,
+        // with a margin for the neighbourhood's cells (module docs).
         let settle_radius = self.entry_radius();
         let mut stop_at = UNSET;
         let mut current = first;
@@ -166,6 +169,10 @@ impl Grid {
                     && iy.abs_diff(ry) <= settle_radius
                 {
                     stop_at = current + max_edge * settle_radius as u32;
+                }
+                if c == robot_cell {
+                    // Its cost is final: the rest of this key's bucket, then stop.
+                    stop_at = current;
                 }
                 // The straight neighbours (+x, −x, +y, −y, NEIGHBOURS' order) by index
                 // arithmetic, and which of them are inside the grid and passable: a diagonal

@@ -169,3 +169,69 @@ fn huge_boxes_get_coarser_cells() {
     assert!(g.nx * g.ny <= MAX_CELLS);
     assert!(g.cell_m > 0.9);
 }
+
+/// Every cell's cost to `goal` by Dijkstra over the whole grid, from the same seeds by the
+/// same moves: the reference the A* search is held to.
+fn costs_by_dijkstra(g: &Grid, goal: Point2<f64>) -> Vec<u32> {
+    use std::cmp::Reverse;
+    use std::collections::BinaryHeap;
+    let mut cost = vec![UNSET; g.cost.len()];
+    let mut heap = BinaryHeap::new();
+    for (c, seed) in cost.iter_mut().enumerate() {
+        let d = (g.centre(c) - goal).norm();
+        if d <= g.seed_reach_m() && g.passable(c) {
+            *seed = (d / g.cell_m * f64::from(STRAIGHT)).round() as u32;
+            heap.push(Reverse((*seed, c)));
+        }
+    }
+    while let Some(Reverse((k, c))) = heap.pop() {
+        if k != cost[c] {
+            continue;
+        }
+        for (i, &(dx, dy, _)) in NEIGHBOURS.iter().enumerate() {
+            let Some(n) = g.offset(c, dx, dy) else {
+                continue;
+            };
+            if !g.passable(n) || !g.corner_free(c, dx, dy) {
+                continue;
+            }
+            let next = k + g.entry_cost(n, i >= 4);
+            if next < cost[n] {
+                cost[n] = next;
+                heap.push(Reverse((next, n)));
+            }
+        }
+    }
+    cost
+}
+
+#[test]
+fn a_plan_gives_a_passable_robot_cell_its_shortest_cost() {
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+    let goal = Point2::new(4.0, 0.0);
+    let mut g = Grid::new(Point2::new(0.0, 0.0), goal, &params());
+    for _ in 0..120 {
+        g.mark(Point2::new(
+            rng.gen_range(0.5..3.5),
+            rng.gen_range(-2.0..2.0),
+        ));
+    }
+    let reference = costs_by_dijkstra(&g, goal);
+    let mut planned = 0;
+    for _ in 0..300 {
+        let robot = Point2::new(rng.gen_range(-2.0..6.0), rng.gen_range(-2.5..2.5));
+        let Some(c) = g.cell_of(robot) else {
+            continue;
+        };
+        if !g.passable(c) {
+            continue;
+        }
+        g.plan(goal, robot);
+        assert_eq!(g.cost[c], reference[c], "robot at {robot:?}");
+        // Cells the search reached but did not settle hold upper bounds.
+        assert!((0..g.cost.len()).all(|n| g.cost[n] >= reference[n]));
+        planned += usize::from(reference[c] != UNSET);
+    }
+    assert!(planned > 200, "only {planned} robot cells had a route");
+}

@@ -204,11 +204,14 @@ fn asin_upper_small(x: f64) -> f64 {
 #[doc(hidden)] // shared with the benchmark's baseline sweep
 #[inline]
 pub fn fast_asin_upper(x: f64) -> f64 {
-    if x < 0.5 {
-        asin_upper_small(x)
-    } else {
-        x.min(1.0).asin()
-    }
+    asin_upper_from_small(x, asin_upper_small(x))
+}
+
+/// [`fast_asin_upper`] of `x` given `small` = [`asin_upper_small`]`(x)`, which is the
+/// bound for x < 0.5; libm's asin above.
+#[inline(always)]
+fn asin_upper_from_small(x: f64, small: f64) -> f64 {
+    if x < 0.5 { small } else { x.min(1.0).asin() }
 }
 
 /// ⌊x⌋ for |x| < 2⁶³ (an index), without the libm call that `f64::floor` is on baseline
@@ -235,7 +238,7 @@ struct Spans {
     phi: [f64; SPAN_CHUNK],
     /// r / d: the sine of the half-width of the span.
     sin_half: [f64; SPAN_CHUNK],
-    /// The half-width [rad], an upper bound, valid for `sin_half` < 0.5.
+    /// [`asin_upper_small`] of `sin_half`: the half-width [rad] when `sin_half` < 0.5.
     half: [f64; SPAN_CHUNK],
     /// The distance from the origin to the nearest point [m].
     near_m: [f64; SPAN_CHUNK],
@@ -480,11 +483,7 @@ impl RayCaster {
                     if near_m > max_m {
                         continue;
                     }
-                    let w = if sp.sin_half[j] < 0.5 {
-                        sp.half[j]
-                    } else {
-                        fast_asin_upper(sp.sin_half[j])
-                    };
+                    let w = asin_upper_from_small(sp.sin_half[j], sp.half[j]);
                     let (lo, hi) = (sp.phi[j] - w, sp.phi[j] + w);
                     let limit = near_m - 1e-9;
                     fan.each(lo, hi, |i| {

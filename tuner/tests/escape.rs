@@ -92,19 +92,15 @@ fn without_a_trap_the_paper_trajectory_is_unchanged_bit_for_bit() {
     // field never goes 2 s without progress.
     for (rel, window_s) in [("paper-fig2.toml", None), ("paper-fig4.toml", Some(2.0))] {
         let s = load(rel);
-        let window = |p: &mut Params| {
-            if let Some(w) = window_s {
-                p.escape.window_s = w;
-            }
+        let run = |enabled: bool| {
+            run_with(&s, |p| {
+                if let Some(w) = window_s {
+                    p.escape.window_s = w;
+                }
+                p.escape.enabled = enabled;
+            })
         };
-        let (on, m) = run_with(&s, |p| {
-            window(p);
-            p.escape.enabled = true;
-        });
-        let (off, _) = run_with(&s, |p| {
-            window(p);
-            p.escape.enabled = false;
-        });
+        let ((on, m), (off, _)) = (run(true), run(false));
         assert!(m.success, "{rel}: {m:?}");
         assert_eq!(on.samples.len(), off.samples.len(), "{rel}");
         for (a, b) in on.samples.iter().zip(&off.samples) {

@@ -123,6 +123,8 @@ crit_row("navigator step while escaping the U-trap (mean over the episode)",
          "the plain step on the same inputs")
 crit_row("one full replan on the U-trap map", ("escape", "replan"),
          ("escape", "step_plain_same_inputs"), "the plain step")
+crit_row("one new scan mapped by the escape (mean over the U-trap episode's scans)",
+         ("escape", "map_scan"), ("escape", "step_plain_same_inputs"), "the plain step")
 
 b1 = find("batch.txt", r"1 thread\(s\): ([\d.]+) s wall.*?([\d.]+) simulated s per wall s")
 b2 = find("batch.txt", r"2 thread\(s\): ([\d.]+) s wall.*?([\d.]+) simulated s per wall s")
@@ -186,7 +188,8 @@ comes from one bench target:
 - `cargo bench -p navigator --bench step`: the navigator's step and the QP filter alone;
 - `cargo bench -p fmu-adapters --bench fmu_step`: the step through the FMI shell and the C ABI;
 - `cargo bench -p models --bench raycast`: the simulated lidar in a BARN world;
-- `cargo bench -p tuner --bench escape`: the step while escaping a local minimum;
+- `cargo bench -p tuner --bench escape`: the step while escaping a local minimum, a replan
+  and the mapping of a scan;
 - `cargo bench -p tuner --features fmu-backend --bench batch`: batch throughput, and the
   same simulation done the way a user would without this project
   (`tuner/bench/fmpy_baseline.py`: fmpy with a numpy plant and lidar, tuned by scipy's

@@ -1,7 +1,8 @@
 #![allow(missing_docs)]
 //! The navigator step while escaping, on the inputs of a real escape episode (the U-shaped
 //! trap, in the closed loop with the Kobuki plant and the simulated lidar), against the plain
-//! step on exactly the same inputs, measured in the same run; and one full replan.
+//! step on exactly the same inputs, measured in the same run; one full replan; and the
+//! escape map's share of a step, each new scan of the episode mapped.
 
 use std::hint::black_box;
 use std::path::Path;
@@ -120,6 +121,40 @@ fn bench(c: &mut Criterion) {
     g.bench_function("replan", |b| {
         let mut grid = grid.clone();
         b.iter(|| black_box(grid.plan(goal.position(), black_box(o.position()))))
+    });
+    // The episode's new scans (a held scan repeats the last ranges), each mapped where it
+    // was taken onto the map as it was at the episode's start; the time per scan.
+    let mut table = navigator::scan::BeamTable::default();
+    table.update(360, &params.lidar);
+    let scans: Vec<&Input> = episode
+        .iter()
+        .enumerate()
+        .filter(|&(i, s)| i == 0 || s.2 != episode[i - 1].2)
+        .map(|(_, s)| s)
+        .collect();
+    g.bench_function("map_scan", |b| {
+        b.iter_custom(|iters| {
+            let mut total = Duration::ZERO;
+            let mut done = 0u64;
+            while done < iters {
+                let mut escape = start.escape().clone();
+                let n = scans.len().min((iters - done) as usize);
+                let t0 = Instant::now();
+                for (serial, (o, _, r, _)) in scans[..n].iter().enumerate() {
+                    escape.map_scan(
+                        black_box(r),
+                        serial as u64,
+                        &params.lidar,
+                        &table,
+                        *o,
+                        params.escape.map_range_m,
+                    );
+                }
+                total += t0.elapsed();
+                done += n as u64;
+            }
+            total
+        })
     });
     g.finish();
 }

@@ -33,12 +33,22 @@ impl Grid {
     pub(super) fn stamp_clearance(&mut self, c: usize) {
         // The cell's coordinates once, not a division per stamp entry.
         let (ix, iy) = ((c % self.nx) as i64, (c / self.nx) as i64);
-        let (nx, ny) = (self.nx as u64, self.ny as u64);
-        for &(dx, dy, d) in &self.stamp {
-            let (x, y) = (ix + i64::from(dx), iy + i64::from(dy));
-            // A negative coordinate wraps to a huge one and fails the same test.
-            if (x as u64) < nx && (y as u64) < ny {
-                let slot = &mut self.clearance_mm[y as usize * self.nx + x as usize];
+        let (nx, ny) = (self.nx as i64, self.ny as i64);
+        for row in &self.stamp {
+            let y = iy + i64::from(row.dy);
+            if !(0..ny).contains(&y) {
+                continue;
+            }
+            // The row's run, cut to the grid.
+            let first = ix + i64::from(row.dx);
+            let (lo, hi) = (first.max(0), (first + row.len as i64).min(nx));
+            if lo >= hi {
+                continue;
+            }
+            let at = y as usize * self.nx;
+            let slots = &mut self.clearance_mm[at + lo as usize..at + hi as usize];
+            let skip = row.start + (lo - first) as usize;
+            for (slot, &d) in slots.iter_mut().zip(&self.stamp_mm[skip..]) {
                 *slot = (*slot).min(d);
             }
         }

@@ -26,6 +26,16 @@ use crate::params::EscapeParams;
 /// The largest grid, in cells (12 bytes each).
 pub const MAX_CELLS: usize = 1 << 20;
 
+/// One row of the clearance stamp: the cells (dx .. dx + len, dy) from a cell are in reach,
+/// at distances `stamp_mm[start..start + len]`.
+#[derive(Clone, Copy, Debug, Default)]
+struct StampRow {
+    dy: i32,
+    dx: i32,
+    start: usize,
+    len: usize,
+}
+
 /// The occupancy grid and its navigation function.
 #[derive(Clone, Debug, Default)]
 pub struct Grid {
@@ -56,8 +66,11 @@ pub struct Grid {
     stale: bool,
     /// Distance from each cell's centre to the nearest occupied cell's centre [mm], capped.
     pub(super) clearance_mm: Vec<u32>,
-    /// Cells within `inflation + band` of a cell: (dx, dy, distance [mm]).
-    stamp: Vec<(i32, i32, u32)>,
+    /// Cells within `inflation + band` of a cell, row by row; their distances [mm] are in
+    /// `stamp_mm`.
+    stamp: Vec<StampRow>,
+    /// The distances of `stamp`'s rows, row after row [mm].
+    stamp_mm: Vec<u32>,
     /// Cost to the goal, in tenths of a cell; [`UNSET`] where not reached.
     pub(super) cost: Vec<u32>,
     /// The entry costs of a straight and of a diagonal move into a cell whose clearance lies
@@ -101,13 +114,27 @@ impl Grid {
     ) -> Self {
         let reach_mm = inflation_mm + band_mm;
         let k = (f64::from(reach_mm) / (cell_m * 1000.0)).ceil() as i32;
+        // Within a row the distance grows with |dx|, so each row's cells in reach are one
+        // run, symmetric about the centre column.
         let mut stamp = Vec::new();
+        let mut stamp_mm = Vec::new();
         for dy in -k..=k {
+            let start = stamp_mm.len();
+            let mut first = None;
             for dx in -k..=k {
                 let d_mm = (f64::from(dx * dx + dy * dy).sqrt() * cell_m * 1000.0).round() as u32;
                 if d_mm <= reach_mm {
-                    stamp.push((dx, dy, d_mm));
+                    first.get_or_insert(dx);
+                    stamp_mm.push(d_mm);
                 }
+            }
+            if let Some(dx) = first {
+                stamp.push(StampRow {
+                    dy,
+                    dx,
+                    start,
+                    len: stamp_mm.len() - start,
+                });
             }
         }
         let n = nx * ny;
@@ -128,6 +155,7 @@ impl Grid {
             stale: false,
             clearance_mm: vec![u32::MAX; n],
             stamp,
+            stamp_mm,
             cost: vec![UNSET; n],
             band_costs: Vec::new(),
             plan: None,

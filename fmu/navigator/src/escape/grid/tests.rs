@@ -235,3 +235,64 @@ fn a_plan_gives_a_passable_robot_cell_its_shortest_cost() {
     }
     assert!(planned > 200, "only {planned} robot cells had a route");
 }
+
+/// Each cell's clearance by brute force: the distance to the nearest occupied cell's centre
+/// [mm], as the stamp rounds it, or `u32::MAX` beyond `inflation + band`.
+fn clearance_by_brute_force(g: &Grid) -> Vec<u32> {
+    let reach = g.inflation_mm + g.band_mm;
+    let occupied: Vec<(i64, i64)> = (0..g.occupied.len())
+        .filter(|&c| g.occupied[c])
+        .map(|c| ((c % g.nx) as i64, (c / g.nx) as i64))
+        .collect();
+    (0..g.occupied.len())
+        .map(|c| {
+            let (x, y) = ((c % g.nx) as i64, (c / g.nx) as i64);
+            occupied
+                .iter()
+                .map(|&(ox, oy)| {
+                    let d2 = ((x - ox).pow(2) + (y - oy).pow(2)) as f64;
+                    (d2.sqrt() * g.cell_m * 1000.0).round() as u32
+                })
+                .filter(|&d| d <= reach)
+                .min()
+                .unwrap_or(u32::MAX)
+        })
+        .collect()
+}
+
+#[test]
+fn the_clearance_is_the_distance_to_the_nearest_occupied_cell_up_to_the_grid_edges() {
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+    // A small grid, so that most stamps are cut by its edges.
+    let p = EscapeParams {
+        margin_m: 0.3,
+        ..EscapeParams::default()
+    };
+    let mut g = Grid::new(Point2::new(0.0, 0.0), Point2::new(1.5, 0.8), &p);
+    for _ in 0..25 {
+        g.mark(Point2::new(
+            rng.gen_range(-0.3..1.8),
+            rng.gen_range(-0.3..1.1),
+        ));
+    }
+    assert_eq!(
+        g.clearance_mm,
+        clearance_by_brute_force(&g),
+        "stamped as marked"
+    );
+    // Beams that clear some of the cells, then the refresh from every occupied cell.
+    let marked = g.occupied_count();
+    for _ in 0..10 {
+        let to = Point2::new(rng.gen_range(-0.3..1.8), rng.gen_range(-0.3..1.1));
+        for _ in 0..EVIDENCE_FULL {
+            g.pass(Point2::new(0.75, -0.25), to);
+        }
+    }
+    g.refresh();
+    assert!(
+        (1..marked).contains(&g.occupied_count()),
+        "some cells were freed"
+    );
+    assert_eq!(g.clearance_mm, clearance_by_brute_force(&g), "refreshed");
+}

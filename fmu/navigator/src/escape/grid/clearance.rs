@@ -31,8 +31,8 @@ impl Grid {
 
     /// Lowers the clearance of every cell within the stamp's reach of the occupied cell `c`.
     pub(super) fn stamp_clearance(&mut self, c: usize) {
-        // The cell's coordinates once, not a division per stamp entry.
-        let (ix, iy) = ((c % self.nx) as i64, (c / self.nx) as i64);
+        let (ix, iy) = self.coords(c);
+        let (ix, iy) = (ix as i64, iy as i64);
         let (nx, ny) = (self.nx as i64, self.ny as i64);
         for row in &self.stamp {
             let y = iy + i64::from(row.dy);

@@ -26,6 +26,12 @@ use crate::params::EscapeParams;
 /// The largest grid, in cells (12 bytes each).
 pub const MAX_CELLS: usize = 1 << 20;
 
+/// [`Grid::coords`] divides by the row length as a product with ⌈2^ROW_SHIFT / nx⌉ and a
+/// shift. That overestimates c / nx by less than c / 2^ROW_SHIFT, and the fraction of c / nx
+/// is at most 1 − 1/nx, so the row is exact while c · nx < 2^ROW_SHIFT: for every cell of
+/// every grid (c, nx ≤ [`MAX_CELLS`]).
+const ROW_SHIFT: u32 = 42;
+
 /// One row of the clearance stamp: the cells (dx .. dx + len, dy) from a cell are in reach,
 /// at distances `stamp_mm[start..start + len]`.
 #[derive(Clone, Copy, Debug, Default)]
@@ -45,6 +51,8 @@ pub struct Grid {
     cell_m: f64,
     nx: usize,
     ny: usize,
+    /// ⌈2^[`ROW_SHIFT`] / nx⌉: a cell's row by a product and a shift ([`Grid::coords`]).
+    row_factor: u64,
     /// Passability threshold on the clearance [mm].
     inflation_mm: u32,
     /// Width of the costly band beyond the inflation [mm].
@@ -143,6 +151,7 @@ impl Grid {
             cell_m,
             nx,
             ny,
+            row_factor: (1u64 << ROW_SHIFT).div_ceil(nx as u64),
             inflation_mm,
             band_mm,
             occupied: vec![false; n],
@@ -191,14 +200,22 @@ impl Grid {
         (ix < self.nx && iy < self.ny).then_some(iy * self.nx + ix)
     }
 
+    /// Cell `c`'s column and row, `(c % nx, c / nx)`, without a division: the search and the
+    /// stamps ask for them at every cell they visit.
+    #[inline]
+    fn coords(&self, c: usize) -> (usize, usize) {
+        let iy = ((c as u64 * self.row_factor) >> ROW_SHIFT) as usize;
+        (c - iy * self.nx, iy)
+    }
+
     fn centre(&self, c: usize) -> Point2<f64> {
-        let (ix, iy) = (c % self.nx, c / self.nx);
+        let (ix, iy) = self.coords(c);
         self.origin + Vector2::new(ix as f64 + 0.5, iy as f64 + 0.5) * self.cell_m
     }
 
     fn offset(&self, c: usize, dx: i32, dy: i32) -> Option<usize> {
-        let ix = (c % self.nx) as i64 + i64::from(dx);
-        let iy = (c / self.nx) as i64 + i64::from(dy);
+        let (ix, iy) = self.coords(c);
+        let (ix, iy) = (ix as i64 + i64::from(dx), iy as i64 + i64::from(dy));
         (ix >= 0 && iy >= 0 && (ix as usize) < self.nx && (iy as usize) < self.ny)
             .then(|| iy as usize * self.nx + ix as usize)
     }

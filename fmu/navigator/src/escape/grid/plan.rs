@@ -99,7 +99,7 @@ impl Grid {
         self.cost.fill(UNSET);
         let max_edge = DIAGONAL * BAND_FACTOR;
         let nx = self.nx;
-        let (rx, ry) = (robot_cell % nx, robot_cell / nx);
+        let (rx, ry) = self.coords(robot_cell);
         // A* toward the robot: a cell is queued by its cost plus the octile distance to the
         // robot's cell, a lower bound of the rest that no move can beat (every entry costs
         // at least its base), so each popped cell's cost is final.
@@ -139,7 +139,8 @@ impl Grid {
                         continue;
                     }
                     let cost = (d / self.cell_m * f64::from(STRAIGHT)).round() as u32;
-                    let key = cost + octile(c % nx, c / nx);
+                    let (ix, iy) = self.coords(c);
+                    let key = cost + octile(ix, iy);
                     self.cost[c] = cost;
                     self.buckets[slot_of(key)].push(c as u32);
                     queued += 1;
@@ -157,9 +158,7 @@ impl Grid {
             while let Some(c) = self.buckets[slot].pop() {
                 queued -= 1;
                 let c = c as usize;
-                // The cell's coordinates, by one division.
-                let iy = c / nx;
-                let ix = c - iy * nx;
+                let (ix, iy) = self.coords(c);
                 let here = self.cost[c];
                 if here + octile(ix, iy) != current {
                     continue; // stale entry

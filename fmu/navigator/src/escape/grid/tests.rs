@@ -296,3 +296,35 @@ fn the_clearance_is_the_distance_to_the_nearest_occupied_cell_up_to_the_grid_edg
     );
     assert_eq!(g.clearance_mm, clearance_by_brute_force(&g), "refreshed");
 }
+
+#[test]
+fn a_cells_coordinates_are_its_remainder_and_quotient_by_the_row() {
+    for nx in [
+        1,
+        2,
+        3,
+        7,
+        10,
+        99,
+        1000,
+        1023,
+        4097,
+        MAX_CELLS / 3,
+        MAX_CELLS,
+    ] {
+        let g = Grid::with_geometry(Point2::origin(), 0.1, nx, MAX_CELLS / nx, 200, 300);
+        // Every cell of small rows; the first and last cells of each row of large ones.
+        let cells: Vec<usize> = if nx <= 4097 {
+            (0..MAX_CELLS)
+                .step_by(if nx < 100 { 1 } else { 7 })
+                .collect()
+        } else {
+            (0..MAX_CELLS / nx)
+                .flat_map(|y| [y * nx, y * nx + nx - 1])
+                .collect()
+        };
+        for c in cells {
+            assert_eq!(g.coords(c), (c % nx, c / nx), "cell {c}, rows of {nx}");
+        }
+    }
+}

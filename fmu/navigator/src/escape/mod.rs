@@ -277,7 +277,7 @@ impl Escape {
             Point2::new(pose.x() + c * p.x - s * p.y, pose.y() + s * p.x + c * p.y)
         };
         let mount = lidar.mount.position();
-        let origin = to_world(mount);
+        let origin = grid.beam_origin(to_world(mount));
         let gap2 = lidar.cluster_gap_m * lidar.cluster_gap_m;
         let mut prev: Option<Point2<f64>> = None;
         for (&r, &dir) in ranges.iter().zip(table.dirs()) {
@@ -287,7 +287,7 @@ impl Escape {
             }
             let p = mount + dir * r;
             let w = to_world(p);
-            grid.observe(origin, w);
+            grid.observe_from(&origin, w);
             if let Some(q) = prev {
                 let d2 = (p - q).norm_squared();
                 if d2 <= gap2 && d2 > grid.cell_m() * grid.cell_m() {

@@ -19,6 +19,20 @@
 use super::Grid;
 use crate::geometry::Point2;
 
+/// Where beams start, in a grid's cells ([`Grid::beam_origin`]): worked out once for all the
+/// beams of a scan.
+#[derive(Clone, Copy, Debug)]
+pub struct BeamOrigin {
+    /// The start [m].
+    from: Point2<f64>,
+    /// The start in cell units from the grid's origin.
+    fx: f64,
+    fy: f64,
+    /// The start's cell.
+    ix: i64,
+    iy: i64,
+}
+
 /// Evidence a return adds to its cell; a cell at this evidence or more is occupied.
 pub const HIT: u8 = 3;
 /// Evidence a beam that crosses a cell takes from it.
@@ -40,10 +54,31 @@ impl Grid {
     /// A beam from `from` that returned at `to`: [`Grid::pass`], then [`Grid::mark`] at
     /// `to`, finding `to`'s cell once.
     pub fn observe(&mut self, from: Point2<f64>, to: Point2<f64>) {
+        self.observe_from(&self.beam_origin(from), to);
+    }
+
+    /// [`Grid::observe`] of a beam from `origin`, which the beams of one scan share.
+    pub fn observe_from(&mut self, origin: &BeamOrigin, to: Point2<f64>) {
         let end = self.cell_of(to);
-        self.pass_to(from, to, end);
+        self.pass_to(origin, to, end);
         if let Some(c) = end {
             self.hit(c);
+        }
+    }
+
+    /// Where beams from `from` start, in this grid's cells.
+    pub fn beam_origin(&self, from: Point2<f64>) -> BeamOrigin {
+        // In cell units, from the grid's origin.
+        let (fx, fy) = (
+            (from.x - self.origin.x) / self.cell_m,
+            (from.y - self.origin.y) / self.cell_m,
+        );
+        BeamOrigin {
+            from,
+            fx,
+            fy,
+            ix: fx.floor() as i64,
+            iy: fy.floor() as i64,
         }
     }
 
@@ -83,25 +118,21 @@ impl Grid {
     /// `to`, never `to`'s own, lose evidence. The cells are visited once each, in order, by
     /// a grid traversal (Amanatides & Woo 1987).
     pub fn pass(&mut self, from: Point2<f64>, to: Point2<f64>) {
-        self.pass_to(from, to, self.cell_of(to));
+        self.pass_to(&self.beam_origin(from), to, self.cell_of(to));
     }
 
-    /// [`Grid::pass`] with `to`'s cell given.
-    pub(super) fn pass_to(&mut self, from: Point2<f64>, to: Point2<f64>, end: Option<usize>) {
-        let d = to - from;
+    /// [`Grid::pass`] from `origin`, with `to`'s cell given.
+    pub(super) fn pass_to(&mut self, origin: &BeamOrigin, to: Point2<f64>, end: Option<usize>) {
+        let d = to - origin.from;
         let len = d.norm();
         let reach = len - self.cell_m;
         if reach.is_nan() || reach <= 0.0 {
             return;
         }
-        // In cell units, from the grid's origin.
-        let (fx, fy) = (
-            (from.x - self.origin.x) / self.cell_m,
-            (from.y - self.origin.y) / self.cell_m,
-        );
+        let BeamOrigin { fx, fy, ix, iy, .. } = *origin;
+        let (mut ix, mut iy) = (ix, iy);
         let (dx, dy) = (d.x / self.cell_m, d.y / self.cell_m);
         let t_end = reach / len;
-        let (mut ix, mut iy) = (fx.floor() as i64, fy.floor() as i64);
         let step = |v: f64| if v > 0.0 { 1 } else { -1 };
         let (sx, sy) = (step(dx), step(dy));
         let first = |f: f64, i: i64, s: i64, v: f64| {

@@ -40,7 +40,7 @@ const GRID_CELL_M: f64 = 1.0;
 /// visit them nearest cells first, and skip a cell, or a circle, that nearer hits already
 /// hide. Cell `iy·nx + ix` holds `circles[start[c]..start[c + 1]]`.
 #[derive(Clone, Debug, Default)]
-struct CircleGrid {
+pub(crate) struct CircleGrid {
     /// Lower-left corner of cell (0, 0) [m].
     x0: f64,
     /// …
@@ -57,7 +57,7 @@ struct CircleGrid {
 }
 
 impl CircleGrid {
-    fn new(circles: &[(f64, f64, f64)]) -> Self {
+    pub(crate) fn new(circles: &[(f64, f64, f64)]) -> Self {
         if circles.is_empty() {
             return Self::default();
         }
@@ -100,6 +100,67 @@ impl CircleGrid {
             circles: order.iter().map(|&i| circles[i]).collect(),
             r_max: fold(f64::max, 0.0, |c| c.2),
         }
+    }
+}
+
+impl CircleGrid {
+    /// The cell (ix, iy) of point (x, y) [m], which may lie off the grid, and the first and
+    /// last rings around it that hold grid cells: ring k holds the cells k cells away
+    /// (Chebyshev), and no circle of ring k comes nearer to the point than
+    /// (k − 1)·cell − r_max.
+    #[inline(always)]
+    pub(crate) fn rings_around(&self, x: f64, y: f64) -> ((i64, i64), i64, i64) {
+        let cx = ((x - self.x0) / self.cell).floor() as i64;
+        let cy = ((y - self.y0) / self.cell).floor() as i64;
+        let (nx, ny) = (self.nx as i64, self.ny as i64);
+        let k_min = (-cx).max(cx - (nx - 1)).max(-cy).max(cy - (ny - 1)).max(0);
+        let k_max = cx.max(nx - 1 - cx).max(cy).max(ny - 1 - cy).max(k_min);
+        ((cx, cy), k_min, k_max)
+    }
+
+    /// Calls `f` on the grid cells (ix, iy) of ring `k` around cell (cx, cy).
+    #[inline(always)]
+    pub(crate) fn ring(&self, (cx, cy): (i64, i64), k: i64, mut f: impl FnMut(i64, i64)) {
+        let (nx, ny) = (self.nx as i64, self.ny as i64);
+        if k == 0 {
+            if (0..nx).contains(&cx) && (0..ny).contains(&cy) {
+                f(cx, cy);
+            }
+            return;
+        }
+        let (xlo, xhi) = ((cx - k).max(0), (cx + k).min(nx - 1));
+        let (ylo, yhi) = ((cy - k).max(0), (cy + k).min(ny - 1));
+        for iy in [cy - k, cy + k] {
+            if (0..ny).contains(&iy) {
+                for ix in xlo..=xhi {
+                    f(ix, iy);
+                }
+            }
+        }
+        for ix in [cx - k, cx + k] {
+            if (0..nx).contains(&ix) {
+                for iy in ylo.max(cy - k + 1)..=yhi.min(cy + k - 1) {
+                    f(ix, iy);
+                }
+            }
+        }
+    }
+
+    /// The circles (x, y, r) [m] of cell (ix, iy).
+    #[inline(always)]
+    pub(crate) fn cell(&self, ix: i64, iy: i64) -> &[(f64, f64, f64)] {
+        let c = iy as usize * self.nx + ix as usize;
+        &self.circles[self.start[c] as usize..self.start[c + 1] as usize]
+    }
+
+    /// The side of a cell [m] and the largest radius [m].
+    pub(crate) fn cell_and_r_max(&self) -> (f64, f64) {
+        (self.cell, self.r_max)
+    }
+
+    /// True when the grid holds no circle.
+    pub(crate) fn is_empty(&self) -> bool {
+        self.circles.is_empty()
     }
 }
 
@@ -508,22 +569,17 @@ impl RayCaster {
         if g.circles.is_empty() {
             return self.finish(out, max_m);
         }
-        let cx = ((ox - g.x0) / g.cell).floor() as i64;
-        let cy = ((oy - g.y0) / g.cell).floor() as i64;
-        let (nx, ny) = (g.nx as i64, g.ny as i64);
-        let k_min = (-cx).max(cx - (nx - 1)).max(-cy).max(cy - (ny - 1)).max(0);
-        let k_max = cx.max(nx - 1 - cx).max(cy).max(ny - 1 - cy).max(k_min);
+        let (home, k_min, k_max) = g.rings_around(ox, oy);
         // Half the diagonal of a cell, grown by the largest radius: every point of a cell's
         // circles lies within this of the cell's centre.
         let reach = g.cell * std::f64::consts::FRAC_1_SQRT_2 + g.r_max;
         let mut spans = Spans::default();
-        let mut cell_visit = |ix: i64, iy: i64, out: &mut [f64]| {
-            let c = iy as usize * g.nx + ix as usize;
-            let (a, b) = (g.start[c] as usize, g.start[c + 1] as usize);
-            if a == b {
+        let mut cell_visit = |ix: i64, iy: i64| {
+            let cs = g.cell(ix, iy);
+            if cs.is_empty() {
                 return;
             }
-            if b - a > 1 {
+            if cs.len() > 1 {
                 let (qx, qy) = (
                     g.x0 + (ix as f64 + 0.5) * g.cell - ox,
                     g.y0 + (iy as f64 + 0.5) * g.cell - oy,
@@ -537,32 +593,13 @@ impl RayCaster {
                     }
                 }
             }
-            circles(&g.circles[a..b], out, &mut spans);
+            circles(cs, out, &mut spans);
         };
         for k in k_min..=k_max {
             if (k - 1) as f64 * g.cell - g.r_max > max_m {
                 break;
             }
-            let (xlo, xhi) = ((cx - k).max(0), (cx + k).min(nx - 1));
-            let (ylo, yhi) = ((cy - k).max(0), (cy + k).min(ny - 1));
-            if k == 0 {
-                cell_visit(cx, cy, out);
-                continue;
-            }
-            for iy in [cy - k, cy + k] {
-                if (0..ny).contains(&iy) {
-                    for ix in xlo..=xhi {
-                        cell_visit(ix, iy, out);
-                    }
-                }
-            }
-            for ix in [cx - k, cx + k] {
-                if (0..nx).contains(&ix) {
-                    for iy in ylo.max(cy - k + 1)..=yhi.min(cy + k - 1) {
-                        cell_visit(ix, iy, out);
-                    }
-                }
-            }
+            g.ring(home, k, &mut cell_visit);
         }
         self.finish(out, max_m);
     }

@@ -30,6 +30,8 @@ use std::path::{Path, PathBuf};
 
 use serde::Deserialize;
 
+use crate::raycast::CircleGrid;
+
 /// An obstacle.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Shape {
@@ -440,19 +442,96 @@ impl World {
     /// the nearest distance measured so far: a circle left out cannot be nearer, so the
     /// answer is the same bits as measuring every shape.
     pub fn distance(&self, x: f64, y: f64) -> f64 {
-        self.shapes.iter().fold(f64::INFINITY, |best, s| {
-            if let Shape::Circle { x: cx, y: cy, r } = s {
-                let (dx, dy) = (x - cx, y - cy);
-                // |estimate − exact| ≤ 1e-15 · (|dx| + |dy| + |r|). A non-finite estimate
-                // (NaN, or an overflow beyond 1e154 m) is measured.
-                let estimate = (dx * dx + dy * dy).sqrt() - r;
-                let margin = 1e-12 * (1.0 + estimate.abs() + dx.abs() + dy.abs() + r.abs());
-                if estimate.is_finite() && estimate - margin > best {
-                    return best;
-                }
-            }
-            best.min(shape_distance(s, x, y))
+        self.shapes.iter().fold(f64::INFINITY, |best, s| match s {
+            Shape::Circle { x: cx, y: cy, r } => nearer_circle(best, (*cx, *cy, *r), x, y),
+            _ => best.min(shape_distance(s, x, y)),
         })
+    }
+}
+
+/// `best` [m], or the distance from (x, y) to circle `c` = (x, y, r) [m] when that is less:
+/// estimated first by a square root, within a few ulps of libm's `hypot`, and measured by
+/// [`shape_distance`] only when the estimate, less a thousand times its error, is below
+/// `best`.
+#[inline(always)]
+fn nearer_circle(best: f64, (cx, cy, r): (f64, f64, f64), x: f64, y: f64) -> f64 {
+    let (dx, dy) = (x - cx, y - cy);
+    // |estimate − exact| ≤ 1e-15 · (|dx| + |dy| + |r|). A non-finite estimate (NaN, or an
+    // overflow beyond 1e154 m) is measured.
+    let estimate = (dx * dx + dy * dy).sqrt() - r;
+    let margin = 1e-12 * (1.0 + estimate.abs() + dx.abs() + dy.abs() + r.abs());
+    if estimate.is_finite() && estimate - margin > best {
+        return best;
+    }
+    best.min(shape_distance(&Shape::Circle { x: cx, y: cy, r }, x, y))
+}
+
+/// A world prepared for many [`World::distance`] queries, with the same answers bit for bit:
+/// its circles bucketed by the cells of a grid of their centres and visited nearest cells
+/// first, so that a query stops once no circle left can come nearer than the nearest
+/// measured. The other shapes are measured at every query.
+#[derive(Clone, Debug)]
+pub struct DistanceIndex {
+    circles: CircleGrid,
+    others: Vec<Shape>,
+    /// The world, for a query far off the grid.
+    world: World,
+}
+
+impl DistanceIndex {
+    /// The index of `world`'s shapes.
+    pub fn new(world: &World) -> Self {
+        let circles: Vec<(f64, f64, f64)> = world
+            .shapes
+            .iter()
+            .filter_map(|s| match s {
+                Shape::Circle { x, y, r } => Some((*x, *y, *r)),
+                _ => None,
+            })
+            .collect();
+        Self {
+            circles: CircleGrid::new(&circles),
+            others: world
+                .shapes
+                .iter()
+                .filter(|s| !matches!(s, Shape::Circle { .. }))
+                .cloned()
+                .collect(),
+            world: world.clone(),
+        }
+    }
+
+    /// [`World::distance`]: from point (x, y) [m] to the nearest obstacle surface; negative
+    /// inside a circle or polygon, `+inf` in an empty world.
+    pub fn distance(&self, x: f64, y: f64) -> f64 {
+        // Far off (or a non-finite point), cell indices would overflow: measure every shape.
+        if !(x.abs() < 1e9 && y.abs() < 1e9) {
+            return self.world.distance(x, y);
+        }
+        let mut best = self
+            .others
+            .iter()
+            .fold(f64::INFINITY, |best, s| best.min(shape_distance(s, x, y)));
+        let g = &self.circles;
+        if g.is_empty() {
+            return best;
+        }
+        let (cell, r_max) = g.cell_and_r_max();
+        let (home, k_min, k_max) = g.rings_around(x, y);
+        for k in k_min..=k_max {
+            // The point lies in cell `home`, or within rounding of it; a centre in ring k
+            // lies at least (k − 1) cells away along one axis.
+            let bound = (k - 1) as f64 * cell - r_max;
+            if bound - 1e-9 * (1.0 + bound.abs() + x.abs() + y.abs()) > best {
+                break;
+            }
+            g.ring(home, k, |ix, iy| {
+                for &c in g.cell(ix, iy) {
+                    best = nearer_circle(best, c, x, y);
+                }
+            });
+        }
+        best
     }
 }
 
@@ -590,6 +669,11 @@ mod tests {
                     world.distance(x, y).to_bits(),
                     every.to_bits(),
                     "world {w} at ({x}, {y})"
+                );
+                assert_eq!(
+                    DistanceIndex::new(&world).distance(x, y).to_bits(),
+                    every.to_bits(),
+                    "the index of world {w} at ({x}, {y})"
                 );
             }
         }

@@ -12,6 +12,7 @@ use models::lidar::{Lidar, LidarSpec};
 use models::profile::{CommandDelay, Profile};
 use models::raycast::RayCaster;
 use models::scenario::Scenario;
+use models::world::DistanceIndex;
 use navigator::params::UnknownParameter;
 use navigator::{Navigator, ParamError, Params};
 
@@ -298,6 +299,7 @@ pub fn simulate_observed(
 ) -> Result<Trajectory, SimError> {
     let opts = &opts.for_run(scenario);
     let caster = RayCaster::new(&scenario.world);
+    let nearest = DistanceIndex::new(&scenario.world);
     let mut lidar = Lidar::new(opts.lidar);
     let mut robot = Kobuki::new(opts.plant, scenario.start);
     let h = scenario.control_period_s;
@@ -317,7 +319,7 @@ pub fn simulate_observed(
             ranges: lidar.ranges(),
             h_s: h,
         })?;
-        let clearance_m = scenario.world.distance(pose.0, pose.1) - radius;
+        let clearance_m = nearest.distance(pose.0, pose.1) - radius;
         samples.push(Sample {
             t_s: t,
             pose,

@@ -19,7 +19,7 @@ use models::kobuki::{Kobuki, KobukiParams};
 use models::lidar::{Lidar, LidarSpec};
 use models::profile::{CommandDelay, Profile};
 use models::raycast::RayCaster;
-use models::world::World;
+use models::world::{DistanceIndex, World};
 use state_codec::{Reader, Writer};
 
 use crate::config::Layout;
@@ -400,7 +400,8 @@ pub struct PlantFmu {
     configured: bool,
     /// What a beam with no return reads [m] (`lidar.no_return`).
     no_return_m: f64,
-    world: Arc<World>,
+    /// The world, for the clearance.
+    nearest: Arc<DistanceIndex>,
     caster: Arc<RayCaster>,
     robot: Kobuki,
     lidar: Lidar,
@@ -437,7 +438,7 @@ impl PlantFmu {
                     .map_err(|e| Error::model(format!("parameter `world.file`: {e}")))?,
             };
             self.caster = Arc::new(RayCaster::new(&world));
-            self.world = Arc::new(world);
+            self.nearest = Arc::new(DistanceIndex::new(&world));
             self.world_source = source;
         }
         let v = |x: RealRef| store.real(x);
@@ -504,7 +505,7 @@ impl PlantFmu {
             let range = if v.is_finite() { *v } else { self.no_return_m };
             store.set_real(RealRef(r.lidar_first.0 + i), range);
         }
-        let clearance = self.world.distance(p[0], p[1]) - self.robot.params.radius_m;
+        let clearance = self.nearest.distance(p[0], p[1]) - self.robot.params.radius_m;
         store.set_real(
             r.clearance,
             if clearance.is_finite() {
@@ -522,8 +523,9 @@ impl Model for PlantFmu {
 
     fn instantiate(resources: Option<&Path>) -> Result<(Self, Description), Error> {
         let (beams, refs, desc) = LAYOUT.instantiate(resources).map_err(Error::model)?;
-        let world = Arc::new(World::default());
+        let world = World::default();
         let caster = Arc::new(RayCaster::new(&world));
+        let nearest = Arc::new(DistanceIndex::new(&world));
         let spec = LidarSpec::rplidar_a2(beams);
         Ok((
             Self {
@@ -533,7 +535,7 @@ impl Model for PlantFmu {
                 world_source: None,
                 configured: false,
                 no_return_m: 0.0,
-                world,
+                nearest,
                 caster,
                 robot: Kobuki::new(KobukiParams::default(), (0.0, 0.0, 0.0)),
                 lidar: Lidar::new(spec),

@@ -118,32 +118,24 @@ impl CircleGrid {
         ((cx, cy), k_min, k_max)
     }
 
-    /// Calls `f` on the grid cells (ix, iy) of ring `k` around cell (cx, cy).
+    /// The grid cells (ix, iy) of ring `k` around cell (cx, cy): its bottom and top rows,
+    /// then its left and right columns between them.
     #[inline(always)]
-    pub(crate) fn ring(&self, (cx, cy): (i64, i64), k: i64, mut f: impl FnMut(i64, i64)) {
+    pub(crate) fn ring(&self, (cx, cy): (i64, i64), k: i64) -> impl Iterator<Item = (i64, i64)> {
         let (nx, ny) = (self.nx as i64, self.ny as i64);
-        if k == 0 {
-            if (0..nx).contains(&cx) && (0..ny).contains(&cy) {
-                f(cx, cy);
-            }
-            return;
-        }
         let (xlo, xhi) = ((cx - k).max(0), (cx + k).min(nx - 1));
-        let (ylo, yhi) = ((cy - k).max(0), (cy + k).min(ny - 1));
-        for iy in [cy - k, cy + k] {
-            if (0..ny).contains(&iy) {
-                for ix in xlo..=xhi {
-                    f(ix, iy);
-                }
-            }
-        }
-        for ix in [cx - k, cx + k] {
-            if (0..nx).contains(&ix) {
-                for iy in ylo.max(cy - k + 1)..=yhi.min(cy + k - 1) {
-                    f(ix, iy);
-                }
-            }
-        }
+        let (ylo, yhi) = ((cy - k + 1).max(0), (cy + k - 1).min(ny - 1));
+        // (a row, its y or a column's x, the cells' first and last x or y); ring 0 is its
+        // one cell.
+        [
+            (true, cy - k, xlo, xhi),
+            (true, cy + k, if k > 0 { xlo } else { xhi + 1 }, xhi),
+            (false, cx - k, ylo, yhi),
+            (false, cx + k, ylo, yhi),
+        ]
+        .into_iter()
+        .filter(move |&(row, at, _, _)| (0..if row { ny } else { nx }).contains(&at))
+        .flat_map(|(row, at, lo, hi)| (lo..=hi).map(move |v| if row { (v, at) } else { (at, v) }))
     }
 
     /// The circles (x, y, r) [m] of cell (ix, iy).
@@ -459,8 +451,31 @@ impl RayCaster {
 
     /// A whole scan by the angular sweep (module docs). Beam `i` leaves the origin along
     /// `dirs[i]` (unit vectors, world frame), whose angles are `a0 + i·inc` [rad]; `out[i]`
-    /// gets the distance to the first hit, or `+inf` beyond `max_m`.
+    /// gets the distance to the first hit, or `+inf` beyond `max_m`. On an x86-64 CPU with
+    /// AVX2 the same code runs compiled for AVX2, with the same answers bit for bit: it has
+    /// the same IEEE operations in the same order (no fused multiply-adds).
     pub fn scan(
+        &self,
+        origin: (f64, f64),
+        a0: f64,
+        inc: f64,
+        dirs: &[(f64, f64)],
+        max_m: f64,
+        out: &mut [f64],
+    ) {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2, checked just above.
+            return unsafe { self.scan_avx2(origin, a0, inc, dirs, max_m, out) };
+        }
+        self.scan_with(origin, a0, inc, dirs, max_m, out);
+    }
+
+    /// [`RayCaster::scan`] compiled for AVX2: the same operations, so the same bits, four
+    /// lanes wide.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn scan_avx2(
         &self,
         origin: (f64, f64),
         a0: f64,
@@ -472,7 +487,7 @@ impl RayCaster {
         self.scan_with(origin, a0, inc, dirs, max_m, out);
     }
 
-    #[inline]
+    #[inline(always)]
     fn scan_with(
         &self,
         (ox, oy): (f64, f64),
@@ -513,52 +528,6 @@ impl RayCaster {
                 ray_segment(ox, oy, dirs[i].0, dirs[i].1, s)
             });
         }
-        // A cell's circles in two passes. First each circle's angular span and nearest
-        // distance, which do not depend on the hits so far: branch-free, so that the
-        // circles' square roots, divisions and polynomials vectorise and overlap, instead of
-        // each waiting behind the beam loop of the circle before. Then each circle's beams
-        // in one pass: a beam that already holds a hit no farther than the circle's nearest
-        // point cannot change, so it is not tested. One `Spans` serves every cell of the
-        // scan.
-        let circles = |cs: &[(f64, f64, f64)], out: &mut [f64], sp: &mut Spans| {
-            for cs in cs.chunks(SPAN_CHUNK) {
-                for (j, c) in cs.iter().enumerate() {
-                    let (px, py) = (c.0 - ox, c.1 - oy);
-                    let d2 = px * px + py * py;
-                    let d = d2.sqrt();
-                    sp.phi[j] = near(fast_atan2(py, px), mid);
-                    sp.sin_half[j] = c.2 / d;
-                    sp.half[j] = asin_upper_small(sp.sin_half[j]);
-                    sp.near_m[j] = d - c.2;
-                    sp.inside[j] = d2 <= c.2 * c.2;
-                }
-                for (j, &c) in cs.iter().enumerate() {
-                    let near_m = sp.near_m[j];
-                    if sp.inside[j] {
-                        // Inside: every beam sees the far wall.
-                        fan.visit(mid - pi, mid + pi - 1e-9, out, |i| {
-                            ray_circle(ox, oy, dirs[i].0, dirs[i].1, c)
-                        });
-                        continue;
-                    }
-                    if near_m > max_m {
-                        continue;
-                    }
-                    let w = asin_upper_from_small(sp.sin_half[j], sp.half[j]);
-                    let (lo, hi) = (sp.phi[j] - w, sp.phi[j] + w);
-                    let limit = near_m - 1e-9;
-                    fan.each(lo, hi, |i| {
-                        if out[i] > limit {
-                            let t = ray_circle(ox, oy, dirs[i].0, dirs[i].1, c);
-                            if t < out[i] {
-                                out[i] = t;
-                            }
-                        }
-                        true
-                    });
-                }
-            }
-        };
         // The circles, nearest cells first: ring k of the grid holds the cells k cells
         // away from the origin's (Chebyshev), and no circle of ring k comes nearer than
         // (k − 1)·cell − r_max. A cell, or a circle, is skipped when every beam it could
@@ -574,32 +543,76 @@ impl RayCaster {
         // circles lies within this of the cell's centre.
         let reach = g.cell * std::f64::consts::FRAC_1_SQRT_2 + g.r_max;
         let mut spans = Spans::default();
-        let mut cell_visit = |ix: i64, iy: i64| {
-            let cs = g.cell(ix, iy);
-            if cs.is_empty() {
-                return;
-            }
-            if cs.len() > 1 {
-                let (qx, qy) = (
-                    g.x0 + (ix as f64 + 0.5) * g.cell - ox,
-                    g.y0 + (iy as f64 + 0.5) * g.cell - oy,
-                );
-                let dc = (qx * qx + qy * qy).sqrt();
-                if dc > reach * 1.001 + 1e-9 {
-                    let phi = near(fast_atan2(qy, qx), mid);
-                    let w = fast_asin_upper(reach / dc);
-                    if fan.hidden(phi - w, phi + w, out, dc - reach - 1e-9) {
-                        return;
-                    }
-                }
-            }
-            circles(cs, out, &mut spans);
-        };
         for k in k_min..=k_max {
             if (k - 1) as f64 * g.cell - g.r_max > max_m {
                 break;
             }
-            g.ring(home, k, &mut cell_visit);
+            for (ix, iy) in g.ring(home, k) {
+                let cs = g.cell(ix, iy);
+                if cs.is_empty() {
+                    continue;
+                }
+                if cs.len() > 1 {
+                    let (qx, qy) = (
+                        g.x0 + (ix as f64 + 0.5) * g.cell - ox,
+                        g.y0 + (iy as f64 + 0.5) * g.cell - oy,
+                    );
+                    let dc = (qx * qx + qy * qy).sqrt();
+                    if dc > reach * 1.001 + 1e-9 {
+                        let phi = near(fast_atan2(qy, qx), mid);
+                        let w = fast_asin_upper(reach / dc);
+                        if fan.hidden(phi - w, phi + w, out, dc - reach - 1e-9) {
+                            continue;
+                        }
+                    }
+                }
+                // The cell's circles in two passes. First each circle's angular span and
+                // nearest distance, which do not depend on the hits so far: branch-free, so
+                // that the circles' square roots, divisions and polynomials vectorise and
+                // overlap, instead of each waiting behind the beam loop of the circle
+                // before. Then each circle's beams: a beam that already holds a hit no
+                // farther than the circle's nearest point cannot change, so it is not
+                // tested. One `Spans` serves every cell of the scan; the loops are written
+                // out here, not in closures, so that the AVX2 build of the scan compiles
+                // them for AVX2 too.
+                for cs in cs.chunks(SPAN_CHUNK) {
+                    for (j, c) in cs.iter().enumerate() {
+                        let (px, py) = (c.0 - ox, c.1 - oy);
+                        let d2 = px * px + py * py;
+                        let d = d2.sqrt();
+                        spans.phi[j] = near(fast_atan2(py, px), mid);
+                        spans.sin_half[j] = c.2 / d;
+                        spans.half[j] = asin_upper_small(spans.sin_half[j]);
+                        spans.near_m[j] = d - c.2;
+                        spans.inside[j] = d2 <= c.2 * c.2;
+                    }
+                    for (j, &c) in cs.iter().enumerate() {
+                        let near_m = spans.near_m[j];
+                        if spans.inside[j] {
+                            // Inside: every beam sees the far wall.
+                            fan.visit(mid - pi, mid + pi - 1e-9, out, |i| {
+                                ray_circle(ox, oy, dirs[i].0, dirs[i].1, c)
+                            });
+                            continue;
+                        }
+                        if near_m > max_m {
+                            continue;
+                        }
+                        let w = asin_upper_from_small(spans.sin_half[j], spans.half[j]);
+                        let (lo, hi) = (spans.phi[j] - w, spans.phi[j] + w);
+                        let limit = near_m - 1e-9;
+                        fan.each(lo, hi, |i| {
+                            if out[i] > limit {
+                                let t = ray_circle(ox, oy, dirs[i].0, dirs[i].1, c);
+                                if t < out[i] {
+                                    out[i] = t;
+                                }
+                            }
+                            true
+                        });
+                    }
+                }
+            }
         }
         self.finish(out, max_m);
     }
@@ -726,7 +739,7 @@ mod tests {
     }
 
     #[test]
-    fn the_culled_sweep_is_the_baseline_sweep_bit_for_bit() {
+    fn the_culled_sweep_is_the_baseline_sweep_and_the_portable_build_bit_for_bit() {
         let mut rng = ChaCha8Rng::seed_from_u64(11);
         let barn =
             std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("worlds/barn/world_10.world");
@@ -747,9 +760,12 @@ mod tests {
                 let (ox, oy) = (rng.gen_range(-7.0..7.0), rng.gen_range(-4.0..14.0));
                 let dirs = fan_dirs(a0, inc, n);
                 let max = rng.gen_range(1.0..15.0);
-                let (mut a, mut b) = (vec![0.0; n], vec![0.0; n]);
+                let (mut a, mut b, mut c) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
                 rc.scan((ox, oy), a0, inc, &dirs, max, &mut a);
                 super::sweep_baseline::scan(&rc, (ox, oy), a0, inc, &dirs, max, &mut b);
+                // The portable build of the sweep, which `scan` runs on a CPU without AVX2
+                // (on one with AVX2, `a` came from the AVX2 build).
+                rc.scan_with((ox, oy), a0, inc, &dirs, max, &mut c);
                 for i in 0..n {
                     assert_eq!(
                         a[i].to_bits(),
@@ -757,6 +773,13 @@ mod tests {
                         "world {case} beam {i}: {} vs {}",
                         a[i],
                         b[i]
+                    );
+                    assert_eq!(
+                        a[i].to_bits(),
+                        c[i].to_bits(),
+                        "world {case} beam {i}: {} vs the portable {}",
+                        a[i],
+                        c[i]
                     );
                 }
             }

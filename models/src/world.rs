@@ -525,11 +525,11 @@ impl DistanceIndex {
             if bound - 1e-9 * (1.0 + bound.abs() + x.abs() + y.abs()) > best {
                 break;
             }
-            g.ring(home, k, |ix, iy| {
+            for (ix, iy) in g.ring(home, k) {
                 for &c in g.cell(ix, iy) {
                     best = nearer_circle(best, c, x, y);
                 }
-            });
+            }
         }
         best
     }

@@ -282,6 +282,21 @@ fn ceil_i64(x: f64) -> i64 {
     t + i64::from((t as f64) < x)
 }
 
+/// The beams of a [`RayCaster::scan`], as its arguments give them.
+#[derive(Clone, Copy)]
+struct FanBeams<'a> {
+    /// Where they start [m].
+    origin: (f64, f64),
+    /// The first beam's angle [rad].
+    a0: f64,
+    /// The angle between beams [rad].
+    inc: f64,
+    /// The unit directions, world frame.
+    dirs: &'a [(f64, f64)],
+    /// The longest range [m].
+    max_m: f64,
+}
+
 /// How many circles [`RayCaster::scan`] takes at a time: their spans first, then their beams.
 const SPAN_CHUNK: usize = 32;
 
@@ -463,40 +478,38 @@ impl RayCaster {
         max_m: f64,
         out: &mut [f64],
     ) {
+        let beams = FanBeams {
+            origin,
+            a0,
+            inc,
+            dirs,
+            max_m,
+        };
         #[cfg(target_arch = "x86_64")]
         if std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: the CPU has AVX2, checked just above.
-            return unsafe { self.scan_avx2(origin, a0, inc, dirs, max_m, out) };
+            return unsafe { self.scan_avx2(&beams, out) };
         }
-        self.scan_with(origin, a0, inc, dirs, max_m, out);
+        self.scan_with(&beams, out);
     }
 
     /// [`RayCaster::scan`] compiled for AVX2: the same operations, so the same bits, four
     /// lanes wide.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
-    fn scan_avx2(
-        &self,
-        origin: (f64, f64),
-        a0: f64,
-        inc: f64,
-        dirs: &[(f64, f64)],
-        max_m: f64,
-        out: &mut [f64],
-    ) {
-        self.scan_with(origin, a0, inc, dirs, max_m, out);
+    fn scan_avx2(&self, beams: &FanBeams, out: &mut [f64]) {
+        self.scan_with(beams, out);
     }
 
     #[inline(always)]
-    fn scan_with(
-        &self,
-        (ox, oy): (f64, f64),
-        a0: f64,
-        inc: f64,
-        dirs: &[(f64, f64)],
-        max_m: f64,
-        out: &mut [f64],
-    ) {
+    fn scan_with(&self, beams: &FanBeams, out: &mut [f64]) {
+        let FanBeams {
+            origin: (ox, oy),
+            a0,
+            inc,
+            dirs,
+            max_m,
+        } = *beams;
         let n = dirs.len().min(out.len());
         let out = &mut out[..n];
         out.fill(f64::INFINITY);
@@ -765,7 +778,14 @@ mod tests {
                 super::sweep_baseline::scan(&rc, (ox, oy), a0, inc, &dirs, max, &mut b);
                 // The portable build of the sweep, which `scan` runs on a CPU without AVX2
                 // (on one with AVX2, `a` came from the AVX2 build).
-                rc.scan_with((ox, oy), a0, inc, &dirs, max, &mut c);
+                let beams = FanBeams {
+                    origin: (ox, oy),
+                    a0,
+                    inc,
+                    dirs: &dirs,
+                    max_m: max,
+                };
+                rc.scan_with(&beams, &mut c);
                 for i in 0..n {
                     assert_eq!(
                         a[i].to_bits(),

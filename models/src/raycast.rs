@@ -150,6 +150,11 @@ impl CircleGrid {
         (self.cell, self.r_max)
     }
 
+    /// Every circle (x, y, r) [m], in cell order.
+    pub(crate) fn all(&self) -> &[(f64, f64, f64)] {
+        &self.circles
+    }
+
     /// True when the grid holds no circle.
     pub(crate) fn is_empty(&self) -> bool {
         self.circles.is_empty()

@@ -474,8 +474,6 @@ fn nearer_circle(best: f64, (cx, cy, r): (f64, f64, f64), x: f64, y: f64) -> f64
 pub struct DistanceIndex {
     circles: CircleGrid,
     others: Vec<Shape>,
-    /// The world, for a query far off the grid.
-    world: World,
 }
 
 impl DistanceIndex {
@@ -497,22 +495,21 @@ impl DistanceIndex {
                 .filter(|s| !matches!(s, Shape::Circle { .. }))
                 .cloned()
                 .collect(),
-            world: world.clone(),
         }
     }
 
     /// [`World::distance`]: from point (x, y) [m] to the nearest obstacle surface; negative
     /// inside a circle or polygon, `+inf` in an empty world.
     pub fn distance(&self, x: f64, y: f64) -> f64 {
-        // Far off (or a non-finite point), cell indices would overflow: measure every shape.
-        if !(x.abs() < 1e9 && y.abs() < 1e9) {
-            return self.world.distance(x, y);
-        }
         let mut best = self
             .others
             .iter()
             .fold(f64::INFINITY, |best, s| best.min(shape_distance(s, x, y)));
         let g = &self.circles;
+        // Far off (or at a non-finite point), cell indices would overflow: every circle.
+        if !(x.abs() < 1e9 && y.abs() < 1e9) {
+            return g.all().iter().fold(best, |b, &c| nearer_circle(b, c, x, y));
+        }
         if g.is_empty() {
             return best;
         }

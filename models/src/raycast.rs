@@ -101,13 +101,11 @@ impl CircleGrid {
             r_max: fold(f64::max, 0.0, |c| c.2),
         }
     }
-}
 
-impl CircleGrid {
     /// The cell (ix, iy) of point (x, y) [m], which may lie off the grid, and the first and
     /// last rings around it that hold grid cells: ring k holds the cells k cells away
     /// (Chebyshev), and no circle of ring k comes nearer to the point than
-    /// (k − 1)·cell − r_max.
+    /// [`CircleGrid::ring_floor_m`].
     #[inline(always)]
     pub(crate) fn rings_around(&self, x: f64, y: f64) -> ((i64, i64), i64, i64) {
         let cx = ((x - self.x0) / self.cell).floor() as i64;
@@ -145,9 +143,11 @@ impl CircleGrid {
         &self.circles[self.start[c] as usize..self.start[c + 1] as usize]
     }
 
-    /// The side of a cell [m] and the largest radius [m].
-    pub(crate) fn cell_and_r_max(&self) -> (f64, f64) {
-        (self.cell, self.r_max)
+    /// No circle of ring `k` ([`CircleGrid::rings_around`]) comes nearer to the point than
+    /// this [m]: (k − 1)·cell − r_max.
+    #[inline(always)]
+    pub(crate) fn ring_floor_m(&self, k: i64) -> f64 {
+        (k - 1) as f64 * self.cell - self.r_max
     }
 
     /// Every circle (x, y, r) [m], in cell order.
@@ -562,7 +562,7 @@ impl RayCaster {
         let reach = g.cell * std::f64::consts::FRAC_1_SQRT_2 + g.r_max;
         let mut spans = Spans::default();
         for k in k_min..=k_max {
-            if (k - 1) as f64 * g.cell - g.r_max > max_m {
+            if g.ring_floor_m(k) > max_m {
                 break;
             }
             for (ix, iy) in g.ring(home, k) {
@@ -791,21 +791,16 @@ mod tests {
                     max_m: max,
                 };
                 rc.scan_with(&beams, &mut c);
-                for i in 0..n {
-                    assert_eq!(
-                        a[i].to_bits(),
-                        b[i].to_bits(),
-                        "world {case} beam {i}: {} vs {}",
-                        a[i],
-                        b[i]
-                    );
-                    assert_eq!(
-                        a[i].to_bits(),
-                        c[i].to_bits(),
-                        "world {case} beam {i}: {} vs the portable {}",
-                        a[i],
-                        c[i]
-                    );
+                for (other, name) in [(&b, "the baseline"), (&c, "the portable build")] {
+                    for i in 0..n {
+                        assert_eq!(
+                            a[i].to_bits(),
+                            other[i].to_bits(),
+                            "world {case} beam {i}: {} vs {name}'s {}",
+                            a[i],
+                            other[i]
+                        );
+                    }
                 }
             }
         }

@@ -513,12 +513,11 @@ impl DistanceIndex {
         if g.is_empty() {
             return best;
         }
-        let (cell, r_max) = g.cell_and_r_max();
         let (home, k_min, k_max) = g.rings_around(x, y);
         for k in k_min..=k_max {
-            // The point lies in cell `home`, or within rounding of it; a centre in ring k
-            // lies at least (k − 1) cells away along one axis.
-            let bound = (k - 1) as f64 * cell - r_max;
+            // The point lies in cell `home`, or within rounding of it: the bound holds
+            // within its rounding.
+            let bound = g.ring_floor_m(k);
             if bound - 1e-9 * (1.0 + bound.abs() + x.abs() + y.abs()) > best {
                 break;
             }

@@ -43,12 +43,12 @@ pub(super) fn cheapest_candidate(
             && all.iter().all(|r| resid(r, x) <= tol * (1.0 + r.1.abs()))
     };
     let mut best: Option<([f64; 2], f64)> = None;
+    // The cost is cheap and the feasibility test is not: a candidate that cannot beat the
+    // cheapest feasible one so far is not tested.
     let mut offer = |x: [f64; 2]| {
-        if feasible(x) {
-            let c = quadratic(m, ud, x);
-            if best.is_none_or(|(_, b)| c.total_cmp(&b).is_lt()) {
-                best = Some((x, c));
-            }
+        let c = quadratic(m, ud, x);
+        if best.is_none_or(|(_, b)| c.total_cmp(&b).is_lt()) && feasible(x) {
+            best = Some((x, c));
         }
     };
     offer(ud);

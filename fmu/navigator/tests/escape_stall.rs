@@ -1,6 +1,6 @@
 //! `escape.window` and `escape.stall` are two timers: a robot that makes no progress is
-//! trapped after `escape.window`, and while escaping, one that does not move has the passage
-//! ahead closed after `escape.stall`.
+//! trapped after `escape.window`, and while escaping, one that neither moves nor turns has
+//! the passage ahead closed after `escape.stall`.
 
 use navigator::escape::Mode;
 use navigator::geometry::{Pose2, pose2};
@@ -62,4 +62,35 @@ fn the_trap_window_and_the_stall_timer_are_separate() {
             "{window} {stall}: closed at {closed}, trapped at {trapped}"
         );
     }
+}
+
+#[test]
+fn turning_in_place_is_no_stall() {
+    // A robot whose position never moves but that turns at 0.6 rad/s (its rim moves by
+    // stuck.progress in about a second), beside a wall fixed in the world behind its start:
+    // it is trapped, but no passage is closed, however long it turns.
+    let p = Params::with_beams(360);
+    let mut nav = Navigator::new(p).unwrap();
+    let goal = pose2(5.0, 0.0, 0.0);
+    let h = 0.05;
+    let mut escaping = false;
+    for k in 1..=400 {
+        let theta = 0.6 * k as f64 * h;
+        // Beam i points at θ − π + i° in the world; the wall spans ±20° around π.
+        let ranges: Vec<f64> = (0..360)
+            .map(|i| {
+                let world = theta - std::f64::consts::PI + (i as f64).to_radians();
+                let off = navigator::geometry::wrap_angle(world - std::f64::consts::PI);
+                if off.abs() <= 20f64.to_radians() {
+                    0.8
+                } else {
+                    f64::INFINITY
+                }
+            })
+            .collect();
+        nav.step(pose2(0.0, 0.0, theta), goal, &ranges, h);
+        escaping |= nav.escape().mode() == Mode::Escaping;
+        assert_eq!(nav.escape().closed(), 0, "closed at t = {} s", k as f64 * h);
+    }
+    assert!(escaping, "the robot that makes no progress is trapped");
 }

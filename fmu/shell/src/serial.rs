@@ -17,7 +17,7 @@ pub use state_codec::{Reader, Truncated, Writer};
 pub const MAGIC: &[u8; 8] = b"FMI2SHST";
 /// The version of the byte format. Bump on any layout change, the models' memory included,
 /// so that bytes of another layout are refused instead of misread.
-pub const FORMAT_VERSION: u32 = 3;
+pub const FORMAT_VERSION: u32 = 4;
 
 /// FNV-1a, 64 bit, with a chosen offset basis.
 pub fn fnv1a64(bytes: &[u8], basis: u64) -> u64 {

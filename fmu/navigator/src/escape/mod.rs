@@ -58,7 +58,7 @@ mod grid;
 pub use grid::{Grid, MAX_CELLS};
 
 use crate::due;
-use crate::geometry::{Planar, Point2, Pose2, direction, pose2};
+use crate::geometry::{Planar, Point2, Pose2, direction, pose2, wrap_angle};
 use crate::memory::{MemoryError, ReadExt, Reader, Writer};
 use crate::params::{EscapeParams, Lidar, Params};
 use crate::scan::{BeamTable, is_return};
@@ -152,8 +152,11 @@ pub struct Escape {
     planned_at_s: f64,
     /// Escape episodes for this goal.
     episodes: u32,
-    /// Where the robot was when it last moved by `stuck.progress` while escaping [m].
+    /// Where the robot was when it last moved while escaping [m]: by `stuck.progress`, or
+    /// turned so far that its rim moved by as much.
     anchor: Point2<f64>,
+    /// Its heading there [rad].
+    anchor_theta_rad: f64,
     /// When it was there [s].
     anchor_s: f64,
     /// Passages closed because the robot could not pass them.
@@ -340,6 +343,7 @@ impl Escape {
                 self.entry_best_m = best_m;
                 self.episodes += 1;
                 self.anchor = q;
+                self.anchor_theta_rad = pose.theta();
                 self.anchor_s = time_s;
             }
             Mode::Escaping => {
@@ -361,8 +365,12 @@ impl Escape {
                     self.mode = Mode::Plain;
                     return Decision::Plain;
                 }
-                if (q - self.anchor).norm() > progress_m {
+                // Turning in place is motion too: the rim of the body moves by r·Δθ.
+                let turned_m =
+                    robot_radius_m * wrap_angle(pose.theta() - self.anchor_theta_rad).abs();
+                if (q - self.anchor).norm() > progress_m || turned_m > progress_m {
                     self.anchor = q;
+                    self.anchor_theta_rad = pose.theta();
                     self.anchor_s = time_s;
                 } else if due(time_s - self.anchor_s, p.stall_s) {
                     // The robot cannot pass where the route leads (the velocity filter keeps
@@ -424,6 +432,7 @@ impl Escape {
         w.u64(u64::from(self.episodes));
         w.f64(self.anchor.x);
         w.f64(self.anchor.y);
+        w.f64(self.anchor_theta_rad);
         w.f64(self.anchor_s);
         w.u64(u64::from(self.closed));
         match self.mapped {
@@ -451,6 +460,7 @@ impl Escape {
         let planned_at_s = r.f64()?;
         let episodes = r.u64_as_u32("escape episode count out of range")?;
         let anchor = Point2::new(r.f64()?, r.f64()?);
+        let anchor_theta_rad = r.f64()?;
         let anchor_s = r.f64()?;
         let closed = r.u64_as_u32("escape closed count out of range")?;
         let mapped = match r.u8()? {
@@ -472,6 +482,7 @@ impl Escape {
             planned_at_s,
             episodes,
             anchor,
+            anchor_theta_rad,
             anchor_s,
             closed,
             mapped,

@@ -202,8 +202,8 @@ pub struct EscapeParams {
     pub enabled: bool,
     /// A trap: no progress of `stuck.progress` toward the goal for this long [s].
     pub window_s: f64,
-    /// While escaping, a passage is closed when the robot has not moved by
-    /// `stuck.progress` for this long [s] (`escape.stall`).
+    /// While escaping, a passage is closed when the robot has neither moved nor turned its
+    /// rim by `stuck.progress` for this long [s] (`escape.stall`).
     pub stall_s: f64,
     /// Map cell side [m].
     pub cell_m: f64,

@@ -275,7 +275,7 @@ pub const TABLE: &[Spec] = &[
     boolean!("lidar.bridge", lidar.bridge, Tunable, "A single beam without a return between two returns whose ranges differ by at most lidar.cluster_gap gets their mean: a dropped beam does not split an obstacle"),
     real!("robot.latency", robot.latency_s, S, Closed(0.0, 1.0), Tunable, "Time from a command to the wheels; the navigator plans from the pose predicted that far ahead along the command in flight (0: none) [s]"),
     // Appended last, so that the value references of the rows above stay as they were.
-    real!("escape.stall", escape.stall_s, S, Positive, Tunable, "While escaping, the passage ahead is closed when the robot has not moved by stuck.progress for this long [s]"),
+    real!("escape.stall", escape.stall_s, S, Positive, Tunable, "While escaping, the passage ahead is closed when the robot has neither moved nor turned its rim by stuck.progress for this long [s]"),
 ];
 
 /// The six gains of the method by their FMU names, the table's first rows: the polar

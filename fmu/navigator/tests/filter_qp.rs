@@ -47,10 +47,13 @@ fn rows(
         for o in near.into_iter().take(navigator::filter::MAX_SAFETY_ROWS) {
             let d = p - o.safety_point;
             let hval = d.norm_squared() - fp.d_safe_m * fp.d_safe_m;
-            // ḣ = 2 d·ṗ, ṗ = v(c, s) + lω(−s, c); ḣ ≥ −γh.
+            // ḣ = 2 d·ṗ, ṗ = v(c, s) + lω(−s, c); ḣ ≥ −γh, and the approach speed −d̂·ṗ
+            // at most √(a·(‖d‖ − d_safe)).
             let gv = 2.0 * (d.x * c + d.y * s);
             let gw = 2.0 * fp.lookahead_m * (-d.x * s + d.y * c);
-            r.push(([-gv, -gw], fp.cbf_gamma * hval));
+            let gap = (d.norm() - fp.d_safe_m).max(0.0);
+            let braking = 2.0 * d.norm() * (l.accel_m_s2 * gap).sqrt();
+            r.push(([-gv, -gw], (fp.cbf_gamma * hval).min(braking)));
         }
     }
     r
@@ -223,5 +226,41 @@ fn filter_matches_the_exact_reference_with_safety_rows() {
     assert!(
         compared >= 10_000 && solved > 5_000,
         "{compared} compared, {solved} solved"
+    );
+}
+
+/// A robot driving at v_max straight at a post, with the polar law asking for full speed
+/// all the way: the safety rows slow it within the acceleration limit, so that none of them
+/// ever has to give way, and its look-ahead point stops outside `filter.d_safe`.
+#[test]
+fn a_robot_at_full_speed_brakes_in_time_for_a_post_ahead() {
+    let (robot, limits, fp) = (Robot::default(), Limits::default(), FilterParams::default());
+    let mut filter = SafetyFilter::default();
+    let post = Point2::new(3.0, 0.0);
+    let h = 0.05;
+    let (mut x, mut previous) = (0.0, Twist::new(limits.v_max_m_s, 0.0));
+    for step in 0..400 {
+        let pose = pose2(x, 0.0, 0.0);
+        let request = Request {
+            desired: Twist::new(limits.v_max_m_s, 0.0),
+            previous,
+            h_s: h,
+            pose,
+        };
+        let obstacles = [Obstacle::at(post, pose, fp.lookahead_m)];
+        let got = filter.filter(&robot, &limits, &fp, request, &obstacles);
+        assert!(
+            matches!(got.status, FilterStatus::PassThrough | FilterStatus::Solved),
+            "step {step}, x = {x:.3} m, v = {:.3} m/s: {got:?}",
+            previous.v_m_s
+        );
+        x += got.command.v_m_s * h;
+        previous = got.command;
+    }
+    let gap = post.x - (x + fp.lookahead_m);
+    assert!(
+        gap >= fp.d_safe_m - 1e-9 && gap < fp.d_safe_m + 0.02,
+        "the look-ahead point stops {gap:.4} m from the post, d_safe {} m",
+        fp.d_safe_m
     );
 }

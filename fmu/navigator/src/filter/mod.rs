@@ -16,7 +16,9 @@
 //! * safety (option `filter.cbf`): for the nearest return o of each of the (at most
 //!   [`MAX_SAFETY_ROWS`]) nearest obstacle clusters, a control-barrier-function row on the
 //!   look-ahead point p = q + l·(cos θ, sin θ): with h = ‖p − o‖² − d_safe²,
-//!   ḣ = 2(p − o)·ṗ ≥ −γ·h − σ, linear in u;
+//!   ḣ = 2(p − o)·ṗ ≥ −min(γ·h, 2‖p − o‖·√(a·g)) − σ, linear in u, with a the acceleration
+//!   limit and g = ‖p − o‖ − d_safe ≥ 0: the look-ahead point never approaches a return
+//!   faster than the robot can brake for;
 //! * σ ≥ 0, one slack shared by the safety rows: the QP minimises their largest violation.
 //!
 //! **Priority.** The wheel, speed and acceleration rows are hard; the safety rows are soft,
@@ -293,6 +295,18 @@ fn objective_terms(wv: f64, ww: f64, wk: f64, desired: Twist) -> ([f64; 4], [f64
     (p, q)
 }
 
+/// The largest −ḣ [m²/s] of a safety row at ‖d‖ = `distance_m` [m] from its return that
+/// the robot can still brake for: −ḣ is 2‖d‖ times the approach speed −d̂·ṗ, and that speed
+/// is held to √(a·g) [m/s], with a the acceleration limit and g = ‖d‖ − d_safe the gap.
+/// The bound falls at a/2 while the robot approaches at it, so braking at a keeps up with
+/// it; it is half the braking envelope √(2a·g), so that where it meets the barrier's own
+/// decay γh, whose bound falls faster near the return, the two together still ask for no
+/// more than a. Zero at and inside d_safe, where γh < 0 is the smaller bound.
+fn braking(distance_m: f64, d_safe_m: f64, limits: &Limits) -> f64 {
+    let gap_m = (distance_m - d_safe_m).max(0.0);
+    2.0 * distance_m * (limits.accel_m_s2 * gap_m).sqrt()
+}
+
 /// The outcome of a solve, when it produced a usable point.
 fn solution(s: &DefaultSolver<f64>) -> Option<&[f64]> {
     match s.solution.status {
@@ -342,10 +356,11 @@ impl SafetyFilter {
             let (px, py) = (pose.x() + l * c, pose.y() + l * s);
             for (k, (_, o)) in self.obstacles[..n].iter().enumerate() {
                 let (dx, dy) = (px - o.safety_point.x, py - o.safety_point.y);
-                let hval = dx * dx + dy * dy - fp.d_safe_m * fp.d_safe_m;
+                let d2 = dx * dx + dy * dy;
+                let hval = d2 - fp.d_safe_m * fp.d_safe_m;
                 // −ḣ − σ ≤ γh, ḣ = 2(d·e₁)v + 2l(d·e₂)ω.
                 cbf[k] = (-2.0 * (dx * c + dy * s), -2.0 * l * (-dx * s + dy * c));
-                b[12 + k] = fp.cbf_gamma * hval;
+                b[12 + k] = (fp.cbf_gamma * hval).min(braking(d2.sqrt(), fp.d_safe_m, limits));
             }
         }
         Problem {

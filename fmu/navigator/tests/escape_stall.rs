@@ -2,8 +2,10 @@
 //! trapped after `escape.window`, and while escaping, one that neither moves nor turns has
 //! the passage ahead closed after `escape.stall`.
 
+use std::f64::consts::PI;
+
 use navigator::escape::Mode;
-use navigator::geometry::{Pose2, pose2};
+use navigator::geometry::{Pose2, pose2, wrap_angle};
 use navigator::{Navigator, Params};
 
 /// The times [s] at which a robot whose odometry never moves (its wheels slip, say) beside
@@ -79,8 +81,8 @@ fn turning_in_place_is_no_stall() {
         // Beam i points at θ − π + i° in the world; the wall spans ±20° around π.
         let ranges: Vec<f64> = (0..360)
             .map(|i| {
-                let world = theta - std::f64::consts::PI + (i as f64).to_radians();
-                let off = navigator::geometry::wrap_angle(world - std::f64::consts::PI);
+                let world = theta - PI + (i as f64).to_radians();
+                let off = wrap_angle(world - PI);
                 if off.abs() <= 20f64.to_radians() {
                     0.8
                 } else {

@@ -51,8 +51,8 @@ fn rows(
             // at most √(a·(‖d‖ − d_safe)).
             let gv = 2.0 * (d.x * c + d.y * s);
             let gw = 2.0 * fp.lookahead_m * (-d.x * s + d.y * c);
-            let gap = (d.norm() - fp.d_safe_m).max(0.0);
-            let braking = 2.0 * d.norm() * (l.accel_m_s2 * gap).sqrt();
+            let dist = d.norm();
+            let braking = 2.0 * dist * (l.accel_m_s2 * (dist - fp.d_safe_m).max(0.0)).sqrt();
             r.push(([-gv, -gw], (fp.cbf_gamma * hval).min(braking)));
         }
     }

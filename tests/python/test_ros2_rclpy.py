@@ -221,11 +221,12 @@ def test_remapping_renaming_and_namespacing_work_as_in_rclcpp(ros, start_node, p
         subs = dict(probe.get_subscriber_names_and_types_by_node("nav1", "/robot1"))
         return pubs, subs
 
-    assert ros.spin_until(lambda: "/commands/velocity" in topics()[0] and "/robot1/scan" in topics()[1], 10.0), \
+    # Discovery reports a node's endpoints one by one: wait for every one of them.
+    want_pubs = {"/commands/velocity", "/robot1/navigator/status", "/robot1/navigator/middle_goal"}
+    want_subs = {"/robot1/scan", "/robot1/odom", "/robot1/goal_pose"}
+    assert ros.spin_until(lambda: want_pubs <= set(topics()[0]) and want_subs <= set(topics()[1]), 10.0), \
         topics()
     pubs, subs = topics()
-    assert {"/robot1/navigator/status", "/robot1/navigator/middle_goal"} <= set(pubs), pubs
-    assert {"/robot1/scan", "/robot1/odom", "/robot1/goal_pose"} <= set(subs), subs
     assert "/robot1/cmd_vel" not in pubs
     # The remapped command topic carries the node's Twist, and its parameters live under
     # its new name.

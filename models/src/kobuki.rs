@@ -207,12 +207,20 @@ impl Kobuki {
     pub fn advance(&mut self, cmd_rad_s: [f64; 2], dt_s: f64) {
         let n = (dt_s / self.params.substep_s).ceil().max(1.0) as usize;
         let h = dt_s / n as f64;
+        let p = self.params;
+        // The motor lag's decay over one substep, the same for every substep.
+        let decay = if p.motor_time_constant_s > 0.0 {
+            (-h / p.motor_time_constant_s).exp()
+        } else {
+            0.0
+        };
         for _ in 0..n {
-            self.substep(cmd_rad_s, h);
+            self.substep(cmd_rad_s, h, decay);
         }
     }
 
-    fn substep(&mut self, cmd: [f64; 2], h: f64) {
+    /// One substep of `h` [s]; `decay` is the motor lag's exp(−h/τ) [1].
+    fn substep(&mut self, cmd: [f64; 2], h: f64, decay: f64) {
         let p = self.params;
         let sat = |w: f64| {
             if w.is_finite() {
@@ -222,11 +230,6 @@ impl Kobuki {
             }
         };
         let cmd = [sat(cmd[0]), sat(cmd[1])];
-        let decay = if p.motor_time_constant_s > 0.0 {
-            (-h / p.motor_time_constant_s).exp()
-        } else {
-            0.0
-        };
         let lagged = [0, 1].map(|i| cmd[i] + (self.wheel_rad_s[i] - cmd[i]) * decay);
         let (v0, w0) = self.twist(self.wheel_rad_s);
         let (v1, w1) = self.twist(lagged);

@@ -138,6 +138,7 @@ fn bench(c: &mut Criterion) {
             let mut done = 0u64;
             while done < iters {
                 let mut escape = start.escape().clone();
+                escape.flush();
                 let n = scans.len().min((iters - done) as usize);
                 let t0 = Instant::now();
                 for (serial, (o, _, r, _)) in scans[..n].iter().enumerate() {
@@ -149,6 +150,7 @@ fn bench(c: &mut Criterion) {
                         *o,
                         params.escape.map_range_m,
                     );
+                    escape.flush();
                 }
                 total += t0.elapsed();
                 done += n as u64;

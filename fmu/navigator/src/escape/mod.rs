@@ -9,6 +9,13 @@
 //!
 //! The map and the navigation function are [`grid`]'s; this module is the mode machine.
 //!
+//! **The map is built when it is read.** Outside an escape nothing reads the map's evidence,
+//! so the scans wait, in order, and are mapped when an escape begins, when the state is
+//! saved, or when [`PENDING_MAX_RANGES`] ranges wait. Mapped later, each scan gives the
+//! same cells the same evidence as mapped at once: the map is the same bit for bit, and a
+//! run that never escapes never maps. The step that begins an escape maps the scans of
+//! up to that many ranges.
+//!
 //! # Trap detection and the modes
 //! * **Plain:** the paper's method. A trap is declared when the best goal distance has not
 //!   shrunk by `stuck.progress` for `escape.window` (the progress tracker restarts with a new
@@ -62,6 +69,10 @@ use crate::geometry::{Planar, Point2, Pose2, direction, pose2, wrap_angle};
 use crate::memory::{MemoryError, ReadExt, Reader, Writer};
 use crate::params::{EscapeParams, Lidar, Params};
 use crate::scan::{BeamTable, is_return};
+
+/// The most ranges that wait to be mapped outside an escape (8 bytes each): 364 scans of
+/// 360 beams, 36 s of an RPLidar A2 at 10 Hz.
+pub const PENDING_MAX_RANGES: usize = 1 << 17;
 
 /// How near the nearest return must be for a lack of progress to be a trap [m]: within
 /// Q*, where the repulsive field acts, or where the velocity filter can hold the robot back
@@ -165,6 +176,100 @@ pub struct Escape {
     /// held between lidar updates is mapped once, at the pose it was taken from, not again
     /// from later poses.
     mapped: Option<u64>,
+    /// Scans taken for the map and not yet in it (module docs).
+    pending: Pending,
+}
+
+/// Scans waiting to be mapped, oldest first.
+#[derive(Clone, Debug, Default)]
+struct Pending {
+    /// The scans' ranges, one scan after the other [m]: room for [`PENDING_MAX_RANGES`]
+    /// once a scan waits.
+    ranges: Vec<f64>,
+    scans: Vec<PendingScan>,
+    /// Beam directions for the scans' layouts.
+    table: BeamTable,
+}
+
+/// One waiting scan: where it was taken and the settings to map it with.
+#[derive(Clone, Copy, Debug)]
+struct PendingScan {
+    /// Beams of the scan in [`Pending::ranges`].
+    beams: usize,
+    /// The odometry pose the scan was taken at.
+    pose: Pose2,
+    lidar: Lidar,
+    /// Returns beyond this are not mapped [m].
+    map_range_m: f64,
+}
+
+impl Pending {
+    /// Queues a scan.
+    fn push(&mut self, ranges: &[f64], pose: Pose2, lidar: &Lidar, map_range_m: f64) {
+        if self.ranges.capacity() == 0 {
+            self.ranges.reserve_exact(PENDING_MAX_RANGES);
+        }
+        self.ranges.extend_from_slice(ranges);
+        self.scans.push(PendingScan {
+            beams: ranges.len(),
+            pose,
+            lidar: *lidar,
+            map_range_m,
+        });
+    }
+
+    /// Maps every waiting scan onto `grid`, oldest first, and forgets them.
+    fn apply(&mut self, grid: &mut Grid) {
+        let mut at = 0;
+        for s in &self.scans {
+            self.table.update(s.beams, &s.lidar);
+            let ranges = &self.ranges[at..at + s.beams];
+            map_returns(grid, ranges, &s.lidar, &self.table, s.pose, s.map_range_m);
+            at += s.beams;
+        }
+        self.ranges.clear();
+        self.scans.clear();
+    }
+}
+
+/// Marks the returns of one scan taken at `pose` on `grid` (module docs of [`grid`]):
+/// each return and the cells its beam crosses, and the segment between two adjacent returns
+/// of one cluster.
+fn map_returns(
+    grid: &mut Grid,
+    ranges: &[f64],
+    lidar: &Lidar,
+    table: &BeamTable,
+    pose: Pose2,
+    map_range_m: f64,
+) {
+    let (s, c) = pose.heading_sin_cos();
+    let to_world =
+        |p: Point2<f64>| Point2::new(pose.x() + c * p.x - s * p.y, pose.y() + s * p.x + c * p.y);
+    let mount = lidar.mount.position();
+    let origin = grid.beam_origin(to_world(mount));
+    let gap2 = lidar.cluster_gap_m * lidar.cluster_gap_m;
+    let mut prev: Option<Point2<f64>> = None;
+    for (&r, &dir) in ranges.iter().zip(table.dirs()) {
+        if !is_return(r, lidar) || r > map_range_m {
+            prev = None;
+            continue;
+        }
+        let p = mount + dir * r;
+        let w = to_world(p);
+        grid.observe_from(&origin, w);
+        if let Some(q) = prev {
+            let d2 = (p - q).norm_squared();
+            if d2 <= gap2 && d2 > grid.cell_m() * grid.cell_m() {
+                let wq = to_world(q);
+                let n = (d2.sqrt() / (0.5 * grid.cell_m())).ceil() as usize;
+                for i in 1..n {
+                    grid.mark(wq + (w - wq) * (i as f64 / n as f64));
+                }
+            }
+        }
+        prev = Some(p);
+    }
 }
 
 impl Escape {
@@ -173,9 +278,17 @@ impl Escape {
         self.mode
     }
 
-    /// The map, once a goal has been seen.
+    /// The map, once a goal has been seen, without the scans still waiting to be mapped
+    /// ([`Escape::flush`]).
     pub fn grid(&self) -> Option<&Grid> {
         self.grid.as_ref()
+    }
+
+    /// Maps the scans that wait (module docs).
+    pub fn flush(&mut self) {
+        if let Some(grid) = self.grid.as_mut() {
+            self.pending.apply(grid);
+        }
     }
 
     /// The planned path while escaping: `from` (e.g. the current middle goal), then the
@@ -245,20 +358,22 @@ impl Escape {
         if !rebuild && !new_goal {
             return;
         }
-        let grid = if rebuild {
-            Some(Grid::new(robot, goal, p))
+        // A kept map keeps the scans that wait for it.
+        let (grid, pending) = if rebuild {
+            (Some(Grid::new(robot, goal, p)), Pending::default())
         } else {
-            self.grid.take()
+            (self.grid.take(), std::mem::take(&mut self.pending))
         };
         *self = Self {
             grid,
             goal,
+            pending,
             ..Self::default()
         };
     }
 
     /// Marks the returns of scan number `serial` (module docs), taken at `pose`, unless
-    /// it is mapped already.
+    /// it is mapped already. Outside an escape the scan waits to be mapped (module docs).
     pub fn map_scan(
         &mut self,
         ranges: &[f64],
@@ -275,33 +390,14 @@ impl Escape {
             return;
         }
         self.mapped = Some(serial);
-        let (s, c) = pose.heading_sin_cos();
-        let to_world = |p: Point2<f64>| {
-            Point2::new(pose.x() + c * p.x - s * p.y, pose.y() + s * p.x + c * p.y)
-        };
-        let mount = lidar.mount.position();
-        let origin = grid.beam_origin(to_world(mount));
-        let gap2 = lidar.cluster_gap_m * lidar.cluster_gap_m;
-        let mut prev: Option<Point2<f64>> = None;
-        for (&r, &dir) in ranges.iter().zip(table.dirs()) {
-            if !is_return(r, lidar) || r > map_range_m {
-                prev = None;
-                continue;
-            }
-            let p = mount + dir * r;
-            let w = to_world(p);
-            grid.observe_from(&origin, w);
-            if let Some(q) = prev {
-                let d2 = (p - q).norm_squared();
-                if d2 <= gap2 && d2 > grid.cell_m() * grid.cell_m() {
-                    let wq = to_world(q);
-                    let n = (d2.sqrt() / (0.5 * grid.cell_m())).ceil() as usize;
-                    for i in 1..n {
-                        grid.mark(wq + (w - wq) * (i as f64 / n as f64));
-                    }
-                }
-            }
-            prev = Some(p);
+        let waits = &mut self.pending;
+        if self.mode == Mode::Escaping || waits.ranges.len() + ranges.len() > PENDING_MAX_RANGES {
+            waits.apply(grid);
+        }
+        if self.mode == Mode::Escaping || ranges.len() > PENDING_MAX_RANGES {
+            map_returns(grid, ranges, lidar, table, pose, map_range_m);
+        } else {
+            waits.push(ranges, pose, lidar, map_range_m);
         }
     }
 
@@ -339,6 +435,7 @@ impl Escape {
                 {
                     return Decision::Plain;
                 }
+                self.pending.apply(grid);
                 self.mode = Mode::Escaping;
                 self.entry_best_m = best_m;
                 self.episodes += 1;
@@ -443,6 +540,13 @@ impl Escape {
             None => w.u8(0),
         }
         match &self.grid {
+            Some(g) if !self.pending.scans.is_empty() => {
+                // The state holds the whole map: a copy with the waiting scans mapped.
+                let mut g = g.clone();
+                self.pending.clone().apply(&mut g);
+                w.u8(1);
+                g.save(w);
+            }
             Some(g) => {
                 w.u8(1);
                 g.save(w);
@@ -486,6 +590,7 @@ impl Escape {
             anchor_s,
             closed,
             mapped,
+            pending: Pending::default(),
         })
     }
 }
@@ -535,5 +640,64 @@ mod tests {
         let mut extra = bytes.clone();
         extra.push(0);
         assert!(load(&extra).is_err());
+    }
+
+    #[test]
+    fn scans_that_wait_give_the_map_of_scans_mapped_at_once() {
+        let p = params();
+        let lidar = Lidar::with_beams(360);
+        let mut table = BeamTable::default();
+        table.update(360, &lidar);
+        let start = |mode| {
+            let mut e = Escape::default();
+            e.track_goal(Point2::new(0.0, 0.0), Point2::new(4.0, 0.0), true, &p);
+            e.mode = mode;
+            e
+        };
+        // The plain field's escape lets scans wait; an escaping one maps them at once.
+        let (mut waits, mut at_once) = (start(Mode::Plain), start(Mode::Escaping));
+        // A robot driving along a corridor between walls at y = ±1.2 m, with noise and
+        // dropped beams, for more scans than may wait at a time.
+        let scans = PENDING_MAX_RANGES / 360 + 40;
+        for k in 0..scans {
+            let pose = pose2(0.01 * k as f64, 0.0, 0.002 * k as f64);
+            let ranges: Vec<f64> = table
+                .dirs()
+                .iter()
+                .enumerate()
+                .map(|(i, d)| {
+                    let sin = pose.rotation.transform_vector(d).y;
+                    if (i + k) % 29 == 0 || sin.abs() < 0.1 {
+                        return f64::INFINITY;
+                    }
+                    1.2 / sin.abs() + 0.004 * ((i * 7 + k * 3) % 5) as f64
+                })
+                .collect();
+            for e in [&mut waits, &mut at_once] {
+                e.map_scan(&ranges, k as u64, &lidar, &table, pose, p.map_range_m);
+            }
+        }
+        let waiting = waits.pending.scans.len();
+        assert!(
+            waiting > 0 && waiting < scans,
+            "{waiting} of {scans} scans wait"
+        );
+        let state = |e: &Escape| {
+            let mut bytes = Vec::new();
+            e.save(&mut Writer(&mut bytes));
+            bytes
+        };
+        // The saved state holds the whole map (after the mode, its first byte).
+        assert_eq!(state(&waits)[1..], state(&at_once)[1..]);
+        assert_eq!(waits.pending.scans.len(), waiting, "saving maps a copy");
+        waits.flush();
+        assert!(waits.pending.scans.is_empty());
+        let map = |e: &Escape| {
+            let mut bytes = Vec::new();
+            e.grid().unwrap().save(&mut Writer(&mut bytes));
+            bytes
+        };
+        assert_eq!(map(&waits), map(&at_once));
+        assert!(waits.grid().unwrap().occupied_count() > 100);
     }
 }

@@ -183,8 +183,9 @@ pub struct Escape {
 /// Scans waiting to be mapped, oldest first.
 #[derive(Clone, Debug, Default)]
 struct Pending {
-    /// The scans' ranges, one scan after the other [m]: room for [`PENDING_MAX_RANGES`]
-    /// once a scan waits.
+    /// The scans' ranges, one scan after the other [m]. Room for [`PENDING_MAX_RANGES`] is
+    /// reserved when the first scan waits, so the buffer never grows by steps, and one run
+    /// after another (a navigator each) reuses the same memory instead of touching new pages.
     ranges: Vec<f64>,
     scans: Vec<PendingScan>,
     /// Beam directions for the scans' layouts.

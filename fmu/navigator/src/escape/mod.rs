@@ -392,10 +392,11 @@ impl Escape {
         }
         self.mapped = Some(serial);
         let waits = &mut self.pending;
-        if self.mode == Mode::Escaping || waits.ranges.len() + ranges.len() > PENDING_MAX_RANGES {
+        let now = self.mode == Mode::Escaping || ranges.len() > PENDING_MAX_RANGES;
+        if now || waits.ranges.len() + ranges.len() > PENDING_MAX_RANGES {
             waits.apply(grid);
         }
-        if self.mode == Mode::Escaping || ranges.len() > PENDING_MAX_RANGES {
+        if now {
             map_returns(grid, ranges, lidar, table, pose, map_range_m);
         } else {
             waits.push(ranges, pose, lidar, map_range_m);

@@ -83,7 +83,9 @@ def test_fig4_closed_loop_arrives_with_rplidar_scans_on_the_system_clock(ros, st
     node = start_node()
     robot = Robot(ros, plant720, WORLDS / "paper-fig4.toml")
     goal = (4.0, 0.0, 0.0)
-    arrived = robot.drive(lambda r: r.status == 1, timeout_s=90, every=goal_until_taken(goal))
+    # The status and its text are two topics: wait for both of the tick that arrives.
+    arrived = robot.drive(lambda r: r.status == 1 and r.text == "arrived", timeout_s=90,
+                          every=goal_until_taken(goal))
     code, log = node.stop()
     x, y, _ = robot.pose()
     assert arrived, f"not arrived: pose {robot.pose()}, status {robot.status} ({robot.text})\n{log}"
@@ -91,7 +93,6 @@ def test_fig4_closed_loop_arrives_with_rplidar_scans_on_the_system_clock(ros, st
     assert not robot.collided and robot.min_clearance > 0.0, robot.min_clearance
     assert code == 0, log
     # The status topics decode in rclpy with their types and values.
-    assert robot.text == "arrived"
     assert robot.filter_status in range(0, 5)
     assert robot.mid.header.frame_id == "odom"
     print(f"\nfig4 with rclpy: {robot.t:.1f} s simulated, least clearance {robot.min_clearance:.3f} m\n"

@@ -207,13 +207,9 @@ impl Kobuki {
     pub fn advance(&mut self, cmd_rad_s: [f64; 2], dt_s: f64) {
         let n = (dt_s / self.params.substep_s).ceil().max(1.0) as usize;
         let h = dt_s / n as f64;
-        let p = self.params;
         // The motor lag's decay over one substep, the same for every substep.
-        let decay = if p.motor_time_constant_s > 0.0 {
-            (-h / p.motor_time_constant_s).exp()
-        } else {
-            0.0
-        };
+        let tau_s = self.params.motor_time_constant_s;
+        let decay = if tau_s > 0.0 { (-h / tau_s).exp() } else { 0.0 };
         for _ in 0..n {
             self.substep(cmd_rad_s, h, decay);
         }

@@ -684,21 +684,18 @@ mod tests {
             waiting > 0 && waiting < scans,
             "{waiting} of {scans} scans wait"
         );
-        let state = |e: &Escape| {
-            let mut bytes = Vec::new();
-            e.save(&mut Writer(&mut bytes));
-            bytes
+        let bytes = |save: &dyn Fn(&mut Writer<'_>)| {
+            let mut out = Vec::new();
+            save(&mut Writer(&mut out));
+            out
         };
+        let state = |e: &Escape| bytes(&|w| e.save(w));
+        let map = |e: &Escape| bytes(&|w| e.grid().unwrap().save(w));
         // The saved state holds the whole map (after the mode, its first byte).
         assert_eq!(state(&waits)[1..], state(&at_once)[1..]);
         assert_eq!(waits.pending.scans.len(), waiting, "saving maps a copy");
         waits.flush();
         assert!(waits.pending.scans.is_empty());
-        let map = |e: &Escape| {
-            let mut bytes = Vec::new();
-            e.grid().unwrap().save(&mut Writer(&mut bytes));
-            bytes
-        };
         assert_eq!(map(&waits), map(&at_once));
         assert!(waits.grid().unwrap().occupied_count() > 100);
     }

@@ -4,16 +4,26 @@
 #
 #   bash scripts/bench.sh            # every benchmark (about 15 minutes on 2 cores)
 #   bash scripts/bench.sh --quick    # shorter criterion runs, for a first look
+#   bash scripts/bench.sh --vs REV   # also the batch against commit REV's, run in turn
 #
 # Needs the packaged FMUs (cargo run --release -p fmu --bin package) and, for the ROS 2
 # latency and the Python baseline, the test command's venv (bash scripts/test.sh) with scipy.
+# `--vs` builds REV's batch bench in target/bench-vs (a git worktree and its own target
+# folder, kept for the next run: the first build takes several minutes), then runs REV's and
+# this tree's in turn, three times each, so that drift of the machine affects both alike.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
 crit=()
-if [ "${1:-}" = "--quick" ]; then
-  crit=(--warm-up-time 1 --measurement-time 2)
-fi
+vs=""
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --quick) crit=(--warm-up-time 1 --measurement-time 2) ;;
+    --vs) vs="${2:?--vs needs a commit}"; shift ;;
+    *) echo "bench.sh: unknown argument '$1' (expected --quick or --vs REV)" >&2; exit 2 ;;
+  esac
+  shift
+done
 out=target/bench
 rm -rf "$out" target/criterion
 mkdir -p "$out"
@@ -32,6 +42,33 @@ for b in "navigator step" "fmu-adapters fmu_step" "models raycast" "tuner escape
 done
 echo "==> cargo bench -p tuner --features fmu-backend --bench batch" >&2
 cargo bench -q -p tuner --features fmu-backend --bench batch >"$out/batch.txt" 2>&1
+if [ -n "$vs" ]; then
+  rev=$(git rev-parse --verify "$vs^{commit}")
+  src=target/bench-vs/src
+  if [ -d "$src" ]; then
+    git -C "$src" checkout -q --detach "$rev"
+  else
+    git worktree add -q --detach "$src" "$rev"
+  fi
+  echo "==> the batch bench of $(git rev-parse --short=12 "$rev"), built in $src" >&2
+  (cd "$src" && CARGO_TARGET_DIR="$PWD/../target" cargo bench -q -p tuner --bench batch --no-run)
+  base_bin=$(cd "$src" && CARGO_TARGET_DIR="$PWD/../target" cargo bench -q -p tuner \
+    --bench batch --no-run --message-format=json 2>/dev/null |
+    python3 -c 'import json, sys
+for l in sys.stdin:
+    m = json.loads(l)
+    if m.get("reason") == "compiler-artifact" and m.get("executable") and m["target"]["name"] == "batch":
+        print(m["executable"])')
+  {
+    echo "baseline commit: $(git rev-parse --short=12 "$rev")"
+    for round in 1 2 3; do
+      echo "== round $round: baseline"
+      "$base_bin" | grep "thread(s)"
+      echo "== round $round: this tree"
+      cargo bench -q -p tuner --features fmu-backend --bench batch 2>/dev/null | grep "thread(s)"
+    done
+  } >"$out/batch_vs.txt"
+fi
 echo "==> cargo bench -p kobuki-ros2 --bench latency" >&2
 cargo bench -q -p kobuki-ros2 --bench latency >"$out/latency.txt" 2>&1
 if [ -x target/venv/bin/python ] && target/venv/bin/python -c "import rclpy" 2>/dev/null; then

@@ -132,6 +132,27 @@ if b1 and b2:
     rows.append(("training set batch, default gains, 2 threads: simulated s per wall s",
                  f"{float(b2[1]):,.0f}", "the same batch on 1 thread", f"{float(b1[1]):,.0f}",
                  f"{float(b2[1]) / float(b1[1]):.2f}×"))
+if os.path.exists(os.path.join(OUT, "batch_vs.txt")):
+    with open(os.path.join(OUT, "batch_vs.txt")) as f:
+        text = f.read()
+    rev = re.search(r"baseline commit: (\w+)", text).group(1)
+    rounds = re.split(r"== round \d+: ", text)[1:]
+    rates = {"baseline": [], "this tree": []}
+    for r in rounds:
+        who = "baseline" if r.startswith("baseline") else "this tree"
+        m = re.search(r"1 thread\(s\): ([\d.]+) s wall.*?([\d.]+) simulated s per wall s", r)
+        if m:
+            rates[who].append((float(m.group(1)), float(m.group(2))))
+    if rates["baseline"] and rates["this tree"]:
+        med = lambda v, k: sorted(x[k] for x in v)[len(v) // 2]
+        a, b = med(rates["this tree"], 1), med(rates["baseline"], 1)
+        rows.append(("training set batch, default gains, 1 thread: simulated s per wall s "
+                     "(median of 3 runs in turn)", f"{a:,.0f}", f"the batch bench of {rev}",
+                     f"{b:,.0f}", f"{a / b:.2f}×"))
+        a, b = med(rates["this tree"], 0), med(rates["baseline"], 0)
+        rows.append(("the same batch: wall time, each commit with its own default gains",
+                     f"{a:.3f} s", f"the batch bench of {rev}", f"{b:.3f} s",
+                     f"{a / b:.2f}× ({b / a:.2f}× sooner)"))
 rs = find("batch.txt", r"in-process: ([\d.]+) ms")
 py = find("batch.txt", r"Python \+ fmpy \+ scipy Nelder-Mead, Fig\. 4: ([\d.]+) ms")
 if rs and py:
@@ -194,5 +215,8 @@ comes from one bench target:
   same simulation done the way a user would without this project
   (`tuner/bench/fmpy_baseline.py`: fmpy with a numpy plant and lidar, tuned by scipy's
   Nelder–Mead);
+- `bash scripts/bench.sh --vs REV`: the batch bench of commit REV, built and run in turn
+  with this tree's (simulated seconds per wall second count the same scenarios; each
+  commit drives them with its own default gains);
 - `cargo bench -p kobuki-ros2 --bench latency`: the ROS 2 node over DDS on loopback.
 - `fmu/ros2/benches/latency_rclpy.py`: the same protocol with rclpy over Fast DDS as the robot.""")

@@ -51,9 +51,8 @@ if [ -n "$vs" ]; then
     git worktree add -q --detach "$src" "$rev"
   fi
   echo "==> the batch bench of $(git rev-parse --short=12 "$rev"), built in $src" >&2
-  (cd "$src" && CARGO_TARGET_DIR="$PWD/../target" cargo bench -q -p tuner --bench batch --no-run)
   base_bin=$(cd "$src" && CARGO_TARGET_DIR="$PWD/../target" cargo bench -q -p tuner \
-    --bench batch --no-run --message-format=json 2>/dev/null |
+    --bench batch --no-run --message-format=json |
     python3 -c 'import json, sys
 for l in sys.stdin:
     m = json.loads(l)

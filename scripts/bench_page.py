@@ -216,7 +216,6 @@ comes from one bench target:
   (`tuner/bench/fmpy_baseline.py`: fmpy with a numpy plant and lidar, tuned by scipy's
   Nelder–Mead);
 - `bash scripts/bench.sh --vs REV`: the batch bench of commit REV, built and run in turn
-  with this tree's (simulated seconds per wall second count the same scenarios; each
-  commit drives them with its own default gains);
+  with this tree's (each commit runs its own training set with its own default gains);
 - `cargo bench -p kobuki-ros2 --bench latency`: the ROS 2 node over DDS on loopback.
 - `fmu/ros2/benches/latency_rclpy.py`: the same protocol with rclpy over Fast DDS as the robot.""")

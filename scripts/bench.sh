@@ -48,6 +48,7 @@ if [ -n "$vs" ]; then
   if [ -d "$src" ]; then
     git -C "$src" checkout -q --detach "$rev"
   else
+    git worktree prune # forgets a worktree whose folder went with target/
     git worktree add -q --detach "$src" "$rev"
   fi
   echo "==> the batch bench of $(git rev-parse --short=12 "$rev"), built in $src" >&2

@@ -162,9 +162,15 @@ impl Grid {
             // A negative coordinate wraps to a huge one and fails the same test.
             if (ix as u64) < nx && (iy as u64) < ny {
                 let c = iy as usize * self.nx + ix as usize;
-                if self.evidence[c] > 0 && c != end {
-                    self.evidence[c] = self.evidence[c].saturating_sub(MISS);
-                    self.update(c);
+                let e = self.evidence[c];
+                if e > 0 && c != end {
+                    let after = e.saturating_sub(MISS);
+                    self.evidence[c] = after;
+                    // The occupancy follows the evidence ([`Grid::update`]): it can only
+                    // change where the evidence drops below HIT.
+                    if e >= HIT && after < HIT {
+                        self.update(c);
+                    }
                 }
             }
             if tx < ty {

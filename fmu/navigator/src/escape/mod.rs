@@ -221,15 +221,21 @@ impl Pending {
 
     /// Maps every waiting scan onto `grid`, oldest first, and forgets them.
     fn apply(&mut self, grid: &mut Grid) {
-        let mut at = 0;
-        for s in &self.scans {
-            self.table.update(s.beams, &s.lidar);
-            let ranges = &self.ranges[at..at + s.beams];
-            map_returns(grid, ranges, &s.lidar, &self.table, s.pose, s.map_range_m);
-            at += s.beams;
-        }
+        Self::map_onto(&self.ranges, &self.scans, &mut self.table, grid);
         self.ranges.clear();
         self.scans.clear();
+    }
+
+    /// Maps the scans `scans`, whose ranges follow one another in `ranges`, onto `grid`,
+    /// oldest first, with `table` for their beam directions.
+    fn map_onto(ranges: &[f64], scans: &[PendingScan], table: &mut BeamTable, grid: &mut Grid) {
+        let mut at = 0;
+        for s in scans {
+            table.update(s.beams, &s.lidar);
+            let r = &ranges[at..at + s.beams];
+            map_returns(grid, r, &s.lidar, table, s.pose, s.map_range_m);
+            at += s.beams;
+        }
     }
 }
 
@@ -545,7 +551,13 @@ impl Escape {
             Some(g) if !self.pending.scans.is_empty() => {
                 // The state holds the whole map: a copy with the waiting scans mapped.
                 let mut g = g.clone();
-                self.pending.clone().apply(&mut g);
+                let waits = &self.pending;
+                Pending::map_onto(
+                    &waits.ranges,
+                    &waits.scans,
+                    &mut waits.table.clone(),
+                    &mut g,
+                );
                 w.u8(1);
                 g.save(w);
             }

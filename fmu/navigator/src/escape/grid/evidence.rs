@@ -35,6 +35,12 @@ pub struct BeamOrigin {
 
 /// Evidence a return adds to its cell; a cell at this evidence or more is occupied.
 pub const HIT: u8 = 3;
+
+/// True when `evidence` alone makes a cell occupied (a closed cell is occupied whatever it is).
+#[inline]
+fn occupies(evidence: u8) -> bool {
+    evidence >= HIT
+}
 /// Evidence a beam that crosses a cell takes from it.
 pub const MISS: u8 = 1;
 /// The most evidence a cell holds: a surface seen for long is cleared after this many
@@ -167,8 +173,8 @@ impl Grid {
                     let after = e.saturating_sub(MISS);
                     self.evidence[c] = after;
                     // The occupancy follows the evidence ([`Grid::update`]): it can only
-                    // change where the evidence drops below HIT.
-                    if e >= HIT && after < HIT {
+                    // change where the evidence stops occupying the cell.
+                    if occupies(e) && !occupies(after) {
                         self.update(c);
                     }
                 }
@@ -195,7 +201,7 @@ impl Grid {
 
     /// Sets the cell's occupancy from its evidence; true when it became occupied.
     pub(super) fn update(&mut self, c: usize) -> bool {
-        let occ = self.closed[c] || self.evidence[c] >= HIT;
+        let occ = self.closed[c] || occupies(self.evidence[c]);
         if occ == self.occupied[c] {
             return false;
         }

@@ -148,7 +148,7 @@ fn bench(c: &mut Criterion) {
                         &params.lidar,
                         &table,
                         *o,
-                        params.escape.map_range_m,
+                        navigator::escape::MapReach::of(&params.escape),
                     );
                     escape.flush();
                 }

@@ -552,7 +552,7 @@ impl Navigator {
             &p.lidar,
             &self.beams,
             self.scan_memory.pose,
-            p.escape.map_range_m,
+            escape::MapReach::of(&p.escape),
         );
         if self.memory.final_rotation {
             self.escape.settle();

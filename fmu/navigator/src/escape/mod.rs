@@ -44,9 +44,10 @@
 //!
 //! The map is not a set that only grows: a cell that later beams see through loses its
 //! evidence and is cleared ([`Grid`]), so that noisy returns and obstacles smeared by
-//! drifting odometry do not close passages that are open. The completeness argument of the
-//! growing map (finitely many additions, so the search ends) therefore holds under an
-//! assumption: **the evidence settles**, i.e. after some time each cell's occupancy stops
+//! drifting odometry do not close passages that are open. (With `escape.clear_depth` 0 no
+//! beam clears, the map only grows, and the growing map's argument holds as it is.) The
+//! completeness argument of the growing map (finitely many additions, so the search ends)
+//! therefore holds under an assumption: **the evidence settles**, i.e. after some time each cell's occupancy stops
 //! changing. That is the case when odometry is consistent with the world (a static world,
 //! bounded noise, a surface hit in every scan stays occupied); with drift it
 //! holds between the moments the drift moves an obstacle's image by a cell. Where it does
@@ -200,13 +201,33 @@ struct PendingScan {
     /// The odometry pose the scan was taken at.
     pose: Pose2,
     lidar: Lidar,
+    /// How far its returns and its clearing reach.
+    reach: MapReach,
+}
+
+/// How far a scan is mapped: returns up to `escape.map_range`, cells cleared up to
+/// `escape.clear_depth` in front of them.
+#[derive(Clone, Copy, Debug)]
+pub struct MapReach {
     /// Returns beyond this are not mapped [m].
-    map_range_m: f64,
+    pub range_m: f64,
+    /// A beam clears the cells up to this far in front of its return [m].
+    pub clear_depth_m: f64,
+}
+
+impl MapReach {
+    /// The reach the escape's settings give.
+    pub fn of(p: &EscapeParams) -> Self {
+        Self {
+            range_m: p.map_range_m,
+            clear_depth_m: p.clear_depth_m,
+        }
+    }
 }
 
 impl Pending {
     /// Queues a scan.
-    fn push(&mut self, ranges: &[f64], pose: Pose2, lidar: &Lidar, map_range_m: f64) {
+    fn push(&mut self, ranges: &[f64], pose: Pose2, lidar: &Lidar, reach: MapReach) {
         if self.ranges.capacity() == 0 {
             self.ranges.reserve_exact(PENDING_MAX_RANGES);
         }
@@ -215,7 +236,7 @@ impl Pending {
             beams: ranges.len(),
             pose,
             lidar: *lidar,
-            map_range_m,
+            reach,
         });
     }
 
@@ -233,7 +254,7 @@ impl Pending {
         for s in scans {
             table.update(s.beams, &s.lidar);
             let r = &ranges[at..at + s.beams];
-            map_returns(grid, r, &s.lidar, table, s.pose, s.map_range_m);
+            map_returns(grid, r, &s.lidar, table, s.pose, s.reach);
             at += s.beams;
         }
     }
@@ -248,7 +269,7 @@ fn map_returns(
     lidar: &Lidar,
     table: &BeamTable,
     pose: Pose2,
-    map_range_m: f64,
+    reach: MapReach,
 ) {
     let (s, c) = pose.heading_sin_cos();
     let to_world =
@@ -258,13 +279,13 @@ fn map_returns(
     let gap2 = lidar.cluster_gap_m * lidar.cluster_gap_m;
     let mut prev: Option<Point2<f64>> = None;
     for (&r, &dir) in ranges.iter().zip(table.dirs()) {
-        if !is_return(r, lidar) || r > map_range_m {
+        if !is_return(r, lidar) || r > reach.range_m {
             prev = None;
             continue;
         }
         let p = mount + dir * r;
         let w = to_world(p);
-        grid.observe_from(&origin, w);
+        grid.observe_from(&origin, w, reach.clear_depth_m);
         if let Some(q) = prev {
             let d2 = (p - q).norm_squared();
             if d2 <= gap2 && d2 > grid.cell_m() * grid.cell_m() {
@@ -380,7 +401,8 @@ impl Escape {
     }
 
     /// Marks the returns of scan number `serial` (module docs), taken at `pose`, unless
-    /// it is mapped already. Outside an escape the scan waits to be mapped (module docs).
+    /// it is mapped already, as far as `reach` says. Outside an escape the scan waits to be
+    /// mapped (module docs).
     pub fn map_scan(
         &mut self,
         ranges: &[f64],
@@ -388,7 +410,7 @@ impl Escape {
         lidar: &Lidar,
         table: &BeamTable,
         pose: Pose2,
-        map_range_m: f64,
+        reach: MapReach,
     ) {
         let Some(grid) = self.grid.as_mut() else {
             return;
@@ -403,9 +425,9 @@ impl Escape {
             waits.apply(grid);
         }
         if now {
-            map_returns(grid, ranges, lidar, table, pose, map_range_m);
+            map_returns(grid, ranges, lidar, table, pose, reach);
         } else {
-            waits.push(ranges, pose, lidar, map_range_m);
+            waits.push(ranges, pose, lidar, reach);
         }
     }
 
@@ -688,7 +710,7 @@ mod tests {
                 })
                 .collect();
             for e in [&mut waits, &mut at_once] {
-                e.map_scan(&ranges, k as u64, &lidar, &table, pose, p.map_range_m);
+                e.map_scan(&ranges, k as u64, &lidar, &table, pose, MapReach::of(&p));
             }
         }
         let waiting = waits.pending.scans.len();

@@ -211,6 +211,9 @@ pub struct EscapeParams {
     pub margin_m: f64,
     /// Returns farther than this are not mapped [m].
     pub map_range_m: f64,
+    /// A mapped beam takes evidence from the cells it crosses up to this far in front of its
+    /// return [m]; 0: beams only add evidence, and the map only grows (`escape.clear_depth`).
+    pub clear_depth_m: f64,
     /// Clearance a planned path keeps from mapped returns [m].
     pub inflation_m: f64,
     /// Width of the costlier band beyond the inflation [m].
@@ -232,6 +235,7 @@ impl Default for EscapeParams {
             cell_m: 0.1,
             margin_m: 3.0,
             map_range_m: 4.0,
+            clear_depth_m: lidar::RANGE_MAX_M,
             inflation_m: 0.2,
             band_m: 0.3,
             leave_m: 0.5,

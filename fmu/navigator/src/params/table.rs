@@ -276,6 +276,7 @@ pub const TABLE: &[Spec] = &[
     real!("robot.latency", robot.latency_s, S, Closed(0.0, 1.0), Tunable, "Time from a command to the wheels; the navigator plans from the pose predicted that far ahead along the command in flight (0: none) [s]"),
     // Appended last, so that the value references of the rows above stay as they were.
     real!("escape.stall", escape.stall_s, S, Positive, Tunable, "While escaping, the passage ahead is closed when the robot has neither moved nor turned its rim by stuck.progress for this long [s]"),
+    real!("escape.clear_depth", escape.clear_depth_m, M, Closed(0.0, 1000.0), Tunable, "A mapped beam takes evidence from the cells it crosses up to this far in front of its return, so that returns that moved fade; 0: the map only grows, which is faster. The default, the RPLidar A2's longest range, clears whole beams [m]"),
 ];
 
 /// The six gains of the method by their FMU names, the table's first rows: the polar

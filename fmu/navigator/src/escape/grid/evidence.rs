@@ -5,8 +5,8 @@
 //! once), each return closer than `escape.map_range` is evidence that its cell is
 //! occupied, and so is the segment between two adjacent returns of one cluster (see
 //! [`crate::scan`]), so that a wall seen at a grazing angle has no holes; the cells a
-//! return's beam crosses before it, up to a cell short of the return, are evidence that
-//! they are free. A cell holds its evidence between 0 and [`EVIDENCE_FULL`]: a return adds
+//! return's beam crosses before it, up to a cell short of the return and within
+//! `escape.clear_depth` of that point, are evidence that they are free. A cell holds its evidence between 0 and [`EVIDENCE_FULL`]: a return adds
 //! [`HIT`], a crossing beam takes [`MISS`], and the cell is occupied at [`HIT`] or more. So
 //! a single return marks a cell at once, and a cell that later scans see through is cleared:
 //! a noisy return in free space, or an obstacle smeared to where it is not by drifting
@@ -60,13 +60,15 @@ impl Grid {
     /// A beam from `from` that returned at `to`: [`Grid::pass`], then [`Grid::mark`] at
     /// `to`, finding `to`'s cell once.
     pub fn observe(&mut self, from: Point2<f64>, to: Point2<f64>) {
-        self.observe_from(&self.beam_origin(from), to);
+        self.observe_from(&self.beam_origin(from), to, f64::INFINITY);
     }
 
-    /// [`Grid::observe`] of a beam from `origin`, which the beams of one scan share.
-    pub fn observe_from(&mut self, origin: &BeamOrigin, to: Point2<f64>) {
+    /// [`Grid::observe`] of a beam from `origin`, which the beams of one scan share, that
+    /// takes evidence only from the cells within `clear_depth_m` [m] of the point where
+    /// [`Grid::pass`] stops ([`Grid::pass_to`]).
+    pub fn observe_from(&mut self, origin: &BeamOrigin, to: Point2<f64>, clear_depth_m: f64) {
         let end = self.cell_of(to);
-        self.pass_to(origin, to, end);
+        self.pass_to(origin, to, end, clear_depth_m);
         if let Some(c) = end {
             self.hit(c);
         }
@@ -124,20 +126,40 @@ impl Grid {
     /// `to`, never `to`'s own, lose evidence. The cells are visited once each, in order, by
     /// a grid traversal (Amanatides & Woo 1987).
     pub fn pass(&mut self, from: Point2<f64>, to: Point2<f64>) {
-        self.pass_to(&self.beam_origin(from), to, self.cell_of(to));
+        self.pass_to(&self.beam_origin(from), to, self.cell_of(to), f64::INFINITY);
     }
 
-    /// [`Grid::pass`] from `origin`, with `to`'s cell given.
-    pub(super) fn pass_to(&mut self, origin: &BeamOrigin, to: Point2<f64>, end: Option<usize>) {
+    /// [`Grid::pass`] from `origin`, with `to`'s cell given, over the last `depth_m` [m] of
+    /// the beam before the point a cell short of `to` (the whole beam when it is shorter
+    /// than that); nothing when `depth_m` is 0.
+    pub(super) fn pass_to(
+        &mut self,
+        origin: &BeamOrigin,
+        to: Point2<f64>,
+        end: Option<usize>,
+        depth_m: f64,
+    ) {
         let d = to - origin.from;
         let len = d.norm();
         let reach = len - self.cell_m;
-        if reach.is_nan() || reach <= 0.0 {
+        if reach.is_nan() || reach <= 0.0 || !(depth_m > 0.0) {
             return;
         }
-        let BeamOrigin { fx, fy, ix, iy, .. } = *origin;
-        let (mut ix, mut iy) = (ix, iy);
         let (dx, dy) = (d.x / self.cell_m, d.y / self.cell_m);
+        // The traversal starts at the beam parameter `t0`: 0 at the origin, or where the last
+        // `depth_m` begin, in that point's cell.
+        let t0 = if reach > depth_m {
+            (reach - depth_m) / len
+        } else {
+            0.0
+        };
+        let BeamOrigin { fx, fy, ix, iy, .. } = *origin;
+        let (fx, fy, mut ix, mut iy) = if t0 > 0.0 {
+            let (fx, fy) = (fx + dx * t0, fy + dy * t0);
+            (fx, fy, fx.floor() as i64, fy.floor() as i64)
+        } else {
+            (fx, fy, ix, iy)
+        };
         let t_end = reach / len;
         let step = |v: f64| if v > 0.0 { 1 } else { -1 };
         let (sx, sy) = (step(dx), step(dy));
@@ -148,7 +170,12 @@ impl Grid {
                 ((i + i64::from(s > 0)) as f64 - f) / v
             }
         };
-        let (mut tx, mut ty) = (first(fx, ix, sx, dx), first(fy, iy, sy, dy));
+        let (tx, ty) = (first(fx, ix, sx, dx), first(fy, iy, sy, dy));
+        let (mut tx, mut ty, mut t) = if t0 > 0.0 {
+            (t0 + tx, t0 + ty, t0)
+        } else {
+            (tx, ty, 0.0)
+        };
         let (ddx, ddy) = (
             if dx == 0.0 {
                 f64::INFINITY
@@ -163,7 +190,6 @@ impl Grid {
         );
         let (nx, ny) = (self.nx as u64, self.ny as u64);
         let end = end.unwrap_or(usize::MAX);
-        let mut t = 0.0;
         while t <= t_end {
             // A negative coordinate wraps to a huge one and fails the same test.
             if (ix as u64) < nx && (iy as u64) < ny {

@@ -77,6 +77,48 @@ fn an_enclosed_goal_is_unreachable() {
 }
 
 #[test]
+fn a_beam_clears_only_the_cells_within_the_clearing_depth_of_its_end() {
+    // Noisy returns 0.5, 1.5 and 2.5 m along a beam that returns at 3.05 m; it stops
+    // clearing a cell short of its return, at 2.95 m.
+    let lidar = Point2::new(0.0, 0.05);
+    let wall = Point2::new(3.05, 0.05);
+    let noise = [0.5, 1.5, 2.5].map(|x| Point2::new(x, 0.05));
+    let cleared = |depth_m: f64| {
+        let mut g = Grid::new(Point2::new(0.0, 0.0), Point2::new(4.0, 0.0), &params());
+        for p in noise {
+            g.mark(p);
+        }
+        for _ in 0..3 {
+            g.observe_from(&g.beam_origin(lidar), wall, depth_m);
+        }
+        assert!(g.occupied[g.cell_of(wall).unwrap()], "the return is marked");
+        noise.map(|p| !g.occupied[g.cell_of(p).unwrap()])
+    };
+    assert_eq!(cleared(0.0), [false; 3], "depth 0: the map only grows");
+    assert_eq!(cleared(0.6), [false, false, true]);
+    assert_eq!(cleared(1.6), [false, true, true]);
+    assert_eq!(cleared(12.0), [true; 3]);
+    // A depth longer than the beam is the whole beam, as `Grid::pass` clears it, bit for bit.
+    let whole = |deep: bool| {
+        let mut g = Grid::new(Point2::new(0.0, 0.0), Point2::new(4.0, 0.0), &params());
+        for p in noise {
+            g.mark(p);
+        }
+        for k in 0..40 {
+            let to = Point2::new(3.05, -1.0 + 0.05 * f64::from(k));
+            if deep {
+                g.observe_from(&g.beam_origin(lidar), to, 12.0);
+            } else {
+                g.pass(lidar, to);
+                g.mark(to);
+            }
+        }
+        (g.evidence, g.occupied)
+    };
+    assert_eq!(whole(true), whole(false));
+}
+
+#[test]
 fn cells_seen_through_are_cleared_and_surfaces_and_closures_stay() {
     let mut g = Grid::new(Point2::new(0.0, 0.0), Point2::new(4.0, 0.0), &params());
     let lidar = Point2::new(0.0, 0.0);

@@ -132,6 +132,12 @@ if b1 and b2:
     rows.append(("training set batch, default gains, 2 threads: simulated s per wall s",
                  f"{float(b2[1]):,.0f}", "the same batch on 1 thread", f"{float(b1[1]):,.0f}",
                  f"{float(b2[1]) / float(b1[1]):.2f}×"))
+bg = find("batch.txt", r"escape\.clear_depth = 0: ([\d.]+) s wall.*?([\d.]+) simulated s per wall s")
+if b1 and bg:
+    rows.append(("the same batch, 1 thread, `escape.clear_depth` = 0 (a map that only grows): "
+                 "simulated s per wall s", f"{float(bg[1]):,.0f}",
+                 "clearing whole beams (the default)", f"{float(b1[1]):,.0f}",
+                 f"{float(bg[1]) / float(b1[1]):.2f}×"))
 if os.path.exists(os.path.join(OUT, "batch_vs.txt")):
     with open(os.path.join(OUT, "batch_vs.txt")) as f:
         text = f.read()

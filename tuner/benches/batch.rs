@@ -1,6 +1,7 @@
 #![allow(missing_docs)]
 //! Batch throughput: the training set scored once with the default gains, on 1 and on 2
-//! threads (simulated seconds per wall second, and the speedup); one simulation of the
+//! threads (simulated seconds per wall second, and the speedup), and on 1 thread with
+//! `escape.clear_depth` = 0 (a map that only grows); one simulation of the
 //! paper's Fig. 4 with the in-process navigator and with the packaged FMU; and, measured in
 //! the same run, the same simulation done the way a user would without this project:
 //! Python driving the FMU through fmpy with a numpy plant and lidar, tuned by scipy's
@@ -36,8 +37,13 @@ fn main() {
     let set = load_all(&files).unwrap();
     let opts = SimOptions::default();
     let gains = GainsFile::defaults();
-    // Alternate 1 and 2 threads, 7 rounds of 3 batches each, so that drift of the machine
-    // affects both alike; the median round counts.
+    // The same set with `escape.clear_depth` = 0: no beam clears, the map only grows.
+    let mut growing = set.clone();
+    for s in &mut growing {
+        s.params.push(("escape.clear_depth".into(), 0.0));
+    }
+    // Alternate 1 and 2 threads, and the growing map on 1 thread, 7 rounds of 3 batches
+    // each, so that drift of the machine affects all alike; the median round counts.
     let pools: Vec<rayon::ThreadPool> = [1, 2]
         .iter()
         .map(|&n| {
@@ -47,35 +53,36 @@ fn main() {
                 .unwrap()
         })
         .collect();
-    let mut walls = [Vec::new(), Vec::new()];
-    let mut simulated = 0.0;
+    let runs = [(&set, &pools[0]), (&set, &pools[1]), (&growing, &pools[0])];
+    let mut walls = [Vec::new(), Vec::new(), Vec::new()];
+    let mut simulated = [0.0; 3];
     for _ in 0..7 {
-        for (k, pool) in pools.iter().enumerate() {
+        for (k, (set, pool)) in runs.iter().enumerate() {
             let t0 = Instant::now();
             for _ in 0..3 {
-                let e =
-                    pool.install(|| evaluate(&set, &gains, &Backend::InProcess, &opts).unwrap());
-                simulated = e.runs.iter().map(|r| r.metrics.time_s).sum::<f64>();
+                let e = pool.install(|| evaluate(set, &gains, &Backend::InProcess, &opts).unwrap());
+                simulated[k] = e.runs.iter().map(|r| r.metrics.time_s).sum::<f64>();
             }
             walls[k].push(t0.elapsed().as_secs_f64() / 3.0);
         }
     }
-    let mut per_thread = Vec::new();
-    for (k, w) in walls.into_iter().enumerate() {
-        let wall = median(w);
+    let rate = |k: usize| simulated[k] / median(walls[k].clone());
+    for k in 0..2 {
         println!(
             "batch of {} scenarios, {} thread(s): {:.3} s wall (median of 7 rounds of 3), {:.0} simulated s, {:.0} simulated s per wall s",
             set.len(),
             k + 1,
-            wall,
-            simulated,
-            simulated / wall
+            median(walls[k].clone()),
+            simulated[k],
+            rate(k)
         );
-        per_thread.push(simulated / wall);
     }
+    println!("speedup 2 threads / 1 thread: {:.2}", rate(1) / rate(0));
     println!(
-        "speedup 2 threads / 1 thread: {:.2}",
-        per_thread[1] / per_thread[0]
+        "the same batch on 1 thread with escape.clear_depth = 0: {:.3} s wall, {:.0} simulated s, {:.0} simulated s per wall s",
+        median(walls[2].clone()),
+        simulated[2],
+        rate(2)
     );
 
     let fig4 = Scenario::load(&root().join("models/scenarios/paper-fig4.toml")).unwrap();

@@ -44,13 +44,14 @@
 //!
 //! The map is not a set that only grows: a cell that later beams see through loses its
 //! evidence and is cleared ([`Grid`]), so that noisy returns and obstacles smeared by
-//! drifting odometry do not close passages that are open. (With `escape.clear_depth` 0 no
-//! beam clears, the map only grows, and the growing map's argument holds as it is.) The
-//! completeness argument of the growing map (finitely many additions, so the search ends)
-//! therefore holds under an assumption: **the evidence settles**, i.e. after some time each cell's occupancy stops
+//! drifting odometry do not close passages that are open. The completeness argument of the
+//! growing map (finitely many additions, so the search ends) therefore holds under an
+//! assumption: **the evidence settles**, i.e. after some time each cell's occupancy stops
 //! changing. That is the case when odometry is consistent with the world (a static world,
 //! bounded noise, a surface hit in every scan stays occupied); with drift it
-//! holds between the moments the drift moves an obstacle's image by a cell. Where it does
+//! holds between the moments the drift moves an obstacle's image by a cell. With
+//! `escape.clear_depth` 0 no beam clears, so the evidence only grows and settles whatever
+//! the drift (closed passages are another matter, below). Where it does
 //! not hold, `escape.budget` bounds the time spent escaping: the escape ends in arrival, an
 //! unreachable goal, or a stop when the budget is spent, never in endless motion. Cells the
 //! escape closes itself (a passage the robot could not pass) are not cleared by beams. When

@@ -6,8 +6,9 @@
 //! occupied, and so is the segment between two adjacent returns of one cluster (see
 //! [`crate::scan`]), so that a wall seen at a grazing angle has no holes; the cells a
 //! return's beam crosses before it, up to a cell short of the return and within
-//! `escape.clear_depth` of that point, are evidence that they are free. A cell holds its evidence between 0 and [`EVIDENCE_FULL`]: a return adds
-//! [`HIT`], a crossing beam takes [`MISS`], and the cell is occupied at [`HIT`] or more. So
+//! `escape.clear_depth` of that point, are evidence that they are free. A cell holds its
+//! evidence between 0 and [`EVIDENCE_FULL`]: a return adds [`HIT`], a crossing beam takes
+//! [`MISS`], and the cell is occupied at [`HIT`] or more. So
 //! a single return marks a cell at once, and a cell that later scans see through is cleared:
 //! a noisy return in free space, or an obstacle smeared to where it is not by drifting
 //! odometry, fades, while a surface hit in every scan stays. Beams without a return are no

@@ -143,7 +143,7 @@ impl Grid {
         let d = to - origin.from;
         let len = d.norm();
         let reach = len - self.cell_m;
-        if reach.is_nan() || reach <= 0.0 || !(depth_m > 0.0) {
+        if reach.is_nan() || reach <= 0.0 || depth_m.is_nan() || depth_m <= 0.0 {
             return;
         }
         let (dx, dy) = (d.x / self.cell_m, d.y / self.cell_m);

@@ -66,13 +66,14 @@ fn main() {
             walls[k].push(t0.elapsed().as_secs_f64() / 3.0);
         }
     }
-    let rate = |k: usize| simulated[k] / median(walls[k].clone());
+    let wall = walls.map(median);
+    let rate = |k: usize| simulated[k] / wall[k];
     for k in 0..2 {
         println!(
             "batch of {} scenarios, {} thread(s): {:.3} s wall (median of 7 rounds of 3), {:.0} simulated s, {:.0} simulated s per wall s",
             set.len(),
             k + 1,
-            median(walls[k].clone()),
+            wall[k],
             simulated[k],
             rate(k)
         );
@@ -80,7 +81,7 @@ fn main() {
     println!("speedup 2 threads / 1 thread: {:.2}", rate(1) / rate(0));
     println!(
         "the same batch on 1 thread with escape.clear_depth = 0: {:.3} s wall, {:.0} simulated s, {:.0} simulated s per wall s",
-        median(walls[2].clone()),
+        wall[2],
         simulated[2],
         rate(2)
     );

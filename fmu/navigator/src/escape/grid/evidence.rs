@@ -171,12 +171,10 @@ impl Grid {
                 ((i + i64::from(s > 0)) as f64 - f) / v
             }
         };
-        let (tx, ty) = (first(fx, ix, sx, dx), first(fy, iy, sy, dy));
-        let (mut tx, mut ty, mut t) = if t0 > 0.0 {
-            (t0 + tx, t0 + ty, t0)
-        } else {
-            (tx, ty, 0.0)
-        };
+        // Adding t0 = 0 changes no value (at most the sign of a zero, which no comparison
+        // sees).
+        let (mut tx, mut ty) = (t0 + first(fx, ix, sx, dx), t0 + first(fy, iy, sy, dy));
+        let mut t = t0;
         let (ddx, ddy) = (
             if dx == 0.0 {
                 f64::INFINITY

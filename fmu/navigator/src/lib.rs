@@ -52,7 +52,8 @@ pub enum Status {
     /// Driving toward the goal.
     #[default]
     Driving = 0,
-    /// Within `goal.tolerance` and `goal.heading_tolerance` of the goal pose.
+    /// At the goal: the position came within `goal.tolerance` and has stayed within twice
+    /// it since, and the heading is within `goal.heading_tolerance`.
     Arrived = 1,
     /// The goal is not reached and will not be: with the escape on, the map shows no path or
     /// `escape.budget` is spent (the robot brakes to a stop); with the escape off, no
@@ -140,7 +141,8 @@ pub struct Memory {
     pub best_time_s: f64,
     /// The goal the stuck tracker refers to.
     pub tracked_goal: Pose2,
-    /// True while in the final rotation to θ_goal.
+    /// True while in the final rotation to θ_goal: from the step the goal distance came
+    /// within `goal.tolerance` until it exceeds twice that.
     pub final_rotation: bool,
     /// Status of the previous step.
     pub status: Status,
@@ -420,7 +422,10 @@ impl Navigator {
         let track = self.track(pose, goal, h_s);
         let decision = self.escape_decision(ranges, pose, goal, &track, nearest, h_s);
         let aim = self.aim(pose, goal, &field, nearest, decision, &track);
-        let arrived = track.goal_distance_m <= p.planner.goal_tolerance_m
+        // Arrival is stateful: the position counts as reached from the step it came within
+        // `goal.tolerance` until the latch releases, so that a robot that brakes to a stop a
+        // little beyond the tolerance, in the final rotation, still arrives.
+        let arrived = self.memory.final_rotation
             && track.heading_error_rad.abs() <= p.planner.goal_heading_tolerance_rad;
         let desired = if arrived { Twist::ZERO } else { aim.command };
         let filtered = self.limit(desired, pose, h_s);

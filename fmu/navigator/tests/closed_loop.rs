@@ -128,3 +128,25 @@ fn progress_clears_stuck_and_an_open_goal_is_reached() {
             && wrap_angle(goal.theta() - pose.theta()).abs() <= 0.05
     );
 }
+
+#[test]
+fn a_robot_that_stops_beyond_the_tolerance_in_the_final_rotation_arrives_once_turned() {
+    // It came within `goal.tolerance` (0.03 m) of the goal, turned, and braked to a stop
+    // 0.045 m from it: inside twice the tolerance, where the final rotation's latch holds.
+    let goal = pose2(1.0, 1.0, PI / 2.0);
+    let mut nav = Navigator::new(Params::with_beams(360)).unwrap();
+    let inf = vec![f64::INFINITY; 360];
+    let h = 0.05;
+    let out = nav.step(pose2(1.02, 1.0, 0.0), goal, &inf, h);
+    assert_eq!(out.status, Status::Driving, "the heading is still off");
+    let stopped = pose2(1.045, 1.0, PI / 2.0);
+    let mut statuses = Vec::new();
+    for _ in 0..(5.0 / h) as usize {
+        statuses.push(nav.step(stopped, goal, &inf, h).status);
+    }
+    assert_eq!(statuses.last(), Some(&Status::Arrived), "{statuses:?}");
+    // Beyond twice the tolerance the latch releases: the robot drives to the goal again.
+    let out = nav.step(pose2(1.07, 1.0, PI / 2.0), goal, &inf, h);
+    assert_eq!(out.status, Status::Driving);
+    assert!(out.polar_command.omega_rad_s != 0.0 || out.polar_command.v_m_s != 0.0);
+}

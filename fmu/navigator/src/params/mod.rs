@@ -171,7 +171,8 @@ pub struct Planner {
     pub ge_cui_exponent: f64,
     /// The repulsive field variant.
     pub repulsion: Repulsion,
-    /// Arrival: position error at or below this [m].
+    /// Arrival: the position error came to or below this [m]; the final rotation follows,
+    /// while it stays within twice this.
     pub goal_tolerance_m: f64,
     /// Arrival: heading error at or below this [rad].
     pub goal_heading_tolerance_rad: f64,

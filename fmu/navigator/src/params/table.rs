@@ -250,7 +250,7 @@ pub const TABLE: &[Spec] = &[
         },
     },
     real!("apf.ge_cui_exponent", planner.ge_cui_exponent, None, Closed(0.0, 10.0), Tunable, "Ge-Cui exponent n of the goal distance [1]"),
-    real!("goal.tolerance", planner.goal_tolerance_m, M, Positive, Tunable, "Arrival: position error at most this; then the final rotation [m]"),
+    real!("goal.tolerance", planner.goal_tolerance_m, M, Positive, Tunable, "Arrival: position error reached this; then the final rotation, while within twice this [m]"),
     real!("goal.heading_tolerance", planner.goal_heading_tolerance_rad, RAD, OpenClosed(0.0, PI), Tunable, "Arrival: heading error at most this [rad]"),
     real!("stuck.window", planner.stuck_window_s, S, Positive, Tunable, "Stuck when the goal distance has not shrunk by stuck.progress within this time [s]"),
     real!("stuck.progress", planner.stuck_progress_m, M, NonNegative, Tunable, "Progress required within stuck.window [m]"),

@@ -427,7 +427,11 @@ impl Navigator {
         // little beyond the tolerance, in the final rotation, still arrives.
         let arrived = self.memory.final_rotation
             && track.heading_error_rad.abs() <= p.planner.goal_heading_tolerance_rad;
-        let desired = if arrived { Twist::ZERO } else { aim.command };
+        let desired = if arrived {
+            Twist::ZERO
+        } else {
+            self.approach(aim.command, track.goal_distance_m)
+        };
         let filtered = self.limit(desired, pose, h_s);
         let command = filtered.command;
         self.memory.previous = command;
@@ -623,6 +627,24 @@ impl Navigator {
             target,
             polar,
             command,
+        }
+    }
+
+    /// Stage 4b, the final approach's braking (`goal.brake`): a command faster than the
+    /// robot can brake from at `goal.brake`·`limit.accel` within `goal_distance_m` [m] is
+    /// slowed to that speed, and its turn rate in proportion, so that it keeps its
+    /// curvature: the robot follows the polar law's path and stops at the goal. The polar
+    /// law's v = kρ·ρ alone asks for more deceleration than the base has once kρ² ρ exceeds
+    /// it, and the filter's acceleration limit then carries the robot past the goal. The
+    /// cap acts only below `limit.v_max`, where the filter would not clip the speed anyway.
+    fn approach(&self, command: Twist, goal_distance_m: f64) -> Twist {
+        let p = &self.params;
+        let cap = (2.0 * p.planner.goal_brake * p.limits.accel_m_s2 * goal_distance_m).sqrt();
+        if p.planner.goal_brake > 0.0 && command.v_m_s > cap && cap < p.limits.v_max_m_s {
+            let k = cap / command.v_m_s;
+            Twist::new(cap, command.omega_rad_s * k)
+        } else {
+            command
         }
     }
 

@@ -150,3 +150,47 @@ fn a_robot_that_stops_beyond_the_tolerance_in_the_final_rotation_arrives_once_tu
     assert_eq!(out.status, Status::Driving);
     assert!(out.polar_command.omega_rad_s != 0.0 || out.polar_command.v_m_s != 0.0);
 }
+
+/// Drives for 20 s from 2 m before `goal` straight at it with a high kρ and no obstacles;
+/// returns the farthest the robot got from the goal after first coming within 5 cm of it
+/// [m], and whether it ended arrived.
+fn overshoot(goal_brake: f64) -> (f64, bool) {
+    let goal = pose2(2.0, 0.0, 0.0);
+    let mut p = Params::with_beams(360);
+    p.gains.k_rho = 3.0;
+    p.gains.k_alpha = 5.0;
+    p.planner.goal_brake = goal_brake;
+    let mut nav = Navigator::new(p).unwrap();
+    let inf = vec![f64::INFINITY; 360];
+    let h = 0.05;
+    let mut pose = pose2(0.0, 0.0, 0.0);
+    let (mut near, mut farthest, mut arrived) = (false, 0.0f64, false);
+    for _ in 0..(20.0 / h) as usize {
+        let out = nav.step(pose, goal, &inf, h);
+        arrived = out.status == Status::Arrived;
+        advance(&mut pose, out.command, h);
+        let d = navigator::distance(pose, goal);
+        near |= d <= 0.05;
+        if near {
+            farthest = farthest.max(d);
+        }
+    }
+    (farthest, arrived)
+}
+
+#[test]
+fn the_final_approach_brakes_so_that_the_robot_stops_at_the_goal() {
+    // v = kρ·ρ with kρ = 3 asks for more deceleration than the base's 0.5 m/s² within
+    // 0.5 m of the goal: without braking the filter carries the robot past it.
+    let (past, _) = overshoot(0.0);
+    assert!(
+        past > 0.15,
+        "without braking the robot stops {past} m from the goal"
+    );
+    let (past, arrived) = overshoot(0.8);
+    assert!(arrived);
+    assert!(
+        past <= 0.05,
+        "the robot came back from {past} m past the goal"
+    );
+}

@@ -176,6 +176,12 @@ pub struct Planner {
     pub goal_tolerance_m: f64,
     /// Arrival: heading error at or below this [rad].
     pub goal_heading_tolerance_rad: f64,
+    /// The final approach's braking, as a share of `limit.accel` [1]: within the distance
+    /// in which the robot can brake from `limit.v_max` at that deceleration, the command
+    /// is slowed to at most √(2·goal_brake·limit.accel·d), d the distance to the goal, its
+    /// turn rate in proportion, so that the robot stops at the goal instead of past it.
+    /// 0: no braking.
+    pub goal_brake: f64,
     /// Stuck: the best goal distance must shrink by `stuck_progress_m` within this time [s].
     pub stuck_window_s: f64,
     /// Stuck: the progress required within `stuck_window_s` [m].
@@ -190,6 +196,7 @@ impl Default for Planner {
             repulsion: Repulsion::Classic,
             goal_tolerance_m: 0.03,
             goal_heading_tolerance_rad: 0.05,
+            goal_brake: 0.8,
             stuck_window_s: 10.0,
             stuck_progress_m: 0.1,
         }

@@ -277,6 +277,7 @@ pub const TABLE: &[Spec] = &[
     // Appended last, so that the value references of the rows above stay as they were.
     real!("escape.stall", escape.stall_s, S, Positive, Tunable, "While escaping, the passage ahead is closed when the robot has neither moved nor turned its rim by stuck.progress for this long [s]"),
     real!("escape.clear_depth", escape.clear_depth_m, M, Closed(0.0, 1000.0), Tunable, "A mapped beam takes evidence from the cells it crosses up to this far in front of its return, so that returns that moved fade; 0: the map only grows, which is faster. The default, the RPLidar A2's longest range, clears whole beams [m]"),
+    real!("goal.brake", planner.goal_brake, None, Closed(0.0, 1.0), Tunable, "Final approach: within the braking distance from limit.v_max, the command is slowed to at most sqrt(2*goal.brake*limit.accel*d), d the goal distance, its turn rate in proportion, so that the robot stops at the goal, not past it; 0: no braking [1]"),
 ];
 
 /// The six gains of the method by their FMU names, the table's first rows: the polar

@@ -636,13 +636,20 @@ impl Navigator {
     /// curvature: the robot follows the polar law's path and stops at the goal. The polar
     /// law's v = kρ·ρ alone asks for more deceleration than the base has once kρ² ρ exceeds
     /// it, and the filter's acceleration limit then carries the robot past the goal. The
-    /// cap acts only below `limit.v_max`, where the filter would not clip the speed anyway.
+    /// cap applies only where it lies below `limit.v_max`: farther out the filter's speed
+    /// limit is the tighter one.
     fn approach(&self, command: Twist, goal_distance_m: f64) -> Twist {
         let p = &self.params;
-        let cap = (2.0 * p.planner.goal_brake * p.limits.accel_m_s2 * goal_distance_m).sqrt();
-        if p.planner.goal_brake > 0.0 && command.v_m_s > cap && cap < p.limits.v_max_m_s {
-            let k = cap / command.v_m_s;
-            Twist::new(cap, command.omega_rad_s * k)
+        // Squared speeds [m²/s²]: no square root on the steps far from the goal.
+        let cap2 = 2.0 * p.planner.goal_brake * p.limits.accel_m_s2 * goal_distance_m;
+        let v = command.v_m_s;
+        if p.planner.goal_brake > 0.0
+            && v > 0.0
+            && v * v > cap2
+            && cap2 < p.limits.v_max_m_s.powi(2)
+        {
+            let cap = cap2.sqrt();
+            Twist::new(cap, command.omega_rad_s * (cap / v))
         } else {
             command
         }

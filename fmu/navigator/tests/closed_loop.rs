@@ -185,12 +185,12 @@ fn the_final_approach_brakes_so_that_the_robot_stops_at_the_goal() {
     let (past, _) = overshoot(0.0);
     assert!(
         past > 0.15,
-        "without braking the robot stops {past} m from the goal"
+        "without braking the robot got only {past} m from the goal"
     );
     let (past, arrived) = overshoot(0.8);
     assert!(arrived);
     assert!(
         past <= 0.05,
-        "the robot came back from {past} m past the goal"
+        "after coming within 5 cm the robot got {past} m from the goal"
     );
 }

@@ -147,19 +147,15 @@ impl Grid {
             return;
         }
         let (dx, dy) = (d.x / self.cell_m, d.y / self.cell_m);
-        // The traversal starts at the beam parameter `t0`: 0 at the origin, or where the last
-        // `depth_m` begin, in that point's cell.
-        let t0 = if reach > depth_m {
-            (reach - depth_m) / len
-        } else {
-            0.0
-        };
+        // The traversal starts at the beam parameter `t0`: where the last `depth_m` begin, in
+        // that point's cell, or 0 at the origin, in the cell the scan's beams share.
         let BeamOrigin { fx, fy, ix, iy, .. } = *origin;
-        let (fx, fy, mut ix, mut iy) = if t0 > 0.0 {
+        let (t0, fx, fy, mut ix, mut iy) = if reach > depth_m {
+            let t0 = (reach - depth_m) / len;
             let (fx, fy) = (fx + dx * t0, fy + dy * t0);
-            (fx, fy, fx.floor() as i64, fy.floor() as i64)
+            (t0, fx, fy, fx.floor() as i64, fy.floor() as i64)
         } else {
-            (fx, fy, ix, iy)
+            (0.0, fx, fy, ix, iy)
         };
         let t_end = reach / len;
         let step = |v: f64| if v > 0.0 { 1 } else { -1 };

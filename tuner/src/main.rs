@@ -185,7 +185,7 @@ fn simulate_cmd(args: SimulateArgs) -> Result<()> {
     }
     for m in &all {
         println!(
-            "{:<28} {:<9} t = {:6.1} s  path {:6.2} m  min clearance {:6.3} m  final error {:.3} m{}",
+            "{:<28} {:<9} t = {:6.1} s  path {:6.2} m  min clearance {:6.3} m  final error {:.3} m{}{}",
             m.scenario,
             if m.success { "reached" } else { "FAILED" },
             m.time_s,
@@ -194,7 +194,8 @@ fn simulate_cmd(args: SimulateArgs) -> Result<()> {
             m.final_position_error_m,
             m.barn_score
                 .map(|b| format!("  BARN score {b:.3}"))
-                .unwrap_or_default()
+                .unwrap_or_default(),
+            failure_reason(m)
         );
     }
     if !single {
@@ -480,15 +481,17 @@ fn eval_cmd(args: EvalArgs) -> Result<()> {
             String::new()
         };
         println!(
-            "{:<28}{seed} {:<9} t = {:6.1} s  min clearance {:6.3} m  cost {:.3}{}",
+            "{:<28}{seed} {:<9} t = {:6.1} s  min clearance {:6.3} m  final error {:.3} m  cost {:.3}{}{}",
             m.scenario,
             if m.success { "reached" } else { "FAILED" },
             m.time_s,
             m.min_clearance_m,
+            m.final_position_error_m,
             r.cost,
             m.barn_score
                 .map(|b| format!("  BARN score {b:.3}"))
-                .unwrap_or_default()
+                .unwrap_or_default(),
+            failure_reason(m)
         );
     }
     let summary = Summary::of(&runs, robot.clearance_floor_m);
@@ -633,6 +636,15 @@ fn world_from_cmd(args: WorldFromArgs) -> Result<()> {
     );
     println!("scenario in {}", out.display());
     Ok(())
+}
+
+/// Why a failed run failed, for its line: empty for a success.
+fn failure_reason(m: &Metrics) -> String {
+    if m.success {
+        String::new()
+    } else {
+        format!("  ({})", m.end.describe())
+    }
 }
 
 fn main() -> ExitCode {

@@ -258,10 +258,41 @@ pub enum End {
     Reached,
     /// The robot touched an obstacle.
     Collision,
-    /// The time limit passed.
+    /// The time limit passed with the navigator still driving or escaping.
     Timeout,
+    /// The time limit passed after the navigator had reported arrival (`status.code` 1), with
+    /// the true pose outside the success rule: it drives on odometry, and odometry drifted
+    /// (or the rule is tighter than `goal.tolerance`).
+    ArrivedOffGoal,
+    /// The time limit passed after the navigator had reported the goal stuck or unreachable
+    /// (`status.code` 2).
+    GaveUp,
     /// The simulation diverged (a non-finite pose or command).
     Diverged,
+}
+
+impl End {
+    /// The end in words, for a run's line.
+    pub fn describe(self) -> &'static str {
+        match self {
+            Self::Reached => "reached",
+            Self::Collision => "collision",
+            Self::Timeout => "timeout",
+            Self::ArrivedOffGoal => "arrived by its odometry, the true pose off the goal",
+            Self::GaveUp => "the navigator gave up (stuck or unreachable)",
+            Self::Diverged => "diverged",
+        }
+    }
+
+    /// How a run that met neither the success rule nor a collision ended, by the navigator's
+    /// last `status.code`.
+    fn at_time_limit(status: i32) -> Self {
+        match status {
+            1 => Self::ArrivedOffGoal,
+            2 => Self::GaveUp,
+            _ => Self::Timeout,
+        }
+    }
 }
 
 /// A whole run.
@@ -350,6 +381,7 @@ pub fn simulate_observed(
             break;
         }
         if n == steps {
+            end = End::at_time_limit(control.status);
             break;
         }
         let wheels = delay.pass([control.wheel_left_rad_s, control.wheel_right_rad_s]);

@@ -53,6 +53,11 @@ fn a_goal_inside_an_obstacle_ends_in_status_2_and_a_stop() {
     let s = load("unreachable/goal-in-box.toml");
     let (t, m) = run_with(&s, |_| {});
     assert!(!m.success && !m.collision, "{m:?}");
+    assert_eq!(
+        m.end,
+        End::GaveUp,
+        "the run says the navigator gave up: {m:?}"
+    );
     let first = t
         .samples
         .iter()
@@ -73,7 +78,7 @@ fn ge_cui_reaches_a_goal_beside_a_post_where_the_classic_field_stalls() {
     // The goal 0.45 m from a post, inside Q*: the plain classic field balances short of it.
     let s = load("hard/gnron.toml");
     let (classic_t, classic) = run_with(&s, |p| p.escape.enabled = false);
-    assert_eq!(classic.end, End::Timeout, "{classic:?}");
+    assert_eq!(classic.end, End::GaveUp, "{classic:?}");
     assert!(
         classic.final_position_error_m > 0.2,
         "the classic field stalls short: {classic:?}"

@@ -6,6 +6,7 @@
 //! infinite) and read back as NaN, which every summary figure ignores as it ignores
 //! infinity.
 
+use std::collections::BTreeMap;
 use std::path::Path;
 
 use serde::{Deserialize, Deserializer, Serialize};
@@ -14,6 +15,7 @@ use crate::cost::Terms;
 use crate::eval::Run;
 use crate::gains::GainsFile;
 use crate::metrics::Metrics;
+use crate::sim::End;
 
 /// Reads a number that may have been written as `null`, as NaN.
 pub fn nan_if_null<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
@@ -79,6 +81,9 @@ pub struct Summary {
     /// The set's cost J of the runs' costs ([`crate::cost::aggregate`]).
     #[serde(deserialize_with = "nan_if_null")]
     pub cost: f64,
+    /// The failed runs, counted by how they ended.
+    #[serde(default)]
+    pub failures: BTreeMap<End, usize>,
 }
 
 fn default_floor() -> f64 {
@@ -109,6 +114,13 @@ impl Summary {
                 .count(),
             clearance_floor_m: floor_m,
             cost: crate::cost::aggregate(&costs),
+            failures: runs.iter().filter(|r| !r.metrics.success).fold(
+                BTreeMap::new(),
+                |mut by_end, r| {
+                    *by_end.entry(r.metrics.end).or_default() += 1;
+                    by_end
+                },
+            ),
         }
     }
 }
@@ -129,7 +141,16 @@ impl std::fmt::Display for Summary {
             self.near_collisions,
             self.clearance_floor_m,
             self.cost
-        )
+        )?;
+        if !self.failures.is_empty() {
+            let each: Vec<String> = self
+                .failures
+                .iter()
+                .map(|(end, n)| format!("{n} {}", end.describe()))
+                .collect();
+            write!(f, "; failed: {}", each.join(", "))?;
+        }
+        Ok(())
     }
 }
 
@@ -328,6 +349,20 @@ mod tests {
             "null is no obstacle"
         );
         assert_eq!(merged.summary.near_collisions, 0);
+        assert_eq!(
+            merged.summary.failures,
+            BTreeMap::from([(End::Timeout, 1)]),
+            "the failed run, by how it ended"
+        );
+        assert_eq!(
+            serde_json::to_value(&merged.summary).unwrap()["failures"],
+            serde_json::json!({"timeout": 1})
+        );
+        assert!(
+            merged.summary.to_string().ends_with("; failed: 1 timeout"),
+            "{}",
+            merged.summary
+        );
         let mut close = whole.clone();
         close[2].metrics.min_clearance_m = 0.04;
         close[3].metrics.min_clearance_m = -0.01;

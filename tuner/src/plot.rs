@@ -89,9 +89,9 @@ pub fn write_svg(
         "{} — {} at t = {:.1} s, path {:.2} m, min clearance {:.2} m",
         scenario.name,
         if metrics.success {
-            "reached"
+            "reached".to_string()
         } else {
-            "NOT reached"
+            format!("NOT reached ({})", metrics.end.describe())
         },
         metrics.time_s,
         metrics.path_length_m,

@@ -251,7 +251,9 @@ pub struct Sample {
 }
 
 /// How a run ended.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, serde::Serialize, serde::Deserialize,
+)]
 #[serde(rename_all = "snake_case")]
 pub enum End {
     /// The success rule was met.
@@ -278,8 +280,8 @@ impl End {
             Self::Reached => "reached",
             Self::Collision => "collision",
             Self::Timeout => "timeout",
-            Self::ArrivedOffGoal => "arrived by its odometry, the true pose off the goal",
-            Self::GaveUp => "the navigator gave up (stuck or unreachable)",
+            Self::ArrivedOffGoal => "arrived by odometry off the goal",
+            Self::GaveUp => "gave up: stuck or unreachable",
             Self::Diverged => "diverged",
         }
     }

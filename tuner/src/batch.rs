@@ -90,6 +90,24 @@ fn default_floor() -> f64 {
     crate::cost::CLEARANCE_FLOOR_M
 }
 
+/// The failed runs among `runs`, counted by how they ended.
+pub fn failures<'a>(runs: impl IntoIterator<Item = &'a Metrics>) -> BTreeMap<End, usize> {
+    let mut by_end = BTreeMap::new();
+    for m in runs.into_iter().filter(|m| !m.success) {
+        *by_end.entry(m.end).or_default() += 1;
+    }
+    by_end
+}
+
+/// [`failures`] in words: "3 arrived by odometry off the goal, 1 timeout".
+pub fn failures_text(failures: &BTreeMap<End, usize>) -> String {
+    let each: Vec<String> = failures
+        .iter()
+        .map(|(end, n)| format!("{n} {}", end.describe()))
+        .collect();
+    each.join(", ")
+}
+
 impl Summary {
     /// The summary of `runs`, scored with the clearance floor `floor_m` [m].
     pub fn of(runs: &[RunRecord], floor_m: f64) -> Self {
@@ -114,13 +132,7 @@ impl Summary {
                 .count(),
             clearance_floor_m: floor_m,
             cost: crate::cost::aggregate(&costs),
-            failures: runs.iter().filter(|r| !r.metrics.success).fold(
-                BTreeMap::new(),
-                |mut by_end, r| {
-                    *by_end.entry(r.metrics.end).or_default() += 1;
-                    by_end
-                },
-            ),
+            failures: failures(runs.iter().map(|r| &r.metrics)),
         }
     }
 }
@@ -143,12 +155,7 @@ impl std::fmt::Display for Summary {
             self.cost
         )?;
         if !self.failures.is_empty() {
-            let each: Vec<String> = self
-                .failures
-                .iter()
-                .map(|(end, n)| format!("{n} {}", end.describe()))
-                .collect();
-            write!(f, "; failed: {}", each.join(", "))?;
+            write!(f, "; failed: {}", failures_text(&self.failures))?;
         }
         Ok(())
     }

@@ -15,6 +15,7 @@ use std::path::Path;
 
 use models::scenario::Scenario;
 
+use crate::batch::{failures, failures_text};
 use crate::eval::{Backend, Evaluation, Robot, Run, run_one, run_params};
 use crate::files::{FileError, io, write_atomic};
 use crate::gains::{GainsFile, NAMES, unit};
@@ -144,15 +145,21 @@ fn showcase(t: &Tuned<'_>) -> Vec<usize> {
     idx
 }
 
-/// One scenario's runs in a `report.md` cell: how many arrived, and the mean time and cost
-/// over its seeds.
+/// One scenario's runs in a `report.md` cell: how many arrived, how the others ended, and
+/// the mean time and cost over its seeds.
 fn runs_cell(runs: &[Run]) -> String {
     let n = runs.len() as f64;
     let reached = runs.iter().filter(|r| r.metrics.success).count();
+    let failed = failures(runs.iter().map(|r| &r.metrics));
+    let failed = if failed.is_empty() {
+        String::new()
+    } else {
+        format!(" ({})", failures_text(&failed))
+    };
     let time_s = runs.iter().map(|r| r.metrics.time_s).sum::<f64>() / n;
     let cost = runs.iter().map(|r| r.cost).sum::<f64>() / n;
     format!(
-        "reached {reached}/{}, mean {time_s:.1} s, mean cost {cost:.3}",
+        "reached {reached}/{}{failed}, mean {time_s:.1} s, mean cost {cost:.3}",
         runs.len()
     )
 }
@@ -352,6 +359,43 @@ pub fn write_outputs(dir: &Path, base_fmu: &Path, t: &Tuned<'_>) -> Result<(), R
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_scenario_cell_counts_its_failed_runs_by_their_end() {
+        let run = |end: &str| Run {
+            index: 0,
+            seed: 1,
+            metrics: serde_json::from_value(serde_json::json!({
+                "scenario": "s", "success": end == "reached", "collision": false,
+                "end": end, "time_s": 10.0, "path_length_m": 3.0, "min_clearance_m": 0.2,
+                "final_position_error_m": 0.01, "final_heading_error_rad": 0.02,
+                "mean_abs_accel_m_s2": 0.1, "mean_abs_angular_accel_rad_s2": 0.2,
+                "stuck_time_s": 0.0, "final_status": 1, "barn_score": null,
+            }))
+            .expect("metrics"),
+            terms: serde_json::from_value(serde_json::json!({
+                "failure": 0.0, "collision": 0.0, "time": 1.0, "closeness": 0.0,
+                "near_miss": 0.0, "smoothness": 0.1, "pose_error": 0.1,
+            }))
+            .expect("terms"),
+            cost: 2.0,
+            error: None,
+        };
+        let cell = runs_cell(&[
+            run("reached"),
+            run("arrived_off_goal"),
+            run("timeout"),
+            run("arrived_off_goal"),
+        ]);
+        assert_eq!(
+            cell,
+            "reached 1/4 (1 timeout, 2 arrived by odometry off the goal), mean 10.0 s, mean cost 2.000"
+        );
+        assert_eq!(
+            runs_cell(&[run("reached")]),
+            "reached 1/1, mean 10.0 s, mean cost 2.000"
+        );
+    }
 
     #[test]
     fn ros2_params_types_each_value_by_the_parameter_table_and_round_trips_reals() {

@@ -159,17 +159,21 @@ if os.path.exists(os.path.join(OUT, "batch_vs.txt")):
         rows.append(("the same batch: wall time, each commit with its own default gains",
                      f"{a:.3f} s", f"the batch bench of {rev}", f"{b:.3f} s",
                      f"{a / b:.2f}× ({b / a:.2f}× sooner)"))
+# The Fig. 4 figures are medians of three rounds run in turn; each ratio is the median of
+# the rounds' ratios, as the bench prints it.
 rs = find("batch.txt", r"in-process: ([\d.]+) ms")
 py = find("batch.txt", r"Python \+ fmpy \+ scipy Nelder-Mead, Fig\. 4: ([\d.]+) ms")
-if rs and py:
-    rows.append(("one Fig. 4 simulation, in-process", f"{float(rs[0]):.2f} ms",
+py_ratio = find("batch.txt", r"ratio baseline / in-process: ([\d.]+)x")
+if rs and py and py_ratio:
+    rows.append(("one Fig. 4 simulation, in-process (median of 3 rounds in turn)",
+                 f"{float(rs[0]):.2f} ms",
                  "the same in Python: fmpy, a numpy plant and lidar", f"{float(py[0]):.1f} ms",
-                 f"{float(rs[0]) / float(py[0]):.4f}× ({float(py[0]) / float(rs[0]):.0f}× faster)"))
-fm = find("batch.txt", r"through the fmi crate: ([\d.]+) ms")
+                 f"{1.0 / float(py_ratio[0]):.4f}× ({float(py_ratio[0]):.0f}× faster)"))
+fm = find("batch.txt", r"through the fmi crate: ([\d.]+) ms \(([\d.]+)x in-process\)")
 if rs and fm:
     rows.append(("one Fig. 4 simulation, packaged FMU through the `fmi` crate",
                  f"{float(fm[0]):.2f} ms", "in-process", f"{float(rs[0]):.2f} ms",
-                 f"{float(fm[0]) / float(rs[0]):.2f}×"))
+                 f"{float(fm[1]):.2f}×"))
 lat = medians_by_rate("latency.txt", "")
 if 20.0 in lat and 200.0 in lat:
     rows.append(("ROS 2 node, 20 Hz: scan published → slower Twist received, median",

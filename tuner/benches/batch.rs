@@ -2,8 +2,8 @@
 //! Batch throughput: the training set scored once with the default gains, on 1 and on 2
 //! threads (simulated seconds per wall second, and the speedup), and on 1 thread with
 //! `escape.clear_depth` = 0 (a map that only grows); one simulation of the
-//! paper's Fig. 4 with the in-process navigator and with the packaged FMU; and, measured in
-//! the same run, the same simulation done the way a user would without this project:
+//! paper's Fig. 4 with the in-process navigator and with the packaged FMU; and, in turn
+//! with those, the same simulation done the way a user would without this project:
 //! Python driving the FMU through fmpy with a numpy plant and lidar, tuned by scipy's
 //! Nelder–Mead (`tuner/bench/fmpy_baseline.py`, run with `target/venv/bin/python` when it
 //! has fmpy and scipy).
@@ -96,70 +96,100 @@ fn main() {
         }
         (t0.elapsed().as_secs_f64() / n as f64, sim_t)
     };
-    let (rust_s, sim_t) = per_sim(&Backend::InProcess, 40);
-    println!(
-        "Fig. 4, one simulation ({sim_t:.1} s simulated), in-process: {:.2} ms",
-        rust_s * 1e3
-    );
     let fmu_path = root().join("target/fmu/KobukiNavigator.fmu");
     #[cfg(not(feature = "fmu-backend"))]
-    let fmu_s: Option<f64> = {
+    let fmu: Option<Backend> = {
         println!("FMU backend skipped: built without the tuner's `fmu-backend` feature");
         None
     };
     #[cfg(feature = "fmu-backend")]
-    let fmu_s = match tuner::fmu::FmuBackend::load(&fmu_path) {
-        Ok(f) => {
-            let (s, _) = per_sim(&Backend::Fmu(Box::new(f)), 40);
-            println!(
-                "Fig. 4, one simulation, packaged FMU through the fmi crate: {:.2} ms",
-                s * 1e3
-            );
-            Some(s)
-        }
+    let fmu = match tuner::fmu::FmuBackend::load(&fmu_path) {
+        Ok(f) => Some(Backend::Fmu(Box::new(f))),
         Err(e) => {
             println!("FMU backend skipped: {e}");
             None
         }
     };
     let python = root().join("target/venv/bin/python");
-    let out = Command::new(&python)
-        .arg(root().join("tuner/bench/fmpy_baseline.py"))
-        .arg(&fmu_path)
-        .args(["--evals", "6"])
-        .output();
-    match out {
-        Ok(o) if o.status.success() => {
-            let v: serde_json::Value =
-                serde_json::from_slice(o.stdout.trim_ascii()).expect("the baseline prints JSON");
-            let py = v["seconds_per_simulation"].as_f64().unwrap();
+    let baseline = || -> Result<(f64, serde_json::Value), String> {
+        let o = Command::new(&python)
+            .arg(root().join("tuner/bench/fmpy_baseline.py"))
+            .arg(&fmu_path)
+            .args(["--evals", "6"])
+            .output()
+            .map_err(|e| {
+                format!(
+                    "{}: {e} (create it with scripts/test.sh, then `pip install scipy`)",
+                    python.display()
+                )
+            })?;
+        if !o.status.success() {
+            return Err(format!(
+                "{} failed: {}",
+                python.display(),
+                String::from_utf8_lossy(&o.stderr)
+                    .lines()
+                    .last()
+                    .unwrap_or("")
+            ));
+        }
+        let v: serde_json::Value =
+            serde_json::from_slice(o.stdout.trim_ascii()).expect("the baseline prints JSON");
+        Ok((
+            v["seconds_per_simulation"].as_f64().unwrap(),
+            v["simulations"].clone(),
+        ))
+    };
+    // The in-process simulation, the packaged FMU and the Python baseline in turn, three
+    // rounds, so that drift of the machine affects them alike: the medians count, and each
+    // ratio is the median of the rounds' ratios.
+    let (mut rust, mut fmu_s, mut py) = (Vec::new(), Vec::new(), Vec::new());
+    let (mut fmu_ratio, mut py_ratio) = (Vec::new(), Vec::new());
+    let mut sims = serde_json::Value::Null;
+    let mut skipped = None;
+    let mut sim_t = 0.0;
+    for _ in 0..3 {
+        let (r, t) = per_sim(&Backend::InProcess, 40);
+        sim_t = t;
+        rust.push(r);
+        if let Some(b) = &fmu {
+            let (f, _) = per_sim(b, 40);
+            fmu_s.push(f);
+            fmu_ratio.push(f / r);
+        }
+        if skipped.is_none() {
+            match baseline() {
+                Ok((p, n)) => {
+                    py.push(p);
+                    py_ratio.push(p / r);
+                    sims = n;
+                }
+                Err(e) => skipped = Some(e),
+            }
+        }
+    }
+    println!(
+        "Fig. 4, one simulation ({sim_t:.1} s simulated), in-process: {:.2} ms (median of 3 rounds)",
+        median(rust) * 1e3
+    );
+    if fmu.is_some() {
+        println!(
+            "Fig. 4, one simulation, packaged FMU through the fmi crate: {:.2} ms ({:.2}x in-process)",
+            median(fmu_s) * 1e3,
+            median(fmu_ratio)
+        );
+    }
+    match skipped {
+        None => {
             println!(
-                "baseline, Python + fmpy + scipy Nelder-Mead, Fig. 4: {:.2} ms per simulation ({} simulations)",
-                py * 1e3,
-                v["simulations"]
+                "baseline, Python + fmpy + scipy Nelder-Mead, Fig. 4: {:.2} ms per simulation ({sims} simulations a round)",
+                median(py) * 1e3
             );
             println!(
                 "ratio baseline / in-process: {:.1}x per evaluated simulation",
-                py / rust_s
+                median(py_ratio)
             );
-            if let Some(f) = fmu_s {
-                println!(
-                    "ratio baseline / FMU backend: {:.1}x per evaluated simulation",
-                    py / f
-                );
-            }
         }
-        Ok(o) => println!(
-            "baseline skipped: {} failed: {}",
-            python.display(),
-            String::from_utf8_lossy(&o.stderr)
-                .lines()
-                .last()
-                .unwrap_or("")
-        ),
-        Err(e) => println!(
-            "baseline skipped: {}: {e} (create it with scripts/test.sh, then `pip install scipy`)",
-            python.display()
-        ),
+        Some(e) => println!("baseline skipped: {e}"),
     }
 }

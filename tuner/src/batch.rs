@@ -290,25 +290,37 @@ impl EvalReport {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
+
+    /// A run's metrics as `eval --json` writes them, ending `end`; `clearance` `None` is
+    /// JSON null (no obstacle).
+    pub(crate) fn metrics(index: usize, end: &str, clearance: Option<f64>) -> serde_json::Value {
+        serde_json::json!({
+            "scenario": format!("s{index}"), "success": end == "reached", "collision": false,
+            "end": end, "time_s": 10.0,
+            "path_length_m": 3.0, "min_clearance_m": clearance,
+            "final_position_error_m": 0.01, "final_heading_error_rad": 0.02,
+            "mean_abs_accel_m_s2": 0.1, "mean_abs_angular_accel_rad_s2": 0.2,
+            "stuck_time_s": 0.0, "final_status": 1, "barn_score": null,
+        })
+    }
+
+    /// A run's cost terms as `eval --json` writes them.
+    pub(crate) fn terms() -> serde_json::Value {
+        serde_json::json!({
+            "failure": 0.0, "collision": 0.0, "time": 1.0, "closeness": 0.0,
+            "near_miss": 0.0, "smoothness": 0.1, "pose_error": 0.1,
+        })
+    }
 
     /// A run record as `eval --json` writes it; `clearance` `None` is JSON null (no obstacle).
     fn record(index: usize, seed: u64, success: bool, clearance: Option<f64>) -> RunRecord {
+        let end = if success { "reached" } else { "timeout" };
         serde_json::from_value(serde_json::json!({
             "index": index, "file": format!("s{index}.toml"), "seed": seed,
-            "metrics": {
-                "scenario": format!("s{index}"), "success": success, "collision": false,
-                "end": if success { "reached" } else { "timeout" }, "time_s": 10.0,
-                "path_length_m": 3.0, "min_clearance_m": clearance,
-                "final_position_error_m": 0.01, "final_heading_error_rad": 0.02,
-                "mean_abs_accel_m_s2": 0.1, "mean_abs_angular_accel_rad_s2": 0.2,
-                "stuck_time_s": 0.0, "final_status": 1, "barn_score": null,
-            },
-            "terms": {
-                "failure": 0.0, "collision": 0.0, "time": 1.0, "closeness": 0.0,
-                "near_miss": 0.0, "smoothness": 0.1, "pose_error": 0.1,
-            },
+            "metrics": metrics(index, end, clearance),
+            "terms": terms(),
             "cost": 1.0 + index as f64,
         }))
         .expect("a record")

@@ -362,22 +362,12 @@ mod tests {
 
     #[test]
     fn a_scenario_cell_counts_its_failed_runs_by_their_end() {
+        use crate::batch::tests::{metrics, terms};
         let run = |end: &str| Run {
             index: 0,
             seed: 1,
-            metrics: serde_json::from_value(serde_json::json!({
-                "scenario": "s", "success": end == "reached", "collision": false,
-                "end": end, "time_s": 10.0, "path_length_m": 3.0, "min_clearance_m": 0.2,
-                "final_position_error_m": 0.01, "final_heading_error_rad": 0.02,
-                "mean_abs_accel_m_s2": 0.1, "mean_abs_angular_accel_rad_s2": 0.2,
-                "stuck_time_s": 0.0, "final_status": 1, "barn_score": null,
-            }))
-            .expect("metrics"),
-            terms: serde_json::from_value(serde_json::json!({
-                "failure": 0.0, "collision": 0.0, "time": 1.0, "closeness": 0.0,
-                "near_miss": 0.0, "smoothness": 0.1, "pose_error": 0.1,
-            }))
-            .expect("terms"),
+            metrics: serde_json::from_value(metrics(0, end, Some(0.2))).expect("metrics"),
+            terms: serde_json::from_value(terms()).expect("terms"),
             cost: 2.0,
             error: None,
         };

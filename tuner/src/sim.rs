@@ -14,7 +14,7 @@ use models::raycast::RayCaster;
 use models::scenario::Scenario;
 use models::world::DistanceIndex;
 use navigator::params::UnknownParameter;
-use navigator::{Navigator, ParamError, Params};
+use navigator::{Navigator, ParamError, Params, Status};
 
 use navigator::interface;
 pub use navigator::interface::{Control, Inputs};
@@ -274,7 +274,7 @@ pub enum End {
 }
 
 impl End {
-    /// The end in words, for a run's line.
+    /// The end in words, for the lines, summaries and captions that report it.
     pub fn describe(self) -> &'static str {
         match self {
             Self::Reached => "reached",
@@ -289,10 +289,12 @@ impl End {
     /// How a run that met neither the success rule nor a collision ended, by the navigator's
     /// last `status.code`.
     fn at_time_limit(status: i32) -> Self {
-        match status {
-            1 => Self::ArrivedOffGoal,
-            2 => Self::GaveUp,
-            _ => Self::Timeout,
+        if status == Status::Arrived.code() {
+            Self::ArrivedOffGoal
+        } else if status == Status::Stuck.code() {
+            Self::GaveUp
+        } else {
+            Self::Timeout
         }
     }
 }

@@ -2,7 +2,7 @@
 # Runs the project's benchmarks and writes docs/src/benchmarks.md: one table, each figure
 # beside a baseline measured in the same run, with the machine, the date and the commit.
 #
-#   bash scripts/bench.sh            # every benchmark (about 15 minutes on 2 cores)
+#   bash scripts/bench.sh            # every benchmark (about 18 minutes on 2 cores)
 #   bash scripts/bench.sh --quick    # shorter criterion runs, for a first look
 #   bash scripts/bench.sh --vs REV   # also the batch against commit REV's, run in turn
 #
@@ -68,6 +68,20 @@ for l in sys.stdin:
       cargo bench -q -p tuner --features fmu-backend --bench batch 2>/dev/null | grep "thread(s)"
     done
   } >"$out/batch_vs.txt"
+fi
+echo "==> the default tune, on 2 threads and on 1" >&2
+cargo build --release -q -p tuner --bin tuner
+for threads in 2 1; do
+  t0=$(date +%s.%N)
+  target/release/tuner tune --threads "$threads" --out "$out/tune-$threads" \
+    >"$out/tune-$threads.log" 2>&1
+  t1=$(date +%s.%N)
+  echo "tune on $threads thread(s): $(python3 -c "print(f'{$t1 - $t0:.1f}')") s wall" >>"$out/tune.txt"
+done
+# The tuned gains must not depend on the thread count.
+if ! cmp -s "$out/tune-2/gains.json" "$out/tune-1/gains.json"; then
+  echo "bench.sh: the default tune chose different gains on 2 threads and on 1" >&2
+  exit 1
 fi
 echo "==> cargo bench -p kobuki-ros2 --bench latency" >&2
 cargo bench -q -p kobuki-ros2 --bench latency >"$out/latency.txt" 2>&1

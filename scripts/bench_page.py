@@ -28,6 +28,8 @@ def us(s):
 
 
 def find(name, pattern):
+    if not os.path.exists(os.path.join(OUT, name)):
+        return None
     with open(os.path.join(OUT, name)) as f:
         text = f.read()
     m = re.search(pattern, text)
@@ -174,6 +176,13 @@ if rs and fm:
     rows.append(("one Fig. 4 simulation, packaged FMU through the `fmi` crate",
                  f"{float(fm[0]):.2f} ms", "in-process", f"{float(rs[0]):.2f} ms",
                  f"{float(fm[1]):.2f}×"))
+t2 = find("tune.txt", r"tune on 2 thread\(s\): ([\d.]+) s wall")
+t1 = find("tune.txt", r"tune on 1 thread\(s\): ([\d.]+) s wall")
+if t1 and t2:
+    rows.append(("the default `tune` (the README's main job after the build), 2 threads: wall "
+                 "time, the same gains", f"{float(t2[0]):.1f} s", "the same tune on 1 thread",
+                 f"{float(t1[0]):.1f} s",
+                 f"{float(t2[0]) / float(t1[0]):.2f}× ({float(t1[0]) / float(t2[0]):.2f}× sooner)"))
 lat = medians_by_rate("latency.txt", "")
 if 20.0 in lat and 200.0 in lat:
     rows.append(("ROS 2 node, 20 Hz: scan published → slower Twist received, median",
@@ -225,6 +234,8 @@ comes from one bench target:
   same simulation done the way a user would without this project
   (`tuner/bench/fmpy_baseline.py`: fmpy with a numpy plant and lidar, tuned by scipy's
   Nelder–Mead);
+- `tuner tune --threads N`: the default tune, timed by the script on 2 threads and on 1,
+  which must choose the same gains;
 - `bash scripts/bench.sh --vs REV`: the batch bench of commit REV, built and run in turn
   with this tree's (each commit runs its own training set with its own default gains);
 - `cargo bench -p kobuki-ros2 --bench latency`: the ROS 2 node over DDS on loopback.

@@ -272,19 +272,28 @@ fn asin_upper_from_small(x: f64, small: f64) -> f64 {
     if x < 0.5 { small } else { x.min(1.0).asin() }
 }
 
-/// ⌊x⌋ for |x| < 2⁶³ (an index), without the libm call that `f64::floor` is on baseline
-/// x86-64, which has no rounding instruction.
+/// ⌊x⌋ for |x| < 2⁶³ (an index). `ROUND` when the build has a rounding instruction (the
+/// AVX2 build: SSE4.1's `roundsd`); without, `f64::floor` is a libm call on x86-64, and the
+/// truncation is corrected instead. Both give the same integer.
 #[inline(always)]
-fn floor_i64(x: f64) -> i64 {
-    let t = x as i64;
-    t - i64::from((t as f64) > x)
+fn floor_i64<const ROUND: bool>(x: f64) -> i64 {
+    if ROUND {
+        x.floor() as i64
+    } else {
+        let t = x as i64;
+        t - i64::from((t as f64) > x)
+    }
 }
 
 /// ⌈x⌉ for |x| < 2⁶³, as [`floor_i64`].
 #[inline(always)]
-fn ceil_i64(x: f64) -> i64 {
-    let t = x as i64;
-    t + i64::from((t as f64) < x)
+fn ceil_i64<const ROUND: bool>(x: f64) -> i64 {
+    if ROUND {
+        x.ceil() as i64
+    } else {
+        let t = x as i64;
+        t + i64::from((t as f64) < x)
+    }
 }
 
 /// The beams of a [`RayCaster::scan`], as its arguments give them.
@@ -332,7 +341,8 @@ impl Default for Spans {
 }
 
 /// The beams of a scan: angles `a0 + i·inc`, i < n; `full` when they close the circle.
-struct Fan {
+/// `ROUND`: the build has a rounding instruction ([`floor_i64`]).
+struct Fan<const ROUND: bool> {
     a0: f64,
     /// 1 / the beam increment: beam indices by a product. Its rounding shifts an index bound by at most
     /// one beam at the interval's padded ends, which only adds or drops a beam that the
@@ -342,7 +352,7 @@ struct Fan {
     full: bool,
 }
 
-impl Fan {
+impl<const ROUND: bool> Fan<ROUND> {
     /// Tests `hit` on every beam whose angle lies in [lo, hi] (hi − lo < 2π), keeping the
     /// nearest hit per beam. The interval is widened by 1e-4 rad, more than the angle
     /// approximations' error, so a beam is never missed; extra beams only cost a test.
@@ -389,8 +399,8 @@ impl Fan {
     fn range(&self, lo: f64, hi: f64, f: &mut impl FnMut(usize) -> bool) -> bool {
         let n = self.n as i64;
         // The beams whose angles lie in the padded interval, and no more.
-        let first = ceil_i64((lo - 1e-4 - self.a0) * self.inv_inc);
-        let last = floor_i64((hi + 1e-4 - self.a0) * self.inv_inc);
+        let first = ceil_i64::<ROUND>((lo - 1e-4 - self.a0) * self.inv_inc);
+        let last = floor_i64::<ROUND>((hi + 1e-4 - self.a0) * self.inv_inc);
         if self.full {
             let count = (last - first).min(n - 1) + 1;
             // Angles lie within a turn or two of the fan: a few conditional turns, no
@@ -495,19 +505,20 @@ impl RayCaster {
             // SAFETY: the CPU has AVX2, checked just above.
             return unsafe { self.scan_avx2(&beams, out) };
         }
-        self.scan_with(&beams, out);
+        self.scan_with::<false>(&beams, out);
     }
 
     /// [`RayCaster::scan`] compiled for AVX2: the same operations, so the same bits, four
-    /// lanes wide.
+    /// lanes wide; beam indices are rounded by the rounding instruction, to the same
+    /// integers.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
     fn scan_avx2(&self, beams: &FanBeams, out: &mut [f64]) {
-        self.scan_with(beams, out);
+        self.scan_with::<true>(beams, out);
     }
 
     #[inline(always)]
-    fn scan_with(&self, beams: &FanBeams, out: &mut [f64]) {
+    fn scan_with<const ROUND: bool>(&self, beams: &FanBeams, out: &mut [f64]) {
         let FanBeams {
             origin: (ox, oy),
             a0,
@@ -524,7 +535,7 @@ impl RayCaster {
         let pi = std::f64::consts::PI;
         let tau = std::f64::consts::TAU;
         let (mid, turns) = fan_middle(a0, inc, n);
-        let fan = Fan {
+        let fan = Fan::<ROUND> {
             a0: a0 - turns,
             inv_inc: 1.0 / inc,
             n,
@@ -790,7 +801,7 @@ mod tests {
                     dirs: &dirs,
                     max_m: max,
                 };
-                rc.scan_with(&beams, &mut c);
+                rc.scan_with::<false>(&beams, &mut c);
                 for (other, name) in [(&b, "the baseline"), (&c, "the portable build")] {
                     for i in 0..n {
                         assert_eq!(
@@ -816,10 +827,15 @@ mod tests {
                 2 => f64::from(rng.gen_range(-1000..1000)) + 0.5,
                 _ => rng.gen_range(-2.0..2.0),
             };
-            assert_eq!(floor_i64(x), x.floor() as i64, "{x}");
-            assert_eq!(ceil_i64(x), x.ceil() as i64, "{x}");
+            for (floor, ceil) in [
+                (floor_i64::<false>(x), ceil_i64::<false>(x)),
+                (floor_i64::<true>(x), ceil_i64::<true>(x)),
+            ] {
+                assert_eq!(floor, x.floor() as i64, "{x}");
+                assert_eq!(ceil, x.ceil() as i64, "{x}");
+            }
         }
-        assert_eq!((floor_i64(-0.0), ceil_i64(-0.0)), (0, 0));
+        assert_eq!((floor_i64::<false>(-0.0), ceil_i64::<false>(-0.0)), (0, 0));
     }
 
     #[test]

@@ -77,6 +77,12 @@ def rustc():
 rows = []
 
 
+def time_ratio(a, b):
+    """A wall time `a` against its baseline `b`: the ratio, and how many times sooner."""
+    return f"{a / b:.2f}× ({b / a:.2f}× sooner)"
+
+
+
 def crit_row(what, fig, base, base_what):
     try:
         a, b = median_s(*fig), median_s(*base)
@@ -160,7 +166,7 @@ if os.path.exists(os.path.join(OUT, "batch_vs.txt")):
         a, b = med(rates["this tree"], 0), med(rates["baseline"], 0)
         rows.append(("the same batch: wall time, each commit with its own default gains",
                      f"{a:.3f} s", f"the batch bench of {rev}", f"{b:.3f} s",
-                     f"{a / b:.2f}× ({b / a:.2f}× sooner)"))
+                     time_ratio(a, b)))
 # The Fig. 4 figures are medians of three rounds run in turn; each ratio is the median of
 # the rounds' ratios, as the bench prints it.
 rs = find("batch.txt", r"in-process: ([\d.]+) ms")
@@ -176,13 +182,12 @@ if rs and fm:
     rows.append(("one Fig. 4 simulation, packaged FMU through the `fmi` crate",
                  f"{float(fm[0]):.2f} ms", "in-process", f"{float(rs[0]):.2f} ms",
                  f"{float(fm[1]):.2f}×"))
-t2 = find("tune.txt", r"tune on 2 thread\(s\): ([\d.]+) s wall")
-t1 = find("tune.txt", r"tune on 1 thread\(s\): ([\d.]+) s wall")
+t2, t1 = (find("tune.txt", rf"tune on {n} thread\(s\): ([\d.]+) s wall") for n in (2, 1))
 if t1 and t2:
+    a, b = float(t2[0]), float(t1[0])
     rows.append(("the default `tune` (the README's main job after the build), 2 threads: wall "
-                 "time, the same gains", f"{float(t2[0]):.1f} s", "the same tune on 1 thread",
-                 f"{float(t1[0]):.1f} s",
-                 f"{float(t2[0]) / float(t1[0]):.2f}× ({float(t1[0]) / float(t2[0]):.2f}× sooner)"))
+                 "time, the same gains", f"{a:.1f} s", "the same tune on 1 thread", f"{b:.1f} s",
+                 time_ratio(a, b)))
 lat = medians_by_rate("latency.txt", "")
 if 20.0 in lat and 200.0 in lat:
     rows.append(("ROS 2 node, 20 Hz: scan published → slower Twist received, median",

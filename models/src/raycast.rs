@@ -54,6 +54,25 @@ pub(crate) struct CircleGrid {
     circles: Vec<(f64, f64, f64)>,
     /// The largest radius [m].
     r_max: f64,
+    /// The larger side of the grid [m].
+    extent_m: f64,
+    /// The circles once more, in single precision for the sweep's spans: x − x0 and
+    /// y − y0 [m] and r [m], each cell's run padded to a whole number of [`LANES`] with
+    /// copies of its last circle, so that the span pass runs in whole vectors. Cell `c`'s
+    /// run starts at `lane_start[c]`.
+    lanes: Lanes,
+    lane_start: Vec<u32>,
+}
+
+/// How many circles the sweep's span pass takes at once: eight single-precision lanes.
+const LANES: usize = 8;
+
+/// The circles' x − x0, y − y0 and r [m] in single precision ([`CircleGrid::lanes`]).
+#[derive(Clone, Debug, Default)]
+struct Lanes {
+    x: Vec<f32>,
+    y: Vec<f32>,
+    r: Vec<f32>,
 }
 
 impl CircleGrid {
@@ -90,6 +109,20 @@ impl CircleGrid {
         for i in 0..nx * ny {
             start[i + 1] += start[i];
         }
+        let circles: Vec<_> = order.iter().map(|&i| circles[i]).collect();
+        let mut lanes = Lanes::default();
+        let mut lane_start = Vec::with_capacity(nx * ny + 1);
+        for c in 0..nx * ny {
+            lane_start.push(lanes.x.len() as u32);
+            let run = &circles[start[c] as usize..start[c + 1] as usize];
+            for k in 0..run.len().next_multiple_of(LANES) {
+                let (x, y, r) = run[k.min(run.len() - 1)];
+                lanes.x.push((x - x0) as f32);
+                lanes.y.push((y - y0) as f32);
+                lanes.r.push(r as f32);
+            }
+        }
+        lane_start.push(lanes.x.len() as u32);
         Self {
             x0,
             y0,
@@ -97,8 +130,11 @@ impl CircleGrid {
             nx,
             ny,
             start,
-            circles: order.iter().map(|&i| circles[i]).collect(),
+            circles,
             r_max: fold(f64::max, 0.0, |c| c.2),
+            extent_m: nx.max(ny) as f64 * cell,
+            lanes,
+            lane_start,
         }
     }
 
@@ -141,6 +177,16 @@ impl CircleGrid {
     pub(crate) fn cell(&self, ix: i64, iy: i64) -> &[(f64, f64, f64)] {
         let c = iy as usize * self.nx + ix as usize;
         &self.circles[self.start[c] as usize..self.start[c + 1] as usize]
+    }
+
+    /// [`CircleGrid::cell`]'s circles in [`CircleGrid::lanes`]: x − x0, y − y0 and r [m],
+    /// padded to whole lanes.
+    #[inline(always)]
+    fn cell_lanes(&self, ix: i64, iy: i64) -> (&[f32], &[f32], &[f32]) {
+        let c = iy as usize * self.nx + ix as usize;
+        let run = self.lane_start[c] as usize..self.lane_start[c + 1] as usize;
+        let l = &self.lanes;
+        (&l.x[run.clone()], &l.y[run.clone()], &l.r[run])
     }
 
     /// No circle of ring `k` ([`CircleGrid::rings_around`]) comes nearer to the point than
@@ -216,47 +262,55 @@ pub fn fan_middle(a0: f64, inc: f64, n: usize) -> (f64, f64) {
     (mid_raw - turns, turns)
 }
 
-/// `a` [rad] turned by at most one whole turn into (reference − π, reference + π].
-#[doc(hidden)] // shared with the benchmark's baseline sweep
-#[inline(always)]
-pub fn near_angle(a: f64, reference: f64) -> f64 {
-    let (pi, tau) = (std::f64::consts::PI, std::f64::consts::TAU);
-    let d = a - reference;
-    let down = if d > pi { a - tau } else { a };
-    if d <= -pi { a + tau } else { down }
-}
+/// Defines, for one float type, the angle approximations of the sweep: `$near` (`a` [rad]
+/// turned by at most one whole turn into (reference − π, reference + π]), `$atan2`
+/// (atan2(y, x) within 2e-5 rad, plus the type's rounding: a minimax polynomial on [0, 1]
+/// and octant folding) and `$asin` (an upper bound of asin(x) for x < 0.5, plus the type's
+/// rounding). The sweep pads every interval by 1e-4 rad, more than these errors, so they
+/// never drop a beam. Selects, not branches, so that a loop over many points vectorises.
+macro_rules! angle_approximations {
+    ($vis:vis $t:ident, $near:ident, $atan2:ident, $asin:ident) => {
+        /// `a` [rad] turned by at most one whole turn into (reference − π, reference + π].
+        #[doc(hidden)] // the f64 ones are shared with the benchmark's baseline sweep
+        #[inline(always)]
+        $vis fn $near(a: $t, reference: $t) -> $t {
+            let (pi, tau) = (std::$t::consts::PI, std::$t::consts::TAU);
+            let d = a - reference;
+            let down = if d > pi { a - tau } else { a };
+            if d <= -pi { a + tau } else { down }
+        }
 
-/// atan2(y, x) within 2e-5 rad (a minimax polynomial on [0, 1] and octant folding). The
-/// sweep pads every interval by 1e-4 rad, so this error never drops a beam. Selects, not
-/// branches, so that a loop over many points vectorises.
-#[doc(hidden)] // shared with the benchmark's baseline sweep
-#[inline(always)]
-pub fn fast_atan2(y: f64, x: f64) -> f64 {
-    let (ax, ay) = (x.abs(), y.abs());
-    let swap = ay > ax;
-    let (num, den) = (if swap { ax } else { ay }, if swap { ay } else { ax });
-    let t = num / den;
-    let t2 = t * t;
-    let a = t
-        * (0.999_866_0
-            + t2 * (-0.330_299_5 + t2 * (0.180_141_0 + t2 * (-0.085_133_0 + t2 * 0.020_835_1))));
-    let a = if swap {
-        std::f64::consts::FRAC_PI_2 - a
-    } else {
-        a
+        /// atan2(y, x) within 2e-5 rad, plus rounding.
+        #[doc(hidden)]
+        #[inline(always)]
+        $vis fn $atan2(y: $t, x: $t) -> $t {
+            let (ax, ay) = (x.abs(), y.abs());
+            let swap = ay > ax;
+            let (num, den) = (if swap { ax } else { ay }, if swap { ay } else { ax });
+            let t = num / den;
+            let t2 = t * t;
+            let a = t
+                * (0.999_866
+                    + t2 * (-0.330_299_5
+                        + t2 * (0.180_141 + t2 * (-0.085_133 + t2 * 0.020_835_1))));
+            let a = if swap { std::$t::consts::FRAC_PI_2 - a } else { a };
+            let a = if x < 0.0 { std::$t::consts::PI - a } else { a };
+            let a = if y < 0.0 { -a } else { a };
+            if den == 0.0 { 0.0 } else { a }
+        }
+
+        /// An upper bound of asin(x) for x < 0.5, up to rounding.
+        #[inline(always)]
+        fn $asin(x: $t) -> $t {
+            // x + x³/6 + 3x⁵/40 + 5x⁷/112 + (rest ≤ 1.2e-3 at 0.5), padded.
+            let x2 = x * x;
+            x * (1.0 + x2 * (1.0 / 6.0 + x2 * (3.0 / 40.0 + x2 * (5.0 / 112.0 + x2 * 0.1))))
+                + 1e-9
+        }
     };
-    let a = if x < 0.0 { std::f64::consts::PI - a } else { a };
-    let a = if y < 0.0 { -a } else { a };
-    if den == 0.0 { 0.0 } else { a }
 }
-
-/// [`fast_asin_upper`] for x < 0.5: a polynomial, which vectorises.
-#[inline(always)]
-fn asin_upper_small(x: f64) -> f64 {
-    // x + x³/6 + 3x⁵/40 + 5x⁷/112 + (rest ≤ 1.2e-3 at 0.5), padded.
-    let x2 = x * x;
-    x * (1.0 + x2 * (1.0 / 6.0 + x2 * (3.0 / 40.0 + x2 * (5.0 / 112.0 + x2 * 0.1)))) + 1e-9
-}
+angle_approximations!(pub f64, near_angle, fast_atan2, asin_upper_small);
+angle_approximations!(f32, near_angle_f32, fast_atan2_f32, asin_upper_small_f32);
 
 /// An upper bound of asin(x) for x in [0, 1], tight for small x.
 #[doc(hidden)] // shared with the benchmark's baseline sweep
@@ -296,6 +350,21 @@ fn ceil_i64<const ROUND: bool>(x: f64) -> i64 {
     }
 }
 
+/// (⌈lo⌉, ⌊hi⌋) of f32s below 2³¹ in size, as [`ceil_i64`] and [`floor_i64`] give them for
+/// f64s.
+#[inline(always)]
+fn ceil_floor_i32<const ROUND: bool>(lo: f32, hi: f32) -> (i32, i32) {
+    if ROUND {
+        (lo.ceil() as i32, hi.floor() as i32)
+    } else {
+        let (a, b) = (lo as i32, hi as i32);
+        (
+            a + i32::from((a as f32) < lo),
+            b - i32::from((b as f32) > hi),
+        )
+    }
+}
+
 /// The beams of a [`RayCaster::scan`], as its arguments give them.
 #[derive(Clone, Copy)]
 struct FanBeams<'a> {
@@ -314,28 +383,39 @@ struct FanBeams<'a> {
 /// How many circles [`RayCaster::scan`] takes at a time: their spans first, then their beams.
 const SPAN_CHUNK: usize = 32;
 
-/// The spans of up to [`SPAN_CHUNK`] circles, by circle.
+/// The spans of up to [`SPAN_CHUNK`] circles, by circle: `[j / LANES][j % LANES]` holds
+/// circle j's. They are worked out in single precision for the circle grown by a pad
+/// larger than that precision's rounding ([`RayCaster::scan`]), so that each span holds
+/// every beam of the circle itself and `near_m` is never farther than its nearest point.
 struct Spans {
     /// The angle of the direction to the centre [rad], near the fan's middle.
-    phi: [f64; SPAN_CHUNK],
-    /// r / d: the sine of the half-width of the span.
-    sin_half: [f64; SPAN_CHUNK],
+    phi: [[f32; LANES]; SPAN_GROUPS],
+    /// (r + pad) / d: the sine of the half-width of the span; 1 or more (or NaN) when the
+    /// origin lies inside the grown circle.
+    sin_half: [[f32; LANES]; SPAN_GROUPS],
     /// [`asin_upper_small`] of `sin_half`: the half-width [rad] when `sin_half` < 0.5.
-    half: [f64; SPAN_CHUNK],
-    /// The distance from the origin to the nearest point [m].
-    near_m: [f64; SPAN_CHUNK],
-    /// The origin is inside the circle.
-    inside: [bool; SPAN_CHUNK],
+    half: [[f32; LANES]; SPAN_GROUPS],
+    /// d − r − pad: at most the distance from the origin to the nearest point [m].
+    near_m: [[f32; LANES]; SPAN_GROUPS],
+    /// The first and the last beam of the padded span `phi ± half` ([`Fan::range`]), not
+    /// yet taken round the fan: the span's beams when `sin_half` < 0.5 and the fan is full.
+    first: [[i32; LANES]; SPAN_GROUPS],
+    last: [[i32; LANES]; SPAN_GROUPS],
 }
+
+/// The groups of [`LANES`] circles in a [`SPAN_CHUNK`].
+const SPAN_GROUPS: usize = SPAN_CHUNK / LANES;
 
 impl Default for Spans {
     fn default() -> Self {
+        let zero = [[0.0; LANES]; SPAN_GROUPS];
         Self {
-            phi: [0.0; SPAN_CHUNK],
-            sin_half: [0.0; SPAN_CHUNK],
-            half: [0.0; SPAN_CHUNK],
-            near_m: [0.0; SPAN_CHUNK],
-            inside: [false; SPAN_CHUNK],
+            phi: zero,
+            sin_half: zero,
+            half: zero,
+            near_m: zero,
+            first: [[0; LANES]; SPAN_GROUPS],
+            last: [[0; LANES]; SPAN_GROUPS],
         }
     }
 }
@@ -402,31 +482,40 @@ impl<const ROUND: bool> Fan<ROUND> {
         let first = ceil_i64::<ROUND>((lo - 1e-4 - self.a0) * self.inv_inc);
         let last = floor_i64::<ROUND>((hi + 1e-4 - self.a0) * self.inv_inc);
         if self.full {
-            let count = (last - first).min(n - 1) + 1;
-            // Angles lie within a turn or two of the fan: a few conditional turns, no
-            // integer division.
-            let mut i = first;
-            while i < 0 {
-                i += n;
-            }
-            while i >= n {
-                i -= n;
-            }
-            let mut i = i as usize;
-            for _ in 0..count {
-                if !f(i) {
-                    return false;
-                }
-                i += 1;
-                if i == self.n {
-                    i = 0;
-                }
-            }
+            self.around(first, last, f)
         } else {
             for i in first.max(0)..=last.min(n - 1) {
                 if !f(i as usize) {
                     return false;
                 }
+            }
+            true
+        }
+    }
+
+    /// Calls `f` on the beams `first..=last` of a full fan, the indices taken round the
+    /// fan (at most its every beam once), until it returns false; true when it never did.
+    #[inline(always)]
+    fn around(&self, first: i64, last: i64, f: &mut impl FnMut(usize) -> bool) -> bool {
+        let n = self.n as i64;
+        let count = (last - first).min(n - 1) + 1;
+        // Angles lie within a turn or two of the fan: a few conditional turns, no integer
+        // division.
+        let mut i = first;
+        while i < 0 {
+            i += n;
+        }
+        while i >= n {
+            i -= n;
+        }
+        let mut i = i as usize;
+        for _ in 0..count {
+            if !f(i) {
+                return false;
+            }
+            i += 1;
+            if i == self.n {
+                i = 0;
             }
         }
         true
@@ -571,6 +660,18 @@ impl RayCaster {
         // Half the diagonal of a cell, grown by the largest radius: every point of a cell's
         // circles lies within this of the cell's centre.
         let reach = g.cell * std::f64::consts::FRAC_1_SQRT_2 + g.r_max;
+        // The spans in single precision: the origin and the circles relative to the grid's
+        // corner, and every circle grown by `pad`, which exceeds that precision's rounding
+        // of positions, distances and radii (each below 2⁻²⁴ of the largest magnitude
+        // involved, a few times over).
+        let (gx, gy) = ((ox - g.x0) as f32, (oy - g.y0) as f32);
+        let magnitude_m = (ox - g.x0).abs() + (oy - g.y0).abs() + g.extent_m + g.r_max;
+        let pad = (1e-6 * magnitude_m) as f32;
+        let mid32 = mid as f32;
+        // The beam index of an angle a is (a − fan.a0)·inv_inc; the span is padded by 1e-4 rad
+        // ([`Fan::range`]).
+        let (beam_a0, beam_pad) = ((fan.a0 + 1e-4) as f32, (1e-4 - fan.a0) as f32);
+        let inv_inc32 = fan.inv_inc as f32;
         let mut spans = Spans::default();
         for k in k_min..=k_max {
             if g.ring_floor_m(k) > max_m {
@@ -595,42 +696,61 @@ impl RayCaster {
                         }
                     }
                 }
-                // The cell's circles in two passes. First each circle's angular span and
-                // nearest distance, which do not depend on the hits so far: branch-free, so
-                // that the circles' square roots, divisions and polynomials vectorise and
-                // overlap, instead of each waiting behind the beam loop of the circle
-                // before. Then each circle's beams: a beam that already holds a hit no
-                // farther than the circle's nearest point cannot change, so it is not
-                // tested. One `Spans` serves every cell of the scan; the loops are written
-                // out here, not in closures, so that the AVX2 build of the scan compiles
-                // them for AVX2 too.
-                for cs in cs.chunks(SPAN_CHUNK) {
-                    for (j, c) in cs.iter().enumerate() {
-                        let (px, py) = (c.0 - ox, c.1 - oy);
-                        let d2 = px * px + py * py;
-                        let d = d2.sqrt();
-                        spans.phi[j] = near(fast_atan2(py, px), mid);
-                        spans.sin_half[j] = c.2 / d;
-                        spans.half[j] = asin_upper_small(spans.sin_half[j]);
-                        spans.near_m[j] = d - c.2;
-                        spans.inside[j] = d2 <= c.2 * c.2;
+                // The cell's circles in two passes. First each circle's angular span, its
+                // first and last beam and its nearest distance, which do not depend on the
+                // hits so far: branch-free and in single precision, so that they run
+                // [`LANES`] circles to a vector instead of each waiting behind the beam loop
+                // of the circle before. Then each circle's beams: a beam that already holds
+                // a hit no farther than the circle's nearest point cannot change, so it is
+                // not tested. The grown circles of the first pass only add beams that the
+                // circle cannot reach, and the exact test of the second finds that, so the
+                // scan is the same bit for bit. One `Spans` serves every cell of the scan;
+                // the loops are written out here, not in closures, so that the AVX2 build of
+                // the scan compiles them for AVX2 too.
+                let (xs, ys, rs) = g.cell_lanes(ix, iy);
+                for (chunk, cs) in cs.chunks(SPAN_CHUNK).enumerate() {
+                    for group in 0..cs.len().div_ceil(LANES) {
+                        let at = chunk * SPAN_CHUNK + group * LANES;
+                        let lanes = |v: &[f32]| -> [f32; LANES] {
+                            v[at..at + LANES].try_into().expect("runs are whole lanes")
+                        };
+                        let (x, y, r) = (lanes(xs), lanes(ys), lanes(rs));
+                        for l in 0..LANES {
+                            let (px, py) = (x[l] - gx, y[l] - gy);
+                            let d = (px * px + py * py).sqrt();
+                            let r = r[l] + pad;
+                            let sin_half = r / d;
+                            let phi = near_angle_f32(fast_atan2_f32(py, px), mid32);
+                            let half = asin_upper_small_f32(sin_half);
+                            let (first, last) = ceil_floor_i32::<ROUND>(
+                                (phi - half - beam_a0) * inv_inc32,
+                                (phi + half + beam_pad) * inv_inc32,
+                            );
+                            spans.phi[group][l] = phi;
+                            spans.sin_half[group][l] = sin_half;
+                            spans.half[group][l] = half;
+                            spans.near_m[group][l] = d - r;
+                            spans.first[group][l] = first;
+                            spans.last[group][l] = last;
+                        }
                     }
                     for (j, &c) in cs.iter().enumerate() {
-                        let near_m = spans.near_m[j];
-                        if spans.inside[j] {
-                            // Inside: every beam sees the far wall.
+                        let (group, l) = (j / LANES, j % LANES);
+                        let sin_half = spans.sin_half[group][l];
+                        if sin_half >= 1.0 || sin_half.is_nan() {
+                            // Inside the grown circle: every beam, which sees the far wall
+                            // when the origin is inside the circle itself.
                             fan.visit(mid - pi, mid + pi - 1e-9, out, |i| {
                                 ray_circle(ox, oy, dirs[i].0, dirs[i].1, c)
                             });
                             continue;
                         }
+                        let near_m = f64::from(spans.near_m[group][l]);
                         if near_m > max_m {
                             continue;
                         }
-                        let w = asin_upper_from_small(spans.sin_half[j], spans.half[j]);
-                        let (lo, hi) = (spans.phi[j] - w, spans.phi[j] + w);
                         let limit = near_m - 1e-9;
-                        fan.each(lo, hi, |i| {
+                        let mut test = |i: usize| {
                             if out[i] > limit {
                                 let t = ray_circle(ox, oy, dirs[i].0, dirs[i].1, c);
                                 if t < out[i] {
@@ -638,7 +758,18 @@ impl RayCaster {
                                 }
                             }
                             true
-                        });
+                        };
+                        if fan.full && sin_half < 0.5 {
+                            let (first, last) = (spans.first[group][l], spans.last[group][l]);
+                            fan.around(first.into(), last.into(), &mut test);
+                            continue;
+                        }
+                        let phi = f64::from(spans.phi[group][l]);
+                        let w = asin_upper_from_small(
+                            f64::from(sin_half),
+                            f64::from(spans.half[group][l]),
+                        );
+                        fan.each(phi - w, phi + w, &mut test);
                     }
                 }
             }
@@ -773,6 +904,14 @@ mod tests {
         let barn =
             std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("worlds/barn/world_10.world");
         let mut worlds: Vec<World> = (0..300).map(|_| random_world(&mut rng, 120)).collect();
+        // A circle far off makes a large grid, whose single-precision spans round more.
+        for w in worlds.iter_mut().step_by(10) {
+            w.shapes.push(Shape::Circle {
+                x: 1500.0,
+                y: -800.0,
+                r: 0.3,
+            });
+        }
         worlds.push(World::load(&barn).unwrap());
         for (case, w) in worlds.iter().enumerate() {
             let rc = RayCaster::new(w);
@@ -818,6 +957,45 @@ mod tests {
     }
 
     #[test]
+    fn origins_on_the_rim_of_a_circle_far_from_the_grid_corner_scan_as_the_baseline() {
+        // Hundreds of metres from the grid's corner, single precision rounds a position by
+        // tens of micrometres: an origin that close to a rim is inside the circle or out
+        // of it only in double precision.
+        let mut rng = ChaCha8Rng::seed_from_u64(17);
+        let mut circles = vec![(0.0, 0.0, 0.2)];
+        for _ in 0..200 {
+            circles.push((
+                rng.gen_range(395.0..405.0),
+                rng.gen_range(295.0..305.0),
+                rng.gen_range(0.05..0.8),
+            ));
+        }
+        let rc = RayCaster::new(&World::of_circles("rim", &circles));
+        let n = 360;
+        let inc = std::f64::consts::TAU / n as f64;
+        for case in 0..2000 {
+            let (cx, cy, r) = circles[1 + case % 200];
+            let a: f64 = rng.gen_range(-3.2..3.2);
+            let off = [-3e-5, -1e-5, -1e-6, 0.0, 1e-6, 1e-5, 3e-5][case % 7];
+            let (ox, oy) = (cx + (r + off) * a.cos(), cy + (r + off) * a.sin());
+            let a0 = rng.gen_range(-4.0..4.0);
+            let dirs = fan_dirs(a0, inc, n);
+            let (mut out, mut base) = (vec![0.0; n], vec![0.0; n]);
+            rc.scan((ox, oy), a0, inc, &dirs, 12.0, &mut out);
+            super::sweep_baseline::scan(&rc, (ox, oy), a0, inc, &dirs, 12.0, &mut base);
+            for i in 0..n {
+                assert_eq!(
+                    out[i].to_bits(),
+                    base[i].to_bits(),
+                    "case {case} beam {i}: {} vs the baseline's {}",
+                    out[i],
+                    base[i]
+                );
+            }
+        }
+    }
+
+    #[test]
     fn integer_floor_and_ceil_are_floor_and_ceil() {
         let mut rng = ChaCha8Rng::seed_from_u64(13);
         for k in 0..100_000 {
@@ -849,6 +1027,15 @@ mod tests {
             );
             let v: f64 = rng.gen_range(0.0..1.0);
             assert!(fast_asin_upper(v) >= v.asin());
+            // Single precision, as the sweep's spans use them: within 1e-6 rad more, far
+            // inside the sweep's 1e-4 rad pad.
+            let (y32, x32, v32) = (y as f32, x as f32, (v * 0.5) as f32);
+            let exact = f64::atan2(y32.into(), x32.into());
+            assert!(
+                (f64::from(fast_atan2_f32(y32, x32)) - exact).abs() < 2.1e-5,
+                "{y32} {x32}"
+            );
+            assert!(f64::from(asin_upper_small_f32(v32)) >= f64::from(v32).asin() - 1e-6);
         }
     }
 

@@ -231,6 +231,36 @@ pub fn ray_circle(ox: f64, oy: f64, dx: f64, dy: f64, c: (f64, f64, f64)) -> f64
     }
 }
 
+/// [`ray_circle`] from an origin outside the circle (|o − c|² > r²), the same bits.
+#[inline(always)]
+fn ray_circle_outside(ox: f64, oy: f64, dx: f64, dy: f64, c: (f64, f64, f64)) -> f64 {
+    let (px, py) = (ox - c.0, oy - c.1);
+    let b = px * dx + py * dy;
+    let cc = px * px + py * py - c.2 * c.2;
+    let disc = b * b - cc;
+    // With cc > 0, disc ≤ fl(b²), whose root is |b|: so −b − √disc ≥ 0 when b ≤ 0, and
+    // `ray_circle` returns it.
+    if b > 0.0 || disc < 0.0 {
+        f64::INFINITY
+    } else {
+        -b - disc.sqrt()
+    }
+}
+
+/// Beam `i` keeps the hit `t()` when nearer than its hit so far; `t` is worked out only
+/// when that hit lies farther than `limit` [m], which no hit of the shape can be nearer
+/// than. Always true, to go on.
+#[inline(always)]
+fn keep_nearer(out: &mut [f64], i: usize, limit: f64, t: impl FnOnce() -> f64) -> bool {
+    if out[i] > limit {
+        let t = t();
+        if t < out[i] {
+            out[i] = t;
+        }
+    }
+    true
+}
+
 /// Distance along a unit ray to a segment (ax, ay)–(bx, by), if hit at t ≥ 0.
 #[inline]
 pub fn ray_segment(ox: f64, oy: f64, dx: f64, dy: f64, s: (f64, f64, f64, f64)) -> f64 {
@@ -750,20 +780,21 @@ impl RayCaster {
                             continue;
                         }
                         let limit = near_m - 1e-9;
-                        let mut test = |i: usize| {
-                            if out[i] > limit {
-                                let t = ray_circle(ox, oy, dirs[i].0, dirs[i].1, c);
-                                if t < out[i] {
-                                    out[i] = t;
-                                }
-                            }
-                            true
-                        };
                         if fan.full && sin_half < 0.5 {
+                            // d > 2r: the origin is outside the circle.
                             let (first, last) = (spans.first[group][l], spans.last[group][l]);
-                            fan.around(first.into(), last.into(), &mut test);
+                            fan.around(first.into(), last.into(), &mut |i| {
+                                keep_nearer(out, i, limit, || {
+                                    ray_circle_outside(ox, oy, dirs[i].0, dirs[i].1, c)
+                                })
+                            });
                             continue;
                         }
+                        let mut test = |i: usize| {
+                            keep_nearer(out, i, limit, || {
+                                ray_circle(ox, oy, dirs[i].0, dirs[i].1, c)
+                            })
+                        };
                         let phi = f64::from(spans.phi[group][l]);
                         let w = asin_upper_from_small(
                             f64::from(sin_half),
@@ -992,6 +1023,36 @@ mod tests {
                     base[i]
                 );
             }
+        }
+    }
+
+    #[test]
+    fn the_outside_ray_test_is_the_ray_test_from_outside() {
+        let mut rng = ChaCha8Rng::seed_from_u64(19);
+        for _ in 0..200_000 {
+            let c: (f64, f64, f64) = (
+                rng.gen_range(-3.0..3.0),
+                rng.gen_range(-3.0..3.0),
+                rng.gen_range(0.01..1.0),
+            );
+            let (ox, oy): (f64, f64) = (rng.gen_range(-5.0..5.0), rng.gen_range(-5.0..5.0));
+            if (ox - c.0).powi(2) + (oy - c.1).powi(2) <= c.2 * c.2 {
+                continue;
+            }
+            // Beams at random, and beams that graze the rim.
+            let a = if rng.gen_bool(0.5) {
+                rng.gen_range(-4.0..4.0)
+            } else {
+                let to = f64::atan2(c.1 - oy, c.0 - ox);
+                let d = (c.0 - ox).hypot(c.1 - oy);
+                to + (c.2 / d).asin() * rng.gen_range(0.999_999..1.000_001)
+            };
+            let (dy, dx) = f64::sin_cos(a);
+            assert_eq!(
+                ray_circle_outside(ox, oy, dx, dy, c).to_bits(),
+                ray_circle(ox, oy, dx, dy, c).to_bits(),
+                "{c:?} from ({ox}, {oy}) at {a}"
+            );
         }
     }
 

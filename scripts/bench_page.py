@@ -122,6 +122,9 @@ if ray:
              "brute force (every beam × every cylinder)")
     crit_row("the same sweep", (g, "sweep_scan_360_beams"), (g, "grid_cast_360_beams"),
              "uniform grid, one cast per beam")
+    crit_row("the sweep alone (`RayCaster::scan`, without the scan's pose, noise and "
+             "range limits)", (g, "sweep_culled_360_beams"), (g, "sweep_baseline_360_beams"),
+             "a sweep over every circle, no culling")
     crit_row("the same sweep from 10 poses along the BARN path",
              (g, "sweep_culled_360_beams_x10_poses_on_the_path"),
              (g, "sweep_baseline_360_beams_x10_poses_on_the_path"),

@@ -91,8 +91,9 @@ impl CircleGrid {
             fold(f64::max, f64::NEG_INFINITY, |c| c.0),
             fold(f64::max, f64::NEG_INFINITY, |c| c.1),
         );
-        // At most 2¹⁶ cells a side: a huge world gets coarser cells, never a huge grid.
-        let cell = GRID_CELL_M.max((x1 - x0).max(y1 - y0) / 65_536.0);
+        // At most 2¹¹ + 1 cells a side (about 4 million, 32 MB of offsets): a world larger
+        // than 2 km gets coarser cells, never a huge grid.
+        let cell = GRID_CELL_M.max((x1 - x0).max(y1 - y0) / 2048.0);
         let nx = ((x1 - x0) / cell).floor() as usize + 1;
         let ny = ((y1 - y0) / cell).floor() as usize + 1;
         let cell_of = |c: &(f64, f64, f64)| {
@@ -1052,6 +1053,38 @@ mod tests {
                 ray_circle_outside(ox, oy, dx, dy, c).to_bits(),
                 ray_circle(ox, oy, dx, dy, c).to_bits(),
                 "{c:?} from ({ox}, {oy}) at {a}"
+            );
+        }
+    }
+
+    #[test]
+    fn a_world_tens_of_kilometres_wide_gets_a_small_grid_and_the_same_scan() {
+        let w = World::of_circles(
+            "wide",
+            &[(0.0, 0.0, 0.5), (2.0, 0.0, 0.3), (60_000.0, 45_000.0, 1.0)],
+        );
+        let rc = RayCaster::new(&w);
+        assert!(
+            rc.grid.nx * rc.grid.ny <= 2049 * 2049,
+            "{} x {}",
+            rc.grid.nx,
+            rc.grid.ny
+        );
+        let n = 360;
+        let inc = std::f64::consts::TAU / n as f64;
+        let dirs = fan_dirs(-3.0, inc, n);
+        let (mut out, mut base) = (vec![0.0; n], vec![0.0; n]);
+        for origin in [(1.0, 0.5), (59_998.0, 45_000.5)] {
+            rc.scan(origin, -3.0, inc, &dirs, 12.0, &mut out);
+            super::sweep_baseline::scan(&rc, origin, -3.0, inc, &dirs, 12.0, &mut base);
+            assert!(
+                out.iter()
+                    .zip(&base)
+                    .all(|(a, b)| a.to_bits() == b.to_bits())
+            );
+            assert!(
+                out.iter().any(|r| r.is_finite()),
+                "{origin:?} sees a circle"
             );
         }
     }

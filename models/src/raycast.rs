@@ -847,6 +847,14 @@ mod tests {
             .collect()
     }
 
+    /// Every range of `a` is that of `b`, bit for bit.
+    fn assert_same_bits(a: &[f64], b: &[f64], what: &str) {
+        assert_eq!(a.len(), b.len(), "{what}");
+        for (i, (x, y)) in a.iter().zip(b).enumerate() {
+            assert_eq!(x.to_bits(), y.to_bits(), "{what}, beam {i}: {x} vs {y}");
+        }
+    }
+
     /// A world of 1 to `most − 1` random circles, segments and boxes.
     fn random_world(rng: &mut ChaCha8Rng, most: usize) -> World {
         let mut shapes = Vec::new();
@@ -974,15 +982,7 @@ mod tests {
                 };
                 rc.scan_with::<false>(&beams, &mut c);
                 for (other, name) in [(&b, "the baseline"), (&c, "the portable build")] {
-                    for i in 0..n {
-                        assert_eq!(
-                            a[i].to_bits(),
-                            other[i].to_bits(),
-                            "world {case} beam {i}: {} vs {name}'s {}",
-                            a[i],
-                            other[i]
-                        );
-                    }
+                    assert_same_bits(&a, other, &format!("world {case}, against {name}"));
                 }
             }
         }
@@ -1015,15 +1015,7 @@ mod tests {
             let (mut out, mut base) = (vec![0.0; n], vec![0.0; n]);
             rc.scan((ox, oy), a0, inc, &dirs, 12.0, &mut out);
             super::sweep_baseline::scan(&rc, (ox, oy), a0, inc, &dirs, 12.0, &mut base);
-            for i in 0..n {
-                assert_eq!(
-                    out[i].to_bits(),
-                    base[i].to_bits(),
-                    "case {case} beam {i}: {} vs the baseline's {}",
-                    out[i],
-                    base[i]
-                );
-            }
+            assert_same_bits(&out, &base, &format!("case {case}, against the baseline"));
         }
     }
 
@@ -1077,11 +1069,7 @@ mod tests {
         for origin in [(1.0, 0.5), (59_998.0, 45_000.5)] {
             rc.scan(origin, -3.0, inc, &dirs, 12.0, &mut out);
             super::sweep_baseline::scan(&rc, origin, -3.0, inc, &dirs, 12.0, &mut base);
-            assert!(
-                out.iter()
-                    .zip(&base)
-                    .all(|(a, b)| a.to_bits() == b.to_bits())
-            );
+            assert_same_bits(&out, &base, &format!("{origin:?}, against the baseline"));
             assert!(
                 out.iter().any(|r| r.is_finite()),
                 "{origin:?} sees a circle"

@@ -54,8 +54,6 @@ pub(crate) struct CircleGrid {
     circles: Vec<(f64, f64, f64)>,
     /// The largest radius [m].
     r_max: f64,
-    /// The larger side of the grid [m].
-    extent_m: f64,
     /// The circles once more, in single precision for the sweep's spans: x − x0 and
     /// y − y0 [m] and r [m], each cell's run padded to a whole number of [`LANES`] with
     /// copies of its last circle, so that the span pass runs in whole vectors. Cell `c`'s
@@ -133,7 +131,6 @@ impl CircleGrid {
             start,
             circles,
             r_max: fold(f64::max, 0.0, |c| c.2),
-            extent_m: nx.max(ny) as f64 * cell,
             lanes,
             lane_start,
         }
@@ -416,7 +413,7 @@ const SPAN_CHUNK: usize = 32;
 
 /// The spans of up to [`SPAN_CHUNK`] circles, by circle: `[j / LANES][j % LANES]` holds
 /// circle j's. They are worked out in single precision for the circle grown by a pad
-/// larger than that precision's rounding ([`RayCaster::scan`]), so that each span holds
+/// larger than that precision's rounding (the span pass of [`RayCaster::scan`]), so that each span holds
 /// every beam of the circle itself and `near_m` is never farther than its nearest point.
 struct Spans {
     /// The angle of the direction to the centre [rad], near the fan's middle.
@@ -424,7 +421,7 @@ struct Spans {
     /// (r + pad) / d: the sine of the half-width of the span; 1 or more (or NaN) when the
     /// origin lies inside the grown circle.
     sin_half: [[f32; LANES]; SPAN_GROUPS],
-    /// [`asin_upper_small`] of `sin_half`: the half-width [rad] when `sin_half` < 0.5.
+    /// `asin_upper_small_f32` of `sin_half`: the half-width [rad] when `sin_half` < 0.5.
     half: [[f32; LANES]; SPAN_GROUPS],
     /// d − r − pad: at most the distance from the origin to the nearest point [m].
     near_m: [[f32; LANES]; SPAN_GROUPS],
@@ -696,7 +693,8 @@ impl RayCaster {
         // of positions, distances and radii (each below 2⁻²⁴ of the largest magnitude
         // involved, a few times over).
         let (gx, gy) = ((ox - g.x0) as f32, (oy - g.y0) as f32);
-        let magnitude_m = (ox - g.x0).abs() + (oy - g.y0).abs() + g.extent_m + g.r_max;
+        let extent_m = g.nx.max(g.ny) as f64 * g.cell;
+        let magnitude_m = (ox - g.x0).abs() + (oy - g.y0).abs() + extent_m + g.r_max;
         let pad = (1e-6 * magnitude_m) as f32;
         let mid32 = mid as f32;
         // The beam index of an angle a is (a − fan.a0)·inv_inc; the span is padded by 1e-4 rad

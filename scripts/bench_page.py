@@ -82,7 +82,6 @@ def time_ratio(a, b):
     return f"{a / b:.2f}× ({b / a:.2f}× sooner)"
 
 
-
 def crit_row(what, fig, base, base_what):
     try:
         a, b = median_s(*fig), median_s(*base)

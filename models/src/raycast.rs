@@ -31,6 +31,8 @@ pub struct RayCaster {
     circles: Vec<(f64, f64, f64)>,
     segments: Vec<(f64, f64, f64, f64)>,
     grid: CircleGrid,
+    /// The grid's circles in single precision, for the sweep's spans.
+    lanes: CircleLanes,
 }
 
 /// Side of a [`CircleGrid`] cell [m].
@@ -54,23 +56,48 @@ pub(crate) struct CircleGrid {
     circles: Vec<(f64, f64, f64)>,
     /// The largest radius [m].
     r_max: f64,
-    /// The circles once more, in single precision for the sweep's spans: x − x0 and
-    /// y − y0 [m] and r [m], each cell's run padded to a whole number of [`LANES`] with
-    /// copies of its last circle, so that the span pass runs in whole vectors. Cell `c`'s
-    /// run starts at `lane_start[c]`.
-    lanes: Lanes,
-    lane_start: Vec<u32>,
 }
 
 /// How many circles the sweep's span pass takes at once: eight single-precision lanes.
 const LANES: usize = 8;
 
-/// The circles' x − x0, y − y0 and r [m] in single precision ([`CircleGrid::lanes`]).
+/// A [`CircleGrid`]'s circles once more, in single precision for the sweep's spans: x − x0,
+/// y − y0 and r [m], each cell's run padded to a whole number of [`LANES`] with copies of
+/// its last circle, so that the span pass runs in whole vectors. Cell `c`'s run starts at
+/// `start[c]`.
 #[derive(Clone, Debug, Default)]
-struct Lanes {
+struct CircleLanes {
     x: Vec<f32>,
     y: Vec<f32>,
     r: Vec<f32>,
+    start: Vec<u32>,
+}
+
+impl CircleLanes {
+    fn new(g: &CircleGrid) -> Self {
+        let mut lanes = Self::default();
+        for c in 0..g.nx * g.ny {
+            lanes.start.push(lanes.x.len() as u32);
+            let run = &g.circles[g.start[c] as usize..g.start[c + 1] as usize];
+            for k in 0..run.len().next_multiple_of(LANES) {
+                let (x, y, r) = run[k.min(run.len() - 1)];
+                lanes.x.push((x - g.x0) as f32);
+                lanes.y.push((y - g.y0) as f32);
+                lanes.r.push(r as f32);
+            }
+        }
+        lanes.start.push(lanes.x.len() as u32);
+        lanes
+    }
+
+    /// [`CircleGrid::cell`]'s circles of grid `g`: x − x0, y − y0 and r [m], padded to whole
+    /// lanes.
+    #[inline(always)]
+    fn cell(&self, g: &CircleGrid, ix: i64, iy: i64) -> (&[f32], &[f32], &[f32]) {
+        let c = iy as usize * g.nx + ix as usize;
+        let run = self.start[c] as usize..self.start[c + 1] as usize;
+        (&self.x[run.clone()], &self.y[run.clone()], &self.r[run])
+    }
 }
 
 impl CircleGrid {
@@ -108,20 +135,6 @@ impl CircleGrid {
         for i in 0..nx * ny {
             start[i + 1] += start[i];
         }
-        let circles: Vec<_> = order.iter().map(|&i| circles[i]).collect();
-        let mut lanes = Lanes::default();
-        let mut lane_start = Vec::with_capacity(nx * ny + 1);
-        for c in 0..nx * ny {
-            lane_start.push(lanes.x.len() as u32);
-            let run = &circles[start[c] as usize..start[c + 1] as usize];
-            for k in 0..run.len().next_multiple_of(LANES) {
-                let (x, y, r) = run[k.min(run.len() - 1)];
-                lanes.x.push((x - x0) as f32);
-                lanes.y.push((y - y0) as f32);
-                lanes.r.push(r as f32);
-            }
-        }
-        lane_start.push(lanes.x.len() as u32);
         Self {
             x0,
             y0,
@@ -129,10 +142,8 @@ impl CircleGrid {
             nx,
             ny,
             start,
-            circles,
+            circles: order.iter().map(|&i| circles[i]).collect(),
             r_max: fold(f64::max, 0.0, |c| c.2),
-            lanes,
-            lane_start,
         }
     }
 
@@ -177,16 +188,6 @@ impl CircleGrid {
         &self.circles[self.start[c] as usize..self.start[c + 1] as usize]
     }
 
-    /// [`CircleGrid::cell`]'s circles in [`CircleGrid::lanes`]: x − x0, y − y0 and r [m],
-    /// padded to whole lanes.
-    #[inline(always)]
-    fn cell_lanes(&self, ix: i64, iy: i64) -> (&[f32], &[f32], &[f32]) {
-        let c = iy as usize * self.nx + ix as usize;
-        let run = self.lane_start[c] as usize..self.lane_start[c + 1] as usize;
-        let l = &self.lanes;
-        (&l.x[run.clone()], &l.y[run.clone()], &l.r[run])
-    }
-
     /// No circle of ring `k` ([`CircleGrid::rings_around`]) comes nearer to the point than
     /// this [m]: (k − 1)·cell − r_max.
     #[inline(always)]
@@ -208,9 +209,7 @@ impl CircleGrid {
 /// Distance along a unit ray (ox, oy) + t·(dx, dy) to a circle, if hit at t ≥ 0.
 #[inline]
 pub fn ray_circle(ox: f64, oy: f64, dx: f64, dy: f64, c: (f64, f64, f64)) -> f64 {
-    let (px, py) = (ox - c.0, oy - c.1);
-    let b = px * dx + py * dy;
-    let cc = px * px + py * py - c.2 * c.2;
+    let (b, cc) = ray_circle_terms(ox, oy, dx, dy, c);
     if b > 0.0 && cc > 0.0 {
         return f64::INFINITY; // outside, and pointing away
     }
@@ -229,12 +228,18 @@ pub fn ray_circle(ox: f64, oy: f64, dx: f64, dy: f64, c: (f64, f64, f64)) -> f64
     }
 }
 
+/// The terms of the ray–circle quadratic t² + 2bt + cc = 0: b = (o − c)·d and
+/// cc = |o − c|² − r²; its discriminant is b² − cc.
+#[inline(always)]
+fn ray_circle_terms(ox: f64, oy: f64, dx: f64, dy: f64, c: (f64, f64, f64)) -> (f64, f64) {
+    let (px, py) = (ox - c.0, oy - c.1);
+    (px * dx + py * dy, px * px + py * py - c.2 * c.2)
+}
+
 /// [`ray_circle`] from an origin outside the circle (|o − c|² > r²), the same bits.
 #[inline(always)]
 fn ray_circle_outside(ox: f64, oy: f64, dx: f64, dy: f64, c: (f64, f64, f64)) -> f64 {
-    let (px, py) = (ox - c.0, oy - c.1);
-    let b = px * dx + py * dy;
-    let cc = px * px + py * py - c.2 * c.2;
+    let (b, cc) = ray_circle_terms(ox, oy, dx, dy, c);
     let disc = b * b - cc;
     // With cc > 0, disc ≤ fl(b²), whose root is |b|: so −b − √disc ≥ 0 when b ≤ 0, and
     // `ray_circle` returns it.
@@ -574,8 +579,10 @@ impl RayCaster {
                 }
             }
         }
+        let grid = CircleGrid::new(&circles);
         Self {
-            grid: CircleGrid::new(&circles),
+            lanes: CircleLanes::new(&grid),
+            grid,
             circles,
             segments,
         }
@@ -736,7 +743,7 @@ impl RayCaster {
                 // scan is the same bit for bit. One `Spans` serves every cell of the scan;
                 // the loops are written out here, not in closures, so that the AVX2 build of
                 // the scan compiles them for AVX2 too.
-                let (xs, ys, rs) = g.cell_lanes(ix, iy);
+                let (xs, ys, rs) = self.lanes.cell(g, ix, iy);
                 for (chunk, cs) in cs.chunks(SPAN_CHUNK).enumerate() {
                     for group in 0..cs.len().div_ceil(LANES) {
                         let at = chunk * SPAN_CHUNK + group * LANES;

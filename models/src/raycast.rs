@@ -252,14 +252,14 @@ fn ray_circle_outside(ox: f64, oy: f64, dx: f64, dy: f64, c: (f64, f64, f64)) ->
 
 /// Beam `i` keeps the hit `t()` when nearer than its hit so far; `t` is worked out only
 /// when that hit lies farther than `limit` [m], which no hit of the shape can be nearer
-/// than. Always true, to go on.
+/// than. Always true, to go on. The nearer of the two is a select, not a branch, since
+/// whether a tested beam's hit is nearer is hard to predict.
 #[inline(always)]
 fn keep_nearer(out: &mut [f64], i: usize, limit: f64, t: impl FnOnce() -> f64) -> bool {
-    if out[i] > limit {
+    let now = out[i];
+    if now > limit {
         let t = t();
-        if t < out[i] {
-            out[i] = t;
-        }
+        out[i] = if t < now { t } else { now };
     }
     true
 }

@@ -8,10 +8,10 @@
 //! answer of testing every beam against every shape, which the tests check.
 //!
 //! The circles are visited nearest first, by the rings of a uniform grid of their centres
-//! (1 m cells) around the origin. A cell whose circles could only reach beams that already
-//! hold nearer hits is skipped whole, and a circle tests only those of its beams that do
-//! not: in a dense field, most of the far ones are skipped. Since each beam keeps its
-//! nearest hit, skipping changes nothing, bit for bit;
+//! (3 m cells) around the origin. A cell whose circles could only reach beams that already
+//! hold nearer hits (those of a circle that holds them all) is skipped whole, and a circle
+//! tests only those of its beams that do not: in a dense field, most of the far ones are
+//! skipped. Since each beam keeps its nearest hit, skipping changes nothing, bit for bit;
 //! the order only decides how much is skipped. (The benchmark measures, in the same run, a
 //! sweep without the culling (benches/common/sweep_baseline.rs, which the unit tests check
 //! bit for bit against this one), and a uniform-grid index with one cast per beam.)
@@ -35,8 +35,11 @@ pub struct RayCaster {
     lanes: CircleLanes,
 }
 
-/// Side of a [`CircleGrid`] cell [m].
-const GRID_CELL_M: f64 = 1.0;
+/// Side of the sweep's [`CircleGrid`] cells [m]: a quarter of the RPLidar A2's 12 m range.
+/// A cell's circles are tested together (their spans in whole vectors) or skipped together
+/// (when nearer hits hide the circle that holds them all), so few, full cells cost less than
+/// many sparse ones, while cells well inside the range keep the far rings out of the scan.
+const SWEEP_CELL_M: f64 = 3.0;
 
 /// The circles bucketed by the cell of their centre on a uniform grid, so that a scan can
 /// visit them nearest cells first, and skip a cell, or a circle, that nearer hits already
@@ -61,16 +64,20 @@ pub(crate) struct CircleGrid {
 /// How many circles the sweep's span pass takes at once: eight single-precision lanes.
 const LANES: usize = 8;
 
-/// A [`CircleGrid`]'s circles once more, in single precision for the sweep's spans: x − x0,
-/// y − y0 and r [m], each cell's run padded to a whole number of [`LANES`] with copies of
-/// its last circle, so that the span pass runs in whole vectors. Cell `c`'s run starts at
-/// `start[c]`.
+/// A [`CircleGrid`]'s circles once more for the sweep: in single precision for its spans,
+/// x − x0, y − y0 and r [m], each cell's run padded to a whole number of [`LANES`] with
+/// copies of its last circle, so that the span pass runs in whole vectors; and each cell's
+/// bounding circle. Cell `c`'s run starts at `start[c]`.
 #[derive(Clone, Debug, Default)]
 struct CircleLanes {
     x: Vec<f32>,
     y: Vec<f32>,
     r: Vec<f32>,
     start: Vec<u32>,
+    /// Per [`LANES`] of a cell's run, a circle (x, y, r) [m] that holds all of the cell's
+    /// circles, for the test of whether nearer hits hide them all: a cell's is at its run's
+    /// start / [`LANES`], so that empty cells take no room.
+    bounds: Vec<(f64, f64, f64)>,
 }
 
 impl CircleLanes {
@@ -79,7 +86,12 @@ impl CircleLanes {
         for c in 0..g.nx * g.ny {
             lanes.start.push(lanes.x.len() as u32);
             let run = &g.circles[g.start[c] as usize..g.start[c + 1] as usize];
-            for k in 0..run.len().next_multiple_of(LANES) {
+            let padded = run.len().next_multiple_of(LANES);
+            if !run.is_empty() {
+                let b = bounding_circle(run);
+                lanes.bounds.extend(std::iter::repeat_n(b, padded / LANES));
+            }
+            for k in 0..padded {
                 let (x, y, r) = run[k.min(run.len() - 1)];
                 lanes.x.push((x - g.x0) as f32);
                 lanes.y.push((y - g.y0) as f32);
@@ -88,6 +100,13 @@ impl CircleLanes {
         }
         lanes.start.push(lanes.x.len() as u32);
         lanes
+    }
+
+    /// The circle that holds every circle of cell (ix, iy) of grid `g` (x, y, r) [m]; the
+    /// cell holds a circle.
+    #[inline(always)]
+    fn bounds(&self, g: &CircleGrid, ix: i64, iy: i64) -> (f64, f64, f64) {
+        self.bounds[self.start[iy as usize * g.nx + ix as usize] as usize / LANES]
     }
 
     /// [`CircleGrid::cell`]'s circles of grid `g`: x − x0, y − y0 and r [m], padded to whole
@@ -100,8 +119,30 @@ impl CircleLanes {
     }
 }
 
+/// A circle (x, y, r) [m] that holds every one of `circles` (at least one): the middle of
+/// their bounding box, and the farthest reach from it, grown by more than the rounding of
+/// the distances to it, there and in a scan's test.
+fn bounding_circle(circles: &[(f64, f64, f64)]) -> (f64, f64, f64) {
+    let (mut lo, mut hi) = (
+        (f64::INFINITY, f64::INFINITY),
+        (f64::NEG_INFINITY, f64::NEG_INFINITY),
+    );
+    for &(x, y, r) in circles {
+        lo = (lo.0.min(x - r), lo.1.min(y - r));
+        hi = (hi.0.max(x + r), hi.1.max(y + r));
+    }
+    let (cx, cy) = (0.5 * (lo.0 + hi.0), 0.5 * (lo.1 + hi.1));
+    let reach = circles
+        .iter()
+        .map(|&(x, y, r)| ((x - cx) * (x - cx) + (y - cy) * (y - cy)).sqrt() + r)
+        .fold(0.0, f64::max);
+    (cx, cy, reach + 1e-9 * (1.0 + reach + cx.abs() + cy.abs()))
+}
+
 impl CircleGrid {
-    pub(crate) fn new(circles: &[(f64, f64, f64)]) -> Self {
+    /// The grid of `circles` with cells of `cell_m` [m], or coarser for a world wider than
+    /// 2048 cells.
+    pub(crate) fn new(circles: &[(f64, f64, f64)], cell_m: f64) -> Self {
         if circles.is_empty() {
             return Self::default();
         }
@@ -118,7 +159,7 @@ impl CircleGrid {
         );
         // At most 2¹¹ + 1 cells a side (about 4 million, 32 MB of offsets): a world larger
         // than 2 km gets coarser cells, never a huge grid.
-        let cell = GRID_CELL_M.max((x1 - x0).max(y1 - y0) / 2048.0);
+        let cell = cell_m.max((x1 - x0).max(y1 - y0) / 2048.0);
         let nx = ((x1 - x0) / cell).floor() as usize + 1;
         let ny = ((y1 - y0) / cell).floor() as usize + 1;
         let cell_of = |c: &(f64, f64, f64)| {
@@ -579,7 +620,7 @@ impl RayCaster {
                 }
             }
         }
-        let grid = CircleGrid::new(&circles);
+        let grid = CircleGrid::new(&circles, SWEEP_CELL_M);
         Self {
             lanes: CircleLanes::new(&grid),
             grid,
@@ -683,8 +724,9 @@ impl RayCaster {
         }
         // The circles, nearest cells first: ring k of the grid holds the cells k cells
         // away from the origin's (Chebyshev), and no circle of ring k comes nearer than
-        // (k − 1)·cell − r_max. A cell, or a circle, is skipped when every beam it could
-        // reach already holds a nearer hit (`Fan::hidden`): that cannot change the scan,
+        // (k − 1)·cell − r_max. A cell is skipped when every beam that a circle holding all
+        // its circles could reach already holds a nearer hit (`Fan::hidden`), and a circle
+        // when every beam it could reach does: that cannot change the scan,
         // since each beam keeps its nearest hit, so the scan is the same whatever is skipped.
         // The order only decides how much is.
         let g = &self.grid;
@@ -692,9 +734,6 @@ impl RayCaster {
             return self.finish(out, max_m);
         }
         let (home, k_min, k_max) = g.rings_around(ox, oy);
-        // Half the diagonal of a cell, grown by the largest radius: every point of a cell's
-        // circles lies within this of the cell's centre.
-        let reach = g.cell * std::f64::consts::FRAC_1_SQRT_2 + g.r_max;
         // The spans in single precision: the origin and the circles relative to the grid's
         // corner, and every circle grown by `pad`, which exceeds that precision's rounding
         // of positions, distances and radii (each below 2⁻²⁴ of the largest magnitude
@@ -719,10 +758,8 @@ impl RayCaster {
                     continue;
                 }
                 if cs.len() > 1 {
-                    let (qx, qy) = (
-                        g.x0 + (ix as f64 + 0.5) * g.cell - ox,
-                        g.y0 + (iy as f64 + 0.5) * g.cell - oy,
-                    );
+                    let (bx, by, reach) = self.lanes.bounds(g, ix, iy);
+                    let (qx, qy) = (bx - ox, by - oy);
                     let dc = (qx * qx + qy * qy).sqrt();
                     if dc > reach * 1.001 + 1e-9 {
                         let phi = near(fast_atan2(qy, qx), mid);
@@ -1021,6 +1058,42 @@ mod tests {
             rc.scan((ox, oy), a0, inc, &dirs, 12.0, &mut out);
             super::sweep_baseline::scan(&rc, (ox, oy), a0, inc, &dirs, 12.0, &mut base);
             assert_same_bits(&out, &base, &format!("case {case}, against the baseline"));
+        }
+    }
+
+    #[test]
+    fn cells_hidden_behind_a_dense_forest_are_skipped_without_changing_a_beam() {
+        // Most cells of a dense forest lie behind nearer trees, and the sweep skips them
+        // by the circle that holds each cell's circles; near and far from the world's
+        // origin, where a bound that is not grown by its rounding would drop a tree.
+        let mut rng = ChaCha8Rng::seed_from_u64(23);
+        for offset in [0.0, 1e5, 3e6] {
+            let circles: Vec<(f64, f64, f64)> = (0..3000)
+                .map(|_| {
+                    (
+                        offset + rng.gen_range(-15.0..15.0),
+                        rng.gen_range(-15.0..15.0),
+                        rng.gen_range(0.03..0.3),
+                    )
+                })
+                .collect();
+            let rc = RayCaster::new(&World::of_circles("forest", &circles));
+            let n = 360;
+            let inc = std::f64::consts::TAU / n as f64;
+            for case in 0..300 {
+                let (ox, oy) = (
+                    offset + rng.gen_range(-16.0..16.0),
+                    rng.gen_range(-16.0..16.0),
+                );
+                let a0 = rng.gen_range(-4.0..4.0);
+                let dirs = fan_dirs(a0, inc, n);
+                let max = rng.gen_range(2.0..15.0);
+                let (mut out, mut base) = (vec![0.0; n], vec![0.0; n]);
+                rc.scan((ox, oy), a0, inc, &dirs, max, &mut out);
+                super::sweep_baseline::scan(&rc, (ox, oy), a0, inc, &dirs, max, &mut base);
+                let what = format!("offset {offset} m, case {case}, against the baseline");
+                assert_same_bits(&out, &base, &what);
+            }
         }
     }
 

@@ -466,6 +466,10 @@ fn nearer_circle(best: f64, (cx, cy, r): (f64, f64, f64), x: f64, y: f64) -> f64
     best.min(shape_distance(&Shape::Circle { x: cx, y: cy, r }, x, y))
 }
 
+/// Side of a [`DistanceIndex`]'s grid cells [m]: a query measures the circles of the cells
+/// nearest its point first, and stops at the first ring that cannot hold a nearer one.
+const DISTANCE_CELL_M: f64 = 1.0;
+
 /// A world prepared for many [`World::distance`] queries, with the same answers bit for bit:
 /// its circles bucketed by the cells of a grid of their centres and visited nearest cells
 /// first, so that a query stops once no circle left can come nearer than the nearest
@@ -488,7 +492,7 @@ impl DistanceIndex {
             })
             .collect();
         Self {
-            circles: CircleGrid::new(&circles),
+            circles: CircleGrid::new(&circles, DISTANCE_CELL_M),
             others: world
                 .shapes
                 .iter()

@@ -157,8 +157,8 @@ impl CircleGrid {
             fold(f64::max, f64::NEG_INFINITY, |c| c.0),
             fold(f64::max, f64::NEG_INFINITY, |c| c.1),
         );
-        // At most 2¹¹ + 1 cells a side (about 4 million, 32 MB of offsets): a world larger
-        // than 2 km gets coarser cells, never a huge grid.
+        // At most 2¹¹ + 1 cells a side (about 4 million, 16 MB of offsets): a world wider
+        // than 2048 cells gets coarser cells, never a huge grid.
         let cell = cell_m.max((x1 - x0).max(y1 - y0) / 2048.0);
         let nx = ((x1 - x0) / cell).floor() as usize + 1;
         let ny = ((y1 - y0) / cell).floor() as usize + 1;
@@ -458,9 +458,10 @@ struct FanBeams<'a> {
 const SPAN_CHUNK: usize = 32;
 
 /// The spans of up to [`SPAN_CHUNK`] circles, by circle: `[j / LANES][j % LANES]` holds
-/// circle j's. They are worked out in single precision for the circle grown by a pad
-/// larger than that precision's rounding (the span pass of [`RayCaster::scan`]), so that each span holds
-/// every beam of the circle itself and `near_m` is never farther than its nearest point.
+/// circle j's. They are worked out in single precision for the circle grown by a pad larger
+/// than that precision's rounding (the span pass of [`RayCaster::scan`]), so that each span
+/// holds every beam of the circle itself and `near_m` is never farther than its nearest
+/// point.
 struct Spans {
     /// The angle of the direction to the centre [rad], near the fan's middle.
     phi: [[f32; LANES]; SPAN_GROUPS],

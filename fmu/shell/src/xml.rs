@@ -1,4 +1,4 @@
-//! `modelDescription.xml` from a [`Description`](crate::Description).
+//! `modelDescription.xml` from a [`Description`].
 
 use std::fmt::Write;
 

@@ -6,8 +6,8 @@
 //! detects such a trap and drives the robot out of it with middle goals taken from a
 //! navigation function, so that the polar law and the velocity filter stay as they are.
 //!
-//!
-//! The map and the navigation function are [`grid`]'s; this module is the mode machine.
+//! The map and the navigation function are the `grid` module's; this module is the mode
+//! machine.
 //!
 //! **The map is built when it is read.** Outside an escape nothing reads the map's evidence,
 //! so the scans wait, in order, and are mapped when an escape begins, when the state is

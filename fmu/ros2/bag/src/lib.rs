@@ -166,7 +166,7 @@ struct Queue {
 }
 
 /// How often the writer thread takes what is queued.
-const DRAIN_PERIOD: std::time::Duration = std::time::Duration::from_millis(10);
+pub const DRAIN_PERIOD: std::time::Duration = std::time::Duration::from_millis(10);
 
 /// A [`BagWriter`] on a thread of its own: [`Background::send`] queues a message and returns
 /// at once, without a system call, so that a control loop neither waits for the disk nor

@@ -20,7 +20,7 @@ macro_rules! __fmi2_dispatch {
 }
 
 /// Emits every FMI 2.0 common and Co-Simulation function, `#[no_mangle]`, for one or more
-/// [`Model`] types. Invoke once, in the crate that builds the shared library.
+/// [`Model`](crate::Model) types. Invoke once, in the crate that builds the shared library.
 ///
 /// With several models, one binary serves several FMUs (each `.fmu` carries a copy named
 /// after its `modelIdentifier`): `fmi2Instantiate` picks the model whose GUID the importer

@@ -1,6 +1,6 @@
 //! One FMU instance: the call-order state machine and time bookkeeping (this module),
-//! its states ([`phase`]), logging ([`logger`]), value access ([`values`]) and FMU states
-//! ([`snapshot`]).
+//! its states (`phase`), logging (`logger`), value access (`values`) and FMU states
+//! (`snapshot`).
 
 mod logger;
 mod phase;

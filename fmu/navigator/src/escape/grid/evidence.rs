@@ -66,7 +66,7 @@ impl Grid {
 
     /// [`Grid::observe`] of a beam from `origin`, which the beams of one scan share, that
     /// takes evidence only from the cells within `clear_depth_m` [m] of the point where
-    /// [`Grid::pass`] stops ([`Grid::pass_to`]).
+    /// [`Grid::pass`] stops.
     pub fn observe_from(&mut self, origin: &BeamOrigin, to: Point2<f64>, clear_depth_m: f64) {
         let end = self.cell_of(to);
         self.pass_to(origin, to, end, clear_depth_m);

@@ -6,7 +6,7 @@
 #   bash scripts/bench.sh --quick    # shorter criterion runs, for a first look
 #   bash scripts/bench.sh --vs REV   # also the batch against commit REV's, run in turn
 #
-# Needs the packaged FMUs (cargo run --release -p fmu --bin package) and, for the ROS 2
+# Needs the packaged FMUs (cargo run --release -p fmu-packager --bin package) and, for the ROS 2
 # latency and the Python baseline, the test command's venv (bash scripts/test.sh) with scipy.
 # `--vs` builds REV's batch bench in target/bench-vs (a git worktree and its own target
 # folder, kept for the next run: the first build takes several minutes), then runs REV's and
@@ -29,7 +29,7 @@ rm -rf "$out" target/criterion
 mkdir -p "$out"
 
 if [ ! -f target/fmu/KobukiNavigator.fmu ]; then
-  cargo run --release -q -p fmu --bin package
+  cargo run --release -q -p fmu-packager --bin package
 fi
 if [ -x target/venv/bin/python ] && ! target/venv/bin/python -c "import scipy" 2>/dev/null; then
   target/venv/bin/pip install -q --disable-pip-version-check scipy
@@ -83,11 +83,11 @@ if ! cmp -s "$out/tune-2/gains.json" "$out/tune-1/gains.json"; then
   echo "bench.sh: the default tune chose different gains on 2 threads and on 1" >&2
   exit 1
 fi
-echo "==> cargo bench -p kobuki-ros2 --bench latency" >&2
-cargo bench -q -p kobuki-ros2 --bench latency >"$out/latency.txt" 2>&1
+echo "==> cargo bench -p ros2-node --bench latency" >&2
+cargo bench -q -p ros2-node --bench latency >"$out/latency.txt" 2>&1
 if [ -x target/venv/bin/python ] && target/venv/bin/python -c "import rclpy" 2>/dev/null; then
-  echo "==> fmu/ros2/benches/latency_rclpy.py (rclpy over Fast DDS as the robot)" >&2
-  target/venv/bin/python fmu/ros2/benches/latency_rclpy.py >"$out/latency_rclpy.txt" 2>&1
+  echo "==> ros2/node/benches/latency_rclpy.py (rclpy over Fast DDS as the robot)" >&2
+  target/venv/bin/python ros2/node/benches/latency_rclpy.py >"$out/latency_rclpy.txt" 2>&1
 fi
 
 python3 scripts/bench_page.py target/criterion "$out" >docs/src/benchmarks.md

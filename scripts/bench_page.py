@@ -245,5 +245,5 @@ comes from one bench target:
   which must choose the same gains;
 - `bash scripts/bench.sh --vs REV`: the batch bench of commit REV, built and run in turn
   with this tree's (each commit runs its own training set with its own default gains);
-- `cargo bench -p kobuki-ros2 --bench latency`: the ROS 2 node over DDS on loopback.
-- `fmu/ros2/benches/latency_rclpy.py`: the same protocol with rclpy over Fast DDS as the robot.""")
+- `cargo bench -p ros2-node --bench latency`: the ROS 2 node over DDS on loopback.
+- `ros2/node/benches/latency_rclpy.py`: the same protocol with rclpy over Fast DDS as the robot.""")

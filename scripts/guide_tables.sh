@@ -3,7 +3,7 @@
 # (the packager's --interface-table output); the test command checks that they are current.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-table() { cargo run --release -q -p fmu --bin package -- "$@"; }
+table() { cargo run --release -q -p fmu-packager --bin package -- "$@"; }
 nav=$(table --interface-table)
 plant=$(table --plant-interface-table)
 fmi3=$(table --interface-table --fmi-version 3)

@@ -5,7 +5,9 @@
 #      libcosimpy, pytest and the ROS 2 wheels: rclpy over Fast DDS and the message packages),
 #   2. builds the workspace and packages target/fmu/KobukiNavigator.fmu,
 #   3. checks the documents (no dates, hashes or history in README.md, the guide or code
-#      comments) and builds the guide with mdBook (installed by cargo when missing),
+#      comments; the layout drawn in docs/src/architecture.md against the workspace; the
+#      API docs without a rustdoc warning) and builds the guide with mdBook (installed by
+#      cargo when missing),
 #   4. runs the Rust tests (unit tests, the packaged FMU through the `fmi` crate, the
 #      guide's generated tables, and the ROS 2 node as a child process over DDS on loopback),
 #   5. runs the Python tests (fmpy, libcosim, SSP, Slurm, rclpy against the node, the
@@ -58,6 +60,9 @@ if [ ! -x "$mdbook" ]; then
 fi
 "$mdbook" build docs
 
+say "the layout: docs/src/architecture.md against the workspace (scripts/architecture.py)"
+python3 scripts/architecture.py --check
+
 say "formatting and lints (cargo fmt --check, clippy -D warnings)"
 cargo fmt --all --check
 cargo clippy --release --workspace --all-targets -q -- -D warnings
@@ -65,11 +70,14 @@ cargo clippy --release --workspace --all-targets -q -- -D warnings
 # build above unifies in.
 cargo clippy --release -p tuner --all-targets -q -- -D warnings
 
+say "the API docs (cargo doc, warnings denied)"
+RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps -q
+
 say "building the workspace"
 cargo build --release --workspace --all-targets
 
 say "packaging target/fmu/KobukiNavigator.fmu"
-cargo run --release -q -p fmu --bin package
+cargo run --release -q -p fmu-packager --bin package
 
 say "Rust tests"
 cargo test --release --workspace --all-targets

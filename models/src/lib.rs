@@ -1,6 +1,6 @@
 //! What the navigator drives and senses, beside it (this crate does not depend on it):
 //!
-//! * [`kobuki`]: the Kobuki base, with motor lag, speed and acceleration limits, exact arc
+//! * [`plant`]: the Kobuki base, with motor lag, speed and acceleration limits, exact arc
 //!   motion, and encoder odometry kept apart from ground truth;
 //! * [`lidar`] and [`raycast`]: the RPLidar A2 simulated by ray casting with a grid index;
 //! * [`world`]: worlds from TOML or Gazebo SDF;
@@ -10,8 +10,8 @@
 //!
 //! It is pure simulation: the plant as an FMI model is `fmu-adapters`' `plant`.
 
-pub mod kobuki;
 pub mod lidar;
+pub mod plant;
 pub mod profile;
 pub mod raycast;
 pub mod scenario;
@@ -25,33 +25,33 @@ pub const PAPER_FIG4_WORLD: &str = include_str!("../worlds/paper-fig4.toml");
 /// built-in demonstration.
 pub const PAPER_FIG2_SCENARIO: &str = include_str!("../scenarios/paper-fig2.toml");
 
-/// A differential-drive robot's true pose: `x`, `y` [m] and `theta` [rad], world frame.
+/// A differential-drive robot's true pose: `x`, `y` (m) and `theta` (rad), world frame.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct DiffDrive {
-    /// x position [m].
+    /// x position (m).
     pub x: f64,
-    /// y position [m].
+    /// y position (m).
     pub y: f64,
-    /// Heading [rad], wrapped to (−π, π].
+    /// Heading (rad), wrapped to (−π, π].
     pub theta: f64,
 }
 
 impl DiffDrive {
-    /// A robot at `x`, `y` [m] facing `theta` [rad].
+    /// A robot at `x`, `y` (m) facing `theta` (rad).
     pub fn new(x: f64, y: f64, theta: f64) -> Self {
         Self { x, y, theta }
     }
 
-    /// Moves for `dt_s` [s] with constant wheel speeds `left`, `right` [rad/s] on the Kobuki
+    /// Moves for `dt_s` (s) with constant wheel speeds `left`, `right` (rad/s) on the Kobuki
     /// geometry. The motion is integrated exactly: an arc of a circle, or a straight line.
     pub fn advance(&mut self, left_rad_s: f64, right_rad_s: f64, dt_s: f64) {
-        use ::kobuki::base::{WHEEL_RADIUS_M, WHEEL_SEPARATION_M};
+        use kobuki::base::{WHEEL_RADIUS_M, WHEEL_SEPARATION_M};
         let v = 0.5 * WHEEL_RADIUS_M * (left_rad_s + right_rad_s);
         let w = WHEEL_RADIUS_M * (right_rad_s - left_rad_s) / WHEEL_SEPARATION_M;
         self.advance_twist(v, w, dt_s);
     }
 
-    /// Moves for `dt_s` [s] with constant `v` [m/s] and `omega` [rad/s], exactly.
+    /// Moves for `dt_s` (s) with constant `v` (m/s) and `omega` (rad/s), exactly.
     pub fn advance_twist(&mut self, v_m_s: f64, omega_rad_s: f64, dt_s: f64) {
         let dth = omega_rad_s * dt_s;
         let (s0, c0) = self.theta.sin_cos();

@@ -13,24 +13,24 @@ use crate::raycast::RayCaster;
 pub struct LidarSpec {
     /// Number of beams.
     pub beams: usize,
-    /// Angle of beam 1 in the lidar frame [rad].
+    /// Angle of beam 1 in the lidar frame (rad).
     pub angle_min_rad: f64,
-    /// Angle between beams [rad].
+    /// Angle between beams (rad).
     pub angle_increment_rad: f64,
-    /// Shortest range [m]; closer hits read inf.
+    /// Shortest range (m); closer hits read inf.
     pub range_min_m: f64,
-    /// Longest range [m]; farther hits read inf.
+    /// Longest range (m); farther hits read inf.
     pub range_max_m: f64,
-    /// Standard deviation of the range noise, absolute part [m].
+    /// Standard deviation of the range noise, absolute part (m).
     pub noise_std_m: f64,
-    /// Standard deviation of the range noise, part relative to the range [1]: a return at
+    /// Standard deviation of the range noise, part relative to the range (1): a return at
     /// d m has σ = `noise_std_m` + `noise_rel`·d.
     pub noise_rel: f64,
-    /// Probability that a beam with a return reads none [1].
+    /// Probability that a beam with a return reads none (1).
     pub dropout: f64,
-    /// Lidar frame in the base frame: x, y [m], yaw [rad].
+    /// Lidar frame in the base frame: x, y (m), yaw (rad).
     pub mount: (f64, f64, f64),
-    /// Time between scans [s] (RPLidar A2: 10 Hz).
+    /// Time between scans (s) (RPLidar A2: 10 Hz).
     pub scan_period_s: f64,
     /// Seed of the noise.
     pub seed: u64,
@@ -43,13 +43,13 @@ impl LidarSpec {
             beams,
             angle_min_rad: -std::f64::consts::PI,
             angle_increment_rad: 2.0 * std::f64::consts::PI / beams as f64,
-            range_min_m: ::kobuki::lidar::RANGE_MIN_M,
-            range_max_m: ::kobuki::lidar::RANGE_MAX_M,
+            range_min_m: kobuki::lidar::RANGE_MIN_M,
+            range_max_m: kobuki::lidar::RANGE_MAX_M,
             noise_std_m: 0.0,
             noise_rel: 0.0,
             dropout: 0.0,
             mount: (0.0, 0.0, 0.0),
-            scan_period_s: ::kobuki::lidar::SCAN_PERIOD_S,
+            scan_period_s: kobuki::lidar::SCAN_PERIOD_S,
             seed: 0,
         }
     }
@@ -103,12 +103,12 @@ impl Lidar {
         true
     }
 
-    /// The held scan [m].
+    /// The held scan (m).
     pub fn ranges(&self) -> &[f64] {
         &self.ranges
     }
 
-    /// Scans when a scan is due at time `t_s` [s] from the robot pose (x, y [m], θ [rad]).
+    /// Scans when a scan is due at time `t_s` (s) from the robot pose (x, y (m), θ (rad)).
     /// Returns true when a new scan was taken.
     pub fn update(&mut self, caster: &RayCaster, pose: (f64, f64, f64), t_s: f64) -> bool {
         if t_s + 1e-9 < self.next_scan_s {
@@ -232,7 +232,7 @@ mod tests {
 #[cfg(test)]
 mod profile_tests {
     use super::*;
-    use crate::kobuki::KobukiParams;
+    use crate::plant::KobukiParams;
     use crate::profile::Profile;
     use crate::world::{Shape, World};
 

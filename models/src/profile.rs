@@ -14,8 +14,8 @@
 //! are part of both profiles. Every draw comes from the run's seed. Not modelled: the
 //! sweep's own motion distortion (each scan is cast from one pose).
 
-use crate::kobuki::KobukiParams;
 use crate::lidar::LidarSpec;
+use crate::plant::KobukiParams;
 
 /// The robot's profile.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
@@ -27,15 +27,15 @@ pub enum Profile {
     Realistic,
 }
 
-/// Relative lidar range noise of the realistic profile, 1σ [1].
+/// Relative lidar range noise of the realistic profile, 1σ (1).
 pub const LIDAR_NOISE_REL: f64 = 0.01;
-/// Absolute lidar range noise of the realistic profile, 1σ [m].
+/// Absolute lidar range noise of the realistic profile, 1σ (m).
 pub const LIDAR_NOISE_ABS_M: f64 = 0.003;
-/// Share of beams without a return in the realistic profile [1].
+/// Share of beams without a return in the realistic profile (1).
 pub const LIDAR_DROPOUT: f64 = 0.03;
-/// Per-run odometry distance scale error of the realistic profile, 1σ [1].
+/// Per-run odometry distance scale error of the realistic profile, 1σ (1).
 pub const ODOM_SCALE_STD: f64 = 0.01;
-/// Per-run gyro bias of the realistic profile, 1σ [rad/s].
+/// Per-run gyro bias of the realistic profile, 1σ (rad/s).
 pub const GYRO_BIAS_STD_RAD_S: f64 = 0.0005;
 /// Control periods between a command and the wheels in the realistic profile.
 pub const LATENCY_PERIODS: usize = 1;
@@ -103,7 +103,7 @@ impl CommandDelay {
         self.in_flight.len()
     }
 
-    /// Sends `command` (left, right [rad/s]); returns the one that reaches the wheels now.
+    /// Sends `command` (left, right (rad/s)); returns the one that reaches the wheels now.
     pub fn pass(&mut self, command: [f64; 2]) -> [f64; 2] {
         self.in_flight.push_back(command);
         self.in_flight.pop_front().expect("the command just sent")

@@ -25,7 +25,7 @@ use crate::world::{Shape, World};
 mod sweep_baseline;
 
 /// A world prepared for fast ray casts: its circles (x, y, r) and segments
-/// (ax, ay, bx, by) [m].
+/// (ax, ay, bx, by) (m).
 #[derive(Clone, Debug)]
 pub struct RayCaster {
     circles: Vec<(f64, f64, f64)>,
@@ -35,7 +35,7 @@ pub struct RayCaster {
     lanes: CircleLanes,
 }
 
-/// Side of the sweep's [`CircleGrid`] cells [m]: a quarter of the RPLidar A2's 12 m range.
+/// Side of the sweep's [`CircleGrid`] cells (m): a quarter of the RPLidar A2's 12 m range.
 /// A cell's circles are tested together (their spans in whole vectors) or skipped together
 /// (when nearer hits hide the circle that holds them all), so few, full cells cost less than
 /// many sparse ones, while cells well inside the range keep the far rings out of the scan.
@@ -46,18 +46,18 @@ const SWEEP_CELL_M: f64 = 3.0;
 /// hide. Cell `iy·nx + ix` holds `circles[start[c]..start[c + 1]]`.
 #[derive(Clone, Debug, Default)]
 pub(crate) struct CircleGrid {
-    /// Lower-left corner of cell (0, 0) [m].
+    /// Lower-left corner of cell (0, 0) (m).
     x0: f64,
     /// …
     y0: f64,
-    /// Cell side [m].
+    /// Cell side (m).
     cell: f64,
     nx: usize,
     ny: usize,
     start: Vec<u32>,
-    /// The circles (x, y, r) [m], in cell order.
+    /// The circles (x, y, r) (m), in cell order.
     circles: Vec<(f64, f64, f64)>,
-    /// The largest radius [m].
+    /// The largest radius (m).
     r_max: f64,
 }
 
@@ -65,7 +65,7 @@ pub(crate) struct CircleGrid {
 const LANES: usize = 8;
 
 /// A [`CircleGrid`]'s circles once more for the sweep: in single precision for its spans,
-/// x − x0, y − y0 and r [m], each cell's run padded to a whole number of [`LANES`] with
+/// x − x0, y − y0 and r (m), each cell's run padded to a whole number of [`LANES`] with
 /// copies of its last circle, so that the span pass runs in whole vectors; and each cell's
 /// bounding circle. Cell `c`'s run starts at `start[c]`.
 #[derive(Clone, Debug, Default)]
@@ -74,7 +74,7 @@ struct CircleLanes {
     y: Vec<f32>,
     r: Vec<f32>,
     start: Vec<u32>,
-    /// Per [`LANES`] of a cell's run, a circle (x, y, r) [m] that holds all of the cell's
+    /// Per [`LANES`] of a cell's run, a circle (x, y, r) (m) that holds all of the cell's
     /// circles, for the test of whether nearer hits hide them all: a cell's is at its run's
     /// start / [`LANES`], so that empty cells take no room.
     bounds: Vec<(f64, f64, f64)>,
@@ -102,14 +102,14 @@ impl CircleLanes {
         lanes
     }
 
-    /// The circle that holds every circle of cell (ix, iy) of grid `g` (x, y, r) [m]; the
+    /// The circle that holds every circle of cell (ix, iy) of grid `g` (x, y, r) (m); the
     /// cell holds a circle.
     #[inline(always)]
     fn bounds(&self, g: &CircleGrid, ix: i64, iy: i64) -> (f64, f64, f64) {
         self.bounds[self.start[iy as usize * g.nx + ix as usize] as usize / LANES]
     }
 
-    /// [`CircleGrid::cell`]'s circles of grid `g`: x − x0, y − y0 and r [m], padded to whole
+    /// [`CircleGrid::cell`]'s circles of grid `g`: x − x0, y − y0 and r (m), padded to whole
     /// lanes.
     #[inline(always)]
     fn cell(&self, g: &CircleGrid, ix: i64, iy: i64) -> (&[f32], &[f32], &[f32]) {
@@ -119,7 +119,7 @@ impl CircleLanes {
     }
 }
 
-/// A circle (x, y, r) [m] that holds every one of `circles` (at least one): the middle of
+/// A circle (x, y, r) (m) that holds every one of `circles` (at least one): the middle of
 /// their bounding box, and the farthest reach from it, grown by more than the rounding of
 /// the distances to it, there and in a scan's test.
 fn bounding_circle(circles: &[(f64, f64, f64)]) -> (f64, f64, f64) {
@@ -140,7 +140,7 @@ fn bounding_circle(circles: &[(f64, f64, f64)]) -> (f64, f64, f64) {
 }
 
 impl CircleGrid {
-    /// The grid of `circles` with cells of `cell_m` [m], or coarser for a world wider than
+    /// The grid of `circles` with cells of `cell_m` (m), or coarser for a world wider than
     /// 2048 cells.
     pub(crate) fn new(circles: &[(f64, f64, f64)], cell_m: f64) -> Self {
         if circles.is_empty() {
@@ -188,7 +188,7 @@ impl CircleGrid {
         }
     }
 
-    /// The cell (ix, iy) of point (x, y) [m], which may lie off the grid, and the first and
+    /// The cell (ix, iy) of point (x, y) (m), which may lie off the grid, and the first and
     /// last rings around it that hold grid cells: ring k holds the cells k cells away
     /// (Chebyshev), and no circle of ring k comes nearer to the point than
     /// [`CircleGrid::ring_floor_m`].
@@ -222,7 +222,7 @@ impl CircleGrid {
         .flat_map(|(row, at, lo, hi)| (lo..=hi).map(move |v| if row { (v, at) } else { (at, v) }))
     }
 
-    /// The circles (x, y, r) [m] of cell (ix, iy).
+    /// The circles (x, y, r) (m) of cell (ix, iy).
     #[inline(always)]
     pub(crate) fn cell(&self, ix: i64, iy: i64) -> &[(f64, f64, f64)] {
         let c = iy as usize * self.nx + ix as usize;
@@ -230,13 +230,13 @@ impl CircleGrid {
     }
 
     /// No circle of ring `k` ([`CircleGrid::rings_around`]) comes nearer to the point than
-    /// this [m]: (k − 1)·cell − r_max.
+    /// this (m): (k − 1)·cell − r_max.
     #[inline(always)]
     pub(crate) fn ring_floor_m(&self, k: i64) -> f64 {
         (k - 1) as f64 * self.cell - self.r_max
     }
 
-    /// Every circle (x, y, r) [m], in cell order.
+    /// Every circle (x, y, r) (m), in cell order.
     pub(crate) fn all(&self) -> &[(f64, f64, f64)] {
         &self.circles
     }
@@ -292,7 +292,7 @@ fn ray_circle_outside(ox: f64, oy: f64, dx: f64, dy: f64, c: (f64, f64, f64)) ->
 }
 
 /// Beam `i` keeps the hit `t()` when nearer than its hit so far; `t` is worked out only
-/// when that hit lies farther than `limit` [m], which no hit of the shape can be nearer
+/// when that hit lies farther than `limit` (m), which no hit of the shape can be nearer
 /// than. Always true, to go on. The nearer of the two is a select, not a branch, since
 /// whether a tested beam's hit is nearer is hard to predict.
 #[inline(always)]
@@ -323,8 +323,8 @@ pub fn ray_segment(ox: f64, oy: f64, dx: f64, dy: f64, s: (f64, f64, f64, f64)) 
     }
 }
 
-/// The middle angle of the fan of `n` beams at `a0 + i·inc` [rad], wrapped into (−π, π],
-/// and the whole turns [rad] taken off to wrap it. Shape angles are taken within π of the
+/// The middle angle of the fan of `n` beams at `a0 + i·inc` (rad), wrapped into (−π, π],
+/// and the whole turns (rad) taken off to wrap it. Shape angles are taken within π of the
 /// middle, so that one conditional turn ([`near_angle`]) brings any atan2 result there; the
 /// fan's first angle is turned by the same whole turns.
 #[doc(hidden)] // shared with the benchmark's baseline sweep
@@ -336,7 +336,7 @@ pub fn fan_middle(a0: f64, inc: f64, n: usize) -> (f64, f64) {
     (mid_raw - turns, turns)
 }
 
-/// Defines, for one float type, the angle approximations of the sweep: `$near` (`a` [rad]
+/// Defines, for one float type, the angle approximations of the sweep: `$near` (`a` (rad)
 /// turned by at most one whole turn into (reference − π, reference + π]), `$atan2`
 /// (atan2(y, x) within 2e-5 rad, plus the type's rounding: a minimax polynomial on [0, 1]
 /// and octant folding) and `$asin` (an upper bound of asin(x) for x < 0.5, plus the type's
@@ -344,7 +344,7 @@ pub fn fan_middle(a0: f64, inc: f64, n: usize) -> (f64, f64) {
 /// never drop a beam. Selects, not branches, so that a loop over many points vectorises.
 macro_rules! angle_approximations {
     ($vis:vis $t:ident, $near:ident, $atan2:ident, $asin:ident) => {
-        /// `a` [rad] turned by at most one whole turn into (reference − π, reference + π].
+        /// `a` (rad) turned by at most one whole turn into (reference − π, reference + π].
         #[doc(hidden)] // the f64 ones are shared with the benchmark's baseline sweep
         #[inline(always)]
         $vis fn $near(a: $t, reference: $t) -> $t {
@@ -442,15 +442,15 @@ fn ceil_floor_i32<const ROUND: bool>(lo: f32, hi: f32) -> (i32, i32) {
 /// The beams of a [`RayCaster::scan`], as its arguments give them.
 #[derive(Clone, Copy)]
 struct FanBeams<'a> {
-    /// Where they start [m].
+    /// Where they start (m).
     origin: (f64, f64),
-    /// The first beam's angle [rad].
+    /// The first beam's angle (rad).
     a0: f64,
-    /// The angle between beams [rad].
+    /// The angle between beams (rad).
     inc: f64,
     /// The unit directions, world frame.
     dirs: &'a [(f64, f64)],
-    /// The longest range [m].
+    /// The longest range (m).
     max_m: f64,
 }
 
@@ -463,14 +463,14 @@ const SPAN_CHUNK: usize = 32;
 /// holds every beam of the circle itself and `near_m` is never farther than its nearest
 /// point.
 struct Spans {
-    /// The angle of the direction to the centre [rad], near the fan's middle.
+    /// The angle of the direction to the centre (rad), near the fan's middle.
     phi: [[f32; LANES]; SPAN_GROUPS],
     /// (r + pad) / d: the sine of the half-width of the span; 1 or more (or NaN) when the
     /// origin lies inside the grown circle.
     sin_half: [[f32; LANES]; SPAN_GROUPS],
-    /// `asin_upper_small_f32` of `sin_half`: the half-width [rad] when `sin_half` < 0.5.
+    /// `asin_upper_small_f32` of `sin_half`: the half-width (rad) when `sin_half` < 0.5.
     half: [[f32; LANES]; SPAN_GROUPS],
-    /// d − r − pad: at most the distance from the origin to the nearest point [m].
+    /// d − r − pad: at most the distance from the origin to the nearest point (m).
     near_m: [[f32; LANES]; SPAN_GROUPS],
     /// The first and the last beam of the padded span `phi ± half` ([`Fan::range`]), not
     /// yet taken round the fan: the span's beams when `sin_half` < 0.5 and the fan is full.
@@ -523,7 +523,7 @@ impl<const ROUND: bool> Fan<ROUND> {
     }
 
     /// True when every beam [`Fan::visit`] would test for [lo, hi] already holds a hit no
-    /// farther than `limit` [m]: then nothing at least `limit` away can change the scan there.
+    /// farther than `limit` (m): then nothing at least `limit` away can change the scan there.
     #[inline]
     fn hidden(&self, lo: f64, hi: f64, out: &[f64], limit: f64) -> bool {
         self.each(lo, hi, |i| out[i] <= limit)
@@ -630,12 +630,12 @@ impl RayCaster {
         }
     }
 
-    /// The circles (x, y, r) [m].
+    /// The circles (x, y, r) (m).
     pub fn circles(&self) -> &[(f64, f64, f64)] {
         &self.circles
     }
 
-    /// The segments (ax, ay, bx, by) [m].
+    /// The segments (ax, ay, bx, by) (m).
     pub fn segments(&self) -> &[(f64, f64, f64, f64)] {
         &self.segments
     }
@@ -646,7 +646,7 @@ impl RayCaster {
     }
 
     /// A whole scan by the angular sweep (module docs). Beam `i` leaves the origin along
-    /// `dirs[i]` (unit vectors, world frame), whose angles are `a0 + i·inc` [rad]; `out[i]`
+    /// `dirs[i]` (unit vectors, world frame), whose angles are `a0 + i·inc` (rad); `out[i]`
     /// gets the distance to the first hit, or `+inf` beyond `max_m`. On an x86-64 CPU with
     /// AVX2 the same code runs compiled for AVX2, with the same answers bit for bit: it has
     /// the same IEEE operations in the same order (no fused multiply-adds).

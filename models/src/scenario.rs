@@ -32,18 +32,18 @@ use crate::world::{FileError, World, WorldError, line_of, toml_error};
 /// within the time limit.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Success {
-    /// Position tolerance [m].
+    /// Position tolerance (m).
     pub position_tolerance_m: f64,
-    /// Heading tolerance [rad]; `None`: any heading.
+    /// Heading tolerance (rad); `None`: any heading.
     pub heading_tolerance_rad: Option<f64>,
 }
 
 /// BARN specifics: the reference path length for the score.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Barn {
-    /// Start → reference path → goal [m].
+    /// Start → reference path → goal (m).
     pub path_length_m: f64,
-    /// The speed that defines t_opt = path length / speed [m/s] (SPEC: 2 m/s).
+    /// The speed that defines t_opt = path length / speed (m/s) (SPEC: 2 m/s).
     pub reference_speed_m_s: f64,
 }
 
@@ -58,13 +58,13 @@ pub struct Scenario {
     pub world: World,
     /// Where the world came from, if from a file.
     pub world_path: Option<PathBuf>,
-    /// Start pose (x [m], y [m], θ [rad]).
+    /// Start pose (x (m), y (m), θ (rad)).
     pub start: (f64, f64, f64),
     /// Goal pose.
     pub goal: (f64, f64, f64),
-    /// Simulated time limit [s].
+    /// Simulated time limit (s).
     pub time_limit_s: f64,
-    /// Navigator period [s].
+    /// Navigator period (s).
     pub control_period_s: f64,
     /// Success rule.
     pub success: Success,
@@ -364,7 +364,7 @@ pub fn wrap(a: f64) -> f64 {
     w
 }
 
-/// Start → reference path → goal [m] from `path_files/path_N.npy` beside `world_N.world`.
+/// Start → reference path → goal (m) from `path_files/path_N.npy` beside `world_N.world`.
 pub fn barn_path_length(sdf_path: &Path) -> Option<f64> {
     let stem = sdf_path.file_stem()?.to_str()?;
     let n = stem.strip_prefix("world_")?;

@@ -35,18 +35,18 @@ use crate::raycast::CircleGrid;
 /// An obstacle.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Shape {
-    /// A disc: centre `x`, `y` and radius `r` [m].
+    /// A disc: centre `x`, `y` and radius `r` (m).
     Circle {
-        /// Centre x [m].
+        /// Centre x (m).
         x: f64,
-        /// Centre y [m].
+        /// Centre y (m).
         y: f64,
-        /// Radius [m].
+        /// Radius (m).
         r: f64,
     },
-    /// A closed polygon, vertices [m] in order (boxes become polygons).
+    /// A closed polygon, vertices (m) in order (boxes become polygons).
     Polygon(Vec<(f64, f64)>),
-    /// A thin wall from `a` to `b` [m].
+    /// A thin wall from `a` to `b` (m).
     Segment((f64, f64), (f64, f64)),
 }
 
@@ -170,7 +170,7 @@ pub fn box_corners(x: f64, y: f64, yaw: f64, sx: f64, sy: f64) -> Vec<(f64, f64)
 }
 
 impl World {
-    /// A world of circles, each (x, y, r) [m].
+    /// A world of circles, each (x, y, r) (m).
     pub fn of_circles(name: &str, circles: &[(f64, f64, f64)]) -> World {
         World {
             name: name.into(),
@@ -411,7 +411,7 @@ impl World {
         })
     }
 
-    /// Axis-aligned bounds of all obstacles, `(min_x, min_y, max_x, max_y)` [m].
+    /// Axis-aligned bounds of all obstacles, `(min_x, min_y, max_x, max_y)` (m).
     pub fn bounds(&self) -> Option<(f64, f64, f64, f64)> {
         let mut b: Option<(f64, f64, f64, f64)> = None;
         let mut grow = |x0: f64, y0: f64, x1: f64, y1: f64| {
@@ -433,7 +433,7 @@ impl World {
         b
     }
 
-    /// Distance from point (x, y) [m] to the nearest obstacle surface; negative inside a
+    /// Distance from point (x, y) (m) to the nearest obstacle surface; negative inside a
     /// circle or polygon. `+inf` in an empty world.
     ///
     /// The simulation asks this at every step, so a circle is first estimated by a square
@@ -449,7 +449,7 @@ impl World {
     }
 }
 
-/// `best` [m], or the distance from (x, y) to circle `c` = (x, y, r) [m] when that is less:
+/// `best` (m), or the distance from (x, y) to circle `c` = (x, y, r) (m) when that is less:
 /// estimated first by a square root, within a few ulps of libm's `hypot`, and measured by
 /// [`shape_distance`] only when the estimate, less a thousand times its error, is below
 /// `best`.
@@ -466,7 +466,7 @@ fn nearer_circle(best: f64, (cx, cy, r): (f64, f64, f64), x: f64, y: f64) -> f64
     best.min(shape_distance(&Shape::Circle { x: cx, y: cy, r }, x, y))
 }
 
-/// Side of a [`DistanceIndex`]'s grid cells [m]: a query measures the circles of the cells
+/// Side of a [`DistanceIndex`]'s grid cells (m): a query measures the circles of the cells
 /// nearest its point first, and stops at the first ring that cannot hold a nearer one.
 const DISTANCE_CELL_M: f64 = 1.0;
 
@@ -502,7 +502,7 @@ impl DistanceIndex {
         }
     }
 
-    /// [`World::distance`]: from point (x, y) [m] to the nearest obstacle surface; negative
+    /// [`World::distance`]: from point (x, y) (m) to the nearest obstacle surface; negative
     /// inside a circle or polygon, `+inf` in an empty world.
     pub fn distance(&self, x: f64, y: f64) -> f64 {
         let mut best = self

@@ -50,7 +50,7 @@ def slave(path, name):
 def fmu_path() -> str:
     path = pathlib.Path(os.environ.get("KOBUKI_NAVIGATOR_FMU", ROOT / "target" / "fmu" / "KobukiNavigator.fmu"))
     if not path.is_file():
-        pytest.fail(f"{path} is missing: build it with `cargo run --release -p fmu --bin package`")
+        pytest.fail(f"{path} is missing: build it with `cargo run --release -p fmu-packager --bin package`")
     return str(path)
 
 
@@ -58,7 +58,7 @@ def fmu_path() -> str:
 def packager() -> pathlib.Path:
     exe = ROOT / "target" / "release" / "package"
     if not exe.is_file():
-        pytest.fail(f"{exe} is missing: build it with `cargo build --release -p fmu`")
+        pytest.fail(f"{exe} is missing: build it with `cargo build --release -p fmu-packager`")
     return exe
 
 

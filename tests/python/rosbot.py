@@ -43,7 +43,7 @@ class NodeProcess:
 
     def __init__(self, domain, log_dir, args=(), fmu=NAV_FMU):
         if not NODE_EXE.is_file():
-            raise AssertionError(f"{NODE_EXE} is missing: build it with `cargo build --release -p kobuki-ros2`")
+            raise AssertionError(f"{NODE_EXE} is missing: build it with `cargo build --release -p ros2-node`")
         self.log = pathlib.Path(log_dir) / f"node-{domain}.log"
         env = dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_DISTRO="jazzy")
         with open(self.log, "wb") as err:

@@ -30,7 +30,7 @@ PLANT2 = ROOT / "target" / "fmu" / "KobukiPlant.fmu"
 def packaged():
     for p in (NAV3, PLANT3, NAV2, PLANT2):
         if not p.is_file():
-            pytest.fail(f"{p} is missing: build it with `cargo run --release -p fmu --bin package`")
+            pytest.fail(f"{p} is missing: build it with `cargo run --release -p fmu-packager --bin package`")
 
 
 @pytest.mark.parametrize("path", [NAV3, PLANT3], ids=["navigator", "plant"])

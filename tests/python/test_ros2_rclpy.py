@@ -19,7 +19,7 @@ from rosbot import NodeProcess, Robot, Ros
 
 WORLDS = ROOT / "models" / "worlds"
 TUNER = ROOT / "target" / "release" / "tuner"
-# The node's status codes while it brakes (fmu/ros2/src/control.rs).
+# The node's status codes while it brakes (ros2/node/src/control.rs).
 NO_GOAL, SCAN_STALE, ODOM_STALE = 10, 12, 14
 _domains = itertools.count(140)
 

@@ -1,8 +1,8 @@
 //! Helpers shared by the tests of the packaged `KobukiNavigator.fmu`.
 //!
 //! The tests load the artifact a user gets, `target/fmu/KobukiNavigator.fmu` (or the path in
-//! `KOBUKI_NAVIGATOR_FMU`), through the `fmi` crate's importer. The README's test command
-//! builds it first.
+//! `KOBUKI_NAVIGATOR_FMU`), through the `fmi` crate's importer; `fmu_packager::packaged`
+//! packages it from this checkout once per test process.
 
 use std::path::PathBuf;
 use std::sync::{Mutex, Once};
@@ -17,13 +17,7 @@ pub fn fmu_path() -> PathBuf {
     if let Ok(p) = std::env::var("KOBUKI_NAVIGATOR_FMU") {
         return p.into();
     }
-    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../target/fmu/KobukiNavigator.fmu");
-    assert!(
-        p.is_file(),
-        "{} is missing: build it with `cargo run --release -p fmu --bin package`",
-        p.display()
-    );
-    p
+    fmu_packager::packaged::dir().join("KobukiNavigator.fmu")
 }
 
 /// The FMU, unpacked and parsed, with its variables by name.
@@ -216,12 +210,12 @@ impl FmuController<'_> {
         &mut self.inst
     }
 
-    /// The communication time of the next step [s] (after a state restore).
+    /// The communication time of the next step (s) (after a state restore).
     pub fn set_time(&mut self, t_s: f64) {
         self.time_s = t_s;
     }
 
-    /// The communication time of the next step [s].
+    /// The communication time of the next step (s).
     pub fn time(&self) -> f64 {
         self.time_s
     }

@@ -3,8 +3,8 @@
 
 use std::path::Path;
 
-use fmu_tests::{Fmu, FmuController};
 use models::scenario::Scenario;
+use tests::{Fmu, FmuController};
 use tuner::sim::{SimOptions, scenario_params};
 use tuner::{InProcess, simulate};
 

@@ -5,8 +5,8 @@ use std::ffi::{CString, c_char, c_int, c_void};
 use fmi::fmi2::Fmi2Res;
 use fmi::fmi2::instance::Common;
 use fmi::traits::FmiImport;
-use fmu_tests::{Fmu, logged, step};
 use log::Level;
+use tests::{Fmu, logged, step};
 
 #[test]
 fn non_finite_odometry_or_goal_is_a_safe_stop_with_a_warning() {

@@ -3,9 +3,9 @@
 
 use std::f64::consts::PI;
 
-use fmu_tests::{Fmu, step};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use tests::{Fmu, step};
 
 fn wrap(a: f64) -> f64 {
     let mut w = a.rem_euclid(2.0 * PI);

@@ -16,7 +16,7 @@ use tuner::gains::GainsFile;
 use tuner::sim::SimOptions;
 
 fn fmi3_dir() -> PathBuf {
-    fmu_tests::fmu_path().with_file_name("fmi3")
+    tests::fmu_path().with_file_name("fmi3")
 }
 
 fn vr(import: &Fmi3Import, name: &str) -> u32 {
@@ -90,7 +90,7 @@ fn fmi3_and_fmi2_navigators_give_bit_identical_trajectories() {
     assert!(files.len() >= 40, "every shipped scenario and world");
     let scenarios = load_all(&files).unwrap();
     let fmi2 = Backend::Fmu(Box::new(
-        tuner::fmu::FmuBackend::load(&fmu_tests::fmu_path()).unwrap(),
+        tuner::fmu::FmuBackend::load(&tests::fmu_path()).unwrap(),
     ));
     let fmi3 = Backend::Fmu3(Box::new(
         tuner::fmu::Fmu3Backend::load(&fmi3_dir().join("KobukiNavigator.fmu")).unwrap(),

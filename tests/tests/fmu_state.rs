@@ -5,8 +5,8 @@ use std::path::Path;
 
 use fmi::fmi2::instance::{Common, InstanceCS};
 use fmi::traits::FmiStatus;
-use fmu_tests::{Fmu, FmuController, step};
 use models::scenario::Scenario;
+use tests::{Fmu, FmuController, step};
 use tuner::sim::SimOptions;
 use tuner::{Control, Controller, Inputs, SimError, simulate};
 
@@ -88,8 +88,8 @@ fn corrupt_truncated_or_foreign_bytes_are_rejected() {
     ] {
         assert!(i.deserialize_fmu_state(&bad).is_err(), "{what} accepted");
     }
-    assert!(fmu_tests::logged(log::Level::Error, &["checksum"]));
-    assert!(fmu_tests::logged(log::Level::Error, &["version 99"]));
+    assert!(tests::logged(log::Level::Error, &["checksum"]));
+    assert!(tests::logged(log::Level::Error, &["version 99"]));
     // The instance is unharmed and goes on.
     step(&mut i, 0.25, 0.05).unwrap();
     let _ = Common::get_version(&i);

@@ -3,7 +3,7 @@
 
 use fmi::fmi2::instance::Common;
 use fmi::traits::FmiImport;
-use fmu_tests::{Fmu, step};
+use tests::{Fmu, step};
 
 /// Every name of the interface contract (SPEC: "FMU interface").
 const SPEC_NAMES: &[&str] = &[

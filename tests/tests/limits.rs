@@ -5,8 +5,8 @@
 
 use std::path::{Path, PathBuf};
 
-use fmu_tests::{Fmu, FmuController};
 use models::scenario::Scenario;
+use tests::{Fmu, FmuController};
 use tuner::sim::{End, SimOptions};
 use tuner::simulate;
 

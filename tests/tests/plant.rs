@@ -3,7 +3,7 @@
 
 use fmi::fmi2::instance::Common;
 use fmi::traits::FmiStatus;
-use fmu_tests::{Fmu, logged, step};
+use tests::{Fmu, logged, step};
 
 #[test]
 fn the_plant_drives_senses_and_restores_its_state() {

@@ -1,6 +1,6 @@
 //! Eight instances in eight threads give the same results as a sequential run.
 
-use fmu_tests::{Fmu, step};
+use tests::{Fmu, step};
 
 /// A closed loop to a goal that depends on `k`; returns the bits of every wheel speed.
 fn drive(fmu: &Fmu, k: usize) -> Vec<u64> {

@@ -25,7 +25,7 @@ fn in_process_and_fmu_backends_score_identically() {
     // k_rho, k_alpha, k_beta, zeta, eta, q_star.
     let gains = GainsFile::from_values([0.7, 1.9, -0.4, 0.6, 0.4, 1.2]);
     let fmu = Backend::Fmu(Box::new(
-        tuner::fmu::FmuBackend::load(&fmu_tests::fmu_path()).unwrap(),
+        tuner::fmu::FmuBackend::load(&tests::fmu_path()).unwrap(),
     ));
     let opts = SimOptions::default();
     let a = evaluate(&set, &gains, &Backend::InProcess, &opts).unwrap();

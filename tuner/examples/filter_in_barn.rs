@@ -6,8 +6,8 @@
 use std::path::Path;
 use std::time::Instant;
 
-use models::kobuki::Kobuki;
 use models::lidar::{Lidar, LidarSpec};
+use models::plant::Kobuki;
 use models::raycast::RayCaster;
 use models::scenario::Scenario;
 use navigator::filter::FilterStatus;

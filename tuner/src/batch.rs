@@ -69,13 +69,13 @@ pub struct Summary {
     pub barn_runs: usize,
     /// Their mean BARN score.
     pub barn_score_mean: Option<f64>,
-    /// The smallest body–obstacle distance of any run [m]; `None` without an obstacle.
+    /// The smallest body–obstacle distance of any run (m); `None` without an obstacle.
     pub min_clearance_m: Option<f64>,
     /// Runs whose smallest body–obstacle distance fell below `clearance_floor_m`,
     /// collisions included: near collisions, which the cost's near-miss term charges.
     #[serde(default)]
     pub near_collisions: usize,
-    /// The clearance floor the runs were scored with [m].
+    /// The clearance floor the runs were scored with (m).
     #[serde(default = "default_floor")]
     pub clearance_floor_m: f64,
     /// The set's cost J of the runs' costs ([`crate::cost::aggregate`]).
@@ -109,7 +109,7 @@ pub fn failures_text(failures: &BTreeMap<End, usize>) -> String {
 }
 
 impl Summary {
-    /// The summary of `runs`, scored with the clearance floor `floor_m` [m].
+    /// The summary of `runs`, scored with the clearance floor `floor_m` (m).
     pub fn of(runs: &[RunRecord], floor_m: f64) -> Self {
         let n = runs.len();
         let ok = runs.iter().filter(|r| r.metrics.success).count();
@@ -214,9 +214,9 @@ pub enum MergeError {
     Floor {
         /// The shard file.
         path: String,
-        /// Its floor [m].
+        /// Its floor (m).
         found: f64,
-        /// The first shard's [m].
+        /// The first shard's (m).
         expected: f64,
     },
     /// Scenarios missing or repeated.

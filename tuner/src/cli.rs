@@ -91,7 +91,7 @@ pub struct Common {
     /// `eval`.
     #[arg(long, value_name = "K", value_parser = parse_seeds)]
     pub seeds: Option<usize>,
-    /// The clearance floor [m]: a run whose body comes closer to an obstacle is a near
+    /// The clearance floor (m): a run whose body comes closer to an obstacle is a near
     /// collision, counted by `eval` and charged by the cost's near-miss term (as a failure
     /// at a touch). Default 0.05.
     #[arg(long, value_name = "M", value_parser = parse_floor)]
@@ -261,7 +261,7 @@ fn parse_set_replay(text: &str) -> Result<(String, f64), String> {
         .split_once('=')
         .ok_or_else(|| format!("--set `{text}`: expected NAME=VALUE"))?;
     let name = name.trim();
-    if !kobuki_control::control::setting::ALL.contains(&name) {
+    if !ros2_control_loop::control::setting::ALL.contains(&name) {
         return parse_set(text);
     }
     match v.trim().parse::<f64>() {

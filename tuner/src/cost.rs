@@ -33,7 +33,7 @@ use navigator::params::Limits;
 use crate::metrics::Metrics;
 use crate::sim::{End, Trajectory};
 
-/// Body–obstacle distance below which time counts as "close" [m].
+/// Body–obstacle distance below which time counts as "close" (m).
 pub const CLOSE_M: f64 = 0.1;
 /// Weight of the worst scenario in the set's cost.
 pub const WORST_WEIGHT: f64 = 0.25;
@@ -46,7 +46,7 @@ pub const W_TIME: f64 = 1.0;
 /// Weight of the close time / t_opt.
 pub const W_CLOSENESS: f64 = 2.0;
 /// The default clearance floor: the body–obstacle distance below which a run's closest
-/// approach costs, and the run counts as a near collision [m].
+/// approach costs, and the run counts as a near collision (m).
 pub const CLEARANCE_FLOOR_M: f64 = 0.05;
 /// Weight of the near miss (a touch costs as much as a failure).
 pub const W_NEAR_MISS: f64 = 10.0;
@@ -58,10 +58,10 @@ pub const W_POSE_ERROR: f64 = 0.2;
 pub const CAP: f64 = 10.0;
 /// Cap of each half of the pose-error term.
 pub const POSE_CAP: f64 = 5.0;
-/// Heading tolerance of the pose-error term when the scenario gives none [rad].
+/// Heading tolerance of the pose-error term when the scenario gives none (rad).
 pub const HEADING_TOLERANCE_RAD: f64 = 0.1;
 
-/// Speed of the optimal time t_opt [m/s]: the navigator's default `limit.v_max`.
+/// Speed of the optimal time t_opt (m/s): the navigator's default `limit.v_max`.
 pub fn optimal_speed_m_s() -> f64 {
     Limits::default().v_max_m_s
 }
@@ -105,7 +105,7 @@ impl Terms {
     }
 }
 
-/// t_opt of a scenario [s].
+/// t_opt of a scenario (s).
 pub fn optimal_time_s(s: &Scenario) -> f64 {
     let length = match s.barn {
         Some(b) => b.path_length_m,
@@ -132,7 +132,7 @@ fn near_miss(min_clearance_m: f64, floor_m: f64) -> f64 {
     capped((floor_m - min_clearance_m) / floor_m, 1.0)
 }
 
-/// The cost terms of one run, with the clearance floor `floor_m` [m] (> 0).
+/// The cost terms of one run, with the clearance floor `floor_m` (m) (> 0).
 pub fn terms(s: &Scenario, traj: &Trajectory, m: &Metrics, floor_m: f64) -> Terms {
     let t_opt = optimal_time_s(s);
     let close_s = traj

@@ -71,7 +71,7 @@ pub struct Robot {
     pub profile: models::profile::Profile,
     /// The run seeds.
     pub seeds: Vec<u64>,
-    /// The clearance floor of the cost's near-miss term and of the near-collision count [m].
+    /// The clearance floor of the cost's near-miss term and of the near-collision count (m).
     pub clearance_floor_m: f64,
 }
 
@@ -86,7 +86,7 @@ impl Robot {
         }
     }
 
-    /// The same, scored with the clearance floor `floor_m` [m] (> 0).
+    /// The same, scored with the clearance floor `floor_m` (m) (> 0).
     pub fn with_clearance_floor(self, floor_m: f64) -> Self {
         Self {
             clearance_floor_m: floor_m,

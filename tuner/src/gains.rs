@@ -7,12 +7,12 @@
 //!
 //! | z | gain | interval (the Kobuki's defaults) |
 //! |---|---|---|
-//! | z₀ | kρ [1/s] | [0.1, v_max / goal.tolerance] = [0.1, 23.3] |
-//! | z₁ | kα − kρ [1/s] | [0.05, 4] |
-//! | z₂ | kβ [1/s] | [−1.5, −0.001] |
-//! | z₃ | ζ [1] | [0.05, 3] |
-//! | z₄ | η [m³] | [0.0001, 3] |
-//! | z₅ | Q* [m] | [robot.radius + filter.d_safe, 2.5] = [0.478, 2.5] |
+//! | z₀ | kρ (1/s) | [0.1, v_max / goal.tolerance] = [0.1, 23.3] |
+//! | z₁ | kα − kρ (1/s) | [0.05, 4] |
+//! | z₂ | kβ (1/s) | [−1.5, −0.001] |
+//! | z₃ | ζ (1) | [0.05, 3] |
+//! | z₄ | η (m³) | [0.0001, 3] |
+//! | z₅ | Q* (m) | [robot.radius + filter.d_safe, 2.5] = [0.478, 2.5] |
 //!
 //! The polar law's stability conditions (kρ > 0, kβ < 0, kα > kρ) therefore hold at every
 //! point, by the transform, not by a penalty: kα is searched as the margin kα − kρ.
@@ -90,10 +90,10 @@ pub struct Coordinate {
     pub margin: bool,
 }
 
-/// The smallest η of the default box [m³]: the repulsive field may be all but off, never
+/// The smallest η of the default box (m³): the repulsive field may be all but off, never
 /// off (η > 0).
 pub const ETA_MIN: f64 = 1e-4;
-/// The kβ nearest 0 of the default box [1/s]: the final-heading term may be all but off,
+/// The kβ nearest 0 of the default box (1/s): the final-heading term may be all but off,
 /// never off or reversed (kβ < 0).
 pub const K_BETA_MAX: f64 = -1e-3;
 

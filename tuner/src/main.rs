@@ -320,7 +320,7 @@ fn tune_cmd(args: TuneArgs) -> Result<()> {
     let base_fmu = common.fmu_path();
     if !base_fmu.is_file() {
         bail!(
-            "{}: the packaged FMU is needed for the tuned FMU: run `cargo run --release -p fmu --bin package` first",
+            "{}: the packaged FMU is needed for the tuned FMU: run `cargo run --release -p fmu-packager --bin package` first",
             base_fmu.display()
         );
     }
@@ -568,7 +568,7 @@ fn replay_cmd(args: ReplayArgs) -> Result<()> {
     let report = match args.backend {
         BackendName::InProcess => tuner::replay::replay(
             &rec,
-            kobuki_control::inprocess::InProcess::new,
+            ros2_control_loop::inprocess::InProcess::new,
             &overrides,
             Some(&out),
         )?,
@@ -578,7 +578,7 @@ fn replay_cmd(args: ReplayArgs) -> Result<()> {
             tuner::replay::replay(
                 &rec,
                 |p| {
-                    kobuki_control::fmu::FmuNavigator::load(&fmu, "replay", p.to_vec())
+                    ros2_control_loop::fmu::FmuNavigator::load(&fmu, "replay", p.to_vec())
                         .map_err(|e| format!("{e:#}"))
                 },
                 &overrides,

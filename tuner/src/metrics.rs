@@ -16,28 +16,28 @@ pub struct Metrics {
     pub collision: bool,
     /// How the run ended.
     pub end: End,
-    /// Time of the end of the run [s].
+    /// Time of the end of the run (s).
     #[serde(deserialize_with = "crate::batch::nan_if_null")]
     pub time_s: f64,
-    /// Length of the true path [m].
+    /// Length of the true path (m).
     #[serde(deserialize_with = "crate::batch::nan_if_null")]
     pub path_length_m: f64,
-    /// Smallest distance from the robot's edge to an obstacle [m] (inf without obstacles).
+    /// Smallest distance from the robot's edge to an obstacle (m) (inf without obstacles).
     #[serde(deserialize_with = "crate::batch::nan_if_null")]
     pub min_clearance_m: f64,
-    /// Final distance to the goal position [m].
+    /// Final distance to the goal position (m).
     #[serde(deserialize_with = "crate::batch::nan_if_null")]
     pub final_position_error_m: f64,
-    /// Final |heading error| [rad].
+    /// Final |heading error| (rad).
     #[serde(deserialize_with = "crate::batch::nan_if_null")]
     pub final_heading_error_rad: f64,
-    /// Mean |Δv|/Δt over the run [m/s²].
+    /// Mean |Δv|/Δt over the run (m/s²).
     #[serde(deserialize_with = "crate::batch::nan_if_null")]
     pub mean_abs_accel_m_s2: f64,
-    /// Mean |Δω|/Δt over the run [rad/s²].
+    /// Mean |Δω|/Δt over the run (rad/s²).
     #[serde(deserialize_with = "crate::batch::nan_if_null")]
     pub mean_abs_angular_accel_rad_s2: f64,
-    /// Time with status 2 (stuck) [s].
+    /// Time with status 2 (stuck) (s).
     #[serde(deserialize_with = "crate::batch::nan_if_null")]
     pub stuck_time_s: f64,
     /// The navigator's last status code.

@@ -32,11 +32,11 @@ use ros2_msgs::msgs::{
 
 use crate::sim::Sample;
 
-/// The rate of the navigator's markers [Hz] (the control rate is a multiple of it).
+/// The rate of the navigator's markers (Hz) (the control rate is a multiple of it).
 pub const MARKERS_HZ: f64 = 5.0;
 /// The frame of every pose.
 pub const FRAME: &str = "odom";
-/// The recording's chunk size [bytes].
+/// The recording's chunk size (bytes).
 const CHUNK_BYTES: u64 = 1 << 20;
 
 /// The channels, in the order they are added (the module docs' table).
@@ -195,7 +195,7 @@ impl Recorder {
             .iter()
             .map(|row| (row.name.to_string(), format!("{:?}", row.value(params))))
             .collect();
-        writer.metadata(kobuki_control::recording::PARAMETERS, entries)?;
+        writer.metadata(ros2_control_loop::recording::PARAMETERS, entries)?;
         Ok(Self {
             writer,
             channels,

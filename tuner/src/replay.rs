@@ -1,7 +1,7 @@
 //! `tuner replay`: a recording's inputs fed back through the navigator at the recorded tick
 //! times, and the commands compared with the recorded ones.
 //!
-//! The replay runs the node's own control tick ([`kobuki_control::control::Control`]): the
+//! The replay runs the node's own control tick ([`ros2_control_loop::control::Control`]): the
 //! newest scan, odometry and goal a tick took, their freshness, the brake, one navigator
 //! step. So a recording of `kobuki-navigator-node --record` replays bit for bit against the
 //! FMU it was made with:
@@ -22,9 +22,9 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 use crate::recording::Topic;
-use kobuki_control::control::{Config, Control, Navigator, Output};
-use kobuki_control::recording;
 use ros2_bag::{BagError, BagWriter, Recorded, Recording};
+use ros2_control_loop::control::{Config, Control, Navigator, Output};
+use ros2_control_loop::recording;
 use ros2_msgs::msgs::{
     Float64, Int32, LaserScan, Odometry, ParameterEvent, PoseStamped, Twist, type_name,
 };
@@ -47,9 +47,9 @@ pub enum ReplayError {
 /// Where one tick's replayed command first differs from the recorded one.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Difference {
-    /// The tick's control clock [s].
+    /// The tick's control clock (s).
     pub t_s: f64,
-    /// The recorded command (v [m/s], ω [rad/s]) and status.
+    /// The recorded command (v (m/s), ω (rad/s)) and status.
     pub recorded: (f64, f64, i32),
     /// The replayed command and status.
     pub replayed: (f64, f64, i32),
@@ -66,7 +66,7 @@ pub struct Report {
     pub differing: usize,
     /// The first of them.
     pub first: Option<Difference>,
-    /// The largest |Δv| [m/s] and |Δω| [rad/s] over the compared ticks.
+    /// The largest |Δv| (m/s) and |Δω| (rad/s) over the compared ticks.
     pub max_abs_diff: (f64, f64),
     /// True when the ticks came from the tick channel; false when from the commands' times.
     pub tick_channel: bool,
@@ -303,7 +303,7 @@ struct Tick {
 /// The replay's output file: the writer, the command and status channels.
 type Out = (BagWriter, u16, u16);
 
-/// One tick at `t_s` [s] with the inputs taken since the last one, in the node's order.
+/// One tick at `t_s` (s) with the inputs taken since the last one, in the node's order.
 fn run_tick<N: Navigator>(
     t_s: f64,
     log_ns: u64,
@@ -489,7 +489,7 @@ pub const REPLAY_PARAMETERS: &str = "kobuki_navigator.replay_parameters";
 mod tests {
     use super::*;
     use crate::recording::testing;
-    use kobuki_control::inprocess::InProcess as Replayed;
+    use ros2_control_loop::inprocess::InProcess as Replayed;
 
     #[test]
     fn a_simulated_run_replays_within_rounding_and_other_gains_command_otherwise() {

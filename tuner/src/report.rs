@@ -30,17 +30,17 @@ pub enum ReportError {
     File(#[from] FileError),
     /// The tuned FMU or the SSP archive.
     #[error(transparent)]
-    Package(#[from] fmu::package::PackageError),
+    Package(#[from] fmu_packager::package::PackageError),
     /// The tuned FMU's start values.
     #[error(transparent)]
-    Config(#[from] fmu::adapters::ConfigError),
+    Config(#[from] fmu_packager::adapters::ConfigError),
     /// The plant FMU that the tuned SSP archive holds.
     #[error(
-        "{source} (the plant FMU is packaged beside the navigator by `cargo run --release -p fmu --bin package`)"
+        "{source} (the plant FMU is packaged beside the navigator by `cargo run --release -p fmu-packager --bin package`)"
     )]
     PlantFmu {
         /// What failed.
-        source: fmu::package::PackageError,
+        source: fmu_packager::package::PackageError,
     },
     /// A picture.
     #[error(transparent)]
@@ -62,7 +62,7 @@ pub enum ReportError {
 pub fn ssv(
     g: &GainsFile,
     overrides: &[(String, f64)],
-) -> Result<String, fmu::package::PackageError> {
+) -> Result<String, fmu_packager::package::PackageError> {
     let named = NAMES.iter().map(|n| n.to_string()).zip(g.values());
     let rows: Vec<_> = named
         .chain(overrides.iter().cloned())
@@ -71,7 +71,7 @@ pub fn ssv(
             (name, v, u)
         })
         .collect();
-    fmu::ssp::parameter_set("KobukiNavigator tuned gains", &rows)
+    fmu_packager::ssp::parameter_set("KobukiNavigator tuned gains", &rows)
 }
 
 /// The node's name in `ros2_params.yaml`: the ROS 2 node's default name.
@@ -128,7 +128,7 @@ pub struct Tuned<'a> {
     pub robot: &'a Robot,
     /// The `--set` parameters of every run: the tuned FMU and SSP carry them too.
     pub overrides: &'a [(String, f64)],
-    /// Wall time of the whole run [s].
+    /// Wall time of the whole run (s).
     pub wall_s: f64,
     /// Threads of the rayon pool.
     pub threads: usize,
@@ -178,18 +178,31 @@ pub fn write_outputs(dir: &Path, base_fmu: &Path, t: &Tuned<'_>) -> Result<(), R
         &dir.join("ros2_params.yaml"),
         ros2_params(&starts).as_bytes(),
     )?;
-    let cfg = fmu::Config { beams, starts };
-    let tuned = fmu::package::write_configured_fmu(base_fmu, dir, fmu::Standard::Fmi2, &cfg)?;
-    // Its FMI 3.0 twin, with the same gains, in `fmi3/`.
-    fmu::package::write_configured_fmu(base_fmu, dir, fmu::Standard::Fmi3, &cfg)?;
-    // The system with the tuned navigator and the plant packaged beside the base FMU.
-    let plant_fmu =
-        base_fmu.with_file_name(format!("{}.fmu", fmu::adapters::plant::MODEL_IDENTIFIER));
-    fmu::package::write_ssp_from(
-        (&fmu::adapters::navigator::LAYOUT.configured(&cfg)?, &tuned),
-        (&fmu::adapters::plant::description(beams), &plant_fmu),
+    let cfg = fmu_packager::Config { beams, starts };
+    let tuned = fmu_packager::package::write_configured_fmu(
+        base_fmu,
         dir,
-        &fmu::ssp::Setup::fig4(cfg.starts.clone()),
+        fmu_packager::Standard::Fmi2,
+        &cfg,
+    )?;
+    // Its FMI 3.0 twin, with the same gains, in `fmi3/`.
+    fmu_packager::package::write_configured_fmu(base_fmu, dir, fmu_packager::Standard::Fmi3, &cfg)?;
+    // The system with the tuned navigator and the plant packaged beside the base FMU.
+    let plant_fmu = base_fmu.with_file_name(format!(
+        "{}.fmu",
+        fmu_packager::adapters::plant::MODEL_IDENTIFIER
+    ));
+    fmu_packager::package::write_ssp_from(
+        (
+            &fmu_packager::adapters::navigator::LAYOUT.configured(&cfg)?,
+            &tuned,
+        ),
+        (
+            &fmu_packager::adapters::plant::description(beams),
+            &plant_fmu,
+        ),
+        dir,
+        &fmu_packager::ssp::Setup::fig4(cfg.starts.clone()),
     )
     .map_err(|source| ReportError::PlantFmu { source })?;
 

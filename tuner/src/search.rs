@@ -118,7 +118,7 @@ impl Solver {
 pub struct Budget {
     /// Cost evaluations (each one runs the whole scenario set).
     pub evaluations: usize,
-    /// Wall time [s], if limited.
+    /// Wall time (s), if limited.
     pub wall_s: Option<f64>,
 }
 

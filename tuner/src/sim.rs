@@ -7,8 +7,8 @@
 //! plant advances by h in its own sub-steps with those wheel speeds held, or, with a
 //! latency of L periods, with the wheel speeds commanded L periods earlier (zero before).
 
-use models::kobuki::{Kobuki, KobukiParams};
 use models::lidar::{Lidar, LidarSpec};
+use models::plant::{Kobuki, KobukiParams};
 use models::profile::{CommandDelay, Profile};
 use models::raycast::RayCaster;
 use models::scenario::Scenario;
@@ -238,15 +238,15 @@ pub fn scenario_params(
 /// One recorded control period.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Sample {
-    /// Time [s].
+    /// Time (s).
     pub t_s: f64,
-    /// True pose (x, y [m], θ [rad]).
+    /// True pose (x, y (m), θ (rad)).
     pub pose: (f64, f64, f64),
     /// Odometry pose.
     pub odom: (f64, f64, f64),
     /// The controller's answer at this time.
     pub control: Control,
-    /// Distance from the robot's edge to the nearest obstacle [m]; negative: collision.
+    /// Distance from the robot's edge to the nearest obstacle (m); negative: collision.
     pub clearance_m: f64,
 }
 
@@ -318,13 +318,13 @@ pub fn simulate(
 }
 
 /// What [`simulate_observed`] calls after each control period: its sample, the ranges the
-/// controller got [m], whether the lidar took them in this period (else they are held from
+/// controller got (m), whether the lidar took them in this period (else they are held from
 /// an earlier one), and the controller.
 pub type Observer<'a> =
     dyn FnMut(&Sample, &[f64], bool, &dyn Controller) -> Result<(), SimError> + 'a;
 
 /// [`simulate`], calling `observe` after each control period with its sample, the ranges the
-/// controller got [m], whether they are a new scan, and the controller; an error from it
+/// controller got (m), whether they are a new scan, and the controller; an error from it
 /// stops the run.
 pub fn simulate_observed(
     scenario: &Scenario,

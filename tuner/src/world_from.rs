@@ -24,16 +24,16 @@ use crate::replay::{Channels, ReplayError, recorded_parameter};
 /// How the world is made.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Options {
-    /// The cell size [m], > 0.
+    /// The cell size (m), > 0.
     pub resolution_m: f64,
     /// Points a cell needs to be an obstacle, ≥ 1.
     pub min_hits: usize,
-    /// The body radius whose footprint at each recorded pose is free [m]; `None`: the
+    /// The body radius whose footprint at each recorded pose is free (m); `None`: the
     /// recording's `robot.radius`, or the Kobuki's.
     pub robot_radius_m: Option<f64>,
-    /// The scenario's position tolerance [m].
+    /// The scenario's position tolerance (m).
     pub position_tolerance_m: f64,
-    /// The scenario's time limit [s]; `None`: twice the recording's duration, at least 60 s.
+    /// The scenario's time limit (s); `None`: twice the recording's duration, at least 60 s.
     pub time_limit_s: Option<f64>,
 }
 
@@ -52,13 +52,13 @@ impl Default for Options {
 /// A world made from a recording.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Made {
-    /// The obstacles: (x [m], y [m], r [m]) in the odometry frame.
+    /// The obstacles: (x (m), y (m), r (m)) in the odometry frame.
     pub circles: Vec<(f64, f64, f64)>,
-    /// The first recorded odometry pose (x [m], y [m], θ [rad]).
+    /// The first recorded odometry pose (x (m), y (m), θ (rad)).
     pub start: (f64, f64, f64),
     /// The last recorded goal.
     pub goal: (f64, f64, f64),
-    /// The recording's duration, first to last odometry stamp [s].
+    /// The recording's duration, first to last odometry stamp (s).
     pub duration_s: f64,
     /// Scans placed.
     pub scans: usize,

@@ -1,7 +1,7 @@
 //! What each binary links, from its dependency tree:
 //!
 //! - the main job needs nothing but a Rust toolchain: the default trees of its binaries
-//!   (`fmu`'s packager, `tuner`) hold no crate that needs a system package. `fmi-sys` runs
+//!   (`fmu-packager`, `tuner`) hold no crate that needs a system package. `fmi-sys` runs
 //!   bindgen, which needs libclang; it belongs to the `fmu-backend` feature only;
 //! - the ROS 2 node runs on a robot: it links the navigator FMU's importer and ROS 2, and
 //!   nothing of the tuner.
@@ -49,7 +49,7 @@ fn default_tree(package: &str) -> Vec<String> {
 
 #[test]
 fn the_main_jobs_default_trees_need_no_system_package() {
-    for package in ["tuner", "fmu"] {
+    for package in ["tuner", "fmu-packager"] {
         let tree = default_tree(package);
         assert!(
             tree.iter().any(|c| c == package),
@@ -77,7 +77,7 @@ fn the_fmus_shared_library_links_no_packaging_code() {
             "fmu-adapters depends on {name}: {tree:?}"
         );
     }
-    assert!(default_tree("fmu").iter().any(|c| c == "zip"));
+    assert!(default_tree("fmu-packager").iter().any(|c| c == "zip"));
 }
 
 #[test]
@@ -95,8 +95,8 @@ fn the_fmu_backend_feature_does_pull_the_importer() {
 
 #[test]
 fn the_node_links_the_importer_and_ros_2_and_nothing_of_the_tuner() {
-    let tree = default_tree("kobuki-ros2");
-    for needed in ["kobuki-ros2", "fmu-importer", "fmi", "ros2-client", "clap"] {
+    let tree = default_tree("ros2-node");
+    for needed in ["ros2-node", "fmu-importer", "fmi", "ros2-client", "clap"] {
         assert!(
             tree.iter().any(|c| c == needed),
             "the node's tree lacks {needed}: {tree:?}"
@@ -115,9 +115,9 @@ const LAYERS: [&[&str]; 6] = [
     &["kobuki", "state-codec", "ros2-msgs"],
     &["navigator", "models", "fmi-shell", "ros2-bag"],
     &["fmu-adapters", "fmu-importer"],
-    &["fmu", "kobuki-control"],
-    &["tuner", "kobuki-ros2"],
-    &["fmu-tests"],
+    &["fmu-packager", "ros2-control-loop"],
+    &["tuner", "ros2-node"],
+    &["tests"],
 ];
 
 #[test]

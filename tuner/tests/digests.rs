@@ -6,8 +6,7 @@
 //! A change that is meant to change behaviour records new digests, in a commit of its own:
 //! `KOBUKI_RECORD_DIGESTS=1 cargo test --release -p tuner --test digests`.
 //!
-//! Needs the packaged FMUs (`cargo run --release -p fmu --bin package`), as the README's test
-//! command builds them.
+//! The FMUs' digests are of this checkout's, which `fmu_packager::packaged` packages first.
 
 use std::collections::BTreeMap;
 use std::io::Read;
@@ -37,6 +36,8 @@ fn fnv(bytes: &[u8]) -> String {
 
 /// `kind name` → digest of everything this test pins.
 fn digests() -> BTreeMap<String, String> {
+    // `tune` below writes its tuned FMUs from the packaged ones.
+    let fmus = fmu_packager::packaged::dir();
     let mut out = BTreeMap::new();
     let r = root();
     let files = expand(&[r.join("models/scenarios"), r.join("models/worlds/barn")]).unwrap();
@@ -81,9 +82,8 @@ fn digests() -> BTreeMap<String, String> {
         "fmi3/KobukiNavigator",
         "fmi3/KobukiPlant",
     ] {
-        let path = r.join(format!("target/fmu/{fmu}.fmu"));
-        let file = std::fs::File::open(&path)
-            .unwrap_or_else(|e| panic!("{}: {e}: package the FMUs first", path.display()));
+        let path = fmus.join(format!("{fmu}.fmu"));
+        let file = std::fs::File::open(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
         let mut zip = zip::ZipArchive::new(file).unwrap();
         let mut xml = Vec::new();
         zip.by_name("modelDescription.xml")

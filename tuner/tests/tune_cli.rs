@@ -2,14 +2,16 @@
 //! consistent, shards merge into the whole, and bad input gets an error that names the file,
 //! the line and the field, without touching earlier outputs.
 //!
-//! Needs the packaged FMU (`cargo run --release -p fmu --bin package`), as the README's test
-//! command builds it.
+//! `tune` writes its tuned FMUs from the packaged ones, which `fmu_packager::packaged`
+//! packages from this checkout first.
 
 use std::io::Read;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
+/// `tuner ARGS...`, with the packaged FMUs in place for the tuned ones it writes.
 fn tuner(args: &[&str]) -> Output {
+    fmu_packager::packaged::dir();
     Command::new(env!("CARGO_BIN_EXE_tuner"))
         .args(args)
         .output()

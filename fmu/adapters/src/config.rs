@@ -205,7 +205,7 @@ pub struct Layout<R> {
     pub model_identifier: &'static str,
     /// The model's description in the XML.
     pub description: &'static str,
-    /// The default experiment's stop time [s]; it starts at 0 with steps of 0.05 s.
+    /// The default experiment's stop time (s); it starts at 0 with steps of 0.05 s.
     pub stop_time_s: f64,
     /// The file in `resources/`, e.g. `navigator.cfg`.
     pub file: &'static str,

@@ -5,7 +5,7 @@
 //! The shared library built from this crate exports every FMI 2.0 common and
 //! Co-Simulation function for both models; each `.fmu` carries a copy named after its
 //! `modelIdentifier`, and `fmi2Instantiate` picks the model by GUID. It links no packaging
-//! code: the packager (`cargo run --release -p fmu --bin package`) is the `fmu` crate, and
+//! code: the packager (`cargo run --release -p fmu-packager --bin package`) is the `fmu-packager` crate, and
 //! writes each XML from the same variable tables the binary uses.
 
 pub mod config;

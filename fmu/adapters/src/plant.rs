@@ -1,7 +1,7 @@
 //! The Kobuki plant as an FMI model for the generic shell: `KobukiPlant.fmu`.
 //!
 //! Its variables mirror the navigator's in the other direction, so the two connect name to
-//! name: inputs `wheel.left`, `wheel.right` [rad/s]; outputs `odom.*`, `lidar.range[i]`,
+//! name: inputs `wheel.left`, `wheel.right` (rad/s); outputs `odom.*`, `lidar.range[i]`,
 //! plus the true pose `pose.*`, `collision` and `clearance`. The world is the file named by
 //! the `world.file` parameter (absolute, or relative to the FMU's `resources/`), or
 //! `resources/world.toml` when the parameter is empty; without either, the world is empty.
@@ -15,8 +15,8 @@ use fmi_shell::variables::{
 };
 use fmi_shell::{Description, Error, Model, Report, Store};
 
-use models::kobuki::{Kobuki, KobukiParams};
 use models::lidar::{Lidar, LidarSpec};
+use models::plant::{Kobuki, KobukiParams};
 use models::profile::{CommandDelay, Profile};
 use models::raycast::RayCaster;
 use models::world::{DistanceIndex, World};
@@ -398,7 +398,7 @@ pub struct PlantFmu {
     world_source: Option<PathBuf>,
     /// True once [`PlantFmu::configure`] ran.
     configured: bool,
-    /// What a beam with no return reads [m] (`lidar.no_return`).
+    /// What a beam with no return reads (m) (`lidar.no_return`).
     no_return_m: f64,
     /// The world, for the clearance.
     nearest: Arc<DistanceIndex>,

@@ -1,21 +1,21 @@
 //! Planar geometry in nalgebra's types (ROS REP 103: x forward, y left, angles
-//! counter-clockwise positive): positions are [`Point2`] [m], directions and forces
-//! [`Vector2`], poses [`Pose2`], an [`Isometry2`]: a translation [m] and a rotation, read as
-//! the heading θ [rad] in (−π, π].
+//! counter-clockwise positive): positions are [`Point2`] (m), directions and forces
+//! [`Vector2`], poses [`Pose2`], an [`Isometry2`]: a translation (m) and a rotation, read as
+//! the heading θ (rad) in (−π, π].
 
 use std::f64::consts::PI;
 
 pub use nalgebra::{Isometry2, Point2, UnitComplex, Vector2};
 
-/// A pose in the plane: nalgebra's isometry (translation x, y [m]; rotation θ [rad]).
+/// A pose in the plane: nalgebra's isometry (translation x, y (m); rotation θ (rad)).
 pub type Pose2 = Isometry2<f64>;
 
-/// The pose at x, y [m] with heading θ [rad].
+/// The pose at x, y (m) with heading θ (rad).
 pub fn pose2(x: f64, y: f64, theta: f64) -> Pose2 {
     Isometry2::new(Vector2::new(x, y), theta)
 }
 
-/// The pose at x, y [m] whose rotation is the unit complex number re + i·im, as FMU states
+/// The pose at x, y (m) whose rotation is the unit complex number re + i·im, as FMU states
 /// store poses, so that they read back bit for bit; `None` when re + i·im is not of unit
 /// length (to 1e-9), NaN included.
 pub fn pose_from_complex(x: f64, y: f64, re: f64, im: f64) -> Option<Pose2> {
@@ -29,13 +29,13 @@ pub fn pose_from_complex(x: f64, y: f64, re: f64, im: f64) -> Option<Pose2> {
 
 /// What the navigator reads of a pose.
 pub trait Planar {
-    /// x position [m].
+    /// x position (m).
     fn x(&self) -> f64;
-    /// y position [m].
+    /// y position (m).
     fn y(&self) -> f64;
-    /// Heading [rad], in (−π, π].
+    /// Heading (rad), in (−π, π].
     fn theta(&self) -> f64;
-    /// The position [m].
+    /// The position (m).
     fn position(&self) -> Point2<f64>;
     /// True when translation and rotation are finite.
     fn is_finite(&self) -> bool;
@@ -74,7 +74,7 @@ impl Planar for Pose2 {
     }
 }
 
-/// Direction angle of a vector, atan2(y, x), in (−π, π] [rad].
+/// Direction angle of a vector, atan2(y, x), in (−π, π] (rad).
 pub fn direction(v: Vector2<f64>) -> f64 {
     v.y.atan2(v.x)
 }
@@ -84,7 +84,7 @@ pub fn finite(v: Vector2<f64>) -> bool {
     v.x.is_finite() && v.y.is_finite()
 }
 
-/// Wraps an angle [rad] into (−π, π].
+/// Wraps an angle (rad) into (−π, π].
 pub fn wrap_angle(a: f64) -> f64 {
     if a > -PI && a <= PI {
         return a;

@@ -135,43 +135,43 @@ macro_rules! ports {
 
 #[rustfmt::skip]
 ports! {
-    /// `odom.x` [m].
+    /// `odom.x` (m).
     ODOM_X = row("odom.x", At(0), M, "Odometry x position in the world frame [m]; non-finite: safe stop", Pose(0));
-    /// `odom.y` [m].
+    /// `odom.y` (m).
     ODOM_Y = row("odom.y", At(1), M, "Odometry y position in the world frame [m]; non-finite: safe stop", Pose(1));
-    /// `odom.theta` [rad].
+    /// `odom.theta` (rad).
     ODOM_THETA = row("odom.theta", At(2), RAD, "Odometry heading, counter-clockwise from world x [rad]; non-finite: safe stop", Pose(2));
-    /// `goal.x` [m].
+    /// `goal.x` (m).
     GOAL_X = row("goal.x", At(3), M, "Goal x position in the world frame [m]; non-finite: safe stop", Pose(3));
-    /// `goal.y` [m].
+    /// `goal.y` (m).
     GOAL_Y = row("goal.y", At(4), M, "Goal y position in the world frame [m]; non-finite: safe stop", Pose(4));
-    /// `goal.theta` [rad].
+    /// `goal.theta` (rad).
     GOAL_THETA = row("goal.theta", At(5), RAD, "Goal heading [rad]; non-finite: safe stop", Pose(5));
-    /// `lidar.range`, one Real per beam [m] (`lidar.range[1]` … in FMI 2.0).
+    /// `lidar.range`, one Real per beam (m) (`lidar.range[1]` … in FMI 2.0).
     LIDAR_RANGE = row("lidar.range", At(SCAN_FIRST), M, "Lidar range of this beam [m]; inf, NaN, 0, or outside [range_min, range_max]: no return", Scan);
-    /// `wheel.left` [rad/s].
+    /// `wheel.left` (rad/s).
     WHEEL_LEFT = row("wheel.left", AfterScan(0), RAD_S, "Left wheel angular speed command, positive forward [rad/s]", Real(|_, o| o.wheels.left_rad_s));
-    /// `wheel.right` [rad/s].
+    /// `wheel.right` (rad/s).
     WHEEL_RIGHT = row("wheel.right", AfterScan(1), RAD_S, "Right wheel angular speed command, positive forward [rad/s]", Real(|_, o| o.wheels.right_rad_s));
-    /// `cmd.v` [m/s].
+    /// `cmd.v` (m/s).
     CMD_V = row("cmd.v", AfterScan(2), M_S, "Linear speed after the velocity filter [m/s]", Real(|_, o| o.command.v_m_s));
-    /// `cmd.omega` [rad/s].
+    /// `cmd.omega` (rad/s).
     CMD_OMEGA = row("cmd.omega", AfterScan(3), RAD_S, "Angular speed after the velocity filter [rad/s]", Real(|_, o| o.command.omega_rad_s));
-    /// `polar.v` [m/s].
+    /// `polar.v` (m/s).
     POLAR_V = row("polar.v", AfterScan(4), M_S, "Polar law linear speed v = k_rho*rho, before the filter [m/s]", Real(|_, o| o.polar_command.v_m_s));
-    /// `polar.omega` [rad/s].
+    /// `polar.omega` (rad/s).
     POLAR_OMEGA = row("polar.omega", AfterScan(5), RAD_S, "Polar law angular speed k_alpha*alpha + k_beta*beta, before the filter [rad/s]", Real(|_, o| o.polar_command.omega_rad_s));
-    /// `polar.rho` [m].
+    /// `polar.rho` (m).
     POLAR_RHO = row("polar.rho", AfterScan(6), M, "Distance to the current target, eq. 1 [m]", Real(|_, o| o.polar.rho_m));
-    /// `polar.alpha` [rad].
+    /// `polar.alpha` (rad).
     POLAR_ALPHA = row("polar.alpha", AfterScan(7), RAD, "Bearing of the target relative to the heading, eq. 2 [rad]", Real(|_, o| o.polar.alpha_rad));
-    /// `polar.beta` [rad].
+    /// `polar.beta` (rad).
     POLAR_BETA = row("polar.beta", AfterScan(8), RAD, "Target heading minus the bearing, eq. 3 [rad]", Real(|_, o| o.polar.beta_rad));
-    /// `mid.x` [m].
+    /// `mid.x` (m).
     MID_X = row("mid.x", AfterScan(9), M, "Current target x: a middle goal, or the goal itself [m]", Real(|_, o| o.target.x()));
-    /// `mid.y` [m].
+    /// `mid.y` (m).
     MID_Y = row("mid.y", AfterScan(10), M, "Current target y [m]", Real(|_, o| o.target.y()));
-    /// `mid.theta` [rad].
+    /// `mid.theta` (rad).
     MID_THETA = row("mid.theta", AfterScan(11), RAD, "Current target heading [rad]", Real(|_, o| o.target.theta()));
     /// `apf.force.x`, the total force.
     APF_FORCE_X = row("apf.force.x", AfterScan(12), M, "Total force -grad(U_att + U_rep), world x [m]", Real(|_, o| o.field.total().x));
@@ -185,7 +185,7 @@ ports! {
     APF_REPULSIVE_X = row("apf.repulsive.x", AfterScan(16), M, "Repulsive force summed over obstacle clusters within q_star, world x [m]", Real(|_, o| o.field.repulsive.x));
     /// `apf.repulsive.y`.
     APF_REPULSIVE_Y = row("apf.repulsive.y", AfterScan(17), M, "Repulsive force, world y [m]", Real(|_, o| o.field.repulsive.y));
-    /// `obstacle.distance` [m]; `lidar.range_max` before the first step.
+    /// `obstacle.distance` (m); `lidar.range_max` before the first step.
     OBSTACLE_DISTANCE = row("obstacle.distance", AfterScan(18), M, "Distance from the base origin to the nearest valid return, or lidar.range_max without one [m]", Real(|_, o| o.obstacle_distance_m));
     /// `obstacle.clusters`.
     OBSTACLE_CLUSTERS = row("obstacle.clusters", AfterScan(19), None, "Number of obstacle clusters in the last scan", Integer(|n, _| n.obstacles().len() as i32));
@@ -197,13 +197,13 @@ ports! {
     FILTER_STATUS = row("filter.status", AfterScan(59), None, "0 passed through, 1 solved, 2 a row relaxed (safety kept over the acceleration limits), 3 solver failure: braking, 4 filter disabled", Integer(|_, o| o.filter_status as i32));
     /// `filter.slack`, beside `filter.status`.
     FILTER_SLACK = row("filter.slack", AfterScan(60), None, "Largest slack of the QP filter's solve; non-zero: a row was relaxed", Real(|_, o| o.filter_slack));
-    /// `obstacle.x[k]` [m].
+    /// `obstacle.x[k]` (m).
     OBSTACLE_X = row("obstacle.x", AfterScan(74), M, "World x of the obstacle points of the APF (of each cluster the return nearest to the base), nearest first, for the first min(obstacle.clusters, 16); 0 past them [m]", RealArray(OBSTACLES_OUT, |n, _, v| obstacle_coordinates(n, 0, v)));
-    /// `obstacle.y[k]` [m].
+    /// `obstacle.y[k]` (m).
     OBSTACLE_Y = row("obstacle.y", AfterScan(74 + OBSTACLES_OUT as u32), M, "World y of the APF's obstacle points, as obstacle.x [m]", RealArray(OBSTACLES_OUT, |n, _, v| obstacle_coordinates(n, 1, v)));
-    /// `plan.x[k]` [m].
+    /// `plan.x[k]` (m).
     PLAN_X = row("plan.x", AfterScan(74 + 2 * OBSTACLES_OUT as u32), M, "While escaping: world x of the planned path, the middle goal then the descent of the navigation function to the goal, one point per 0.25 m, for the first plan.points; 0 past them [m]", RealArray(PLAN_OUT, |n, o, v| plan_coordinates(n, o, 0, v)));
-    /// `plan.y[k]` [m].
+    /// `plan.y[k]` (m).
     PLAN_Y = row("plan.y", AfterScan(74 + 2 * OBSTACLES_OUT as u32 + PLAN_OUT as u32), M, "While escaping: world y of the planned path, as plan.x [m]", RealArray(PLAN_OUT, |n, o, v| plan_coordinates(n, o, 1, v)));
     /// `plan.points`.
     PLAN_POINTS = row("plan.points", AfterScan(74 + 2 * OBSTACLES_OUT as u32 + 2 * PLAN_OUT as u32), None, "Points of the planned path in plan.x and plan.y: 0 unless escaping (status.code 4)", Integer(|n, o| plan_count(n, o) as i32));
@@ -213,7 +213,7 @@ ports! {
 pub const OBSTACLES_OUT: usize = 16;
 /// The points `plan.x`/`plan.y` hold.
 pub const PLAN_OUT: usize = 32;
-/// The spacing of the planned path's points [m].
+/// The spacing of the planned path's points (m).
 pub const PLAN_SPACING_M: f64 = 0.25;
 
 /// Coordinate `axis` (0 x, 1 y) of the nearest [`OBSTACLES_OUT`] obstacle points, nearest
@@ -274,13 +274,13 @@ pub const GOAL_INPUTS: [Port; 3] = [GOAL_X, GOAL_Y, GOAL_THETA];
 /// What a closed loop sets each step: the navigator FMU's inputs.
 #[derive(Clone, Copy, Debug)]
 pub struct Inputs<'a> {
-    /// Odometry: x, y [m], θ [rad], world frame.
+    /// Odometry: x, y (m), θ (rad), world frame.
     pub odom: (f64, f64, f64),
-    /// Goal: x, y [m], θ [rad], world frame.
+    /// Goal: x, y (m), θ (rad), world frame.
     pub goal: (f64, f64, f64),
-    /// Lidar ranges [m], beam 1 first.
+    /// Lidar ranges (m), beam 1 first.
     pub ranges: &'a [f64],
-    /// The communication step [s].
+    /// The communication step (s).
     pub h_s: f64,
 }
 
@@ -308,15 +308,15 @@ impl Inputs<'_> {
 /// same rows ([`CONTROL_REALS`], [`CONTROL_INTEGERS`]).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Control {
-    /// Left wheel speed command [rad/s].
+    /// Left wheel speed command (rad/s).
     pub wheel_left_rad_s: f64,
-    /// Right wheel speed command [rad/s].
+    /// Right wheel speed command (rad/s).
     pub wheel_right_rad_s: f64,
-    /// Commanded v [m/s].
+    /// Commanded v (m/s).
     pub v_m_s: f64,
-    /// Commanded ω [rad/s].
+    /// Commanded ω (rad/s).
     pub omega_rad_s: f64,
-    /// The current target (x, y [m], θ [rad]).
+    /// The current target (x, y (m), θ (rad)).
     pub mid: (f64, f64, f64),
     /// The total APF force (x, y).
     pub force: (f64, f64),

@@ -1,19 +1,19 @@
 //! Differential-drive kinematics, and the curvature-preserving speed scale the QP filter
 //! ([`crate::filter`]) uses to stay inside the speed limits.
 //!
-//! Wheel angular speeds [rad/s], positive forward, with wheel radius r and separation L:
+//! Wheel angular speeds (rad/s), positive forward, with wheel radius r and separation L:
 //! ω_left = (v − ω·L/2)/r, ω_right = (v + ω·L/2)/r, and back v = r(ω_r + ω_l)/2,
 //! ω = r(ω_r − ω_l)/L.
 
 use crate::params::{Limits, Robot};
 use crate::polar::Twist;
 
-/// Wheel angular speeds [rad/s], positive forward.
+/// Wheel angular speeds (rad/s), positive forward.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct WheelSpeeds {
-    /// Left wheel [rad/s].
+    /// Left wheel (rad/s).
     pub left_rad_s: f64,
-    /// Right wheel [rad/s].
+    /// Right wheel (rad/s).
     pub right_rad_s: f64,
 }
 

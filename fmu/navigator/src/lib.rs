@@ -75,7 +75,7 @@ impl Status {
 /// Everything one step produces, outputs and diagnostics.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct StepOutput {
-    /// The wheel speeds to apply [rad/s].
+    /// The wheel speeds to apply (rad/s).
     pub wheels: WheelSpeeds,
     /// The limited command, consistent with `wheels`.
     pub command: Twist,
@@ -83,11 +83,11 @@ pub struct StepOutput {
     pub polar_command: Twist,
     /// ρ, α, β to the current target.
     pub polar: Polar,
-    /// The current target (middle goal or goal) [m, m, rad].
+    /// The current target (middle goal or goal) (m, m, rad).
     pub target: Pose2,
     /// The potential field at the robot.
     pub field: apf::Field,
-    /// Distance from the base origin to the nearest valid return, or `range_max` [m].
+    /// Distance from the base origin to the nearest valid return, or `range_max` (m).
     pub obstacle_distance_m: f64,
     /// Progress report.
     pub status: Status,
@@ -133,11 +133,11 @@ impl StepOutput {
 pub struct Memory {
     /// The command sent in the previous step, for the acceleration limits.
     pub previous: Twist,
-    /// Time since start, the sum of step sizes [s].
+    /// Time since start, the sum of step sizes (s).
     pub time_s: f64,
-    /// Best goal distance seen in the current stuck window [m].
+    /// Best goal distance seen in the current stuck window (m).
     pub best_distance_m: f64,
-    /// Time at which `best_distance_m` was last improved by `stuck.progress` [s].
+    /// Time at which `best_distance_m` was last improved by `stuck.progress` (s).
     pub best_time_s: f64,
     /// The goal the stuck tracker refers to.
     pub tracked_goal: Pose2,
@@ -198,11 +198,11 @@ impl Memory {
 /// The goal as the progress tracker sees it this step.
 #[derive(Clone, Copy, Debug)]
 struct Track {
-    /// Distance to the goal [m].
+    /// Distance to the goal (m).
     goal_distance_m: f64,
-    /// θ_goal − θ, wrapped [rad].
+    /// θ_goal − θ, wrapped (rad).
     heading_error_rad: f64,
-    /// Time since the best goal distance last shrank by `stuck.progress` [s].
+    /// Time since the best goal distance last shrank by `stuck.progress` (s).
     since_progress_s: f64,
     /// The goal moved beyond the goal tolerances.
     new_goal: bool,
@@ -391,7 +391,7 @@ impl Navigator {
         &self.obstacles
     }
 
-    /// One control step of length `h_s` [s] (> 0), from odometry, goal and lidar ranges [m].
+    /// One control step of length `h_s` (s) (> 0), from odometry, goal and lidar ranges (m).
     ///
     /// Non-finite odometry or goal gives a safe stop: zero wheel speeds and
     /// [`Status::InvalidInput`], and so do finite ones so large that the arithmetic
@@ -459,7 +459,7 @@ impl Navigator {
         }
     }
 
-    /// The safe stop on invalid odometry or goal; the clock advances by `h_s` [s].
+    /// The safe stop on invalid odometry or goal; the clock advances by `h_s` (s).
     fn safe_stop(&mut self, h_s: f64) -> StepOutput {
         self.memory.previous = Twist::ZERO;
         self.memory.status = Status::InvalidInput;
@@ -474,7 +474,7 @@ impl Navigator {
     /// Stage 1, the scan: the obstacle clusters of `ranges`, placed where the scan was
     /// taken (the scan memory's pose), each with its return nearest to the filter's
     /// look-ahead point of `pose`, where the command acts; returns the distance from where
-    /// the scan was taken to the nearest return [m] (`lidar.range_max` without one).
+    /// the scan was taken to the nearest return (m) (`lidar.range_max` without one).
     fn scan(&mut self, ranges: &[f64], pose: Pose2) -> f64 {
         let p = &self.params;
         let scan_pose = self.scan_memory.pose;
@@ -631,7 +631,7 @@ impl Navigator {
     }
 
     /// Stage 4b, the final approach's braking (`goal.brake`): a command faster than the
-    /// robot can brake from at `goal.brake`·`limit.accel` within `goal_distance_m` [m] is
+    /// robot can brake from at `goal.brake`·`limit.accel` within `goal_distance_m` (m) is
     /// slowed to that speed, and its turn rate in proportion, so that it keeps its
     /// curvature: the robot follows the polar law's path and stops at the goal. The polar
     /// law's v = kρ·ρ alone asks for more deceleration than the base has once kρ² ρ exceeds
@@ -703,7 +703,7 @@ impl Navigator {
 
     /// The progress tracker: the best goal distance, improved by at least `stuck.progress`.
     /// A new goal, arrival or the final rotation restart it. Returns the time since the last
-    /// improvement [s].
+    /// improvement (s).
     fn progress(&mut self, goal: Pose2, goal_distance: f64, new_goal: bool) -> f64 {
         let p = &self.params.planner;
         let s = &mut self.memory;
@@ -725,10 +725,10 @@ impl Navigator {
     }
 }
 
-/// The timers' tolerance [s]: a timer that is due within it is due.
+/// The timers' tolerance (s): a timer that is due within it is due.
 const CLOCK_TOLERANCE_S: f64 = 1e-9;
 
-/// True when `elapsed_s` [s] has reached a timer's `period_s` [s], within
+/// True when `elapsed_s` (s) has reached a timer's `period_s` (s), within
 /// [`CLOCK_TOLERANCE_S`]. The clock sums step sizes that hosts derive from times in whole
 /// nanoseconds (ROS time, FMI communication points), so the same run reaches a timer's end
 /// a rounding error early or late, and a decision must not hang on that.
@@ -736,7 +736,7 @@ pub(crate) fn due(elapsed_s: f64, period_s: f64) -> bool {
     elapsed_s >= period_s - CLOCK_TOLERANCE_S
 }
 
-/// Helper for callers that hold a goal and a robot pose: the straight-line distance [m].
+/// Helper for callers that hold a goal and a robot pose: the straight-line distance (m).
 pub fn distance(a: Pose2, b: Pose2) -> f64 {
     (a.position() - b.position()).norm()
 }

@@ -20,7 +20,7 @@ pub enum TargetKind {
 /// The target pose and its kind.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Target {
-    /// Target pose in the world frame [m, m, rad].
+    /// Target pose in the world frame (m, m, rad).
     pub pose: Pose2,
     /// Middle goal or the goal itself.
     pub kind: TargetKind,

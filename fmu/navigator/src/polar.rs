@@ -19,20 +19,20 @@ use crate::params::Gains;
 /// Polar coordinates of a target relative to the robot.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Polar {
-    /// Distance to the target [m], eq. 1.
+    /// Distance to the target (m), eq. 1.
     pub rho_m: f64,
-    /// Bearing of the target relative to the heading [rad], eq. 2.
+    /// Bearing of the target relative to the heading (rad), eq. 2.
     pub alpha_rad: f64,
-    /// Minus the bearing plus the target heading [rad], eq. 3.
+    /// Minus the bearing plus the target heading (rad), eq. 3.
     pub beta_rad: f64,
 }
 
 /// A body twist command.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Twist {
-    /// Linear speed, forward positive [m/s].
+    /// Linear speed, forward positive (m/s).
     pub v_m_s: f64,
-    /// Angular speed, counter-clockwise positive [rad/s].
+    /// Angular speed, counter-clockwise positive (rad/s).
     pub omega_rad_s: f64,
 }
 
@@ -43,7 +43,7 @@ impl Twist {
         omega_rad_s: 0.0,
     };
 
-    /// A twist from `v` [m/s] and `ω` [rad/s].
+    /// A twist from `v` (m/s) and `ω` (rad/s).
     pub const fn new(v_m_s: f64, omega_rad_s: f64) -> Self {
         Self { v_m_s, omega_rad_s }
     }

@@ -8,7 +8,7 @@
 //! # Clustering rule
 //! Returns are mapped into the robot base frame through the lidar mount. Two returns of
 //! *adjacent* beams belong to the same obstacle when the distance between their points is at
-//! most `lidar.cluster_gap` [m]. When the beams cover the full circle, the last beam is
+//! most `lidar.cluster_gap` (m). When the beams cover the full circle, the last beam is
 //! adjacent to the first. Each cluster is represented by its nearest return to the base
 //! origin, so that a wall counts once in the repulsive sum, not once per beam.
 
@@ -18,16 +18,16 @@ use crate::params::Lidar;
 /// One obstacle: a cluster of returns, by two of its returns.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Obstacle {
-    /// The cluster's return nearest to the base origin, in the world frame [m]: the APF's
+    /// The cluster's return nearest to the base origin, in the world frame (m): the APF's
     /// obstacle point (eqs. 8–9).
     pub point: Point2<f64>,
-    /// Distance from the robot's base origin to `point` [m].
+    /// Distance from the robot's base origin to `point` (m).
     pub distance_m: f64,
     /// The cluster's return nearest to the velocity filter's look-ahead point (base frame
-    /// (`filter.lookahead`, 0)), in the world frame [m]: the point its safety row keeps
+    /// (`filter.lookahead`, 0)), in the world frame (m): the point its safety row keeps
     /// clear of. For a long cluster it differs from `point`.
     pub safety_point: Point2<f64>,
-    /// Distance from the look-ahead point to `safety_point` [m].
+    /// Distance from the look-ahead point to `safety_point` (m).
     pub safety_distance_m: f64,
 }
 
@@ -108,7 +108,7 @@ pub fn same_scan(a: &[f64], b: &[f64]) -> bool {
     !a8.zip(b8).any(|(x, y)| differ(x, y)) && !differ(ra, rb)
 }
 
-/// True when `r` [m] is a real return for this lidar.
+/// True when `r` (m) is a real return for this lidar.
 #[inline]
 pub fn is_return(r: f64, lidar: &Lidar) -> bool {
     r.is_finite() && r >= lidar.range_min_m && r <= lidar.range_max_m
@@ -121,7 +121,7 @@ pub fn is_return(r: f64, lidar: &Lidar) -> bool {
 /// `ahead` is the point each cluster's `safety_point` is nearest to, in the base frame of
 /// `pose` (the filter's look-ahead point, `(filter.lookahead, 0)` when the robot is still
 /// where it took the scan). Returns the distance from the base origin at `pose` to the
-/// nearest return [m], or `lidar.range_max` when there is none.
+/// nearest return (m), or `lidar.range_max` when there is none.
 ///
 /// [`Clusters::build`] then [`Clusters::place`]; a caller that sees the same scan again
 /// keeps the [`Clusters`] and only places them.
@@ -143,13 +143,13 @@ pub fn extract_obstacles(
 /// every step (only each cluster's safety point moves with the look-ahead point).
 #[derive(Clone, Debug, Default)]
 pub struct Clusters {
-    /// Every return of every cluster, base frame [m], cluster after cluster.
+    /// Every return of every cluster, base frame (m), cluster after cluster.
     points: Vec<Point2<f64>>,
     /// The clusters in output order.
     spans: Vec<Span>,
-    /// Squared distance from the base origin to the nearest return [m²]; +∞ without one.
+    /// Squared distance from the base origin to the nearest return (m²); +∞ without one.
     nearest_d2: f64,
-    /// `lidar.range_max` of the scan [m].
+    /// `lidar.range_max` of the scan (m).
     range_max_m: f64,
 }
 
@@ -258,7 +258,7 @@ impl Clusters {
 
     /// Writes the obstacles to `out` (cleared first) in the world frame of `pose`, where the
     /// scan was taken, each with its return nearest to `ahead` (base frame of `pose`) as its
-    /// safety point; returns the distance from the base origin to the nearest return [m],
+    /// safety point; returns the distance from the base origin to the nearest return (m),
     /// or `lidar.range_max` when there is none.
     pub fn place(&self, pose: Pose2, ahead: Point2<f64>, out: &mut Vec<Obstacle>) -> f64 {
         out.clear();

@@ -153,7 +153,7 @@ fn a_robot_that_stops_beyond_the_tolerance_in_the_final_rotation_arrives_once_tu
 
 /// Drives for 20 s from 2 m before `goal` straight at it with a high kρ and no obstacles;
 /// returns the farthest the robot got from the goal after first coming within 5 cm of it
-/// [m], and whether it ended arrived.
+/// (m), and whether it ended arrived.
 fn overshoot(goal_brake: f64) -> (f64, bool) {
     let goal = pose2(2.0, 0.0, 0.0);
     let mut p = Params::with_beams(360);

@@ -8,7 +8,7 @@ use navigator::escape::Mode;
 use navigator::geometry::{Pose2, pose2, wrap_angle};
 use navigator::{Navigator, Params};
 
-/// The times [s] at which a robot whose odometry never moves (its wheels slip, say) beside
+/// The times (s) at which a robot whose odometry never moves (its wheels slip, say) beside
 /// a wall behind it, within Q*, is first escaping and first has a passage closed.
 fn trap_and_first_closure(window_s: f64, stall_s: f64) -> (f64, f64) {
     let mut p = Params::with_beams(360);

@@ -76,7 +76,7 @@ impl Fan {
 }
 
 /// A whole scan by the angular sweep (module docs). Beam `i` leaves the origin along
-/// `dirs[i]` (unit vectors, world frame), whose angles are `a0 + i·inc` [rad]; `out[i]`
+/// `dirs[i]` (unit vectors, world frame), whose angles are `a0 + i·inc` (rad); `out[i]`
 /// gets the distance to the first hit, or `+inf` beyond `max_m`.
 pub fn scan(
     rc: &RayCaster,

@@ -76,7 +76,7 @@ use crate::scan::{BeamTable, is_return};
 /// 360 beams, 36 s of an RPLidar A2 at 10 Hz.
 pub const PENDING_MAX_RANGES: usize = 1 << 17;
 
-/// How near the nearest return must be for a lack of progress to be a trap [m]: within
+/// How near the nearest return must be for a lack of progress to be a trap (m): within
 /// Q*, where the repulsive field acts, or where the velocity filter can hold the robot back
 /// (`filter.d_safe` from the look-ahead point, measured from the lidar). Farther out the
 /// plain field is the attractive one alone, whose only minimum is the goal, and the filter
@@ -119,13 +119,13 @@ impl Mode {
 /// The progress tracker's view of this step.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Progress {
-    /// The current distance to the goal [m].
+    /// The current distance to the goal (m).
     pub goal_distance_m: f64,
-    /// The best goal distance since the tracker last restarted [m].
+    /// The best goal distance since the tracker last restarted (m).
     pub best_distance_m: f64,
-    /// Time since the best goal distance last shrank by `stuck.progress` [s].
+    /// Time since the best goal distance last shrank by `stuck.progress` (s).
     pub since_progress_s: f64,
-    /// Distance from where the scan was taken to its nearest return [m]
+    /// Distance from where the scan was taken to its nearest return (m)
     /// (`lidar.range_max` without one).
     pub nearest_obstacle_m: f64,
 }
@@ -133,9 +133,9 @@ pub struct Progress {
 /// The navigator's clock at this step.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Clock {
-    /// Time at the end of this step, since the navigator's start [s].
+    /// Time at the end of this step, since the navigator's start (s).
     pub time_s: f64,
-    /// This step's length [s].
+    /// This step's length (s).
     pub h_s: f64,
 }
 
@@ -154,23 +154,23 @@ pub enum Decision {
 #[derive(Clone, Debug, Default)]
 pub struct Escape {
     grid: Option<Grid>,
-    /// The goal position the grid was built for [m].
+    /// The goal position the grid was built for (m).
     goal: Point2<f64>,
     mode: Mode,
-    /// Best goal distance when the current escape began [m].
+    /// Best goal distance when the current escape began (m).
     entry_best_m: f64,
-    /// Time spent escaping for this goal [s].
+    /// Time spent escaping for this goal (s).
     escaping_s: f64,
-    /// Time of the last plan [s].
+    /// Time of the last plan (s).
     planned_at_s: f64,
     /// Escape episodes for this goal.
     episodes: u32,
-    /// Where the robot was when it last moved while escaping [m]: by `stuck.progress`, or
+    /// Where the robot was when it last moved while escaping (m): by `stuck.progress`, or
     /// turned so far that its rim moved by as much.
     anchor: Point2<f64>,
-    /// Its heading there [rad].
+    /// Its heading there (rad).
     anchor_theta_rad: f64,
-    /// When it was there [s].
+    /// When it was there (s).
     anchor_s: f64,
     /// Passages closed because the robot could not pass them.
     closed: u32,
@@ -185,7 +185,7 @@ pub struct Escape {
 /// Scans waiting to be mapped, oldest first.
 #[derive(Clone, Debug, Default)]
 struct Pending {
-    /// The scans' ranges, one scan after the other [m]. Room for [`PENDING_MAX_RANGES`] is
+    /// The scans' ranges, one scan after the other (m). Room for [`PENDING_MAX_RANGES`] is
     /// reserved when the first scan waits, so the buffer never grows by steps, and one run
     /// after another (a navigator each) reuses the same memory instead of touching new pages.
     ranges: Vec<f64>,
@@ -210,9 +210,9 @@ struct PendingScan {
 /// `escape.clear_depth` in front of them.
 #[derive(Clone, Copy, Debug)]
 pub struct MapReach {
-    /// Returns beyond this are not mapped [m].
+    /// Returns beyond this are not mapped (m).
     pub range_m: f64,
-    /// A beam clears the cells up to this far in front of its return [m].
+    /// A beam clears the cells up to this far in front of its return (m).
     pub clear_depth_m: f64,
 }
 
@@ -321,7 +321,7 @@ impl Escape {
     }
 
     /// The planned path while escaping: `from` (e.g. the current middle goal), then the
-    /// navigation function's steepest descent from it in steps of up to `spacing_m` [m],
+    /// navigation function's steepest descent from it in steps of up to `spacing_m` (m),
     /// into `out` until the goal's cells are reached or `out` is full. Returns the number of
     /// points written: 0 unless the mode is [`Mode::Escaping`].
     pub fn path(&self, from: Point2<f64>, spacing_m: f64, out: &mut [Point2<f64>]) -> usize {

@@ -102,7 +102,7 @@ pub struct Request {
     pub desired: Twist,
     /// The command sent in the previous step (the acceleration rows start from it).
     pub previous: Twist,
-    /// The step [s].
+    /// The step (s).
     pub h_s: f64,
     /// The robot's pose (the safety rows' look-ahead point follows from it).
     pub pose: Pose2,
@@ -132,7 +132,7 @@ struct Problem {
     cbf: [(f64, f64); K],
     /// Right-hand sides of every row.
     b: [f64; NROW],
-    /// Half the wheel separation L/2 [m].
+    /// Half the wheel separation L/2 (m).
     half_l: f64,
 }
 
@@ -140,7 +140,7 @@ struct Problem {
 /// data-update API; cloning gives a filter that builds its own solver on first use.
 pub struct SafetyFilter {
     solver: Option<DefaultSolver<f64>>,
-    /// L/2 the solver was built with [m] (it is part of the constraint matrix).
+    /// L/2 the solver was built with (m) (it is part of the constraint matrix).
     built_half_l: f64,
     obstacles: Vec<(f64, Obstacle)>,
 }
@@ -295,9 +295,9 @@ fn objective_terms(wv: f64, ww: f64, wk: f64, desired: Twist) -> ([f64; 4], [f64
     (p, q)
 }
 
-/// The largest −ḣ [m²/s] of a safety row at ‖d‖ = `distance_m` [m] from its return that
+/// The largest −ḣ (m²/s) of a safety row at ‖d‖ = `distance_m` (m) from its return that
 /// the robot can still brake for: −ḣ is 2‖d‖ times the approach speed −d̂·ṗ, and that speed
-/// is held to √(a·g) [m/s], with a the acceleration limit and g = ‖d‖ − d_safe the gap.
+/// is held to √(a·g) (m/s), with a the acceleration limit and g = ‖d‖ − d_safe the gap.
 /// The bound falls at a/2 while the robot approaches at it, so braking at a keeps up with
 /// it; it is half the braking envelope √(2a·g), so that where it meets the barrier's own
 /// decay γh, whose bound falls faster near the return, the two together still ask for no

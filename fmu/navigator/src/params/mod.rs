@@ -30,17 +30,17 @@ pub struct ParamError {
 /// The six gains of the method: polar law (eqs. 4–5) and potential field (eqs. 6–9).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Gains {
-    /// kρ [1/s]: linear speed per metre of distance to the target, eq. 4.
+    /// kρ (1/s): linear speed per metre of distance to the target, eq. 4.
     pub k_rho: f64,
-    /// kα [1/s]: angular speed per radian of bearing error, eq. 5.
+    /// kα (1/s): angular speed per radian of bearing error, eq. 5.
     pub k_alpha: f64,
-    /// kβ [1/s]: angular speed per radian of final-heading error, eq. 5 (negative).
+    /// kβ (1/s): angular speed per radian of final-heading error, eq. 5 (negative).
     pub k_beta: f64,
-    /// ζ [1]: attractive gain, eq. 6; the attractive force is ζ·(q_goal − q) [m].
+    /// ζ (1): attractive gain, eq. 6; the attractive force is ζ·(q_goal − q) (m).
     pub zeta: f64,
-    /// η [m³]: repulsive gain, eq. 8; the repulsive force magnitude is η(1/D − 1/Q*)/D² [m].
+    /// η (m³): repulsive gain, eq. 8; the repulsive force magnitude is η(1/D − 1/Q*)/D² (m).
     pub eta: f64,
-    /// Q* [m]: the repulsive field's range of influence, eq. 8.
+    /// Q* (m): the repulsive field's range of influence, eq. 8.
     pub q_star_m: f64,
 }
 
@@ -60,13 +60,13 @@ impl Default for Gains {
 /// Kobuki geometry.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Robot {
-    /// Wheel radius [m].
+    /// Wheel radius (m).
     pub wheel_radius_m: f64,
-    /// Distance between the wheel contact points [m].
+    /// Distance between the wheel contact points (m).
     pub wheel_separation_m: f64,
-    /// Body radius [m], for safety margins.
+    /// Body radius (m), for safety margins.
     pub radius_m: f64,
-    /// Time from a command to the wheels [s]: the navigator plans from the pose predicted
+    /// Time from a command to the wheels (s): the navigator plans from the pose predicted
     /// that far ahead along the command in flight. 0: no prediction.
     pub latency_s: f64,
 }
@@ -85,15 +85,15 @@ impl Default for Robot {
 /// Speed and acceleration limits of the Kobuki base.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Limits {
-    /// Maximum |v| [m/s].
+    /// Maximum |v| (m/s).
     pub v_max_m_s: f64,
-    /// Maximum |ω| [rad/s].
+    /// Maximum |ω| (rad/s).
     pub omega_max_rad_s: f64,
-    /// Maximum |wheel angular speed| [rad/s].
+    /// Maximum |wheel angular speed| (rad/s).
     pub wheel_max_rad_s: f64,
-    /// Maximum |dv/dt| [m/s²].
+    /// Maximum |dv/dt| (m/s²).
     pub accel_m_s2: f64,
-    /// Maximum |dω/dt| [rad/s²].
+    /// Maximum |dω/dt| (rad/s²).
     pub alpha_rad_s2: f64,
 }
 
@@ -112,17 +112,17 @@ impl Default for Limits {
 /// The lidar's beam layout and mount, in `sensor_msgs/LaserScan` terms.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Lidar {
-    /// Angle of beam 1 in the lidar frame [rad].
+    /// Angle of beam 1 in the lidar frame (rad).
     pub angle_min_rad: f64,
-    /// Angle between adjacent beams [rad].
+    /// Angle between adjacent beams (rad).
     pub angle_increment_rad: f64,
-    /// Ranges below this are no return [m].
+    /// Ranges below this are no return (m).
     pub range_min_m: f64,
-    /// Ranges above this are no return [m].
+    /// Ranges above this are no return (m).
     pub range_max_m: f64,
-    /// Pose of the lidar frame in the robot base frame (`lidar.mount.{x,y,yaw}`) [m, m, rad].
+    /// Pose of the lidar frame in the robot base frame (`lidar.mount.{x,y,yaw}`) (m, m, rad).
     pub mount: Pose2,
-    /// Two adjacent returns closer than this belong to one obstacle cluster [m].
+    /// Two adjacent returns closer than this belong to one obstacle cluster (m).
     pub cluster_gap_m: f64,
     /// When true, a single beam without a return between two returns whose ranges differ by
     /// at most `cluster_gap_m` reads their mean in the obstacle extraction: a beam the sensor
@@ -165,26 +165,26 @@ pub enum Repulsion {
 /// Middle-goal, arrival and stuck-detection settings.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Planner {
-    /// Largest distance from the robot to a middle goal [m].
+    /// Largest distance from the robot to a middle goal (m).
     pub step_max_m: f64,
-    /// The Ge–Cui exponent n [1], used when `repulsion` is [`Repulsion::GeCui`].
+    /// The Ge–Cui exponent n (1), used when `repulsion` is [`Repulsion::GeCui`].
     pub ge_cui_exponent: f64,
     /// The repulsive field variant.
     pub repulsion: Repulsion,
-    /// Arrival: the position error came to or below this [m]; the final rotation follows,
+    /// Arrival: the position error came to or below this (m); the final rotation follows,
     /// while it stays within twice this.
     pub goal_tolerance_m: f64,
-    /// Arrival: heading error at or below this [rad].
+    /// Arrival: heading error at or below this (rad).
     pub goal_heading_tolerance_rad: f64,
-    /// The final approach's braking, as a share of `limit.accel` [1]: within the distance
+    /// The final approach's braking, as a share of `limit.accel` (1): within the distance
     /// in which the robot can brake from `limit.v_max` at that deceleration, the command
     /// is slowed to at most √(2·goal_brake·limit.accel·d), d the distance to the goal, its
     /// turn rate in proportion, so that the robot stops at the goal instead of past it.
     /// 0: no braking.
     pub goal_brake: f64,
-    /// Stuck: the best goal distance must shrink by `stuck_progress_m` within this time [s].
+    /// Stuck: the best goal distance must shrink by `stuck_progress_m` within this time (s).
     pub stuck_window_s: f64,
-    /// Stuck: the progress required within `stuck_window_s` [m].
+    /// Stuck: the progress required within `stuck_window_s` (m).
     pub stuck_progress_m: f64,
 }
 
@@ -208,29 +208,29 @@ impl Default for Planner {
 pub struct EscapeParams {
     /// Escape on; off reproduces the paper's plain method (`escape.enabled`).
     pub enabled: bool,
-    /// A trap: no progress of `stuck.progress` toward the goal for this long [s].
+    /// A trap: no progress of `stuck.progress` toward the goal for this long (s).
     pub window_s: f64,
     /// While escaping, a passage is closed when the robot has neither moved nor turned its
-    /// rim by `stuck.progress` for this long [s] (`escape.stall`).
+    /// rim by `stuck.progress` for this long (s) (`escape.stall`).
     pub stall_s: f64,
-    /// Map cell side [m].
+    /// Map cell side (m).
     pub cell_m: f64,
-    /// The map box around start and goal is grown by this on each side [m].
+    /// The map box around start and goal is grown by this on each side (m).
     pub margin_m: f64,
-    /// Returns farther than this are not mapped [m].
+    /// Returns farther than this are not mapped (m).
     pub map_range_m: f64,
     /// A mapped beam takes evidence from the cells it crosses up to this far in front of its
-    /// return [m]; 0: beams only add evidence, and the map only grows (`escape.clear_depth`).
+    /// return (m); 0: beams only add evidence, and the map only grows (`escape.clear_depth`).
     pub clear_depth_m: f64,
-    /// Clearance a planned path keeps from mapped returns [m].
+    /// Clearance a planned path keeps from mapped returns (m).
     pub inflation_m: f64,
-    /// Width of the costlier band beyond the inflation [m].
+    /// Width of the costlier band beyond the inflation (m).
     pub band_m: f64,
-    /// Back to the plain field once the goal distance is this far below the trap's best [m].
+    /// Back to the plain field once the goal distance is this far below the trap's best (m).
     pub leave_m: f64,
-    /// Most time spent escaping for one goal before status 2 [s].
+    /// Most time spent escaping for one goal before status 2 (s).
     pub budget_s: f64,
-    /// Shortest time between two plans while the map grows [s].
+    /// Shortest time between two plans while the map grows (s).
     pub replan_s: f64,
 }
 
@@ -256,19 +256,19 @@ impl Default for EscapeParams {
 /// The QP velocity filter's settings (see [`crate::filter`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FilterParams {
-    /// Weight of (v − v_des)² [s²/m²].
+    /// Weight of (v − v_des)² (s²/m²).
     pub weight_v: f64,
-    /// Weight of (ω − ω_des)² [s²/rad²].
+    /// Weight of (ω − ω_des)² (s²/rad²).
     pub weight_omega: f64,
-    /// Weight of the distance from the ray through u_des (keeps the curvature ω/v) [1].
+    /// Weight of the distance from the ray through u_des (keeps the curvature ω/v) (1).
     pub weight_curvature: f64,
     /// Safety rows (control barrier function) on.
     pub cbf: bool,
-    /// CBF decay rate γ [1/s].
+    /// CBF decay rate γ (1/s).
     pub cbf_gamma: f64,
-    /// Look-ahead distance l of the safety point [m].
+    /// Look-ahead distance l of the safety point (m).
     pub lookahead_m: f64,
-    /// Safety distance from the look-ahead point to an obstacle [m]. The default, 0.30 m, is
+    /// Safety distance from the look-ahead point to an obstacle (m). The default, 0.30 m, is
     /// the body radius (0.178 m) plus the look-ahead (0.1 m) plus 2.2 cm: the body keeps at
     /// least that from every return, in any direction, and 0.105 m from a return beside it,
     /// also while a robot blocked ahead turns and its body swings toward an obstacle.

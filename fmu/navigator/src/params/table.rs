@@ -281,7 +281,7 @@ pub const TABLE: &[Spec] = &[
 ];
 
 /// The six gains of the method by their FMU names, the table's first rows: the polar
-/// law's kρ, kα, kβ [1/s] and the field's ζ [1], η [m³] and Q* [m]. The tuner chooses these.
+/// law's kρ, kα, kβ (1/s) and the field's ζ (1), η (m³) and Q* (m). The tuner chooses these.
 pub const GAINS: [&str; 6] = {
     let mut names = [""; 6];
     let mut i = 0;

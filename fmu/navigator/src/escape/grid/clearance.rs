@@ -1,5 +1,5 @@
 //! The clearance transform: each cell's distance from its centre to the nearest occupied
-//! cell's centre [mm], known within `escape.inflation` + `escape.band` (farther cells hold
+//! cell's centre (mm), known within `escape.inflation` + `escape.band` (farther cells hold
 //! `u32::MAX`). A newly occupied cell stamps its neighbourhood at once; a freed cell marks
 //! the transform stale, and it is recomputed from every occupied cell before the next plan
 //! or clearance query.

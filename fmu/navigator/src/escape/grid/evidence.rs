@@ -24,7 +24,7 @@ use crate::geometry::Point2;
 /// beams of a scan.
 #[derive(Clone, Copy, Debug)]
 pub struct BeamOrigin {
-    /// The start [m].
+    /// The start (m).
     from: Point2<f64>,
     /// The start in cell units from the grid's origin.
     fx: f64,
@@ -65,7 +65,7 @@ impl Grid {
     }
 
     /// [`Grid::observe`] of a beam from `origin`, which the beams of one scan share, that
-    /// takes evidence only from the cells within `clear_depth_m` [m] of the point where
+    /// takes evidence only from the cells within `clear_depth_m` (m) of the point where
     /// [`Grid::pass`] stops.
     pub fn observe_from(&mut self, origin: &BeamOrigin, to: Point2<f64>, clear_depth_m: f64) {
         let end = self.cell_of(to);
@@ -130,7 +130,7 @@ impl Grid {
         self.pass_to(&self.beam_origin(from), to, self.cell_of(to), f64::INFINITY);
     }
 
-    /// [`Grid::pass`] from `origin`, with `to`'s cell given, over the last `depth_m` [m] of
+    /// [`Grid::pass`] from `origin`, with `to`'s cell given, over the last `depth_m` (m) of
     /// the beam before the point a cell short of `to` (the whole beam when it is shorter
     /// than that); nothing when `depth_m` is 0.
     pub(super) fn pass_to(

@@ -45,17 +45,17 @@ struct StampRow {
 /// The occupancy grid and its navigation function.
 #[derive(Clone, Debug, Default)]
 pub struct Grid {
-    /// World position of the lower-left corner of cell (0, 0) [m].
+    /// World position of the lower-left corner of cell (0, 0) (m).
     origin: Point2<f64>,
-    /// Cell side [m].
+    /// Cell side (m).
     cell_m: f64,
     nx: usize,
     ny: usize,
     /// ⌈2^[`ROW_SHIFT`] / nx⌉: a cell's row by a product and a shift ([`Grid::coords`]).
     row_factor: u64,
-    /// Passability threshold on the clearance [mm].
+    /// Passability threshold on the clearance (mm).
     inflation_mm: u32,
-    /// Width of the costly band beyond the inflation [mm].
+    /// Width of the costly band beyond the inflation (mm).
     band_mm: u32,
     occupied: Vec<bool>,
     /// Each cell's evidence of being occupied (module docs).
@@ -72,12 +72,12 @@ pub struct Grid {
     occupied_count: usize,
     /// True when cells were freed since the clearance was last computed.
     stale: bool,
-    /// Distance from each cell's centre to the nearest occupied cell's centre [mm], capped.
+    /// Distance from each cell's centre to the nearest occupied cell's centre (mm), capped.
     pub(super) clearance_mm: Vec<u32>,
-    /// Cells within `inflation + band` of a cell, row by row; their distances [mm] are in
+    /// Cells within `inflation + band` of a cell, row by row; their distances (mm) are in
     /// `stamp_mm`.
     stamp: Vec<StampRow>,
-    /// The distances of `stamp`'s rows, row after row [mm].
+    /// The distances of `stamp`'s rows, row after row (mm).
     stamp_mm: Vec<u32>,
     /// Cost to the goal, in tenths of a cell; [`UNSET`] where not reached.
     pub(super) cost: Vec<u32>,
@@ -174,12 +174,12 @@ impl Grid {
         grid
     }
 
-    /// The clearance a planned path keeps [m].
+    /// The clearance a planned path keeps (m).
     pub(super) fn inflation_m(&self) -> f64 {
         f64::from(self.inflation_mm) / 1000.0
     }
 
-    /// Cell side [m].
+    /// Cell side (m).
     pub fn cell_m(&self) -> f64 {
         self.cell_m
     }
@@ -225,7 +225,7 @@ impl Grid {
         self.clearance_mm[c] >= self.inflation_mm
     }
 
-    /// The world point's clearance [m]; `None` outside the grid.
+    /// The world point's clearance (m); `None` outside the grid.
     pub fn clearance_m(&self, p: Point2<f64>) -> Option<f64> {
         self.cell_of(p).map(|c| match self.clearance_mm[c] {
             u32::MAX => f64::INFINITY,

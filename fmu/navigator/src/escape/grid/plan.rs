@@ -47,7 +47,7 @@ pub(super) const NEIGHBOURS: [(i32, i32, u32); 8] = [
 pub(super) struct PlanInputs {
     /// The map's [`Grid::version`] then.
     pub(super) version: u64,
-    /// The goal position [m].
+    /// The goal position (m).
     pub(super) goal: Point2<f64>,
     /// The robot's cell.
     pub(super) robot_cell: usize,
@@ -222,7 +222,7 @@ impl Grid {
     }
 
     /// The search starts from the passable cells this close to the goal: the inflation plus
-    /// a cell [m].
+    /// a cell (m).
     pub(super) fn seed_reach_m(&self) -> f64 {
         f64::from(self.inflation_mm) / 1000.0 + self.cell_m
     }

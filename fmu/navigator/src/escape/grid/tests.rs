@@ -279,7 +279,7 @@ fn a_plan_gives_a_passable_robot_cell_its_shortest_cost() {
 }
 
 /// Each cell's clearance by brute force: the distance to the nearest occupied cell's centre
-/// [mm], as the stamp rounds it, or `u32::MAX` beyond `inflation + band`.
+/// (mm), as the stamp rounds it, or `u32::MAX` beyond `inflation + band`.
 fn clearance_by_brute_force(g: &Grid) -> Vec<u32> {
     let reach = g.inflation_mm + g.band_mm;
     let occupied: Vec<(i64, i64)> = (0..g.occupied.len())

@@ -10,6 +10,7 @@
 //!
 //! It is pure simulation: the plant as an FMI model is `fmu-adapters`' `plant`.
 
+mod circle_grid;
 pub mod lidar;
 pub mod plant;
 pub mod profile;

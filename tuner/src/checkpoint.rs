@@ -8,7 +8,6 @@ use std::path::{Path, PathBuf};
 
 use crate::eval::Robot;
 use crate::gains::Space;
-use crate::search::Solver;
 
 /// Evaluations by the bits of z: the cost's bits.
 pub type Known = HashMap<[u64; 6], u64>;
@@ -65,13 +64,13 @@ struct Line {
     cost: u64,
 }
 
-/// The header: what must match for `--resume`.
+/// The header: what must match for `--resume`. `solver` is the search's command-line name,
 /// `overrides` are the `--set` parameters of every run and `space` the searched box; without
 /// overrides, with the default box and the default clearance floor the header has no `set`,
 /// `bounds` or `clearance_floor_m` field, so checkpoints written without `--set`,
 /// `--bounds` or `--clearance-floor` keep matching.
 pub fn header(
-    solver: Solver,
+    solver: &str,
     seed: u64,
     set: &[String],
     backend: &str,
@@ -81,7 +80,7 @@ pub fn header(
 ) -> String {
     let mut h = serde_json::json!({
         "kobuki_tuner_checkpoint": 1,
-        "solver": solver.name(),
+        "solver": solver,
         "seed": seed,
         "backend": backend,
         "profile": robot.profile.name(),

@@ -331,7 +331,7 @@ fn tune_cmd(args: TuneArgs) -> Result<()> {
     std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
     let names: Vec<String> = files.iter().map(|f| f.display().to_string()).collect();
     let header = tuner::checkpoint::header(
-        solver,
+        &solver.name(),
         seed,
         &names,
         backend.name(),

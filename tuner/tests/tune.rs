@@ -37,7 +37,7 @@ fn tune(
     let opts = SimOptions::default();
     let eval = |g: &GainsFile| evaluate(set, g, &Backend::InProcess, &opts).map(|e| e.cost);
     let header = tuner::checkpoint::header(
-        solver,
+        &solver.name(),
         7,
         &["small".into()],
         "in-process",
@@ -149,7 +149,7 @@ fn an_interrupted_run_resumes_without_losing_an_evaluation() {
     assert_eq!(bits(&first), bits(&full)[..bits(&first).len()]);
     // A checkpoint of another run is refused.
     let other = tuner::checkpoint::header(
-        Solver::ParticleSwarm,
+        &Solver::ParticleSwarm.name(),
         7,
         &["small".into()],
         "in-process",

@@ -8,6 +8,7 @@
 //! same variable tables the binary uses. `cargo run --release -p fmu-packager --bin package` builds
 //! the library and packages it.
 
+pub mod archive;
 pub mod icon;
 pub mod package;
 pub mod packaged;

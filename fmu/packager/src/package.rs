@@ -3,48 +3,15 @@
 //! exports both standards' functions) as `binaries/<platform>/<modelIdentifier>.so`,
 //! `resources/*.cfg`, and the documentation; and the OSP system folder.
 
-use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use fmi_shell::variables::{Causality, Kind};
 use fmi_shell::{Description, Standard, xml};
 
-use fmu_adapters::config::{Config, ConfigError};
+pub use crate::archive::{Entry, PackageError, write_archive};
+use fmu_adapters::config::Config;
 use fmu_adapters::{MAX_BEAMS, navigator as model, plant};
 use navigator::interface::GOAL_INPUTS;
-
-/// What can go wrong while packaging.
-#[derive(Debug, thiserror::Error)]
-pub enum PackageError {
-    /// A beam count outside the supported range.
-    #[error("--beams {0} is invalid: valid range is [1, {MAX_BEAMS}]")]
-    Beams(usize),
-    /// Bad start values.
-    #[error(transparent)]
-    Config(#[from] ConfigError),
-    /// Something the SSP archive cannot hold.
-    #[error("{0}")]
-    Ssp(String),
-    /// The shared library is missing.
-    #[error("shared library {0} not found: build it with `cargo build --release -p fmu-adapters`")]
-    MissingLibrary(PathBuf),
-    /// A file could not be read or written.
-    #[error("{path}: {source}")]
-    Io {
-        /// The file.
-        path: PathBuf,
-        /// The cause.
-        source: std::io::Error,
-    },
-    /// The zip archive could not be written.
-    #[error("{path}: {source}")]
-    Zip {
-        /// The archive.
-        path: PathBuf,
-        /// The cause.
-        source: zip::result::ZipError,
-    },
-}
 
 /// The platform folder inside `binaries/` for the running platform in `standard`: FMI
 /// 2.0's `linux64`, FMI 3.0's platform tuple `x86_64-linux`.
@@ -76,36 +43,6 @@ pub fn standard_dir(out_dir: &Path, standard: Standard) -> PathBuf {
         Standard::Fmi2 => out_dir.to_path_buf(),
         Standard::Fmi3 => out_dir.join("fmi3"),
     }
-}
-
-/// One file of an archive: its path inside the zip and its bytes.
-pub type Entry = (String, Vec<u8>);
-
-/// Writes a zip archive at `target` through a temporary name and a rename, so that a failed
-/// run never leaves a half-written file.
-pub fn write_archive(target: &Path, files: &[Entry]) -> Result<(), PackageError> {
-    let io = |path: &Path| {
-        let path = path.to_path_buf();
-        move |source| PackageError::Io { path, source }
-    };
-    let zerr = |path: &Path| {
-        let path = path.to_path_buf();
-        move |source| PackageError::Zip { path, source }
-    };
-    let tmp = target.with_extension("partial");
-    {
-        let file = std::fs::File::create(&tmp).map_err(io(&tmp))?;
-        let mut z = zip::ZipWriter::new(file);
-        let opts = zip::write::SimpleFileOptions::default()
-            .compression_method(zip::CompressionMethod::Deflated)
-            .unix_permissions(0o644);
-        for (name, data) in files {
-            z.start_file(name.as_str(), opts).map_err(zerr(&tmp))?;
-            z.write_all(data).map_err(io(&tmp))?;
-        }
-        z.finish().map_err(zerr(&tmp))?;
-    }
-    std::fs::rename(&tmp, target).map_err(io(target))
 }
 
 /// The path of the shared library inside an FMU of `standard`.
@@ -565,7 +502,7 @@ mod tests {
         .unwrap_err();
         assert!(
             e.to_string()
-                .contains("cargo build --release -p fmu-packager"),
+                .contains("cargo build --release -p fmu-adapters"),
             "{e}"
         );
     }

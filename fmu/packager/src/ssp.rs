@@ -24,7 +24,7 @@ use fmi_shell::variables::{Causality, Kind};
 use fmi_shell::{Description, xml::escape};
 use navigator::interface::GOAL_INPUTS;
 
-use crate::package::{Entry, PackageError, write_archive};
+use crate::archive::{Entry, PackageError, write_archive};
 
 /// The archive's name.
 pub const SSP_FILE: &str = "KobukiNavigation.ssp";

@@ -12,9 +12,13 @@
 //!   `ros2-msgs` crate's).
 //! - [`logging`]: the node's logger, which keeps the FMU's last error for a refused set.
 //! - [`record`]: `--record`: what the node received and sent, as an MCAP recording.
-//! - [`node`]: the topics, the timer and the signals around it.
+//! - [`topics`], [`dds`]: the topic names; names, QoS, publishers and subscriptions over
+//!   `ros2-client`.
+//! - [`stats`]: what the loop measures.
+//! - [`node`]: the timer, the ticks and the signals around them.
 
 pub use ros2_control_loop::{control, resample};
+pub mod dds;
 pub mod logging;
 pub use ros2_msgs::markers;
 pub use ros2_msgs::msgs;
@@ -22,3 +26,5 @@ pub mod node;
 pub mod params;
 pub mod record;
 pub mod rosargs;
+pub mod stats;
+pub mod topics;

@@ -11,243 +11,25 @@ use std::time::{Duration, Instant};
 
 use anyhow::{Context as _, Result};
 use ros2_client::{
-    Context, MessageTypeName, Name, Node, NodeName, NodeOptions, QosProfile,
-    qos::{Durability, History, WhenFull},
+    Node, QosProfile,
+    qos::{Durability, History},
 };
 
 use crate::control::{Config, Control, Navigator, setting};
+pub use crate::dds::{
+    make_node, newest, newest_each, publisher, reliable_qos, sensor_qos, subscription, topic_name,
+};
 use crate::markers;
 use crate::msgs::{
-    Clock, Float64, Header, Int32, LaserScan, MarkerArray, Odometry, Path, Pose, PoseStamped,
-    RosType, Text, Time, Twist,
+    Clock, Float64, Header, Int32, LaserScan, MarkerArray, Odometry, Path, Pose, PoseStamped, Text,
+    Time, Twist,
 };
 use crate::params::{Kind, Owner, Param, Services, Table};
 use crate::record::{Channel, Recorder};
 use crate::rosargs::Value;
-
-/// The topic names (absolute or relative ROS names).
-#[derive(Clone, Debug)]
-pub struct Topics {
-    /// `sensor_msgs/msg/LaserScan` in.
-    pub scan: String,
-    /// `nav_msgs/msg/Odometry` in.
-    pub odom: String,
-    /// `geometry_msgs/msg/PoseStamped` in.
-    pub goal: String,
-    /// `geometry_msgs/msg/Twist` out; the Kobuki driver listens on `/commands/velocity`.
-    pub cmd_vel: String,
-    /// `std_msgs/msg/Int32` out: the FMU's `status.code`, or the node's brake code.
-    pub status: String,
-    /// `std_msgs/msg/Int32` out: the FMU's `filter.status`, −1 while braked.
-    pub filter_status: String,
-    /// `std_msgs/msg/String` out: "driving", or why the robot is braked.
-    pub status_text: String,
-    /// `geometry_msgs/msg/PoseStamped` out: the current middle goal, for RViz.
-    pub middle_goal: String,
-    /// `visualization_msgs/msg/MarkerArray` out: what the navigator sees ([`crate::markers`]).
-    pub markers: String,
-    /// `nav_msgs/msg/Path` out: the planned path while escaping.
-    pub plan: String,
-}
-
-impl Default for Topics {
-    fn default() -> Self {
-        Self {
-            scan: "/scan".into(),
-            odom: "/odom".into(),
-            goal: "/goal_pose".into(),
-            cmd_vel: "/cmd_vel".into(),
-            status: "/navigator/status".into(),
-            filter_status: "/navigator/filter_status".into(),
-            status_text: "/navigator/status_text".into(),
-            middle_goal: "/navigator/middle_goal".into(),
-            markers: "/kobuki_navigator/markers".into(),
-            plan: "/kobuki_navigator/plan".into(),
-        }
-    }
-}
-
-/// A ROS name from a topic string such as `/commands/velocity` or `scan`.
-pub fn topic_name(topic: &str) -> Result<Name> {
-    Name::parse(topic).map_err(|e| anyhow::anyhow!("topic name `{topic}` is invalid: {e:?}"))
-}
-
-/// Sensor input: best effort, so that it matches best-effort drivers (the lidar's
-/// sensor-data QoS) and reliable ones alike.
-pub fn sensor_qos() -> QosProfile {
-    QosProfile::subscription_default()
-        .durability(Durability::Volatile)
-        .history(History::KeepLast { depth: 5 })
-}
-
-/// Commands, goals and status: reliable, volatile, as rclcpp's and RViz's defaults.
-pub fn reliable_qos() -> QosProfile {
-    QosProfile::publisher_default()
-        .reliability_reliable(WhenFull::DEFAULT)
-        .durability(Durability::Volatile)
-        .history(History::KeepLast { depth: 10 })
-}
-
-/// A ROS 2 context on `domain_id` (as `ROS_DOMAIN_ID` gives it) and a node in it.
-pub fn make_node(domain_id: u16, namespace: &str, name: &str) -> Result<(Context, Node)> {
-    let ctx = Context::with_options(ros2_client::dds::ContextOptions::new().domain_id(domain_id))
-        .map_err(|e| anyhow::anyhow!("starting DDS on domain {domain_id}: {e:?}"))?;
-    let node = ctx
-        .new_node(
-            NodeName::new(namespace, name)
-                .map_err(|e| anyhow::anyhow!("node name `{namespace}/{name}`: {e:?}"))?,
-            NodeOptions::new()
-                .enable_rosout(false)
-                .start_parameter_services(false),
-        )
-        .map_err(|e| anyhow::anyhow!("creating the node: {e:?}"))?;
-    Ok((ctx, node))
-}
-
-/// The topic `topic` of `M`'s type.
-fn topic_of<M: RosType>(
-    node: &mut Node,
-    topic: &str,
-    qos: &QosProfile,
-) -> Result<ros2_client::dds::rustdds::Topic> {
-    let (pkg, ty) = M::TYPE;
-    node.create_topic(&topic_name(topic)?, MessageTypeName::new(pkg, ty), qos)
-        .map_err(|e| anyhow::anyhow!("topic {topic}: {e:?}"))
-}
-
-/// A publisher of `M` on `topic`.
-pub fn publisher<M: RosType + serde::Serialize>(
-    node: &mut Node,
-    topic: &str,
-    qos: &QosProfile,
-) -> Result<ros2_client::Publisher<M>> {
-    let t = topic_of::<M>(node, topic, qos)?;
-    node.create_publisher(&t, None)
-        .map_err(|e| anyhow::anyhow!("publisher on {topic}: {e:?}"))
-}
-
-/// A subscription to `M` on `topic`.
-pub fn subscription<M: RosType + serde::de::DeserializeOwned + 'static>(
-    node: &mut Node,
-    topic: &str,
-    qos: &QosProfile,
-) -> Result<ros2_client::Subscription<M>> {
-    let t = topic_of::<M>(node, topic, qos)?;
-    node.create_subscription(&t, None)
-        .map_err(|e| anyhow::anyhow!("subscription to {topic}: {e:?}"))
-}
-
-/// Takes every message that has arrived (at most 1000 a tick); returns the newest. A
-/// message that cannot be deserialised is counted in `bad`, and the first one on each topic
-/// is logged.
-pub fn newest<M: 'static + serde::de::DeserializeOwned>(
-    sub: &ros2_client::Subscription<M>,
-    topic: &str,
-    bad: &mut u64,
-    log: &mut impl FnMut(&str),
-) -> Option<M> {
-    newest_each(sub, topic, bad, log, &mut |_| {})
-}
-
-/// [`newest`], calling `each` with every message taken, in order.
-pub fn newest_each<M: 'static + serde::de::DeserializeOwned>(
-    sub: &ros2_client::Subscription<M>,
-    topic: &str,
-    bad: &mut u64,
-    log: &mut impl FnMut(&str),
-    each: &mut dyn FnMut(&M),
-) -> Option<M> {
-    let mut last = None;
-    for _ in 0..1000 {
-        match sub.take() {
-            Ok(Some((m, _info))) => {
-                each(&m);
-                last = Some(m);
-            }
-            Ok(None) => break,
-            Err(e) => {
-                *bad += 1;
-                if *bad == 1 {
-                    log(&format!(
-                        "undecodable message on {topic}, skipped: {e:?} (further ones are \
-                         counted, not logged)"
-                    ));
-                }
-            }
-        }
-    }
-    last
-}
-
-/// The most samples each statistic keeps (the first ones: about 14 h at 20 Hz).
-const MAX_SAMPLES: usize = 1 << 20;
-
-fn record(v: &mut Vec<f64>, x: f64) {
-    if v.len() < MAX_SAMPLES {
-        v.push(x);
-    }
-}
-
-/// What the loop measured, printed when the node stops.
-#[derive(Clone, Debug, Default)]
-pub struct Stats {
-    /// Ticks run.
-    pub ticks: u64,
-    /// Each tick's cost from waking to the last publish (s).
-    pub tick_s: Vec<f64>,
-    /// Each `fmi2DoStep` call's cost (set inputs, step, get outputs) (s).
-    pub step_s: Vec<f64>,
-    /// With `--record`: each tick's cost of recording (encoding and queueing its messages),
-    /// part of its tick cost (s).
-    pub record_s: Vec<f64>,
-    /// For each tick that used a new scan: its publication minus the scan's header stamp
-    /// (s) (both on the system clock, so meaningful when the scan's producer shares it).
-    pub scan_to_twist_s: Vec<f64>,
-    /// Ticks that started more than one period late.
-    pub late_ticks: u64,
-    /// Messages that could not be deserialised.
-    pub bad_messages: u64,
-}
-
-fn summary(xs: &[f64], scale: f64, unit: &str) -> String {
-    if xs.is_empty() {
-        return "none".into();
-    }
-    let mut v = xs.to_vec();
-    v.sort_by(f64::total_cmp);
-    let q = |p: f64| v[((v.len() - 1) as f64 * p).round() as usize] * scale;
-    let mean = v.iter().sum::<f64>() / v.len() as f64 * scale;
-    format!(
-        "mean {mean:.1} {unit}, median {:.1} {unit}, p99 {:.1} {unit}, max {:.1} {unit}",
-        q(0.5),
-        q(0.99),
-        q(1.0)
-    )
-}
-
-impl std::fmt::Display for Stats {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(
-            f,
-            "{} ticks ({} late, {} undecodable messages); tick cost: {}; fmi2DoStep: {}; \
-             scan stamp to Twist published: {}",
-            self.ticks,
-            self.late_ticks,
-            self.bad_messages,
-            summary(&self.tick_s, 1e6, "us"),
-            summary(&self.step_s, 1e6, "us"),
-            summary(&self.scan_to_twist_s, 1e3, "ms"),
-        )?;
-        if !self.record_s.is_empty() {
-            write!(
-                f,
-                "; recording in the tick: {}",
-                summary(&self.record_s, 1e6, "us")
-            )?;
-        }
-        Ok(())
-    }
-}
+pub use crate::stats::Stats;
+use crate::stats::record;
+pub use crate::topics::Topics;
 
 /// The node's own ROS parameters, from `cfg`, the resolved `topics` and `use_sim_time`:
 /// the control rate and timeouts (changeable while it runs), the topics and the clock (set

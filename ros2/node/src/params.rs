@@ -306,7 +306,7 @@ pub struct Services {
 
 /// Services: reliable, volatile, as rclcpp's `rmw_qos_profile_services_default`.
 fn service_qos() -> QosProfile {
-    crate::node::reliable_qos()
+    crate::dds::reliable_qos()
 }
 
 impl Services {
@@ -329,10 +329,10 @@ impl Services {
             )
             .map_err(|e| anyhow::anyhow!("service {fqn}/{service}: {e:?}"))
         }
-        let events = crate::node::publisher::<crate::msgs::ParameterEvent>(
+        let events = crate::dds::publisher::<crate::msgs::ParameterEvent>(
             node,
             ros2_control_loop::recording::PARAMETER_EVENTS,
-            &crate::node::reliable_qos(),
+            &crate::dds::reliable_qos(),
         )?;
         Ok(Self {
             get: server(node, fqn, "get_parameters", "GetParameters")?,

@@ -23,8 +23,8 @@ use ros2_msgs::msgs::{
     Time, Twist,
 };
 
-use crate::node::Topics;
 use crate::params::Table;
+use crate::topics::Topics;
 
 /// The chunk size (bytes): what a killed node can lose at most.
 const CHUNK_BYTES: u64 = 64 * 1024;

@@ -47,8 +47,8 @@ impl DiffDrive {
     /// geometry. The motion is integrated exactly: an arc of a circle, or a straight line.
     pub fn advance(&mut self, left_rad_s: f64, right_rad_s: f64, dt_s: f64) {
         use kobuki::base::{WHEEL_RADIUS_M, WHEEL_SEPARATION_M};
-        let v = 0.5 * WHEEL_RADIUS_M * (left_rad_s + right_rad_s);
-        let w = WHEEL_RADIUS_M * (right_rad_s - left_rad_s) / WHEEL_SEPARATION_M;
+        let (v, w) =
+            kobuki::drive::twist(WHEEL_RADIUS_M, WHEEL_SEPARATION_M, left_rad_s, right_rad_s);
         self.advance_twist(v, w, dt_s);
     }
 

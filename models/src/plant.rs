@@ -196,11 +196,8 @@ impl Kobuki {
 
     /// Body twist (v (m/s), ω (rad/s)) of wheel speeds.
     fn twist(&self, w: [f64; 2]) -> (f64, f64) {
-        let r = self.params.wheel_radius_m;
-        (
-            0.5 * r * (w[0] + w[1]),
-            r * (w[1] - w[0]) / self.params.wheel_separation_m,
-        )
+        let p = &self.params;
+        kobuki::drive::twist(p.wheel_radius_m, p.wheel_separation_m, w[0], w[1])
     }
 
     /// Advances by `dt_s` (s) with commanded wheel speeds (left, right) (rad/s).
@@ -231,11 +228,9 @@ impl Kobuki {
         let (v1, w1) = self.twist(lagged);
         let v = v0 + (v1 - v0).clamp(-p.accel_m_s2 * h, p.accel_m_s2 * h);
         let w = w0 + (w1 - w0).clamp(-p.alpha_rad_s2 * h, p.alpha_rad_s2 * h);
-        let half = 0.5 * p.wheel_separation_m * w;
-        let wheels = [
-            sat((v - half) / p.wheel_radius_m),
-            sat((v + half) / p.wheel_radius_m),
-        ];
+        let (left, right) =
+            kobuki::drive::wheel_speeds(p.wheel_radius_m, p.wheel_separation_m, v, w);
+        let wheels = [sat(left), sat(right)];
         self.wheel_rad_s = wheels;
         let (v, w) = self.twist(wheels);
         self.pose.advance_twist(v, w, h);
@@ -273,9 +268,8 @@ impl Kobuki {
                 *di *= 1.0 + n.sample(&mut self.rng);
             }
         }
-        let r = p.wheel_radius_m;
-        let mut ds = 0.5 * r * (d[0] + d[1]);
-        let mut dth = r * (d[1] - d[0]) / p.wheel_separation_m;
+        let (mut ds, mut dth) =
+            kobuki::drive::twist(p.wheel_radius_m, p.wheel_separation_m, d[0], d[1]);
         if p.odom_scale_std > 0.0 {
             ds *= self.odom_scale;
         }
@@ -297,7 +291,12 @@ mod tests {
     fn wheel_lag_and_limits_shape_the_response() {
         let mut k = Kobuki::new(KobukiParams::default(), (0.0, 0.0, 0.0));
         k.advance([100.0, 100.0], 0.1); // saturated at 20 rad/s, accel-limited
-        let v = 0.5 * 0.035 * (k.wheel_rad_s[0] + k.wheel_rad_s[1]);
+        let (v, _) = kobuki::drive::twist(
+            base::WHEEL_RADIUS_M,
+            base::WHEEL_SEPARATION_M,
+            k.wheel_rad_s[0],
+            k.wheel_rad_s[1],
+        );
         assert!(v <= 0.5 * 0.1 + 1e-12, "accel limit: v = {v}");
         k.advance([100.0, 100.0], 5.0);
         assert!((k.wheel_rad_s[0] - 20.0).abs() < 1e-9, "wheel saturation");

@@ -349,19 +349,10 @@ impl Scenario {
     /// True when a true pose (x, y, θ) meets the success rule.
     pub fn reached(&self, pose: (f64, f64, f64)) -> bool {
         let d = (pose.0 - self.goal.0).hypot(pose.1 - self.goal.1);
-        let dh = wrap(pose.2 - self.goal.2).abs();
+        let dh = kobuki::angle::wrap(pose.2 - self.goal.2).abs();
         d <= self.success.position_tolerance_m
             && self.success.heading_tolerance_rad.is_none_or(|h| dh <= h)
     }
-}
-
-/// Wraps an angle into (−π, π].
-pub fn wrap(a: f64) -> f64 {
-    let mut w = a.rem_euclid(2.0 * std::f64::consts::PI);
-    if w > std::f64::consts::PI {
-        w -= 2.0 * std::f64::consts::PI;
-    }
-    w
 }
 
 /// Start → reference path → goal (m) from `path_files/path_N.npy` beside `world_N.world`.

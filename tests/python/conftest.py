@@ -1,21 +1,23 @@
 """Shared fixtures: the packaged FMU a user gets, built by the README's test command."""
 
 import math
-import os
 import pathlib
 import subprocess
 
 import pytest
 
-ROOT = pathlib.Path(__file__).resolve().parents[2]
+import packaged
+from packaged import ROOT
 
 # The six gains by their FMU names.
 GAINS = ["k_rho", "k_alpha", "k_beta", "zeta", "eta", "q_star"]
 
 
-def unicycle(x, y, th, left, right, h, r=0.035, half_l=0.115):
+def unicycle(x, y, th, left, right, h):
     """A plain Kobuki unicycle moved by wheel speeds `left`, `right` [rad/s] for `h` [s],
-    integrated exactly (wheel radius `r`, half the wheel separation `half_l` [m])."""
+    integrated exactly, on the navigator FMU's wheel radius and separation."""
+    g = packaged.geometry()
+    r, half_l = g.wheel_radius_m, g.half_track_m
     v, w = r * (left + right) / 2, r * (right - left) / (2 * half_l)
     if abs(w) < 1e-12:
         x, y = x + v * h * math.cos(th), y + v * h * math.sin(th)
@@ -48,7 +50,7 @@ def slave(path, name):
 
 @pytest.fixture(scope="session")
 def fmu_path() -> str:
-    path = pathlib.Path(os.environ.get("KOBUKI_NAVIGATOR_FMU", ROOT / "target" / "fmu" / "KobukiNavigator.fmu"))
+    path = packaged.NAVIGATOR
     if not path.is_file():
         pytest.fail(f"{path} is missing: build it with `cargo run --release -p fmu-packager --bin package`")
     return str(path)

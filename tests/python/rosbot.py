@@ -26,13 +26,11 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import LaserScan
 from std_msgs.msg import Int32, String
 
+import packaged
 from conftest import ROOT, slave
 
 NODE_EXE = ROOT / "target" / "release" / "kobuki-navigator-node"
-NAV_FMU = ROOT / "target" / "fmu" / "KobukiNavigator.fmu"
-# The Kobuki's wheel radius and half its wheel separation [m] (SPEC.md).
-WHEEL_RADIUS_M = 0.035
-HALF_TRACK_M = 0.115
+NAV_FMU = packaged.NAVIGATOR
 # RViz's "2D Goal Pose" tool: reliable, volatile, the last 10.
 GOAL_QOS = QoSProfile(depth=10)
 
@@ -175,8 +173,9 @@ class Robot:
         """Moves the plant by `h` [s] under the latest command, as the Kobuki driver turns a
         Twist into wheel speeds."""
         v, w = self.cmd
-        left = (v - w * HALF_TRACK_M) / WHEEL_RADIUS_M
-        right = (v + w * HALF_TRACK_M) / WHEEL_RADIUS_M
+        g = packaged.geometry()
+        left = (v - w * g.half_track_m) / g.wheel_radius_m
+        right = (v + w * g.half_track_m) / g.wheel_radius_m
         self.fmu.setReal([self.vr["wheel.left"], self.vr["wheel.right"]], [left, right])
         self.fmu.doStep(self.t, h)
         self.t += h

@@ -17,13 +17,8 @@ from fmpy.fmi3 import FMU3Slave
 from fmpy.validation import validate_fmu
 
 from conftest import slave, unicycle
-
-ROOT = pathlib.Path(__file__).resolve().parents[2]
-FMI3 = ROOT / "target" / "fmu" / "fmi3"
-NAV3 = FMI3 / "KobukiNavigator.fmu"
-PLANT3 = FMI3 / "KobukiPlant.fmu"
-NAV2 = ROOT / "target" / "fmu" / "KobukiNavigator.fmu"
-PLANT2 = ROOT / "target" / "fmu" / "KobukiPlant.fmu"
+from packaged import FMI3_DIR as FMI3, NAVIGATOR as NAV2, NAVIGATOR3 as NAV3, PLANT as PLANT2
+from packaged import PLANT3, ROOT
 
 
 @pytest.fixture(scope="module", autouse=True)

@@ -9,6 +9,8 @@ from libcosimpy.CosimManipulator import CosimManipulator
 from libcosimpy.CosimObserver import CosimObserver
 from libcosimpy.CosimSlave import CosimLocalSlave
 
+from packaged import geometry
+
 
 def test_libcosim_loads_steps_and_drives_the_fmu_to_the_fig2_goal(fmu_path):
     vr = {v.name: v.valueReference for v in read_model_description(fmu_path).modelVariables}
@@ -26,6 +28,7 @@ def test_libcosim_loads_steps_and_drives_the_fmu_to_the_fig2_goal(fmu_path):
     manipulator = CosimManipulator.create_override()
     execution.add_manipulator(manipulator)
 
+    r, sep = geometry().wheel_radius_m, geometry().wheel_separation_m
     x = y = th = 0.0
     arrived = False
     for _ in range(int(60 / h)):
@@ -35,7 +38,7 @@ def test_libcosim_loads_steps_and_drives_the_fmu_to_the_fig2_goal(fmu_path):
         if observer.last_integer_values(nav, [vr["status.code"]])[0] == 1:
             arrived = True
             break
-        v, w = 0.035 * (left + right) / 2, 0.035 * (right - left) / 0.23
+        v, w = r * (left + right) / 2, r * (right - left) / sep
         x += v * h * math.cos(th + w * h / 2)
         y += v * h * math.sin(th + w * h / 2)
         th = math.atan2(math.sin(th + w * h), math.cos(th + w * h))

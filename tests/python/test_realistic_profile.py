@@ -9,9 +9,8 @@ import subprocess
 import pytest
 
 from conftest import ROOT, slave
+from packaged import NAVIGATOR as NAV, PLANT
 
-NAV = ROOT / "target" / "fmu" / "KobukiNavigator.fmu"
-PLANT = ROOT / "target" / "fmu" / "KobukiPlant.fmu"
 POSE = ["pose.x", "pose.y", "pose.theta"]
 ODOM = ["odom.x", "odom.y", "odom.theta"]
 

@@ -3,17 +3,10 @@
 
 use std::f64::consts::PI;
 
+use kobuki::angle::wrap;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use tests::{Fmu, step};
-
-fn wrap(a: f64) -> f64 {
-    let mut w = a.rem_euclid(2.0 * PI);
-    if w > PI {
-        w -= 2.0 * PI;
-    }
-    w
-}
 
 #[test]
 fn outputs_obey_equations_1_to_9_on_random_inputs() {
@@ -147,16 +140,14 @@ fn outputs_obey_equations_1_to_9_on_random_inputs() {
         close("polar.omega", get(&mut i, "polar.omega"), w);
         // Wheel speeds are the inverse kinematics of the filtered command, within the limits.
         let (cv, cw) = (get(&mut i, "cmd.v"), get(&mut i, "cmd.omega"));
-        close(
-            "wheel.left",
-            get(&mut i, "wheel.left"),
-            (cv - cw * 0.115) / 0.035,
+        let (left, right) = kobuki::drive::wheel_speeds(
+            kobuki::base::WHEEL_RADIUS_M,
+            kobuki::base::WHEEL_SEPARATION_M,
+            cv,
+            cw,
         );
-        close(
-            "wheel.right",
-            get(&mut i, "wheel.right"),
-            (cv + cw * 0.115) / 0.035,
-        );
+        close("wheel.left", get(&mut i, "wheel.left"), left);
+        close("wheel.right", get(&mut i, "wheel.right"), right);
         assert!(
             get(&mut i, "wheel.left").abs() <= 20.0 + 1e-9
                 && get(&mut i, "wheel.right").abs() <= 20.0 + 1e-9

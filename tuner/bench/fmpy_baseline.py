@@ -24,8 +24,11 @@ from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
 from scipy.optimize import minimize
 
-R, L, RADIUS = 0.035, 0.230, 0.178
-TAU, WMAX, ACC, ALPHA = 0.03, 20.0, 0.5, 3.5
+# The Kobuki's wheel radius, wheel separation and body radius [m], its wheel-speed [rad/s]
+# and acceleration limits [m/s^2, rad/s^2]: read from the navigator FMU's own parameters
+# (`read_facts`). TAU: the wheels' motor lag [s], as the plant's.
+R = L = RADIUS = WMAX = ACC = ALPHA = None
+TAU = 0.03
 DT, H, SCAN_PERIOD = 0.005, 0.05, 0.1
 GOAL = (4.0, 0.0, 0.0)
 BOXES = [(1.5, 0.7, 0.4, 0.4), (2.8, -0.7, 0.4, 0.4)]
@@ -67,6 +70,14 @@ def clearance(x, y):
         dy = max(abs(y - cy) - sy / 2, 0.0)
         best = min(best, math.hypot(dx, dy))
     return best - RADIUS
+
+
+def read_facts(md):
+    """Sets the robot's facts from the start values of the navigator FMU's parameters."""
+    global R, L, RADIUS, WMAX, ACC, ALPHA
+    s = {v.name: float(v.start) for v in md.modelVariables if v.start is not None and v.type == "Real"}
+    R, L, RADIUS = s["robot.wheel_radius"], s["robot.wheel_separation"], s["robot.radius"]
+    WMAX, ACC, ALPHA = s["limit.wheel_max"], s["limit.accel"], s["limit.alpha"]
 
 
 class Navigator:
@@ -135,6 +146,7 @@ def main():
     ap.add_argument("--evals", type=int, default=6)
     a = ap.parse_args()
     nav = Navigator(a.fmu)
+    read_facts(nav.md)
     sims = []
 
     def objective(g):

@@ -261,15 +261,13 @@ fn parse_set_replay(text: &str) -> Result<(String, f64), String> {
         .split_once('=')
         .ok_or_else(|| format!("--set `{text}`: expected NAME=VALUE"))?;
     let name = name.trim();
-    if !ros2_control_loop::control::setting::ALL.contains(&name) {
+    let Some(setting) = ros2_control_loop::settings::by_name(name) else {
         return parse_set(text);
-    }
-    match v.trim().parse::<f64>() {
-        Ok(x) if x.is_finite() && x >= 0.0 => Ok((name.to_string(), x)),
-        _ => Err(format!(
-            "--set `{text}`: the node setting `{name}` = `{v}` is invalid: valid range is a finite number >= 0 (Booleans: 0 or 1)"
-        )),
-    }
+    };
+    setting
+        .parse(v)
+        .map(|x| (name.to_string(), x))
+        .map_err(|e| format!("--set `{text}`: the node setting {e}"))
 }
 
 /// `--threads`: 1 to 1024.

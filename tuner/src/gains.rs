@@ -222,14 +222,16 @@ impl Space {
                 format!("--bounds `{name}`: valid names are {}", NAMES.join(", "))
             })?;
         let what = if c.margin { "k_alpha - k_rho" } else { name };
-        let valid = if name == "k_beta" {
+        // A gain keeps the sign of its default interval: kβ below 0, the others above.
+        let negative = c.hi < 0.0;
+        let valid = if negative {
             lo.is_finite() && hi < 0.0
         } else {
             lo > 0.0 && hi.is_finite()
         };
         let ordered = lo < hi; // false for NaN too
         if !ordered || !valid {
-            let range = if name == "k_beta" { "< 0" } else { "> 0" };
+            let range = if negative { "< 0" } else { "> 0" };
             return Err(format!(
                 "--bounds {name}={lo}:{hi} is invalid: valid is LO < HI, both finite and {what} {range}"
             ));

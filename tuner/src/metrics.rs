@@ -1,6 +1,7 @@
 //! What a run achieved, as numbers users compare.
 
-use models::scenario::{Scenario, wrap};
+use kobuki::angle::wrap;
+use models::scenario::Scenario;
 use serde::{Deserialize, Serialize};
 
 use crate::sim::{End, Trajectory};

@@ -3,8 +3,6 @@
 //! [`Vector2`], poses [`Pose2`], an [`Isometry2`]: a translation (m) and a rotation, read as
 //! the heading θ (rad) in (−π, π].
 
-use std::f64::consts::PI;
-
 pub use nalgebra::{Isometry2, Point2, UnitComplex, Vector2};
 
 /// A pose in the plane: nalgebra's isometry (translation x, y (m); rotation θ (rad)).
@@ -84,34 +82,13 @@ pub fn finite(v: Vector2<f64>) -> bool {
     v.x.is_finite() && v.y.is_finite()
 }
 
-/// Wraps an angle (rad) into (−π, π].
-pub fn wrap_angle(a: f64) -> f64 {
-    if a > -PI && a <= PI {
-        return a;
-    }
-    let mut w = a.rem_euclid(2.0 * PI); // [0, 2π)
-    if w > PI {
-        w -= 2.0 * PI;
-    }
-    w
-}
+/// Wraps an angle (rad) into (−π, π]: the robot crate's [`kobuki::angle::wrap`].
+pub use kobuki::angle::wrap as wrap_angle;
 
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn wrap_angle_maps_into_half_open_interval() {
-        assert_eq!(wrap_angle(PI), PI);
-        assert!((wrap_angle(-PI) - PI).abs() < 1e-15);
-        assert!((wrap_angle(3.0 * PI) - PI).abs() < 1e-12);
-        assert!((wrap_angle(2.5 * PI) - 0.5 * PI).abs() < 1e-12);
-        assert!((wrap_angle(-2.5 * PI) + 0.5 * PI).abs() < 1e-12);
-        for i in -100..100 {
-            let w = wrap_angle(i as f64 * 0.37);
-            assert!(w > -PI && w <= PI, "{w}");
-        }
-    }
+    use std::f64::consts::PI;
 
     #[test]
     fn poses_compose_rotation_then_translation() {

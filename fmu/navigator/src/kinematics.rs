@@ -19,20 +19,27 @@ pub struct WheelSpeeds {
 
 /// Inverse kinematics: twist → wheel speeds.
 pub fn wheel_speeds(robot: &Robot, t: Twist) -> WheelSpeeds {
-    let half = 0.5 * robot.wheel_separation_m * t.omega_rad_s;
+    let (left_rad_s, right_rad_s) = kobuki::drive::wheel_speeds(
+        robot.wheel_radius_m,
+        robot.wheel_separation_m,
+        t.v_m_s,
+        t.omega_rad_s,
+    );
     WheelSpeeds {
-        left_rad_s: (t.v_m_s - half) / robot.wheel_radius_m,
-        right_rad_s: (t.v_m_s + half) / robot.wheel_radius_m,
+        left_rad_s,
+        right_rad_s,
     }
 }
 
 /// Forward kinematics: wheel speeds → twist.
 pub fn body_twist(robot: &Robot, w: WheelSpeeds) -> Twist {
-    let r = robot.wheel_radius_m;
-    Twist::new(
-        0.5 * r * (w.right_rad_s + w.left_rad_s),
-        r * (w.right_rad_s - w.left_rad_s) / robot.wheel_separation_m,
-    )
+    let (v, omega) = kobuki::drive::twist(
+        robot.wheel_radius_m,
+        robot.wheel_separation_m,
+        w.left_rad_s,
+        w.right_rad_s,
+    );
+    Twist::new(v, omega)
 }
 
 /// The largest s ∈ [0, 1] with `s·t` inside the speed and wheel limits.

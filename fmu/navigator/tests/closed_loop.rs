@@ -73,7 +73,7 @@ fn run_cup(params: Params, t_max: f64) -> (Vec<Status>, Pose2) {
             .iter()
             .map(|&(x, y, r)| (pose.x() - x).hypot(pose.y() - y) - r)
             .fold(f64::INFINITY, f64::min)
-            - 0.178;
+            - kobuki::base::BODY_RADIUS_M;
         assert!(clearance > 0.0, "collision at {pose:?}");
     }
     (statuses, pose)

@@ -16,6 +16,7 @@
 use std::time::Instant;
 
 use crate::resample::{self, Beams, Resampler};
+use crate::settings;
 pub use ros2_msgs::markers::View;
 use ros2_msgs::msgs::{LaserScan, Odometry, Pose, PoseStamped, Twist};
 
@@ -57,57 +58,31 @@ pub struct Config {
 }
 
 impl Default for Config {
+    /// Every setting at its declared default ([`crate::settings`]).
     fn default() -> Self {
+        use settings::{ANY_GOAL_FRAME, MARKERS, MARKERS_RATE, ODOM_TIMEOUT, RATE, SCAN_TIMEOUT};
         Self {
-            rate_hz: 20.0,
-            scan_timeout_s: 0.5,
-            odom_timeout_s: 0.2,
-            any_goal_frame: false,
-            markers: true,
-            markers_rate_hz: 5.0,
+            rate_hz: RATE.default_value(),
+            scan_timeout_s: SCAN_TIMEOUT.default_value(),
+            odom_timeout_s: ODOM_TIMEOUT.default_value(),
+            any_goal_frame: ANY_GOAL_FRAME.default_value() != 0.0,
+            markers: MARKERS.default_value() != 0.0,
+            markers_rate_hz: MARKERS_RATE.default_value(),
         }
     }
 }
 
-/// The names of the [`Config`] settings, as the node's ROS parameters name them.
-pub mod setting {
-    /// [`super::Config::rate_hz`].
-    pub const RATE: &str = "rate";
-    /// [`super::Config::scan_timeout_s`].
-    pub const SCAN_TIMEOUT: &str = "scan_timeout";
-    /// [`super::Config::odom_timeout_s`].
-    pub const ODOM_TIMEOUT: &str = "odom_timeout";
-    /// [`super::Config::any_goal_frame`].
-    pub const ANY_GOAL_FRAME: &str = "any_goal_frame";
-    /// [`super::Config::markers`].
-    pub const MARKERS: &str = "markers";
-    /// [`super::Config::markers_rate_hz`].
-    pub const MARKERS_RATE: &str = "markers_rate";
-    /// All of them.
-    pub const ALL: [&str; 6] = [
-        RATE,
-        SCAN_TIMEOUT,
-        ODOM_TIMEOUT,
-        ANY_GOAL_FRAME,
-        MARKERS,
-        MARKERS_RATE,
-    ];
-}
-
 impl Config {
-    /// Sets the setting `name` ([`setting`]; Booleans as 0 or 1) to `v`, unchecked. False
+    /// Sets the setting `name` ([`settings`]; Booleans as 0 or 1) to `v`, unchecked. False
     /// when `name` is none of them.
     pub fn set(&mut self, name: &str, v: f64) -> bool {
-        match name {
-            setting::RATE => self.rate_hz = v,
-            setting::SCAN_TIMEOUT => self.scan_timeout_s = v,
-            setting::ODOM_TIMEOUT => self.odom_timeout_s = v,
-            setting::ANY_GOAL_FRAME => self.any_goal_frame = v != 0.0,
-            setting::MARKERS => self.markers = v != 0.0,
-            setting::MARKERS_RATE => self.markers_rate_hz = v,
-            _ => return false,
+        match settings::by_name(name) {
+            Some(s) => {
+                (s.set)(self, v);
+                true
+            }
+            None => false,
         }
-        true
     }
 }
 

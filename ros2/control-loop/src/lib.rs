@@ -4,6 +4,7 @@
 //! - [`resample`]: any `LaserScan` onto the navigator's beams, by angle.
 //! - [`control`]: the latest inputs, their freshness, one navigator step, and the brake with
 //!   its reason.
+//! - [`settings`]: the node's own settings, each declared once.
 //! - [`inprocess`]: the navigator library as the stepped navigator.
 //! - `fmu` (feature `fmu`): the packaged FMU as the stepped navigator.
 //! - [`recording`]: the names a node's recording and its replay share.
@@ -13,6 +14,7 @@ pub mod control;
 pub mod fmu;
 pub mod inprocess;
 pub mod resample;
+pub mod settings;
 
 /// The names a node's recording (`kobuki-navigator-node --record`) and its replay share.
 pub mod recording {

@@ -96,11 +96,7 @@ pub struct Resampler {
 /// A scan beam outside the FMU's sector.
 const NO_BIN: usize = usize::MAX;
 
-/// `a` wrapped into [0, 2π).
-fn wrap(a: f64) -> f64 {
-    let w = a.rem_euclid(TAU);
-    if w >= TAU { 0.0 } else { w }
-}
+use kobuki::angle::wrap_positive as wrap;
 
 /// The unsigned angle between two directions (rad), in [0, π].
 fn angle_between(a: f64, b: f64) -> f64 {
@@ -282,7 +278,7 @@ mod tests {
 
     /// The range of a wall 2 m ahead along x: 2/cos(a) within ±60°, else no return.
     fn wall(a: f64) -> f32 {
-        let a = (a + std::f64::consts::PI).rem_euclid(TAU) - std::f64::consts::PI;
+        let a = kobuki::angle::wrap(a);
         if a.abs() < 60f64.to_radians() {
             (2.0 / a.cos()) as f32
         } else {

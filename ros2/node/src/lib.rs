@@ -17,7 +17,7 @@
 //! - [`stats`]: what the loop measures.
 //! - [`node`]: the timer, the ticks and the signals around them.
 
-pub use ros2_control_loop::{control, resample};
+pub use ros2_control_loop::{control, resample, settings};
 pub mod dds;
 pub mod logging;
 pub use ros2_msgs::markers;

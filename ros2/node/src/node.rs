@@ -15,7 +15,7 @@ use ros2_client::{
     qos::{Durability, History},
 };
 
-use crate::control::{Config, Control, Navigator, setting};
+use crate::control::{Config, Control, Navigator};
 pub use crate::dds::{
     make_node, newest, newest_each, publisher, reliable_qos, sensor_qos, subscription, topic_name,
 };
@@ -27,6 +27,7 @@ use crate::msgs::{
 use crate::params::{Kind, Owner, Param, Services, Table};
 use crate::record::{Channel, Recorder};
 use crate::rosargs::Value;
+use crate::settings;
 pub use crate::stats::Stats;
 use crate::stats::record;
 pub use crate::topics::Topics;
@@ -51,51 +52,23 @@ pub fn node_parameters(cfg: &Config, topics: &Topics, use_sim_time: bool) -> Vec
         value: Value::Text(v.into()),
         owner: Owner::Node,
     };
-    vec![
-        double(
-            setting::RATE,
-            0.5,
-            1000.0,
-            cfg.rate_hz,
-            "Control rate: one FMU step per tick [Hz]",
-        ),
-        double(
-            setting::SCAN_TIMEOUT,
-            1e-3,
-            60.0,
-            cfg.scan_timeout_s,
-            "Brake when no scan came for this long [s]",
-        ),
-        double(
-            setting::ODOM_TIMEOUT,
-            1e-3,
-            60.0,
-            cfg.odom_timeout_s,
-            "Brake when no odometry came for this long [s]",
-        ),
-        Param {
-            name: setting::ANY_GOAL_FRAME.into(),
-            kind: Kind::Bool,
-            description: "Accept goals in any frame (the node has no transforms)".into(),
-            read_only: false,
-            value: Value::Bool(cfg.any_goal_frame),
-            owner: Owner::Node,
-        },
-        Param {
-            name: setting::MARKERS.into(),
-            kind: Kind::Bool,
-            description: "Publish the RViz markers (~/markers) and the escape path (~/plan)".into(),
-            read_only: false,
-            value: Value::Bool(cfg.markers),
-            owner: Owner::Node,
-        },
-        double(
-            setting::MARKERS_RATE,
-            0.1,
-            50.0,
-            cfg.markers_rate_hz,
-            "Rate of the markers and the escape path [Hz]",
-        ),
+    let mut params: Vec<Param> = settings::ALL
+        .iter()
+        .map(|s| match s.kind {
+            settings::Kind::Real { min, max, .. } => {
+                double(s.name, min, max, (s.get)(cfg), s.description)
+            }
+            settings::Kind::Bool { .. } => Param {
+                name: s.name.into(),
+                kind: Kind::Bool,
+                description: s.description.into(),
+                read_only: false,
+                value: Value::Bool((s.get)(cfg) != 0.0),
+                owner: Owner::Node,
+            },
+        })
+        .collect();
+    params.extend([
         Param {
             name: "use_sim_time".into(),
             kind: Kind::Bool,
@@ -117,7 +90,8 @@ pub fn node_parameters(cfg: &Config, topics: &Topics, use_sim_time: bool) -> Vec
             &topics.cmd_vel,
             "geometry_msgs/msg/Twist out",
         ),
-    ]
+    ]);
+    params
 }
 
 /// Sets the node's own parameter `name` (checked by its [`Param`]) on `cfg`.

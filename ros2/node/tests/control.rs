@@ -312,7 +312,7 @@ fn a_720_beam_scan_from_zero_reaches_the_fmu_by_angle() {
     // A wall 1 m ahead (±30°) in a 720-beam scan that starts at 0 rad, as some drivers send.
     let s = common::scan_msg(720, 0.0, |k| {
         let a = k as f64 * std::f64::consts::PI / 360.0;
-        let a = (a + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI;
+        let a = kobuki::angle::wrap(a);
         if a.abs() <= 30f64.to_radians() {
             1.0 / a.cos()
         } else {

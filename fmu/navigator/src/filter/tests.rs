@@ -4,7 +4,7 @@ use crate::geometry::Point2;
 #[test]
 fn safety_coefficient_positions_match_the_matrix() {
     let cbf: [(f64, f64); K] = std::array::from_fn(|k| (10.0 + k as f64, 20.0 + k as f64));
-    let a = matrix(0.115, &cbf);
+    let a = matrix(0.5 * kobuki::base::WHEEL_SEPARATION_M, &cbf);
     for k in 0..K {
         assert_eq!(a.nzval[CBF_NZ[k]], cbf[k].0);
         assert_eq!(a.nzval[CBF_NZ[K + k]], cbf[k].1);

@@ -19,6 +19,7 @@ use ros2_node::logging;
 use ros2_node::node::{self, Topics};
 use ros2_node::params::{Kind, Owner, Param, Table};
 use ros2_node::rosargs::{self, Names, Value};
+use ros2_node::settings;
 
 /// Runs the navigator FMU on a robot: /scan, /odom and /goal_pose in, /cmd_vel out.
 ///
@@ -41,18 +42,18 @@ struct Args {
     /// (Booleans: 0 or 1). Repeatable; applied after --gains.
     #[arg(long = "param", value_name = "NAME=VALUE", value_parser = parse_param)]
     params: Vec<(String, f64)>,
-    /// Control rate (Hz): one fmi2DoStep per tick.
-    #[arg(long, value_name = "HZ", default_value_t = 20.0, value_parser = parse_rate)]
+    #[arg(long, value_name = "HZ", help = settings::RATE.description,
+          default_value_t = settings::RATE.default_value(), value_parser = |s: &str| settings::RATE.parse(s))]
     rate: f64,
-    /// Brake when no scan came for this long (s).
-    #[arg(long, value_name = "S", default_value_t = 0.5, value_parser = parse_timeout)]
+    #[arg(long, value_name = "S", help = settings::SCAN_TIMEOUT.description,
+          default_value_t = settings::SCAN_TIMEOUT.default_value(),
+          value_parser = |s: &str| settings::SCAN_TIMEOUT.parse(s))]
     scan_timeout: f64,
-    /// Brake when no odometry came for this long (s).
-    #[arg(long, value_name = "S", default_value_t = 0.2, value_parser = parse_timeout)]
+    #[arg(long, value_name = "S", help = settings::ODOM_TIMEOUT.description,
+          default_value_t = settings::ODOM_TIMEOUT.default_value(),
+          value_parser = |s: &str| settings::ODOM_TIMEOUT.parse(s))]
     odom_timeout: f64,
-    /// Accept goals in any frame (the node has no transforms: by default a goal's frame_id
-    /// must be empty or the odometry's).
-    #[arg(long)]
+    #[arg(long, help = settings::ANY_GOAL_FRAME.description)]
     any_goal_frame: bool,
     /// The scan topic (sensor_msgs/msg/LaserScan). Topic names resolve as ROS names: a
     /// relative one is under the node's namespace (`-r __ns:=/robot1`: /robot1/scan).
@@ -120,22 +121,6 @@ fn parse_param(s: &str) -> Result<(String, f64), String> {
         .parse()
         .map_err(|_| format!("`{s}`: value `{v}` is invalid: valid is a number"))?;
     Ok((n.trim().to_string(), v))
-}
-
-fn parse_rate(s: &str) -> Result<f64, String> {
-    match s.parse::<f64>() {
-        Ok(v) if v.is_finite() && (0.5..=1000.0).contains(&v) => Ok(v),
-        _ => Err(format!(
-            "--rate {s} is invalid: valid range is [0.5, 1000] Hz"
-        )),
-    }
-}
-
-fn parse_timeout(s: &str) -> Result<f64, String> {
-    match s.parse::<f64>() {
-        Ok(v) if v.is_finite() && v > 0.0 && v <= 60.0 => Ok(v),
-        _ => Err(format!("{s} is invalid: valid range is (0, 60] s")),
-    }
 }
 
 /// The FMU to load: the tuned one if present, else the packaged one.

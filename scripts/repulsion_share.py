@@ -20,8 +20,8 @@ from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
-NAV = ROOT / "target" / "fmu" / "KobukiNavigator.fmu"
-PLANT = ROOT / "target" / "fmu" / "KobukiPlant.fmu"
+sys.path.insert(0, str(ROOT / "tests" / "python"))
+from packaged import NAVIGATOR as NAV, PLANT  # noqa: E402 (the FMUs' paths, once)
 # The BARN protocol (models/src/scenario.rs): start, goal, success radius [m], time limit [s].
 START, GOAL, REACH_M, LIMIT_S = (-2.25, 3.0, math.pi / 2), (-2.25, 13.0, math.pi / 2), 1.0, 100.0
 H_S = 0.05

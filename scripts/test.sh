@@ -5,8 +5,8 @@
 #      libcosimpy, pytest and the ROS 2 wheels: rclpy over Fast DDS and the message packages),
 #   2. builds the workspace and packages target/fmu/KobukiNavigator.fmu,
 #   3. checks the documents (no dates, hashes or history in README.md, the guide or code
-#      comments; the layout drawn in docs/src/architecture.md against the workspace; the
-#      API docs without a rustdoc warning) and builds the guide with mdBook (installed by
+#      comments; the layout drawn in docs/src/architecture.md against the workspace; no
+#      unused dependency; the API docs without a rustdoc warning) and builds the guide with mdBook (installed by
 #      cargo when missing),
 #   4. runs the Rust tests (unit tests, the packaged FMU through the `fmi` crate, the
 #      guide's generated tables, and the ROS 2 node as a child process over DDS on loopback),
@@ -62,6 +62,8 @@ fi
 
 say "the layout: docs/src/architecture.md against the workspace (scripts/architecture.py)"
 python3 scripts/architecture.py --check
+say "no unused dependency (scripts/check_deps.py)"
+python3 scripts/check_deps.py
 
 say "formatting and lints (cargo fmt --check, clippy -D warnings)"
 cargo fmt --all --check

@@ -96,7 +96,7 @@ fn main() {
         }
         (t0.elapsed().as_secs_f64() / n as f64, sim_t)
     };
-    let fmu_path = root().join("target/fmu/KobukiNavigator.fmu");
+    let fmu_path = fmu_packager::packaged::dir().join("KobukiNavigator.fmu");
     #[cfg(not(feature = "fmu-backend"))]
     let fmu: Option<Backend> = {
         println!("FMU backend skipped: built without the tuner's `fmu-backend` feature");

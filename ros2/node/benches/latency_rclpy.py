@@ -32,7 +32,8 @@ from std_msgs.msg import Int32
 
 ROOT = pathlib.Path(__file__).resolve().parents[3]
 NODE = ROOT / "target" / "release" / "kobuki-navigator-node"
-FMU = ROOT / "target" / "fmu" / "KobukiNavigator.fmu"
+sys.path.insert(0, str(ROOT / "tests" / "python"))
+from packaged import NAVIGATOR as FMU  # noqa: E402 (the FMU's path, once)
 
 
 def wall(k):

@@ -38,7 +38,7 @@ impl Controller for Recorder {
         }
         self.inputs.push((o, g, ranges.to_vec(), h_s));
         self.statuses.push(out.status);
-        Ok(Control::of(&self.nav, &out))
+        Ok(navigator::interface::control(&self.nav, &out))
     }
 }
 

@@ -566,12 +566,9 @@ fn replay_cmd(args: ReplayArgs) -> Result<()> {
         bail!("--out {} is the recording itself", out.display());
     }
     let report = match args.backend {
-        BackendName::InProcess => tuner::replay::replay(
-            &rec,
-            ros2_control_loop::inprocess::InProcess::new,
-            &overrides,
-            Some(&out),
-        )?,
+        BackendName::InProcess => {
+            tuner::replay::replay(&rec, InProcess::from_names, &overrides, Some(&out))?
+        }
         #[cfg(feature = "fmu-backend")]
         BackendName::Fmu => {
             let fmu = args.fmu.clone().unwrap_or_else(default_fmu);

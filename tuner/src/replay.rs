@@ -489,7 +489,7 @@ pub const REPLAY_PARAMETERS: &str = "kobuki_navigator.replay_parameters";
 mod tests {
     use super::*;
     use crate::recording::testing;
-    use ros2_control_loop::inprocess::InProcess as Replayed;
+    use crate::sim::InProcess;
 
     #[test]
     fn a_simulated_run_replays_within_rounding_and_other_gains_command_otherwise() {
@@ -503,7 +503,7 @@ mod tests {
             .collect();
         let rec = ros2_bag::read(&path).unwrap();
         let out = dir.join("fig4.replay.mcap");
-        let same = replay(&rec, Replayed::new, &[], Some(&out)).unwrap();
+        let same = replay(&rec, InProcess::from_names, &[], Some(&out)).unwrap();
         assert!(!same.tick_channel && same.truncated.is_none());
         assert_eq!(same.ticks, commands.len());
         assert_eq!(same.compared, commands.len());
@@ -524,7 +524,7 @@ mod tests {
             assert!((t.linear.x - c.0).abs() < 1e-5 && (t.angular.z - c.1).abs() < 1e-5);
         }
         // A what-if: half the recorded k_rho commands otherwise on the same inputs.
-        let slow = replay(&rec, Replayed::new, &[("k_rho".into(), 0.05)], None).unwrap();
+        let slow = replay(&rec, InProcess::from_names, &[("k_rho".into(), 0.05)], None).unwrap();
         assert!(slow.differing > commands.len() / 2, "{slow}");
         assert!(slow.max_abs_diff.0 > 0.05, "{slow}");
         std::fs::remove_dir_all(&dir).unwrap();
@@ -533,7 +533,7 @@ mod tests {
     #[test]
     fn a_recording_without_a_channel_the_replay_needs_is_refused_naming_it() {
         let rec = Recording::default();
-        let e = replay(&rec, Replayed::new, &[], None)
+        let e = replay(&rec, InProcess::from_names, &[], None)
             .unwrap_err()
             .to_string();
         assert!(
@@ -544,7 +544,7 @@ mod tests {
             truncated: Some("the file ends early".into()),
             ..Recording::default()
         };
-        let e = replay(&torn, Replayed::new, &[], None)
+        let e = replay(&torn, InProcess::from_names, &[], None)
             .unwrap_err()
             .to_string();
         assert!(

@@ -40,8 +40,8 @@ pub struct InProcess {
 
 /// The values of an array row of the navigator's interface after a step.
 fn array_row(nav: &Navigator, out: &navigator::StepOutput, port: &interface::Port) -> Vec<f64> {
-    match port.access {
-        interface::Access::RealArray(n, fill) => {
+    match (port.kind, interface::read(port)) {
+        (interface::Kind::RealArray(n), interface::Read::RealArray(fill)) => {
             let mut v = vec![0.0; n];
             fill(nav, out, &mut v);
             v
@@ -52,8 +52,8 @@ fn array_row(nav: &Navigator, out: &navigator::StepOutput, port: &interface::Por
 
 /// The value of an Integer row of the navigator's interface after a step.
 fn integer_row(nav: &Navigator, out: &navigator::StepOutput, port: &interface::Port) -> i32 {
-    match port.access {
-        interface::Access::Integer(get) => get(nav, out),
+    match interface::read(port) {
+        interface::Read::Integer(get) => get(nav, out),
         _ => unreachable!("{} is an Integer row", port.name),
     }
 }
@@ -92,10 +92,66 @@ impl InProcess {
     }
 }
 
+impl InProcess {
+    /// A navigator with `params` (FMU names; Booleans as 0 or 1) over the defaults, for the
+    /// node's control loop. The beam count is the one whose beams cover the full turn at
+    /// `lidar.angle_increment`. An unknown name or a refused value is an error naming it.
+    pub fn from_names(params: &[(String, f64)]) -> Result<Self, String> {
+        let beams = match params
+            .iter()
+            .rev()
+            .find(|(n, _)| n == "lidar.angle_increment")
+        {
+            Some((_, inc)) if *inc > 0.0 && inc.is_finite() => {
+                (std::f64::consts::TAU / inc).round().max(1.0) as usize
+            }
+            _ => navigator::params::DEFAULT_BEAMS,
+        };
+        let mut p = Params::with_beams(beams);
+        for (name, v) in params {
+            p.set_by_name(name, *v)
+                .map_err(|e| format!("parameter `{name}`: {e}"))?;
+        }
+        Self::new(p).map_err(|e| e.to_string())
+    }
+}
+
+/// The navigator in-process as the node's control loop steps it: the same steps as the
+/// FMU, without loading one.
+impl ros2_control_loop::control::Navigator for InProcess {
+    fn beams(&self) -> ros2_control_loop::resample::Beams {
+        let l = &self.nav.params().lidar;
+        ros2_control_loop::resample::Beams {
+            count: (std::f64::consts::TAU / l.angle_increment_rad)
+                .round()
+                .max(1.0) as usize,
+            angle_min_rad: l.angle_min_rad,
+            angle_increment_rad: l.angle_increment_rad,
+        }
+    }
+
+    fn step(&mut self, _t_s: f64, inputs: Inputs<'_>) -> Result<Control, String> {
+        Controller::step(self, inputs).map_err(|e| e.to_string())
+    }
+
+    fn reset(&mut self) -> Result<(), String> {
+        self.nav.reset();
+        self.last = None;
+        Ok(())
+    }
+
+    fn set_parameter(&mut self, name: &str, value: f64) -> Result<(), String> {
+        let mut p = *self.nav.params();
+        p.set_by_name(name, value)
+            .map_err(|e| format!("parameter `{name}`: {e}"))?;
+        self.nav.set_params(p).map_err(|e| e.to_string())
+    }
+}
+
 impl Controller for InProcess {
     fn step(&mut self, inputs: Inputs<'_>) -> Result<Control, SimError> {
-        let out = inputs.step(&mut self.nav);
-        let control = Control::of(&self.nav, &out);
+        let out = interface::step(&mut self.nav, &inputs);
+        let control = interface::control(&self.nav, &out);
         self.last = Some(out);
         Ok(control)
     }
@@ -392,4 +448,36 @@ pub fn simulate_observed(
         robot.advance(wheels, h);
     }
     Ok(Trajectory { samples, end })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use ros2_control_loop::control::Navigator as _;
+
+    #[test]
+    fn the_node_sets_parameters_by_fmu_name_and_a_refused_one_names_itself() {
+        let tau = std::f64::consts::TAU;
+        let mut nav = InProcess::from_names(&[
+            ("k_rho".into(), 0.7),
+            ("lidar.angle_increment".into(), tau / 720.0),
+        ])
+        .unwrap();
+        assert_eq!(nav.nav.params().gains.k_rho, 0.7);
+        assert_eq!(nav.beams().count, 720);
+        let e = InProcess::from_names(&[("k_rho".into(), -1.0)]).unwrap_err();
+        assert!(e.contains("k_rho"), "{e}");
+        let e = InProcess::from_names(&[("no.such".into(), 1.0)]).unwrap_err();
+        assert!(e.contains("no.such"), "{e}");
+        assert!(
+            nav.set_parameter("k_rho", -1.0)
+                .unwrap_err()
+                .contains("k_rho")
+        );
+        assert_eq!(
+            nav.nav.params().gains.k_rho,
+            0.7,
+            "a refused set keeps the value"
+        );
+    }
 }

@@ -4,7 +4,7 @@
 //!   (`fmu-packager`, `tuner`) hold no crate that needs a system package. `fmi-sys` runs
 //!   bindgen, which needs libclang; it belongs to the `fmu-backend` feature only;
 //! - the ROS 2 node runs on a robot: it links the navigator FMU's importer and ROS 2, and
-//!   nothing of the tuner.
+//!   nothing of the tuner, nor the navigator's solver and linear algebra.
 
 use std::process::Command;
 
@@ -102,7 +102,18 @@ fn the_node_links_the_importer_and_ros_2_and_nothing_of_the_tuner() {
             "the node's tree lacks {needed}: {tree:?}"
         );
     }
-    for banned in ["tuner", "argmin", "plotters", "rayon", "indicatif"] {
+    // The navigator's solver and linear algebra too: the node reaches the FMU's interface
+    // through navigator-interface, and the FMU runs the algorithm.
+    for banned in [
+        "tuner",
+        "argmin",
+        "plotters",
+        "rayon",
+        "indicatif",
+        "navigator",
+        "clarabel",
+        "nalgebra",
+    ] {
         assert!(
             !tree.iter().any(|c| c == banned),
             "the node's tree holds {banned}: a robot's binary links what it runs"
@@ -111,12 +122,13 @@ fn the_node_links_the_importer_and_ros_2_and_nothing_of_the_tuner() {
 }
 
 /// The workspace's layers, bottom first (docs/src/architecture.md).
-const LAYERS: [&[&str]; 6] = [
+const LAYERS: [&[&str]; 7] = [
     &["kobuki", "state-codec", "ros2-msgs"],
-    &["navigator", "models", "fmi-shell", "ros2-bag"],
-    &["fmu-adapters", "fmu-importer"],
-    &["fmu-packager", "ros2-control-loop"],
-    &["tuner", "ros2-node"],
+    &["navigator-interface", "models", "fmi-shell", "ros2-bag"],
+    &["navigator", "fmu-importer"],
+    &["fmu-adapters", "ros2-control-loop"],
+    &["fmu-packager", "ros2-node"],
+    &["tuner"],
     &["tests"],
 ];
 

@@ -11,7 +11,7 @@ use fmi_shell::{Description, Error, Model, Report, Store};
 
 use crate::config::Layout;
 use navigator::geometry::pose2;
-use navigator::interface::{Access, OBSTACLE_DISTANCE, PORTS, POSE_INPUTS};
+use navigator::interface::{Kind, OBSTACLE_DISTANCE, PORTS, POSE_INPUTS, Read, read};
 use navigator::params::table::{self, Access as ParamAccess};
 use navigator::params::{Range, Spec, TABLE};
 use navigator::{Navigator, Params, Status, StepOutput};
@@ -117,24 +117,31 @@ fn table(beams: usize) -> (Vec<Variable>, Refs) {
             port.name
         );
         let (name, unit, d) = (port.name, port.unit, port.description);
-        match port.access {
-            Access::Pose(i) => pose[i] = t.real_input(name, unit, 0.0, Valid::Any, d),
-            Access::Scan => {
+        match port.kind {
+            Kind::Pose(i) => pose[i] = t.real_input(name, unit, 0.0, Valid::Any, d),
+            Kind::Scan => {
                 lidar_first = Some(t.real_input_array(name, beams, unit, 0.0, Valid::Any, d))
             }
-            Access::Real(get) => {
-                let r = t.real_output(name, unit, d);
-                if port.vr == OBSTACLE_DISTANCE.vr {
-                    obstacle_distance = Some(r);
+            kind => match (kind, read(port)) {
+                (_, Read::Real(get)) => {
+                    let r = t.real_output(name, unit, d);
+                    if port.vr == OBSTACLE_DISTANCE.vr {
+                        obstacle_distance = Some(r);
+                    }
+                    outputs.push(Output::Real(r, get));
                 }
-                outputs.push(Output::Real(r, get));
-            }
-            Access::Integer(get) => outputs.push(Output::Integer(t.integer_output(name, d), get)),
-            Access::Boolean(get) => outputs.push(Output::Boolean(t.boolean_output(name, d), get)),
-            Access::RealArray(len, fill) => {
-                let first = t.real_output_array(name, len, unit, d);
-                outputs.push(Output::RealArray(first, len, fill));
-            }
+                (_, Read::Integer(get)) => {
+                    outputs.push(Output::Integer(t.integer_output(name, d), get))
+                }
+                (_, Read::Boolean(get)) => {
+                    outputs.push(Output::Boolean(t.boolean_output(name, d), get))
+                }
+                (Kind::RealArray(len), Read::RealArray(fill)) => {
+                    let first = t.real_output_array(name, len, unit, d);
+                    outputs.push(Output::RealArray(first, len, fill));
+                }
+                (kind, _) => unreachable!("`{}`: a {kind:?} row read as an array", port.name),
+            },
         }
     }
     param_slots.extend(params.map(|row| declare(&mut t, row, &base)));

@@ -6,7 +6,7 @@ use std::path::Path;
 use fmi::fmi2::import::Fmi2Import;
 use fmi::fmi2::instance::{CoSimulation, Common, InstanceCS};
 use fmi::traits::FmiImport;
-use navigator::interface::{LIDAR_RANGE, beam_name};
+use navigator_interface::ports::{LIDAR_RANGE, beam_name};
 
 use crate::{Error, Kind, Standard, Variables, load_import, whole};
 

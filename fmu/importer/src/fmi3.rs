@@ -8,7 +8,7 @@ use fmi::fmi3::instance::InstanceCS;
 use fmi::fmi3::schema::{AbstractVariableTrait, ArrayableVariableTrait};
 use fmi::fmi3::{CoSimulation, Common, GetSet};
 use fmi::traits::FmiImport;
-use navigator::interface::LIDAR_RANGE;
+use navigator_interface::ports::LIDAR_RANGE;
 
 use crate::{Error, Kind, Standard, Variables, load_import, whole};
 

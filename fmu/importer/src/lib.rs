@@ -4,7 +4,7 @@
 //! 2.0 ([`Fmi2`]) and FMI 3.0 ([`Fmi3`]).
 //!
 //! The names and the order of what a step sets and reads come from the navigator's
-//! interface table ([`navigator::interface`]), the same table the FMU is built from.
+//! interface table ([`navigator_interface::ports`]), the same table the FMU is built from.
 //!
 //! The `fmi` crate's `fmi-sys` runs bindgen, which needs libclang (Debian: `libclang-dev`).
 
@@ -17,12 +17,12 @@ pub use fmi3::Fmi3;
 use std::collections::{HashMap, HashSet};
 use std::path::Path;
 
-use navigator::interface::POSE_INPUTS;
+use navigator_interface::ports::POSE_INPUTS;
 
-pub use navigator::interface::MODEL_IDENTIFIER;
-pub use navigator::interface::{Control, Inputs};
 /// The six gains' FMU parameter names, as `gains.json` holds them.
-pub use navigator::params::GAINS;
+pub use navigator_interface::params::GAINS;
+pub use navigator_interface::ports::MODEL_IDENTIFIER;
+pub use navigator_interface::ports::{Control, Inputs};
 
 /// What can go wrong between an importer and the FMU. Each message names the variable or
 /// the file.
@@ -243,8 +243,8 @@ pub fn step<S: Standard>(
     Ok(Control::from_values(&reals, integers))
 }
 
-/// The value references a closed-loop step reads: [`navigator::interface::CONTROL_REALS`]
-/// and [`navigator::interface::CONTROL_INTEGERS`].
+/// The value references a closed-loop step reads: [`navigator_interface::ports::CONTROL_REALS`]
+/// and [`navigator_interface::ports::CONTROL_INTEGERS`].
 #[derive(Clone, Debug)]
 struct Reads {
     reals: [u32; 9],
@@ -253,15 +253,18 @@ struct Reads {
 
 impl Reads {
     fn of(vars: &Variables) -> Result<Self, Error> {
-        let get = |p: &navigator::interface::Port| vars.get(p.name);
+        let get = |p: &navigator_interface::ports::Port| vars.get(p.name);
         let mut reals = [0; 9];
-        for (r, p) in reals.iter_mut().zip(&navigator::interface::CONTROL_REALS) {
+        for (r, p) in reals
+            .iter_mut()
+            .zip(&navigator_interface::ports::CONTROL_REALS)
+        {
             *r = get(p)?;
         }
         let mut integers = [0; 2];
         for (r, p) in integers
             .iter_mut()
-            .zip(&navigator::interface::CONTROL_INTEGERS)
+            .zip(&navigator_interface::ports::CONTROL_INTEGERS)
         {
             *r = get(p)?;
         }

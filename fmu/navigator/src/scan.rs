@@ -64,16 +64,15 @@ impl BeamTable {
             beams,
             lidar.angle_min_rad.to_bits(),
             lidar.angle_increment_rad.to_bits(),
-            lidar.mount.rotation.re.to_bits(),
-            lidar.mount.rotation.im.to_bits(),
+            lidar.mount.cos.to_bits(),
+            lidar.mount.sin.to_bits(),
         );
         if self.key == Some(key) {
             return;
         }
         self.dirs.clear();
         self.dirs.extend((0..beams).map(|i| {
-            let a =
-                lidar.mount.theta() + lidar.angle_min_rad + i as f64 * lidar.angle_increment_rad;
+            let a = lidar.mount.yaw() + lidar.angle_min_rad + i as f64 * lidar.angle_increment_rad;
             let (s, c) = a.sin_cos();
             Vector2::new(c, s)
         }));
@@ -172,7 +171,7 @@ impl Clusters {
         self.spans.clear();
         self.range_max_m = lidar.range_max_m;
         let gap2 = lidar.cluster_gap_m * lidar.cluster_gap_m;
-        let mount = lidar.mount.position();
+        let mount = Point2::new(lidar.mount.x_m, lidar.mount.y_m);
         // The cluster being built: its nearest return and where its points began.
         let mut current: Option<(Point2<f64>, f64, u32)> = None;
         // True while the current cluster is the one that began at beam 0, which a full
@@ -435,7 +434,7 @@ mod tests {
     #[test]
     fn mount_and_pose_carry_returns_into_the_world_frame() {
         let mut lidar = Lidar::with_beams(4);
-        lidar.mount = pose2(0.1, 0.0, PI / 2.0); // lidar rotated left, 10 cm ahead
+        lidar.mount = crate::params::Mount::new(0.1, 0.0, PI / 2.0); // rotated left, 10 cm ahead
         // Beam at angle 0 in the lidar frame points along base +y.
         let ranges = [f64::INFINITY, f64::INFINITY, 1.0, f64::INFINITY];
         let pose = pose2(2.0, 3.0, PI); // robot faces −x

@@ -148,14 +148,18 @@ impl Brake {
 }
 
 /// What one FMU step answers: the navigator interface's [`fmu_importer::Control`].
-pub use navigator::interface::Control as Step;
+pub use navigator_interface::ports::Control as Step;
 
 /// The navigator the node steps: the FMU, or anything with its step and reset.
 pub trait Navigator {
     /// The FMU's beam geometry.
     fn beams(&self) -> Beams;
     /// One `fmi2DoStep` from `t_s` (s) by `inputs.h_s`.
-    fn step(&mut self, t_s: f64, inputs: navigator::interface::Inputs<'_>) -> Result<Step, String>;
+    fn step(
+        &mut self,
+        t_s: f64,
+        inputs: navigator_interface::ports::Inputs<'_>,
+    ) -> Result<Step, String>;
     /// Back to the state after initialisation, parameters kept.
     fn reset(&mut self) -> Result<(), String>;
     /// Sets the parameter `name` to `value` (Booleans: 0 or 1) on the running navigator,
@@ -415,7 +419,7 @@ impl<N: Navigator> Control<N> {
                 unreachable!("input_brake checked both")
             };
             let t0 = Instant::now();
-            let inputs = navigator::interface::Inputs {
+            let inputs = navigator_interface::ports::Inputs {
                 odom: *odom,
                 goal: *goal,
                 ranges: &self.ranges,

@@ -45,7 +45,7 @@ struct ViewRefs {
 
 impl ViewRefs {
     fn of(vars: &Variables) -> Result<Self, fmu_importer::Error> {
-        use navigator::interface as i;
+        use navigator_interface::ports as i;
         let one = |p: &i::Port| vars.get(p.name);
         let array = |p: &i::Port, n: usize| {
             (1..=n)

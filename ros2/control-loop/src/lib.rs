@@ -5,14 +5,12 @@
 //! - [`control`]: the latest inputs, their freshness, one navigator step, and the brake with
 //!   its reason.
 //! - [`settings`]: the node's own settings, each declared once.
-//! - [`inprocess`]: the navigator library as the stepped navigator.
 //! - `fmu` (feature `fmu`): the packaged FMU as the stepped navigator.
 //! - [`recording`]: the names a node's recording and its replay share.
 
 pub mod control;
 #[cfg(feature = "fmu")]
 pub mod fmu;
-pub mod inprocess;
 pub mod resample;
 pub mod settings;
 

@@ -85,7 +85,9 @@ pub const PENDING_MAX_RANGES: usize = 1 << 17;
 pub fn trap_reach_m(params: &Params) -> f64 {
     let filter_m = params.filter.d_safe_m
         + params.filter.lookahead_m
-        + params.lidar.mount.position().coords.norm();
+        + Point2::new(params.lidar.mount.x_m, params.lidar.mount.y_m)
+            .coords
+            .norm();
     params.gains.q_star_m.max(filter_m)
 }
 
@@ -275,7 +277,7 @@ fn map_returns(
     let (s, c) = pose.heading_sin_cos();
     let to_world =
         |p: Point2<f64>| Point2::new(pose.x() + c * p.x - s * p.y, pose.y() + s * p.x + c * p.y);
-    let mount = lidar.mount.position();
+    let mount = Point2::new(lidar.mount.x_m, lidar.mount.y_m);
     let origin = grid.beam_origin(to_world(mount));
     let gap2 = lidar.cluster_gap_m * lidar.cluster_gap_m;
     let mut prev: Option<Point2<f64>> = None;

@@ -9,8 +9,6 @@ use std::f64::consts::PI;
 
 use kobuki::{base, lidar};
 
-use crate::geometry::Pose2;
-
 pub mod table;
 
 pub use table::{GAINS, Range, Spec, TABLE};
@@ -109,6 +107,52 @@ impl Default for Limits {
     }
 }
 
+/// A frame's pose in the robot base frame: its position (m) and its heading as the unit
+/// complex number cos + i·sin, the form a planar rotation keeps, so that a pose built from
+/// it holds these very bits.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Mount {
+    /// x position (m).
+    pub x_m: f64,
+    /// y position (m).
+    pub y_m: f64,
+    /// cos of the heading.
+    pub cos: f64,
+    /// sin of the heading.
+    pub sin: f64,
+}
+
+impl Mount {
+    /// The pose at `x_m`, `y_m` (m) with heading `yaw_rad` (rad).
+    pub fn new(x_m: f64, y_m: f64, yaw_rad: f64) -> Self {
+        let mut m = Self {
+            x_m,
+            y_m,
+            cos: 1.0,
+            sin: 0.0,
+        };
+        m.set_yaw(yaw_rad);
+        m
+    }
+
+    /// The heading (rad), in (−π, π].
+    pub fn yaw(&self) -> f64 {
+        kobuki::angle::wrap(self.sin.atan2(self.cos))
+    }
+
+    /// Turns the frame to the heading `yaw_rad` (rad).
+    pub fn set_yaw(&mut self, yaw_rad: f64) {
+        (self.sin, self.cos) = yaw_rad.sin_cos();
+    }
+}
+
+impl Default for Mount {
+    /// The base frame itself.
+    fn default() -> Self {
+        Self::new(0.0, 0.0, 0.0)
+    }
+}
+
 /// The lidar's beam layout and mount, in `sensor_msgs/LaserScan` terms.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Lidar {
@@ -120,8 +164,8 @@ pub struct Lidar {
     pub range_min_m: f64,
     /// Ranges above this are no return (m).
     pub range_max_m: f64,
-    /// Pose of the lidar frame in the robot base frame (`lidar.mount.{x,y,yaw}`) (m, m, rad).
-    pub mount: Pose2,
+    /// Pose of the lidar frame in the robot base frame (`lidar.mount.{x,y,yaw}`).
+    pub mount: Mount,
     /// Two adjacent returns closer than this belong to one obstacle cluster (m).
     pub cluster_gap_m: f64,
     /// When true, a single beam without a return between two returns whose ranges differ by
@@ -138,7 +182,7 @@ impl Lidar {
             angle_increment_rad: 2.0 * PI / beams.max(1) as f64,
             range_min_m: lidar::RANGE_MIN_M,
             range_max_m: lidar::RANGE_MAX_M,
-            mount: Pose2::default(),
+            mount: Mount::default(),
             cluster_gap_m: 0.2,
             bridge: true,
         }
@@ -203,7 +247,7 @@ impl Default for Planner {
     }
 }
 
-/// The local-minimum escape's settings (see [`crate::escape`]).
+/// The local-minimum escape's settings (the navigator's `escape`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct EscapeParams {
     /// Escape on; off reproduces the paper's plain method (`escape.enabled`).
@@ -253,7 +297,7 @@ impl Default for EscapeParams {
     }
 }
 
-/// The QP velocity filter's settings (see [`crate::filter`]).
+/// The QP velocity filter's settings (the navigator's `filter`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FilterParams {
     /// Weight of (v − v_des)² (s²/m²).

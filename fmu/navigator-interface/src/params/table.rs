@@ -12,7 +12,6 @@
 use std::f64::consts::PI;
 
 use super::{Params, Repulsion};
-use crate::geometry::{Planar, UnitComplex};
 
 /// The valid values of a Real parameter; every one of them is finite.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -225,9 +224,9 @@ pub const TABLE: &[Spec] = &[
     real!("lidar.angle_increment", lidar.angle_increment_rad, RAD, OpenClosed(0.0, 2.0 * PI), Fixed, "Angle between adjacent beams [rad]"),
     real!("lidar.range_min", lidar.range_min_m, M, NonNegative, Fixed, "Ranges below this are no return [m]"),
     real!("lidar.range_max", lidar.range_max_m, M, Positive, Fixed, "Ranges above this are no return [m]"),
-    real!("lidar.mount.x", get |p| p.lidar.mount.translation.x, set |p, v| p.lidar.mount.translation.x = v, M, Finite, Fixed, "Lidar frame x in the base frame [m]"),
-    real!("lidar.mount.y", get |p| p.lidar.mount.translation.y, set |p, v| p.lidar.mount.translation.y = v, M, Finite, Fixed, "Lidar frame y in the base frame [m]"),
-    real!("lidar.mount.yaw", get |p| p.lidar.mount.theta(), set |p, v| p.lidar.mount.rotation = UnitComplex::new(v), RAD, Finite, Fixed, "Lidar frame yaw in the base frame [rad]"),
+    real!("lidar.mount.x", lidar.mount.x_m, M, Finite, Fixed, "Lidar frame x in the base frame [m]"),
+    real!("lidar.mount.y", lidar.mount.y_m, M, Finite, Fixed, "Lidar frame y in the base frame [m]"),
+    real!("lidar.mount.yaw", get |p| p.lidar.mount.yaw(), set |p, v| p.lidar.mount.set_yaw(v), RAD, Finite, Fixed, "Lidar frame yaw in the base frame [rad]"),
     real!("lidar.cluster_gap", lidar.cluster_gap_m, M, Positive, Tunable, "Adjacent returns closer than this form one obstacle [m]"),
     real!("apf.step_max", planner.step_max_m, M, Positive, Tunable, "Largest distance from the robot to a middle goal [m]"),
     Spec {

@@ -16,7 +16,7 @@
 use std::time::Instant;
 
 use crate::resample::{self, Beams, Resampler};
-use crate::settings;
+pub use crate::settings::Config;
 pub use ros2_msgs::markers::View;
 use ros2_msgs::msgs::{LaserScan, Odometry, Pose, PoseStamped, Twist};
 
@@ -37,53 +37,6 @@ pub mod code {
     pub const INVALID_ODOM: i32 = 15;
     /// The FMU returned an error, or could not be reset.
     pub const FMU_ERROR: i32 = 16;
-}
-
-/// The node's timing and checks.
-#[derive(Clone, Debug)]
-pub struct Config {
-    /// Control rate (Hz).
-    pub rate_hz: f64,
-    /// Brake when the newest scan is older than this (s).
-    pub scan_timeout_s: f64,
-    /// Brake when the newest odometry is older than this (s).
-    pub odom_timeout_s: f64,
-    /// Accept goals in any frame. Off: a goal's `frame_id` must be empty or the odometry's,
-    /// because the node has no transforms and the FMU plans in the odometry frame.
-    pub any_goal_frame: bool,
-    /// Publish the RViz markers and the escape path.
-    pub markers: bool,
-    /// Their rate (Hz).
-    pub markers_rate_hz: f64,
-}
-
-impl Default for Config {
-    /// Every setting at its declared default ([`crate::settings`]).
-    fn default() -> Self {
-        use settings::{ANY_GOAL_FRAME, MARKERS, MARKERS_RATE, ODOM_TIMEOUT, RATE, SCAN_TIMEOUT};
-        Self {
-            rate_hz: RATE.default_value(),
-            scan_timeout_s: SCAN_TIMEOUT.default_value(),
-            odom_timeout_s: ODOM_TIMEOUT.default_value(),
-            any_goal_frame: ANY_GOAL_FRAME.default_value() != 0.0,
-            markers: MARKERS.default_value() != 0.0,
-            markers_rate_hz: MARKERS_RATE.default_value(),
-        }
-    }
-}
-
-impl Config {
-    /// Sets the setting `name` ([`settings`]; Booleans as 0 or 1) to `v`, unchecked. False
-    /// when `name` is none of them.
-    pub fn set(&mut self, name: &str, v: f64) -> bool {
-        match settings::by_name(name) {
-            Some(s) => {
-                (s.set)(self, v);
-                true
-            }
-            None => false,
-        }
-    }
 }
 
 /// Why the robot is braked. The text names the cause and, for a bad message, the field and
@@ -147,7 +100,7 @@ impl Brake {
     }
 }
 
-/// What one FMU step answers: the navigator interface's [`fmu_importer::Control`].
+/// What one FMU step answers: the navigator interface's [`Control`](navigator_interface::ports::Control).
 pub use navigator_interface::ports::Control as Step;
 
 /// The navigator the node steps: the FMU, or anything with its step and reset.

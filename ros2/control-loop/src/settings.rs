@@ -1,8 +1,53 @@
 //! The node's own settings, each declared once: its ROS parameter name, what it does, its
-//! default and its valid values. [`Config::default`](crate::control::Config), the node's
-//! command-line defaults and checks, and its ROS parameter descriptors all read them here.
+//! default and its valid values; and [`Config`], their values. [`Config::default`], the
+//! node's command-line defaults and checks, and its ROS parameter descriptors all read them
+//! here.
 
-use crate::control::Config;
+/// The node's timing and checks.
+#[derive(Clone, Debug)]
+pub struct Config {
+    /// Control rate (Hz).
+    pub rate_hz: f64,
+    /// Brake when the newest scan is older than this (s).
+    pub scan_timeout_s: f64,
+    /// Brake when the newest odometry is older than this (s).
+    pub odom_timeout_s: f64,
+    /// Accept goals in any frame. Off: a goal's `frame_id` must be empty or the odometry's,
+    /// because the node has no transforms and the FMU plans in the odometry frame.
+    pub any_goal_frame: bool,
+    /// Publish the RViz markers and the escape path.
+    pub markers: bool,
+    /// Their rate (Hz).
+    pub markers_rate_hz: f64,
+}
+
+impl Default for Config {
+    /// Every setting at its declared default.
+    fn default() -> Self {
+        Self {
+            rate_hz: RATE.default_value(),
+            scan_timeout_s: SCAN_TIMEOUT.default_value(),
+            odom_timeout_s: ODOM_TIMEOUT.default_value(),
+            any_goal_frame: ANY_GOAL_FRAME.default_value() != 0.0,
+            markers: MARKERS.default_value() != 0.0,
+            markers_rate_hz: MARKERS_RATE.default_value(),
+        }
+    }
+}
+
+impl Config {
+    /// Sets the setting `name` (Booleans as 0 or 1) to `v`, unchecked. False when `name` is
+    /// none of them.
+    pub fn set(&mut self, name: &str, v: f64) -> bool {
+        match by_name(name) {
+            Some(s) => {
+                (s.set)(self, v);
+                true
+            }
+            None => false,
+        }
+    }
+}
 
 /// The type of a setting, its default and its valid values.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -110,17 +155,17 @@ macro_rules! switch {
 mod rows {
     use super::{Kind, Setting};
 
-    /// [`Config::rate_hz`](crate::control::Config::rate_hz).
+    /// [`Config::rate_hz`](super::Config::rate_hz).
     pub const RATE: Setting = real!(rate_hz, "rate", (20.0, 0.5, 1000.0, "Hz"), "Control rate: one FMU step per tick (Hz)");
-    /// [`Config::scan_timeout_s`](crate::control::Config::scan_timeout_s).
+    /// [`Config::scan_timeout_s`](super::Config::scan_timeout_s).
     pub const SCAN_TIMEOUT: Setting = real!(scan_timeout_s, "scan_timeout", (0.5, 1e-3, 60.0, "s"), "Brake when no scan came for this long (s)");
-    /// [`Config::odom_timeout_s`](crate::control::Config::odom_timeout_s).
+    /// [`Config::odom_timeout_s`](super::Config::odom_timeout_s).
     pub const ODOM_TIMEOUT: Setting = real!(odom_timeout_s, "odom_timeout", (0.2, 1e-3, 60.0, "s"), "Brake when no odometry came for this long (s)");
-    /// [`Config::any_goal_frame`](crate::control::Config::any_goal_frame).
+    /// [`Config::any_goal_frame`](super::Config::any_goal_frame).
     pub const ANY_GOAL_FRAME: Setting = switch!(any_goal_frame, "any_goal_frame", false, "Accept goals in any frame (the node has no transforms: by default a goal's frame_id must be empty or the odometry's)");
-    /// [`Config::markers`](crate::control::Config::markers).
+    /// [`Config::markers`](super::Config::markers).
     pub const MARKERS: Setting = switch!(markers, "markers", true, "Publish the RViz markers (~/markers) and the escape path (~/plan)");
-    /// [`Config::markers_rate_hz`](crate::control::Config::markers_rate_hz).
+    /// [`Config::markers_rate_hz`](super::Config::markers_rate_hz).
     pub const MARKERS_RATE: Setting = real!(markers_rate_hz, "markers_rate", (5.0, 0.1, 50.0, "Hz"), "Rate of the markers and the escape path (Hz)");
 }
 pub use rows::{ANY_GOAL_FRAME, MARKERS, MARKERS_RATE, ODOM_TIMEOUT, RATE, SCAN_TIMEOUT};

@@ -24,14 +24,11 @@ fn config(cases: u32) -> Config {
     }
 }
 
-/// Finite values across many magnitudes, both signs.
+/// Finite values: mostly of a robot's scale, some of any size (every normal or subnormal
+/// number, and zero), both signs.
 fn finite() -> impl Strategy<Value = f64> {
-    prop_oneof![
-        -10.0..10.0,
-        -1e6..1e6,
-        -1e15..1e15,
-        any::<f64>().prop_filter("finite", |v| v.is_finite()),
-    ]
+    use prop::num::f64::{NEGATIVE, NORMAL, POSITIVE, SUBNORMAL, ZERO};
+    prop_oneof![3 => -10.0..10.0, 1 => POSITIVE | NEGATIVE | NORMAL | SUBNORMAL | ZERO]
 }
 
 proptest! {

@@ -181,10 +181,10 @@ pub fn logged(level: log::Level, parts: &[&str]) -> bool {
 /// the `fmi` crate exactly as an importer would (the tuner's FMU backend does the same).
 pub struct FmuController<'a> {
     /// The importer the instance came from: it must outlive the instance.
-    _fmu: &'a Fmu,
+    fmu: &'a Fmu,
     inst: InstanceCS,
     refs: fmu_importer::Refs,
-    time_s: f64,
+    params: Vec<(String, f64)>,
     values: Vec<f64>,
 }
 
@@ -195,44 +195,64 @@ impl<'a> FmuController<'a> {
         let refs =
             fmu_importer::Refs::new::<fmu_importer::Fmi2>(&fmu.vars).expect("every variable");
         Self {
-            _fmu: fmu,
+            fmu,
             inst,
             refs,
-            time_s: 0.0,
+            params: params.iter().map(|(n, v)| (n.to_string(), *v)).collect(),
             values: Vec::new(),
         }
     }
-}
 
-impl FmuController<'_> {
     /// The instance, for state snapshots.
     pub fn instance(&mut self) -> &mut InstanceCS {
         &mut self.inst
     }
-
-    /// The communication time of the next step (s) (after a state restore).
-    pub fn set_time(&mut self, t_s: f64) {
-        self.time_s = t_s;
-    }
-
-    /// The communication time of the next step (s).
-    pub fn time(&self) -> f64 {
-        self.time_s
-    }
 }
 
-impl tuner::Controller for FmuController<'_> {
-    fn step(&mut self, inputs: tuner::Inputs<'_>) -> Result<tuner::Control, tuner::SimError> {
-        let h_s = inputs.h_s;
-        let c = fmu_importer::step::<fmu_importer::Fmi2>(
+impl tuner::Stepper for FmuController<'_> {
+    fn beams(&self) -> tuner::sim::Beams {
+        let start = |name: &str| {
+            self.fmu
+                .import
+                .model_description()
+                .get_model_variables()
+                .find(|v| v.name == name)
+                .and_then(|v| match &v.elem {
+                    fmi::fmi2::schema::ScalarVariableElement::Real(r) => r.start,
+                    _ => None,
+                })
+                .expect("a Real parameter with a start value")
+        };
+        let given = |name: &str| {
+            self.params
+                .iter()
+                .rev()
+                .find(|(n, _)| n == name)
+                .map(|p| p.1)
+        };
+        let angle = |name: &str| given(name).unwrap_or_else(|| start(name));
+        tuner::sim::Beams {
+            count: self.fmu.vars.beams,
+            angle_min_rad: angle("lidar.angle_min"),
+            angle_increment_rad: angle("lidar.angle_increment"),
+        }
+    }
+
+    fn step(&mut self, t_s: f64, inputs: tuner::Inputs<'_>) -> Result<tuner::Control, String> {
+        fmu_importer::step::<fmu_importer::Fmi2>(
             &mut self.inst,
             &self.refs,
-            self.time_s,
+            t_s,
             inputs,
             &mut self.values,
         )
-        .map_err(tuner::SimError::from)?;
-        self.time_s += h_s;
-        Ok(c)
+        .map_err(|e| e.to_string())
+    }
+
+    fn reset(&mut self) -> Result<(), String> {
+        use fmu_importer::Standard as _;
+        fmu_importer::Fmi2::reset(&mut self.inst).map_err(|e| e.to_string())?;
+        fmu_importer::initialise::<fmu_importer::Fmi2>(&mut self.inst, &self.fmu.vars, &self.params)
+            .map_err(|e| e.to_string())
     }
 }

@@ -7,8 +7,9 @@ use fmi::fmi2::instance::{Common, InstanceCS};
 use fmi::traits::FmiStatus;
 use models::scenario::Scenario;
 use tests::{Fmu, FmuController, step};
+use tuner::sim::Beams;
 use tuner::sim::SimOptions;
-use tuner::{Control, Controller, Inputs, SimError, simulate};
+use tuner::{Control, Inputs, Stepper, simulate};
 
 /// A scan with a post to the left of the path, so that the repulsive field is active.
 fn scan(n: usize, t: f64) -> Vec<f64> {
@@ -108,22 +109,29 @@ struct Recorder<'a> {
     snapshot: Option<(usize, f64, Vec<u8>)>,
 }
 
-impl Controller for Recorder<'_> {
-    fn step(&mut self, inputs: Inputs<'_>) -> Result<Control, SimError> {
+impl Stepper for Recorder<'_> {
+    fn beams(&self) -> Beams {
+        self.inner.beams()
+    }
+
+    fn step(&mut self, t_s: f64, inputs: Inputs<'_>) -> Result<Control, String> {
         let (odom, goal, ranges, h_s) = (inputs.odom, inputs.goal, inputs.ranges, inputs.h_s);
         if self.snapshot.is_none() && self.escaping >= self.snapshot_after {
-            let t = self.inner.time();
             let i = self.inner.instance();
             let s = i.get_fmu_state().unwrap();
             let bytes = i.serialize_fmu_state(&s).unwrap();
-            self.snapshot = Some((self.steps.len(), t, bytes));
+            self.snapshot = Some((self.steps.len(), t_s, bytes));
         }
-        let c = self.inner.step(inputs)?;
+        let c = self.inner.step(t_s, inputs)?;
         if c.status == 4 {
             self.escaping += 1;
         }
         self.steps.push((odom, goal, ranges.to_vec(), h_s, c));
         Ok(c)
+    }
+
+    fn reset(&mut self) -> Result<(), String> {
+        self.inner.reset()
     }
 }
 
@@ -151,16 +159,20 @@ fn a_state_saved_mid_escape_continues_bitwise_identically_in_a_fresh_instance() 
         let s = i.deserialize_fmu_state(&bytes).unwrap();
         i.set_fmu_state(&s).ok().unwrap();
     }
-    fresh.set_time(t);
+    let mut t = t;
     for (k, (odom, goal, ranges, h, expect)) in rec.steps[at..].iter().enumerate() {
         let got = fresh
-            .step(Inputs {
-                odom: *odom,
-                goal: *goal,
-                ranges,
-                h_s: *h,
-            })
+            .step(
+                t,
+                Inputs {
+                    odom: *odom,
+                    goal: *goal,
+                    ranges,
+                    h_s: *h,
+                },
+            )
             .unwrap();
+        t += *h;
         assert_eq!(&got, expect, "step {} after the restore", k);
     }
 }

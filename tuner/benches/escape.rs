@@ -12,8 +12,9 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use models::scenario::Scenario;
 use navigator::geometry::{Planar, Pose2, pose2};
 use navigator::{Navigator, Params, Status};
+use tuner::sim::Beams;
 use tuner::sim::{SimOptions, scenario_params};
-use tuner::{Control, Controller, Inputs, SimError, simulate};
+use tuner::{Control, Inputs, Stepper, simulate};
 
 /// One recorded step's inputs.
 type Input = (Pose2, Pose2, Vec<f64>, f64);
@@ -27,8 +28,22 @@ struct Recorder {
     before_escape: Option<(usize, Navigator)>,
 }
 
-impl Controller for Recorder {
-    fn step(&mut self, inputs: Inputs<'_>) -> Result<Control, SimError> {
+impl Stepper for Recorder {
+    fn beams(&self) -> Beams {
+        let l = &self.nav.params().lidar;
+        Beams {
+            count: (std::f64::consts::TAU / l.angle_increment_rad).round() as usize,
+            angle_min_rad: l.angle_min_rad,
+            angle_increment_rad: l.angle_increment_rad,
+        }
+    }
+
+    fn reset(&mut self) -> Result<(), String> {
+        self.nav.reset();
+        Ok(())
+    }
+
+    fn step(&mut self, _t_s: f64, inputs: Inputs<'_>) -> Result<Control, String> {
         let (odom, goal, ranges, h_s) = (inputs.odom, inputs.goal, inputs.ranges, inputs.h_s);
         let (o, g) = (pose2(odom.0, odom.1, odom.2), pose2(goal.0, goal.1, goal.2));
         let copy = self.before_escape.is_none().then(|| self.nav.clone());

@@ -14,7 +14,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 
 use fmu_importer::{Fmi2, Fmi3, Refs, Standard, Variables};
 
-use crate::sim::{Control, Controller, Inputs, SimError};
+use crate::sim::{Beams, Control, Inputs, SimError, Stepper};
 
 impl From<fmu_importer::Error> for SimError {
     fn from(e: fmu_importer::Error) -> Self {
@@ -127,7 +127,7 @@ where
     pub fn with_controller<R>(
         &self,
         params: &[(String, f64)],
-        f: impl FnOnce(&mut dyn Controller) -> Result<R, SimError>,
+        f: impl FnOnce(&mut dyn Stepper) -> Result<R, SimError>,
     ) -> Result<R, SimError> {
         with_thread_instance(
             self.id,
@@ -135,31 +135,57 @@ where
             |inst: &mut S::Instance| Ok(S::reset(inst)?),
             |inst| {
                 fmu_importer::initialise::<S>(inst, &self.vars, params)?;
-                let mut ctl = Stepper::<S> {
+                let beams = self.beams_of(inst)?;
+                let mut ctl = Instance::<S> {
                     inst,
-                    refs: &self.refs,
-                    time_s: 0.0,
+                    backend: self,
+                    params,
+                    beams,
                     values: Vec::new(),
                 };
                 f(&mut ctl)
             },
         )
     }
+
+    /// The beam geometry of an initialised instance, as its parameters say.
+    fn beams_of(&self, inst: &mut S::Instance) -> Result<Beams, SimError> {
+        let vrs = [
+            self.vars.get("lidar.angle_min")?,
+            self.vars.get("lidar.angle_increment")?,
+        ];
+        let mut angles = [0.0; 2];
+        S::get_reals(inst, &vrs, &mut angles)?;
+        Ok(Beams {
+            count: self.vars.beams,
+            angle_min_rad: angles[0],
+            angle_increment_rad: angles[1],
+        })
+    }
 }
 
-struct Stepper<'a, S: Standard> {
+/// This thread's instance of a backend, initialised with `params`.
+struct Instance<'a, S: Standard> {
     inst: &'a mut S::Instance,
-    refs: &'a Refs,
-    time_s: f64,
+    backend: &'a ImportBackend<S>,
+    params: &'a [(String, f64)],
+    beams: Beams,
     values: Vec<f64>,
 }
 
-impl<S: Standard> Controller for Stepper<'_, S> {
-    fn step(&mut self, inputs: Inputs<'_>) -> Result<Control, SimError> {
-        let h_s = inputs.h_s;
-        let c =
-            fmu_importer::step::<S>(self.inst, self.refs, self.time_s, inputs, &mut self.values)?;
-        self.time_s += h_s;
-        Ok(c)
+impl<S: Standard> Stepper for Instance<'_, S> {
+    fn beams(&self) -> Beams {
+        self.beams
+    }
+
+    fn step(&mut self, t_s: f64, inputs: Inputs<'_>) -> Result<Control, String> {
+        fmu_importer::step::<S>(self.inst, &self.backend.refs, t_s, inputs, &mut self.values)
+            .map_err(|e| e.to_string())
+    }
+
+    fn reset(&mut self) -> Result<(), String> {
+        S::reset(self.inst).map_err(|e| e.to_string())?;
+        fmu_importer::initialise::<S>(self.inst, &self.backend.vars, self.params)
+            .map_err(|e| e.to_string())
     }
 }

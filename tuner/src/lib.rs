@@ -24,4 +24,4 @@ pub mod sim;
 pub mod world_from;
 
 pub use metrics::Metrics;
-pub use sim::{Control, Controller, InProcess, Inputs, SimError, SimOptions, Trajectory, simulate};
+pub use sim::{Control, InProcess, Inputs, SimError, SimOptions, Stepper, Trajectory, simulate};

@@ -294,7 +294,7 @@ impl Recorder {
 pub fn simulate_recorded(
     path: &Path,
     scenario: &Scenario,
-    controller: &mut dyn crate::sim::Controller,
+    controller: &mut dyn crate::sim::Stepper,
     opts: &crate::sim::SimOptions,
     params: &navigator::Params,
 ) -> Result<crate::sim::Trajectory, crate::SimError> {
@@ -302,7 +302,8 @@ pub fn simulate_recorded(
     let mut rec =
         Recorder::create(path, scenario, opts.for_run(scenario).lidar, params).map_err(observer)?;
     let traj = crate::sim::simulate_observed(scenario, controller, opts, &mut |s, r, new, c| {
-        rec.step(s, r, new, c.view().as_ref()).map_err(observer)
+        let view = c.view().map_err(crate::SimError::controller)?;
+        rec.step(s, r, new, view.as_ref()).map_err(observer)
     })?;
     rec.finish().map_err(observer)?;
     Ok(traj)

@@ -23,7 +23,7 @@ use std::path::Path;
 
 use crate::recording::Topic;
 use ros2_bag::{BagError, BagWriter, Recorded, Recording};
-use ros2_control_loop::control::{Config, Control, Navigator, Output};
+use ros2_control_loop::control::{Config, Control, Output, Stepper};
 use ros2_control_loop::recording;
 use ros2_msgs::msgs::{
     Float64, Int32, LaserScan, Odometry, ParameterEvent, PoseStamped, Twist, type_name,
@@ -304,7 +304,7 @@ struct Tick {
 type Out = (BagWriter, u16, u16);
 
 /// One tick at `t_s` (s) with the inputs taken since the last one, in the node's order.
-fn run_tick<N: Navigator>(
+fn run_tick<N: Stepper>(
     t_s: f64,
     log_ns: u64,
     pending: &mut Pending,
@@ -369,7 +369,7 @@ fn finish_tick(tick: Tick, report: &mut Report, out: &mut Option<Out>) -> Result
 /// (the recorded ones, then `overrides`, which win), and writes the replayed commands to
 /// `out` when given: `/cmd_vel` and `/navigator/status` under the recording's names, at the
 /// ticks' log times.
-pub fn replay<N: Navigator>(
+pub fn replay<N: Stepper>(
     rec: &Recording,
     make: impl FnOnce(&[(String, f64)]) -> Result<N, String>,
     overrides: &[(String, f64)],

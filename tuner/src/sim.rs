@@ -18,18 +18,7 @@ use navigator::{Navigator, ParamError, Params, Status};
 
 use navigator::interface;
 pub use navigator::interface::{Control, Inputs};
-pub use ros2_msgs::markers::View;
-
-/// A navigator the closed loop can drive: in-process, or an FMU.
-pub trait Controller {
-    /// One control period from the inputs.
-    fn step(&mut self, inputs: Inputs<'_>) -> Result<Control, SimError>;
-    /// What the last step showed (forces, obstacle points, escape path), for a recording;
-    /// `None` when the controller does not tell.
-    fn view(&self) -> Option<View> {
-        None
-    }
-}
+pub use navigator::stepper::{Beams, Stepper, View};
 
 /// The navigator library, in-process.
 #[derive(Clone, Debug)]
@@ -116,12 +105,11 @@ impl InProcess {
     }
 }
 
-/// The navigator in-process as the node's control loop steps it: the same steps as the
-/// FMU, without loading one.
-impl ros2_control_loop::control::Navigator for InProcess {
-    fn beams(&self) -> ros2_control_loop::resample::Beams {
+/// The navigator in-process: the same steps as the FMU, without loading one.
+impl Stepper for InProcess {
+    fn beams(&self) -> Beams {
         let l = &self.nav.params().lidar;
-        ros2_control_loop::resample::Beams {
+        Beams {
             count: (std::f64::consts::TAU / l.angle_increment_rad)
                 .round()
                 .max(1.0) as usize,
@@ -131,7 +119,10 @@ impl ros2_control_loop::control::Navigator for InProcess {
     }
 
     fn step(&mut self, _t_s: f64, inputs: Inputs<'_>) -> Result<Control, String> {
-        Controller::step(self, inputs).map_err(|e| e.to_string())
+        let out = interface::step(&mut self.nav, &inputs);
+        let control = interface::control(&self.nav, &out);
+        self.last = Some(out);
+        Ok(control)
     }
 
     fn reset(&mut self) -> Result<(), String> {
@@ -146,18 +137,9 @@ impl ros2_control_loop::control::Navigator for InProcess {
             .map_err(|e| format!("parameter `{name}`: {e}"))?;
         self.nav.set_params(p).map_err(|e| e.to_string())
     }
-}
 
-impl Controller for InProcess {
-    fn step(&mut self, inputs: Inputs<'_>) -> Result<Control, SimError> {
-        let out = interface::step(&mut self.nav, &inputs);
-        let control = interface::control(&self.nav, &out);
-        self.last = Some(out);
-        Ok(control)
-    }
-
-    fn view(&self) -> Option<View> {
-        self.last.as_ref().map(|out| view_of(&self.nav, out))
+    fn view(&mut self) -> Result<Option<View>, String> {
+        Ok(self.last.as_ref().map(|out| view_of(&self.nav, out)))
     }
 }
 
@@ -367,7 +349,7 @@ pub struct Trajectory {
 /// Runs `controller` on `scenario` (module docs).
 pub fn simulate(
     scenario: &Scenario,
-    controller: &mut dyn Controller,
+    controller: &mut dyn Stepper,
     opts: &SimOptions,
 ) -> Result<Trajectory, SimError> {
     simulate_observed(scenario, controller, opts, &mut |_, _, _, _| Ok(()))
@@ -377,14 +359,14 @@ pub fn simulate(
 /// controller got (m), whether the lidar took them in this period (else they are held from
 /// an earlier one), and the controller.
 pub type Observer<'a> =
-    dyn FnMut(&Sample, &[f64], bool, &dyn Controller) -> Result<(), SimError> + 'a;
+    dyn FnMut(&Sample, &[f64], bool, &mut dyn Stepper) -> Result<(), SimError> + 'a;
 
 /// [`simulate`], calling `observe` after each control period with its sample, the ranges the
 /// controller got (m), whether they are a new scan, and the controller; an error from it
 /// stops the run.
 pub fn simulate_observed(
     scenario: &Scenario,
-    controller: &mut dyn Controller,
+    controller: &mut dyn Stepper,
     opts: &SimOptions,
     observe: &mut Observer<'_>,
 ) -> Result<Trajectory, SimError> {
@@ -399,17 +381,24 @@ pub fn simulate_observed(
     let radius = opts.plant.radius_m;
     let mut end = End::Timeout;
     let mut delay = CommandDelay::new(opts.profile.latency_periods());
+    // The communication point of each step: the sum of the steps so far, as an FMU keeps
+    // its time.
+    let mut fmu_time_s = 0.0;
     for n in 0..=steps {
         let t = n as f64 * h;
         let pose = (robot.pose.x, robot.pose.y, robot.pose.theta);
         let odom = (robot.odom.x, robot.odom.y, robot.odom.theta);
         let scanned = lidar.update(&caster, pose, t);
-        let control = controller.step(Inputs {
+        let inputs = Inputs {
             odom,
             goal: scenario.goal,
             ranges: lidar.ranges(),
             h_s: h,
-        })?;
+        };
+        let control = controller
+            .step(fmu_time_s, inputs)
+            .map_err(SimError::controller)?;
+        fmu_time_s += h;
         let clearance_m = nearest.distance(pose.0, pose.1) - radius;
         samples.push(Sample {
             t_s: t,
@@ -422,7 +411,7 @@ pub fn simulate_observed(
             &samples[samples.len() - 1],
             lidar.ranges(),
             scanned,
-            &*controller,
+            &mut *controller,
         )?;
         if !(pose.0.is_finite()
             && pose.1.is_finite()
@@ -453,7 +442,6 @@ pub fn simulate_observed(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use ros2_control_loop::control::Navigator as _;
 
     #[test]
     fn the_node_sets_parameters_by_fmu_name_and_a_refused_one_names_itself() {

@@ -34,7 +34,7 @@ pub mod kinematics;
 pub mod memory;
 pub mod middle_goal;
 pub mod output;
-pub use navigator_interface::params;
+pub use navigator_interface::{params, stepper};
 pub mod polar;
 pub mod scan;
 

@@ -103,32 +103,8 @@ impl Brake {
 /// What one FMU step answers: the navigator interface's [`Control`](navigator_interface::ports::Control).
 pub use navigator_interface::ports::Control as Step;
 
-/// The navigator the node steps: the FMU, or anything with its step and reset.
-pub trait Navigator {
-    /// The FMU's beam geometry.
-    fn beams(&self) -> Beams;
-    /// One `fmi2DoStep` from `t_s` (s) by `inputs.h_s`.
-    fn step(
-        &mut self,
-        t_s: f64,
-        inputs: navigator_interface::ports::Inputs<'_>,
-    ) -> Result<Step, String>;
-    /// Back to the state after initialisation, parameters kept.
-    fn reset(&mut self) -> Result<(), String>;
-    /// Sets the parameter `name` to `value` (Booleans: 0 or 1) on the running navigator,
-    /// for the next step and after a reset; the navigator keeps its value when it refuses,
-    /// with the reason.
-    fn set_parameter(&mut self, name: &str, value: f64) -> Result<(), String> {
-        let _ = value;
-        Err(format!(
-            "parameter `{name}` cannot be set on this navigator"
-        ))
-    }
-    /// What the last step shows ([`View`]); `None` when the navigator has nothing to show.
-    fn view(&mut self) -> Result<Option<View>, String> {
-        Ok(None)
-    }
-}
+/// The navigator the node steps: the FMU, or the navigator in-process.
+pub use navigator_interface::stepper::Stepper;
 
 /// What one tick publishes.
 #[derive(Clone, Debug, PartialEq)]
@@ -160,7 +136,7 @@ enum Latest<T> {
 }
 
 /// The control loop's state.
-pub struct Control<N: Navigator> {
+pub struct Control<N: Stepper> {
     nav: N,
     cfg: Config,
     beams: Beams,
@@ -207,7 +183,7 @@ fn frame(f: &str) -> &str {
     f.strip_prefix('/').unwrap_or(f)
 }
 
-impl<N: Navigator> Control<N> {
+impl<N: Stepper> Control<N> {
     /// A loop around `nav`, braked until a goal, a scan and odometry arrive.
     pub fn new(nav: N, cfg: Config) -> Self {
         let beams = nav.beams();

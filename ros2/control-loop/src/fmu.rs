@@ -1,4 +1,4 @@
-//! The packaged `KobukiNavigator.fmu` (FMI 2.0) as a [`Navigator`], through the `fmi`
+//! The packaged `KobukiNavigator.fmu` (FMI 2.0) as a [`Stepper`], through the `fmi`
 //! crate's importer, as the tests and the node load it.
 //!
 //! A parameter the FMU refuses is answered with the FMU's own message when the process's
@@ -12,7 +12,7 @@ use fmi::fmi2::instance::{Common, InstanceCS};
 use fmi::traits::FmiImport as _;
 use fmu_importer::{Fmi2, Refs, Standard as _, Variables};
 
-use crate::control::{Navigator, Step, View};
+use crate::control::{Step, Stepper, View};
 use crate::resample::Beams;
 
 thread_local! {
@@ -136,7 +136,7 @@ impl FmuNavigator {
     }
 }
 
-impl Navigator for FmuNavigator {
+impl Stepper for FmuNavigator {
     fn beams(&self) -> Beams {
         self.beams
     }

@@ -16,16 +16,7 @@ use std::f64::consts::TAU;
 
 use ros2_msgs::msgs::LaserScan;
 
-/// The FMU's beam geometry (its `lidar.*` parameters).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Beams {
-    /// Beam count N.
-    pub count: usize,
-    /// Angle of beam 1 in the lidar frame (rad).
-    pub angle_min_rad: f64,
-    /// Angle between adjacent beams (rad), > 0.
-    pub angle_increment_rad: f64,
-}
+pub use navigator_interface::stepper::Beams;
 
 /// Why a scan cannot be used. Each names the field, its value and what is valid.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]

@@ -13,23 +13,7 @@ use crate::msgs::{
     ColorRgba, Duration, Header, Marker, MarkerArray, Path, Point, Pose, PoseStamped, Vector3,
 };
 
-/// What the navigator shows of its last step, for RViz: the forces of its potential field,
-/// the obstacle points it used and, while escaping, the planned path. Positions in the
-/// odometry frame (m); forces as the FMU gives them ((m): ζ times a distance, and the
-/// repulsive sum).
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct View {
-    /// `apf.attractive.x`, `.y`.
-    pub attractive: (f64, f64),
-    /// `apf.repulsive.x`, `.y`.
-    pub repulsive: (f64, f64),
-    /// `apf.force.x`, `.y`: the total.
-    pub total: (f64, f64),
-    /// `obstacle.x[k]`, `obstacle.y[k]` for the first min(`obstacle.clusters`, 16).
-    pub obstacles: Vec<(f64, f64)>,
-    /// `plan.x[k]`, `plan.y[k]` for the first `plan.points`.
-    pub plan: Vec<(f64, f64)>,
-}
+pub use navigator_interface::stepper::View;
 
 /// The marker namespaces, in the order of the array.
 pub const NAMESPACES: [&str; 4] = ["obstacles", "forces", "middle_goal", "plan"];

@@ -15,7 +15,7 @@ use ros2_client::{
     qos::{Durability, History},
 };
 
-use crate::control::{Config, Control, Navigator};
+use crate::control::{Config, Control, Stepper};
 pub use crate::dds::{
     make_node, newest, newest_each, publisher, reliable_qos, sensor_qos, subscription, topic_name,
 };
@@ -131,7 +131,7 @@ fn clock_qos() -> QosProfile {
 /// with every age and stamp in simulated time. On the way out it publishes one zero Twist,
 /// so the robot stops now and not at its driver's command timeout. `log` gets every line to
 /// log.
-pub fn run<N: Navigator>(
+pub fn run<N: Stepper>(
     node: &mut Node,
     topics: &Topics,
     mut control: Control<N>,

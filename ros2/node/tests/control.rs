@@ -5,7 +5,7 @@
 mod common;
 
 use ros2_control_loop::fmu::FmuNavigator;
-use ros2_node::control::{Config, Control, Navigator, Output, Step, code};
+use ros2_node::control::{Config, Control, Output, Step, Stepper, code};
 use ros2_node::msgs::{Header, LaserScan, Odometry, PoseStamped, Time};
 use ros2_node::resample::Beams;
 
@@ -42,7 +42,7 @@ fn clear_scan() -> LaserScan {
 
 /// Ticks at 20 Hz from `t` for `n` ticks, feeding odometry and (when `scan`) scans at every
 /// tick; returns the outputs.
-fn run<N: Navigator>(
+fn run<N: Stepper>(
     c: &mut Control<N>,
     t: &mut f64,
     n: usize,
@@ -247,7 +247,7 @@ struct Failing {
     fail: std::ops::Range<usize>,
 }
 
-impl Navigator for Failing {
+impl Stepper for Failing {
     fn beams(&self) -> Beams {
         self.fmu.beams()
     }

@@ -274,7 +274,7 @@ fn run() -> Result<()> {
     }
 
     let nav = FmuNavigator::load(&fmu, logging::INSTANCE, params)?;
-    let beams = ros2_node::control::Navigator::beams(&nav);
+    let beams = ros2_node::control::Stepper::beams(&nav);
     let (_ctx, mut ros_node) = node::make_node(domain, &names.namespace, &names.node)?;
     eprintln!(
         "kobuki-navigator-node: {fqn}: {} ({} beams from {:.4} rad by {:.6} rad), {} Hz{}, \

@@ -123,10 +123,10 @@ fn the_node_links_the_importer_and_ros_2_and_nothing_of_the_tuner() {
 
 /// The workspace's layers, bottom first (docs/src/architecture.md).
 const LAYERS: [&[&str]; 7] = [
-    &["kobuki", "state-codec", "ros2-msgs"],
-    &["navigator-interface", "models", "fmi-shell", "ros2-bag"],
-    &["navigator", "fmu-importer"],
-    &["fmu-adapters", "ros2-control-loop"],
+    &["kobuki", "state-codec"],
+    &["navigator-interface", "models", "fmi-shell"],
+    &["navigator", "fmu-importer", "ros2-msgs"],
+    &["fmu-adapters", "ros2-control-loop", "ros2-bag"],
     &["fmu-packager", "ros2-node"],
     &["tuner"],
     &["tests"],

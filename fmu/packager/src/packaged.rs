@@ -6,6 +6,11 @@
 //! test never loads an FMU older than the code it tests. Processes that package at once
 //! (nextest runs test binaries in parallel) take turns through a lock file beside the
 //! folder; cargo's build of an up-to-date packager is a no-op.
+//!
+//! The packager builds in a target folder of its own, `<target>/packaging`: built alone, it
+//! resolves its dependencies' features apart from the workspace's, and the adapters' library
+//! (a `cdylib`, whose files cargo names without a hash) would otherwise overwrite the one
+//! that the running `cargo test` links its later targets against.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -65,7 +70,7 @@ fn package() -> Result<PathBuf, String> {
         .arg("--out")
         .arg(&out)
         .current_dir(workspace_root())
-        .env("CARGO_TARGET_DIR", &target)
+        .env("CARGO_TARGET_DIR", target.join("packaging"))
         .output()
         .map_err(|e| format!("cannot run {}: {e}", cargo.to_string_lossy()))?;
     if !run.status.success() {

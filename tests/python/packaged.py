@@ -32,7 +32,7 @@ def start_values(path=NAVIGATOR) -> dict:
 
 @dataclass(frozen=True)
 class Geometry:
-    """The Kobuki's geometry, as the navigator FMU's parameters declare it [m]."""
+    """The Kobuki's geometry, as the navigator FMU's parameters declare it (m)."""
 
     wheel_radius_m: float
     wheel_separation_m: float
@@ -40,7 +40,7 @@ class Geometry:
 
     @property
     def half_track_m(self) -> float:
-        """Half the wheel separation [m]."""
+        """Half the wheel separation (m)."""
         return self.wheel_separation_m / 2
 
 

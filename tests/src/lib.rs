@@ -184,6 +184,7 @@ pub struct FmuController<'a> {
     fmu: &'a Fmu,
     inst: InstanceCS,
     refs: fmu_importer::Refs,
+    beams: tuner::sim::Beams,
     params: Vec<(String, f64)>,
     values: Vec<f64>,
 }
@@ -191,13 +192,16 @@ pub struct FmuController<'a> {
 impl<'a> FmuController<'a> {
     /// A ready instance with the given parameters (FMU names).
     pub fn new(fmu: &'a Fmu, params: &[(&str, f64)]) -> Self {
-        let inst = fmu.ready("closed-loop", params);
+        let mut inst = fmu.ready("closed-loop", params);
         let refs =
             fmu_importer::Refs::new::<fmu_importer::Fmi2>(&fmu.vars).expect("every variable");
+        let beams =
+            fmu_importer::beams::<fmu_importer::Fmi2>(&mut inst, &fmu.vars).expect("the lidar's");
         Self {
             fmu,
             inst,
             refs,
+            beams,
             params: params.iter().map(|(n, v)| (n.to_string(), *v)).collect(),
             values: Vec::new(),
         }
@@ -211,31 +215,7 @@ impl<'a> FmuController<'a> {
 
 impl tuner::Stepper for FmuController<'_> {
     fn beams(&self) -> tuner::sim::Beams {
-        let start = |name: &str| {
-            self.fmu
-                .import
-                .model_description()
-                .get_model_variables()
-                .find(|v| v.name == name)
-                .and_then(|v| match &v.elem {
-                    fmi::fmi2::schema::ScalarVariableElement::Real(r) => r.start,
-                    _ => None,
-                })
-                .expect("a Real parameter with a start value")
-        };
-        let given = |name: &str| {
-            self.params
-                .iter()
-                .rev()
-                .find(|(n, _)| n == name)
-                .map(|p| p.1)
-        };
-        let angle = |name: &str| given(name).unwrap_or_else(|| start(name));
-        tuner::sim::Beams {
-            count: self.fmu.vars.beams,
-            angle_min_rad: angle("lidar.angle_min"),
-            angle_increment_rad: angle("lidar.angle_increment"),
-        }
+        self.beams
     }
 
     fn step(&mut self, t_s: f64, inputs: tuner::Inputs<'_>) -> Result<tuner::Control, String> {

@@ -15,6 +15,7 @@ usage: python fmpy_baseline.py FMU [--evals N]
 import argparse
 import json
 import math
+import pathlib
 import shutil
 import sys
 import time
@@ -24,9 +25,12 @@ from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
 from scipy.optimize import minimize
 
-# The Kobuki's wheel radius, wheel separation and body radius [m], its wheel-speed [rad/s]
-# and acceleration limits [m/s^2, rad/s^2]: read from the navigator FMU's own parameters
-# (`read_facts`). TAU: the wheels' motor lag [s], as the plant's.
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[2] / "tests" / "python"))
+from packaged import start_values  # noqa: E402 (the FMU's start values, read once)
+
+# The Kobuki's wheel radius, wheel separation and body radius (m), its wheel-speed (rad/s)
+# and acceleration limits (m/s², rad/s²): read from the navigator FMU's own parameters
+# (`read_facts`). TAU: the wheels' motor lag (s), as the plant's.
 R = L = RADIUS = WMAX = ACC = ALPHA = None
 TAU = 0.03
 DT, H, SCAN_PERIOD = 0.005, 0.05, 0.1
@@ -72,10 +76,10 @@ def clearance(x, y):
     return best - RADIUS
 
 
-def read_facts(md):
+def read_facts(path):
     """Sets the robot's facts from the start values of the navigator FMU's parameters."""
     global R, L, RADIUS, WMAX, ACC, ALPHA
-    s = {v.name: float(v.start) for v in md.modelVariables if v.start is not None and v.type == "Real"}
+    s = start_values(path)
     R, L, RADIUS = s["robot.wheel_radius"], s["robot.wheel_separation"], s["robot.radius"]
     WMAX, ACC, ALPHA = s["limit.wheel_max"], s["limit.accel"], s["limit.alpha"]
 
@@ -146,7 +150,7 @@ def main():
     ap.add_argument("--evals", type=int, default=6)
     a = ap.parse_args()
     nav = Navigator(a.fmu)
-    read_facts(nav.md)
+    read_facts(a.fmu)
     sims = []
 
     def objective(g):

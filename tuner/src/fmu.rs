@@ -135,7 +135,7 @@ where
             |inst: &mut S::Instance| Ok(S::reset(inst)?),
             |inst| {
                 fmu_importer::initialise::<S>(inst, &self.vars, params)?;
-                let beams = self.beams_of(inst)?;
+                let beams = fmu_importer::beams::<S>(inst, &self.vars)?;
                 let mut ctl = Instance::<S> {
                     inst,
                     backend: self,
@@ -146,21 +146,6 @@ where
                 f(&mut ctl)
             },
         )
-    }
-
-    /// The beam geometry of an initialised instance, as its parameters say.
-    fn beams_of(&self, inst: &mut S::Instance) -> Result<Beams, SimError> {
-        let vrs = [
-            self.vars.get("lidar.angle_min")?,
-            self.vars.get("lidar.angle_increment")?,
-        ];
-        let mut angles = [0.0; 2];
-        S::get_reals(inst, &vrs, &mut angles)?;
-        Ok(Beams {
-            count: self.vars.beams,
-            angle_min_rad: angles[0],
-            angle_increment_rad: angles[1],
-        })
     }
 }
 

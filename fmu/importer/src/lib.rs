@@ -221,6 +221,25 @@ pub fn initialise<S: Standard>(
     S::initialisation(inst)
 }
 
+/// The beam geometry of an initialised instance: its beam count and its
+/// `lidar.angle_min` and `lidar.angle_increment` (rad), as its parameters now hold them.
+pub fn beams<S: Standard>(
+    inst: &mut S::Instance,
+    vars: &Variables,
+) -> Result<navigator_interface::stepper::Beams, Error> {
+    let vrs = [
+        vars.get("lidar.angle_min")?,
+        vars.get("lidar.angle_increment")?,
+    ];
+    let mut angles = [0.0; 2];
+    S::get_reals(inst, &vrs, &mut angles)?;
+    Ok(navigator_interface::stepper::Beams {
+        count: vars.beams,
+        angle_min_rad: angles[0],
+        angle_increment_rad: angles[1],
+    })
+}
+
 /// One communication step: set the inputs, step from `t_s` by `inputs.h_s`, read the
 /// outputs. `values` is the caller's scratch for the inputs, so that a step allocates
 /// nothing.

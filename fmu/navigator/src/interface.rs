@@ -119,13 +119,46 @@ const _: () = {
     assert!(r == READERS.len(), "a reader of no output");
 };
 
-/// The reader of output `port`. Panics for an input, which has none.
-pub fn read(port: &Port) -> Read {
-    match READERS.iter().find(|(p, _)| p.name == port.name) {
-        Some((_, read)) => *read,
-        None => panic!("{} is an input: it has no reader", port.name),
+/// The reader of output `port`. Panics for an input, which has none (at compile time,
+/// for a constant port).
+pub const fn read(port: &Port) -> Read {
+    let mut r = 0;
+    while r < READERS.len() {
+        if same(READERS[r].0.name, port.name) {
+            return READERS[r].1;
+        }
+        r += 1;
     }
+    panic!("an input has no reader");
 }
+
+/// The readers of [`CONTROL_REALS`], looked up once, at compile time.
+const CONTROL_REAL_READERS: [fn(&Navigator, &StepOutput) -> f64; 9] = {
+    let mut out: [fn(&Navigator, &StepOutput) -> f64; 9] = [|_, _| 0.0; 9];
+    let mut i = 0;
+    while i < out.len() {
+        out[i] = match read(&CONTROL_REALS[i]) {
+            Read::Real(get) => get,
+            _ => panic!("CONTROL_REALS holds Real outputs"),
+        };
+        i += 1;
+    }
+    out
+};
+
+/// The readers of [`CONTROL_INTEGERS`], looked up once, at compile time.
+const CONTROL_INTEGER_READERS: [fn(&Navigator, &StepOutput) -> i32; 2] = {
+    let mut out: [fn(&Navigator, &StepOutput) -> i32; 2] = [|_, _| 0; 2];
+    let mut i = 0;
+    while i < out.len() {
+        out[i] = match read(&CONTROL_INTEGERS[i]) {
+            Read::Integer(get) => get,
+            _ => panic!("CONTROL_INTEGERS holds Integer outputs"),
+        };
+        i += 1;
+    }
+    out
+};
 
 /// One step of `nav` in-process on `inputs`, as the FMU makes it.
 pub fn step(nav: &mut Navigator, inputs: &Inputs<'_>) -> StepOutput {
@@ -140,17 +173,9 @@ pub fn step(nav: &mut Navigator, inputs: &Inputs<'_>) -> StepOutput {
 
 /// The control of one in-process step, read through the same rows as an FMU's.
 pub fn control(nav: &Navigator, out: &StepOutput) -> Control {
-    let real = |p: &Port| match read(p) {
-        Read::Real(get) => get(nav, out),
-        _ => unreachable!("CONTROL_REALS holds Real outputs"),
-    };
-    let integer = |p: &Port| match read(p) {
-        Read::Integer(get) => get(nav, out),
-        _ => unreachable!("CONTROL_INTEGERS holds Integer outputs"),
-    };
     Control::from_values(
-        &CONTROL_REALS.map(|p| real(&p)),
-        CONTROL_INTEGERS.map(|p| integer(&p)),
+        &CONTROL_REAL_READERS.map(|get| get(nav, out)),
+        CONTROL_INTEGER_READERS.map(|get| get(nav, out)),
     )
 }
 

@@ -84,6 +84,7 @@ pub fn ray_segment(ox: f64, oy: f64, dx: f64, dy: f64, s: (f64, f64, f64, f64)) 
 
 /// Squared distance from (x, y) to a segment (ax, ay, bx, by).
 #[doc(hidden)] // shared with the benchmark's baseline sweep
+#[inline]
 pub fn segment_distance_sq(s: (f64, f64, f64, f64), x: f64, y: f64) -> f64 {
     let (px, py) = crate::world::segment_nearest((s.0, s.1), (s.2, s.3), x, y);
     (x - px) * (x - px) + (y - py) * (y - py)

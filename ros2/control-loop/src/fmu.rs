@@ -9,7 +9,6 @@ use std::path::Path;
 
 use fmi::fmi2::import::Fmi2Import;
 use fmi::fmi2::instance::{Common, InstanceCS};
-use fmi::traits::FmiImport as _;
 use fmu_importer::{Fmi2, Refs, Standard as _, Variables};
 
 use crate::control::{Step, Stepper, View};
@@ -90,38 +89,21 @@ impl FmuNavigator {
     /// Loads `path`, instantiates it as `instance`, sets `params` (FMU names; Booleans as 0
     /// or 1) and initialises it. Every refused parameter is an error naming it.
     pub fn load(path: &Path, instance: &str, params: Vec<(String, f64)>) -> anyhow::Result<Self> {
-        use anyhow::Context as _;
         let import = Fmi2::load(path)?;
-        let md = import.model_description();
         let vars = Fmi2::variables(&import)?;
         let count = vars.beams;
-        let start = |name: &str| -> anyhow::Result<f64> {
-            if let Some((_, v)) = params.iter().rev().find(|(n, _)| n == name) {
-                return Ok(*v);
-            }
-            md.get_model_variables()
-                .find(|v| v.name == name)
-                .and_then(|v| match &v.elem {
-                    fmi::fmi2::schema::ScalarVariableElement::Real(r) => r.start,
-                    _ => None,
-                })
-                .with_context(|| format!("{}: no Real start value of `{name}`", path.display()))
-        };
         if count == 0 {
             anyhow::bail!(
                 "{}: no lidar.range[i] inputs: not a KobukiNavigator FMU",
                 path.display()
             );
         }
-        let beams = Beams {
-            count,
-            angle_min_rad: start("lidar.angle_min")?,
-            angle_increment_rad: start("lidar.angle_increment")?,
-        };
         let refs = Refs::new::<Fmi2>(&vars)?;
         let mut inst = Fmi2::instantiate(&import, instance, true)
             .map_err(|e| anyhow::anyhow!("{}: instantiating: {e}", path.display()))?;
         fmu_importer::initialise::<Fmi2>(&mut inst, &vars, &params)
+            .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+        let beams = fmu_importer::beams::<Fmi2>(&mut inst, &vars)
             .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
         Ok(Self {
             inst,
